@@ -1,0 +1,119 @@
+"""Pinocchio model vs MuJoCo: the same state gives the same dynamics (DESIGN.md)."""
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from wbc_bench.model import RobotModel
+from wbc_bench.robot import build_robot_spec, stand_qpos
+from wbc_bench.spatial import adjoint_world
+
+
+@pytest.fixture(scope="module")
+def pair():
+    mj = build_robot_spec().compile()
+    model = RobotModel()
+    model.bind_mujoco(mj)
+    return mj, mujoco.MjData(mj), model
+
+
+def _random_state(mj, rng):
+    qpos = stand_qpos(mj)
+    qpos[0:3] += rng.normal(0, 0.3, 3)
+    quat = rng.normal(size=4)
+    qpos[3:7] = quat / np.linalg.norm(quat)
+    for j in range(1, mj.njnt):
+        lo, hi = mj.jnt_range[j]
+        qpos[mj.jnt_qposadr[j]] = rng.uniform(lo, hi)
+    qvel = rng.normal(0, 1.0, mj.nv)
+    return qpos, qvel
+
+
+def _rel(a, b):
+    return np.max(np.abs(a - b)) / max(1.0, np.max(np.abs(b)))
+
+
+def test_state_conversion_round_trip(pair):
+    mj, d, model = pair
+    rng = np.random.default_rng(0)
+    qpos, qvel = _random_state(mj, rng)
+    q = model.q_from_mujoco(qpos)
+    v = model.v_from_mujoco(qpos, qvel)
+    qpos2, qvel2 = np.zeros_like(qpos), np.zeros_like(qvel)
+    model.mujoco_from_pin(q, v, qpos2, qvel2)
+    np.testing.assert_allclose(qpos2, qpos, atol=1e-15)
+    np.testing.assert_allclose(qvel2, qvel, atol=1e-14)
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_dynamics_match_mujoco(pair, seed):
+    """M, bias forces, CoM, CoM Jacobian and contact-frame Jacobians agree to 1e-8."""
+    mj, d, model = pair
+    rng = np.random.default_rng(seed)
+    qpos, qvel = _random_state(mj, rng)
+    d.qpos[:], d.qvel[:] = qpos, qvel
+    mujoco.mj_forward(mj, d)
+    q, v = model.q_from_mujoco(qpos), model.v_from_mujoco(qpos, qvel)
+    st = model.update(q, v)
+    T = model.mujoco_velocity_map(q)  # qvel_mj = T v_pin (in Pinocchio joint order)
+    perm = np.r_[0:6, model._mj_dadr]  # MuJoCo dof index of each Pinocchio dof
+    M_mj = np.zeros((mj.nv, mj.nv))
+    mujoco.mj_fullM(mj, d, M_mj)
+    M_mj = M_mj[np.ix_(perm, perm)]
+    h_mj = d.qfrc_bias[perm]
+    # generalized forces are dual to velocities: M_pin = T^T M_mj T. T depends on the base
+    # orientation, so the bias forces pick up the term of Tdot: h_pin = T^T (h_mj + M_mj Tdot v)
+    M_pin = np.triu(model.data.M) + np.triu(model.data.M, 1).T
+    assert _rel(M_pin, T.T @ M_mj @ T) < 1e-8
+    Tdot_v = np.zeros(mj.nv)
+    Tdot_v[0:3] = T[0:3, 0:3] @ np.cross(v[3:6], v[0:3])
+    assert _rel(model.data.nle, T.T @ (h_mj + M_mj @ Tdot_v)) < 1e-8
+    # CoM and its Jacobian (MuJoCo: subtree of the root body)
+    pelvis = mj.body("pelvis").id
+    assert _rel(st.x_c, d.subtree_com[pelvis]) < 1e-8
+    jac_com = np.zeros((3, mj.nv))
+    mujoco.mj_jacSubtreeCom(mj, d, jac_com, pelvis)
+    assert _rel(model.data.Jcom, jac_com[:, perm] @ T) < 1e-8
+    # contact-frame Jacobians (world-aligned at the site origin)
+    for name in model.frames:
+        site = mj.site(model.spec.contact(name).site).id
+        jp, jr = np.zeros((3, mj.nv)), np.zeros((3, mj.nv))
+        mujoco.mj_jacSite(mj, d, jp, jr, site)
+        J_mj = np.vstack([jp, jr])[:, perm] @ T
+        J_pin = pin.getFrameJacobian(model.pin_model, model.data, model._frame_ids[name], pin.LOCAL_WORLD_ALIGNED)
+        assert _rel(J_pin, J_mj) < 1e-8, name
+        np.testing.assert_allclose(st.frame_pos[name], d.site_xpos[site], atol=1e-10)
+        np.testing.assert_allclose(st.frame_rot[name], d.site_xmat[site].reshape(3, 3), atol=1e-10)
+
+
+def test_com_frame_transformation(pair):
+    """(3.18)-(3.23): T_bc maps nu to v_bar; M keeps the kinetic energy; Ad_i = Ad(I, x_c - x_i)."""
+    mj, d, model = pair
+    rng = np.random.default_rng(7)
+    qpos, qvel = _random_state(mj, rng)
+    q, v = model.q_from_mujoco(qpos), model.v_from_mujoco(qpos, qvel)
+    st = model.update(q, v)
+    np.testing.assert_allclose(st.T_bc @ st.nu, st.v_bar, atol=1e-12)
+    E_bar = 0.5 * st.v_bar @ st.M_bar @ st.v_bar
+    E_c = 0.5 * st.nu @ st.M @ st.nu
+    assert abs(E_bar - E_c) < 1e-9 * max(1.0, E_bar)
+    # M_cc translational block is m I (CoM coordinates decouple the linear momentum)
+    np.testing.assert_allclose(st.M[0:3, 0:3], st.mass * np.eye(3), atol=1e-9)
+    np.testing.assert_allclose(st.M[0:3, 3:], 0.0, atol=1e-9)
+    for name in model.frames:
+        np.testing.assert_allclose(st.Ad[name], adjoint_world(st.x_c - st.frame_pos[name]), atol=1e-10)
+        v_i = np.hstack([st.Ad[name], st.Jp[name]]) @ st.nu
+        np.testing.assert_allclose(v_i, st.frame_vel[name], atol=1e-10)
+
+
+def test_gravity_in_com_coordinates(pair):
+    """(3.20): g = T_bc^T gbar = (m g0, 0): gravity does not act on the joints in CoM coordinates."""
+    mj, d, model = pair
+    rng = np.random.default_rng(3)
+    qpos, _ = _random_state(mj, rng)
+    q = model.q_from_mujoco(qpos)
+    st = model.update(q, np.zeros(model.nv))
+    g = st.T_bc.T @ st.h_bar
+    np.testing.assert_allclose(g[0:3], [0, 0, st.mass * 9.81], atol=1e-8)
+    np.testing.assert_allclose(g[3:], 0.0, atol=1e-8)
