@@ -1,0 +1,57 @@
+"""Reference policies: the thesis' controllers and simple baselines.
+
+Every policy is obtained the same way::
+
+    policy = make_policy("pd_hold", env)   # env: a wbc_bench env (wrapped or not)
+    policy.reset()
+    action = policy(obs)
+
+A policy is a callable ``obs -> action`` with ``reset()``; it reads what it needs about
+the robot from ``env.unwrapped.robot_spec`` and never hard-codes body names.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any, Callable, Protocol
+
+__all__ = ["Policy", "make_policy", "POLICIES", "available_policies"]
+
+
+class Policy(Protocol):
+    def __call__(self, obs: Any) -> Any: ...
+
+    def reset(self) -> None: ...
+
+
+#: name -> ("module:Class", one-line description)
+POLICIES: dict[str, tuple[str, str]] = {
+    "zero": ("wbc_bench.controllers.baselines:ZeroPolicy", "no torque (falls): the lower bound"),
+    "pd_hold": ("wbc_bench.controllers.baselines:PDHoldPolicy",
+                "gravity compensation + joint PD hold of the nominal posture (torque mode)"),
+}
+
+
+def available_policies() -> dict[str, str]:
+    return {k: v[1] for k, v in POLICIES.items()}
+
+
+def _load(path: str) -> Callable[..., Policy]:
+    mod, _, cls = path.partition(":")
+    if not cls:
+        raise ValueError(f"policy {path!r}: expected 'module:Class'")
+    try:
+        return getattr(importlib.import_module(mod), cls)
+    except (ImportError, AttributeError) as e:
+        raise ValueError(f"cannot load policy {path!r}: {e}") from e
+
+
+def make_policy(name: str, env: Any, **kwargs: Any) -> Policy:
+    """Build policy ``name`` (a registered name or ``module:Class``) for ``env``."""
+    if name in POLICIES:
+        factory = _load(POLICIES[name][0])
+    elif ":" in name:
+        factory = _load(name)
+    else:
+        raise ValueError(f"unknown policy {name!r}; registered: {sorted(POLICIES)} (or give 'module:Class')")
+    return factory(env, **kwargs)

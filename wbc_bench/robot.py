@@ -397,7 +397,9 @@ def add_robot_sensors_actuators(spec: mujoco.MjSpec, params: RobotParams | None 
     Sensors, in this order (names are the keys of the observation dict):
     ``jpos_<joint>``/``jvel_<joint>`` for all 27 joints, ``jtau_<joint>`` (actuator
     torque) for the 25 torque joints, ``imu_quat``, ``imu_gyro``, ``imu_acc`` at the chest
-    IMU, and ``<side>_ft_force`` / ``<side>_ft_torque`` between each ankle and foot.
+    IMU, and ``<side>_ft_force`` / ``<side>_ft_torque`` between each ankle and foot; then
+    the privileged ground truth ``priv_base_pos/quat/linvel/angvel`` of the pelvis (world
+    frame) and ``priv_com_pos/vel``.
     """
     params = params or RobotParams()
     for jd in JOINTS:
@@ -447,17 +449,28 @@ def add_robot_sensors_actuators(spec: mujoco.MjSpec, params: RobotParams | None 
     for side in ("left", "right"):
         sensor(f"{side}_ft_force", S.mjSENS_FORCE, O.mjOBJ_SITE, f"{side}_ft_site")
         sensor(f"{side}_ft_torque", S.mjSENS_TORQUE, O.mjOBJ_SITE, f"{side}_ft_site")
+    # privileged (ground-truth) state: not part of the robot's sensors, opt-in in the envs
+    sensor("priv_base_pos", S.mjSENS_FRAMEPOS, O.mjOBJ_BODY, "pelvis")
+    sensor("priv_base_quat", S.mjSENS_FRAMEQUAT, O.mjOBJ_BODY, "pelvis")
+    sensor("priv_base_linvel", S.mjSENS_FRAMELINVEL, O.mjOBJ_BODY, "pelvis")
+    sensor("priv_base_angvel", S.mjSENS_FRAMEANGVEL, O.mjOBJ_BODY, "pelvis")
+    sensor("priv_com_pos", S.mjSENS_SUBTREECOM, O.mjOBJ_BODY, "pelvis")
+    sensor("priv_com_vel", S.mjSENS_SUBTREELINVEL, O.mjOBJ_BODY, "pelvis")
 
 
-def stand_qpos(model: mujoco.MjModel) -> np.ndarray:
-    """The ``stand`` configuration for ``model``: nominal posture, soles at z = 0."""
+def stand_qpos(model: mujoco.MjModel, offset=(0.0, 0.0, 0.0)) -> np.ndarray:
+    """The ``stand`` configuration for ``model``: nominal posture, soles at z = offset[2].
+
+    Other free bodies of a scene keep their ``qpos0``.
+    """
     q = model.qpos0.copy()
     for jn, val in STAND_POSTURE.items():
         q[model.jnt_qposadr[model.joint(jn).id]] = val
-    # pelvis height such that the soles touch z = 0 (straight legs: 0.99 m)
+    r = model.jnt_qposadr[model.joint("root").id]
     c = np.cos(STAND_POSTURE["left_hip_pitch"])
     ck = np.cos(STAND_POSTURE["left_hip_pitch"] + STAND_POSTURE["left_knee"])
-    q[2] = -HIP_Z + THIGH * c + SHANK * ck + ANKLE_HEIGHT
+    q[r : r + 3] = np.asarray(offset, float) + [0.0, 0.0, -HIP_Z + THIGH * c + SHANK * ck + ANKLE_HEIGHT]
+    q[r + 3 : r + 7] = [1.0, 0.0, 0.0, 0.0]
     return q
 
 

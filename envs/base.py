@@ -1,0 +1,506 @@
+"""The base environment of every balance category: :class:`MultiContactBalanceEnv`.
+
+It owns scene assembly (MjSpec), robot spawn, sensors, observation and action spaces,
+termination (fall), the per-step ``info`` with the physical quantities that scorers
+need, seeding and rendering (like Gymnasium's ``MujocoEnv``). A category env overrides
+:meth:`_add_scene_objects` (scene), :meth:`_on_reset` (sample its task) and
+:meth:`_before_substep` (perturbations), and extends :class:`EnvConfig`.
+
+Physics and time
+    dt_physics = 1 ms (MuJoCo ``implicitfast``). ``control="torque"``: one physics step
+    per action (1 kHz); ``control="pd"``: ``frame_skip`` (default 20, i.e. 50 Hz)
+    physics steps per action.
+
+Each physics step is ``mj_step2`` (actuation, constraint forces, acceleration sensors,
+integration) followed by ``mj_step1`` (kinematics, position/velocity sensors of the new
+state). So after a step the joint encoders, IMU orientation/gyro and privileged state
+belong to the new instant t+dt, while the force/torque sensors, accelerometer and joint
+torque sensors report the instant t at which the action was applied — what a real robot
+measures. ``info`` reports the contact wrenches of that same instant t.
+
+Observation (``Dict``; ``flat_obs=True`` gives one ``Box`` in this key order)
+    ======================  =====  ==============================================
+    key                     shape  content
+    ======================  =====  ==============================================
+    ``joint_pos``           (27,)  encoders, 25 torque joints then 2 neck joints (rad)
+    ``joint_vel``           (27,)  joint velocities (rad/s)
+    ``joint_torque``        (25,)  measured joint torques (Nm)
+    ``imu_quat``            (4,)   chest IMU orientation (w, x, y, z), world frame
+    ``imu_gyro``            (3,)   chest IMU angular velocity, IMU frame (rad/s)
+    ``imu_acc``             (3,)   chest IMU specific force, IMU frame (m/s^2)
+    ``left_foot_ft``        (6,)   ankle F/T sensor (force N, torque Nm), sensor frame
+    ``right_foot_ft``       (6,)
+    ``base_pos`` ...        (3,)   privileged (``privileged=True``): pelvis position,
+                                   ``base_quat`` (4,), ``base_linvel``/``base_angvel``
+                                   (3,) in the world frame
+    ======================  =====  ==============================================
+
+Action (``Box(-1, 1, (25,))``, joint order of :data:`wbc_bench.robot.JOINTS`)
+    ``torque``: tau = a * tau_max. ``pd``: joint targets q_nom + a * ``pd_action_scale``
+    tracked by a fixed-gain PD (``pd_kp``/``pd_kd``, clamped at tau_max) at 1 kHz; the PD
+    runs as MuJoCo actuator gains/biases. Out-of-range values are clipped and counted
+    (``info["n_clipped"]``); NaN/inf or a wrong shape raises ``ValueError``.
+
+Termination and truncation
+    terminated when the robot falls: the pelvis drops below ``fall_height`` (m) or a robot
+    geom that is not an allowed contact touches the ground. truncated after
+    ``episode_seconds`` of simulated time. The env truncates itself (instead of
+    Gymnasium's ``TimeLimit``) because its steps last 1 ms or 20 ms depending on
+    ``control``.
+
+Info (every step)
+    ``time`` (s), ``com_pos``/``com_vel`` (3,), ``base_pos`` (3,), ``base_quat`` (4,),
+    ``contact_wrench`` (k, 6) measured wrench the environment exerts on the robot at each
+    of the k frames of ``env.contact_frame_names`` (world-aligned at the frame), ``cop``
+    (k, 2) CoP in each frame (NaN when unloaded), ``fallen``, ``tau`` (25,) applied
+    torques, ``tau_ratio_max`` (max |tau|/tau_max over the step's physics steps),
+    ``energy_abs`` (int |tau . qdot| dt over the step, J), ``energy_in`` (int qdot^T tau dt
+    over the step, J: the energy the controller injects), ``n_clipped``, ``clip_count``
+    (cumulative), and ``reward_<term>`` for each reward term.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from dataclasses import dataclass, field
+from typing import Any, ClassVar, Literal
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import EzPickle
+
+from wbc_bench.physics import PhysicsQuantities
+from wbc_bench.robot import JOINTS, NECK_JOINTS, RobotParams, RobotSpec, toro_like_spec
+from wbc_bench.envs.scene import build_scene, finalize_scene
+
+__all__ = ["EnvConfig", "MultiContactBalanceEnv", "tolerance"]
+
+#: Sensor noise standard deviations at ``sensor_noise=1`` (realistic for TORO-class
+#: hardware: link-side encoders, torque sensors, a tactical-grade IMU, ankle F/T).
+SENSOR_NOISE_STD: dict[str, float] = {
+    "joint_pos": 1e-4,  # rad
+    "joint_vel": 5e-3,  # rad/s
+    "joint_torque": 0.2,  # Nm
+    "imu_quat": 1e-3,  # rad (small-angle perturbation)
+    "imu_gyro": 3e-3,  # rad/s
+    "imu_acc": 0.03,  # m/s^2
+    "left_foot_ft": 1.0,  # N (torque components: 0.1 x this, Nm)
+    "right_foot_ft": 1.0,
+}
+
+
+def tolerance(x: np.ndarray | float, bound: float, margin: float) -> float:
+    """dm_control-style shaping: 1 for |x| <= bound, Gaussian decay to 0.1 at bound + margin."""
+    d = max(0.0, float(np.max(np.abs(x))) - bound) / margin
+    return float(np.exp(-0.5 * (d * 2.1459660262893472) ** 2))  # value 0.1 at d = 1
+
+
+@dataclass
+class EnvConfig:
+    """Keyword arguments of :class:`MultiContactBalanceEnv` (all have defaults).
+
+    Attributes:
+        control: ``"torque"`` (1 kHz normalized torques) or ``"pd"`` (joint targets).
+        frame_skip: physics steps per action; default 1 (torque) or 20 (pd).
+        episode_seconds: simulated time before truncation (s).
+        render_mode: ``None``, ``"rgb_array"`` or ``"human"``.
+        width, height: render size (px).
+        camera: camera name for rendering.
+        flat_obs: one flat ``Box`` observation instead of the ``Dict``.
+        privileged: add the ground-truth base state to the observation.
+        init_noise: uniform joint-angle perturbation at reset (rad).
+        ground_friction: floor friction coefficient.
+        mass_scale: scales every link mass of the *simulated* robot (controllers keep
+            the nominal model): robustness against model errors.
+        sensor_noise: multiplies :data:`SENSOR_NOISE_STD` (0 = ideal sensors).
+        joint_friction_scale: scales the joints' dry friction.
+        fall_height: pelvis height below which the robot has fallen (m).
+        allowed_contacts: contact frames that may touch the ground without a fall.
+        pd_action_scale: joint-target range of a = +-1 in pd mode (rad).
+        pd_kp, pd_kd: PD gains per joint group (Nm/rad, Nm s/rad).
+    """
+
+    control: Literal["torque", "pd"] = "torque"
+    frame_skip: int | None = None
+    episode_seconds: float = 10.0
+    render_mode: str | None = None
+    width: int = 640
+    height: int = 480
+    camera: str = "track"
+    flat_obs: bool = False
+    privileged: bool = False
+    init_noise: float = 0.01
+    ground_friction: float = 1.0
+    mass_scale: float = 1.0
+    sensor_noise: float = 0.0
+    joint_friction_scale: float = 1.0
+    fall_height: float = 0.55
+    allowed_contacts: tuple[str, ...] = ("left_foot", "right_foot")
+    pd_action_scale: float = 0.5
+    pd_kp: dict[str, float] = field(default_factory=lambda: {"leg": 400.0, "torso": 400.0, "arm": 100.0, "wrist": 20.0})
+    pd_kd: dict[str, float] = field(default_factory=lambda: {"leg": 12.0, "torso": 12.0, "arm": 3.0, "wrist": 0.5})
+
+    def __post_init__(self) -> None:
+        if self.control not in ("torque", "pd"):
+            raise ValueError(f"control={self.control!r}; valid: 'torque', 'pd'")
+        if self.frame_skip is None:
+            self.frame_skip = 1 if self.control == "torque" else 20
+        if int(self.frame_skip) != self.frame_skip or self.frame_skip < 1:
+            raise ValueError(f"frame_skip={self.frame_skip} must be a positive integer")
+        if self.episode_seconds <= 0:
+            raise ValueError(f"episode_seconds={self.episode_seconds} must be > 0")
+        if self.render_mode not in (None, "rgb_array", "human"):
+            raise ValueError(f"render_mode={self.render_mode!r}; valid: None, 'rgb_array', 'human'")
+        for name in ("init_noise", "sensor_noise", "joint_friction_scale", "pd_action_scale"):
+            if getattr(self, name) < 0:
+                raise ValueError(f"{name}={getattr(self, name)} must be >= 0")
+        if not (0.5 <= self.mass_scale <= 2.0):
+            raise ValueError(f"mass_scale={self.mass_scale} outside [0.5, 2.0]")
+        if not (0.0 < self.ground_friction <= 5.0):
+            raise ValueError(f"ground_friction={self.ground_friction} outside (0, 5]")
+        self.allowed_contacts = tuple(self.allowed_contacts)
+
+    @classmethod
+    def from_kwargs(cls, kwargs: dict[str, Any]) -> "EnvConfig":
+        valid = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(kwargs) - valid)
+        if unknown:
+            raise TypeError(f"{cls.__name__}: unknown keyword argument(s) {unknown}; valid: {sorted(valid)}")
+        return cls(**kwargs)
+
+
+class MultiContactBalanceEnv(gym.Env, EzPickle):
+    """Base env: the TORO-like robot in a scene, balancing under a category's challenge.
+
+    See the module docstring for observation, action, termination and info. Keyword
+    arguments are those of :attr:`config_class` (:class:`EnvConfig` here).
+    """
+
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array", "human"], "render_fps": 50}
+    config_class: ClassVar[type[EnvConfig]] = EnvConfig
+    #: One-line description (``wbc-bench list``).
+    description: ClassVar[str] = "base balance environment"
+
+    OBS_KEYS: ClassVar[tuple[str, ...]] = (
+        "joint_pos", "joint_vel", "joint_torque", "imu_quat", "imu_gyro", "imu_acc",
+        "left_foot_ft", "right_foot_ft",
+    )
+    PRIV_KEYS: ClassVar[tuple[str, ...]] = ("base_pos", "base_quat", "base_linvel", "base_angvel")
+
+    def __init__(self, **kwargs: Any) -> None:
+        EzPickle.__init__(self, **kwargs)
+        self.cfg = self.config_class.from_kwargs(kwargs)
+        cfg = self.cfg
+        self.render_mode = cfg.render_mode
+        self.robot_params = RobotParams(mass_scale=cfg.mass_scale, friction_scale=cfg.joint_friction_scale)
+        #: What controllers know about the robot (nominal).
+        self.robot_spec: RobotSpec = toro_like_spec()
+        spec = build_scene(self.robot_params, ground_friction=cfg.ground_friction)
+        self._add_scene_objects(spec)
+        self.model = finalize_scene(spec, self._stand_offset())
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        self.dt_physics = float(m.opt.timestep)
+        self.frame_skip = int(cfg.frame_skip)
+        self.dt = self.dt_physics * self.frame_skip
+        self.max_steps = int(round(cfg.episode_seconds / self.dt))
+
+        # actuators: the 25 torque joints, then the 2 neck servos
+        self.n_act = len(JOINTS)
+        self._act_ids = np.array([m.actuator(j.name).id for j in JOINTS])
+        self._neck_act = np.array([m.actuator(n).id for n, _, _ in NECK_JOINTS])
+        self.tau_max = np.array([j.tau_max for j in JOINTS])
+        self._inv_tau_max = 1.0 / self.tau_max
+        jnt_ids = [m.joint(j.name).id for j in JOINTS]
+        self._act_qadr = m.jnt_qposadr[jnt_ids]
+        self._act_dadr = m.jnt_dofadr[jnt_ids]
+        self.q_nominal = self.robot_spec.nominal_joint_vector()
+        self._configure_actuators()
+
+        # sensors -> observation slices
+        def sl(names):
+            a = [m.sensor_adr[m.sensor(n).id] for n in names]
+            b = [m.sensor_adr[m.sensor(n).id] + m.sensor_dim[m.sensor(n).id] for n in names]
+            if any(b[i] != a[i + 1] for i in range(len(a) - 1)):
+                raise RuntimeError("sensors of one observation key are not contiguous")
+            return slice(a[0], b[-1])
+
+        all_j = [j.name for j in JOINTS] + [n for n, _, _ in NECK_JOINTS]
+        self._obs_slices = {
+            "joint_pos": sl([f"jpos_{n}" for n in all_j]),
+            "joint_vel": sl([f"jvel_{n}" for n in all_j]),
+            "joint_torque": sl([f"jtau_{j.name}" for j in JOINTS]),
+            "imu_quat": sl(["imu_quat"]),
+            "imu_gyro": sl(["imu_gyro"]),
+            "imu_acc": sl(["imu_acc"]),
+            "left_foot_ft": sl(["left_ft_force", "left_ft_torque"]),
+            "right_foot_ft": sl(["right_ft_force", "right_ft_torque"]),
+            "base_pos": sl(["priv_base_pos"]),
+            "base_quat": sl(["priv_base_quat"]),
+            "base_linvel": sl(["priv_base_linvel"]),
+            "base_angvel": sl(["priv_base_angvel"]),
+        }
+        self._com_sl = sl(["priv_com_pos"])
+        self._comvel_sl = sl(["priv_com_vel"])
+        self.obs_keys = self.OBS_KEYS + (self.PRIV_KEYS if cfg.privileged else ())
+        obs_spaces = {
+            k: spaces.Box(-np.inf, np.inf, (self._obs_slices[k].stop - self._obs_slices[k].start,), np.float64)
+            for k in self.obs_keys
+        }
+        if cfg.flat_obs:
+            n_obs = sum(s.shape[0] for s in obs_spaces.values())
+            self.observation_space = spaces.Box(-np.inf, np.inf, (n_obs,), np.float64)
+        else:
+            self.observation_space = spaces.Dict(obs_spaces)
+        self.action_space = spaces.Box(-1.0, 1.0, (self.n_act,), np.float64)
+
+        # physical quantities for info / scoring
+        self.contact_frame_names: tuple[str, ...] = tuple(self.robot_spec.contact_frames)
+        allowed_geoms = [g for name in cfg.allowed_contacts for g in self.robot_spec.contact(name).geoms]
+        self.quantities = PhysicsQuantities(
+            m, self.data, [self.robot_spec.contact(n) for n in self.contact_frame_names],
+            root_body=self.robot_spec.base_body, allowed_contact_geoms=allowed_geoms,
+            fall_height=cfg.fall_height,
+        )
+        self._foot_idx = [self.contact_frame_names.index(n) for n in self.robot_spec.default_support]
+        self._key_stand = m.key("stand").id
+        self._renderer: mujoco.Renderer | None = None
+        self._viewer = None
+        self._steps = 0
+        self.clip_count = 0
+        self._noise_std = self._build_noise_std()
+
+    # ------------------------------------------------------------------ hooks
+    def _add_scene_objects(self, spec: mujoco.MjSpec) -> None:
+        """Category hook: add scene objects to the spec before compilation."""
+
+    def _stand_offset(self) -> tuple[float, float, float]:
+        """Category hook: where the soles stand in the ``stand`` keyframe."""
+        return (0.0, 0.0, 0.0)
+
+    def _on_reset(self, options: dict[str, Any] | None) -> None:
+        """Category hook: sample the episode's task with ``self.np_random``."""
+
+    def _before_substep(self) -> None:
+        """Category hook: apply perturbations before each physics step (time: data.time)."""
+
+    def _task_info(self) -> dict[str, Any]:
+        """Category hook: scene/perturbation quantities for ``info``."""
+        return {}
+
+    def _reward_terms(self, info: dict[str, Any]) -> dict[str, float]:
+        """Named reward terms (training only; scoring never reads rewards).
+
+        ``alive`` 1 per second survived; ``upright`` tolerance of the pelvis tilt
+        (0.1 rad bound); ``com_centred`` tolerance of the horizontal CoM distance to the
+        feet midpoint (3 cm bound, 10 cm margin); ``control`` = -1e-3 x mean squared
+        normalized action. Each is scaled by the step duration, so returns are per second.
+        """
+        q = info["base_quat"]
+        tilt = 2.0 * np.arcsin(min(1.0, float(np.hypot(q[1], q[2]))))
+        fp = self.quantities.frame_pos()
+        mid = fp[self._foot_idx].mean(axis=0)
+        com_err = np.linalg.norm(info["com_pos"][:2] - mid[:2])
+        a = self._last_action
+        return {
+            "alive": self.dt,
+            "upright": self.dt * tolerance(tilt, 0.1, 0.5),
+            "com_centred": self.dt * tolerance(com_err, 0.03, 0.10),
+            "control": -self.dt * 1e-3 * float(a @ a) / self.n_act,
+        }
+
+    # ------------------------------------------------------------- internals
+    def _configure_actuators(self) -> None:
+        m, cfg = self.model, self.cfg
+        ids = self._act_ids
+        if cfg.control == "torque":
+            m.actuator_gainprm[ids, 0] = 1.0
+            m.actuator_biastype[ids] = mujoco.mjtBias.mjBIAS_NONE
+            m.actuator_biasprm[ids, :3] = 0.0
+            m.actuator_ctrlrange[ids, 0] = -self.tau_max
+            m.actuator_ctrlrange[ids, 1] = self.tau_max
+        else:
+            kp = np.array([cfg.pd_kp[j.group] for j in JOINTS])
+            kd = np.array([cfg.pd_kd[j.group] for j in JOINTS])
+            m.actuator_gainprm[ids, 0] = kp
+            m.actuator_biastype[ids] = mujoco.mjtBias.mjBIAS_AFFINE
+            m.actuator_biasprm[ids, 0] = 0.0
+            m.actuator_biasprm[ids, 1] = -kp
+            m.actuator_biasprm[ids, 2] = -kd
+            jr = m.jnt_range[[m.joint(j.name).id for j in JOINTS]]
+            m.actuator_ctrlrange[ids, 0] = jr[:, 0]
+            m.actuator_ctrlrange[ids, 1] = jr[:, 1]
+        m.actuator_forcerange[ids, 0] = -self.tau_max
+        m.actuator_forcerange[ids, 1] = self.tau_max
+
+    def _build_noise_std(self) -> dict[str, np.ndarray] | None:
+        if self.cfg.sensor_noise <= 0:
+            return None
+        out = {}
+        for k in self.OBS_KEYS:
+            n = self._obs_slices[k].stop - self._obs_slices[k].start
+            s = np.full(n, SENSOR_NOISE_STD[k] * self.cfg.sensor_noise)
+            if k.endswith("_ft"):
+                s[3:] *= 0.1
+            out[k] = s
+        return out
+
+    def _get_obs(self) -> dict[str, np.ndarray] | np.ndarray:
+        sd = self.data.sensordata
+        obs = {k: sd[self._obs_slices[k]].copy() for k in self.obs_keys}
+        if self._noise_std is not None:
+            rng = self.np_random
+            for k, s in self._noise_std.items():
+                if k == "imu_quat":
+                    dq = rng.normal(0.0, s[0], 3)
+                    qn = np.empty(4)
+                    mujoco.mju_mulQuat(qn, obs[k], np.r_[1.0, 0.5 * dq])
+                    obs[k] = qn / np.linalg.norm(qn)
+                else:
+                    obs[k] += rng.normal(0.0, 1.0, s.shape[0]) * s
+        if self.cfg.flat_obs:
+            return np.concatenate([obs[k] for k in self.obs_keys])
+        return obs
+
+    def _check_action(self, action: Any) -> np.ndarray:
+        a = np.asarray(action, dtype=np.float64)
+        if a.shape != (self.n_act,):
+            raise ValueError(f"action has shape {a.shape}, expected ({self.n_act},)")
+        if not np.isfinite(a).all():
+            bad = np.flatnonzero(~np.isfinite(a))
+            raise ValueError(f"action contains NaN/inf at indices {bad.tolist()}")
+        n_out = int(np.count_nonzero(np.abs(a) > 1.0))
+        if n_out:
+            a = np.clip(a, -1.0, 1.0)
+        self._n_clipped = n_out
+        self.clip_count += n_out
+        return a
+
+    # ------------------------------------------------------------ gym API
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        m, d = self.model, self.data
+        mujoco.mj_resetDataKeyframe(m, d, self._key_stand)
+        if self.cfg.init_noise > 0:
+            d.qpos[self._act_qadr] += self.np_random.uniform(-self.cfg.init_noise, self.cfg.init_noise, self.n_act)
+        d.ctrl[self._neck_act] = 0.0
+        if self.cfg.control == "pd":
+            d.ctrl[self._act_ids] = self.q_nominal
+        self._steps = 0
+        self.clip_count = 0
+        self._n_clipped = 0
+        self._last_action = np.zeros(self.n_act)
+        self._on_reset(options)
+        mujoco.mj_forward(m, d)
+        self._wrench = self.quantities.contact_wrenches().copy()
+        return self._get_obs(), self._info(0.0, 0.0, 0.0)
+
+    def step(self, action):
+        a = self._check_action(action)
+        self._last_action = a
+        m, d = self.model, self.data
+        if self.cfg.control == "torque":
+            d.ctrl[self._act_ids] = a * self.tau_max
+        else:
+            d.ctrl[self._act_ids] = self.q_nominal + a * self.cfg.pd_action_scale
+        ratio = e_abs = e_in = 0.0
+        force = d.actuator_force
+        vel = d.actuator_velocity
+        ids = self._act_ids
+        for i in range(self.frame_skip):
+            self._before_substep()
+            mujoco.mj_step2(m, d)
+            f = force[ids]
+            p = f * vel[ids]
+            e_abs += float(np.abs(p).sum())
+            e_in += float(p.sum())
+            r = float(np.max(np.abs(f) * self._inv_tau_max))
+            if r > ratio:
+                ratio = r
+            if i == self.frame_skip - 1:
+                self.quantities.contact_wrenches(self._wrench)
+            mujoco.mj_step1(m, d)
+        self._steps += 1
+        dt = self.dt_physics
+        info = self._info(ratio, e_abs * dt, e_in * dt)
+        terms = self._reward_terms(info)
+        reward = 0.0
+        for k, v in terms.items():
+            info["reward_" + k] = v
+            reward += v
+        terminated = info["fallen"]
+        truncated = (not terminated) and self._steps >= self.max_steps
+        if self.render_mode == "human":
+            self.render()
+        return self._get_obs(), reward, terminated, truncated, info
+
+    def _info(self, ratio: float, e_abs: float, e_in: float) -> dict[str, Any]:
+        d, q = self.data, self.quantities
+        sd = d.sensordata
+        base_pos = sd[self._obs_slices["base_pos"]].copy()
+        fallen = bool(base_pos[2] < q.fall_height or q.forbidden_contact())
+        W = self._wrench.copy()
+        info = {
+            "time": float(d.time),
+            "com_pos": sd[self._com_sl].copy(),
+            "com_vel": sd[self._comvel_sl].copy(),
+            "base_pos": base_pos,
+            "base_quat": sd[self._obs_slices["base_quat"]].copy(),
+            "contact_wrench": W,
+            "cop": q.cop(q.local_wrenches(W)),
+            "fallen": fallen,
+            "tau": d.actuator_force[self._act_ids].copy(),
+            "tau_ratio_max": ratio,
+            "energy_abs": e_abs,
+            "energy_in": e_in,
+            "n_clipped": self._n_clipped,
+            "clip_count": self.clip_count,
+        }
+        info.update(self._task_info())
+        return info
+
+    # ------------------------------------------------------------ rendering
+    def render(self):
+        if self.render_mode is None:
+            gym.logger.warn("render() called without render_mode; set render_mode='rgb_array' or 'human'")
+            return None
+        if self.render_mode == "human":
+            if self._viewer is None:
+                if not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
+                    raise RuntimeError("render_mode='human' needs a display; use 'rgb_array' headless")
+                import mujoco.viewer
+
+                self._viewer = mujoco.viewer.launch_passive(self.model, self.data)
+            self._viewer.sync()
+            return None
+        if self._renderer is None:
+            self._renderer = mujoco.Renderer(self.model, self.cfg.height, self.cfg.width)
+        self._renderer.update_scene(self.data, camera=self.cfg.camera)
+        return self._renderer.render()
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+        if self._viewer is not None:
+            self._viewer.close()
+            self._viewer = None
+
+    # ------------------------------------------------------------ helpers
+    def obs_as_dict(self, obs: dict[str, np.ndarray] | np.ndarray) -> dict[str, np.ndarray]:
+        """The observation as a dict, whether or not the env returns flat observations."""
+        if isinstance(obs, dict):
+            return obs
+        out, i = {}, 0
+        for k in self.obs_keys:
+            n = self._obs_slices[k].stop - self._obs_slices[k].start
+            out[k] = obs[i : i + n]
+            i += n
+        return out
+
+    @property
+    def sim_time(self) -> float:
+        return float(self.data.time)

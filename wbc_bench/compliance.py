@@ -1,0 +1,246 @@
+"""Cartesian compliance: a 6-D spring-damper between F_A and a desired frame F_D (thesis Chapter 4).
+
+All vectors are world-aligned (``DESIGN.md``): positions ``x`` [m], rotations
+``R`` (frame -> world), twists ``v = (xdot, omega)`` [m/s, rad/s] with
+``S(omega) = Rdot R^T`` (4.1), wrenches ``F = (f, tau)`` [N, N m] at the frame
+origin.  Control error (4.2): ``x_DA = x_A - x_D``, ``R_DA = R_D^T R_A``.
+
+The stiffness and damping parameters are constant matrices given in a
+reference frame F_ref (Table 4.2), chosen by ``frame``:
+
+* ``"W"``: world, ``R_ref = I``;
+* ``"A"``: the controlled frame, ``R_ref = R_A``;
+* ``"D"``: the desired frame, ``R_ref = R_D``.
+
+Implemented (wrench on F_A, Table 4.3; ``K_t = R_ref K_trans R_ref^T``):
+
+* translation, potential (4.12) ``V_t = 1/2 x_DA^T K_t x_DA``; force
+  ``-K_t x_DA``; torque ``S(x_DA) K_t x_DA`` for ``"A"`` (4.16), zero for
+  ``"W"`` (4.15) and ``"D"`` (4.17);
+* rotation via the co-stiffness ``Kc = 1/2 tr(K_rot) I - K_rot`` (4.22),
+  ``V_r = -tr(R_A^T R_ref Kc R_ref^T R_D) + tr(Kc)``; torque
+  ``S(tau) = 2 as(M)`` with ``M = Kc R_D R_A^T`` for ``"W"`` (4.28) and
+  ``M = R_D Kc R_A^T`` for ``"A"`` and ``"D"`` (4.29), (4.30);
+* constant viscous damping D' (6x6, in F_ref), (4.31)-(4.34):
+  ``-D (v_A - Omega_AD v_D)`` with ``D = diag(R_ref, R_ref) D' diag(R_ref, R_ref)^T``
+  and ``Omega_AD`` of Table 4.4.
+
+Together ``F_A = -(grad V)^T - D (v_A - Omega_AD v_D)`` (4.10), where
+``grad V = dV/dv_A`` includes the rotation of F_ref with F_A for ``"A"``.
+The wrench on F_D follows from (4.9): ``F_D = -Omega_AD^T F_A``.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from wbc_bench.spatial import adjoint_world, skew
+
+__all__ = ["CartesianCompliance", "ReferenceFrame"]
+
+Array = NDArray[np.float64]
+ReferenceFrame = Literal["W", "A", "D"]
+
+
+def _as_matrix(value: ArrayLike | float, shape: int, name: str) -> Array:
+    """Scalar -> s I, vector -> diag, matrix -> copy; shape (n, n)."""
+    a = np.asarray(value, dtype=float)
+    if a.ndim == 0:
+        return float(a) * np.eye(shape)
+    if a.shape == (shape,):
+        return np.diag(a)
+    if a.shape == (shape, shape):
+        return a.copy()
+    raise ValueError(
+        f"{name} must be a scalar, ({shape},) or ({shape}, {shape}); got shape {a.shape}"
+    )
+
+
+def _check_sym(M: Array, name: str, definite: bool) -> None:
+    if not np.all(np.isfinite(M)):
+        raise ValueError(f"{name} must be finite")
+    if not np.allclose(M, M.T, rtol=0.0, atol=1e-9 * max(1.0, float(np.abs(M).max()))):
+        raise ValueError(f"{name} must be symmetric")
+    ev = np.linalg.eigvalsh(M)
+    if definite and ev.min() <= 0.0:
+        raise ValueError(f"{name} must be positive definite (min eigenvalue {ev.min():.3g})")
+    if not definite and ev.min() < -1e-12 * max(1.0, float(ev.max())):
+        raise ValueError(f"{name} must be positive semi-definite (min eigenvalue {ev.min():.3g})")
+
+
+class CartesianCompliance:
+    """Spring-damper of thesis Chapter 4 acting on frame F_A towards F_D.
+
+    Args:
+        K_trans: translational stiffness [N/m], SPD (3, 3) (or diagonal / scalar), in F_ref.
+        K_rot: rotational stiffness [N m/rad], SPD (3, 3) (or diagonal / scalar), in F_ref.
+        D_trans: translational damping [N s/m], symmetric PSD (3, 3) (default 0).
+        D_rot: rotational damping [N m s/rad], symmetric PSD (3, 3) (default 0).
+        frame: reference frame of the parameters, ``"W"``, ``"A"`` or ``"D"``.
+        D: optional full (6, 6) damping D' in F_ref (overrides D_trans, D_rot),
+            to allow translation-rotation coupling.
+
+    Raises:
+        ValueError: on a bad shape, asymmetric or non-definite matrix, or frame.
+    """
+
+    def __init__(
+        self,
+        K_trans: ArrayLike | float,
+        K_rot: ArrayLike | float,
+        D_trans: ArrayLike | float | None = None,
+        D_rot: ArrayLike | float | None = None,
+        frame: ReferenceFrame = "W",
+        *,
+        D: ArrayLike | None = None,
+    ) -> None:
+        if frame not in ("W", "A", "D"):
+            raise ValueError(f"frame must be 'W', 'A' or 'D', got {frame!r}")
+        self.frame: ReferenceFrame = frame
+        self.K_trans = _as_matrix(K_trans, 3, "K_trans")
+        self.K_rot = _as_matrix(K_rot, 3, "K_rot")
+        _check_sym(self.K_trans, "K_trans", definite=True)
+        _check_sym(self.K_rot, "K_rot", definite=True)
+        #: co-stiffness matrix (4.22), in F_ref
+        self.K_co = 0.5 * np.trace(self.K_rot) * np.eye(3) - self.K_rot
+        self._tr_K_co = float(np.trace(self.K_co))
+        if D is not None:
+            self.D_prime = _as_matrix(D, 6, "D")
+        else:
+            self.D_prime = np.zeros((6, 6))
+            if D_trans is not None:
+                self.D_prime[:3, :3] = _as_matrix(D_trans, 3, "D_trans")
+            if D_rot is not None:
+                self.D_prime[3:, 3:] = _as_matrix(D_rot, 3, "D_rot")
+        _check_sym(self.D_prime, "D", definite=False)
+        for arr in (self.K_trans, self.K_rot, self.K_co, self.D_prime):
+            arr.flags.writeable = False
+        # scratch for the 1 kHz loop
+        self._Kt = np.empty((3, 3))
+        self._M = np.empty((3, 3))
+        self._Rb = np.zeros((6, 6))
+        self._RD = np.empty((6, 6))
+        self._Dw = np.empty((6, 6))
+        self._Om = np.empty((6, 6))
+        self._dv = np.empty(6)
+        self._S = np.empty((3, 3))
+
+    # -- pieces -------------------------------------------------------------------------
+
+    def _R_ref(self, R: Array, R_d: Array) -> Array | None:
+        return None if self.frame == "W" else (R if self.frame == "A" else R_d)
+
+    def _stiffness(self, x: Array, R: Array, x_d: Array, R_d: Array, F: Array) -> float:
+        """Write ``-(grad V)^T`` into ``F``; return ``V`` [J]."""
+        R_ref = self._R_ref(R, R_d)
+        e = x - x_d  # x_DA (4.2)
+        if R_ref is None:
+            Kt = self.K_trans
+        else:
+            Kt = np.matmul(np.matmul(R_ref, self.K_trans, out=self._M), R_ref.T, out=self._Kt)
+        f = Kt @ e
+        V = 0.5 * float(e @ f)  # (4.12)
+        F[:3] = -f
+        if self.frame == "A":  # (4.16)
+            np.matmul(skew(e, self._S), f, out=F[3:])
+        else:  # (4.15), (4.17)
+            F[3:] = 0.0
+        # rotation: M = Kc R_D R_A^T ("W", 4.28) or R_D Kc R_A^T ("A"/"D", 4.29/4.30);
+        # V_r = tr(Kc) - tr(M) (4.22), S(tau) = M - M^T.
+        M = self._M
+        if self.frame == "W":
+            np.matmul(self.K_co, R_d, out=self._S)
+        else:
+            np.matmul(R_d, self.K_co, out=self._S)
+        np.matmul(self._S, R.T, out=M)
+        V += self._tr_K_co - (M[0, 0] + M[1, 1] + M[2, 2])
+        F[3] += M[2, 1] - M[1, 2]
+        F[4] += M[0, 2] - M[2, 0]
+        F[5] += M[1, 0] - M[0, 1]
+        return V
+
+    def potential(self, x: ArrayLike, R: ArrayLike, x_d: ArrayLike, R_d: ArrayLike) -> float:
+        """Elastic energy ``V = V_t + V_r`` [J], (4.12) + (4.22).
+
+        Non-negative, zero only at ``x = x_d, R = R_d`` (up to rounding ~1e-15 tr(K_rot)).
+        """
+        F = np.empty(6)
+        return self._stiffness(
+            np.asarray(x, float), np.asarray(R, float), np.asarray(x_d, float),
+            np.asarray(R_d, float), F,
+        )
+
+    def omega_ad(self, x: ArrayLike, R: ArrayLike, x_d: ArrayLike, R_d: ArrayLike,
+                 out: Array | None = None) -> Array:
+        """Mapping ``Omega_AD`` of Table 4.4 (6, 6).
+
+        ``"W"``: ``diag(I, R_A R_D^T)``; ``"A"``, ``"D"``: ``Ad(I, x_AD)`` with
+        ``x_AD = x_D - x_A``.  ``Omega_AD v_D`` is the twist the desired motion
+        imposes at F_A; ``F_D = -Omega_AD^T F_A`` (4.9).
+        """
+        if out is None:
+            out = np.empty((6, 6))
+        if self.frame == "W":
+            out[:] = 0.0
+            out[0, 0] = out[1, 1] = out[2, 2] = 1.0
+            np.matmul(np.asarray(R), np.asarray(R_d).T, out=out[3:, 3:])
+        else:
+            adjoint_world(np.asarray(x_d) - np.asarray(x), out)
+        return out
+
+    def damping_matrix(self, R: ArrayLike, R_d: ArrayLike, out: Array | None = None) -> Array:
+        """World damping ``D = diag(R_ref, R_ref) D' diag(R_ref, R_ref)^T`` (Table 4.2)."""
+        if out is None:
+            out = np.empty((6, 6))
+        R_ref = self._R_ref(np.asarray(R), np.asarray(R_d))
+        if R_ref is None:
+            out[:] = self.D_prime
+            return out
+        Rb = self._Rb
+        Rb[:3, :3] = R_ref
+        Rb[3:, 3:] = R_ref
+        np.matmul(np.matmul(Rb, self.D_prime, out=self._RD), Rb.T, out=out)
+        return out
+
+    # -- main entry ---------------------------------------------------------------------
+
+    def wrench(
+        self,
+        x: ArrayLike,
+        R: ArrayLike,
+        v: ArrayLike,
+        x_d: ArrayLike,
+        R_d: ArrayLike,
+        v_d: ArrayLike | None = None,
+        out: Array | None = None,
+    ) -> tuple[Array, float]:
+        """Compliance wrench on F_A and elastic energy, thesis (4.10).
+
+        ``F_A = -(grad V)^T - D (v_A - Omega_AD v_D)``.
+
+        Args:
+            x, R: position [m] (3,) and rotation (3, 3) of F_A.
+            v: twist of F_A (xdot [m/s], omega [rad/s]) (6,), world-aligned.
+            x_d, R_d: desired position and rotation (F_D).
+            v_d: twist of F_D (6,); ``None`` means a fixed setpoint.
+            out: optional (6,) array for the wrench.
+        Returns:
+            ``(F, V)``: world-aligned wrench (f [N], tau [N m]) at the origin
+            of F_A, and ``V = V_t + V_r`` [J].
+        """
+        if out is None:
+            out = np.empty(6)
+        x = np.asarray(x, float)
+        R = np.asarray(R, float)
+        x_d = np.asarray(x_d, float)
+        R_d = np.asarray(R_d, float)
+        V = self._stiffness(x, R, x_d, R_d, out)
+        dv = self._dv
+        dv[:] = v
+        if v_d is not None:
+            dv -= self.omega_ad(x, R, x_d, R_d, self._Om) @ np.asarray(v_d, float)
+        out -= self.damping_matrix(R, R_d, self._Dw) @ dv
+        return out, V

@@ -1,0 +1,134 @@
+"""Physical quantities of a MuJoCo scene with the robot, by name lookup.
+
+One helper (STYLE.md #4) used by the env's ``info``, by rewards and by scorers, so that
+no quantity is computed twice in two ways: CoM position/velocity, base pose, the
+measured contact wrench at each contact frame and its CoP, and the fall check.
+
+Contact wrenches are taken from MuJoCo's ``cfrc_ext`` (all contact and applied forces
+on the contact frame's body, in MuJoCo's com-based coordinates at the robot's subtree
+CoM) and shifted to the contact frame's origin, in the thesis' convention (3.2, 6.1.1):
+``F = (f, tau)``, world-aligned at the frame origin, the wrench the environment exerts
+on the robot (ground reaction). They must be read right after the constraint forces
+were computed (``mj_step2``), before the kinematics are advanced (``mj_step1``).
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import mujoco
+import numpy as np
+
+from wbc_bench.robot import ContactFrame
+
+__all__ = ["PhysicsQuantities"]
+
+
+class PhysicsQuantities:
+    """Name-resolved views on ``MjData`` for one robot in a scene.
+
+    Args:
+        model, data: the MuJoCo model and data of the scene.
+        contact_frames: frames whose measured contact wrench is reported.
+        root_body: the robot's floating base body.
+        allowed_contact_geoms: robot geoms that may touch the ground (others -> fall).
+        fall_height: the robot has fallen if the base is below this height (m) above
+            its initial height minus its stand height, see :meth:`fallen`.
+    """
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        data: mujoco.MjData,
+        contact_frames: Sequence[ContactFrame],
+        root_body: str = "pelvis",
+        allowed_contact_geoms: Sequence[str] = (),
+        fall_height: float = 0.55,
+    ) -> None:
+        self.m, self.d = model, data
+        self.frames = tuple(contact_frames)
+        self.root = model.body(root_body).id
+        self.frame_site = np.array([model.site(f.site).id for f in self.frames], dtype=int)
+        self.frame_body = np.array([model.body(f.body).id for f in self.frames], dtype=int)
+        self.fall_height = float(fall_height)
+        # robot geoms: those in the subtree of the root body
+        robot_bodies = np.zeros(model.nbody, dtype=bool)
+        for b in range(model.nbody):
+            r = b
+            while r > 0 and r != self.root:
+                r = model.body_parentid[r]
+            robot_bodies[b] = r == self.root
+        self.robot_geom = robot_bodies[model.geom_bodyid]
+        allowed = np.zeros(model.ngeom, dtype=bool)
+        for g in allowed_contact_geoms:
+            allowed[model.geom(g).id] = True
+        self.forbidden_geom = self.robot_geom & ~allowed
+        # "ground": static geoms of the world body and of bodies welded to it (mocap
+        # platforms are not ground: they move)
+        self.ground_geom = (model.geom_bodyid == 0)
+        self._buf6 = np.zeros((len(self.frames), 6))
+
+    # ------------------------------------------------------------------ state
+    def com_pos(self) -> np.ndarray:
+        """Robot CoM position (m), world frame."""
+        return self.d.subtree_com[self.root].copy()
+
+    def base_pos(self) -> np.ndarray:
+        return self.d.xpos[self.root].copy()
+
+    def base_quat(self) -> np.ndarray:
+        """Base orientation quaternion (w, x, y, z)."""
+        return self.d.xquat[self.root].copy()
+
+    def frame_pos(self) -> np.ndarray:
+        """(k, 3) positions of the contact frames."""
+        return self.d.site_xpos[self.frame_site].copy()
+
+    # --------------------------------------------------------------- contacts
+    def contact_wrenches(self, out: np.ndarray | None = None) -> np.ndarray:
+        """(k, 6) measured wrench (f, tau) at each contact frame, world-aligned.
+
+        Valid right after ``mj_step2``/``mj_forward`` (cfrc_ext and the kinematics of the
+        same instant). Includes every external force on the frame's body.
+        """
+        d = self.d
+        out = self._buf6 if out is None else out
+        c = d.subtree_com[self.root]
+        ext = d.cfrc_ext[self.frame_body]  # (k, 6): torque, force at c
+        f = ext[:, 3:6]
+        out[:, 0:3] = f
+        # torque about the frame origin: tau_i = tau_c + (c - x_i) x f
+        out[:, 3:6] = ext[:, 0:3] + np.cross(c - d.site_xpos[self.frame_site], f)
+        return out
+
+    def local_wrenches(self, W: np.ndarray) -> np.ndarray:
+        """Rotate world-aligned wrenches (k, 6) into the contact frames."""
+        R = self.d.site_xmat[self.frame_site].reshape(-1, 3, 3)
+        out = np.empty_like(W)
+        out[:, 0:3] = np.einsum("kji,kj->ki", R, W[:, 0:3])
+        out[:, 3:6] = np.einsum("kji,kj->ki", R, W[:, 3:6])
+        return out
+
+    @staticmethod
+    def cop(local: np.ndarray, f_threshold: float = 5.0) -> np.ndarray:
+        """(k, 2) centre of pressure in each contact frame; NaN if f_z < threshold.
+
+        From the definition (3.29)-(3.30) (tau_x = int y sigma, tau_y = -int x sigma):
+        p_x = -tau_y / f_z, p_y = tau_x / f_z. (The printed eq. 3.31 has the opposite
+        sign, which contradicts 3.29 and 3.38; see ``wbc_bench.contacts``.)
+        """
+        fz = local[:, 2]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            p = np.stack([-local[:, 4] / fz, local[:, 3] / fz], axis=1)
+        p[fz < f_threshold] = np.nan
+        return p
+
+    def forbidden_contact(self) -> bool:
+        """True if a robot geom other than the allowed ones touches the ground."""
+        n = self.d.ncon
+        if n == 0:
+            return False
+        g = self.d.contact.geom[:n]
+        g1, g2 = g[:, 0], g[:, 1]
+        bad = (self.forbidden_geom[g1] & self.ground_geom[g2]) | (self.forbidden_geom[g2] & self.ground_geom[g1])
+        return bool(bad.any())
