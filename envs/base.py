@@ -52,7 +52,7 @@ Info (every step)
     ``time`` (s), ``com_pos``/``com_vel`` (3,), ``base_pos`` (3,), ``base_quat`` (4,),
     ``contact_wrench`` (k, 6) measured wrench the environment exerts on the robot at each
     of the k frames of ``env.contact_frame_names`` (world-aligned at the frame), ``cop``
-    (k, 2) CoP in each frame (NaN when unloaded), ``fallen``, ``tau`` (25,) applied
+    (k, 2) CoP in each frame (0 when unloaded), ``contact_active`` (k,) f_z >= 5 N, ``fallen``, ``tau`` (25,) applied
     torques, ``tau_ratio_max`` (max |tau|/tau_max over the step's physics steps),
     ``energy_abs`` (int |tau . qdot| dt over the step, J), ``energy_in`` (int qdot^T tau dt
     over the step, J: the energy the controller injects), ``n_clipped``, ``clip_count``
@@ -62,6 +62,7 @@ Info (every step)
 from __future__ import annotations
 
 import dataclasses
+import math
 import os
 from dataclasses import dataclass, field
 from typing import Any, ClassVar, Literal
@@ -92,10 +93,14 @@ SENSOR_NOISE_STD: dict[str, float] = {
 }
 
 
-def tolerance(x: np.ndarray | float, bound: float, margin: float) -> float:
-    """dm_control-style shaping: 1 for |x| <= bound, Gaussian decay to 0.1 at bound + margin."""
-    d = max(0.0, float(np.max(np.abs(x))) - bound) / margin
-    return float(np.exp(-0.5 * (d * 2.1459660262893472) ** 2))  # value 0.1 at d = 1
+def tolerance(x: float, bound: float, margin: float) -> float:
+    """dm_control-style shaping: 1 for |x| <= bound, Gaussian decay to 0.1 at bound + margin.
+
+    Same as ``dm_control.utils.rewards.tolerance(x, (-bound, bound), margin, "gaussian")``
+    for a scalar (tested), written with ``math`` because it runs every step.
+    """
+    d = max(0.0, abs(x) - bound) / margin
+    return math.exp(-0.5 * (d * 2.1459660262893472) ** 2)  # value 0.1 at d = 1
 
 
 @dataclass
@@ -211,6 +216,10 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
         # actuators: the 25 torque joints, then the 2 neck servos
         self.n_act = len(JOINTS)
         self._act_ids = np.array([m.actuator(j.name).id for j in JOINTS])
+        if not np.array_equal(self._act_ids, np.arange(len(JOINTS))):
+            raise RuntimeError("the torque actuators must come first, in JOINTS order")
+        self._act_sl = slice(0, len(JOINTS))
+        self._F, self._V, self._P = (np.zeros((int(cfg.frame_skip), len(JOINTS))) for _ in range(3))
         self._neck_act = np.array([m.actuator(n).id for n, _, _ in NECK_JOINTS])
         self.tau_max = np.array([j.tau_max for j in JOINTS])
         self._inv_tau_max = 1.0 / self.tau_max
@@ -265,7 +274,7 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
             root_body=self.robot_spec.base_body, allowed_contact_geoms=allowed_geoms,
             fall_height=cfg.fall_height,
         )
-        self._foot_idx = [self.contact_frame_names.index(n) for n in self.robot_spec.default_support]
+        self._foot_sites = [m.site(self.robot_spec.contact(n).site).id for n in self.robot_spec.default_support]
         self._key_stand = m.key("stand").id
         self._renderer: mujoco.Renderer | None = None
         self._viewer = None
@@ -300,10 +309,11 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
         normalized action. Each is scaled by the step duration, so returns are per second.
         """
         q = info["base_quat"]
-        tilt = 2.0 * np.arcsin(min(1.0, float(np.hypot(q[1], q[2]))))
-        fp = self.quantities.frame_pos()
-        mid = fp[self._foot_idx].mean(axis=0)
-        com_err = np.linalg.norm(info["com_pos"][:2] - mid[:2])
+        tilt = 2.0 * math.asin(min(1.0, math.hypot(q[1], q[2])))
+        fp = self.data.site_xpos
+        l, r = self._foot_sites
+        c = info["com_pos"]
+        com_err = math.hypot(c[0] - 0.5 * (fp[l, 0] + fp[r, 0]), c[1] - 0.5 * (fp[l, 1] + fp[r, 1]))
         a = self._last_action
         return {
             "alive": self.dt,
@@ -403,26 +413,25 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
         self._last_action = a
         m, d = self.model, self.data
         if self.cfg.control == "torque":
-            d.ctrl[self._act_ids] = a * self.tau_max
+            np.multiply(a, self.tau_max, out=d.ctrl[self._act_sl])
         else:
-            d.ctrl[self._act_ids] = self.q_nominal + a * self.cfg.pd_action_scale
-        ratio = e_abs = e_in = 0.0
-        force = d.actuator_force
-        vel = d.actuator_velocity
-        ids = self._act_ids
+            d.ctrl[self._act_sl] = self.q_nominal + a * self.cfg.pd_action_scale
+        force = d.actuator_force[self._act_sl]
+        vel = d.actuator_velocity[self._act_sl]
+        F, V = self._F, self._V
+        last = self.frame_skip - 1
         for i in range(self.frame_skip):
             self._before_substep()
             mujoco.mj_step2(m, d)
-            f = force[ids]
-            p = f * vel[ids]
-            e_abs += float(np.abs(p).sum())
-            e_in += float(p.sum())
-            r = float(np.max(np.abs(f) * self._inv_tau_max))
-            if r > ratio:
-                ratio = r
-            if i == self.frame_skip - 1:
+            F[i] = force  # torques and joint velocities of this physics step's instant
+            V[i] = vel
+            if i == last:
                 self.quantities.contact_wrenches(self._wrench)
             mujoco.mj_step1(m, d)
+        P = np.multiply(F, V, out=self._P)
+        e_in = float(P.sum())
+        e_abs = float(np.abs(P, out=P).sum())
+        ratio = float((np.abs(F, out=P).max(axis=0) * self._inv_tau_max).max())
         self._steps += 1
         dt = self.dt_physics
         info = self._info(ratio, e_abs * dt, e_in * dt)
@@ -443,6 +452,7 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
         base_pos = sd[self._obs_slices["base_pos"]].copy()
         fallen = bool(base_pos[2] < q.fall_height or q.forbidden_contact())
         W = self._wrench.copy()
+        local = q.local_wrenches(W)
         info = {
             "time": float(d.time),
             "com_pos": sd[self._com_sl].copy(),
@@ -450,7 +460,8 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
             "base_pos": base_pos,
             "base_quat": sd[self._obs_slices["base_quat"]].copy(),
             "contact_wrench": W,
-            "cop": q.cop(q.local_wrenches(W)),
+            "cop": q.cop(local),
+            "contact_active": local[:, 2] >= 5.0,
             "fallen": fallen,
             "tau": d.actuator_force[self._act_ids].copy(),
             "tau_ratio_max": ratio,
@@ -471,9 +482,9 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
             if self._viewer is None:
                 if not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
                     raise RuntimeError("render_mode='human' needs a display; use 'rgb_array' headless")
-                import mujoco.viewer
+                from mujoco import viewer as mj_viewer
 
-                self._viewer = mujoco.viewer.launch_passive(self.model, self.data)
+                self._viewer = mj_viewer.launch_passive(self.model, self.data)
             self._viewer.sync()
             return None
         if self._renderer is None:

@@ -66,7 +66,10 @@ class PhysicsQuantities:
         # "ground": static geoms of the world body and of bodies welded to it (mocap
         # platforms are not ground: they move)
         self.ground_geom = (model.geom_bodyid == 0)
-        self._buf6 = np.zeros((len(self.frames), 6))
+        k = len(self.frames)
+        self._buf6 = np.zeros((k, 6))
+        self._r = np.zeros((k, 3))
+        self._tmp = np.zeros(k)
 
     # ------------------------------------------------------------------ state
     def com_pos(self) -> np.ndarray:
@@ -89,38 +92,50 @@ class PhysicsQuantities:
         """(k, 6) measured wrench (f, tau) at each contact frame, world-aligned.
 
         Valid right after ``mj_step2``/``mj_forward`` (cfrc_ext and the kinematics of the
-        same instant). Includes every external force on the frame's body.
+        same instant). Includes every external force on the frame's body. Allocation-
+        light: this runs once per env step.
         """
         d = self.d
         out = self._buf6 if out is None else out
-        c = d.subtree_com[self.root]
-        ext = d.cfrc_ext[self.frame_body]  # (k, 6): torque, force at c
+        ext = d.cfrc_ext[self.frame_body]  # (k, 6): torque, force at the subtree CoM c
         f = ext[:, 3:6]
         out[:, 0:3] = f
-        # torque about the frame origin: tau_i = tau_c + (c - x_i) x f
-        out[:, 3:6] = ext[:, 0:3] + np.cross(c - d.site_xpos[self.frame_site], f)
+        # torque about the frame origin: tau_i = tau_c + r x f with r = c - x_i
+        r = np.subtract(d.subtree_com[self.root], d.site_xpos[self.frame_site], out=self._r)
+        t, tmp = out[:, 3:6], self._tmp
+        np.multiply(r[:, 1], f[:, 2], out=t[:, 0])
+        np.multiply(r[:, 2], f[:, 1], out=tmp)
+        t[:, 0] -= tmp
+        np.multiply(r[:, 2], f[:, 0], out=t[:, 1])
+        np.multiply(r[:, 0], f[:, 2], out=tmp)
+        t[:, 1] -= tmp
+        np.multiply(r[:, 0], f[:, 1], out=t[:, 2])
+        np.multiply(r[:, 1], f[:, 0], out=tmp)
+        t[:, 2] -= tmp
+        t += ext[:, 0:3]
         return out
 
     def local_wrenches(self, W: np.ndarray) -> np.ndarray:
         """Rotate world-aligned wrenches (k, 6) into the contact frames."""
         R = self.d.site_xmat[self.frame_site].reshape(-1, 3, 3)
-        out = np.empty_like(W)
-        out[:, 0:3] = np.einsum("kji,kj->ki", R, W[:, 0:3])
-        out[:, 3:6] = np.einsum("kji,kj->ki", R, W[:, 3:6])
-        return out
+        # (k,3,3)^T @ (k,3,2): force and torque columns in one batched product
+        loc = np.matmul(R.transpose(0, 2, 1), W.reshape(-1, 2, 3).transpose(0, 2, 1))
+        return loc.transpose(0, 2, 1).reshape(-1, 6)
 
     @staticmethod
     def cop(local: np.ndarray, f_threshold: float = 5.0) -> np.ndarray:
-        """(k, 2) centre of pressure in each contact frame; NaN if f_z < threshold.
+        """(k, 2) centre of pressure in each contact frame; 0 where f_z < threshold.
 
         From the definition (3.29)-(3.30) (tau_x = int y sigma, tau_y = -int x sigma):
         p_x = -tau_y / f_z, p_y = tau_x / f_z. (The printed eq. 3.31 has the opposite
         sign, which contradicts 3.29 and 3.38; see ``wbc_bench.contacts``.)
         """
         fz = local[:, 2]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            p = np.stack([-local[:, 4] / fz, local[:, 3] / fz], axis=1)
-        p[fz < f_threshold] = np.nan
+        inv = np.divide(1.0, fz, out=np.zeros_like(fz), where=fz >= f_threshold)
+        p = np.empty((local.shape[0], 2))
+        np.multiply(local[:, 4], inv, out=p[:, 0])
+        np.negative(p[:, 0], out=p[:, 0])
+        np.multiply(local[:, 3], inv, out=p[:, 1])
         return p
 
     def forbidden_contact(self) -> bool:

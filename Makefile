@@ -1,0 +1,35 @@
+# wbc-bench: two commands on a fresh machine.
+#   make demo   set up .venv (core) and run the main job on built-in defaults
+#   make test   set up .venv (core + dev + rl extras) and run the test suite
+PYTHON ?= python3
+VENV   ?= .venv
+PY      = $(VENV)/bin/python
+PIP     = $(PY) -m pip -q --disable-pip-version-check
+
+.PHONY: demo test test-all bench docs clean
+
+$(VENV)/.core: pyproject.toml
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PIP) install --upgrade pip
+	$(PIP) install -e .
+	touch $@
+
+$(VENV)/.dev: $(VENV)/.core
+	$(PIP) install -e ".[dev,rl]"
+	touch $@
+
+demo: $(VENV)/.core
+	$(VENV)/bin/wbc-bench run wbc_bench/Stand-v0 --policy pd_hold --seconds 10 \
+	    --video out/stand_pd_hold.mp4 --plot out/stand_pd_hold_com.png
+
+test: $(VENV)/.dev
+	$(PY) -m pytest -q -m "not slow"
+
+test-all: $(VENV)/.dev
+	$(PY) -m pytest -q
+
+bench: $(VENV)/.core
+	$(PY) benchmarks/bench_env.py
+
+clean:
+	rm -rf $(VENV) out .pytest_cache

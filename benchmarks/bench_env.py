@@ -1,0 +1,92 @@
+"""Env step cost vs raw MuJoCo physics on the Stand scene; prints JSON.
+
+Goals (issue [A]): torque-mode overhead <= 30 us per step over one raw ``mj_step``;
+pd mode (20 physics steps per action) <= 15 % over 20 raw ``mj_step``.
+
+Torque mode is timed on the first 250 ms after reset with zero torque (the robot is
+still upright; it falls at ~0.3 s), raw physics on the very same protocol. pd mode is
+timed standing (targets = nominal posture). Usage: ``python benchmarks/bench_env.py``.
+"""
+
+from __future__ import annotations
+
+import json
+import platform
+import time
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+
+import wbc_bench  # noqa: F401
+
+
+def _best(fn, repeats=5):
+    return min(fn() for _ in range(repeats))
+
+
+def bench_torque(n_resets: int = 8, horizon: int = 250) -> dict:
+    env = gym.make("wbc_bench/Stand-v0", control="torque").unwrapped
+    m, d = env.model, env.data
+    a = np.zeros(env.n_act)
+
+    def env_run():
+        t = 0.0
+        for k in range(n_resets):
+            env.reset(seed=k)
+            t0 = time.perf_counter()
+            for _ in range(horizon):
+                env.step(a)
+            t += time.perf_counter() - t0
+        return t / (n_resets * horizon)
+
+    def raw_run():
+        t = 0.0
+        for k in range(n_resets):
+            env.reset(seed=k)
+            t0 = time.perf_counter()
+            for _ in range(horizon):
+                mujoco.mj_step(m, d)
+            t += time.perf_counter() - t0
+        return t / (n_resets * horizon)
+
+    raw, stepped = _best(raw_run), _best(env_run)
+    return {"raw_mj_step_us": 1e6 * raw, "env_step_us": 1e6 * stepped, "overhead_us": 1e6 * (stepped - raw),
+            "goal_overhead_us": 30.0}
+
+
+def bench_pd(n_steps: int = 200) -> dict:
+    env = gym.make("wbc_bench/Stand-v0", control="pd").unwrapped
+    m, d = env.model, env.data
+    a = np.zeros(env.n_act)
+    k = env.frame_skip
+
+    def env_run():
+        env.reset(seed=0)
+        t0 = time.perf_counter()
+        for _ in range(n_steps):
+            env.step(a)
+        return (time.perf_counter() - t0) / n_steps
+
+    def raw_run():
+        env.reset(seed=0)
+        t0 = time.perf_counter()
+        for _ in range(n_steps):
+            mujoco.mj_step(m, d, k)
+        return (time.perf_counter() - t0) / n_steps
+
+    raw, stepped = _best(raw_run), _best(env_run)
+    return {"frame_skip": k, "raw_mj_steps_us": 1e6 * raw, "env_step_us": 1e6 * stepped,
+            "overhead_pct": 100.0 * (stepped - raw) / raw, "goal_overhead_pct": 15.0,
+            "env_steps_per_s": 1.0 / stepped, "raw_ceiling_steps_per_s": 1.0 / raw}
+
+
+if __name__ == "__main__":
+    out = {
+        "benchmark": "bench_env",
+        "machine": {"python": platform.python_version(), "cpu": platform.processor() or platform.machine(),
+                    "mujoco": mujoco.__version__},
+        "torque_mode": bench_torque(),
+        "pd_mode": bench_pd(),
+    }
+    print(json.dumps(out, indent=2))

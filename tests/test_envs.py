@@ -1,0 +1,142 @@
+"""Sweep over every registered env: API checks, determinism, pickling, bad input."""
+
+import pickle
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import wbc_bench
+from wbc_bench.registration import ENVS
+
+ENV_IDS = sorted(ENVS)
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+@pytest.mark.parametrize("control", ["torque", "pd"])
+def test_gymnasium_check_env(env_id, control):
+    env = gym.make(env_id, control=control)
+    check_env(env.unwrapped, skip_render_check=True)
+    env.close()
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_sb3_check_env(env_id):
+    sb3_env_checker = pytest.importorskip("stable_baselines3.common.env_checker")
+    env = gym.make(env_id, control="pd")
+    sb3_env_checker.check_env(env.unwrapped, warn=True)
+    env.close()
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_flat_observation_matches_dict(env_id):
+    env_d = gym.make(env_id)
+    env_f = gym.make(env_id, flat_obs=True)
+    od, _ = env_d.reset(seed=3)
+    of, _ = env_f.reset(seed=3)
+    assert env_f.observation_space.contains(of)
+    flat = np.concatenate([od[k] for k in env_d.unwrapped.obs_keys])
+    np.testing.assert_array_equal(of, flat)
+    back = env_f.unwrapped.obs_as_dict(of)
+    for k in od:
+        np.testing.assert_array_equal(back[k], od[k])
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_same_seed_identical_rollouts(env_id):
+    """Same seed -> bitwise-identical observations over 1000 steps; other seed -> different start."""
+    rng = np.random.default_rng(0)
+    actions = rng.uniform(-0.05, 0.05, (1000, 25))
+
+    def rollout(seed):
+        env = gym.make(env_id, sensor_noise=1.0)
+        obs, _ = env.reset(seed=seed)
+        out = [np.concatenate([obs[k] for k in sorted(obs)])]
+        for a in actions:
+            obs, *_ = env.step(a)
+            out.append(np.concatenate([obs[k] for k in sorted(obs)]))
+        return np.array(out)
+
+    a, b = rollout(7), rollout(7)
+    assert np.array_equal(a, b)
+    c = rollout(8)
+    assert not np.allclose(a[0], c[0])
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_pickle_round_trip(env_id):
+    env = gym.make(env_id)
+    env.reset(seed=1)
+    env2 = pickle.loads(pickle.dumps(env.unwrapped))
+    o1, _ = env.unwrapped.reset(seed=5)
+    o2, _ = env2.reset(seed=5)
+    for k in o1:
+        np.testing.assert_array_equal(o1[k], o2[k])
+
+
+def test_bad_actions_raise_or_clip():
+    env = gym.make("wbc_bench/Stand-v0").unwrapped
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="shape"):
+        env.step(np.zeros(24))
+    a = np.zeros(25)
+    a[3] = np.nan
+    with pytest.raises(ValueError, match="NaN"):
+        env.step(a)
+    a = np.zeros(25)
+    a[[0, 5]] = [3.0, -2.0]
+    _, _, _, _, info = env.step(a)
+    assert info["n_clipped"] == 2 and info["clip_count"] == 2
+    # clipped to the torque limit: the applied torque equals tau_max
+    assert info["tau"][0] == pytest.approx(env.tau_max[0])
+
+
+def test_unknown_kwarg_lists_valid_ones():
+    with pytest.raises(TypeError, match="valid:.*control"):
+        gym.make("wbc_bench/Stand-v0", contrl="torque")
+    with pytest.raises(ValueError, match="control"):
+        gym.make("wbc_bench/Stand-v0", control="velocity")
+
+
+def test_async_vector_env():
+    envs = gym.make_vec("wbc_bench/Stand-v0", num_envs=2, vectorization_mode="async",
+                        vector_kwargs={"context": "spawn"}, control="pd")
+    obs, info = envs.reset(seed=[0, 1])
+    assert obs["joint_pos"].shape == (2, 27)
+    obs, r, term, trunc, info = envs.step(np.zeros((2, 25)))
+    assert r.shape == (2,) and not term.any()
+    assert info["com_pos"].shape == (2, 3)
+    envs.close()
+
+
+def test_rgb_render_headless():
+    env = gym.make("wbc_bench/Stand-v0", render_mode="rgb_array", width=160, height=120)
+    env.reset(seed=0)
+    img = env.render()
+    assert img.shape == (120, 160, 3)
+    assert img.std() > 5  # not a blank frame
+    env.close()
+
+
+def test_standing_statics_match_weight():
+    """At rest under pd_hold, measured support wrenches carry the weight: sum f_z = m g."""
+    from wbc_bench.controllers import make_policy
+
+    env = gym.make("wbc_bench/Stand-v0", control="pd")
+    pol = make_policy("pd_hold", env)
+    obs, _ = env.reset(seed=0)
+    for _ in range(100):
+        obs, _, _, _, info = env.step(pol(obs))
+    fz = info["contact_wrench"][:, 2].sum()
+    assert fz == pytest.approx(76.4 * 9.81, rel=5e-3)
+    u = env.unwrapped
+    feet = [u.contact_frame_names.index(n) for n in ("left_foot", "right_foot")]
+    # statics: the overall CoP (world frame) lies under the CoM (within 5 mm), and each
+    # foot's CoP lies inside its sole
+    cop = info["cop"][feet]
+    x_feet = u.quantities.frame_pos()[feet]
+    fz_f = info["contact_wrench"][feet, 2]
+    cop_world = (fz_f[:, None] * (x_feet[:, :2] + cop)).sum(axis=0) / fz_f.sum()
+    assert np.linalg.norm(cop_world - info["com_pos"][:2]) < 0.005
+    assert np.all((cop[:, 0] > -0.08) & (cop[:, 0] < 0.13))

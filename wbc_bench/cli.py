@@ -1,0 +1,198 @@
+"""Command-line interface: ``wbc-bench list`` and ``wbc-bench run``.
+
+``wbc-bench run ENV --policy NAME --seconds S [--seed N] [--video FILE] [--plot FILE]``
+runs one episode with a progress bar and prints a summary (survived, CoM error, max
+torque ratio, energy). ``--video`` writes an MP4 (or a PNG of the last frame when the
+name ends in ``.png``); ``--plot`` writes a PNG of CoM and CoP over time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+__all__ = ["main", "run_episode"]
+
+
+def _cmd_list(_: argparse.Namespace) -> int:
+    from rich.console import Console
+    from rich.table import Table
+
+    from wbc_bench.controllers import available_policies
+    from wbc_bench.registration import ENVS
+
+    t = Table(title="wbc-bench environments")
+    t.add_column("id")
+    t.add_column("description")
+    for env_id, (_, desc) in sorted(ENVS.items()):
+        t.add_row(env_id, desc)
+    p = Table(title="reference policies")
+    p.add_column("name")
+    p.add_column("description")
+    for name, desc in available_policies().items():
+        p.add_row(name, desc)
+    c = Console()
+    c.print(t)
+    c.print(p)
+    return 0
+
+
+def run_episode(env_id: str, policy: str, seconds: float, seed: int = 0, video: str | None = None,
+                fps: int = 30, progress: bool = True, env_kwargs: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Run one episode and return its summary (and the recorded trajectory under ``"trace"``)."""
+    import gymnasium as gym
+    from tqdm import tqdm
+
+    import wbc_bench  # noqa: F401  (registers the envs)
+    from wbc_bench.controllers import make_policy
+
+    kwargs = dict(env_kwargs or {})
+    kwargs["episode_seconds"] = seconds
+    if video:
+        kwargs.setdefault("render_mode", "rgb_array")
+    env = gym.make(env_id, **kwargs)
+    u = env.unwrapped
+    pol = make_policy(policy, env)
+    obs, info = env.reset(seed=seed)
+    pol.reset()
+    com0 = info["com_pos"].copy()
+    frames: list[np.ndarray] = []
+    frame_every = max(1, int(round(1.0 / (fps * u.dt))))
+    trace = {"time": [], "com": [], "cop": []}
+    feet = [u.contact_frame_names.index(n) for n in u.robot_spec.default_support]
+    ratio = e_abs = e_in = 0.0
+    term = trunc = False
+    steps = 0
+    with tqdm(total=u.max_steps, desc=f"{env_id} / {policy}", unit="step", disable=not progress,
+              mininterval=0.5) as bar:
+        while not (term or trunc):
+            obs, _, term, trunc, info = env.step(pol(obs))
+            steps += 1
+            ratio = max(ratio, info["tau_ratio_max"])
+            e_abs += info["energy_abs"]
+            e_in += info["energy_in"]
+            trace["time"].append(info["time"])
+            trace["com"].append(info["com_pos"])
+            fp = u.quantities.frame_pos()[feet]
+            fz = info["contact_wrench"][feet, 2]
+            cop = (fz[:, None] * (fp[:, :2] + info["cop"][feet])).sum(0) / max(fz.sum(), 1e-9)
+            trace["cop"].append(cop)
+            if video and steps % frame_every == 0:
+                frames.append(env.render())
+            bar.update(1)
+    com = np.array(trace["com"])
+    err = np.linalg.norm(com - com0, axis=1)
+    summary = {
+        "env": env_id, "policy": policy, "seed": seed,
+        "survived": not term, "time": float(info["time"]),
+        "com_error_rms_m": float(np.sqrt(np.mean(err**2))), "com_error_max_m": float(err.max()),
+        "tau_ratio_max": float(ratio), "energy_abs_J": float(e_abs), "energy_in_J": float(e_in),
+        "clipped_actions": int(info["clip_count"]),
+    }
+    if video:
+        path = Path(video)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        if not frames:
+            frames.append(env.render())
+        if path.suffix.lower() == ".png":
+            import imageio.v3 as iio
+
+            iio.imwrite(path, frames[-1])
+        else:
+            import imageio.v2 as imageio
+
+            with imageio.get_writer(path, fps=fps, macro_block_size=8) as w:
+                for f in frames:
+                    w.append_data(f)
+            import imageio.v3 as iio
+
+            iio.imwrite(path.with_suffix(".png"), frames[len(frames) // 2])
+        summary["video"] = str(path)
+    env.close()
+    summary["trace"] = {k: np.asarray(v) for k, v in trace.items()}
+    return summary
+
+
+def plot_trace(summary: dict[str, Any], path: str) -> None:
+    """CoM and overall CoP (world x/y) over time."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    tr = summary["trace"]
+    fig, axes = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
+    for i, ax in enumerate(axes):
+        ax.plot(tr["time"], tr["com"][:, i], label="CoM")
+        ax.plot(tr["time"], tr["cop"][:, i], label="CoP (both feet)", alpha=0.7)
+        ax.set_ylabel(f"{'xy'[i]} (m)")
+        ax.grid(alpha=0.3)
+    axes[0].legend()
+    axes[-1].set_xlabel("time (s)")
+    fig.suptitle(f"{summary['env']} / {summary['policy']} (seed {summary['seed']})")
+    fig.tight_layout()
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _cmd_run(a: argparse.Namespace) -> int:
+    from rich.console import Console
+    from rich.table import Table
+
+    s = run_episode(a.env, a.policy, a.seconds, seed=a.seed, video=a.video, progress=not a.quiet)
+    if a.plot:
+        plot_trace(s, a.plot)
+    trace = s.pop("trace")
+    del trace
+    if a.json:
+        print(json.dumps(s, indent=2))
+        return 0
+    t = Table(title=f"{s['env']} / {s['policy']} / seed {s['seed']}")
+    t.add_column("quantity")
+    t.add_column("value", justify="right")
+    t.add_row("survived", "yes" if s["survived"] else f"no (fell at {s['time']:.3f} s)")
+    t.add_row("simulated time", f"{s['time']:.3f} s")
+    t.add_row("CoM error RMS / max", f"{1000 * s['com_error_rms_m']:.2f} / {1000 * s['com_error_max_m']:.2f} mm")
+    t.add_row("max |tau| / tau_max", f"{100 * s['tau_ratio_max']:.1f} %")
+    t.add_row("mechanical energy  int|tau qdot|", f"{s['energy_abs_J']:.2f} J")
+    t.add_row("injected energy  int qdot^T tau", f"{s['energy_in_J']:.2f} J")
+    if "video" in s:
+        t.add_row("video", s["video"])
+    if a.plot:
+        t.add_row("plot", a.plot)
+    Console().print(t)
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="wbc-bench", description=__doc__.splitlines()[0])
+    sub = p.add_subparsers(dest="cmd", required=True)
+    sub.add_parser("list", help="list the environments and reference policies").set_defaults(fn=_cmd_list)
+    r = sub.add_parser("run", help="run one episode of ENV with a policy")
+    r.add_argument("env", help="environment id, e.g. wbc_bench/Stand-v0")
+    r.add_argument("--policy", default="pd_hold", help="registered policy name or module:Class")
+    r.add_argument("--seconds", type=float, default=10.0, help="episode length (simulated s)")
+    r.add_argument("--seed", type=int, default=0)
+    r.add_argument("--video", default=None, help="write an MP4 (or .png) of the episode")
+    r.add_argument("--plot", default=None, help="write a PNG plot of CoM and CoP")
+    r.add_argument("--json", action="store_true", help="print the summary as JSON")
+    r.add_argument("--quiet", action="store_true", help="no progress bar")
+    r.set_defaults(fn=_cmd_run)
+    a = p.parse_args(argv)
+    import gymnasium as gym
+
+    try:
+        return a.fn(a)
+    except (ValueError, TypeError, KeyError, gym.error.Error) as e:
+        print(f"wbc-bench: error: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
