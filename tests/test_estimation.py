@@ -1,0 +1,96 @@
+"""Base-frame estimation (thesis 5.2): exact with ideal sensors, immune to IMU yaw drift."""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from wbc_bench.estimation import BaseEstimator, average_rotations, split_vertical_horizontal
+from wbc_bench.model import RobotModel
+from wbc_bench.spatial import exp_so3, rotation_to_quat
+
+
+@pytest.fixture(scope="module")
+def model():
+    return RobotModel()
+
+
+def _true_state(model, rng):
+    """A random configuration and a velocity that keeps both feet still (J_c v = 0)."""
+    q = model.neutral_stand()
+    q[7:] += rng.normal(0, 0.15, model.n)
+    R = exp_so3(rng.normal(0, 0.3, 3))
+    q[0:3] = rng.normal(0, 0.5, 3)
+    q[3:7] = pin.Quaternion(R).coeffs()
+    pm, pd = model.pin_model, model.pin_model.createData()
+    pin.computeJointJacobians(pm, pd, q)
+    pin.updateFramePlacements(pm, pd)
+    Jc = np.vstack([pin.getFrameJacobian(pm, pd, model._frame_ids[n], pin.LOCAL_WORLD_ALIGNED)
+                    for n in ("left_foot", "right_foot")])
+    _, _, Vt = np.linalg.svd(Jc)
+    null = Vt[12:].T
+    v = null @ rng.normal(0, 0.5, null.shape[1])
+    pin.forwardKinematics(pm, pd, q, v)
+    pin.updateFramePlacements(pm, pd)
+    imu = pm.getFrameId("imu_site")
+    R_imu = pd.oMf[imu].rotation
+    gyro = pin.getFrameVelocity(pm, pd, imu, pin.LOCAL).vector[3:6]
+    poses = {n: (pd.oMf[model._frame_ids[n]].rotation.copy(), pd.oMf[model._frame_ids[n]].translation.copy())
+             for n in ("left_foot", "right_foot")}
+    return q, v, R_imu, gyro, poses
+
+
+def _truth(q, v):
+    R_b = pin.Quaternion(q[6], q[3], q[4], q[5]).matrix()
+    return R_b, R_b @ v[3:6], q[0:3], R_b @ v[0:3]
+
+
+@pytest.mark.parametrize("alpha_imu", [0.0, 0.5, 1.0])
+@pytest.mark.parametrize("seed", range(5))
+def test_ideal_sensors_give_the_true_base_state(model, alpha_imu, seed):
+    rng = np.random.default_rng(seed)
+    q, v, R_imu, gyro, poses = _true_state(model, rng)
+    est = BaseEstimator(model, alpha_imu=alpha_imu)
+    est.set_weights({"left_foot": 0.5, "right_foot": 0.5})
+    for n, (R, x) in poses.items():
+        est.anchor(n, R, x)
+    e = est.update(q[7:], v[6:], rotation_to_quat(R_imu), gyro)
+    R_b, w_b, x_b, xd_b = _truth(q, v)
+    np.testing.assert_allclose(e.R_b, R_b, atol=1e-6)
+    np.testing.assert_allclose(e.omega_b, w_b, atol=1e-6)
+    np.testing.assert_allclose(e.x_b, x_b, atol=1e-6)
+    np.testing.assert_allclose(e.xdot_b, xd_b, atol=1e-6)
+
+
+def test_imu_yaw_drift_does_not_enter_the_estimate(model):
+    rng = np.random.default_rng(11)
+    q, v, R_imu, gyro, poses = _true_state(model, rng)
+    est = BaseEstimator(model, alpha_imu=1.0)
+    est.set_weights({"left_foot": 0.5, "right_foot": 0.5})
+    for n, (R, x) in poses.items():
+        est.anchor(n, R, x)
+    R_b = _truth(q, v)[0]
+    yaw_true = np.arctan2(R_b[1, 0], R_b[0, 0])
+    for drift in np.linspace(0.0, 0.5, 6):  # IMU yaw drifting by up to 0.5 rad
+        R_drift = exp_so3([0, 0, drift]) @ R_imu
+        e = est.update(q[7:], v[6:], rotation_to_quat(R_drift), gyro)
+        np.testing.assert_allclose(e.R_b, R_b, atol=1e-6)
+        assert abs(np.arctan2(e.R_b[1, 0], e.R_b[0, 0]) - yaw_true) < 1e-6
+
+
+def test_vertical_horizontal_split():
+    rng = np.random.default_rng(2)
+    for _ in range(20):
+        R = exp_so3(rng.normal(0, 1, 3))
+        Rv, Rh = split_vertical_horizontal(R)
+        np.testing.assert_allclose(Rv @ Rh, R, atol=1e-12)
+        # R_ver is about z; R_hor's rotation axis is horizontal
+        np.testing.assert_allclose(Rv[2], [0, 0, 1], atol=1e-12)
+        axis = np.array([Rh[2, 1] - Rh[1, 2], Rh[0, 2] - Rh[2, 0], Rh[1, 0] - Rh[0, 1]])
+        assert abs(axis[2]) < 1e-12
+
+
+def test_average_rotations_of_close_rotations():
+    R = exp_so3([0.1, -0.2, 0.3])
+    A = exp_so3([0.02, 0, 0]) @ R
+    B = exp_so3([-0.02, 0, 0]) @ R
+    np.testing.assert_allclose(average_rotations([A, B], [0.5, 0.5]), R, atol=1e-12)

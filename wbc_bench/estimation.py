@@ -1,0 +1,195 @@
+"""Base-frame estimation from support-contact kinematics and the IMU (thesis 5.2, Fig. 5.2).
+
+Lag-free, no filter: each support contact i with known world pose (x_i, R_i) gives one
+estimate of the base (hip) state through the encoders; the estimates are averaged with
+weights alpha_i (Table 5.1) in the order of Fig. 5.2:
+
+1. ``R_b``: quaternion average (11.8) of the contact estimates; then the *horizontal*
+   parts of this kinematic estimate and of the IMU estimate are averaged with weight
+   ``alpha_imu`` and composed with the *vertical* (yaw) part of the kinematic estimate.
+   The IMU's yaw is never used (it drifts, 5.2).
+2. ``omega_b``: the contacts' estimates (rigid contacts, v_i = 0) averaged, then averaged
+   with the IMU's gyro estimate with weight ``alpha_imu``.
+3. ``x_b`` and 4. ``xdot_b`` from the contacts only, using the averaged R_b, omega_b.
+
+A rotation is split as ``R = R_ver R_hor`` with R_ver about the world z axis and R_hor
+about a horizontal axis (swing-twist; Fritsch et al. 2013): the yaw of R_ver is
+``atan2(R10 - R01, R00 + R11)``.
+
+The contact poses are anchored at :meth:`BaseEstimator.reset` from the encoders, the
+IMU orientation and the known location of the stance (the world frame is "chosen
+arbitrarily but fixed to the environment", 5.2); a contact that is (re)placed must be
+re-anchored with :meth:`anchor` while its weight is 0.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Mapping, Sequence
+
+import numpy as np
+import pinocchio as pin
+
+from wbc_bench.model import RobotModel
+from wbc_bench.spatial import quat_to_rotation, rotation_to_quat, skew
+
+__all__ = ["BaseEstimate", "BaseEstimator", "split_vertical_horizontal", "average_rotations"]
+
+
+def split_vertical_horizontal(R: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``R = R_ver @ R_hor``: R_ver about world z, R_hor about a horizontal axis."""
+    psi = np.arctan2(R[1, 0] - R[0, 1], R[0, 0] + R[1, 1])
+    c, s = np.cos(psi), np.sin(psi)
+    R_ver = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    return R_ver, R_ver.T @ R
+
+
+def average_rotations(Rs: Sequence[np.ndarray], weights: Sequence[float]) -> np.ndarray:
+    """Weighted rotation average via unit quaternions (11.8), on one hemisphere."""
+    q0 = None
+    acc = np.zeros(4)
+    for R, w in zip(Rs, weights):
+        if w <= 0:
+            continue
+        q = rotation_to_quat(R)
+        if q0 is None:
+            q0 = q
+        elif q @ q0 < 0:
+            q = -q
+        acc += w * q
+    n = np.linalg.norm(acc)
+    if n == 0:
+        raise ValueError("average_rotations: all weights are zero")
+    return quat_to_rotation(acc / n)
+
+
+@dataclass
+class BaseEstimate:
+    """Estimated floating-base state, world frame (thesis 3.2.1)."""
+
+    R_b: np.ndarray
+    omega_b: np.ndarray
+    x_b: np.ndarray
+    xdot_b: np.ndarray
+
+
+class BaseEstimator:
+    """The estimator of thesis 5.2 for a :class:`~wbc_bench.model.RobotModel`.
+
+    Args:
+        model: the robot model (its frames must include every contact that is weighted).
+        imu_frame: Pinocchio frame name of the IMU (a site of the robot).
+        alpha_imu: trust in the IMU's horizontal orientation and gyro, in [0, 1]; the
+            thesis experiments use 1 (robust against uneven floors, Fig. 6.5).
+    """
+
+    def __init__(self, model: RobotModel, imu_frame: str = "imu_site", alpha_imu: float = 1.0) -> None:
+        if not 0.0 <= alpha_imu <= 1.0:
+            raise ValueError(f"alpha_imu={alpha_imu} outside [0, 1]")
+        self.model = model
+        self.pm = model.pin_model
+        self.pd = self.pm.createData()
+        self.alpha_imu = float(alpha_imu)
+        self.imu_id = self.pm.getFrameId(imu_frame)
+        self.contact_pose: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        self.weights: dict[str, float] = {}
+        self._q = pin.neutral(self.pm)
+        self._v = np.zeros(self.pm.nv)
+
+    # ----------------------------------------------------------- relative FK
+    def _relative_kinematics(self, q_joints: np.ndarray, qdot: np.ndarray) -> None:
+        """FK with the base at the origin: frame poses/velocities relative to the base."""
+        self._q[0:7] = [0, 0, 0, 0, 0, 0, 1]
+        self._q[7:] = q_joints
+        self._v[0:6] = 0.0
+        self._v[6:] = qdot
+        pin.forwardKinematics(self.pm, self.pd, self._q, self._v)
+        pin.updateFramePlacements(self.pm, self.pd)
+
+    def _rel(self, name: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        fid = self.model._frame_ids[name]
+        M = self.pd.oMf[fid]
+        vel = pin.getFrameVelocity(self.pm, self.pd, fid, pin.LOCAL_WORLD_ALIGNED).vector
+        return M.rotation, M.translation, vel
+
+    def _imu_base_rotation(self, imu_quat_wxyz: np.ndarray) -> np.ndarray:
+        R_imu = quat_to_rotation(np.asarray(imu_quat_wxyz, float))
+        return R_imu @ self.pd.oMf[self.imu_id].rotation.T
+
+    # ------------------------------------------------------------- anchoring
+    def reset(self, q_joints: np.ndarray, imu_quat_wxyz: np.ndarray, weights: Mapping[str, float],
+              stance_origin: Sequence[float] = (0.0, 0.0, 0.0)) -> BaseEstimate:
+        """Anchor the weighted contacts: orientation from the IMU (full, incl. yaw, at t=0),
+        position such that the weighted contacts' mean lies at ``stance_origin``."""
+        self.set_weights(weights)
+        self._relative_kinematics(q_joints, np.zeros(self.model.n))
+        R_b = self._imu_base_rotation(imu_quat_wxyz)
+        rel = {n: self._rel(n) for n in self.model.frames}
+        mean = sum(w * (R_b @ rel[n][1]) for n, w in self.weights.items() if w > 0)
+        x_b = np.asarray(stance_origin, float) - mean
+        self.contact_pose = {n: (R_b @ rel[n][0], x_b + R_b @ rel[n][1]) for n in self.model.frames}
+        return BaseEstimate(R_b, np.zeros(3), x_b, np.zeros(3))
+
+    def anchor(self, name: str, R: np.ndarray, x: np.ndarray) -> None:
+        """Set the world pose of contact ``name`` (after it was placed)."""
+        self.contact_pose[name] = (np.asarray(R, float).copy(), np.asarray(x, float).copy())
+
+    def set_weights(self, weights: Mapping[str, float]) -> None:
+        w = {k: float(v) for k, v in weights.items() if v > 0}
+        s = sum(w.values())
+        if s <= 0:
+            raise ValueError("BaseEstimator: at least one contact needs a positive weight")
+        unknown = set(w) - set(self.model.frames)
+        if unknown:
+            raise KeyError(f"BaseEstimator: unknown contact frames {sorted(unknown)}")
+        self.weights = {k: v / s for k, v in w.items()}
+
+    # -------------------------------------------------------------- the tick
+    def update(self, q_joints: np.ndarray, qdot: np.ndarray, imu_quat_wxyz: np.ndarray,
+               imu_gyro: np.ndarray) -> BaseEstimate:
+        """One estimation step (Fig. 5.2) from encoders and IMU."""
+        self._relative_kinematics(q_joints, qdot)
+        rel = {n: self._rel(n) for n in self.weights}
+        # 1. orientation
+        Rs = [self.contact_pose[n][0] @ rel[n][0].T for n in self.weights]
+        R_kin = average_rotations(Rs, list(self.weights.values())) if len(Rs) > 1 else Rs[0]
+        a = self.alpha_imu
+        if a > 0:
+            R_imu = self._imu_base_rotation(imu_quat_wxyz)
+            ver_k, hor_k = split_vertical_horizontal(R_kin)
+            _, hor_i = split_vertical_horizontal(R_imu)
+            hor = hor_i if a >= 1.0 else average_rotations([hor_k, hor_i], [1.0 - a, a])
+            R_b = ver_k @ hor
+        else:
+            R_b = R_kin
+        # 2. angular velocity: rigid contacts omega_i = omega_b + R_b ^b omega_i = 0
+        w_kin = -sum(w * (R_b @ rel[n][2][3:6]) for n, w in self.weights.items())
+        if a > 0:
+            R_bi = self.pd.oMf[self.imu_id].rotation
+            w_rel_imu = pin.getFrameVelocity(self.pm, self.pd, self.imu_id, pin.LOCAL_WORLD_ALIGNED).vector[3:6]
+            w_imu = R_b @ (R_bi @ np.asarray(imu_gyro, float) - w_rel_imu)
+            omega_b = (1.0 - a) * w_kin + a * w_imu
+        else:
+            omega_b = w_kin
+        # 3. position and 4. linear velocity, from the contacts
+        x_b = np.zeros(3)
+        xdot_b = np.zeros(3)
+        for n, w in self.weights.items():
+            r = R_b @ rel[n][1]
+            x_b += w * (self.contact_pose[n][1] - r)
+            xdot_b += w * (-np.cross(omega_b, r) - R_b @ rel[n][2][0:3])
+        return BaseEstimate(R_b, omega_b, x_b, xdot_b)
+
+    # ------------------------------------------------------ pin conversion
+    def to_pinocchio(self, est: BaseEstimate, q_joints: np.ndarray, qdot: np.ndarray,
+                     q_out: np.ndarray | None = None, v_out: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Pinocchio (q, v) of the estimated state (base velocity rotated into the body frame)."""
+        q = np.empty(self.pm.nq) if q_out is None else q_out
+        v = np.empty(self.pm.nv) if v_out is None else v_out
+        q[0:3] = est.x_b
+        q[3:7] = pin.Quaternion(est.R_b).coeffs()
+        q[7:] = q_joints
+        v[0:3] = est.R_b.T @ est.xdot_b
+        v[3:6] = est.R_b.T @ est.omega_b
+        v[6:] = qdot
+        return q, v
