@@ -29,6 +29,7 @@ POLICIES: dict[str, tuple[str, str]] = {
     "zero": ("wbc_bench.controllers.baselines:ZeroPolicy", "no torque (falls): the lower bound"),
     "pd_hold": ("wbc_bench.controllers.baselines:PDHoldPolicy",
                 "gravity compensation + joint PD hold of the nominal posture (torque mode)"),
+    "mcb": ("wbc_bench.controllers.mcb:MCB", "multi-contact balancer MCB (thesis 6.1), estimated base state"),
 }
 
 

@@ -513,5 +513,13 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
         return out
 
     @property
+    def stance_origin(self) -> tuple[float, float, float]:
+        """World position of the midpoint between the soles in the ``stand`` keyframe.
+
+        Controllers that estimate their base state anchor their world frame here.
+        """
+        return self._stand_offset()
+
+    @property
     def sim_time(self) -> float:
         return float(self.data.time)

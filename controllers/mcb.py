@@ -1,0 +1,284 @@
+"""MCB: the passivity-based multi-contact balancer of thesis 6.1, with the null-space
+posture controller of 6.2 and the support compliances of 6.7.1.
+
+Per control tick (1 kHz):
+
+1. state: base estimation (5.2, :class:`~wbc_bench.estimation.BaseEstimator`) from the
+   encoders and the IMU, or the privileged base state as an ablation;
+2. model terms: one :meth:`~wbc_bench.model.RobotModel.update` (M, CoM frame C, Ad_i, J'_i);
+3. compliances (ch. 4): the CoM compliance at C — CoM position x_c and hip orientation
+   R_c = R_b — (6.1), interaction compliances (6.3, 6.4) and support compliances (6.107);
+4. the wrench distribution cQP (6.108)-(6.112): residuum of the underactuation condition
+   (6.6) with weight Q_c, per end-effector reference wrenches — support:
+   F_def - F_cpl, interaction: -F_cpl (6.12) — with weights Q_sup << Q_int << Q_c
+   (Table 6.1), contact models (3.42, 3.44) for the support end-effectors and the torque
+   limits (6.14);
+5. torques tau = -J'^T F_opt (6.17) + N_null tau_pose (6.31)-(6.33).
+
+Sign conventions: every QP variable F_i is the wrench the environment exerts on the
+robot at end-effector i (ground reaction for supports, 6.1.1, Fig. 6.2). A compliance
+wrench F_cpl (4.10) is the wrench to be applied *on* the end-effector by the actuators,
+so its reference as a QP variable is -F_cpl.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from wbc_bench.compliance import CartesianCompliance
+from wbc_bench.contacts import ContactModel, PointContact, RectangularContact
+from wbc_bench.estimation import BaseEstimator
+from wbc_bench.model import RobotModel, RobotState
+from wbc_bench.robot import ContactFrame, JOINTS
+from wbc_bench.spatial import rotation_error
+from wbc_bench.wrench_qp import QPStatus, WrenchDistributionQP
+
+__all__ = ["MCBGains", "MCB", "contact_model_for"]
+
+G0 = np.array([0.0, 0.0, 9.81, 0.0, 0.0, 0.0])
+
+
+def contact_model_for(frame: ContactFrame, f_min: float | None = None) -> ContactModel:
+    """The thesis contact model (3.42 rectangular, 3.44 point) of a contact frame."""
+    fm = frame.f_min if f_min is None else f_min
+    if frame.kind == "rectangular":
+        return RectangularContact(frame.px[0], frame.px[1], frame.py[0], frame.py[1], frame.mu, fm)
+    if frame.kind == "point":
+        return PointContact(fm)
+    raise ValueError(f"contact frame {frame.name!r}: unknown kind {frame.kind!r}")
+
+
+def _damping(K: np.ndarray, m: float, zeta: float) -> np.ndarray:
+    return 2.0 * zeta * np.sqrt(np.asarray(K, float) * m)
+
+
+@dataclass
+class MCBGains:
+    """Compliance, null-space and cQP parameters of MCB (SI units).
+
+    Stiffnesses are diagonal (world frame "W" for the CoM; "D" for end-effectors);
+    damping follows from the damping ratio ``zeta`` with the robot mass (translation)
+    and ``hip_inertia`` (rotation) unless given. Weights: diagonal of Q_c, Q_int, Q_sup
+    (force and torque entries), Table 6.1: Q_c >> Q_int >> Q_sup.
+    """
+
+    com_K: tuple[float, float, float] = (2000.0, 2000.0, 3000.0)  # N/m
+    hip_K: tuple[float, float, float] = (400.0, 400.0, 200.0)  # Nm/rad
+    zeta: float = 0.7
+    hip_inertia: float = 6.0  # kg m^2, for the hip damping
+    int_K: tuple[float, float] = (300.0, 20.0)  # N/m, Nm/rad
+    int_D: tuple[float, float] = (30.0, 1.0)  # Ns/m, Nms/rad
+    sup_K: tuple[float, float] = (1000.0, 20.0)  # support compliance (6.107)
+    sup_D: tuple[float, float] = (20.0, 0.5)
+    pose_K: float = 30.0  # Nm/rad, null space (6.33)
+    pose_D: float = 3.0  # Nms/rad
+    Q_c: tuple[float, float] = (1e3, 1e3)
+    Q_int: tuple[float, float] = (1e1, 1e1)
+    Q_sup: tuple[float, float] = (1e-3, 1e-2)
+    null_damping: float = 1e-6  # damping of the projector's inverse
+
+
+class MCB:
+    """Multi-contact balancer (thesis 6.1) as a reference policy for a wbc_bench env.
+
+    Args:
+        env: a wbc_bench env (torque mode).
+        end_effectors: the psi task frames of the fixed-size cQP (default: feet, hands).
+        support: those used for support (default: the robot's ``default_support``).
+        gains: :class:`MCBGains`.
+        solver: cQP backend ("daqp", "quadprog", "osqp").
+        privileged: use the true base state from the observation (env must have
+            ``privileged=True``) instead of the estimator — an ablation.
+        model_mass_scale: mass the controller's *model* assumes (1 = nominal).
+        alpha_imu: estimator trust in the IMU (thesis experiments: 1).
+        null_space: add the null-space posture controller (6.31).
+        support_compliance: add the support compliances (6.107).
+    """
+
+    def __init__(self, env: Any, end_effectors: Sequence[str] | None = None, support: Sequence[str] | None = None,
+                 gains: MCBGains | None = None, solver: str = "daqp", privileged: bool = False,
+                 alpha_imu: float = 1.0, null_space: bool = True, support_compliance: bool = True) -> None:
+        self.env = env.unwrapped
+        if self.env.cfg.control != "torque":
+            raise ValueError("MCB commands joint torques: create the env with control='torque'")
+        self.spec = self.env.robot_spec
+        self.gains = gains or MCBGains()
+        self.ee: tuple[str, ...] = tuple(end_effectors or ("left_foot", "right_foot", "left_hand", "right_hand"))
+        sup = tuple(support or self.spec.default_support)
+        unknown = set(sup) - set(self.ee)
+        if unknown:
+            raise ValueError(f"support frames {sorted(unknown)} are not end-effectors {self.ee}")
+        self.support = np.array([n in sup for n in self.ee])
+        self.privileged = privileged
+        if privileged and "base_pos" not in self.env.obs_keys:
+            raise ValueError("privileged=True needs an env created with privileged=True")
+        self.null_space = null_space
+        self.support_compliance = support_compliance
+        self.model = RobotModel(frames=self.ee)
+        self.estimator = BaseEstimator(self.model, self.spec.imu_site, alpha_imu=alpha_imu)
+        self.n = self.model.n
+        self.act = self.model.actuated_idx
+        self.tau_max = self.spec.tau_max
+        psi = len(self.ee)
+        self.contact_models = [contact_model_for(self.spec.contact(n)) for n in self.ee]
+        rows = [cm.n_rows for cm in self.contact_models]
+        self._row_off = np.r_[0, np.cumsum(rows)]
+        self.qp = WrenchDistributionQP(psi, rows, len(self.act), solver=solver)
+        g = self.gains
+        m = self.model.mass
+        self.com_cpl = CartesianCompliance(
+            np.array(g.com_K), np.array(g.hip_K), _damping(np.array(g.com_K), m, g.zeta),
+            _damping(np.array(g.hip_K), g.hip_inertia, g.zeta), frame="W")
+        self.int_cpl = CartesianCompliance(g.int_K[0], g.int_K[1], g.int_D[0], g.int_D[1], frame="D")
+        self.sup_cpl = CartesianCompliance(g.sup_K[0], g.sup_K[1], g.sup_D[0], g.sup_D[1], frame="D")
+        self._w_sup = np.r_[np.full(3, g.Q_sup[0]), np.full(3, g.Q_sup[1])]
+        self._w_int = np.r_[np.full(3, g.Q_int[0]), np.full(3, g.Q_int[1])]
+        self.Q_c = np.r_[np.full(3, g.Q_c[0]), np.full(3, g.Q_c[1])]
+        self.q_d = np.array([self.spec.nominal_posture.get(nm, 0.0) for nm in self.model.joint_names])
+        self.K_pose = np.full(self.n, g.pose_K)
+        self.D_pose = np.full(self.n, g.pose_D)
+        # preallocated per-tick arrays
+        self._AdT = np.zeros((6, 6 * psi))
+        self._JT = np.zeros((self.n, 6 * psi))
+        self._F_ref = np.zeros(6 * psi)
+        self._F_def = np.zeros(6 * psi)
+        self._W = np.zeros(6 * psi)
+        self._A = np.zeros((int(self._row_off[-1]), 6))
+        self._b = np.zeros(int(self._row_off[-1]))
+        self.reset()
+
+    # ------------------------------------------------------------- interface
+    def reset(self) -> None:
+        self._initialized = False
+        self.x_cd: np.ndarray | None = None
+        self.R_cd: np.ndarray | None = None
+        self.v_cd = np.zeros(6)
+        self.ee_target: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        self.diagnostics: dict[str, Any] = {}
+        self.qp.reset()
+
+    def set_com_target(self, x_c: Sequence[float] | None = None, R_c: np.ndarray | None = None) -> None:
+        """Move the CoM compliance setpoint (position, hip orientation)."""
+        self._require_init()
+        if x_c is not None:
+            self.x_cd = np.asarray(x_c, float).copy()
+        if R_c is not None:
+            self.R_cd = np.asarray(R_c, float).copy()
+
+    def set_ee_target(self, name: str, x: Sequence[float] | None = None, R: np.ndarray | None = None) -> None:
+        """Move the setpoint of an end-effector compliance (interaction or support)."""
+        self._require_init()
+        if name not in self.ee_target:
+            raise KeyError(f"unknown end-effector {name!r}; known: {self.ee}")
+        x0, R0 = self.ee_target[name]
+        self.ee_target[name] = (x0 if x is None else np.asarray(x, float).copy(), R0 if R is None else np.asarray(R, float).copy())
+
+    def _require_init(self) -> None:
+        if not self._initialized:
+            raise RuntimeError("MCB: setpoints exist after the first call (the first observation)")
+
+    # ----------------------------------------------------------------- state
+    def _state(self, o: Mapping[str, np.ndarray]) -> RobotState:
+        na = len(self.act)
+        qj = np.empty(self.n)
+        dqj = np.empty(self.n)
+        qj[self.act] = o["joint_pos"][:na]
+        qj[self.model.passive_idx] = o["joint_pos"][na:]
+        dqj[self.act] = o["joint_vel"][:na]
+        dqj[self.model.passive_idx] = o["joint_vel"][na:]
+        if self.privileged:
+            from wbc_bench.spatial import quat_to_rotation
+            from wbc_bench.estimation import BaseEstimate
+
+            R = quat_to_rotation(o["base_quat"])
+            est = BaseEstimate(R, o["base_angvel"].copy(), o["base_pos"].copy(), o["base_linvel"].copy())
+        elif not self._initialized:
+            sup = {n: 1.0 for n, s in zip(self.ee, self.support) if s}
+            stance = getattr(self.env, "stance_origin", (0.0, 0.0, 0.0))
+            est = self.estimator.reset(qj, o["imu_quat"], sup, stance)
+        else:
+            est = self.estimator.update(qj, dqj, o["imu_quat"], o["imu_gyro"])
+        self.base_estimate = est
+        q, v = self.estimator.to_pinocchio(est, qj, dqj)
+        return self.model.update(q, v)
+
+    # ------------------------------------------------------------------ tick
+    def __call__(self, obs: Any) -> np.ndarray:
+        t0 = time.perf_counter()
+        o = self.env.obs_as_dict(obs)
+        st = self._state(o)
+        t_state = time.perf_counter()
+        if not self._initialized:
+            self.x_cd = st.x_c.copy()
+            self.R_cd = st.R_b.copy()
+            self.ee_target = {n: (st.frame_pos[n].copy(), st.frame_rot[n].copy()) for n in self.ee}
+            self._initialized = True
+        tau, F = self._control(st)
+        t1 = time.perf_counter()
+        self.diagnostics["tick_time_s"] = t1 - t0
+        self.diagnostics["state_time_s"] = t_state - t0
+        return np.clip(tau[self.act] / self.tau_max, -1.0, 1.0)
+
+    def _control(self, st: RobotState) -> tuple[np.ndarray, np.ndarray]:
+        g, psi = self.gains, len(self.ee)
+        # (6.1): CoM compliance at C (x_c, R_c = R_b), v_c = (xdot_c, omega_b)
+        v_c = st.nu[0:6]
+        F_c, V_c = self.com_cpl.wrench(st.x_c, st.R_b, v_c, self.x_cd, self.R_cd, self.v_cd)
+        V_int = 0.0
+        for i, name in enumerate(self.ee):
+            s = slice(6 * i, 6 * i + 6)
+            self._AdT[:, s] = st.Ad[name].T
+            self._JT[:, s] = st.Jp[name].T
+            x_d, R_d = self.ee_target[name]
+            R_i = st.frame_rot[name]
+            A_i, b_i = self.contact_models[i].world_rows(R_i)
+            r = slice(int(self._row_off[i]), int(self._row_off[i + 1]))
+            self._A[r] = A_i
+            self._b[r] = b_i
+            if self.support[i]:
+                if self.support_compliance:
+                    F_cpl, _ = self.sup_cpl.wrench(st.frame_pos[name], R_i, st.frame_vel[name], x_d, R_d)
+                else:
+                    F_cpl = np.zeros(6)
+                self._F_ref[s] = self._F_def[s] - F_cpl
+                self._W[s] = self._w_sup
+            else:
+                F_cpl, V_i = self.int_cpl.wrench(st.frame_pos[name], R_i, st.frame_vel[name], x_d, R_d)
+                V_int += V_i
+                self._F_ref[s] = self._F_def[s] - F_cpl
+                self._W[s] = self._w_int
+        F_des = st.mass * G0 + F_c
+        JT_act = self._JT[self.act]
+        self.qp.update(self._AdT, F_des, self._F_ref, self._W, self.Q_c, self._A, self._b, self.support,
+                       JT_act, self.tau_max)
+        sol = self.qp.solve()
+        F = sol.F
+        tau = -self._JT @ F  # (6.17)
+        if self.null_space:
+            tau_pose = -self.K_pose * (st.q[7:] - self.q_d) - self.D_pose * st.v[6:]
+            tau += self._null_projector(st) @ tau_pose
+        # diagnostics
+        e_rot = rotation_error(st.R_b, self.R_cd)
+        V = 0.5 * st.nu @ st.M @ st.nu + V_c + V_int  # storage function (6.23)
+        self.diagnostics.update(
+            F_opt=F.reshape(psi, 6).copy(), F_com=F_c.copy(), com_error=st.x_c - self.x_cd,
+            hip_error=e_rot, qp_status=sol.status, qp_ok=sol.status is QPStatus.OPTIMAL,
+            solve_time_s=sol.solve_time_s, n_fallbacks=sol.n_fallbacks, V=float(V),
+            com_residual=self._AdT @ F - F_des,
+        )
+        return tau, F
+
+    def _null_projector(self, st: RobotState) -> np.ndarray:
+        """N_null = I - J'^T (J'^{M+})^T with the dynamically consistent inverse (6.32)."""
+        Jp = self._JT.T  # (6 psi, n)
+        Mqq = st.M[6:, 6:]
+        Minv_JT = np.linalg.solve(Mqq, self._JT)
+        Lam = Jp @ Minv_JT
+        Lam[np.diag_indices_from(Lam)] += self.gains.null_damping
+        # (J'^{M+})^T = (J' M^-1 J'^T)^-1 J' M^-1
+        JpinvT = np.linalg.solve(Lam, Minv_JT.T)
+        return np.eye(self.n) - self._JT @ JpinvT
