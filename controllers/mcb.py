@@ -28,6 +28,8 @@ from dataclasses import dataclass, field
 from typing import Any, Mapping, Sequence
 
 import numpy as np
+from scipy.linalg.blas import dtrsm
+from scipy.linalg.lapack import dpotrf, dpotrs
 
 from wbc_bench.compliance import CartesianCompliance
 from wbc_bench.contacts import ContactModel, PointContact, RectangularContact
@@ -142,8 +144,7 @@ class MCB:
         self.K_pose = np.full(self.n, g.pose_K)
         self.D_pose = np.full(self.n, g.pose_D)
         # preallocated per-tick arrays
-        self._AdT = np.zeros((6, 6 * psi))
-        self._JT = np.zeros((self.n, 6 * psi))
+        self._act_is_prefix = bool(np.array_equal(self.act, np.arange(len(self.act))))
         self._F_ref = np.zeros(6 * psi)
         self._F_def = np.zeros(6 * psi)
         self._W = np.zeros(6 * psi)
@@ -229,30 +230,28 @@ class MCB:
         v_c = st.nu[0:6]
         F_c, V_c = self.com_cpl.wrench(st.x_c, st.R_b, v_c, self.x_cd, self.R_cd, self.v_cd)
         V_int = 0.0
+        self._AdT = st.AdT_stack
+        self._JT = st.Jp_stack.T
         for i, name in enumerate(self.ee):
             s = slice(6 * i, 6 * i + 6)
-            self._AdT[:, s] = st.Ad[name].T
-            self._JT[:, s] = st.Jp[name].T
             x_d, R_d = self.ee_target[name]
             R_i = st.frame_rot[name]
-            A_i, b_i = self.contact_models[i].world_rows(R_i)
-            r = slice(int(self._row_off[i]), int(self._row_off[i + 1]))
-            self._A[r] = A_i
-            self._b[r] = b_i
             if self.support[i]:
+                r = slice(int(self._row_off[i]), int(self._row_off[i + 1]))
+                self.contact_models[i].world_rows(R_i, self._A[r], self._b[r])
                 if self.support_compliance:
                     F_cpl, _ = self.sup_cpl.wrench(st.frame_pos[name], R_i, st.frame_vel[name], x_d, R_d)
+                    np.subtract(self._F_def[s], F_cpl, out=self._F_ref[s])
                 else:
-                    F_cpl = np.zeros(6)
-                self._F_ref[s] = self._F_def[s] - F_cpl
+                    self._F_ref[s] = self._F_def[s]
                 self._W[s] = self._w_sup
-            else:
+            else:  # interaction: rows switched off by the QP (b -> inf), reference -F_cpl (6.12)
                 F_cpl, V_i = self.int_cpl.wrench(st.frame_pos[name], R_i, st.frame_vel[name], x_d, R_d)
                 V_int += V_i
-                self._F_ref[s] = self._F_def[s] - F_cpl
+                np.subtract(self._F_def[s], F_cpl, out=self._F_ref[s])
                 self._W[s] = self._w_int
         F_des = st.mass * G0 + F_c
-        JT_act = self._JT[self.act]
+        JT_act = self._JT[self.act] if self._act_is_prefix is False else self._JT[: len(self.act)]
         self.qp.update(self._AdT, F_des, self._F_ref, self._W, self.Q_c, self._A, self._b, self.support,
                        JT_act, self.tau_max)
         sol = self.qp.solve()
@@ -260,7 +259,7 @@ class MCB:
         tau = -self._JT @ F  # (6.17)
         if self.null_space:
             tau_pose = -self.K_pose * (st.q[7:] - self.q_d) - self.D_pose * st.v[6:]
-            tau += self._null_projector(st) @ tau_pose
+            tau += self._null_projected(st, tau_pose)
         # diagnostics
         e_rot = rotation_error(st.R_b, self.R_cd)
         V = 0.5 * st.nu @ st.M @ st.nu + V_c + V_int  # storage function (6.23)
@@ -272,13 +271,29 @@ class MCB:
         )
         return tau, F
 
-    def _null_projector(self, st: RobotState) -> np.ndarray:
-        """N_null = I - J'^T (J'^{M+})^T with the dynamically consistent inverse (6.32)."""
-        Jp = self._JT.T  # (6 psi, n)
-        Mqq = st.M[6:, 6:]
-        Minv_JT = np.linalg.solve(Mqq, self._JT)
-        Lam = Jp @ Minv_JT
+    def _null_projected(self, st: RobotState, tau_pose: np.ndarray) -> np.ndarray:
+        """N_null tau_pose with N_null = I - J'^T (J'^{M+})^T (6.31), (6.32).
+
+        (J'^{M+})^T = (J' M_qq^-1 J'^T)^-1 J' M_qq^-1 (dynamically consistent inverse,
+        Dietrich 2016). With the Cholesky factor M_qq = L L^T (LAPACK) and
+        X = L^-1 J'^T: N tau = tau - J'^T (X^T X)^-1 X^T L^-1 tau — matrix-vector products
+        only, no explicit projector.
+        """
+        L, info = dpotrf(st.M[6:, 6:], lower=1)
+        if info != 0:
+            raise np.linalg.LinAlgError("M_qq is not positive definite")
+        X = dtrsm(1.0, L, self._JT, lower=1)  # L^-1 J'^T  (n, 6 psi)
+        Lam = X.T @ X
+        Lam.flat[:: Lam.shape[0] + 1] += self.gains.null_damping
+        y = dtrsm(1.0, L, tau_pose[:, None], lower=1)[:, 0]  # L^-1 tau
+        c, info = dpotrf(Lam, lower=1)
+        z, _ = dpotrs(c, X.T @ y, lower=1)  # Lambda^-1 J' M^-1 tau
+        return tau_pose - self._JT @ z
+
+    def null_projector(self, st: RobotState) -> np.ndarray:
+        """The full matrix N_null (6.31) (for tests and analysis; the tick uses
+        :meth:`_null_projected`)."""
+        Minv_JT = np.linalg.solve(st.M[6:, 6:], self._JT)
+        Lam = self._JT.T @ Minv_JT
         Lam[np.diag_indices_from(Lam)] += self.gains.null_damping
-        # (J'^{M+})^T = (J' M^-1 J'^T)^-1 J' M^-1
-        JpinvT = np.linalg.solve(Lam, Minv_JT.T)
-        return np.eye(self.n) - self._JT @ JpinvT
+        return np.eye(self.n) - self._JT @ np.linalg.solve(Lam, Minv_JT.T)

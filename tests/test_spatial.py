@@ -157,3 +157,14 @@ def test_quaternion_conventions(rng):
     )
     with pytest.raises(ValueError):
         quat_to_rotation(np.zeros(4))
+
+
+def test_quaternion_round_trip_fast_path():
+    from wbc_bench.spatial import exp_so3, quat_to_rotation, rotation_to_quat
+
+    rng = np.random.default_rng(5)
+    for _ in range(50):
+        R = exp_so3(rng.normal(0, 2.0, 3))
+        q = rotation_to_quat(R)
+        assert q[0] >= 0 and abs(np.linalg.norm(q) - 1) < 1e-12
+        np.testing.assert_allclose(quat_to_rotation(q), R, atol=1e-12)

@@ -174,10 +174,15 @@ class BaseEstimator:
         # 3. position and 4. linear velocity, from the contacts
         x_b = np.zeros(3)
         xdot_b = np.zeros(3)
+        wx, wy, wz = omega_b
         for n, w in self.weights.items():
             r = R_b @ rel[n][1]
             x_b += w * (self.contact_pose[n][1] - r)
-            xdot_b += w * (-np.cross(omega_b, r) - R_b @ rel[n][2][0:3])
+            # xdot_i = 0 = xdot_b + omega_b x r + R_b ^b v_i
+            xdot_b -= w * (R_b @ rel[n][2][0:3])
+            xdot_b[0] -= w * (wy * r[2] - wz * r[1])
+            xdot_b[1] -= w * (wz * r[0] - wx * r[2])
+            xdot_b[2] -= w * (wx * r[1] - wy * r[0])
         return BaseEstimate(R_b, omega_b, x_b, xdot_b)
 
     # ------------------------------------------------------ pin conversion

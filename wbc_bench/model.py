@@ -42,7 +42,8 @@ class UnknownFrame(KeyError):
 
 @dataclass
 class RobotState:
-    """Quantities of one tick, all world-aligned (thesis 3.1.2). Treat as read-only.
+    """Quantities of one tick, all world-aligned (thesis 3.1.2). Treat as read-only:
+    the arrays are the model's buffers and are overwritten by the next update.
 
     Attributes:
         q, v: Pinocchio configuration and velocity.
@@ -60,6 +61,9 @@ class RobotState:
         Ad: per frame, Ad_i = Ad(I, x_c - x_i) (6 x 6), the CoM block of (3.21).
         Jp: per frame, J'_i (6 x n), the joint block of (3.21).
         frame_vel: per frame, the world-aligned twist (6,).
+        J_bar_stack, Jp_stack, frame_vel_stack: the same, stacked in the order of
+            ``RobotModel.frames`` ((6 psi, 6+n), (6 psi, n), (6 psi,)).
+        AdT_stack: the contact map Ad^T = [Ad_1^T ... Ad_psi^T] (6, 6 psi) of (3.24).
         mass: total mass of the model.
     """
 
@@ -82,6 +86,10 @@ class RobotState:
     Ad: dict[str, np.ndarray]
     Jp: dict[str, np.ndarray]
     frame_vel: dict[str, np.ndarray]
+    J_bar_stack: np.ndarray
+    Jp_stack: np.ndarray
+    AdT_stack: np.ndarray
+    frame_vel_stack: np.ndarray
     mass: float
 
 
@@ -131,10 +139,30 @@ class RobotModel:
             self._frame_ids[name] = self.pin_model.getFrameId(site)
         self._mj_qadr: np.ndarray | None = None
         self._mj_dadr: np.ndarray | None = None
-        n = self.n
-        self._Jtmp = np.zeros((6, self.nv))
-        self._Tw_inv = np.eye(self.nv)
-        self._T_bc = np.eye(self.nv)
+        nv = self.nv
+        self._Tw_inv = np.eye(nv)
+        self._T_bc = np.eye(nv)
+        self._lower = np.tril(np.ones((nv, nv), dtype=bool), -1)
+        self._fids = [self._frame_ids[n] for n in self.frames]
+        nf = len(self.frames)
+        self._buf = {
+            "M_pin": np.zeros((nv, nv)), "tmp": np.zeros((nv, nv)), "M_bar": np.zeros((nv, nv)),
+            "M": np.zeros((nv, nv)), "h_bar": np.zeros(nv), "v_bar": np.zeros(nv), "nu": np.zeros(nv),
+            "x_c": np.zeros(3), "Jcom_bar": np.zeros((3, nv)),
+            "J_stack": np.zeros((6 * nf, nv)), "J_bar_stack": np.zeros((6 * nf, nv)),
+            "Jp_stack": np.zeros((6 * nf, nv - 6)), "AdT_stack": np.tile(np.eye(6), (1, nf)),
+            "frame_vel_stack": np.zeros(6 * nf), "frame_pos": np.zeros((nf, 3)), "frame_rot": np.zeros((nf, 3, 3)),
+        }
+        b = self._buf
+        # per-frame views on the stacked buffers (the dict interface of RobotState)
+        self._views = {
+            "pos": {n: b["frame_pos"][k] for k, n in enumerate(self.frames)},
+            "rot": {n: b["frame_rot"][k] for k, n in enumerate(self.frames)},
+            "J_bar": {n: b["J_bar_stack"][6 * k : 6 * k + 6] for k, n in enumerate(self.frames)},
+            "Ad": {n: b["AdT_stack"][:, 6 * k : 6 * k + 6].T for k, n in enumerate(self.frames)},
+            "Jp": {n: b["Jp_stack"][6 * k : 6 * k + 6] for k, n in enumerate(self.frames)},
+            "vel": {n: b["frame_vel_stack"][6 * k : 6 * k + 6] for k, n in enumerate(self.frames)},
+        }
 
     # ------------------------------------------------------------ name lookups
     def joint_index(self, name: str) -> int:
@@ -204,50 +232,71 @@ class RobotModel:
 
     # ------------------------------------------------------------ the tick
     def update(self, q: np.ndarray, v: np.ndarray) -> RobotState:
-        """Run the Pinocchio computations for (q, v) once and return the tick's state."""
-        model, data, n = self.pin_model, self.data, self.n
+        """Run the Pinocchio computations for (q, v) once and return the tick's state.
+
+        The returned arrays are buffers of this model, overwritten by the next call.
+        """
+        model, data, nv = self.pin_model, self.data, self.nv
         pin.computeAllTerms(model, data, q, v)  # FK, joint Jacobians, M (crba), nle, CoM, Jcom
         pin.updateFramePlacements(model, data)
-        M_pin = data.M
-        M_pin = np.triu(M_pin) + np.triu(M_pin, 1).T
-        R_b = data.oMi[1].rotation.copy()
-        x_b = data.oMi[1].translation.copy()
-        # T_w: v_bar = T_w v_pin,  T_w = blockdiag(R_b, R_b, I)
-        Tw_inv = np.eye(self.nv)
+        b = self._buf
+        M_pin = b["M_pin"]
+        M_pin[:] = data.M
+        np.copyto(M_pin, data.M.T, where=self._lower)  # crba fills the upper triangle only
+        R_b = data.oMi[1].rotation
+        x_b = data.oMi[1].translation
+        # T_w: v_bar = T_w v_pin,  T_w = blockdiag(R_b, R_b, I);  Tw_inv = T_w^-1
+        Tw_inv = self._Tw_inv
         Tw_inv[0:3, 0:3] = R_b.T
         Tw_inv[3:6, 3:6] = R_b.T
-        v_bar = v.copy()
-        v_bar[0:3] = R_b @ v[0:3]
-        v_bar[3:6] = R_b @ v[3:6]
-        M_bar = Tw_inv.T @ M_pin @ Tw_inv
-        h_bar = Tw_inv.T @ data.nle
-        x_c = data.com[0].copy()
-        Jcom_bar = data.Jcom @ Tw_inv  # (3, nv) w.r.t. v_bar
-        J_bc = Jcom_bar[:, 6:].copy()
+        v_bar = b["v_bar"]
+        v_bar[6:] = v[6:]
+        np.matmul(R_b, v[0:3], out=v_bar[0:3])
+        np.matmul(R_b, v[3:6], out=v_bar[3:6])
+        M_bar = np.matmul(Tw_inv.T, np.matmul(M_pin, Tw_inv, out=b["tmp"]), out=b["M_bar"])
+        h_bar = np.matmul(Tw_inv.T, data.nle, out=b["h_bar"])
+        x_c = b["x_c"]
+        x_c[:] = data.com[0]
+        Jcom_bar = np.matmul(data.Jcom, Tw_inv, out=b["Jcom_bar"])  # (3, nv) w.r.t. v_bar
+        J_bc = Jcom_bar[:, 6:]
         x_bc = x_c - x_b
         # (3.19): v_bar = T_bc nu
-        T_bc = np.eye(self.nv)
-        T_bc[0:3, 3:6] = skew(x_bc)
-        T_bc[0:3, 6:] = -J_bc
-        M = T_bc.T @ M_bar @ T_bc
+        T_bc = self._T_bc
+        T_bc[0, 4], T_bc[0, 5], T_bc[1, 3] = -x_bc[2], x_bc[1], x_bc[2]
+        T_bc[1, 5], T_bc[2, 3], T_bc[2, 4] = -x_bc[0], -x_bc[1], x_bc[0]
+        np.negative(J_bc, out=T_bc[0:3, 6:])
+        M = np.matmul(T_bc.T, np.matmul(M_bar, T_bc, out=b["tmp"]), out=b["M"])
         xdot_c = Jcom_bar @ v_bar
-        nu = v_bar.copy()
+        nu = b["nu"]
+        nu[:] = v_bar
         nu[0:3] = xdot_c
-        fpos, frot, Jb, Ad, Jp, fvel = {}, {}, {}, {}, {}, {}
-        for name, fid in self._frame_ids.items():
+        # task frames, stacked in the order of ``self.frames`` (3.21)-(3.23)
+        Jst = b["J_stack"]
+        P, Rs = b["frame_pos"], b["frame_rot"]
+        for k, fid in enumerate(self._fids):
             oMf = data.oMf[fid]
-            fpos[name] = oMf.translation.copy()
-            frot[name] = oMf.rotation.copy()
-            J = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED) @ Tw_inv
-            Jb[name] = J
-            Jc = J @ T_bc
-            Ad[name] = Jc[:, 0:6]
-            Jp[name] = Jc[:, 6:]
-            fvel[name] = J @ v_bar
+            P[k] = oMf.translation
+            Rs[k] = oMf.rotation
+            Jst[6 * k : 6 * k + 6] = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
+        J = np.matmul(Jst, Tw_inv, out=b["J_bar_stack"])  # w.r.t. v_bar
+        # J_i T_bc = [Ad(I, x_c - x_i), J'_i] with J'_i = Jbar'_i - [J_bc; 0]
+        Jp = b["Jp_stack"]
+        Jp[:] = J[:, 6:]
+        Jp.reshape(-1, 6, self.n)[:, 0:3] -= J_bc
+        AdT = b["AdT_stack"]  # (6, 6 psi): blocks Ad_i^T = [[I, 0], [S(x_i - x_c), I]]
+        r = P - x_c  # x_i - x_c
+        for k in range(len(self._fids)):
+            c = 6 * k
+            AdT[3, c + 1], AdT[3, c + 2] = -r[k, 2], r[k, 1]
+            AdT[4, c + 0], AdT[4, c + 2] = r[k, 2], -r[k, 0]
+            AdT[5, c + 0], AdT[5, c + 1] = -r[k, 1], r[k, 0]
+        fvel = np.matmul(J, v_bar, out=b["frame_vel_stack"])
         return RobotState(
-            q=q.copy(), v=v.copy(), R_b=R_b, x_b=x_b, v_bar=v_bar, x_c=x_c, xdot_c=xdot_c, nu=nu,
-            M_bar=M_bar, M=M, h_bar=h_bar, T_bc=T_bc, J_com_q=J_bc, frame_pos=fpos, frame_rot=frot,
-            J_bar=Jb, Ad=Ad, Jp=Jp, frame_vel=fvel, mass=self.mass,
+            q=q, v=v, R_b=R_b, x_b=x_b, v_bar=v_bar, x_c=x_c, xdot_c=xdot_c, nu=nu,
+            M_bar=M_bar, M=M, h_bar=h_bar, T_bc=T_bc, J_com_q=J_bc,
+            frame_pos=self._views["pos"], frame_rot=self._views["rot"], J_bar=self._views["J_bar"],
+            Ad=self._views["Ad"], Jp=self._views["Jp"], frame_vel=self._views["vel"],
+            J_bar_stack=J, Jp_stack=Jp, AdT_stack=AdT, frame_vel_stack=fvel, mass=self.mass,
         )
 
     def neutral_stand(self) -> np.ndarray:

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 
+import mujoco
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -233,25 +234,13 @@ def exp_so3(w: ArrayLike, out: Array | None = None) -> Array:
 
 
 def rotation_to_quat(R: ArrayLike) -> Array:
-    """Unit quaternion ``(w, x, y, z)`` with ``w >= 0`` of a rotation matrix (Shepperd's method)."""
-    R = np.asarray(R)
-    tr = R[0, 0] + R[1, 1] + R[2, 2]
-    if tr > 0.0:
-        s = 2.0 * math.sqrt(tr + 1.0)
-        q = (0.25 * s, (R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s)
-    elif R[0, 0] > R[1, 1] and R[0, 0] > R[2, 2]:
-        s = 2.0 * math.sqrt(1.0 + R[0, 0] - R[1, 1] - R[2, 2])
-        q = ((R[2, 1] - R[1, 2]) / s, 0.25 * s, (R[0, 1] + R[1, 0]) / s, (R[0, 2] + R[2, 0]) / s)
-    elif R[1, 1] > R[2, 2]:
-        s = 2.0 * math.sqrt(1.0 + R[1, 1] - R[0, 0] - R[2, 2])
-        q = ((R[0, 2] - R[2, 0]) / s, (R[0, 1] + R[1, 0]) / s, 0.25 * s, (R[1, 2] + R[2, 1]) / s)
-    else:
-        s = 2.0 * math.sqrt(1.0 + R[2, 2] - R[0, 0] - R[1, 1])
-        q = ((R[1, 0] - R[0, 1]) / s, (R[0, 2] + R[2, 0]) / s, (R[1, 2] + R[2, 1]) / s, 0.25 * s)
-    qa = np.array(q)
-    if qa[0] < 0.0:
-        qa = -qa
-    return qa / np.linalg.norm(qa)
+    """Unit quaternion ``(w, x, y, z)`` with ``w >= 0`` of a rotation matrix (MuJoCo's C
+    ``mju_mat2Quat``, which runs once or more per control tick)."""
+    q = np.empty(4)
+    mujoco.mju_mat2Quat(q, np.ascontiguousarray(R, dtype=float).reshape(9))
+    if q[0] < 0.0:
+        np.negative(q, out=q)
+    return q
 
 
 def rotation_error(R: ArrayLike, R_d: ArrayLike) -> Array:
@@ -284,21 +273,13 @@ def quat_xyzw_to_wxyz(q: ArrayLike) -> Array:
 
 
 def quat_to_rotation(q_wxyz: ArrayLike, out: Array | None = None) -> Array:
-    """Rotation matrix of a quaternion ``(w, x, y, z)`` (normalised first)."""
+    """Rotation matrix of a quaternion ``(w, x, y, z)`` (normalised first; MuJoCo's
+    ``mju_quat2Mat``)."""
     q = np.asarray(q_wxyz, dtype=float)
     n = math.sqrt(float(q @ q))
     if n == 0.0:
         raise ValueError("quat_to_rotation: zero quaternion")
-    w, x, y, z = q / n
     if out is None:
         out = np.empty((3, 3))
-    out[0, 0] = 1.0 - 2.0 * (y * y + z * z)
-    out[0, 1] = 2.0 * (x * y - w * z)
-    out[0, 2] = 2.0 * (x * z + w * y)
-    out[1, 0] = 2.0 * (x * y + w * z)
-    out[1, 1] = 1.0 - 2.0 * (x * x + z * z)
-    out[1, 2] = 2.0 * (y * z - w * x)
-    out[2, 0] = 2.0 * (x * z - w * y)
-    out[2, 1] = 2.0 * (y * z + w * x)
-    out[2, 2] = 1.0 - 2.0 * (x * x + y * y)
+    mujoco.mju_quat2Mat(out.reshape(9), q / n)
     return out

@@ -1,0 +1,98 @@
+"""MCB control-tick cost per stage and closed-loop real-time factor; prints JSON.
+
+Stages (issue [B]): estimation, model terms, compliances + QP build, QP solve, torque
+mapping (incl. null space). Real-time factor: simulated seconds per wall-clock second for
+MCB + physics at 1 kHz on Stand-v0, one core. Goals: >= 5x real time (stretch 10x), QP
+solve <= 30 us for 4 end-effectors. Each number is the median over ticks of the best of
+``--repeats`` runs (the machines here are noisy). Usage:
+``python benchmarks/bench_controller.py [--ticks 2000] [--repeats 3]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import time
+
+import gymnasium as gym
+import numpy as np
+
+import wbc_bench  # noqa: F401
+from wbc_bench.controllers import make_policy
+
+
+def stage_times(ticks: int) -> dict[str, float]:
+    env = gym.make("wbc_bench/Stand-v0", episode_seconds=1e3)
+    pol = make_policy("mcb", env)
+    obs, _ = env.reset(seed=0)
+    pol.reset()
+    for _ in range(20):
+        obs, *_ = env.step(pol(obs))
+    rec = {k: [] for k in ("estimation", "model_terms", "compliance_qp_build", "qp_solve", "torque_mapping", "tick")}
+    o = env.unwrapped.obs_as_dict(obs)
+    pc = time.perf_counter
+    for _ in range(ticks):
+        t0 = pc()
+        q = o  # the state stage, split into estimator and model update
+        na = len(pol.act)
+        qj = np.empty(pol.n); dq = np.empty(pol.n)
+        qj[pol.act] = q["joint_pos"][:na]; qj[pol.model.passive_idx] = q["joint_pos"][na:]
+        dq[pol.act] = q["joint_vel"][:na]; dq[pol.model.passive_idx] = q["joint_vel"][na:]
+        est = pol.estimator.update(qj, dq, q["imu_quat"], q["imu_gyro"])
+        t1 = pc()
+        qq, vv = pol.estimator.to_pinocchio(est, qj, dq)
+        st = pol.model.update(qq, vv)
+        t2 = pc()
+        pol._control(st)  # compliances + QP build + solve + mapping
+        t3 = pc()
+        rec["estimation"].append(t1 - t0)
+        rec["model_terms"].append(t2 - t1)
+        solve = pol.diagnostics["solve_time_s"]
+        rec["qp_solve"].append(solve)
+        # torque mapping measured separately below; QP build = rest of _control
+        t4 = pc()
+        tau_pose = -pol.K_pose * (st.q[7:] - pol.q_d) - pol.D_pose * st.v[6:]
+        _ = -pol._JT @ pol.diagnostics["F_opt"].ravel() + pol._null_projected(st, tau_pose)
+        t5 = pc()
+        rec["torque_mapping"].append(t5 - t4)
+        rec["compliance_qp_build"].append((t3 - t2) - solve - (t5 - t4))
+        rec["tick"].append((t3 - t0))
+        obs, *_ = env.step(pol(obs))
+        o = env.unwrapped.obs_as_dict(obs)
+    return {k: 1e6 * float(np.median(v)) for k, v in rec.items()}
+
+
+def realtime_factor(seconds: float) -> float:
+    env = gym.make("wbc_bench/Stand-v0", episode_seconds=seconds)
+    pol = make_policy("mcb", env)
+    obs, _ = env.reset(seed=0)
+    pol.reset()
+    t0 = time.perf_counter()
+    done = False
+    while not done:
+        obs, _, term, trunc, _ = env.step(pol(obs))
+        done = term or trunc
+    return seconds / (time.perf_counter() - t0)
+
+
+def main() -> None:
+    p = argparse.ArgumentParser()
+    p.add_argument("--ticks", type=int, default=2000)
+    p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--seconds", type=float, default=3.0)
+    a = p.parse_args()
+    runs = [stage_times(a.ticks) for _ in range(a.repeats)]
+    stages = {k: min(r[k] for r in runs) for k in runs[0]}
+    rtf = max(realtime_factor(a.seconds) for _ in range(a.repeats))
+    out = {
+        "benchmark": "bench_controller", "controller": "mcb", "env": "wbc_bench/Stand-v0",
+        "end_effectors": 4, "machine": {"python": platform.python_version(), "cpu": platform.machine()},
+        "stage_median_us": stages, "realtime_factor": rtf,
+        "goals": {"realtime_factor": 5.0, "realtime_factor_stretch": 10.0, "qp_solve_us": 30.0},
+    }
+    print(json.dumps(out, indent=2))
+
+
+if __name__ == "__main__":
+    main()
