@@ -1,0 +1,109 @@
+"""MCB (thesis 6.1) in MuJoCo at 1 kHz with the estimated base state."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import wbc_bench  # noqa: F401
+from wbc_bench.controllers import make_policy
+
+
+def _run(seconds, seed=0, on_tick=None, policy_kwargs=None, **env_kwargs):
+    env = gym.make("wbc_bench/Stand-v0", episode_seconds=seconds, **env_kwargs)
+    pol = make_policy("mcb", env, **(policy_kwargs or {}))
+    obs, _ = env.reset(seed=seed)
+    pol.reset()
+    log = {"V": [], "com_err": [], "hip_err": [], "F_opt": [], "F_meas": [], "qp_ok": []}
+    k = 0
+    term = trunc = False
+    while not (term or trunc):
+        a = pol(obs)
+        if on_tick is not None:
+            on_tick(k, pol)
+        obs, _, term, trunc, info = env.step(a)
+        d = pol.diagnostics
+        log["V"].append(d["V"])
+        log["com_err"].append(np.linalg.norm(d["com_error"]))
+        log["hip_err"].append(np.linalg.norm(d["hip_error"]))
+        log["F_opt"].append(d["F_opt"][:2].copy())
+        log["F_meas"].append(info["contact_wrench"][[0, 3]].copy())  # left_foot, right_foot
+        log["qp_ok"].append(d["qp_ok"])
+        k += 1
+    return term, {k: np.array(v) for k, v in log.items()}, pol, env
+
+
+def test_stands_30s_with_small_errors():
+    """Quiet stance: CoM error < 5 mm, hip orientation error < 0.5 deg over 30 s."""
+    term, log, pol, env = _run(30.0)
+    assert not term
+    assert log["com_err"].max() < 0.005
+    assert np.degrees(log["hip_err"].max()) < 0.5
+    assert log["qp_ok"].all() and pol.diagnostics["n_fallbacks"] == 0
+    # steady state (6.20): the measured support wrenches equal the commanded ones
+    np.testing.assert_allclose(log["F_meas"][-1][:, 2], log["F_opt"][-1][:, 2], atol=2.0)
+    assert log["F_opt"][-1][:, 2].sum() == pytest.approx(76.4 * 9.81, rel=2e-3)
+
+
+def test_com_step_is_passive():
+    """After a 5 cm CoM setpoint step the storage V (6.23) does not increase (6.28).
+
+    On MuJoCo's soft contacts the feet move slightly (v_sup != 0), so the port
+    -v_sup^T F_sup of (6.27) is not exactly zero: V may rise by a small amount that
+    shrinks as the contact stiffens (asserted), and stays below 1 % of the step's energy.
+    """
+
+    def step(k, pol):
+        if k == 500:
+            pol.set_com_target(pol.x_cd + np.array([0.0, 0.05, 0.0]))
+
+    incr = {}
+    for tc in (0.02, 0.005):
+        env = gym.make("wbc_bench/Stand-v0", episode_seconds=3.0)
+        u = env.unwrapped
+        u.model.opt.o_solref[:] = [tc, 1.0]
+        u.model.geom_solref[:] = [tc, 1.0]
+        pol = make_policy("mcb", env)
+        obs, _ = env.reset(seed=0)
+        pol.reset()
+        V = []
+        for k in range(3000):
+            a = pol(obs)
+            step(k, pol)
+            obs, _, term, _, _ = env.step(a)
+            assert not term
+            V.append(pol.diagnostics["V"])
+        V = np.array(V)
+        V0 = V[501]  # first tick after the step: potential of the 5 cm spring
+        assert V0 > 1.0  # 1/2 K 0.05^2 = 2.5 J with K = 2000 N/m
+        incr[tc] = V[501:].max() - V0
+        assert incr[tc] < 0.01 * V0
+        assert V[-1] < 0.05 * V0  # converged: the energy was dissipated
+        assert np.linalg.norm(pol.diagnostics["com_error"]) < 0.005
+    assert incr[0.005] < incr[0.02]
+
+
+def test_robust_to_unknown_mass_error():
+    term, log, pol, _ = _run(10.0, mass_scale=1.05)
+    assert not term
+    assert log["com_err"].max() < 0.02
+
+
+def test_robust_to_sensor_noise():
+    term, log, pol, _ = _run(10.0, sensor_noise=1.0)
+    assert not term
+    assert log["com_err"].max() < 0.01
+    assert np.degrees(log["hip_err"].max()) < 1.0
+
+
+def test_privileged_state_ablation_matches_estimate():
+    """With rigid-ish feet the estimator and the true base state give the same behaviour."""
+    term_e, log_e, *_ = _run(2.0)
+    term_p, log_p, *_ = _run(2.0, privileged=True, policy_kwargs={"privileged": True})
+    assert not term_e and not term_p
+    assert abs(log_e["com_err"][-1] - log_p["com_err"][-1]) < 0.002
+
+
+def test_rejects_pd_mode():
+    env = gym.make("wbc_bench/Stand-v0", control="pd")
+    with pytest.raises(ValueError, match="torque"):
+        make_policy("mcb", env)
