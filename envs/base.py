@@ -51,7 +51,9 @@ Termination and truncation
 Info (every step)
     ``time`` (s), ``com_pos``/``com_vel`` (3,), ``base_pos`` (3,), ``base_quat`` (4,),
     ``contact_wrench`` (k, 6) measured wrench the environment exerts on the robot at each
-    of the k frames of ``env.contact_frame_names`` (world-aligned at the frame), ``cop``
+    of the k frames of ``env.contact_frame_names`` (world-aligned at the frame),
+    ``contact_wrench_local`` (k, 6) the same in each contact frame, ``contact_pos`` (k, 3)
+    the frame positions (at the instant of the new state), ``cop``
     (k, 2) CoP in each frame (0 when unloaded), ``contact_active`` (k,) f_z >= 5 N, ``fallen``, ``tau`` (25,) applied
     torques, ``tau_ratio_max`` (max |tau|/tau_max over the step's physics steps),
     ``energy_abs`` (int |tau . qdot| dt over the step, J), ``energy_in`` (int qdot^T tau dt
@@ -460,6 +462,8 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
             "base_pos": base_pos,
             "base_quat": sd[self._obs_slices["base_quat"]].copy(),
             "contact_wrench": W,
+            "contact_wrench_local": local,
+            "contact_pos": d.site_xpos[q.frame_site].copy(),
             "cop": q.cop(local),
             "contact_active": local[:, 2] >= 5.0,
             "fallen": fallen,

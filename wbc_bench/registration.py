@@ -12,6 +12,7 @@ import gymnasium as gym
 ENVS: dict[str, tuple[str, str]] = {
     "wbc_bench/Stand-v0": ("wbc_bench.envs.stand:StandEnv", "quiet stance on rigid level ground (EUROBENCH static balance)"),
 }
+# Category envs of issue [C] are added below as they land.
 
 
 def register_envs() -> None:
