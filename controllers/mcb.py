@@ -37,6 +37,7 @@ from wbc_bench.estimation import BaseEstimator
 from wbc_bench.model import RobotModel, RobotState
 from wbc_bench.robot import ContactFrame, JOINTS
 from wbc_bench.spatial import rotation_error
+from wbc_bench.transition import ContactTransition
 from wbc_bench.wrench_qp import QPStatus, WrenchDistributionQP
 
 __all__ = ["MCBGains", "MCB", "contact_model_for"]
@@ -114,13 +115,13 @@ class MCB:
         unknown = set(sup) - set(self.ee)
         if unknown:
             raise ValueError(f"support frames {sorted(unknown)} are not end-effectors {self.ee}")
-        self.support = np.array([n in sup for n in self.ee])
+        self._support0 = np.array([n in sup for n in self.ee])
         self.privileged = privileged
         if privileged and "base_pos" not in self.env.obs_keys:
             raise ValueError("privileged=True needs an env created with privileged=True")
         self.null_space = null_space
         self.support_compliance = support_compliance
-        self.model = RobotModel(frames=self.ee)
+        self.model = RobotModel(frames=self.ee, spec=self.spec)
         self.estimator = BaseEstimator(self.model, self.spec.imu_site, alpha_imu=alpha_imu)
         self.n = self.model.n
         self.act = self.model.actuated_idx
@@ -141,6 +142,7 @@ class MCB:
         self._w_int = np.r_[np.full(3, g.Q_int[0]), np.full(3, g.Q_int[1])]
         self.Q_c = np.r_[np.full(3, g.Q_c[0]), np.full(3, g.Q_c[1])]
         self.q_d = np.array([self.spec.nominal_posture.get(nm, 0.0) for nm in self.model.joint_names])
+        # RobotModel builds its own nominal spec; controllers use the env's (scene posture)
         self.K_pose = np.full(self.n, g.pose_K)
         self.D_pose = np.full(self.n, g.pose_D)
         # preallocated per-tick arrays
@@ -155,6 +157,12 @@ class MCB:
     # ------------------------------------------------------------- interface
     def reset(self) -> None:
         self._initialized = False
+        self.support = self._support0.copy()
+        self._use_sup_cpl = self.support.copy()
+        self._rows_active = self.support.copy()
+        self._F_def_local = np.zeros((len(self.ee), 6))
+        self.transitions: dict[str, ContactTransition] = {}
+        self.time = 0.0
         self.x_cd: np.ndarray | None = None
         self.R_cd: np.ndarray | None = None
         self.v_cd = np.zeros(6)
@@ -182,6 +190,40 @@ class MCB:
         if not self._initialized:
             raise RuntimeError("MCB: setpoints exist after the first call (the first observation)")
 
+    def start_transition(self, name: str, to: str, durations: tuple[float, float, float] = (0.5, 0.5, 0.5),
+                         delay: float = 0.0) -> ContactTransition:
+        """Move end-effector ``name`` to the ``"support"`` or ``"interaction"`` task with the
+        fader of 6.7.3 (starting ``delay`` s from now). Returns the transition."""
+        if to not in ("support", "interaction"):
+            raise ValueError(f"to={to!r}; valid: 'support', 'interaction'")
+        i = self.ee.index(name) if name in self.ee else None
+        if i is None:
+            raise KeyError(f"unknown end-effector {name!r}; known: {self.ee}")
+        to_sup = to == "support"
+        if bool(self.support[i]) == to_sup or name in self.transitions:
+            raise ValueError(f"{name} is already {to} or in transition")
+        tr = ContactTransition(to_sup, self.contact_models[i].f_min, self._w_int, self._w_sup,
+                               F_def_support=np.zeros(6), durations=durations, start_time=self.time + delay)
+        self.transitions[name] = tr
+        if not to_sup:  # a releasing contact no longer anchors the base estimate
+            self.support[i] = True
+            self._update_estimator_weights(exclude=name)
+        return tr
+
+    def _estimator_weights(self, exclude: str | None = None) -> dict[str, float]:
+        """Table 5.1: feet if any foot supports, else knees; hands never (alpha = 0)."""
+        sup = [n for n, s in zip(self.ee, self.support) if s and n != exclude]
+        feet = [n for n in sup if self.spec.contact(n).kind == "rectangular" and "foot" in n]
+        knees = [n for n in sup if self.spec.contact(n).kind == "rectangular" and "knee" in n]
+        use = feet or knees
+        if not use:
+            raise ValueError("MCB: the base estimator needs a supporting foot or knee")
+        return {n: 1.0 / len(use) for n in use}
+
+    def _update_estimator_weights(self, exclude: str | None = None) -> None:
+        if not self.privileged and self._initialized:
+            self.estimator.set_weights(self._estimator_weights(exclude))
+
     # ----------------------------------------------------------------- state
     def _state(self, o: Mapping[str, np.ndarray]) -> RobotState:
         na = len(self.act)
@@ -198,9 +240,8 @@ class MCB:
             R = quat_to_rotation(o["base_quat"])
             est = BaseEstimate(R, o["base_angvel"].copy(), o["base_pos"].copy(), o["base_linvel"].copy())
         elif not self._initialized:
-            sup = {n: 1.0 for n, s in zip(self.ee, self.support) if s}
             stance = getattr(self.env, "stance_origin", (0.0, 0.0, 0.0))
-            est = self.estimator.reset(qj, o["imu_quat"], sup, stance)
+            est = self.estimator.reset(qj, o["imu_quat"], self._estimator_weights(), stance)
         else:
             est = self.estimator.update(qj, dqj, o["imu_quat"], o["imu_gyro"])
         self.base_estimate = est
@@ -219,6 +260,7 @@ class MCB:
             self.ee_target = {n: (st.frame_pos[n].copy(), st.frame_rot[n].copy()) for n in self.ee}
             self._initialized = True
         tau, F = self._control(st)
+        self.time += self.env.dt
         t1 = time.perf_counter()
         self.diagnostics["tick_time_s"] = t1 - t0
         self.diagnostics["state_time_s"] = t_state - t0
@@ -232,27 +274,49 @@ class MCB:
         V_int = 0.0
         self._AdT = st.AdT_stack
         self._JT = st.Jp_stack.T
+        rows_active = self._rows_active
         for i, name in enumerate(self.ee):
             s = slice(6 * i, 6 * i + 6)
-            x_d, R_d = self.ee_target[name]
             R_i = st.frame_rot[name]
-            if self.support[i]:
+            tr = self.transitions.get(name)
+            if tr is None:
+                rows_active[i] = self.support[i]
+                use_sup = bool(self.support[i])
+                self._W[s] = self._w_sup if use_sup else self._w_int
+                F_def_local = self._F_def_local[i]
+            else:  # fader (6.7.3)
+                fs = tr.state(self.time)
+                rows_active[i] = fs.rows_active
+                use_sup = fs.support_phase
+                self._W[s] = fs.weight
+                F_def_local = fs.F_def_local
+                if fs.done:
+                    self.support[i] = tr.to_support
+                    del self.transitions[name]
+                    self._update_estimator_weights()
+            if use_sup != self._use_sup_cpl[i]:  # compliance switch: restart at the current pose
+                self.ee_target[name] = (st.frame_pos[name].copy(), R_i.copy())
+                self._use_sup_cpl[i] = use_sup
+            x_d, R_d = self.ee_target[name]
+            if rows_active[i]:
                 r = slice(int(self._row_off[i]), int(self._row_off[i + 1]))
                 self.contact_models[i].world_rows(R_i, self._A[r], self._b[r])
+            # default wrench: contact frame -> world-aligned
+            np.matmul(R_i, F_def_local[0:3], out=self._F_def[6 * i : 6 * i + 3])
+            np.matmul(R_i, F_def_local[3:6], out=self._F_def[6 * i + 3 : 6 * i + 6])
+            if use_sup:
                 if self.support_compliance:
                     F_cpl, _ = self.sup_cpl.wrench(st.frame_pos[name], R_i, st.frame_vel[name], x_d, R_d)
                     np.subtract(self._F_def[s], F_cpl, out=self._F_ref[s])
                 else:
                     self._F_ref[s] = self._F_def[s]
-                self._W[s] = self._w_sup
-            else:  # interaction: rows switched off by the QP (b -> inf), reference -F_cpl (6.12)
+            else:  # interaction compliance, reference -F_cpl (6.12)
                 F_cpl, V_i = self.int_cpl.wrench(st.frame_pos[name], R_i, st.frame_vel[name], x_d, R_d)
                 V_int += V_i
                 np.subtract(self._F_def[s], F_cpl, out=self._F_ref[s])
-                self._W[s] = self._w_int
         F_des = st.mass * G0 + F_c
         JT_act = self._JT[self.act] if self._act_is_prefix is False else self._JT[: len(self.act)]
-        self.qp.update(self._AdT, F_des, self._F_ref, self._W, self.Q_c, self._A, self._b, self.support,
+        self.qp.update(self._AdT, F_des, self._F_ref, self._W, self.Q_c, self._A, self._b, rows_active,
                        JT_act, self.tau_max)
         sol = self.qp.solve()
         F = sol.F

@@ -203,11 +203,13 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
         cfg = self.cfg
         self.render_mode = cfg.render_mode
         self.robot_params = RobotParams(mass_scale=cfg.mass_scale, friction_scale=cfg.joint_friction_scale)
-        #: What controllers know about the robot (nominal).
-        self.robot_spec: RobotSpec = toro_like_spec()
+        #: What controllers know about the robot (nominal), with this scene's posture.
+        base_spec = toro_like_spec()
+        self.robot_spec: RobotSpec = dataclasses.replace(
+            base_spec, nominal_posture={**base_spec.nominal_posture, **self._posture_overrides()})
         spec = build_scene(self.robot_params, ground_friction=cfg.ground_friction)
         self._add_scene_objects(spec)
-        self.model = finalize_scene(spec, self._stand_offset())
+        self.model = finalize_scene(spec, self._stand_offset(), self.robot_spec.nominal_posture)
         self.data = mujoco.MjData(self.model)
         m = self.model
         self.dt_physics = float(m.opt.timestep)
@@ -291,6 +293,12 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
     def _stand_offset(self) -> tuple[float, float, float]:
         """Category hook: where the soles stand in the ``stand`` keyframe."""
         return (0.0, 0.0, 0.0)
+
+    def _posture_overrides(self) -> dict[str, float]:
+        """Category hook: joint angles of this scene's ``stand`` posture that differ from
+        the robot's default (e.g. an arm reaching a support). Becomes
+        ``robot_spec.nominal_posture``, used by the PD mode and the controllers."""
+        return {}
 
     def _on_reset(self, options: dict[str, Any] | None) -> None:
         """Category hook: sample the episode's task with ``self.np_random``."""

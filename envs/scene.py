@@ -8,7 +8,7 @@ static ground-like objects use the world's collision bits (see :mod:`wbc_bench.r
 
 from __future__ import annotations
 
-from typing import Sequence
+from typing import Mapping, Sequence
 
 import mujoco
 import numpy as np
@@ -78,10 +78,12 @@ def add_static_box(spec: mujoco.MjSpec, name: str, size: Sequence[float], pos: S
     g.priority = 1
 
 
-def finalize_scene(spec: mujoco.MjSpec, stand_offset: Sequence[float] = (0.0, 0.0, 0.0)) -> mujoco.MjModel:
-    """Compile the scene and add the ``stand`` keyframe (soles at ``stand_offset``)."""
+def finalize_scene(spec: mujoco.MjSpec, stand_offset: Sequence[float] = (0.0, 0.0, 0.0),
+                   posture: Mapping[str, float] | None = None) -> mujoco.MjModel:
+    """Compile the scene and add the ``stand`` keyframe (soles at ``stand_offset``,
+    joint angles ``posture``, default the robot's nominal stand posture)."""
     model = spec.compile()
-    q = stand_qpos(model, stand_offset)
+    q = stand_qpos(model, stand_offset, posture)
     ctrl = np.zeros(model.nu)
     spec.add_key(name="stand", qpos=q.tolist(), ctrl=ctrl.tolist())
     return spec.compile()

@@ -458,17 +458,20 @@ def add_robot_sensors_actuators(spec: mujoco.MjSpec, params: RobotParams | None 
     sensor("priv_com_vel", S.mjSENS_SUBTREELINVEL, O.mjOBJ_BODY, "pelvis")
 
 
-def stand_qpos(model: mujoco.MjModel, offset=(0.0, 0.0, 0.0)) -> np.ndarray:
+def stand_qpos(model: mujoco.MjModel, offset=(0.0, 0.0, 0.0), posture: Mapping[str, float] | None = None) -> np.ndarray:
     """The ``stand`` configuration for ``model``: nominal posture, soles at z = offset[2].
 
-    Other free bodies of a scene keep their ``qpos0``.
+    ``posture`` (default :data:`STAND_POSTURE`) gives the joint angles; the legs' pitch
+    angles must keep the soles flat (hip + knee + ankle pitch = 0). Other free bodies of
+    a scene keep their ``qpos0``.
     """
+    posture = STAND_POSTURE if posture is None else posture
     q = model.qpos0.copy()
-    for jn, val in STAND_POSTURE.items():
+    for jn, val in posture.items():
         q[model.jnt_qposadr[model.joint(jn).id]] = val
     r = model.jnt_qposadr[model.joint("root").id]
-    c = np.cos(STAND_POSTURE["left_hip_pitch"])
-    ck = np.cos(STAND_POSTURE["left_hip_pitch"] + STAND_POSTURE["left_knee"])
+    c = np.cos(posture.get("left_hip_pitch", 0.0))
+    ck = np.cos(posture.get("left_hip_pitch", 0.0) + posture.get("left_knee", 0.0))
     q[r : r + 3] = np.asarray(offset, float) + [0.0, 0.0, -HIP_Z + THIGH * c + SHANK * ck + ANKLE_HEIGHT]
     q[r + 3 : r + 7] = [1.0, 0.0, 0.0, 0.0]
     return q

@@ -1,0 +1,116 @@
+"""Thesis experiments reproduced in simulation (``../shared/REPRODUCTION.md``).
+
+Each ``run_eN`` function runs the experiment and returns the measured numbers next to
+the thesis' hardware numbers; ``scripts/reproduce.py`` prints them, the tests assert the
+qualitative outcomes. Hardware numbers include joint friction and sensor errors, so the
+simulated ones need not match exactly (REPRODUCTION.md: within a factor of ~2, same
+ordering).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import numpy as np
+from tqdm import tqdm
+
+__all__ = ["Reproduction", "run_e1", "EXPERIMENTS"]
+
+
+@dataclass
+class Reproduction:
+    """Result of one experiment: rows of (quantity, thesis value, measured value, unit)."""
+
+    id: str
+    title: str
+    rows: list[tuple[str, str, float, str]]
+    survived: bool
+    trace: dict[str, np.ndarray] = field(default_factory=dict)
+
+    def table(self) -> str:
+        w = max(len(r[0]) for r in self.rows)
+        lines = [f"{self.id}: {self.title}  ({'survived' if self.survived else 'FELL'})",
+                 f"  {'quantity':<{w}}  {'thesis':>12}  {'measured':>10}"]
+        for q, thesis, meas, unit in self.rows:
+            lines.append(f"  {q:<{w}}  {thesis:>12}  {meas:>10.3f} {unit}")
+        return "\n".join(lines)
+
+
+def _ramp(t: float, t0: float, t1: float, a: float, b: float) -> float:
+    if t <= t0:
+        return a
+    if t >= t1:
+        return b
+    s = (t - t0) / (t1 - t0)
+    return a + (b - a) * s * s * (3 - 2 * s)
+
+
+def run_e1(right: float = 0.17, left: float = 0.10, t_ramp_right: float = 3.0, t_hold: float = 3.0,
+           t_ramp_left: float = 6.0, seed: int = 0, progress: bool = False) -> Reproduction:
+    """E1 (thesis 6.1.3, Fig. 6.3): feet + right hand support (point contact, f_min 20 N),
+    left hand interaction; the CoM setpoint moves ``right`` m to the right, holds, then
+    ``left`` m to the left (smooth ramps). Measures the right hand's normal force and the
+    combined CoP of the feet at the end of each hold."""
+    from wbc_bench.controllers.mcb import MCB
+    from wbc_bench.envs.thesis_scenes import HandWallScene
+
+    t1 = 1.0 + t_ramp_right
+    t2 = t1 + t_hold
+    t3 = t2 + t_ramp_left
+    T = t3 + t_hold
+    env = HandWallScene(episode_seconds=T + 1.0)
+    pol = MCB(env, support=("left_foot", "right_foot", "right_hand"))
+    obs, info = env.reset(seed=seed)
+    pol.reset()
+    names = env.contact_frame_names
+    i_hand, feet = names.index("right_hand"), [names.index("left_foot"), names.index("right_foot")]
+    e_hand = pol.ee.index("right_hand")
+    rec: dict[str, list] = {k: [] for k in ("t", "com_y", "com_err_y", "hand_f", "hand_f_cmd", "cop_feet_y")}
+    x0 = None
+    survived = True
+    for k in tqdm(range(int(round(T / env.dt))), disable=not progress, desc="E1"):
+        t = k * env.dt
+        a = pol(obs)
+        if x0 is None:
+            x0 = pol.x_cd.copy()
+        off = _ramp(t, 1.0, t1, 0.0, -right) if t < t2 else _ramp(t, t2, t3, -right, left)
+        pol.set_com_target(x0 + np.array([0.0, off, 0.0]))
+        obs, _, term, _, info = env.step(a)
+        if term:
+            survived = False
+            break
+        W, Wl = info["contact_wrench"], info["contact_wrench_local"]
+        fz = W[feet, 2]
+        P = info["contact_pos"][feet, :2] + info["cop"][feet]
+        rec["t"].append(t)
+        rec["com_y"].append(info["com_pos"][1] - x0[1])
+        rec["com_err_y"].append(info["com_pos"][1] - (x0[1] + off))
+        rec["hand_f"].append(Wl[i_hand, 2])  # normal force in the palm frame
+        R = env.data.site_xmat[env.quantities.frame_site[i_hand]].reshape(3, 3)
+        rec["hand_f_cmd"].append((R.T @ pol.diagnostics["F_opt"][e_hand, :3])[2])
+        rec["cop_feet_y"].append(float((fz @ P[:, 1]) / max(fz.sum(), 1e-9)) - x0[1])
+    tr = {k: np.asarray(v) for k, v in rec.items()}
+
+    def at(t: float, key: str) -> float:
+        """Mean of ``key`` over the 0.5 s before ``t`` (NaN if the robot fell before)."""
+        if not len(tr["t"]) or t > tr["t"][-1] + 2 * env.dt:
+            return float("nan")
+        sel = (tr["t"] > t - 0.5) & (tr["t"] <= t)
+        return float(np.mean(tr[key][sel]))
+
+    rows = [
+        ("CoM right: hand normal force (measured)", "65 N", at(t2, "hand_f"), "N"),
+        ("CoM right: hand normal force (commanded)", "-", at(t2, "hand_f_cmd"), "N"),
+        ("CoM right: feet CoP y", "0 cm", 100 * at(t2, "cop_feet_y"), "cm"),
+        ("CoM right: CoM y (commanded -17 cm)", "< 3 cm err", 100 * at(t2, "com_y"), "cm"),
+        ("CoM left: hand normal force (commanded)", "f_min 20 N", at(T, "hand_f_cmd"), "N"),
+        ("CoM left: hand normal force (measured)", "20 N", at(T, "hand_f"), "N"),
+        ("CoM left: feet CoP y", "+10 cm", 100 * at(T, "cop_feet_y"), "cm"),
+        ("CoM left: CoM y (commanded +10 cm)", "< 3 cm err", 100 * at(T, "com_y"), "cm"),
+    ]
+    return Reproduction("E1", "redundancy in the wrench distribution (thesis 6.1.3, Fig. 6.3)", rows, survived, tr)
+
+
+#: id -> experiment function
+EXPERIMENTS: dict[str, Callable[..., Reproduction]] = {"E1": run_e1}
