@@ -161,6 +161,8 @@ class MCB:
         self._use_sup_cpl = self.support.copy()
         self._rows_active = self.support.copy()
         self._F_def_local = np.zeros((len(self.ee), 6))
+        self._F_ff = np.zeros((len(self.ee), 6))
+        self._has_ff = np.zeros(len(self.ee), dtype=bool)
         self.transitions: dict[str, ContactTransition] = {}
         self.time = 0.0
         self.x_cd: np.ndarray | None = None
@@ -185,6 +187,16 @@ class MCB:
             raise KeyError(f"unknown end-effector {name!r}; known: {self.ee}")
         x0, R0 = self.ee_target[name]
         self.ee_target[name] = (x0 if x is None else np.asarray(x, float).copy(), R0 if R is None else np.asarray(R, float).copy())
+
+    def set_ee_feedforward(self, name: str, wrench: Sequence[float]) -> None:
+        """Feedforward wrench (f, tau), world-aligned, that end-effector ``name`` applies on
+        the environment in addition to its compliance (Table 6.2: F_def of an interaction
+        end-effector; e.g. +62 N up per hand to carry a box, E2)."""
+        i = self.ee.index(name) if name in self.ee else None
+        if i is None:
+            raise KeyError(f"unknown end-effector {name!r}; known: {self.ee}")
+        self._F_ff[i] = np.asarray(wrench, float)
+        self._has_ff[i] = bool(np.any(self._F_ff[i]))
 
     def _require_init(self) -> None:
         if not self._initialized:
@@ -304,6 +316,8 @@ class MCB:
             # default wrench: contact frame -> world-aligned
             np.matmul(R_i, F_def_local[0:3], out=self._F_def[6 * i : 6 * i + 3])
             np.matmul(R_i, F_def_local[3:6], out=self._F_def[6 * i + 3 : 6 * i + 6])
+            if self._has_ff[i]:  # feedforward wrench applied by the robot (world-aligned)
+                self._F_def[s] -= self._F_ff[i]
             if use_sup:
                 if self.support_compliance:
                     F_cpl, _ = self.sup_cpl.wrench(st.frame_pos[name], R_i, st.frame_vel[name], x_d, R_d)

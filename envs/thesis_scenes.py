@@ -1,5 +1,9 @@
 """Scenes of the thesis experiments reproduced with MCB (issue [B]); not registered ids.
 
+``BoxLiftScene`` (E2, thesis 6.1.3, Fig. 6.4): a box of 12.2 kg on a table in front of the
+robot, held at its sides by both palms; the grasp is a pair of weld constraints
+(hand body <-> box) switched on at reset with the relative pose of the ``stand`` keyframe.
+
 ``HandWallScene`` (E1, thesis 6.1.3, Fig. 6.3): the right hand rests sideways against a
 vertical support at shoulder height (TORO: 1.42 m above the floor); feet and right hand
 (point contact, f_min = 20 N) support the robot, the left hand is an interaction task.
@@ -16,7 +20,7 @@ from wbc_bench.envs.base import EnvConfig, MultiContactBalanceEnv
 from wbc_bench.envs.scene import add_static_box
 from wbc_bench.robot import build_robot_spec, stand_qpos, STAND_POSTURE
 
-__all__ = ["HandWallScene", "HandWallConfig", "E1_RIGHT_ARM"]
+__all__ = ["HandWallScene", "HandWallConfig", "E1_RIGHT_ARM", "BoxLiftScene", "BoxLiftConfig", "E2_ARMS"]
 
 #: Right arm abducted with the palm facing the wall on the right (palm site at about
 #: (0.10, -0.64, 1.38) m; found by inverse kinematics of the palm site, z axis = +y). The
@@ -61,3 +65,92 @@ class HandWallScene(MultiContactBalanceEnv):
         half = np.array([0.2, 0.05, 0.9])
         add_static_box(spec, "hand_wall", half, (p[0], p[1] - half[1], half[2]), friction=self.cfg.wall_friction,
                        rgba=(0.6, 0.55, 0.5, 1))
+
+
+#: Both palms at the sides of a box in front of the robot (palm sites at (0.30, +-0.18,
+#: 0.95) m, facing inwards; inverse kinematics of the palm sites).
+E2_ARMS: dict[str, float] = {
+    "right_shoulder_pitch": -0.1327, "right_shoulder_roll": 0.2865, "right_shoulder_yaw": -0.6019,
+    "right_elbow": 0.9685, "right_wrist_yaw": -0.9709, "right_wrist_pitch": 0.2915,
+    "left_shoulder_pitch": -0.1327, "left_shoulder_roll": -0.2865, "left_shoulder_yaw": 0.6019,
+    "left_elbow": 0.9685, "left_wrist_yaw": 0.9709, "left_wrist_pitch": 0.2915,
+}
+
+
+@dataclass
+class BoxLiftConfig(EnvConfig):
+    """E2 scene kwargs.
+
+    Attributes:
+        box_mass: mass of the box (kg); thesis 12.2 kg (box of bottles).
+        box_height: box height (m); its width is the distance between the palms.
+        table_friction: friction between box and table.
+    """
+
+    box_mass: float = 12.2
+    box_height: float = 0.20
+    table_friction: float = 0.8
+    table_preload: float = 0.0
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if not (0.0 < self.box_mass <= 60.0):
+            raise ValueError(f"box_mass={self.box_mass} outside (0, 60] kg")
+
+
+class BoxLiftScene(MultiContactBalanceEnv):
+    """E2: a box held by both hands on a table (thesis Fig. 6.4)."""
+
+    config_class = BoxLiftConfig
+    description = "E2 scene: lift a 12.2 kg box from a table with both hands"
+
+    def _posture_overrides(self) -> dict[str, float]:
+        return dict(E2_ARMS)
+
+    def _add_scene_objects(self, spec: mujoco.MjSpec) -> None:
+        pl, _ = _site_pose(E2_ARMS, "left_palm_site")
+        pr, _ = _site_pose(E2_ARMS, "right_palm_site")
+        c = 0.5 * (pl + pr)
+        half_w = 0.5 * (pl[1] - pr[1])
+        h = self.cfg.box_height
+        box = spec.worldbody.add_body(name="box", pos=list(c))
+        box.add_freejoint(name="box_free")
+        g = box.add_geom(name="box_geom", type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.12, half_w, h / 2],
+                         rgba=[0.8, 0.6, 0.3, 1])
+        g.mass = self.cfg.box_mass
+        g.contype, g.conaffinity = 3, 3
+        g.friction = [self.cfg.table_friction, 0.005, 0.0001]
+        top = c[2] - h / 2 + self.cfg.table_preload
+        add_static_box(spec, "table", (0.25, 0.40, top / 2), (c[0] + 0.15, 0.0, top / 2),
+                       friction=self.cfg.table_friction, rgba=(0.45, 0.35, 0.25, 1))
+        for side in ("left", "right"):
+            eq = spec.add_equality(name=f"{side}_grasp", type=mujoco.mjtEq.mjEQ_WELD)
+            eq.objtype = mujoco.mjtObj.mjOBJ_BODY
+            eq.name1, eq.name2 = f"{side}_hand", "box"
+            eq.active = True
+            eq.solref = [0.004, 1.0]  # a firm grasp (the default 0.02 s lets the box sag ~3 cm)
+        self.box_center0 = c
+
+    def _on_reset(self, options) -> None:
+        # grasp: weld each hand to the box with the relative pose of this instant
+        m, d = self.model, self.data
+        mujoco.mj_kinematics(m, d)
+        b = m.body("box").id
+        for side in ("left", "right"):
+            e = m.equality(f"{side}_grasp").id
+            h = m.body(f"{side}_hand").id
+            R_h = d.xmat[h].reshape(3, 3)
+            relpos = R_h.T @ (d.xpos[b] - d.xpos[h])
+            qh_inv = np.empty(4)
+            mujoco.mju_negQuat(qh_inv, d.xquat[h])
+            relq = np.empty(4)
+            mujoco.mju_mulQuat(relq, qh_inv, d.xquat[b])
+            m.eq_data[e, 0:3] = 0.0  # anchor at body2's origin
+            m.eq_data[e, 3:6] = relpos
+            m.eq_data[e, 6:10] = relq
+            m.eq_data[e, 10] = 1.0  # torque scale
+            d.eq_active[e] = 1
+
+    def _task_info(self) -> dict:
+        b = self.model.body("box").id
+        return {"box_pos": self.data.xpos[b].copy()}

@@ -66,3 +66,15 @@ def test_transition_rejects_bad_requests():
         pol.start_transition("left_foot", "support")
     with pytest.raises(KeyError):
         pol.start_transition("nose", "support")
+
+
+def test_e2_box_lift_keeps_the_com_and_shifts_the_cop_forward():
+    """E2: lifting 12.2 kg raises the CoM error by < 1.5 cm; the feet CoP moves 2-8 cm forward."""
+    from wbc_bench.experiments import run_e2
+
+    r = run_e2(t_ramp=2.0, t_hold=1.0)
+    assert r.survived
+    vals = {q: m for q, _, m, _ in r.rows}
+    assert vals["box lifted by"] > 5.0  # cm (setpoint +10 cm, compliance sag)
+    assert vals["CoM error rise (max during lift - before)"] < 1.5
+    assert 2.0 < vals["feet CoP moves forward by"] < 8.0

@@ -112,5 +112,63 @@ def run_e1(right: float = 0.17, left: float = 0.10, t_ramp_right: float = 3.0, t
     return Reproduction("E1", "redundancy in the wrench distribution (thesis 6.1.3, Fig. 6.3)", rows, survived, tr)
 
 
+def run_e2(lift: float = 0.10, f_ff: float = 62.0, t_ramp: float = 3.0, t_hold: float = 2.0, seed: int = 0,
+           box_mass: float = 12.2, progress: bool = False) -> Reproduction:
+    """E2 (thesis 6.1.3, Fig. 6.4): lift a 12.2 kg box from a table. Both hands are
+    interaction end-effectors; their setpoints rise by ``lift`` m while a feedforward force
+    of ``f_ff`` N up per hand is ramped in. Measures the rise of the CoM error (position
+    and hip orientation) and the forward shift of the feet's combined CoP."""
+    from wbc_bench.controllers.mcb import MCB
+    from wbc_bench.envs.thesis_scenes import BoxLiftScene
+
+    T = 1.0 + t_ramp + t_hold
+    env = BoxLiftScene(episode_seconds=T + 1.0, box_mass=box_mass)
+    pol = MCB(env)
+    obs, info = env.reset(seed=seed)
+    pol.reset()
+    names = env.contact_frame_names
+    feet = [names.index("left_foot"), names.index("right_foot")]
+    rec: dict[str, list] = {k: [] for k in ("t", "com_err", "hip_err", "cop_x", "box_z")}
+    targets = None
+    survived = True
+    for k in tqdm(range(int(round(T / env.dt))), disable=not progress, desc="E2"):
+        t = k * env.dt
+        a = pol(obs)
+        if targets is None:
+            targets = {h: pol.ee_target[h][0].copy() for h in ("left_hand", "right_hand")}
+        s = _ramp(t, 1.0, 1.0 + t_ramp, 0.0, 1.0)
+        for h, x0 in targets.items():
+            pol.set_ee_target(h, x0 + np.array([0.0, 0.0, s * lift]))
+            pol.set_ee_feedforward(h, [0.0, 0.0, s * f_ff, 0.0, 0.0, 0.0])
+        obs, _, term, _, info = env.step(a)
+        if term:
+            survived = False
+            break
+        fz = info["contact_wrench"][feet, 2]
+        P = info["contact_pos"][feet, :2] + info["cop"][feet]
+        rec["t"].append(t)
+        rec["com_err"].append(np.linalg.norm(pol.diagnostics["com_error"]))
+        rec["hip_err"].append(np.degrees(np.linalg.norm(pol.diagnostics["hip_error"])))
+        rec["cop_x"].append(float(fz @ P[:, 0]) / max(fz.sum(), 1e-9))
+        rec["box_z"].append(info["box_pos"][2])
+    tr = {k: np.asarray(v) for k, v in rec.items()}
+    # "before": the 0.5 s before the lift (after the grasp's initial transient of ~0.3 s,
+    # when the table's contact takes over the box from the freshly welded hands)
+    before = (tr["t"] >= 0.5) & (tr["t"] < 1.0)
+    lifting = tr["t"] >= 1.0
+    after = tr["t"] > T - 0.5
+    ok = survived and after.any()
+    nan = float("nan")
+    rows = [
+        ("box lifted by", "10 cm", 100 * (tr["box_z"][after].mean() - tr["box_z"][before].mean()) if ok else nan, "cm"),
+        ("CoM error rise (max during lift - before)", "0.7 cm",
+         100 * (tr["com_err"][lifting].max() - tr["com_err"][before].mean()) if ok else nan, "cm"),
+        ("hip orientation error rise", "1.0 deg",
+         (tr["hip_err"][lifting].max() - tr["hip_err"][before].mean()) if ok else nan, "deg"),
+        ("feet CoP moves forward by", "4.1 cm", 100 * (tr["cop_x"][after].mean() - tr["cop_x"][before].mean()) if ok else nan, "cm"),
+    ]
+    return Reproduction("E2", "lifting a 12.2 kg box with MCB (thesis 6.1.3, Fig. 6.4)", rows, survived, tr)
+
+
 #: id -> experiment function
-EXPERIMENTS: dict[str, Callable[..., Reproduction]] = {"E1": run_e1}
+EXPERIMENTS: dict[str, Callable[..., Reproduction]] = {"E1": run_e1, "E2": run_e2}

@@ -118,7 +118,7 @@ def _leg(side: str) -> list[JointDef]:
 
 def _arm(side: str) -> list[JointDef]:
     s = 1.0 if side == "left" else -1.0
-    roll = (-0.3, 2.6) if s > 0 else (-2.6, 0.3)
+    roll = (-0.5, 2.6) if s > 0 else (-2.6, 0.5)
     yaw = (-2.6, 2.6)
     return [
         JointDef(f"{side}_shoulder_pitch", (0, 1, 0), (-3.0, 1.2), 100.0, "arm"),
