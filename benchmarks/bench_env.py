@@ -5,7 +5,8 @@ pd mode (20 physics steps per action) <= 15 % over 20 raw ``mj_step``.
 
 Torque mode is timed on the first 250 ms after reset with zero torque (the robot is
 still upright; it falls at ~0.3 s), raw physics on the very same protocol. pd mode is
-timed standing (targets = nominal posture). Usage: ``python benchmarks/bench_env.py``.
+timed standing (targets = nominal posture). Both with the default ``info_level="full"``
+and with ``"minimal"`` (RL training). Usage: ``python benchmarks/bench_env.py``.
 """
 
 from __future__ import annotations
@@ -25,8 +26,8 @@ def _best(fn, repeats=5):
     return min(fn() for _ in range(repeats))
 
 
-def bench_torque(n_resets: int = 8, horizon: int = 250) -> dict:
-    env = gym.make("wbc_bench/Stand-v0", control="torque").unwrapped
+def bench_torque(n_resets: int = 8, horizon: int = 250, info_level: str = "full") -> dict:
+    env = gym.make("wbc_bench/Stand-v0", control="torque", info_level=info_level).unwrapped
     m, d = env.model, env.data
     a = np.zeros(env.n_act)
 
@@ -55,8 +56,8 @@ def bench_torque(n_resets: int = 8, horizon: int = 250) -> dict:
             "goal_overhead_us": 30.0}
 
 
-def bench_pd(n_steps: int = 200) -> dict:
-    env = gym.make("wbc_bench/Stand-v0", control="pd").unwrapped
+def bench_pd(n_steps: int = 200, info_level: str = "full") -> dict:
+    env = gym.make("wbc_bench/Stand-v0", control="pd", info_level=info_level).unwrapped
     m, d = env.model, env.data
     a = np.zeros(env.n_act)
     k = env.frame_skip
@@ -88,5 +89,7 @@ if __name__ == "__main__":
                     "mujoco": mujoco.__version__},
         "torque_mode": bench_torque(),
         "pd_mode": bench_pd(),
+        "torque_mode_minimal_info": bench_torque(info_level="minimal"),
+        "pd_mode_minimal_info": bench_pd(info_level="minimal"),
     }
     print(json.dumps(out, indent=2))

@@ -48,7 +48,7 @@ Termination and truncation
     Gymnasium's ``TimeLimit``) because its steps last 1 ms or 20 ms depending on
     ``control``.
 
-Info (every step)
+Info (every step; ``info_level="minimal"`` keeps only the scalars and CoM/base keys)
     ``time`` (s), ``com_pos``/``com_vel`` (3,), ``base_pos`` (3,), ``base_quat`` (4,),
     ``contact_wrench`` (k, 6) measured wrench the environment exerts on the robot at each
     of the k frames of ``env.contact_frame_names`` (world-aligned at the frame),
@@ -126,6 +126,8 @@ class EnvConfig:
         joint_friction_scale: scales the joints' dry friction.
         fall_height: pelvis height below which the robot has fallen (m).
         allowed_contacts: contact frames that may touch the ground without a fall.
+        info_level: ``"full"`` (every info key, what scorers need) or ``"minimal"``
+            (no contact wrenches/CoP/torques: faster steps for RL training).
         pd_action_scale: joint-target range of a = +-1 in pd mode (rad).
         pd_kp, pd_kd: PD gains per joint group (Nm/rad, Nm s/rad).
     """
@@ -146,6 +148,7 @@ class EnvConfig:
     joint_friction_scale: float = 1.0
     fall_height: float = 0.55
     allowed_contacts: tuple[str, ...] = ("left_foot", "right_foot")
+    info_level: Literal["full", "minimal"] = "full"
     pd_action_scale: float = 0.5
     pd_kp: dict[str, float] = field(default_factory=lambda: {"leg": 400.0, "torso": 400.0, "arm": 100.0, "wrist": 20.0})
     pd_kd: dict[str, float] = field(default_factory=lambda: {"leg": 12.0, "torso": 12.0, "arm": 3.0, "wrist": 0.5})
@@ -166,6 +169,8 @@ class EnvConfig:
                 raise ValueError(f"{name}={getattr(self, name)} must be >= 0")
         if not (0.5 <= self.mass_scale <= 2.0):
             raise ValueError(f"mass_scale={self.mass_scale} outside [0.5, 2.0]")
+        if self.info_level not in ("full", "minimal"):
+            raise ValueError(f"info_level={self.info_level!r}; valid: 'full', 'minimal'")
         if not (0.0 < self.ground_friction <= 5.0):
             raise ValueError(f"ground_friction={self.ground_friction} outside (0, 5]")
         self.allowed_contacts = tuple(self.allowed_contacts)
@@ -202,6 +207,7 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
         self.cfg = self.config_class.from_kwargs(kwargs)
         cfg = self.cfg
         self.render_mode = cfg.render_mode
+        self._full_info = cfg.info_level == "full"
         self.robot_params = RobotParams(mass_scale=cfg.mass_scale, friction_scale=cfg.joint_friction_scale)
         #: What controllers know about the robot (nominal), with this scene's posture.
         base_spec = toro_like_spec()
@@ -389,11 +395,13 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
         a = np.asarray(action, dtype=np.float64)
         if a.shape != (self.n_act,):
             raise ValueError(f"action has shape {a.shape}, expected ({self.n_act},)")
-        if not np.isfinite(a).all():
+        amax = float(np.abs(a).max())  # NaN propagates, inf stays inf
+        if not math.isfinite(amax):
             bad = np.flatnonzero(~np.isfinite(a))
             raise ValueError(f"action contains NaN/inf at indices {bad.tolist()}")
-        n_out = int(np.count_nonzero(np.abs(a) > 1.0))
-        if n_out:
+        n_out = 0
+        if amax > 1.0:
+            n_out = int(np.count_nonzero(np.abs(a) > 1.0))
             a = np.clip(a, -1.0, 1.0)
         self._n_clipped = n_out
         self.clip_count += n_out
@@ -435,7 +443,7 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
             mujoco.mj_step2(m, d)
             F[i] = force  # torques and joint velocities of this physics step's instant
             V[i] = vel
-            if i == last:
+            if i == last and self._full_info:
                 self.quantities.contact_wrenches(self._wrench)
             mujoco.mj_step1(m, d)
         P = np.multiply(F, V, out=self._P)
@@ -461,27 +469,28 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
         sd = d.sensordata
         base_pos = sd[self._obs_slices["base_pos"]].copy()
         fallen = bool(base_pos[2] < q.fall_height or q.forbidden_contact())
-        W = self._wrench.copy()
-        local = q.local_wrenches(W)
         info = {
             "time": float(d.time),
             "com_pos": sd[self._com_sl].copy(),
             "com_vel": sd[self._comvel_sl].copy(),
             "base_pos": base_pos,
             "base_quat": sd[self._obs_slices["base_quat"]].copy(),
-            "contact_wrench": W,
-            "contact_wrench_local": local,
-            "contact_pos": d.site_xpos[q.frame_site].copy(),
-            "cop": q.cop(local),
-            "contact_active": local[:, 2] >= 5.0,
             "fallen": fallen,
-            "tau": d.actuator_force[self._act_ids].copy(),
             "tau_ratio_max": ratio,
             "energy_abs": e_abs,
             "energy_in": e_in,
             "n_clipped": self._n_clipped,
             "clip_count": self.clip_count,
         }
+        if self._full_info:
+            W = self._wrench.copy()
+            local = q.local_wrenches(W)
+            info["contact_wrench"] = W
+            info["contact_wrench_local"] = local
+            info["contact_pos"] = d.site_xpos[q.frame_site].copy()
+            info["cop"] = q.cop(local)
+            info["contact_active"] = local[:, 2] >= 5.0
+            info["tau"] = d.actuator_force[self._act_sl].copy()
         info.update(self._task_info())
         return info
 

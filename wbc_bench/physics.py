@@ -66,10 +66,22 @@ class PhysicsQuantities:
         # "ground": static geoms of the world body and of bodies welded to it (mocap
         # platforms are not ground: they move)
         self.ground_geom = (model.geom_bodyid == 0)
+        self._update_bad_pairs()
         k = len(self.frames)
         self._buf6 = np.zeros((k, 6))
         self._r = np.zeros((k, 3))
         self._tmp = np.zeros(k)
+
+    def _update_bad_pairs(self) -> None:
+        """(ngeom, ngeom) table: True for (forbidden robot geom, ground geom) pairs."""
+        f, g = self.forbidden_geom, self.ground_geom
+        self._bad_pair = np.outer(f, g) | np.outer(g, f)
+
+    def set_ground_geoms(self, mask: np.ndarray) -> None:
+        """Replace the set of geoms that count as ground for the fall check (e.g. add
+        moving platforms or deformable mats)."""
+        self.ground_geom = np.asarray(mask, dtype=bool).copy()
+        self._update_bad_pairs()
 
     # ------------------------------------------------------------------ state
     def com_pos(self) -> np.ndarray:
@@ -131,11 +143,10 @@ class PhysicsQuantities:
         sign, which contradicts 3.29 and 3.38; see ``wbc_bench.contacts``.)
         """
         fz = local[:, 2]
-        inv = np.divide(1.0, fz, out=np.zeros_like(fz), where=fz >= f_threshold)
-        p = np.empty((local.shape[0], 2))
-        np.multiply(local[:, 4], inv, out=p[:, 0])
-        np.negative(p[:, 0], out=p[:, 0])
-        np.multiply(local[:, 3], inv, out=p[:, 1])
+        # (-tau_y, tau_x) / f_z where loaded, 0 elsewhere
+        scale = (fz >= f_threshold) / np.maximum(fz, f_threshold)
+        p = local[:, 4:2:-1] * scale[:, None]
+        p[:, 0] *= -1.0
         return p
 
     def forbidden_contact(self) -> bool:
@@ -143,7 +154,5 @@ class PhysicsQuantities:
         n = self.d.ncon
         if n == 0:
             return False
-        g = self.d.contact.geom[:n]
-        g1, g2 = g[:, 0], g[:, 1]
-        bad = (self.forbidden_geom[g1] & self.ground_geom[g2]) | (self.forbidden_geom[g2] & self.ground_geom[g1])
-        return bool(bad.any())
+        g = self.d.contact.geom
+        return bool(self._bad_pair[g[:n, 0], g[:n, 1]].any())
