@@ -100,11 +100,14 @@ class MCB:
         alpha_imu: estimator trust in the IMU (thesis experiments: 1).
         null_space: add the null-space posture controller (6.31).
         support_compliance: add the support compliances (6.107).
+        follow_trajectory: take setpoints from ``env.trajectory()`` (Table 6.2) when the
+            env has a trajectory interface (e.g. CoMTracking-v0).
     """
 
     def __init__(self, env: Any, end_effectors: Sequence[str] | None = None, support: Sequence[str] | None = None,
                  gains: MCBGains | None = None, solver: str = "daqp", privileged: bool = False,
-                 alpha_imu: float = 1.0, null_space: bool = True, support_compliance: bool = True) -> None:
+                 alpha_imu: float = 1.0, null_space: bool = True, support_compliance: bool = True,
+                 follow_trajectory: bool = True) -> None:
         self.env = env.unwrapped
         if self.env.cfg.control != "torque":
             raise ValueError("MCB commands joint torques: create the env with control='torque'")
@@ -121,6 +124,7 @@ class MCB:
             raise ValueError("privileged=True needs an env created with privileged=True")
         self.null_space = null_space
         self.support_compliance = support_compliance
+        self.follow_trajectory = follow_trajectory
         self.model = RobotModel(frames=self.ee, spec=self.spec)
         self.estimator = BaseEstimator(self.model, self.spec.imu_site, alpha_imu=alpha_imu)
         self.n = self.model.n
@@ -271,6 +275,7 @@ class MCB:
             self.R_cd = st.R_b.copy()
             self.ee_target = {n: (st.frame_pos[n].copy(), st.frame_rot[n].copy()) for n in self.ee}
             self._initialized = True
+        self._follow_env_trajectory()
         tau, F = self._control(st)
         self.time += self.env.dt
         t1 = time.perf_counter()
@@ -328,13 +333,18 @@ class MCB:
                 F_cpl, V_i = self.int_cpl.wrench(st.frame_pos[name], R_i, st.frame_vel[name], x_d, R_d)
                 V_int += V_i
                 np.subtract(self._F_def[s], F_cpl, out=self._F_ref[s])
+        F_ff, tau_ff = self._feedforward(st)
         F_des = st.mass * G0 + F_c
+        if F_ff is not None:
+            F_des = F_des + F_ff  # (6.45)
         JT_act = self._JT[self.act] if self._act_is_prefix is False else self._JT[: len(self.act)]
         self.qp.update(self._AdT, F_des, self._F_ref, self._W, self.Q_c, self._A, self._b, rows_active,
                        JT_act, self.tau_max)
         sol = self.qp.solve()
         F = sol.F
         tau = -self._JT @ F  # (6.17)
+        if tau_ff is not None:
+            tau += tau_ff  # (6.50)
         if self.null_space:
             tau_pose = -self.K_pose * (st.q[7:] - self.q_d) - self.D_pose * st.v[6:]
             tau += self._null_projected(st, tau_pose)
@@ -348,6 +358,30 @@ class MCB:
             com_residual=self._AdT @ F - F_des,
         )
         return tau, F
+
+    def _feedforward(self, st: RobotState) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """Tracking terms (F_ff, tau_ff) of MCB+ (6.43), (6.51); none in MCB (regulation)."""
+        return None, None
+
+    def _follow_env_trajectory(self) -> None:
+        """Take the setpoints of the env's trajectory interface (Table 6.2), if it has one.
+
+        MCB is a regulation controller: it uses the desired poses only (v_d = 0, 6.1.1).
+        """
+        traj_fn = getattr(self.env, "trajectory", None)
+        if traj_fn is None or not self.follow_trajectory:
+            return
+        tr = traj_fn()
+        if tr.com is not None:
+            self.x_cd = np.asarray(tr.com.pos, float).copy()
+            if tr.com.rot is not None:
+                self.R_cd = np.asarray(tr.com.rot, float).copy()
+            self._track_com(tr.com)
+        for name, ft in tr.ee.items():
+            self.set_ee_target(name, ft.pos, ft.rot)
+
+    def _track_com(self, ft) -> None:
+        """MCB+ stores the desired CoM twist and its derivative; MCB ignores them."""
 
     def _null_projected(self, st: RobotState, tau_pose: np.ndarray) -> np.ndarray:
         """N_null tau_pose with N_null = I - J'^T (J'^{M+})^T (6.31), (6.32).

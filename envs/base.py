@@ -264,11 +264,15 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
         }
         self._com_sl = sl(["priv_com_pos"])
         self._comvel_sl = sl(["priv_com_vel"])
-        self.obs_keys = self.OBS_KEYS + (self.PRIV_KEYS if cfg.privileged else ())
+        extra = self._extra_obs_spaces()
+        self._sensor_obs_keys = self.OBS_KEYS + (self.PRIV_KEYS if cfg.privileged else ())
+        self.obs_keys = self._sensor_obs_keys + tuple(extra)
         obs_spaces = {
             k: spaces.Box(-np.inf, np.inf, (self._obs_slices[k].stop - self._obs_slices[k].start,), np.float64)
-            for k in self.obs_keys
+            for k in self._sensor_obs_keys
         }
+        obs_spaces.update(extra)
+        self._obs_sizes = {k: sp.shape[0] for k, sp in obs_spaces.items()}
         if cfg.flat_obs:
             n_obs = sum(s.shape[0] for s in obs_spaces.values())
             self.observation_space = spaces.Box(-np.inf, np.inf, (n_obs,), np.float64)
@@ -374,9 +378,17 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
             out[k] = s
         return out
 
+    def _extra_obs_spaces(self) -> dict[str, spaces.Box]:
+        """Category hook: observation keys that are not robot sensors (e.g. a target)."""
+        return {}
+
+    def _extra_obs(self) -> dict[str, np.ndarray]:
+        """Category hook: values of :meth:`_extra_obs_spaces` keys (fresh arrays)."""
+        return {}
+
     def _get_obs(self) -> dict[str, np.ndarray] | np.ndarray:
         sd = self.data.sensordata
-        obs = {k: sd[self._obs_slices[k]].copy() for k in self.obs_keys}
+        obs = {k: sd[self._obs_slices[k]].copy() for k in self._sensor_obs_keys}
         if self._noise_std is not None:
             rng = self.np_random
             for k, s in self._noise_std.items():
@@ -387,6 +399,8 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
                     obs[k] = qn / np.linalg.norm(qn)
                 else:
                     obs[k] += rng.normal(0.0, 1.0, s.shape[0]) * s
+        if len(self.obs_keys) != len(self._sensor_obs_keys):
+            obs.update(self._extra_obs())
         if self.cfg.flat_obs:
             return np.concatenate([obs[k] for k in self.obs_keys])
         return obs
@@ -528,7 +542,7 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
             return obs
         out, i = {}, 0
         for k in self.obs_keys:
-            n = self._obs_slices[k].stop - self._obs_slices[k].start
+            n = self._obs_sizes[k]
             out[k] = obs[i : i + n]
             i += n
         return out

@@ -170,5 +170,72 @@ def run_e2(lift: float = 0.10, f_ff: float = 62.0, t_ramp: float = 3.0, t_hold: 
     return Reproduction("E2", "lifting a 12.2 kg box with MCB (thesis 6.1.3, Fig. 6.4)", rows, survived, tr)
 
 
+def _e4_episode(policy: str, amplitude: float, ramp: float, hold: float, seed: int, progress: bool) -> dict[str, Any]:
+    import gymnasium as gym
+
+    import wbc_bench  # noqa: F401
+    from wbc_bench.controllers import make_policy
+
+    env = gym.make("wbc_bench/CoMTracking-v0", amplitude=amplitude, ramp_seconds=ramp, hold_seconds=hold)
+    u = env.unwrapped
+    pol = make_policy(policy, env)
+    obs, _ = env.reset(seed=seed)
+    pol.reset()
+    feet = [u.contact_frame_names.index(n) for n in ("left_foot", "right_foot")]
+    t_l, err_l, cop_l, fz_l = [], [], [], []
+    term = trunc = False
+    bar = tqdm(total=u.max_steps, disable=not progress, desc=f"E4 {policy} A={amplitude}")
+    while not (term or trunc):
+        obs, _, term, trunc, info = env.step(pol(obs))
+        fz = info["contact_wrench"][feet, 2]
+        P = info["contact_pos"][feet, 1] + info["cop"][feet, 1]
+        t_l.append(info["time"])
+        err_l.append(info["com_error"][1])
+        cop_l.append(float(fz @ P) / max(float(fz.sum()), 1e-9))
+        fz_l.append(float(fz.min()))
+        bar.update(1)
+    bar.close()
+    t, err, cop = np.array(t_l), np.array(err_l), np.array(cop_l)
+    c = u.cfg
+    hold_sel = (t > c.start_seconds + ramp + 0.5) & (t < c.start_seconds + ramp + hold)
+    out = {"fell": bool(term), "t_end": float(t[-1]), "min_fz": float(np.min(fz_l))}
+    if term or not hold_sel.any():
+        out.update(err_max=float("nan"), cop_excitation=float("nan"))
+        return out
+    # CoP excitation: RMS of the feet's combined CoP after removing the commanded
+    # frequency (the part of the CoP motion that tracking does not need)
+    w = 2 * np.pi * c.frequency
+    X = np.c_[np.sin(w * t[hold_sel]), np.cos(w * t[hold_sel]), np.ones(hold_sel.sum())]
+    coef, *_ = np.linalg.lstsq(X, cop[hold_sel], rcond=None)
+    out.update(err_max=float(np.abs(err[hold_sel]).max()), cop_excitation=float((cop[hold_sel] - X @ coef).std()),
+               err_rms=float(np.sqrt(np.mean(err**2))))
+    return out
+
+
+def run_e4(amplitude: float = 0.06, ramp: float = 5.0, hold: float = 10.0, seed: int = 0,
+           progress: bool = False) -> Reproduction:
+    """E4 (thesis 6.3.3, Fig. 6.7): CoM sinusoid along y at 1/3 Hz, amplitude ramped in
+    ``ramp`` s, held ``hold`` s; MCB vs MCB+. Measures the max CoM tracking error during
+    the hold and the CoP excitation (RMS of the combined CoP of the feet beyond the
+    commanded 1/3 Hz component)."""
+    r = {p: _e4_episode(p, amplitude, ramp, hold, seed, progress) for p in ("mcb", "mcb_plus")}
+    thesis = {0.06: ("<= 2.5 cm overshoot", "< 0.7 cm", "~50 % less"), 0.08: ("falls (~5.1 s)", "0.9 cm", "-")}
+    th = thesis.get(round(amplitude, 3), ("-", "-", "-"))
+    red = 100 * (1 - r["mcb_plus"]["cop_excitation"] / r["mcb"]["cop_excitation"])
+    rows = [
+        (f"A={100 * amplitude:.0f} cm MCB: max CoM error (hold)", th[0], 100 * r["mcb"]["err_max"], "cm"),
+        (f"A={100 * amplitude:.0f} cm MCB+: max CoM error (hold)", th[1], 100 * r["mcb_plus"]["err_max"], "cm"),
+        ("MCB: fell (1 = yes)", "-", float(r["mcb"]["fell"]), ""),
+        ("MCB+: fell (1 = yes)", "-", float(r["mcb_plus"]["fell"]), ""),
+        ("CoP excitation MCB", "-", 1000 * r["mcb"]["cop_excitation"], "mm"),
+        ("CoP excitation MCB+", "-", 1000 * r["mcb_plus"]["cop_excitation"], "mm"),
+        ("CoP excitation reduction by MCB+", th[2], red, "%"),
+    ]
+    rep = Reproduction("E4", f"CoM tracking MCB vs MCB+ (thesis 6.3.3, Fig. 6.7), A = {amplitude} m", rows,
+                       not (r["mcb"]["fell"] and r["mcb_plus"]["fell"]))
+    rep.trace = {"results": r}  # type: ignore[assignment]
+    return rep
+
+
 #: id -> experiment function
-EXPERIMENTS: dict[str, Callable[..., Reproduction]] = {"E1": run_e1, "E2": run_e2}
+EXPERIMENTS: dict[str, Callable[..., Reproduction]] = {"E1": run_e1, "E2": run_e2, "E4": run_e4}

@@ -64,6 +64,8 @@ class RobotState:
         J_bar_stack, Jp_stack, frame_vel_stack: the same, stacked in the order of
             ``RobotModel.frames`` ((6 psi, 6+n), (6 psi, n), (6 psi,)).
         AdT_stack: the contact map Ad^T = [Ad_1^T ... Ad_psi^T] (6, 6 psi) of (3.24).
+        M_pin: the inertia matrix in Pinocchio's coordinates (symmetric).
+        Tw_inv: T_w^-1 with v_pin = T_w^-1 v_bar (block-diagonal R_b^T, R_b^T, I).
         mass: total mass of the model.
     """
 
@@ -90,6 +92,8 @@ class RobotState:
     Jp_stack: np.ndarray
     AdT_stack: np.ndarray
     frame_vel_stack: np.ndarray
+    M_pin: np.ndarray
+    Tw_inv: np.ndarray
     mass: float
 
 
@@ -296,7 +300,8 @@ class RobotModel:
             M_bar=M_bar, M=M, h_bar=h_bar, T_bc=T_bc, J_com_q=J_bc,
             frame_pos=self._views["pos"], frame_rot=self._views["rot"], J_bar=self._views["J_bar"],
             Ad=self._views["Ad"], Jp=self._views["Jp"], frame_vel=self._views["vel"],
-            J_bar_stack=J, Jp_stack=Jp, AdT_stack=AdT, frame_vel_stack=fvel, mass=self.mass,
+            J_bar_stack=J, Jp_stack=Jp, AdT_stack=AdT, frame_vel_stack=fvel, M_pin=M_pin, Tw_inv=Tw_inv,
+            mass=self.mass,
         )
 
     def neutral_stand(self) -> np.ndarray:

@@ -1,0 +1,98 @@
+"""MCB+: MCB extended to the tracking case with feedforward terms (thesis 6.3).
+
+The feedback loop is MCB's (6.1); the desired trajectory (Table 6.2, from the env's
+trajectory interface) adds
+
+* the velocity error Delta v_c = v_c - Omega_c v_c,d in the CoM compliance (6.2);
+* the feedforward wrench F_ff (6.43) in the CoM residuum of the cQP (6.45);
+* the feedforward torque tau_ff (6.51) in the torque mapping (6.50),
+
+computed in task coordinates (6.34)-(6.36): with T_TS^-1 of (6.35), where the inverse of
+the (non-square) sub-Jacobian J' is the damped pseudo-inverse (6.52), and the
+transformation from Pinocchio's velocity coordinates T = T_w^-1 T_bc T_TS^-1 (3.19), the
+Cartesian inertia is Lambda = T^T M_pin T and the Coriolis matrix mu = T^T C_pin T +
+T^T M_pin Tdot (6.36). Tdot is the finite difference of T over one control tick.
+Simplifications (documented): Omega_dot is neglected in (6.43)/(6.51), and the support
+and interaction frames are regulated (v_sup,d = v_int,d = 0), so only the CoM block of
+the desired task velocity is non-zero.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from wbc_bench.controllers.mcb import MCB
+from wbc_bench.model import RobotState
+
+__all__ = ["MCBPlus"]
+
+
+class MCBPlus(MCB):
+    """MCB+ (thesis 6.3) — see the module docstring. Args as :class:`MCB`, plus
+
+    Args:
+        rho: damping of the pseudo-inverse (6.52).
+    """
+
+    def __init__(self, env: Any, *args: Any, rho: float = 1e-3, **kwargs: Any) -> None:
+        super().__init__(env, *args, **kwargs)
+        self.rho = float(rho)
+        psi = len(self.ee)
+        self._nt = 6 + 6 * psi
+        self._wd = np.zeros(self._nt)  # desired task velocity (v_c,d, v_1,d, ...)
+        self._wd_dot = np.zeros(self._nt)
+        self._T_prev: np.ndarray | None = None
+
+    def reset(self) -> None:
+        super().reset()
+        self._T_prev = None
+        if hasattr(self, "_wd"):
+            self._wd[:] = 0.0
+            self._wd_dot[:] = 0.0
+
+    def _track_com(self, ft) -> None:
+        self.v_cd = np.asarray(ft.vel, float).copy()
+        self._wd[0:6] = ft.vel
+        self._wd_dot[0:6] = ft.acc
+
+    def task_transformation(self, st: RobotState) -> np.ndarray:
+        """T = T_w^-1 T_bc T_TS^-1: Pinocchio velocity from (v_c, v) (6.35), (3.19)."""
+        n, m = self.n, 6 * len(self.ee)
+        Jp = st.Jp_stack  # (6 psi, n)
+        # damped pseudo-inverse (6.52): (J'^T J' + rho^2 I)^-1 J'^T
+        JpT = Jp.T
+        Jpinv = np.linalg.solve(JpT @ Jp + self.rho**2 * np.eye(n), JpT)  # (n, 6 psi)
+        T_ts_inv = np.zeros((6 + n, 6 + m))
+        T_ts_inv[0:6, 0:6] = np.eye(6)
+        T_ts_inv[6:, 0:6] = -Jpinv @ st.AdT_stack.T
+        T_ts_inv[6:, 6:] = Jpinv
+        return st.Tw_inv @ (st.T_bc @ T_ts_inv)
+
+    def _feedforward(self, st: RobotState) -> tuple[np.ndarray | None, np.ndarray | None]:
+        T = self.task_transformation(st)
+        dt = self.env.dt
+        Tdot = np.zeros_like(T) if self._T_prev is None else (T - self._T_prev) / dt
+        self._T_prev = T
+        if not (self._wd.any() or self._wd_dot.any()):
+            return None, None
+        pm, pd = self.model.pin_model, self.model.data
+        C = pin.computeCoriolisMatrix(pm, pd, st.q, st.v)
+        M = st.M_pin
+        # Omega: CoM block diag(I, R R_d^T) (compliance frame W, Table 4.4), identity else
+        Om_wd = self._wd.copy()
+        Om_wd_dot = self._wd_dot.copy()
+        R_rel = st.R_b @ self.R_cd.T
+        Om_wd[3:6] = R_rel @ self._wd[3:6]
+        Om_wd_dot[3:6] = R_rel @ self._wd_dot[3:6]
+        # Lambda Omega wdot + mu Omega wd, (6.36)
+        a = T.T @ (M @ (T @ Om_wd_dot))
+        b = T.T @ (C @ (T @ Om_wd) + M @ (Tdot @ Om_wd))
+        ff = a + b
+        AdT = st.AdT_stack
+        F_ff = ff[0:6] + AdT @ ff[6:]  # (6.43)
+        tau_ff = st.Jp_stack.T @ ff[6:]  # (6.51)
+        self.diagnostics["F_ff"] = F_ff.copy()
+        return F_ff, tau_ff

@@ -1,0 +1,37 @@
+"""The trajectory interface of thesis Table 6.2, shared by every controller that tracks.
+
+An env that prescribes a motion (e.g. ``CoMTracking-v0``) exposes
+``env.trajectory(t) -> TaskTrajectory``; a regulation controller (MCB) uses only the
+setpoints, a tracking controller (MCB+) also the velocities and accelerations. All
+quantities are in the world frame (positions m, velocities m/s, accelerations m/s^2,
+angular quantities rad, rad/s, rad/s^2); ``None`` means "keep the current setpoint".
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["TaskTrajectory", "FrameTrajectory"]
+
+
+@dataclass
+class FrameTrajectory:
+    """Desired pose, twist and its derivative of one frame (the CoM frame C or an
+    interaction frame): x_d, R_d, v_d = (xdot_d, omega_d), vdot_d."""
+
+    pos: np.ndarray
+    rot: np.ndarray | None = None
+    vel: np.ndarray = field(default_factory=lambda: np.zeros(6))
+    acc: np.ndarray = field(default_factory=lambda: np.zeros(6))
+
+
+@dataclass
+class TaskTrajectory:
+    """Table 6.2: desired CoM frame and interaction frames, q_d, F_def (all optional)."""
+
+    com: FrameTrajectory | None = None
+    ee: dict[str, FrameTrajectory] = field(default_factory=dict)
+    q_d: dict[str, float] | None = None
+    F_def: dict[str, np.ndarray] = field(default_factory=dict)
