@@ -102,12 +102,14 @@ class MCB:
         support_compliance: add the support compliances (6.107).
         follow_trajectory: take setpoints from ``env.trajectory()`` (Table 6.2) when the
             env has a trajectory interface (e.g. CoMTracking-v0).
+        estimator_weights: alpha_i of the base estimation (Table 5.1) per contact frame;
+            default: the supporting feet (else knees), equally weighted.
     """
 
     def __init__(self, env: Any, end_effectors: Sequence[str] | None = None, support: Sequence[str] | None = None,
                  gains: MCBGains | None = None, solver: str = "daqp", privileged: bool = False,
                  alpha_imu: float = 1.0, null_space: bool = True, support_compliance: bool = True,
-                 follow_trajectory: bool = True) -> None:
+                 follow_trajectory: bool = True, estimator_weights: dict[str, float] | None = None) -> None:
         self.env = env.unwrapped
         if self.env.cfg.control != "torque":
             raise ValueError("MCB commands joint torques: create the env with control='torque'")
@@ -125,6 +127,7 @@ class MCB:
         self.null_space = null_space
         self.support_compliance = support_compliance
         self.follow_trajectory = follow_trajectory
+        self._est_weights = dict(estimator_weights) if estimator_weights else None
         self.model = RobotModel(frames=self.ee, spec=self.spec)
         self.estimator = BaseEstimator(self.model, self.spec.imu_site, alpha_imu=alpha_imu)
         self.n = self.model.n
@@ -169,6 +172,7 @@ class MCB:
         self._has_ff = np.zeros(len(self.ee), dtype=bool)
         self.transitions: dict[str, ContactTransition] = {}
         self.time = 0.0
+        self.sigma_g = 1.0
         self.x_cd: np.ndarray | None = None
         self.R_cd: np.ndarray | None = None
         self.v_cd = np.zeros(6)
@@ -227,7 +231,11 @@ class MCB:
         return tr
 
     def _estimator_weights(self, exclude: str | None = None) -> dict[str, float]:
-        """Table 5.1: feet if any foot supports, else knees; hands never (alpha = 0)."""
+        """Table 5.1: feet if any foot supports, else knees; hands never (alpha = 0).
+        ``estimator_weights`` given to the constructor override this (e.g. E5: the right
+        foot only, because the left one stands on a rocker)."""
+        if self._est_weights is not None:
+            return {n: w for n, w in self._est_weights.items() if n != exclude}
         sup = [n for n, s in zip(self.ee, self.support) if s and n != exclude]
         feet = [n for n in sup if self.spec.contact(n).kind == "rectangular" and "foot" in n]
         knees = [n for n in sup if self.spec.contact(n).kind == "rectangular" and "knee" in n]
@@ -330,11 +338,15 @@ class MCB:
                 else:
                     self._F_ref[s] = self._F_def[s]
             else:  # interaction compliance, reference -F_cpl (6.12)
-                F_cpl, V_i = self.int_cpl.wrench(st.frame_pos[name], R_i, st.frame_vel[name], x_d, R_d)
+                v_d = None
+                if self.v_cd.any():  # setpoints moving with the CoM setpoint (MCB-PC, 6.4.2)
+                    w = self.v_cd[3:6]
+                    v_d = np.r_[self.v_cd[0:3] + np.cross(w, x_d - self.x_cd), w]
+                F_cpl, V_i = self.int_cpl.wrench(st.frame_pos[name], R_i, st.frame_vel[name], x_d, R_d, v_d)
                 V_int += V_i
                 np.subtract(self._F_def[s], F_cpl, out=self._F_ref[s])
         F_ff, tau_ff = self._feedforward(st)
-        F_des = st.mass * G0 + F_c
+        F_des = self.sigma_g * st.mass * G0 + F_c  # (6.6); sigma_g of MCB-PC (6.65)
         if F_ff is not None:
             F_des = F_des + F_ff  # (6.45)
         JT_act = self._JT[self.act] if self._act_is_prefix is False else self._JT[: len(self.act)]
