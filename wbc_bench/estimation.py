@@ -24,6 +24,7 @@ re-anchored with :meth:`anchor` while its weight is 0.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Mapping, Sequence
 
@@ -36,10 +37,15 @@ from wbc_bench.spatial import quat_to_rotation, rotation_to_quat, skew
 __all__ = ["BaseEstimate", "BaseEstimator", "split_vertical_horizontal", "average_rotations"]
 
 
+def _yaw(R: np.ndarray) -> float:
+    """Angle of R_ver in ``R = R_ver R_hor`` (swing-twist about the world z axis)."""
+    return math.atan2(R[1, 0] - R[0, 1], R[0, 0] + R[1, 1])
+
+
 def split_vertical_horizontal(R: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``R = R_ver @ R_hor``: R_ver about world z, R_hor about a horizontal axis."""
-    psi = np.arctan2(R[1, 0] - R[0, 1], R[0, 0] + R[1, 1])
-    c, s = np.cos(psi), np.sin(psi)
+    psi = _yaw(R)
+    c, s = math.cos(psi), math.sin(psi)
     R_ver = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
     return R_ver, R_ver.T @ R
 
@@ -154,12 +160,19 @@ class BaseEstimator:
         Rs = [self.contact_pose[n][0] @ rel[n][0].T for n in self.weights]
         R_kin = average_rotations(Rs, list(self.weights.values())) if len(Rs) > 1 else Rs[0]
         a = self.alpha_imu
-        if a > 0:
+        if a >= 1.0:
+            # R_b = R_ver(kin) R_hor(imu) = R_z(psi_kin - psi_imu) R_imu (same as the general
+            # branch, without forming the horizontal parts)
+            R_imu = self._imu_base_rotation(imu_quat_wxyz)
+            dpsi = _yaw(R_kin) - _yaw(R_imu)
+            c, s_ = math.cos(dpsi), math.sin(dpsi)
+            Rz = np.array([[c, -s_, 0.0], [s_, c, 0.0], [0.0, 0.0, 1.0]])
+            R_b = Rz @ R_imu
+        elif a > 0:
             R_imu = self._imu_base_rotation(imu_quat_wxyz)
             ver_k, hor_k = split_vertical_horizontal(R_kin)
             _, hor_i = split_vertical_horizontal(R_imu)
-            hor = hor_i if a >= 1.0 else average_rotations([hor_k, hor_i], [1.0 - a, a])
-            R_b = ver_k @ hor
+            R_b = ver_k @ average_rotations([hor_k, hor_i], [1.0 - a, a])
         else:
             R_b = R_kin
         # 2. angular velocity: rigid contacts omega_i = omega_b + R_b ^b omega_i = 0
