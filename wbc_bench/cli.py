@@ -1,4 +1,8 @@
-"""Command-line interface: ``wbc-bench list`` and ``wbc-bench run``.
+"""Command-line interface: ``wbc-bench list``, ``run``, the scoring commands and ``train``.
+
+The scoring commands ``evaluate``, ``score``, ``leaderboard`` and ``export-eurobench`` are
+implemented in :mod:`wbc_bench.scoring.commands`; ``train`` (stable-baselines3 agents) in
+:mod:`wbc_bench.baselines.train`.
 
 ``wbc-bench run ENV --policy NAME --seconds S [--seed N] [--video FILE] [--plot FILE]``
 runs one episode with a progress bar and prints a summary (survived, CoM error, max
@@ -184,6 +188,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     r.add_argument("--json", action="store_true", help="print the summary as JSON")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     r.set_defaults(fn=_cmd_run)
+    from wbc_bench.scoring.commands import add_parsers as add_scoring_parsers
+
+    add_scoring_parsers(sub)  # evaluate, score, leaderboard, export-eurobench (wbc_bench/scoring/)
+    from wbc_bench.baselines.train import add_train_parser
+
+    add_train_parser(sub)  # train (wbc_bench/baselines/; needs the rl extra)
     a = p.parse_args(argv)
     import gymnasium as gym
 

@@ -1,0 +1,182 @@
+"""evaluate -> leaderboard -> score round trip, resume, kill-and-resume, file errors, export."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+import yaml
+
+from wbc_bench.cli import main
+from wbc_bench.scoring.evaluate import checkpoint_path, evaluate
+from wbc_bench.scoring.results import ResultsError, read_results
+
+TINY = """name: tiny
+description: Stand-v0 for 0.4 s (zero torque falls at ~0.3 s)
+episode_seconds: 0.4
+bootstrap: {reps: 200, seed: 0}
+entries:
+  - ladder: stand
+    levels: [nominal]
+    seeds: [0, 1]
+"""
+
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory):
+    d = tmp_path_factory.mktemp("tiny")
+    (d / "tiny.yaml").write_text(TINY)
+    res = d / "results"
+    for pol in ("zero", "pd_hold"):
+        assert main(["evaluate", "--policy", pol, "--protocol", str(d / "tiny.yaml"), "--out",
+                     str(res / f"{pol}.json"), "--quiet"]) == 0
+    return d
+
+
+def _pis(doc):
+    return {e["key"]: e["pis"] for e in doc["episodes"]}
+
+
+def test_results_file_schema(tiny):
+    doc = read_results(tiny / "results" / "pd_hold.json")
+    assert doc["schema"] == "wbc-bench/results" and doc["schema_version"] == 1 and doc["complete"]
+    assert doc["policy"] == "pd_hold" and doc["protocol"]["name"] == "tiny"
+    assert doc["protocol"]["hash"].startswith("sha256:")
+    assert {"wbc-bench", "mujoco", "gymnasium", "numpy"} <= set(doc["provenance"]["versions"])
+    assert "git_commit" in doc["provenance"]
+    assert [(e["category"], e["env"], e["level"], e["seed"]) for e in doc["episodes"]] == [
+        ("stand", "wbc_bench/Stand-v0", "nominal", 0), ("stand", "wbc_bench/Stand-v0", "nominal", 1)]
+    assert doc["aggregates"]["categories"]["stand"]["score"] == 1.0
+    zero = read_results(tiny / "results" / "zero.json")
+    assert zero["aggregates"]["categories"]["stand"]["score"] == 0.0
+    assert all(e["pis"]["fall_check"] == 1.0 and e["pis"]["recovery_time_s"] is None for e in zero["episodes"])
+    assert not checkpoint_path(tiny / "results" / "pd_hold.json").exists()
+
+
+def test_round_trip_leaderboard_and_score_gate(tiny, capsys):
+    res = tiny / "results"
+    md, html = tiny / "LEADERBOARD.md", tiny / "index.html"
+    assert main(["leaderboard", "--results", str(res), "--md", str(md), "--html", str(html)]) == 0
+    text = md.read_text()
+    assert "GENERATED" in text and "Protocol `tiny`" in text and "### Category `stand`" in text
+    assert "`pd_hold`" in text and "`zero`" in text
+    assert "<script" in html.read_text() and "http" not in html.read_text().replace("http://www.w3.org/2000/svg", "")
+    capsys.readouterr()
+    # the gate: pd_hold passes the bar, zero torque (falls) is a regression -> exit 1
+    args = ["--protocol", str(tiny / "tiny.yaml"), "--quiet", "--fail-under", "stand=0.5"]
+    assert main(["score", "--policy", "pd_hold", "--out", str(res / "pd_hold.json")] + args) == 0
+    out = capsys.readouterr().out
+    assert "| stand | 1.000 |" in out and "pass" in out
+    assert main(["score", "--policy", "zero", "--out", str(res / "zero.json"), "--format", "json"] + args) == 1
+    table = json.loads(capsys.readouterr().out)
+    assert table["rows"]["stand"]["passed"] is False and table["passed"] is False
+    assert main(["score", "--policy", "pd_hold", "--out", str(res / "pd_hold.json"), "--protocol",
+                 str(tiny / "tiny.yaml"), "--quiet", "--fail-under", "overall=1.0"]) == 0
+    # a bar on an unknown category is a usage error
+    assert main(["score", "--policy", "pd_hold", "--out", str(res / "pd_hold.json")] + args[:3]
+                + ["--fail-under", "nope=0.5"]) == 2
+    assert "unknown category" in capsys.readouterr().err
+
+
+def test_rerun_skips_finished_episodes(tiny):
+    out = tiny / "results" / "pd_hold.json"
+    before = out.read_text()
+    doc = evaluate("pd_hold", tiny / "tiny.yaml", out=out, progress=False)
+    assert out.read_text() == before and len(doc["episodes"]) == 2
+
+
+def test_two_local_workers_give_the_same_numbers(tiny):
+    doc = evaluate("pd_hold", tiny / "tiny.yaml", workers=2, out=tiny / "w2" / "pd_hold.json", progress=False)
+    assert _pis(doc) == _pis(read_results(tiny / "results" / "pd_hold.json"))
+
+
+def test_corrupt_and_foreign_files_are_errors_naming_them(tiny, tmp_path):
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"schema": "wbc-bench/results", "schema_version": 1, "poli')
+    with pytest.raises(ResultsError, match="bad.json.*corrupt"):
+        evaluate("pd_hold", tiny / "tiny.yaml", out=bad, progress=False)
+    other = tmp_path / "other.json"
+    other.write_text(json.dumps({"hello": 1}))
+    with pytest.raises(ResultsError, match="other.json.*not a wbc-bench results file"):
+        evaluate("pd_hold", tiny / "tiny.yaml", out=other, progress=False)
+    with pytest.raises(ResultsError, match="zero.json.*foreign.*policy 'zero'"):
+        evaluate("pd_hold", tiny / "tiny.yaml", out=tiny / "results" / "zero.json", progress=False)
+    (tmp_path / "tiny2.yaml").write_text(TINY.replace("0.4", "0.3"))
+    with pytest.raises(ResultsError, match="pd_hold.json.*foreign.*protocol"):
+        evaluate("pd_hold", tmp_path / "tiny2.yaml", out=tiny / "results" / "pd_hold.json", progress=False)
+    # a corrupt checkpoint is named too
+    ck = tmp_path / "c.json.ckpt"
+    ck.write_text("{not json")
+    with pytest.raises(ResultsError, match="c.json.ckpt"):
+        evaluate("pd_hold", tiny / "tiny.yaml", out=tmp_path / "c.json", progress=False)
+    # the CLI turns them into exit code 2
+    assert main(["evaluate", "--policy", "pd_hold", "--protocol", str(tiny / "tiny.yaml"), "--out", str(bad),
+                 "--quiet"]) == 2
+
+
+def test_kill_mid_evaluation_leaves_no_partial_json_and_rerun_completes(tmp_path):
+    proto = tmp_path / "six.yaml"
+    proto.write_text(TINY.replace("seeds: [0, 1]", "seeds: [0, 1, 2, 3, 4, 5]").replace("name: tiny", "name: six"))
+    out = tmp_path / "res" / "pd_hold.json"
+    ckpt = checkpoint_path(out)
+    cmd = [sys.executable, "-m", "wbc_bench.cli", "evaluate", "--policy", "pd_hold", "--protocol", str(proto),
+           "--out", str(out), "--quiet"]
+    p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    try:
+        t0 = time.time()
+        while time.time() - t0 < 60:
+            if ckpt.exists() and len(json.loads(ckpt.read_text())["episodes"]) >= 2:
+                break
+            assert p.poll() is None, p.stderr.read().decode()
+            time.sleep(0.02)
+        os.kill(p.pid, signal.SIGKILL)
+    finally:
+        p.wait(timeout=30)
+    assert p.returncode == -signal.SIGKILL
+    assert not out.exists()
+    assert sorted(x.name for x in out.parent.iterdir() if x.name.endswith(".json")) == []
+    part = read_results(ckpt, require_complete=False)
+    assert part["complete"] is False and 2 <= len(part["episodes"]) < 6
+    done_before = {e["key"]: e for e in part["episodes"]}
+    doc = evaluate("pd_hold", proto, out=out, progress=False)
+    assert doc["complete"] and len(doc["episodes"]) == 6
+    for e in doc["episodes"]:
+        if e["key"] in done_before:
+            assert e == done_before[e["key"]]  # kept, not re-run
+    assert not ckpt.exists() and not list(out.parent.glob(".*.tmp"))
+    assert read_results(out)["aggregates"]["categories"]["stand"]["levels"][0]["n_runs"] == 6
+
+
+def test_export_eurobench_files(tiny, tmp_path):
+    traj = tmp_path / "traj"
+    out = tmp_path / "res.json"
+    evaluate("pd_hold", tiny / "tiny.yaml", out=out, save_trajectories=traj, progress=False)
+    assert len(list(traj.glob("*.npz"))) == 2
+    assert main(["export-eurobench", str(out), "--out", str(tmp_path / "eb")]) == 0
+    runs = sorted((tmp_path / "eb").glob("subject_pd-hold_cond_stand-nominal_run_*"))
+    assert [r.name[-5:] for r in runs] == ["run_0", "run_1"]
+    r = runs[0]
+    for typ in ("jointAngles", "jointStates", "jointTorques", "wrench", "grf", "com"):
+        f = r / f"{r.name}_{typ}.csv"
+        lines = f.read_text().splitlines()
+        header = lines[0].split(";")
+        assert header[0] == "time" and len(lines) == 402  # header + reset sample + 400 steps
+        assert all(len(x.split(";")) == len(header) for x in lines[1:])
+    ja = (r / f"{r.name}_jointAngles.csv").read_text().splitlines()
+    assert ja[0].split(";")[1:4] == ["left_hip_yaw", "left_hip_roll", "left_hip_pitch"]
+    assert float(ja[1].split(";")[3]) == pytest.approx(np.degrees(-0.3), abs=1.0)  # deg
+    grf = np.array([[float(v) for v in x.split(";")] for x in (r / f"{r.name}_grf.csv").read_text().splitlines()[1:]])
+    assert grf[-1, 2] == pytest.approx(76.4 * 9.81, rel=0.05)  # ISB: y up carries the weight
+    assert (r / "condition_stand-nominal.yaml").is_file()
+    assert yaml.safe_load((r / "condition_stand-nominal.yaml").read_text())["seed"] == 0
+    res = read_results(out)
+    for name in ("fall_check", "com_error_rms_m", "tau_ratio_max", "energy_injected_J"):
+        d = yaml.safe_load((r / "pi" / f"{name}.yaml").read_text())
+        assert d["type"] == "scalar" and d["value"] == pytest.approx(res["episodes"][0]["pis"][name])
+    d = yaml.safe_load((r / "pi" / "cop_path_length.yaml").read_text())
+    assert d["type"] == "vector" and d["label"] == ["pl", "plap", "plml"] and len(d["value"]) == 3
+    assert (tmp_path / "eb" / "subject_pd-hold_info.yaml").is_file()

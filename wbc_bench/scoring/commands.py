@@ -1,0 +1,126 @@
+"""The scoring subcommands of ``wbc-bench``: evaluate, score, leaderboard, export-eurobench.
+
+:func:`add_parsers` is called by :func:`wbc_bench.cli.main`; the implementations live in
+this package.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+__all__ = ["add_parsers"]
+
+
+def _eval_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--policy", required=True, help="registered policy name or module:Class")
+    p.add_argument("--protocol", default="quick", help="protocol name (tasks/protocols/NAME.yaml) or a YAML path")
+    p.add_argument("--workers", type=int, default=1, help="parallel episodes (processes or Ray CPUs)")
+    p.add_argument("--backend", choices=("local", "ray"), default="local")
+    p.add_argument("--address", default=None, help="Ray cluster address (ray backend; default: a local runtime)")
+    p.add_argument("--out", default=None, help="results JSON (default out/eval/<policy>_<protocol>.json); "
+                   "re-running resumes it")
+    p.add_argument("--env", action="append", default=[], metavar="KEY=VALUE",
+                   help="env kwarg for every episode: control, frame_skip, flat_obs, privileged (repeatable)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def _evaluate(a: argparse.Namespace, trajectories: str | None = None) -> dict:
+    from wbc_bench.scoring.evaluate import evaluate, parse_env_overrides
+
+    return evaluate(a.policy, a.protocol, workers=a.workers, backend=a.backend, address=a.address, out=a.out,
+                    save_trajectories=trajectories, env_overrides=parse_env_overrides(a.env), progress=not a.quiet)
+
+
+def _guard(fn):
+    def run(a: argparse.Namespace) -> int:
+        try:
+            return fn(a)
+        except (FileNotFoundError, ValueError) as e:
+            print(f"wbc-bench {a.cmd}: error: {e}", file=sys.stderr)
+            return 2
+    return run
+
+
+@_guard
+def cmd_evaluate(a: argparse.Namespace) -> int:
+    from wbc_bench.scoring.evaluate import default_out
+    from wbc_bench.scoring.gate import check_bars, render_score
+
+    doc = _evaluate(a, a.save_trajectories)
+    out = a.out or default_out(a.policy, doc["protocol"]["name"])
+    if not a.quiet:
+        print(render_score(check_bars(doc, {})), end="")
+    print(f"results: {out}")
+    return 0
+
+
+@_guard
+def cmd_score(a: argparse.Namespace) -> int:
+    import tempfile
+
+    from wbc_bench.scoring.gate import check_bars, parse_bars, render_score
+
+    bars = parse_bars(a.fail_under)
+    if a.out is None:  # a gate scores the code as it is now: a fresh evaluation, unless --out resumes one
+        with tempfile.TemporaryDirectory(prefix="wbc-bench-score-") as d:
+            a.out = str(Path(d) / "results.json")
+            doc = _evaluate(a)
+    else:
+        doc = _evaluate(a)
+    table = check_bars(doc, bars)
+    print(render_score(table, a.format), end="" if a.format == "markdown" else "\n")
+    return 0 if table["passed"] else 1
+
+
+@_guard
+def cmd_leaderboard(a: argparse.Namespace) -> int:
+    from wbc_bench.scoring.leaderboard import write_leaderboard
+
+    res = write_leaderboard(a.results, a.md, a.html)
+    print(f"leaderboard: {len(res)} results from {a.results} -> {a.md}, {a.html}")
+    return 0
+
+
+@_guard
+def cmd_export(a: argparse.Namespace) -> int:
+    from wbc_bench.scoring.eurobench import export_eurobench
+
+    runs = export_eurobench(a.results, a.out, a.trajectories)
+    print(f"export-eurobench: {len(runs)} runs -> {a.out}")
+    return 0
+
+
+def add_parsers(sub: argparse._SubParsersAction) -> None:
+    """Add the scoring subcommands to the ``wbc-bench`` parser."""
+    e = sub.add_parser("evaluate", help="run a policy on an evaluation protocol, write a results JSON")
+    _eval_args(e)
+    e.add_argument("--save-trajectories", default=None, metavar="DIR",
+                   help="also write one compressed .npz per episode (for export-eurobench)")
+    e.set_defaults(fn=cmd_evaluate)
+
+    s = sub.add_parser("score", help="scoring table of a policy on a protocol; exit 1 below a --fail-under bar")
+    _eval_args(s)
+    s.set_defaults(out=None)
+    for act in s._actions:
+        if act.dest == "out":
+            act.help = "results JSON to write or resume (default: a fresh evaluation in a temporary file)"
+    s.add_argument("--fail-under", action="append", default=[], metavar="CATEGORY=VALUE",
+                   help="minimum category score (or overall=VALUE for the IQM); repeatable")
+    s.add_argument("--format", choices=("markdown", "json"), default="markdown")
+    s.set_defaults(fn=cmd_score)
+
+    lb = sub.add_parser("leaderboard", help="merge leaderboard/results/*.json into LEADERBOARD.md and index.html")
+    lb.add_argument("--results", default="leaderboard/results", help="directory of results JSON files")
+    lb.add_argument("--md", default="leaderboard/LEADERBOARD.md")
+    lb.add_argument("--html", default="leaderboard/index.html")
+    lb.set_defaults(fn=cmd_leaderboard)
+
+    x = sub.add_parser("export-eurobench", help="write EUROBENCH-style CSV inputs and PI YAML files per run")
+    x.add_argument("results", help="a results JSON")
+    x.add_argument("--out", required=True, help="output directory")
+    x.add_argument("--trajectories", default=None,
+                   help="directory of the .npz trajectories (default: the one recorded in the results file)")
+    x.set_defaults(fn=cmd_export)
+

@@ -1,0 +1,77 @@
+"""``wbc-bench score``: the scoring table of a policy on a protocol, and a CI gate.
+
+``--fail-under CATEGORY=VALUE`` (repeatable; ``overall=VALUE`` for the IQM) makes the
+command exit 1 when that score is below the bar, 0 when every bar is met; bad arguments
+(an unknown category, a malformed bar) exit 2.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from typing import Any, Sequence
+
+__all__ = ["parse_bars", "check_bars", "render_score", "OVERALL"]
+
+OVERALL = "overall"
+
+
+def parse_bars(items: Sequence[str] | None) -> dict[str, float]:
+    """``["stand=0.9", "overall=0.5"]`` -> ``{"stand": 0.9, "overall": 0.5}``."""
+    bars: dict[str, float] = {}
+    for it in items or ():
+        k, sep, v = it.partition("=")
+        try:
+            val = float(v)
+        except ValueError:
+            val = math.nan
+        if not sep or not k or not math.isfinite(val):
+            raise ValueError(f"--fail-under {it!r}: expected CATEGORY=NUMBER, e.g. stand=0.9")
+        bars[k.strip()] = val
+    return bars
+
+
+def check_bars(results: dict[str, Any], bars: dict[str, float]) -> dict[str, Any]:
+    """Per category (and ``overall``): score, CI, bar and whether it passes."""
+    agg = results["aggregates"]
+    unknown = sorted(set(bars) - set(agg["categories"]) - {OVERALL})
+    if unknown:
+        raise ValueError(f"--fail-under: unknown categor{'y' if len(unknown) == 1 else 'ies'} {unknown}; "
+                         f"this protocol has {sorted(agg['categories'])} and {OVERALL!r}")
+    rows: dict[str, Any] = {}
+    for c, a in agg["categories"].items():
+        rows[c] = {"score": a["score"], "ci95": a["ci95"], "max_survived": a["max_survived"], "unit": a["unit"],
+                   "parameter": a["parameter"], "fall_rate": a["fall_rate"], "bar": bars.get(c)}
+    o = agg["overall"]
+    rows[OVERALL] = {"score": o["iqm"], "ci95": o["ci95"], "max_survived": None, "unit": "", "parameter": "IQM",
+                     "fall_rate": None, "bar": bars.get(OVERALL)}
+    for r in rows.values():
+        s = r["score"]
+        r["passed"] = None if r["bar"] is None else bool(s is not None and s >= r["bar"] - 1e-12)
+    return {"policy": results["policy"], "protocol": results["protocol"]["name"],
+            "protocol_hash": results["protocol"]["hash"], "rows": rows,
+            "passed": all(r["passed"] is not False for r in rows.values())}
+
+
+def _f(v: Any, fmt: str) -> str:
+    return "–" if v is None else format(v, fmt)
+
+
+def render_score(table: dict[str, Any], fmt: str = "markdown") -> str:
+    if fmt == "json":
+        return json.dumps(table, indent=1)
+    if fmt != "markdown":
+        raise ValueError(f"--format {fmt!r}; valid: markdown, json")
+    L = [f"wbc-bench score: `{table['policy']}` on protocol `{table['protocol']}` ({table['protocol_hash'][:19]}…)", "",
+         "| category | score | 95 % CI | max survived | fall rate | fail-under | status |",
+         "|---|---|---|---|---|---|---|"]
+    for c, r in table["rows"].items():
+        ci = "–" if not r["ci95"] else f"[{r['ci95'][0]:.2f}, {r['ci95'][1]:.2f}]"
+        ms = "–" if r["max_survived"] is None else f"{r['max_survived']:g} {r['unit']}"
+        st = "–" if r["passed"] is None else ("pass" if r["passed"] else "**FAIL**")
+        name = f"{c} (IQM)" if c == OVERALL else c
+        L.append(f"| {name} | {_f(r['score'], '.3f')} | {ci} | {ms} | {_f(r['fall_rate'], '.2f')} | "
+                 f"{_f(r['bar'], 'g')} | {st} |")
+    if any(r["bar"] is not None for r in table["rows"].values()):
+        L += ["", "result: " + ("PASS" if table["passed"] else "FAIL (a category is below its --fail-under bar)")]
+    return "\n".join(L) + "\n"

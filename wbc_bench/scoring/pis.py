@@ -1,0 +1,616 @@
+"""Performance indicators (PIs): pure functions of per-step arrays.
+
+Every function takes plain numpy arrays (one row per recorded sample, oldest first) and
+returns floats; none reads an env. :class:`~wbc_bench.scoring.wrapper.ScoreWrapper`
+records the arrays from the step ``info`` and calls :func:`episode_pis`; the category
+PIs (:func:`dysturbance_rule`) combine the ``fall_check`` of many runs. The formulas are
+those of the EUROBENCH protocols as *defined* (``/work/shared/PIS.md``), not as some
+reference implementations compute them (several have bugs, flagged where relevant).
+
+Undefined values (e.g. the time to fall of a run that did not fall, an ellipse from
+fewer than 3 samples) are ``nan``; the results JSON stores them as ``null``.
+
+The table of all PIs (definition, unit, source) is ``docs/pis.md``; keep it in sync.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from wbc_bench.contacts import ContactModel, PointContact, RectangularContact
+
+__all__ = [
+    "CHI2_95_2DOF",
+    "RECOVERY_VELOCITY_THRESHOLD",
+    "FAIL_THRESHOLD",
+    "fall_check",
+    "time_to_fall",
+    "com_tracking_error",
+    "stance_axes",
+    "sway_angles",
+    "body_sway",
+    "sway_velocity",
+    "butter2_lowpass",
+    "filtfilt2",
+    "recovery_time",
+    "net_cop",
+    "decimate",
+    "cop_path_length",
+    "confidence_ellipse_area",
+    "contact_slip",
+    "quat_to_matrix",
+    "measured_contact_model",
+    "contact_wrench_margin",
+    "max_torque_ratio",
+    "mechanical_energy",
+    "injected_energy",
+    "LevelOutcome",
+    "dysturbance_rule",
+    "episode_pis",
+    "PI_KEYS",
+]
+
+Array = NDArray[np.float64]
+
+#: chi^2 quantile of 2 degrees of freedom at 0.95 (BEAT ``ea``): -2 ln(0.05) = 5.991.
+CHI2_95_2DOF: float = -2.0 * math.log(0.05)
+#: Sway velocity below which a perturbed body counts as recovered (BenchBalance), rad/s.
+RECOVERY_VELOCITY_THRESHOLD: float = 0.015
+#: Cut-off of the 2nd-order Butterworth low-pass on the sway velocity (BenchBalance), Hz.
+RECOVERY_FILTER_HZ: float = 10.0
+#: DYSTURBANCE failure rule: a condition with a fall rate >= this is failed.
+FAIL_THRESHOLD: float = 0.30
+
+
+# --------------------------------------------------------------------------- survival
+def fall_check(fallen: ArrayLike) -> float:
+    """DYSTURBANCE ``Fall_check``: 1.0 if the robot fell during the run, else 0.0.
+
+    Args:
+        fallen: (T,) per-step fall flags (``info["fallen"]``).
+    Unit: 1. Source: DYSTURBANCE ``Fall_check`` (the ``fallen`` flag of the run).
+    """
+    return float(np.any(np.asarray(fallen, dtype=bool)))
+
+
+def time_to_fall(time: ArrayLike, fallen: ArrayLike) -> float:
+    """Time of the first sample flagged ``fallen`` (s); ``nan`` if the robot did not fall.
+
+    Unit: s. Source: wbc-bench (time of the DYSTURBANCE fall event).
+    """
+    f = np.asarray(fallen, dtype=bool)
+    if not f.any():
+        return math.nan
+    return float(np.asarray(time, dtype=float)[int(np.argmax(f))])
+
+
+# --------------------------------------------------------------------------- CoM
+def com_tracking_error(com: ArrayLike, com_ref: ArrayLike) -> tuple[float, float]:
+    """RMS and max of the Euclidean CoM error ``e_t = ||c_t - c_ref,t||`` (m).
+
+    ``RMS = sqrt(mean_t e_t^2)``, ``max = max_t e_t``.
+
+    Args:
+        com: (T, 3) CoM positions (m).
+        com_ref: (T, 3) desired CoM (``info["com_desired"]``) or (3,) a constant one
+            (the CoM at reset when the env gives no desired CoM).
+    Unit: m. Source: wbc-bench (thesis' CoM error plots, e.g. Fig. 6.7).
+    """
+    c = np.asarray(com, dtype=float)
+    if c.shape[0] == 0:
+        return math.nan, math.nan
+    e = np.linalg.norm(c - np.asarray(com_ref, dtype=float), axis=-1)
+    return float(np.sqrt(np.mean(e * e))), float(e.max())
+
+
+# --------------------------------------------------------------------------- body sway
+def stance_axes(left_foot_xy: ArrayLike, right_foot_xy: ArrayLike) -> tuple[Array, Array]:
+    """Horizontal unit vectors (AP, ML) of a stance: ML from the right to the left foot.
+
+    ``e_ml = (p_l - p_r) / ||p_l - p_r||`` (horizontal), ``e_ap = (e_ml,y, -e_ml,x)``
+    (forward, so that (e_ap, e_ml, z) is right-handed). For the ``stand`` keyframe:
+    e_ap = world x, e_ml = world y.
+    """
+    d = np.asarray(left_foot_xy, dtype=float)[:2] - np.asarray(right_foot_xy, dtype=float)[:2]
+    n = float(np.hypot(d[0], d[1]))
+    if n < 1e-9:
+        return np.array([1.0, 0.0]), np.array([0.0, 1.0])
+    e_ml = d / n
+    return np.array([e_ml[1], -e_ml[0]]), e_ml
+
+
+def sway_angles(com: ArrayLike, ankle: ArrayLike, e_ap: ArrayLike, e_ml: ArrayLike) -> Array:
+    """(T, 2) sagittal and frontal angles of the ankle->CoM line from the vertical (rad).
+
+    With ``d = c - a`` (a: the ankle-axis mid-point): ``theta_ap = atan2(d.e_ap, d_z)``
+    (sagittal plane), ``theta_ml = atan2(d.e_ml, d_z)`` (frontal plane).
+    """
+    d = np.asarray(com, dtype=float) - np.asarray(ankle, dtype=float)
+    dz = d[:, 2]
+    dh = d[:, :2]
+    return np.stack([np.arctan2(dh @ np.asarray(e_ap, float), dz), np.arctan2(dh @ np.asarray(e_ml, float), dz)],
+                    axis=1)
+
+
+def body_sway(com: ArrayLike, ankle: ArrayLike, e_ap: ArrayLike, e_ml: ArrayLike,
+              rest_index: int = 0) -> tuple[float, float, float]:
+    """BenchBalance ``pi_bodysway``: largest angle of the CoM-ankle-axis line from rest (deg).
+
+    The line is ``d_t = c_t - a_t`` (CoM minus the ankle-axis mid-point); the rest line is
+    ``d_r`` at ``rest_index`` (the sample before the perturbation). Returns
+    ``(total, ap, ml)``: ``total = max_t angle(d_t, d_r)`` (3-D angle), ``ap`` / ``ml`` =
+    ``max_t |theta_t - theta_r|`` of the sagittal / frontal plane angles of
+    :func:`sway_angles` (BenchBalance uses the sagittal one for AP pushes, the frontal
+    one for lateral pushes). Samples before ``rest_index`` are ignored.
+
+    Unit: deg. Source: BenchBalance ``pi_bodysway``.
+    """
+    c = np.asarray(com, dtype=float)[rest_index:]
+    a = np.asarray(ankle, dtype=float)[rest_index:]
+    if c.shape[0] == 0:
+        return math.nan, math.nan, math.nan
+    d = c - a
+    dr = d[0]
+    cosang = (d @ dr) / np.maximum(np.linalg.norm(d, axis=1) * np.linalg.norm(dr), 1e-12)
+    total = float(np.degrees(np.arccos(np.clip(cosang, -1.0, 1.0)).max()))
+    th = sway_angles(c, a, e_ap, e_ml)
+    dth = np.abs(th - th[0]).max(axis=0)
+    return total, float(np.degrees(dth[0])), float(np.degrees(dth[1]))
+
+
+def butter2_lowpass(cutoff_hz: float, fs: float) -> tuple[Array, Array]:
+    """2nd-order Butterworth low-pass ``(b, a)``: the bilinear transform with pre-warping.
+
+    Identical to ``scipy.signal.butter(2, cutoff_hz, fs=fs)`` (tested); written out
+    because importing ``scipy.signal`` costs ~1-2 s per worker process.
+    """
+    k = math.tan(math.pi * cutoff_hz / fs)
+    n = 1.0 / (1.0 + math.sqrt(2.0) * k + k * k)
+    b0 = k * k * n
+    return np.array([b0, 2.0 * b0, b0]), np.array([1.0, 2.0 * (k * k - 1.0) * n, (1.0 - math.sqrt(2.0) * k + k * k) * n])
+
+
+def _biquad(b: Array, a: Array, x: list[float], y0: float) -> list[float]:
+    """Direct form II transposed, initial state = steady state of a constant input ``y0``."""
+    b0, b1, b2 = (float(v) for v in b)
+    _, a1, a2 = (float(v) for v in a)
+    z2 = (b2 - a2) * y0
+    z1 = (b1 - a1) * y0 + z2
+    out = [0.0] * len(x)
+    for i, xi in enumerate(x):
+        yi = b0 * xi + z1
+        z1 = b1 * xi - a1 * yi + z2
+        z2 = b2 * xi - a2 * yi
+        out[i] = yi
+    return out
+
+
+def filtfilt2(b: Array, a: Array, x: ArrayLike) -> Array:
+    """Zero-phase forward-backward filtering of a biquad, as ``scipy.signal.filtfilt`` (tested).
+
+    Odd extension of ``3 * 3 = 9`` samples at both ends (scipy's default ``padlen``) and
+    the ``lfilter_zi`` steady-state initial conditions; ``x`` (T,) with T > 9.
+    """
+    x = np.asarray(x, dtype=float)
+    n = 9
+    ext = np.concatenate([2 * x[0] - x[n:0:-1], x, 2 * x[-1] - x[-2:-(n + 2):-1]]).tolist()
+    fwd = _biquad(b, a, ext, ext[0])
+    bwd = _biquad(b, a, fwd[::-1], fwd[-1])
+    return np.asarray(bwd[::-1][n:-n])
+
+
+def sway_velocity(time: ArrayLike, angles: ArrayLike, cutoff_hz: float = RECOVERY_FILTER_HZ) -> Array:
+    """(T,) magnitude of the sway angular velocity, low-passed (rad/s).
+
+    Each plane angle of ``angles`` (T, m) is differentiated (central differences,
+    ``np.gradient``) and low-passed with a 2nd-order Butterworth filter of ``cutoff_hz``
+    (BenchBalance: 10 Hz), applied forward and backward (zero phase: the PI is computed
+    offline; :func:`filtfilt2`); the magnitude ``sqrt(sum_planes omega^2)`` is returned.
+    The filter is skipped when the sampling rate is below 2 x ``cutoff_hz`` or the signal
+    has 10 samples or fewer (documented limitation).
+    """
+    t = np.asarray(time, dtype=float)
+    th = np.asarray(angles, dtype=float)
+    if th.ndim == 1:
+        th = th[:, None]
+    if t.shape[0] < 2:
+        return np.zeros(t.shape[0])
+    w = np.gradient(th, t, axis=0)
+    fs = 1.0 / float(np.mean(np.diff(t)))
+    if fs > 2.0 * cutoff_hz and t.shape[0] > 10:
+        b, a = butter2_lowpass(cutoff_hz, fs)
+        w = np.stack([filtfilt2(b, a, w[:, j]) for j in range(w.shape[1])], axis=1)
+    return np.sqrt(np.sum(w * w, axis=1))
+
+
+def recovery_time(time: ArrayLike, angles: ArrayLike, end_index: int = 0,
+                  threshold: float = RECOVERY_VELOCITY_THRESHOLD,
+                  cutoff_hz: float = RECOVERY_FILTER_HZ) -> float:
+    """BenchBalance ``pi_recoverytime``: time after the perturbation until the body is still (s).
+
+    The sway velocity of :func:`sway_velocity` must drop below ``threshold`` (0.015
+    rad/s) and stay below it: the result is ``t_k - t_end`` for the first sample
+    ``k >= end_index`` from which on every sample is below the threshold (``t_end`` =
+    ``time[end_index]``, the end of the perturbation). ``nan`` if the velocity is still
+    above the threshold at the last sample (not recovered within the run). "Stays below"
+    makes the PI well defined where the velocity crosses zero during the push itself.
+
+    Unit: s. Source: BenchBalance ``pi_recoverytime`` (threshold and filter).
+    """
+    t = np.asarray(time, dtype=float)
+    if t.shape[0] == 0 or end_index >= t.shape[0]:
+        return math.nan
+    v = sway_velocity(t, angles, cutoff_hz)[end_index:]
+    above = np.flatnonzero(v >= threshold)
+    if above.size == 0:
+        return 0.0
+    k = int(above[-1]) + 1
+    if k >= v.shape[0]:
+        return math.nan
+    return float(t[end_index + k] - t[end_index])
+
+
+# --------------------------------------------------------------------------- CoP
+def net_cop(wrench: ArrayLike, pos: ArrayLike, active: ArrayLike) -> tuple[Array, NDArray[np.bool_]]:
+    """(T, 2) world CoP of the summed support wrench of the active frames, and its validity.
+
+    Per sample, the world-aligned wrenches ``(f_i, tau_i)`` at the frame origins ``x_i``
+    of the active frames are summed about the world origin, ``f = sum f_i``,
+    ``tau = sum (tau_i + x_i x f_i)``, and the CoP is the point of the horizontal plane
+    ``z = z0`` (``z0``: the f_z-weighted mean height of the active frames) where the
+    horizontal moment vanishes: ``p_x = (z0 f_x - tau_y) / f_z``,
+    ``p_y = (z0 f_y + tau_x) / f_z``. A sample is valid if any frame is active.
+
+    Args:
+        wrench: (T, k, 6) ``info["contact_wrench"]`` (N, N m).
+        pos: (T, k, 3) ``info["contact_pos"]`` (m).
+        active: (T, k) ``info["contact_active"]``.
+    """
+    W = np.asarray(wrench, dtype=float)
+    X = np.asarray(pos, dtype=float)
+    m = np.asarray(active, dtype=bool)[..., None]
+    f = np.where(m, W[..., :3], 0.0)
+    tau = np.where(m, W[..., 3:], 0.0) + np.cross(X, f)
+    F = f.sum(axis=1)
+    T = tau.sum(axis=1)
+    fz_i = f[..., 2]
+    fz = F[:, 2]
+    valid = m[..., 0].any(axis=1) & (fz > 1e-9)
+    safe = np.where(valid, fz, 1.0)
+    z0 = (fz_i * X[..., 2]).sum(axis=1) / safe
+    p = np.stack([(z0 * F[:, 0] - T[:, 1]) / safe, (z0 * F[:, 1] + T[:, 0]) / safe], axis=1)
+    p[~valid] = np.nan
+    return p, valid
+
+
+def decimate(time: ArrayLike, rate_hz: float) -> NDArray[np.intp]:
+    """Indices of the samples on a ``1/rate_hz`` grid (at most one per grid cell).
+
+    The first sample of each grid cell ``floor(t * rate_hz + 1e-6)`` is kept, so a
+    1 kHz and a 50 Hz recording of the same motion give the same 50 Hz samples.
+    """
+    t = np.asarray(time, dtype=float)
+    if t.shape[0] == 0:
+        return np.zeros(0, dtype=np.intp)
+    cell = np.floor(t * rate_hz + 1e-6).astype(np.int64)
+    keep = np.ones(t.shape[0], dtype=bool)
+    keep[1:] = cell[1:] != cell[:-1]
+    return np.flatnonzero(keep)
+
+
+def cop_path_length(cop_xy: ArrayLike, e_ap: ArrayLike = (1.0, 0.0),
+                    e_ml: ArrayLike = (0.0, 1.0)) -> tuple[float, float, float]:
+    """BEAT ``pl``, ``plap``, ``plml``: CoP path length (m).
+
+    ``pl = sum_k sqrt(dx_k^2 + dy_k^2)``, ``plap = sum_k |dx_k|``, ``plml = sum_k |dy_k|``
+    with ``dx``/``dy`` the increments along AP (``e_ap``) and ML (``e_ml``). Rows with a
+    ``nan`` (CoP undefined, e.g. no support) split the path: increments across them are
+    not counted. (The BEAT code uses ``sqrt(sum dx^2)`` for the static ``plap``: a bug.)
+
+    Args:
+        cop_xy: (N, 2) CoP samples (m), normally decimated to a fixed rate.
+    Unit: m. Source: BEAT ``pl``/``plap``/``plml``.
+    """
+    p = np.asarray(cop_xy, dtype=float)
+    if p.shape[0] < 2:
+        return (0.0, 0.0, 0.0) if p.shape[0] == 1 and np.isfinite(p).all() else (math.nan,) * 3
+    d = np.diff(p, axis=0)
+    d = d[np.isfinite(d).all(axis=1)]
+    if d.shape[0] == 0 and not np.isfinite(p).all(axis=1).any():
+        return (math.nan,) * 3
+    dap = d @ np.asarray(e_ap, float)
+    dml = d @ np.asarray(e_ml, float)
+    return float(np.hypot(dap, dml).sum()), float(np.abs(dap).sum()), float(np.abs(dml).sum())
+
+
+def confidence_ellipse_area(cop_xy: ArrayLike, chi2: float = CHI2_95_2DOF) -> float:
+    """BEAT ``ea``: area of the 95 % confidence ellipse of the CoP samples (m^2).
+
+    ``EA = pi * chi2 * sqrt(lambda_1 lambda_2)``, with ``lambda_i`` the eigenvalues of the
+    sample covariance (``ddof = 1``) of the finite samples and ``chi2`` = the 0.95
+    quantile of chi^2 with 2 degrees of freedom (5.991). ``nan`` with fewer than 3
+    samples.
+
+    Unit: m^2. Source: BEAT ``ea``.
+    """
+    p = np.asarray(cop_xy, dtype=float)
+    p = p[np.isfinite(p).all(axis=1)]
+    if p.shape[0] < 3:
+        return math.nan
+    lam = np.linalg.eigvalsh(np.cov(p, rowvar=False, ddof=1))
+    return float(math.pi * chi2 * math.sqrt(max(float(lam[0] * lam[1]), 0.0)))
+
+
+# --------------------------------------------------------------------------- contacts
+def quat_to_matrix(q: ArrayLike) -> Array:
+    """(..., 4) unit quaternions (w, x, y, z) -> (..., 3, 3) rotation matrices."""
+    q = np.asarray(q, dtype=float)
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    w, x, y, z = np.moveaxis(q, -1, 0)
+    return np.stack([
+        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
+        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
+        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
+    ], -2)
+
+
+def contact_slip(pos: ArrayLike, active: ArrayLike, surface_pos: ArrayLike | None = None,
+                 surface_quat: ArrayLike | None = None) -> float:
+    """Support-contact slip: max horizontal displacement of an active frame from its touchdown (m).
+
+    For each frame and each interval in which it is active, the horizontal distance of the
+    frame origin from where it was at the first sample of that interval; the PI is the max
+    over frames, intervals and samples (0 if no frame is ever active). Positions are taken
+    relative to the supporting surface when its pose is given (a moving platform:
+    ``p_rel = R_s^T (p - x_s)``; "horizontal" then means the surface's x-y plane),
+    otherwise in the world frame.
+
+    Args:
+        pos: (T, k, 3) frame positions (``info["contact_pos"]``).
+        active: (T, k) ``info["contact_active"]``.
+        surface_pos: optional (T, 3) surface origin (``info["platform_pos"]``).
+        surface_quat: optional (T, 4) surface orientation (w, x, y, z) (``info["platform_quat"]``).
+    Unit: m. Source: wbc-bench (issue [D]; feet must not slide, thesis 3.4).
+    """
+    X = np.asarray(pos, dtype=float)
+    if surface_pos is not None:
+        X = X - np.asarray(surface_pos, dtype=float)[:, None, :]
+    if surface_quat is not None:
+        R = quat_to_matrix(surface_quat)  # (T, 3, 3)
+        X = np.einsum("tji,tkj->tki", R, X)  # R^T x
+    A = np.asarray(active, dtype=bool)
+    T = X.shape[0]
+    if T == 0 or not A.any():
+        return 0.0
+    idx = np.arange(T)[:, None]
+    prev = np.zeros_like(A)
+    prev[1:] = A[:-1]
+    rise = A & ~prev
+    start = np.maximum.accumulate(np.where(rise, idx, 0), axis=0)  # (T, k)
+    k = np.arange(A.shape[1])[None, :]
+    d = X[:, :, :2] - X[start, k, :2]
+    dist = np.hypot(d[..., 0], d[..., 1])
+    return float(dist[A].max())
+
+
+def measured_contact_model(frame) -> ContactModel:
+    """The thesis contact model of a :class:`~wbc_bench.robot.ContactFrame` for the measured check.
+
+    Rectangular frames (feet, knee pads): :class:`RectangularContact` (3.42) with the
+    frame's ``px``/``py`` rectangle and ``mu``; point frames (hands): :class:`PointContact`
+    (3.44). ``f_min = 0``: the measured wrench only has to be physically feasible for the
+    model (the controllers' f_min is a safety margin of theirs, not a physical limit).
+    """
+    if frame.kind == "rectangular":
+        return RectangularContact(frame.px[0], frame.px[1], frame.py[0], frame.py[1], frame.mu, 0.0)
+    if frame.kind == "point":
+        return PointContact(0.0)
+    raise ValueError(f"contact frame {frame.name!r}: unknown kind {frame.kind!r}")
+
+
+def contact_wrench_margin(local_wrench: ArrayLike, active: ArrayLike,
+                          models: Sequence[ContactModel]) -> tuple[float, float]:
+    """Measured contact-wrench margin to the contact model, and the fraction of violations.
+
+    Per active frame i and sample t: ``m_it = ContactModel.margin(F_it)`` =
+    ``min_rows (b - A F) / ||A_row||`` of the measured local wrench ``F_it``
+    (``info["contact_wrench_local"]``), positive inside the model's polyhedron. Returns
+    ``(min_{i,t active} m_it, fraction of active (i, t) with m_it < 0)``; ``(nan, nan)``
+    if no frame is ever active. Vectorized over samples, identical to calling
+    :meth:`~wbc_bench.contacts.ContactModel.margin` per sample (tested).
+
+    Unit: N (rows normalized; N m counted like N), 1. Source: thesis 3.4 (3.42, 3.44);
+    wbc-bench.
+    """
+    W = np.asarray(local_wrench, dtype=float)
+    A = np.asarray(active, dtype=bool)
+    mins, n_act, n_bad = [], 0, 0
+    for i, model in enumerate(models):
+        sel = A[:, i]
+        if not sel.any():
+            continue
+        Am, b = model.local_rows()
+        m = ((b[None, :] - W[sel, i, :] @ Am.T) / np.linalg.norm(Am, axis=1)[None, :]).min(axis=1)
+        mins.append(float(m.min()))
+        n_act += m.shape[0]
+        n_bad += int(np.count_nonzero(m < 0.0))
+    if not mins:
+        return math.nan, math.nan
+    return min(mins), n_bad / n_act
+
+
+# --------------------------------------------------------------------------- effort
+def max_torque_ratio(tau_ratio_max: ArrayLike) -> float:
+    """Max joint-torque ratio ``max_t max_j |tau_j| / tau_max,j`` over the run (1).
+
+    Source: wbc-bench (thesis 6.14 torque limits; Fig. 9.6 uses % of the limit).
+    """
+    r = np.asarray(tau_ratio_max, dtype=float)
+    return float(r.max()) if r.size else math.nan
+
+
+def mechanical_energy(energy_abs: ArrayLike) -> float:
+    """Mechanical energy of the joints ``int sum_j |tau_j qdot_j| dt`` (J), sum of ``info["energy_abs"]``.
+
+    Source: wbc-bench (cost of transport style effort measure).
+    """
+    return float(np.sum(np.asarray(energy_abs, dtype=float)))
+
+
+def injected_energy(energy_in: ArrayLike) -> float:
+    """Energy the controller injects ``int qdot^T tau dt`` (J), sum of ``info["energy_in"]``.
+
+    Positive: net energy flows from the actuators into the robot. Source: thesis
+    Fig. 6.10 (passivity measure of MCB vs MCB-PC).
+    """
+    return float(np.sum(np.asarray(energy_in, dtype=float)))
+
+
+# --------------------------------------------------------------------------- category
+@dataclass(frozen=True)
+class LevelOutcome:
+    """One ladder level under the DYSTURBANCE rule."""
+
+    name: str
+    value: float
+    n_runs: int
+    fall_rate: float
+    status: str  # "stable" (p = 0), "partial" (0 < p < 0.30) or "failed" (p >= 0.30)
+
+
+def dysturbance_rule(names: Sequence[str], values: Sequence[float], falls: Sequence[Sequence[float]],
+                     threshold: float = FAIL_THRESHOLD) -> tuple[list[LevelOutcome], float, float]:
+    """DYSTURBANCE failure rule over a ladder: level statuses, stability margin, max survived.
+
+    Per level (condition) the fall rate ``p = mean(Fall_check)`` over its runs gives the
+    status ``stable`` (p = 0), ``partial`` (0 < p < ``threshold``) or ``failed``
+    (p >= ``threshold``, 0.30; ``Global_stability_margins.m``). The levels are given in
+    ladder order, from easy to hard. The global **stability margin** is the value of the
+    first failed level (for a ladder whose value grows with difficulty, as an impulse or
+    an amplitude, this is DYSTURBANCE's *minimum failing amplitude*; ladder order also
+    covers ladders whose value falls with difficulty, e.g. a friction coefficient);
+    ``nan`` if no level failed (the ladder is saturated). The **max survived** value is
+    that of the last level before the first failed one — e.g. the max survived push
+    impulse (N s) or platform amplitude — ``nan`` if the first level failed. Levels
+    without runs (``falls`` empty) have the status ``missing`` and are skipped.
+
+    Args:
+        names, values: level names and their ladder values, easy to hard.
+        falls: per level, the ``fall_check`` (0/1) of each run.
+    Returns:
+        (outcomes, margin, max_survived).
+    Source: DYSTURBANCE ``Global_stability_margins.m`` (as specified in PIS.md 3).
+    """
+    out: list[LevelOutcome] = []
+    for n, v, f in zip(names, values, falls, strict=True):
+        f = np.asarray(f, dtype=float)
+        p = float(f.mean()) if f.size else math.nan
+        status = "stable" if p == 0.0 else ("failed" if p >= threshold - 1e-12 else "partial")
+        if f.size == 0:
+            status = "missing"
+        out.append(LevelOutcome(str(n), float(v), int(f.size), p, status))
+    margin = max_survived = math.nan
+    for o in out:
+        if o.status == "failed":
+            margin = o.value
+            break
+        if o.status != "missing":
+            max_survived = o.value
+    return out, margin, max_survived
+
+
+# --------------------------------------------------------------------------- one episode
+#: Keys of :func:`episode_pis`, in table order.
+PI_KEYS: tuple[str, ...] = (
+    "fall_check", "success", "time_to_fall_s", "survival_time_s",
+    "com_error_rms_m", "com_error_max_m",
+    "body_sway_deg", "body_sway_ap_deg", "body_sway_ml_deg", "recovery_time_s",
+    "cop_path_length_m", "cop_path_length_ap_m", "cop_path_length_ml_m", "cop_ellipse_area_m2",
+    "contact_slip_max_m", "contact_margin_min_N", "contact_violation_frac",
+    "tau_ratio_max", "energy_mech_J", "energy_injected_J",
+    "n_steps", "clipped_actions",
+)
+
+
+def episode_pis(tr: dict[str, np.ndarray], *, feet: Sequence[int], models: Sequence[ContactModel],
+                cop_rate_hz: float = 50.0, settle_s: float = 0.0, rest_index: int = 0,
+                perturbation_end_index: int = 0) -> dict[str, float]:
+    """All per-episode PIs of one recorded run (row 0: the reset sample, then one row per step).
+
+    Args:
+        tr: arrays ``time`` (T,), ``fallen`` (T,), ``com_pos`` (T,3), optional
+            ``com_desired`` (T,3), ``ankle_pos`` (T,2,3) (the two ankle points of
+            ``feet``), ``contact_wrench``/``contact_wrench_local`` (T,k,6),
+            ``contact_pos`` (T,k,3), ``contact_active`` (T,k), ``tau_ratio_max``,
+            ``energy_abs``, ``energy_in`` (T,), ``clip_count`` (T,); optional
+            ``platform_pos`` (T,3) / ``platform_quat`` (T,4) of a moving support surface
+            (the slip PI is then measured relative to it; the orientation is used only
+            together with the position).
+        feet: indices (into the k contact frames) of the left and right support feet.
+        models: the measured contact model of each contact frame.
+        cop_rate_hz: CoP sampling rate of the CoP PIs (every control mode is scored on
+            the same grid; default 50 Hz, the pd-mode rate).
+        settle_s: the CoP, contact-slip and contact-margin PIs ignore the samples with
+            ``time < settle_s`` (the spawn transient after reset, identical for every
+            policy); all other PIs use the whole run.
+        rest_index, perturbation_end_index: sample of the rest posture before the
+            perturbation and of the end of the perturbation (0: the reset sample).
+    Returns:
+        a dict with the keys :data:`PI_KEYS` (floats; ``nan`` where undefined).
+    """
+    t = tr["time"]
+    steps = slice(1, None)  # the reset sample has no action
+    fallen = tr["fallen"][steps]
+    fc = fall_check(fallen)
+    ref = tr["com_desired"][steps] if "com_desired" in tr else tr["com_pos"][0]
+    rms, emax = com_tracking_error(tr["com_pos"][steps], ref)
+    pos = tr["contact_pos"]
+    e_ap, e_ml = stance_axes(pos[0, feet[0]], pos[0, feet[1]])
+    ankle = tr["ankle_pos"].mean(axis=1)
+    sway, sway_ap, sway_ml = body_sway(tr["com_pos"], ankle, e_ap, e_ml, rest_index)
+    rec = math.nan
+    if not fc:
+        ang = sway_angles(tr["com_pos"], ankle, e_ap, e_ml)
+        rec = recovery_time(t, ang, perturbation_end_index)
+    fi = list(feet)
+    q = slice(min(int(np.searchsorted(t, settle_s - 1e-9)), len(t) - 1), None)  # after the settle window
+    act = tr["contact_active"][q]
+    cop, _ = net_cop(tr["contact_wrench"][q][:, fi], pos[q][:, fi], act[:, fi])
+    cop = cop[decimate(t[q], cop_rate_hz)]
+    pl, plap, plml = cop_path_length(cop, e_ap, e_ml)
+    ea = confidence_ellipse_area(cop)
+    margin, viol = contact_wrench_margin(tr["contact_wrench_local"][q], act, models)
+    ttf = time_to_fall(t[steps], fallen)
+    # relative to a moving surface only when its origin is known (a rotation about an
+    # unknown origin would add a spurious displacement)
+    surface = (tr["platform_pos"][q], tr["platform_quat"][q] if "platform_quat" in tr else None) \
+        if "platform_pos" in tr else (None, None)
+    return {
+        "fall_check": fc,
+        "success": 1.0 - fc,
+        "time_to_fall_s": ttf,
+        "survival_time_s": float(ttf if fc else t[-1]),
+        "com_error_rms_m": rms,
+        "com_error_max_m": emax,
+        "body_sway_deg": sway,
+        "body_sway_ap_deg": sway_ap,
+        "body_sway_ml_deg": sway_ml,
+        "recovery_time_s": rec,
+        "cop_path_length_m": pl,
+        "cop_path_length_ap_m": plap,
+        "cop_path_length_ml_m": plml,
+        "cop_ellipse_area_m2": ea,
+        "contact_slip_max_m": contact_slip(pos[q], act, *surface),
+        "contact_margin_min_N": margin,
+        "contact_violation_frac": viol,
+        "tau_ratio_max": max_torque_ratio(tr["tau_ratio_max"][steps]),
+        "energy_mech_J": mechanical_energy(tr["energy_abs"]),
+        "energy_injected_J": injected_energy(tr["energy_in"]),
+        "n_steps": float(len(t) - 1),
+        "clipped_actions": float(tr["clip_count"][-1]) if len(tr["clip_count"]) else 0.0,
+    }
