@@ -140,3 +140,21 @@ def test_standing_statics_match_weight():
     cop_world = (fz_f[:, None] * (x_feet[:, :2] + cop)).sum(axis=0) / fz_f.sum()
     assert np.linalg.norm(cop_world - info["com_pos"][:2]) < 0.005
     assert np.all((cop[:, 0] > -0.08) & (cop[:, 0] < 0.13))
+
+
+def test_privileged_base_state_is_the_pelvis_frame():
+    """The privileged base pose/twist is the pelvis *frame* (what the controllers use),
+    in the world frame, not its centre of mass."""
+    import mujoco
+
+    env = gym.make("wbc_bench/Stand-v0", privileged=True).unwrapped
+    obs, _ = env.reset(seed=0)
+    for _ in range(5):
+        obs, *_ = env.step(np.zeros(25))
+    d, b = env.data, env.model.body("pelvis").id
+    np.testing.assert_allclose(obs["base_pos"], d.xpos[b], atol=1e-12)
+    np.testing.assert_allclose(obs["base_quat"], d.xquat[b], atol=1e-12)
+    v = np.zeros(6)
+    mujoco.mj_objectVelocity(env.model, d, mujoco.mjtObj.mjOBJ_XBODY, b, v, 0)  # world frame, (rot, lin)
+    np.testing.assert_allclose(obs["base_angvel"], v[0:3], atol=1e-9)
+    np.testing.assert_allclose(obs["base_linvel"], v[3:6], atol=1e-9)

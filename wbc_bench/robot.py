@@ -450,10 +450,10 @@ def add_robot_sensors_actuators(spec: mujoco.MjSpec, params: RobotParams | None 
         sensor(f"{side}_ft_force", S.mjSENS_FORCE, O.mjOBJ_SITE, f"{side}_ft_site")
         sensor(f"{side}_ft_torque", S.mjSENS_TORQUE, O.mjOBJ_SITE, f"{side}_ft_site")
     # privileged (ground-truth) state: not part of the robot's sensors, opt-in in the envs
-    sensor("priv_base_pos", S.mjSENS_FRAMEPOS, O.mjOBJ_BODY, "pelvis")
-    sensor("priv_base_quat", S.mjSENS_FRAMEQUAT, O.mjOBJ_BODY, "pelvis")
-    sensor("priv_base_linvel", S.mjSENS_FRAMELINVEL, O.mjOBJ_BODY, "pelvis")
-    sensor("priv_base_angvel", S.mjSENS_FRAMEANGVEL, O.mjOBJ_BODY, "pelvis")
+    sensor("priv_base_pos", S.mjSENS_FRAMEPOS, O.mjOBJ_XBODY, "pelvis")
+    sensor("priv_base_quat", S.mjSENS_FRAMEQUAT, O.mjOBJ_XBODY, "pelvis")
+    sensor("priv_base_linvel", S.mjSENS_FRAMELINVEL, O.mjOBJ_XBODY, "pelvis")
+    sensor("priv_base_angvel", S.mjSENS_FRAMEANGVEL, O.mjOBJ_XBODY, "pelvis")
     sensor("priv_com_pos", S.mjSENS_SUBTREECOM, O.mjOBJ_BODY, "pelvis")
     sensor("priv_com_vel", S.mjSENS_SUBTREELINVEL, O.mjOBJ_BODY, "pelvis")
 

@@ -1,0 +1,217 @@
+"""``wbc_bench/Push-v0``: impulsive pushes on the pelvis or torso (active perturbation).
+
+What it models
+    One push, or a schedule of pushes, applied to a robot body as an external force
+    through MuJoCo's ``xfrc_applied`` (force at a point: the torque about the body's CoM
+    is added). Each push is horizontal, has an impulse J (N s), a direction (deg, world:
+    0 = +x forward, 90 = +y left), a start time and a duration T (typically 0.1-0.2 s),
+    and acts at a point ``push_height`` m along the body's z axis from the body origin (the
+    pelvis origin is at hip height, ~0.95 m above the soles in the ``stand`` keyframe; the
+    torso origin is at the waist joint 8 cm above it, the torso's CoM 22 cm above that).
+
+    Force profile over [t0, t0 + T]: ``"rect"`` F = J / T, or ``"half_sine"``
+    F(t) = (pi J / 2T) sin(pi (t - t0) / T) (an impact-like pulse). The force applied in
+    each 1 ms physics step is the profile's *mean over that step*, so the delivered
+    impulse sum(F_k dt) equals J exactly (to rounding), whatever t0 and T are.
+
+Reference
+    EUROBENCH DYSTURBANCE (impulsive protocol 1: a pendulum impact, ``Stability_margin``
+    impulse = int F dt) and BenchBalance (pushes of given magnitude, duration,
+    orientation and location; ``pi_bodysway``, ``pi_recoverytime``), see
+    ``shared/PIS.md`` sections 3-4; thesis Fig. 10.1 category "pushes" (active
+    environment), cf. the kick of thesis Fig. 6.5 (E3).
+
+Arguments (besides those of :class:`~wbc_bench.envs.base.EnvConfig`)
+    ===============  =====  ==========  =============================================
+    name             unit   default     meaning
+    ===============  =====  ==========  =============================================
+    ``impulse``      N s    25.0        impulse of the single push, in [0, 300]
+    ``direction``    deg    0.0         push direction (world, 0 = +x, 90 = +y);
+                                        ``None``: uniform in [0, 360) per episode,
+                                        sampled with the env RNG at reset
+    ``push_time``    s      1.0         start of the single push, in [0, episode)
+    ``duration``     s      0.1         push duration, in [0.001, 1]
+    ``body``         -      "pelvis"    "pelvis" or "torso"
+    ``push_height``  m      0.0         application point along the body z axis from
+                                        the body origin, in [-0.3, 0.6]
+    ``profile``      -      "rect"      "rect" or "half_sine"
+    ``schedule``     -      None        list of (time s, impulse N s, direction deg
+                                        or None, duration s); replaces the single push
+    ===============  =====  ==========  =============================================
+
+Info keys added
+    ``push_force`` (3,) mean push force over the env step (N, world; in torque mode the
+    force of its one physics step), so that sum(push_force * env.dt) is the delivered
+    impulse; ``push_active`` whether a push acted during the step; ``push_index`` the
+    index (in the schedule) of the last push that acted in it (-1: none);
+    ``push_impulse`` (3,) impulse delivered since reset (N s, world); ``push_point``
+    (3,) the current application point (world);
+    ``push_directions`` (n,) the episode's push directions (deg).
+
+Version history
+    v0 — initial version.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Sequence
+
+import numpy as np
+
+from wbc_bench.envs.base import EnvConfig, MultiContactBalanceEnv
+
+__all__ = ["PushConfig", "PushEnv", "push_force_step"]
+
+BODIES = ("pelvis", "torso")
+#: Overlaps of a physics step with a push shorter than this (s) are rounding noise.
+_T_EPS = 1e-12
+PROFILES = ("rect", "half_sine")
+
+
+def _profile_integral(profile: str, impulse: float, duration: float, a: float, b: float) -> float:
+    """int_a^b F(s) ds of one push of the profile, times relative to its start (N s)."""
+    a, b = max(a, 0.0), min(b, duration)
+    if b - a <= _T_EPS:
+        return 0.0
+    if profile == "rect":
+        return impulse * (b - a) / duration
+    w = math.pi / duration
+    return 0.5 * impulse * (math.cos(w * a) - math.cos(w * b))
+
+
+def push_force_step(profile: str, impulse: float, duration: float, t0: float, t: float, dt: float) -> float:
+    """Force magnitude (N) over the physics step [t, t + dt): the profile's mean there."""
+    return _profile_integral(profile, impulse, duration, t - t0, t + dt - t0) / dt
+
+
+@dataclass
+class PushConfig(EnvConfig):
+    """Keyword arguments of :class:`PushEnv` (see the module docstring)."""
+
+    impulse: float = 25.0
+    direction: float | None = 0.0
+    push_time: float = 1.0
+    duration: float = 0.1
+    body: str = "pelvis"
+    push_height: float = 0.0
+    profile: str = "rect"
+    schedule: Sequence[Sequence[float | None]] | None = None
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.body not in BODIES:
+            raise ValueError(f"body={self.body!r}; valid: {BODIES}")
+        if self.profile not in PROFILES:
+            raise ValueError(f"profile={self.profile!r}; valid: {PROFILES}")
+        if not (math.isfinite(self.push_height) and -0.3 <= self.push_height <= 0.6):
+            raise ValueError(f"push_height={self.push_height} m outside [-0.3, 0.6] m")
+        if self.schedule is None:
+            pushes = [(self.push_time, self.impulse, self.direction, self.duration)]
+            names = ("push_time", "impulse", "direction", "duration")
+        else:
+            if isinstance(self.schedule, (str, bytes)) or not hasattr(self.schedule, "__len__"):
+                raise ValueError(f"schedule={self.schedule!r} must be a list of (time, impulse, direction, duration)")
+            pushes = []
+            for i, p in enumerate(self.schedule):
+                if len(p) != 4:
+                    raise ValueError(f"schedule[{i}]={p!r} must be (time s, impulse N s, direction deg, duration s)")
+                pushes.append(tuple(p))
+            names = None
+        checked = []
+        for i, (t, j, d, T) in enumerate(pushes):
+            nm = names or tuple(f"schedule[{i}].{n}" for n in ("time", "impulse", "direction", "duration"))
+            t, j, T = float(t), float(j), float(T)
+            if not (math.isfinite(t) and 0.0 <= t < self.episode_seconds):
+                raise ValueError(f"{nm[0]}={t} s outside [0, episode_seconds={self.episode_seconds}) s")
+            if not (math.isfinite(j) and 0.0 <= j <= 300.0):
+                raise ValueError(f"{nm[1]}={j} N s outside [0, 300] N s")
+            if d is not None and not math.isfinite(float(d)):
+                raise ValueError(f"{nm[2]}={d} deg must be finite or None (random)")
+            if not (math.isfinite(T) and 0.001 <= T <= 1.0):
+                raise ValueError(f"{nm[3]}={T} s outside [0.001, 1] s")
+            checked.append((t, j, None if d is None else float(d), T))
+        self._pushes = tuple(checked)
+
+
+class PushEnv(MultiContactBalanceEnv):
+    """Quiet stance perturbed by impulsive pushes applied as a body force."""
+
+    config_class = PushConfig
+    description = "impulsive pushes on pelvis/torso (EUROBENCH DYSTURBANCE / BenchBalance)"
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(**kwargs)
+        cfg = self.cfg
+        self._body = self.model.body(cfg.body).id
+        self._pushes = cfg._pushes
+        n = len(self._pushes)
+        self._t0 = np.array([p[0] for p in self._pushes])
+        self._J = np.array([p[1] for p in self._pushes])
+        self._T = np.array([p[3] for p in self._pushes])
+        self._dirs = np.zeros(n)
+        self._u = np.zeros((n, 3))
+        self._force = np.zeros(3)  # force of the current physics step
+        self._point = np.zeros(3)
+        self._impulse = np.zeros(3)
+        self._step_impulse = np.zeros(3)  # impulse delivered during the current env step
+        self._active = -1
+        self._last_active = -1
+
+    def _on_reset(self, options: dict[str, Any] | None) -> None:
+        for i, p in enumerate(self._pushes):
+            d = p[2] if p[2] is not None else float(self.np_random.uniform(0.0, 360.0))
+            self._dirs[i] = d
+            r = math.radians(d)
+            self._u[i] = (math.cos(r), math.sin(r), 0.0)
+        self._force[:] = 0.0
+        self._impulse[:] = 0.0
+        self._step_impulse[:] = 0.0
+        self._active = self._last_active = -1
+        self.data.xfrc_applied[self._body] = 0.0
+        self._update_point()
+
+    def _update_point(self) -> None:
+        d, b = self.data, self._body
+        self._point[:] = d.xpos[b] + self.cfg.push_height * d.xmat[b].reshape(3, 3)[:, 2]
+
+    def _before_substep(self) -> None:
+        d, dt = self.data, self.dt_physics
+        t = round(d.time / dt) * dt  # on the step grid (data.time accumulates rounding)
+        f = self._force
+        f[:] = 0.0
+        self._active = -1
+        for i in range(len(self._pushes)):
+            t0 = self._t0[i]
+            if min(t + dt, t0 + self._T[i]) - max(t, t0) <= _T_EPS:  # no overlap (float-safe)
+                continue
+            mag = push_force_step(self.cfg.profile, self._J[i], self._T[i], t0, t, dt)
+            f += mag * self._u[i]
+            self._active = self._last_active = i
+        x = d.xfrc_applied[self._body]
+        if self._active < 0:
+            x[:] = 0.0
+            return
+        # force at the application point: add the torque about the body's CoM
+        self._update_point()
+        r = self._point - d.xipos[self._body]
+        x[0:3] = f
+        x[3:6] = np.cross(r, f)
+        self._impulse += f * dt
+        self._step_impulse += f * dt
+
+    def _task_info(self) -> dict[str, Any]:
+        # called once per env step (and at reset): report and restart the step's sums
+        last = self._last_active
+        force = self._step_impulse / self.dt
+        self._step_impulse[:] = 0.0
+        self._last_active = -1
+        return {
+            "push_force": force,
+            "push_active": last >= 0,
+            "push_index": last,
+            "push_impulse": self._impulse.copy(),
+            "push_point": self._point.copy(),
+            "push_directions": self._dirs.copy(),
+        }
