@@ -110,8 +110,9 @@ def test_async_vector_env():
     envs.close()
 
 
-def test_rgb_render_headless():
-    env = gym.make("wbc_bench/Stand-v0", render_mode="rgb_array", width=160, height=120)
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_rgb_render_headless(env_id):
+    env = gym.make(env_id, render_mode="rgb_array", width=160, height=120)
     env.reset(seed=0)
     img = env.render()
     assert img.shape == (120, 160, 3)

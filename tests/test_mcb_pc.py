@@ -31,3 +31,28 @@ def test_tank_arguments_are_validated():
         make_policy("mcb_pc", env, tank_init=(1.0, 2.0))
     with pytest.raises(ValueError, match=">= 0"):
         make_policy("mcb_pc", env, tank_init=(-1.0,) * 6)
+
+
+@pytest.fixture(scope="module")
+def e5():
+    from wbc_bench.experiments import run_e5
+
+    return run_e5()
+
+
+def test_e5_mcb_pc_drains_energy_and_rides_along(e5):
+    """E5: on the flipped rocker MCB-PC drains energy (int qdot^T tau dt < 0, thesis -37 J)
+    and its setpoints move by about half the foot's vertical amplitude (thesis 2.8 of 5.6 cm:
+    the mean support velocity weights both feet equally)."""
+    r = e5.trace["results"]
+    assert e5.survived
+    assert r["MCB-PC"]["E"] < -5.0
+    assert r["MCB-PC"]["E"] < r["MCB"]["E"]
+    assert 0.4 < r["MCB-PC"]["setpoint_dz"] / r["MCB-PC"]["foot_dz"] < 0.6
+    assert r["MCB"]["setpoint_dz"] == 0.0  # MCB keeps its setpoints
+
+
+@pytest.mark.xfail(reason="E5 hardware: MCB injects +11.4 J; in simulation its net energy is about "
+                          "-1.5 J (no net injection): not reproduced, see the issue note", strict=False)
+def test_e5_mcb_injects_energy(e5):
+    assert e5.trace["results"]["MCB"]["E"] > 0.0

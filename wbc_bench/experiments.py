@@ -237,5 +237,122 @@ def run_e4(amplitude: float = 0.06, ramp: float = 5.0, hold: float = 10.0, seed:
     return rep
 
 
+def run_e5(pivot_offset: float = -0.30, flip_angle_deg: float = 10.8, flips: int = 2, seed: int = 0,
+           progress: bool = False) -> Reproduction:
+    """E5 (thesis 6.4.5, Fig. 6.10): the left foot on a rocker board that is flipped twice
+    (driven profile: vertical foot motion of ~5.6 cm), the right foot on a pedestal; MCB vs
+    MCB-PC with the base estimated from the right foot only (alpha_FootR = 1). Measures
+    the energy int qdot^T tau dt transferred from the controller to the robot and the
+    vertical motion of MCB-PC's setpoints."""
+    from wbc_bench.controllers.mcb import MCB
+    from wbc_bench.controllers.mcb_pc import MCBPC
+    from wbc_bench.envs.rocker import RockerEnv
+
+    out: dict[str, dict[str, float]] = {}
+    for name, cls in (("MCB", MCB), ("MCB-PC", MCBPC)):
+        env = RockerEnv(drive="flip", pivot_offset=pivot_offset, flip_angle=flip_angle_deg, flips=flips,
+                        episode_seconds=1.0 + flips * 3.0 + 2.0)
+        pol = cls(env, estimator_weights={"right_foot": 1.0})
+        obs, _ = env.reset(seed=seed)
+        pol.reset()
+        E, z, lift = 0.0, [], []
+        term = trunc = False
+        bar = tqdm(total=env.max_steps, disable=not progress, desc=f"E5 {name}")
+        while not (term or trunc):
+            obs, _, term, trunc, info = env.step(pol(obs))
+            E += info["energy_in"]
+            z.append(pol.x_cd[2])
+            lift.append(info["foot_lift"])
+            bar.update(1)
+        bar.close()
+        out[name] = {"fell": float(term), "E": E, "setpoint_dz": float(np.ptp(z)), "foot_dz": float(np.ptp(lift))}
+    rows = [
+        ("left foot vertical amplitude", "5.6 cm", 100 * out["MCB"]["foot_dz"], "cm"),
+        ("MCB: energy int qdot^T tau dt", "+11.4 J", out["MCB"]["E"], "J"),
+        ("MCB-PC: energy int qdot^T tau dt", "-37 J", out["MCB-PC"]["E"], "J"),
+        ("MCB-PC: vertical setpoint motion", "2.8 cm", 100 * out["MCB-PC"]["setpoint_dz"], "cm"),
+        ("MCB-PC setpoint motion / foot amplitude", "0.5", out["MCB-PC"]["setpoint_dz"] / max(out["MCB-PC"]["foot_dz"], 1e-9), ""),
+        ("MCB fell / MCB-PC fell", "0 / 0", out["MCB"]["fell"] + 10 * out["MCB-PC"]["fell"], "(1 / 10)"),
+    ]
+    rep = Reproduction("E5", "rocker board under the left foot: MCB vs MCB-PC (thesis 6.4.5, Fig. 6.10)", rows,
+                       not (out["MCB"]["fell"] or out["MCB-PC"]["fell"]))
+    rep.trace = {"results": out}  # type: ignore[assignment]
+    return rep
+
+
+def run_e3(kick_impulse: float = 7.0, kick_time: float = 1.0, kick_duration: float = 0.1, t_after: float = 2.5,
+           seed: int = 0, progress: bool = False, **mat_kwargs: Any) -> Reproduction:
+    """E3 (thesis 6.1.3, Fig. 6.5): both feet on the gym mats of ``CompliantMat-v0`` (its
+    default foam unless ``mat_kwargs`` say otherwise), MCB, a kick from the left on the
+    torso (``kick_impulse`` N s over ``kick_duration`` s at ``kick_time``). The thesis does
+    not state the kick's strength, only that it brought the robot "to the limit of
+    feasible balancing", the left foot's f_z nearly reaching f_min = 50 N; the default
+    7 N s is the impulse at which this happens here (5 N s: min f_z 118 N; MCB falls at
+    15 N s, ``tasks/compliant_mat.yaml``). Measures, from the kick to ``t_after`` s after
+    it: the minimum measured and commanded f_z of the left foot, the range of each
+    foot's commanded and measured CoP along the foot (p_x; the sole is 21 cm long), the
+    largest deviation between commanded and measured f_z per foot, the peak lateral CoM
+    motion, the largest foot tilt, and the static sink before the kick."""
+    from wbc_bench.controllers.mcb import MCB
+    from wbc_bench.envs.compliant_mat import CompliantMatEnv
+
+    T = kick_time + t_after
+    env = CompliantMatEnv(variant="both_feet", kick_impulse=kick_impulse, kick_time=kick_time,
+                          kick_duration=kick_duration, episode_seconds=T, **mat_kwargs)
+    pol = MCB(env)
+    obs, _ = env.reset(seed=seed)
+    pol.reset()
+    names = env.contact_frame_names
+    feet = [names.index("left_foot"), names.index("right_foot")]
+    e_feet = [pol.ee.index("left_foot"), pol.ee.index("right_foot")]
+    rec: dict[str, list] = {k: [] for k in ("t", "fz", "fz_cmd", "cop_x", "cop_x_cmd", "com_y", "tilt", "sink")}
+    survived = True
+    for _ in tqdm(range(env.max_steps), disable=not progress, desc="E3"):
+        a = pol(obs)
+        obs, _, term, trunc, info = env.step(a)
+        if term:
+            survived = False
+            break
+        Fo = pol.diagnostics["F_opt"]
+        R = env.data.site_xmat[env.quantities.frame_site[feet]].reshape(-1, 3, 3)
+        loc = [np.r_[R[k].T @ Fo[e, :3], R[k].T @ Fo[e, 3:]] for k, e in enumerate(e_feet)]  # sole frames
+        rec["t"].append(info["time"])
+        rec["fz"].append(info["contact_wrench_local"][feet, 2])
+        rec["fz_cmd"].append([w[2] for w in loc])
+        rec["cop_x"].append(info["cop"][feet, 0])
+        rec["cop_x_cmd"].append([-w[4] / max(w[2], 1e-9) for w in loc])  # p_x = -tau_y / f_z
+        rec["com_y"].append(info["com_pos"][1])
+        rec["tilt"].append(info["foot_tilt"])
+        rec["sink"].append(info["mat_sink"])
+        if trunc:
+            break
+    tr = {k: np.asarray(v) for k, v in rec.items()}
+    t = tr["t"]
+    after = (t >= kick_time) & (t <= kick_time + t_after)
+    before = (t > kick_time - 0.5) & (t < kick_time)
+    ok = survived and bool(after.any()) and bool(before.any())
+
+    def val(f: Callable[[], float]) -> float:
+        return float(f()) if ok else float("nan")
+
+    y0 = float(tr["com_y"][before].mean()) if ok else 0.0
+    dev = (lambda k: np.abs(tr["fz_cmd"][after, k] - tr["fz"][after, k]).max())
+    rows = [
+        ("left foot: min f_z (measured)", "~50 N (f_min)", val(lambda: tr["fz"][after, 0].min()), "N"),
+        ("left foot: min f_z (commanded)", "50 N (f_min)", val(lambda: tr["fz_cmd"][after, 0].min()), "N"),
+        ("left foot: commanded CoP range along the foot", "21 cm (full)", val(lambda: 100 * np.ptp(tr["cop_x_cmd"][after, 0])), "cm"),
+        ("right foot: commanded CoP range along the foot", "21 cm (full)", val(lambda: 100 * np.ptp(tr["cop_x_cmd"][after, 1])), "cm"),
+        ("left foot: measured CoP range along the foot", "21 cm (full)", val(lambda: 100 * np.ptp(tr["cop_x"][after, 0])), "cm"),
+        ("right foot: measured CoP range along the foot", "21 cm (full)", val(lambda: 100 * np.ptp(tr["cop_x"][after, 1])), "cm"),
+        ("left foot: max |f_z cmd - meas|", "111 N", val(lambda: dev(0)), "N"),
+        ("right foot: max |f_z cmd - meas|", "83 N", val(lambda: dev(1)), "N"),
+        ("CoM: peak lateral motion after the kick", "-", val(lambda: 100 * np.abs(tr["com_y"][after] - y0).max()), "cm"),
+        ("feet: max tilt after the kick", "-", val(lambda: np.degrees(tr["tilt"][after].max())), "deg"),
+        ("feet: static sink before the kick", "-", val(lambda: 100 * tr["sink"][before].mean()), "cm"),
+    ]
+    return Reproduction("E3", f"balancing on gym mats, kick from the left ({kick_impulse:g} N s) (thesis 6.1.3, Fig. 6.5)",
+                        rows, survived, tr)
+
+
 #: id -> experiment function
-EXPERIMENTS: dict[str, Callable[..., Reproduction]] = {"E1": run_e1, "E2": run_e2, "E4": run_e4}
+EXPERIMENTS: dict[str, Callable[..., Reproduction]] = {"E1": run_e1, "E2": run_e2, "E3": run_e3, "E4": run_e4, "E5": run_e5}

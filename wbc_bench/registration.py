@@ -11,11 +11,42 @@ import gymnasium as gym
 #: id -> (entry point, one-line description)
 ENVS: dict[str, tuple[str, str]] = {
     "wbc_bench/Stand-v0": ("wbc_bench.envs.stand:StandEnv", "quiet stance on rigid level ground (EUROBENCH static balance)"),
+    "wbc_bench/Push-v0": ("wbc_bench.envs.push:PushEnv", "impulsive pushes on pelvis/torso (EUROBENCH DYSTURBANCE / BenchBalance)"),
+    "wbc_bench/PlatformTilt-v0": ("wbc_bench.envs.platform_tilt:PlatformTiltEnv", "platform tilting under both feet: sine/step/ramp (EUROBENCH BEAT / COMTEST)"),
+    "wbc_bench/PlatformTranslation-v0": ("wbc_bench.envs.platform_translation:PlatformTranslationEnv", "platform translating under both feet: sine/step/ramp (EUROBENCH BEAT / COMTEST)"),
+    "wbc_bench/Slope-v0": ("wbc_bench.envs.slope:SlopeEnv", "stance on an inclined rigid plane (EUROBENCH surface inclination)"),
+    "wbc_bench/RoughTerrain-v0": ("wbc_bench.envs.rough_terrain:RoughTerrainEnv", "stance on seeded random height blocks (EUROBENCH irregular terrain)"),
+    "wbc_bench/Ridge-v0": ("wbc_bench.envs.ridge:RidgeEnv", "feet on two inward-inclined low-friction surfaces: needs internal stress (thesis Fig. 3.3)"),
 }
+ENVS["wbc_bench/CoMTracking-v0"] = (
+    "wbc_bench.envs.com_tracking:CoMTrackingEnv",
+    "track a lateral CoM sinusoid with ramped amplitude (thesis E4: MCB vs MCB+)")
 # Category envs of issue [C] are added below as they land.
+ENVS["wbc_bench/CompliantMat-v0"] = (
+    "wbc_bench.envs.compliant_mat:CompliantMatEnv",
+    "stance on soft gym mats (foam tile bed), optional kick from the left (thesis E3, E6)")
+ENVS["wbc_bench/Rocker-v0"] = (
+    "wbc_bench.envs.rocker:RockerEnv",
+    "seesaw: board on a hinge under the left foot / both feet, passive or flipped (thesis E5)")
+ENVS["wbc_bench/BodySwayPlatform-v0"] = (
+    "wbc_bench.envs.body_sway:BodySwayPlatformEnv",
+    "platform pitch servoed to the robot's body sway (EUROBENCH body-sway referenced; open challenge)")
+
+#: Residual-RL ids (issue [F]): id -> (base env id, one-line description). MCB runs at 1 kHz
+#: in torque mode underneath; the agent adds torques bounded by 10 % of tau_max at 50 Hz
+#: (``wbc_bench.baselines.residual``). Kept out of ``ENVS``: they are wrappers (torque mode
+#: only), not category envs, so the sweep over ``ENVS`` does not cover them.
+RESIDUAL_ENVS: dict[str, tuple[str, str]] = {
+    "wbc_bench/ResidualStand-v0": ("wbc_bench/Stand-v0", "MCB + bounded residual torques of an agent (50 Hz) on Stand-v0"),
+    "wbc_bench/ResidualPush-v0": ("wbc_bench/Push-v0", "MCB + bounded residual torques of an agent (50 Hz) on Push-v0"),
+}
 
 
 def register_envs() -> None:
     for env_id, (entry, _) in ENVS.items():
         if env_id not in gym.registry:
             gym.register(id=env_id, entry_point=entry, disable_env_checker=False)
+    for env_id, (base, _) in RESIDUAL_ENVS.items():
+        if env_id not in gym.registry:
+            gym.register(id=env_id, entry_point="wbc_bench.baselines.residual:make_residual_env",
+                         kwargs={"env_id": base}, disable_env_checker=False)

@@ -1,0 +1,464 @@
+"""``wbc_bench/CompliantMat-v0``: stance on soft gym mats (EUROBENCH compliant terrain; thesis E3, E6).
+
+What it models
+    A pile of gym mats (thesis 6.1.3, footnote 2: three layers of 2 m x 2 m x 8 cm compound
+    foam, 20 kg/m^3) lying on the floor; its top surface is at z = ``thickness``. Under the
+    feet the foam is a *Winkler bed of spring-damper tiles*: a grid of ``tile_size`` square
+    columns (default 2.5 cm), each a body on a vertical slide joint with the column's
+    Kelvin-Voigt stiffness k = E a^2 / h and damping c = eta a^2 / h (E = ``stiffness``,
+    eta = ``damping``, h = ``thickness``, a = ``tile_size``). A foot therefore *sinks* in
+    proportion to its pressure (static sink s = p h / E) and *tilts locally*: the pressure
+    under the sole follows the local compression, so a moment M on a sole tilts it by
+    M / k_rot with k_rot = (E/h) b L^3 / 12 about y (76 Nm/rad for the 21 cm x 9.5 cm sole
+    at the default) and (E/h) L b^3 / 12 about x (16 Nm/rad), and the heel, toe or an
+    edge lifts off once the CoP leaves the middle third of the sole. Each tile touches the
+    sole through one sphere (radius a/2, top at the tile top): one contact point per
+    tile, ~36 under a sole. The tiles cover a patch around the feet (8 cm beyond the soles
+    at toe and heel, 5 cm at the sides) above a rigid bottom (the densified foam, below
+    the tiles' lowest reach at 80 % compression); the rest of the mats is rigid (static
+    boxes with the mats' top surface) and only matters for falls. Tiles never collide
+    with each other; only the soles collide with the tiles (explicit contact pairs: the
+    tiles stay out of MuJoCo's broad phase, which otherwise sorts the ~240 adjacent tile
+    bodies every step, ~100 us); a knee or hand falling into the patch reaches its
+    rigid bottom. Foam shear (load spreading to neighbouring columns) is not modeled.
+    Tiles, bottom and mats count as ground for the fall check.
+
+    Numerics: a tile moves max(10 g, 0.7 c dt) (27 g at the default; the 2.5 cm x 2.5 cm
+    x 24 cm foam column itself weighs 3 g). MuJoCo integrates the joint damping
+    implicitly but solves the contacts with the undamped inertia, so a light, strongly
+    damped tile (c dt / m >> 1) makes the tile-sole contacts oscillate (measured: a
+    20 kg block on 10 g tiles at eta = 15 kPa s vibrates by 1.1 mm peak-to-peak forever,
+    and 3 g tiles under the robot make the contact forces chatter by 15-40 N per step;
+    both vanish for c dt / m <= 2). The tile-sole contact is a thin soft skin
+    (solref :data:`TILE_CONTACT_SOLREF` = (0.01 s, 1), < 0.5 mm deep) in series with the
+    column. MuJoCo's default pyramidal friction is used: a sole tilted 6 deg creeps
+    < 0.01 mm/s; noslip iterations would double the step cost and make the contact
+    forces chatter (measured).
+
+    Why tiles (measured, ``tests/test_compliant_mat.py``): a MuJoCo soft contact
+    (solref/solimp) is a constraint whose softness is defined in acceleration units,
+    scaled by the effective mass: a foot-sized box sinks 22.6 mm into a plane with
+    solref (0.05, 1) whether it weighs 2, 20 or 76 kg (10.3 mm for any load with the
+    direct-stiffness form solref = (-30000, -1000)); its four corner contacts do tilt the
+    box under a torque, but by 0.25 deg under 5 Nm at 38 kg and 0.13 deg at 76 kg
+    (stiffer with more load) — no foam behaves so. The tile bed sinks 4.4 / 8.7 / 16.4
+    mm under 10 / 20 / 38.2 kg (linear as a foam in its linear range) and a 5 Nm torque
+    tilts a 38 kg block by the Winkler value. MuJoCo flex (FEM) bodies would add 3 DoF
+    per node; a patch with the needed 2.5 cm resolution through the 24 cm depth has
+    ~1000 nodes (~3000 DoF), too slow at 1 kHz.
+
+    Calibration (default E = 250 kPa, h = 0.24 m, eta = 15 kPa s): the standing robot
+    sinks 1.8 cm (static, sole sites, under MCB, whose feet settle ~3 deg heel-down;
+    the level-sole statics of the bed for 375 N: 1.60 cm; a rigid foot-sized block of
+    38.2 kg: 1.64 cm), a block of 20 kg sinks 0.87 cm (:func:`static_sink`, tested).
+    The robot's vertical mode on the mats has a damping ratio of ~0.7 (the mats are
+    "dead" landing mats). Real 20 kg/m^3 foam is softer (E ~ 30-100 kPa would sink 5-15
+    cm); the default is stiffer so that the static sink lies in the 1-4 cm of the
+    thesis' photographs and MCB stands on it: on this Winkler bed MCB's quiet stance
+    becomes unstable (a growing foot-tilt oscillation, cf. thesis E6) below E ~ 150 kPa
+    at eta = 15 kPa s, and at E = 160 kPa already with eta <= 10 kPa s (measured, 3 s).
+
+    Initial state: the tiles under the soles start pre-compressed to the static sink of
+    an even load (half the simulated robot's weight per foot on the mats) and the robot
+    starts that much lower (``stance_origin``), so there is no drop at t = 0; the tilt
+    that puts each foot's CoP under the CoM settles in the first ~0.5 s.
+
+    Termination: besides the base env's fall rule, a sole tilted by more than
+    ``max_foot_tilt`` (default 40 deg) has lost its footing and ends the episode as a
+    fall (the soles may otherwise end up 10-20 cm deep in the foam, rolled over, with the
+    pelvis still high).
+
+Variants (``variant``)
+    ``"both_feet"`` (default, E3/E7): both feet on the mats. ``"left_foot"`` (E6): the left
+    foot on the mats, the right foot on a rigid pedestal whose top is at the loaded mats'
+    height (both soles level in the initial stance). Either may get a kick from the left:
+    a force on the torso towards -y of ``kick_impulse`` N s spread over ``kick_duration``
+    s from ``kick_time`` (thesis Fig. 6.5).
+
+Reference
+    Thesis 6.1.3 Fig. 6.5 (E3: both feet on mats, kick from the left; MCB survives),
+    6.4.5 Fig. 6.11 (E6: left foot on mats, right on a pedestal; MCB oscillates with a
+    growing amplitude on the hardware — not reproduced here: with the right foot on the
+    rigid pedestal MCB stands still on this bed down to E = 120 kPa and eta = 5 kPa s),
+    Fig. 6.12 (E7); EUROBENCH / Torricelli et al. (2015) "compliant terrain" (static
+    environment, thesis Fig. 10.1).
+
+Arguments (besides those of :class:`~wbc_bench.envs.base.EnvConfig`)
+    ==================  ========  ==========  =============================================
+    name                unit      default     meaning
+    ==================  ========  ==========  =============================================
+    ``variant``         -         both_feet   ``"both_feet"`` or ``"left_foot"`` (see above)
+    ``stiffness``       kPa       250.0       foam compressive modulus E, in [20, 2000]
+    ``damping``         kPa s     15.0        foam viscosity eta (Kelvin-Voigt), in [0, 50]
+    ``thickness``       m         0.24        mat pile height h, in [0.04, 0.5]
+    ``tile_size``       m         0.025       tile edge a, in [0.02, 0.03]
+    ``kick_impulse``    N s       0.0         kick from the left (towards -y), in [0, 200]
+    ``kick_time``       s         1.0         start of the kick, in [0, episode_seconds)
+    ``kick_duration``   s         0.1         duration of the kick, in [0.02, 0.5]
+    ``max_foot_tilt``   deg       40.0        sole tilt that ends the episode, in [10, 90]
+    ==================  ========  ==========  =============================================
+
+    ``ground_friction`` (inherited) is the friction of the mats and the pedestal.
+    ``fall_height`` is measured from the mats' top surface.
+
+Info keys added
+    ``mat_sink`` (2,) sink of the left and right sole sites below the mats' unloaded
+    top surface (m; the pedestal's foot: below the pedestal top), ``foot_tilt`` (2,)
+    angle between each sole's normal and the vertical (rad), ``mat_max_compression``
+    (m) largest tile compression, ``kick_force`` (3,) force of the kick on the torso
+    now (N, world frame), ``mat_stiffness`` (kPa), ``mat_thickness`` (m).
+
+Version history
+    v0 — initial version.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from wbc_bench.envs.base import EnvConfig, MultiContactBalanceEnv
+from wbc_bench.envs.scene import add_static_box
+from wbc_bench.robot import FOOT_LENGTH, FOOT_WIDTH, HIP_Y, SOLE_PX, TORO_MASS
+
+__all__ = ["CompliantMatConfig", "CompliantMatEnv", "FoamBed", "TorsoKick", "static_sink", "MAT_VARIANTS",
+           "use_noslip_friction"]
+
+MAT_VARIANTS = ("both_feet", "left_foot")
+#: Tile patch margin beyond the sole: along the foot (toe and heel) and sideways (m).
+PATCH_MARGIN_X, PATCH_MARGIN_Y = 0.08, 0.05
+#: Half size of the mat pile in x and y (2 m x 2 m).
+MAT_HALF = 1.0
+#: Tiles bottom out at this fraction of the thickness (foam densification).
+MAX_COMPRESSION = 0.8
+G = 9.81
+TIMESTEP = 0.001  # physics step of the suite (s)
+#: Moving mass of one tile: max(TILE_MASS, TILE_DAMPING_STEP x c x dt) (kg); see the module
+#: docstring (numerics of the 1 ms step with implicit joint damping).
+TILE_MASS = 0.01
+TILE_DAMPING_STEP = 0.7
+#: solref of the tile-sole contact (a thin soft skin in series with the foam column).
+TILE_CONTACT_SOLREF = (0.01, 1.0)
+TILE_CONTACT_SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)
+FOAM_RGBA = (0.25, 0.45, 0.75, 1.0)
+TILE_RGBA = (0.45, 0.66, 0.95, 1.0)
+
+
+def use_noslip_friction(model: mujoco.MjModel, iterations: int = 2) -> None:
+    """Elliptic friction cones and noslip iterations: feet on a tilted or moving rigid
+    board are held by friction instead of creeping (MuJoCo's soft friction: a sole on
+    the rocker board at its 15 deg stop creeps 4 mm/s without, 0.01 mm/s with 2
+    iterations, measured). Not used on the tile bed (see the module docstring)."""
+    model.opt.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    model.opt.noslip_iterations = iterations
+
+
+@dataclass(frozen=True)
+class TorsoKick:
+    """A rectangular force pulse on the torso: ``impulse`` N s over ``duration`` s from
+    ``start`` s, along the horizontal unit vector ``direction`` (world)."""
+
+    impulse: float
+    start: float
+    duration: float
+    direction: tuple[float, float, float] = (0.0, -1.0, 0.0)
+
+    def force(self, t: float) -> np.ndarray:
+        if self.impulse > 0.0 and self.start <= t < self.start + self.duration:
+            return np.asarray(self.direction, float) * (self.impulse / self.duration)
+        return np.zeros(3)
+
+
+class FoamBed:
+    """A patch of spring-damper tiles (Winkler foam bed) and its geometry.
+
+    Args:
+        name: prefix of the tile bodies/joints/geoms.
+        center: (x, y) of the patch centre; ``nx`` x ``ny`` tiles of edge ``a``.
+        top: height of the unloaded top surface (m).
+        stiffness_pa, damping_pas: foam modulus E (Pa) and viscosity eta (Pa s).
+        thickness: foam height h (m); friction: surface friction.
+    """
+
+    def __init__(self, name: str, center: tuple[float, float], nx: int, ny: int, a: float, top: float,
+                 stiffness_pa: float, damping_pas: float, thickness: float, friction: float) -> None:
+        self.name, self.a, self.top, self.h = name, a, top, thickness
+        self.k = stiffness_pa * a * a / thickness  # N/m per tile
+        self.c = damping_pas * a * a / thickness  # N s/m per tile
+        self.mass = max(TILE_MASS, TILE_DAMPING_STEP * self.c * TIMESTEP)
+        self.r = 0.5 * a
+        ix, iy = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
+        self.xy = np.stack([center[0] + (ix.ravel() - 0.5 * (nx - 1)) * a,
+                            center[1] + (iy.ravel() - 0.5 * (ny - 1)) * a], axis=1)
+        self.n = self.xy.shape[0]
+        self.nx, self.ny = nx, ny
+        self.friction = friction
+        self.half_extent = (0.5 * nx * a, 0.5 * ny * a)
+        self.center = center
+
+    def add_to(self, spec: mujoco.MjSpec, sole_geoms: tuple[str, ...]) -> None:
+        """Add the tiles, and one explicit contact pair per (sole geom, tile): the tiles are
+        outside MuJoCo's broad phase (contype = conaffinity = 0), which would otherwise
+        spend ~100 us per step sorting the 200+ adjacent tile bodies (measured)."""
+        wb = spec.worldbody
+        h, r = self.h, self.r
+        for i, (x, y) in enumerate(self.xy):
+            b = wb.add_body(name=f"{self.name}_tile{i}", pos=[float(x), float(y), self.top])
+            b.gravcomp = 1.0
+            b.explicitinertial = True
+            b.mass = self.mass
+            b.inertia = [1e-6, 1e-6, 1e-6]
+            j = b.add_joint(name=f"{self.name}_tile{i}_z", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 0, 1])
+            j.stiffness = [self.k, 0.0, 0.0]  # linear (MuJoCo 4: [k, polynomial terms])
+            j.damping = [self.c, 0.0, 0.0]
+            j.range = [-MAX_COMPRESSION * h, 0.5 * h]
+            j.limited = mujoco.mjtLimited.mjLIMITED_TRUE
+            g = b.add_geom(name=f"{self.name}_tile{i}_col", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[r, 0, 0],
+                           pos=[0, 0, -r], group=3, rgba=[0.2, 0.4, 0.7, 0.5])
+            g.contype = g.conaffinity = 0
+            v = b.add_geom(name=f"{self.name}_tile{i}_vis", type=mujoco.mjtGeom.mjGEOM_BOX,
+                           size=[0.48 * self.a, 0.48 * self.a, 0.5 * h], pos=[0, 0, -0.5 * h],
+                           rgba=list(TILE_RGBA if sum(divmod(i, self.ny)) % 2 else FOAM_RGBA))
+            v.contype = v.conaffinity = 0
+            v.mass = 0.0
+            for sole in sole_geoms:
+                p = spec.add_pair(name=f"{self.name}_tile{i}_{sole}", geomname1=sole, geomname2=g.name)
+                p.condim = 3
+                p.friction = [self.friction, self.friction, 0.005, 0.0001, 0.0001]
+                p.solref = list(TILE_CONTACT_SOLREF)
+                p.solimp = list(TILE_CONTACT_SOLIMP)
+
+    # ------------------------------------------------------------ statics
+    def _edge_drop(self, rect_center: np.ndarray, half: tuple[float, float]) -> np.ndarray:
+        """Per tile: how far below the tile top its sphere touches a level sole covering the
+        rectangle (NaN where the sphere does not reach under the sole)."""
+        dx = np.maximum(np.abs(self.xy[:, 0] - rect_center[0]) - half[0], 0.0)
+        dy = np.maximum(np.abs(self.xy[:, 1] - rect_center[1]) - half[1], 0.0)
+        delta = np.hypot(dx, dy)
+        out = np.full(self.n, np.nan)
+        ok = delta < self.r
+        out[ok] = self.r - np.sqrt(self.r**2 - delta[ok] ** 2)
+        return out
+
+    def level_sole_state(self, rect_center: np.ndarray, half: tuple[float, float], load: float
+                         ) -> tuple[float, np.ndarray]:
+        """Static sink s of a level rigid sole (rectangle) carrying ``load`` N, and the tile
+        positions q (m, <= 0) of that equilibrium: sum k max(0, s - drop_i) = load."""
+        drop = self._edge_drop(rect_center, half)
+        ok = ~np.isnan(drop)
+        if not ok.any():
+            raise ValueError(f"{self.name}: the sole does not cover any tile")
+
+        def force(s):
+            return self.k * np.maximum(0.0, s - drop[ok]).sum()
+
+        lo, hi = 0.0, MAX_COMPRESSION * self.h
+        if force(hi) < load:
+            raise ValueError(f"{self.name}: the mats bottom out under {load:.0f} N (too soft or too thin)")
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if force(mid) < load else (lo, mid)
+        s = 0.5 * (lo + hi)
+        q = np.zeros(self.n)
+        q[ok] = -np.maximum(0.0, s - drop[ok])
+        return s, q
+
+
+def static_sink(load_kg: float, stiffness: float = 250.0, thickness: float = 0.24, damping: float = 15.0,
+                tile_size: float = 0.025, seconds: float = 3.0) -> float:
+    """Measured static sink (m) of a rigid foot-sized block (0.21 m x 0.095 m) of
+    ``load_kg`` kg resting on a tile bed with the given foam parameters (kPa, m, kPa s):
+    the mat calibration's "known test load"."""
+    a = tile_size
+    nx = int(math.ceil((FOOT_LENGTH + 2 * PATCH_MARGIN_X) / a))
+    ny = int(math.ceil((FOOT_WIDTH + 2 * PATCH_MARGIN_Y) / a))
+    spec = mujoco.MjSpec()
+    spec.option.timestep = 0.001
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    bed = FoamBed("bed", (0.0, 0.0), nx, ny, a, thickness, stiffness * 1e3, damping * 1e3, thickness, 1.0)
+    bed.add_to(spec, ("block",))
+    half = [FOOT_LENGTH / 2, FOOT_WIDTH / 2, 0.015]
+    b = spec.worldbody.add_body(name="block", pos=[0.0, 0.0, thickness + half[2]])
+    b.add_freejoint()
+    b.add_geom(name="block", type=mujoco.mjtGeom.mjGEOM_BOX, size=half, mass=load_kg)
+    m = spec.compile()
+    d = mujoco.MjData(m)
+    n = int(seconds / m.opt.timestep)
+    bid, z = m.body("block").id, []
+    for k in range(n):
+        mujoco.mj_step(m, d)
+        if k >= n - 1000:
+            z.append(d.xpos[bid, 2])
+    return float(thickness - (np.mean(z) - half[2]))  # mean over the last second
+
+
+@dataclass
+class CompliantMatConfig(EnvConfig):
+    """Keyword arguments of :class:`CompliantMatEnv` (see the module docstring)."""
+
+    variant: str = "both_feet"
+    stiffness: float = 250.0
+    damping: float = 15.0
+    thickness: float = 0.24
+    tile_size: float = 0.025
+    kick_impulse: float = 0.0
+    kick_time: float = 1.0
+    kick_duration: float = 0.1
+    max_foot_tilt: float = 40.0
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.variant not in MAT_VARIANTS:
+            raise ValueError(f"variant={self.variant!r}; valid: {list(MAT_VARIANTS)}")
+        _check_range("stiffness", self.stiffness, 20.0, 2000.0, "kPa")
+        _check_range("damping", self.damping, 0.0, 50.0, "kPa s")
+        _check_range("thickness", self.thickness, 0.04, 0.5, "m")
+        _check_range("tile_size", self.tile_size, 0.02, 0.03, "m")
+        _check_range("kick_impulse", self.kick_impulse, 0.0, 200.0, "N s")
+        _check_range("kick_duration", self.kick_duration, 0.02, 0.5, "s")
+        _check_range("max_foot_tilt", self.max_foot_tilt, 10.0, 90.0, "deg")
+        if not (math.isfinite(self.kick_time) and self.kick_time >= 0.0):
+            raise ValueError(f"kick_time={self.kick_time} s must be finite and >= 0")
+        if self.kick_impulse > 0.0 and self.kick_time >= self.episode_seconds:
+            raise ValueError(f"kick_time={self.kick_time} s outside [0, episode_seconds={self.episode_seconds}) s")
+
+
+def _check_range(name: str, value: float, lo: float, hi: float, unit: str) -> None:
+    """Raise ``ValueError`` naming the kwarg, its value and the allowed range."""
+    u = f" {unit}" if unit else ""
+    if not (isinstance(value, (int, float)) and math.isfinite(value) and lo <= value <= hi):
+        raise ValueError(f"{name}={value}{u} outside [{lo}, {hi}]{u}")
+
+
+def _foot_rect(side: str) -> tuple[np.ndarray, tuple[float, float]]:
+    """Centre (x, y) and half sizes of a sole in the nominal stance (sole sites at y = +-HIP_Y)."""
+    y = HIP_Y if side == "left" else -HIP_Y
+    return np.array([0.5 * sum(SOLE_PX), y]), (FOOT_LENGTH / 2, FOOT_WIDTH / 2)
+
+
+class CompliantMatEnv(MultiContactBalanceEnv):
+    """Stance on soft gym mats (tile-bed foam), optionally with a kick from the left."""
+
+    config_class = CompliantMatConfig
+    description = "stance on soft gym mats (foam tile bed), kick from the left (thesis E3, E6)"
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(**kwargs)
+        m = self.model
+        # tiles start at the static equilibrium of the nominal stance
+        adr = np.array([m.jnt_qposadr[m.joint(f"{self.bed.name}_tile{i}_z").id] for i in range(self.bed.n)])
+        self._tile_qadr = adr
+        m.key_qpos[self._key_stand, adr] = self._q_tiles0
+        mask = self.quantities.ground_geom.copy()
+        bodies = np.array([m.body(f"{self.bed.name}_tile{i}").id for i in range(self.bed.n)])
+        mask[np.isin(m.geom_bodyid, bodies)] = True
+        self.quantities.set_ground_geoms(mask)
+        self.quantities.fall_height = self.cfg.fall_height + self.cfg.thickness
+        self._torso = m.body("torso").id
+        self._soles = [m.site(self.robot_spec.contact(n).site).id for n in ("left_foot", "right_foot")]
+        c = self.cfg
+        self.kick = TorsoKick(c.kick_impulse, c.kick_time, c.kick_duration)
+        self._kick_now = np.zeros(3)
+        self._cos_tilt_max = math.cos(math.radians(c.max_foot_tilt))
+
+    # ---------------------------------------------------------------- scene
+    def _add_scene_objects(self, spec: mujoco.MjSpec) -> None:
+        c = self.cfg
+        h, a = c.thickness, c.tile_size
+        feet = ("left", "right") if c.variant == "both_feet" else ("left",)
+        rects = [_foot_rect(s) for s in feet]
+        # patch: the soles plus margins, in whole tiles
+        x0 = min(r[0][0] - r[1][0] for r in rects) - PATCH_MARGIN_X
+        x1 = max(r[0][0] + r[1][0] for r in rects) + PATCH_MARGIN_X
+        y0 = min(r[0][1] - r[1][1] for r in rects) - PATCH_MARGIN_Y
+        y1 = max(r[0][1] + r[1][1] for r in rects) + PATCH_MARGIN_Y
+        nx, ny = int(math.ceil((x1 - x0) / a - 1e-9)), int(math.ceil((y1 - y0) / a - 1e-9))
+        center = (0.5 * (x0 + x1), 0.5 * (y0 + y1))
+        self.bed = FoamBed("mat", center, nx, ny, a, h, c.stiffness * 1e3, c.damping * 1e3, h, c.ground_friction)
+        self.bed.add_to(spec, ("left_foot_geom", "right_foot_geom") if c.variant == "both_feet"
+                        else ("left_foot_geom",))
+        # nominal stance: half the simulated robot's weight on each foot
+        load = 0.5 * TORO_MASS * c.mass_scale * G
+        q0 = np.zeros(self.bed.n)
+        sinks = []
+        for r in rects:
+            s, q = self.bed.level_sole_state(r[0], r[1], load)
+            sinks.append(s)
+            q0 = np.minimum(q0, q)
+        self.static_sink0 = float(np.mean(sinks))
+        self._q_tiles0 = q0
+        self._surface = h - self.static_sink0  # the soles' height in the stand keyframe
+        # the rigid rest of the mats around the patch (static boxes, top at h)
+        hx, hy = self.bed.half_extent
+        cx, cy = center
+        if c.variant == "both_feet":
+            mat_y = (-MAT_HALF, MAT_HALF)
+        else:  # the mats' right edge runs between the feet; the right foot stands on a pedestal
+            mat_y = (cy - hy, cy - hy + 2 * MAT_HALF)
+        self._add_mat_frame(spec, (cx - hx, cx + hx), (cy - hy, cy + hy), (-MAT_HALF, MAT_HALF), mat_y, h,
+                            c.ground_friction)
+        # the densified bottom of the foam under the patch, below the tiles' lowest reach
+        zb = (1.0 - MAX_COMPRESSION) * h - a
+        if zb > 0.0:
+            add_static_box(spec, "mat_bottom", (hx, hy, 0.5 * zb), (cx, cy, 0.5 * zb), friction=c.ground_friction,
+                           rgba=(0.15, 0.25, 0.45, 1))
+        if c.variant == "left_foot":
+            (rx, ry), (rhx, rhy) = _foot_rect("right")
+            ped_half = (rhx + 0.15, 0.5 * (cy - hy - 0.005 - (ry - rhy - 0.12)))
+            ped_y = cy - hy - 0.005 - ped_half[1]
+            top = self._surface
+            add_static_box(spec, "pedestal", (ped_half[0], ped_half[1], 0.5 * top), (rx, ped_y, 0.5 * top),
+                           friction=c.ground_friction, rgba=(0.55, 0.5, 0.45, 1))
+
+    @staticmethod
+    def _add_mat_frame(spec, px, py, mx, my, h, friction) -> None:
+        """Static boxes filling the mat area [mx] x [my] outside the patch [px] x [py]."""
+        pieces = [
+            ((mx[0], px[0]), my),  # behind the patch
+            ((px[1], mx[1]), my),  # in front
+            (px, (my[0], py[0])),  # right of the patch
+            (px, (py[1], my[1])),  # left of the patch
+        ]
+        for i, ((x0, x1), (y0, y1)) in enumerate(pieces):
+            if x1 - x0 < 1e-6 or y1 - y0 < 1e-6:
+                continue
+            add_static_box(spec, f"mat_rigid{i}", (0.5 * (x1 - x0), 0.5 * (y1 - y0), 0.5 * h),
+                           (0.5 * (x0 + x1), 0.5 * (y0 + y1), 0.5 * h), friction=friction, rgba=FOAM_RGBA)
+
+    def _stand_offset(self) -> tuple[float, float, float]:
+        return (0.0, 0.0, float(self._surface))
+
+    # ---------------------------------------------------------------- task
+    def _before_substep(self) -> None:
+        f = self.kick.force(self.data.time)
+        self.data.xfrc_applied[self._torso, 0:3] = f
+        self._kick_now = f
+
+    def _on_reset(self, options: dict[str, Any] | None) -> None:
+        self.data.xfrc_applied[:] = 0.0
+        self._kick_now = np.zeros(3)
+
+    def _info(self, ratio: float, e_abs: float, e_in: float) -> dict[str, Any]:
+        info = super()._info(ratio, e_abs, e_in)
+        if not info["fallen"] and self.data.site_xmat[self._soles, 8].min() < self._cos_tilt_max:
+            info["fallen"] = True  # a sole tilted beyond max_foot_tilt has lost its footing
+        return info
+
+    def _task_info(self) -> dict[str, Any]:
+        d = self.data
+        z = d.site_xpos[self._soles, 2]
+        R = d.site_xmat[self._soles].reshape(-1, 3, 3)
+        tilt = np.arccos(np.clip(R[:, 2, 2], -1.0, 1.0))
+        ref = np.array([self.cfg.thickness, self.cfg.thickness if self.cfg.variant == "both_feet" else self._surface])
+        return {
+            "mat_sink": ref - z,
+            "foot_tilt": tilt,
+            "mat_max_compression": float(-d.qpos[self._tile_qadr].min()),
+            "kick_force": self._kick_now.copy(),
+            "mat_stiffness": self.cfg.stiffness,
+            "mat_thickness": self.cfg.thickness,
+        }

@@ -1,0 +1,175 @@
+"""CompliantMat-v0: the foam model (why tiles, calibration), the ladder's outcomes, E3."""
+
+import math
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+import pytest
+
+import wbc_bench  # noqa: F401
+from wbc_bench.controllers import make_policy
+from wbc_bench.envs.compliant_mat import CompliantMatEnv, FoamBed, static_sink
+from wbc_bench.ladders import load_ladder
+from wbc_bench.robot import FOOT_LENGTH, FOOT_WIDTH
+
+G = 9.81
+
+
+def _episode(policy, seconds=None, seed=0, **kwargs):
+    env = gym.make("wbc_bench/CompliantMat-v0", **kwargs)
+    if seconds is not None:
+        env.unwrapped.max_steps = int(round(seconds / env.unwrapped.dt))
+    pol = make_policy(policy, env)
+    obs, info = env.reset(seed=seed)
+    pol.reset()
+    log = []
+    while True:
+        obs, _, term, trunc, info = env.step(pol(obs))
+        log.append(info)
+        if term or trunc:
+            return term, info, log
+
+
+def _soft_plane_sink(load_kg, solref=(0.05, 1.0)):
+    xml = f"""<mujoco><option timestep="0.001" integrator="implicitfast"/><worldbody>
+      <geom type="plane" size="2 2 .1" solref="{solref[0]} {solref[1]}" solimp="0.0 0.95 0.05" priority="2"/>
+      <body name="b" pos="0 0 0.016"><freejoint/>
+        <geom type="box" size="{FOOT_LENGTH / 2} {FOOT_WIDTH / 2} 0.015" mass="{load_kg}"/></body>
+    </worldbody></mujoco>"""
+    m = mujoco.MjModel.from_xml_string(xml)
+    d = mujoco.MjData(m)
+    for _ in range(3000):
+        mujoco.mj_step(m, d)
+    return 0.015 - d.qpos[2]
+
+
+def test_soft_contact_sink_is_load_independent():
+    """Why the mat is a tile bed: a MuJoCo soft contact sinks by the same depth under any
+    load (its softness is in acceleration units), a foam sinks in proportion to the load."""
+    soft = [_soft_plane_sink(m) for m in (2.0, 20.0, 76.0)]
+    assert max(soft) - min(soft) < 1e-4  # 22.6 mm for 2, 20 and 76 kg alike
+    assert soft[0] == pytest.approx(0.0226, abs=1e-3)
+    tiles = [static_sink(m) for m in (5.0, 10.0, 20.0)]
+    assert tiles[1] / tiles[0] == pytest.approx(2.0, rel=0.03)
+    assert tiles[2] / tiles[1] == pytest.approx(2.0, rel=0.03)
+
+
+def test_mat_calibration_static_sink():
+    """Documented calibration at the default foam (E = 250 kPa, h = 0.24 m): a rigid
+    foot-sized 20 kg block sinks 0.87 cm, a half-robot load (38.2 kg) 1.64 cm, matching
+    the Winkler bed s = m g h / (E A_tiles) of the tiles under the sole (1.60 cm)."""
+    assert static_sink(20.0) == pytest.approx(0.0087, abs=0.0003)
+    s_half = static_sink(76.4 / 2)
+    assert s_half == pytest.approx(0.0164, abs=0.0005)
+    bed = FoamBed("b", (0.0, 0.0), 15, 8, 0.025, 0.24, 250e3, 15e3, 0.24, 1.0)
+    s_model, _ = bed.level_sole_state(np.zeros(2), (FOOT_LENGTH / 2, FOOT_WIDTH / 2), 76.4 / 2 * G)
+    assert s_half == pytest.approx(s_model, rel=0.1)
+
+
+def test_standing_robot_sinks_documented_depth():
+    """The standing robot (MCB) sinks 1.8 cm (documented; the required range is 1-4 cm)."""
+    term, info, log = _episode("mcb", seconds=2.0)
+    assert not term
+    sink = np.mean([i["mat_sink"] for i in log[-500:]], axis=0)
+    assert np.all((sink > 0.01) & (sink < 0.04))
+    assert sink.mean() == pytest.approx(0.018, abs=0.003)
+    # feet tilt locally: the sole normals deviate from the vertical by a few degrees
+    assert 0.5 < np.degrees(info["foot_tilt"].max()) < 10.0
+
+
+def test_foot_tilts_locally_like_a_winkler_bed():
+    """A torque on a foot-sized block tilts it by tau / k_rot, k_rot = (E/h) b L^3 / 12."""
+    spec = mujoco.MjSpec()
+    spec.option.timestep = 0.001
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    E, h, tau = 250e3, 0.24, 5.0
+    bed = FoamBed("b", (0.0, 0.0), 15, 8, 0.025, h, E, 15e3, h, 1.0)
+    bed.add_to(spec, ("block",))
+    b = spec.worldbody.add_body(name="block", pos=[0, 0, h + 0.015])
+    b.add_freejoint()
+    b.add_geom(name="block", type=mujoco.mjtGeom.mjGEOM_BOX, size=[FOOT_LENGTH / 2, FOOT_WIDTH / 2, 0.015],
+               mass=38.2)
+    m = spec.compile()
+    d = mujoco.MjData(m)
+    bid = m.body("block").id
+    for _ in range(3000):
+        d.xfrc_applied[bid, 4] = tau
+        mujoco.mj_step(m, d)
+    R = d.xmat[bid].reshape(3, 3)
+    tilt = math.atan2(R[0, 2], R[2, 2])
+    # the bed's tiles under the sole: 9 x 4 tiles of 2.5 cm (their centres span 20 cm x 7.5 cm)
+    k_rot = E / h * FOOT_WIDTH * FOOT_LENGTH**3 / 12
+    assert tilt == pytest.approx(tau / k_rot, rel=0.25)
+    # the four contact points of a soft plane would tilt it by < 0.5 deg under this torque
+    assert math.degrees(tilt) > 2.0
+
+
+def test_kwargs_are_validated():
+    with pytest.raises(ValueError, match="stiffness=5.*kPa"):
+        CompliantMatEnv(stiffness=5.0)
+    with pytest.raises(ValueError, match="variant='right_foot'"):
+        CompliantMatEnv(variant="right_foot")
+    with pytest.raises(ValueError, match="tile_size"):
+        CompliantMatEnv(tile_size=0.05)
+    with pytest.raises(ValueError, match="kick_time"):
+        CompliantMatEnv(kick_impulse=5.0, kick_time=20.0, episode_seconds=5.0)
+    with pytest.raises(ValueError, match="bottom out"):
+        CompliantMatEnv(stiffness=20.0, thickness=0.04)
+
+
+def test_left_foot_variant_has_a_level_pedestal_and_info():
+    env = CompliantMatEnv(variant="left_foot")
+    obs, info = env.reset(seed=0)
+    ped = env.model.geom("pedestal")
+    top = ped.pos[2] + ped.size[2]
+    assert top == pytest.approx(env.stance_origin[2], abs=1e-9)  # right sole on the pedestal, level
+    assert env.bed.n == 15 * 8  # tiles only under the left foot
+    for k in ("mat_sink", "foot_tilt", "mat_max_compression", "kick_force", "mat_stiffness", "mat_thickness"):
+        assert k in info
+
+
+def test_kick_force_in_info():
+    env = CompliantMatEnv(kick_impulse=6.0, kick_time=0.01, kick_duration=0.05, episode_seconds=1.0)
+    env.reset(seed=0)
+    forces = []
+    for _ in range(80):
+        *_, info = env.step(np.zeros(25))
+        forces.append(info["kick_force"].copy())
+    F = np.array(forces)
+    assert F[:, 1].min() == pytest.approx(-120.0)  # 6 N s / 0.05 s, towards -y (from the left)
+    assert F[:, 1].sum() * 1e-3 == pytest.approx(-6.0, abs=0.13)
+
+
+def test_pd_hold_falls_where_mcb_survives_the_default_level():
+    lad = load_ladder("compliant_mat")
+    kw = lad.env_kwargs(lad.default_level)
+    term_pd, info_pd, _ = _episode("pd_hold", **kw)
+    assert term_pd and info_pd["time"] < 3.0
+    term, info, _ = _episode("mcb", **kw)
+    assert not term and info["time"] == pytest.approx(kw["episode_seconds"])
+
+
+@pytest.mark.slow
+def test_mcb_fails_at_the_hardest_level():
+    lad = load_ladder("compliant_mat")
+    term, info, _ = _episode("mcb", **lad.env_kwargs(-1))
+    assert term
+
+
+@pytest.mark.slow
+def test_e3_kick_from_the_left_is_survived_with_large_cop_excursions():
+    """E3: MCB survives the kick from the left; the left foot unloads to about f_min
+    (commanded: exactly f_min = 50 N); the commanded CoPs sweep most of the 21 cm sole,
+    the measured ones (dynamic, on the foam) a quarter to a half of it."""
+    from wbc_bench.experiments import run_e3
+
+    r = run_e3()
+    assert r.survived
+    v = {q: m for q, _, m, _ in r.rows}
+    assert v["left foot: min f_z (measured)"] < 100.0  # from ~375 N at rest
+    assert v["left foot: min f_z (commanded)"] == pytest.approx(50.0, abs=2.0)
+    cmd = max(v["left foot: commanded CoP range along the foot"], v["right foot: commanded CoP range along the foot"])
+    assert cmd > 0.7 * 100 * FOOT_LENGTH
+    meas = max(v["left foot: measured CoP range along the foot"], v["right foot: measured CoP range along the foot"])
+    assert meas > 0.25 * 100 * FOOT_LENGTH
