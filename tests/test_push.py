@@ -10,19 +10,13 @@ import wbc_bench  # noqa: F401
 from wbc_bench.controllers import make_policy
 from wbc_bench.envs.push import push_force_step
 from wbc_bench.ladders import load_ladder
+from helpers import run_policy
 
 ENV = "wbc_bench/Push-v0"
 
 
-def _run(policy, seed=0, **kw):
-    env = gym.make(ENV, **kw)
-    pol = make_policy(policy, env)
-    obs, info = env.reset(seed=seed)
-    pol.reset()
-    while True:
-        obs, _, term, trunc, info = env.step(pol(obs))
-        if term or trunc:
-            return term, info
+def _run(policy, seed=0, log=None, **kw):
+    return run_policy(ENV, policy, seed=seed, log=log, **kw)
 
 
 @pytest.mark.parametrize("profile", ["rect", "half_sine"])

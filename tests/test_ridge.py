@@ -10,22 +10,14 @@ import pytest
 import wbc_bench  # noqa: F401
 from wbc_bench.controllers import make_policy
 from wbc_bench.ladders import load_ladder
+from helpers import run_policy
 
 ENV = "wbc_bench/Ridge-v0"
 M_G = 76.4 * 9.81
 
 
 def _run(policy, seed=0, log=None, **kw):
-    env = gym.make(ENV, **kw)
-    pol = make_policy(policy, env)
-    obs, info = env.reset(seed=seed)
-    pol.reset()
-    while True:
-        obs, _, term, trunc, info = env.step(pol(obs))
-        if log is not None:
-            log.append(info)
-        if term or trunc:
-            return term, info
+    return run_policy(ENV, policy, seed=seed, log=log, **kw)
 
 
 @pytest.mark.parametrize("angle", [0.0, 20.0, 30.0, 40.0])

@@ -9,19 +9,13 @@ import pytest
 import wbc_bench  # noqa: F401
 from wbc_bench.controllers import make_policy
 from wbc_bench.ladders import load_ladder
+from helpers import run_policy
 
 ENV = "wbc_bench/RoughTerrain-v0"
 
 
-def _run(policy, seed=0, **kw):
-    env = gym.make(ENV, **kw)
-    pol = make_policy(policy, env)
-    obs, info = env.reset(seed=seed)
-    pol.reset()
-    while True:
-        obs, _, term, trunc, info = env.step(pol(obs))
-        if term or trunc:
-            return term, info
+def _run(policy, seed=0, log=None, **kw):
+    return run_policy(ENV, policy, seed=seed, log=log, **kw)
 
 
 def _block_tops(u):
