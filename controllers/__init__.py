@@ -49,8 +49,18 @@ def _load(path: str) -> Callable[..., Policy]:
         raise ValueError(f"cannot load policy {path!r}: {e}") from e
 
 
+#: Prefix of trained stable-baselines3 checkpoints: ``sb3:PATH`` (see
+#: :mod:`wbc_bench.baselines.sb3_policy`; pass ``trust=True`` for a checkpoint from outside
+#: the repository).
+SB3_PREFIX = "sb3:"
+
+
 def make_policy(name: str, env: Any, **kwargs: Any) -> Policy:
-    """Build policy ``name`` (a registered name or ``module:Class``) for ``env``."""
+    """Build policy ``name`` (a registered name, ``module:Class`` or ``sb3:PATH``) for ``env``."""
+    if name.startswith(SB3_PREFIX):
+        from wbc_bench.baselines.sb3_policy import SB3Policy
+
+        return SB3Policy(env, name[len(SB3_PREFIX):], **kwargs)
     if name in POLICIES:
         factory = _load(POLICIES[name][0])
     elif ":" in name:

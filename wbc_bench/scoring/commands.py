@@ -7,6 +7,7 @@ this package.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
@@ -24,11 +25,15 @@ def _eval_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--env", action="append", default=[], metavar="KEY=VALUE",
                    help="env kwarg for every episode: control, frame_skip, flat_obs, privileged (repeatable)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--trust", action="store_true",
+                   help="allow loading an sb3: checkpoint from outside the repository (a pickle can run code)")
 
 
 def _evaluate(a: argparse.Namespace, trajectories: str | None = None) -> dict:
     from wbc_bench.scoring.evaluate import evaluate, parse_env_overrides
 
+    if getattr(a, "trust", False):  # inherited by spawned workers (and passed to Ray workers)
+        os.environ["WBC_BENCH_TRUST_CHECKPOINTS"] = "1"
     return evaluate(a.policy, a.protocol, workers=a.workers, backend=a.backend, address=a.address, out=a.out,
                     save_trajectories=trajectories, env_overrides=parse_env_overrides(a.env), progress=not a.quiet)
 

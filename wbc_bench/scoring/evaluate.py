@@ -66,6 +66,14 @@ def _check_policy(policy: str) -> None:
 
     if policy in POLICIES:
         return
+    if policy.startswith("sb3:"):  # a stable-baselines3 checkpoint (wbc_bench.baselines)
+        from wbc_bench.baselines.sb3_policy import resolve_checkpoint
+
+        try:
+            resolve_checkpoint(policy[4:])
+        except Exception as e:  # noqa: BLE001 - report any loading problem by name
+            raise ValueError(f"cannot load policy {policy!r}: {e}") from e
+        return
     mod, _, cls = policy.partition(":")
     if not cls:
         raise ValueError(f"unknown policy {policy!r}; registered: {sorted(POLICIES)} (or give 'module:Class')")
@@ -214,6 +222,8 @@ def _ray_backend(tasks: list[dict], policy: str, overrides: dict, traj_dir: str 
     started = False
     if not ray.is_initialized():
         env_vars = {v: os.environ.get(v, "1") for v in _THREAD_VARS}
+        if os.environ.get("WBC_BENCH_TRUST_CHECKPOINTS"):  # --trust reaches the Ray workers too
+            env_vars["WBC_BENCH_TRUST_CHECKPOINTS"] = os.environ["WBC_BENCH_TRUST_CHECKPOINTS"]
         if address:
             ray.init(address=address, runtime_env={"env_vars": env_vars}, log_to_driver=False)
         else:

@@ -54,7 +54,8 @@ class ResultsError(ValueError):
 
 
 def sanitize(obj: Any) -> Any:
-    """JSON-ready copy: numpy scalars/arrays to Python, nan/inf to None."""
+    """JSON-ready copy: numpy scalars/arrays to Python, nan/inf to None, tuples to lists,
+    other objects (paths, enums) to their text."""
     import numpy as np
 
     if isinstance(obj, dict):
@@ -70,7 +71,9 @@ def sanitize(obj: Any) -> Any:
     if isinstance(obj, (float, np.floating)):
         v = float(obj)
         return v if math.isfinite(v) else None
-    return obj
+    if obj is None or isinstance(obj, str):
+        return obj
+    return str(obj)  # paths, enums, ...: their text
 
 
 def atomic_write_text(path: str | Path, text: str) -> None:

@@ -1,0 +1,246 @@
+"""Trained stable-baselines3 agents as wbc-bench policies: ``make_policy("sb3:PATH", env)``.
+
+A checkpoint is a directory (written by :mod:`wbc_bench.baselines.train`)::
+
+    model.zip          SB3 model (weights, optimizer state, hyperparameters)
+    vecnormalize.pkl   observation normalization statistics (VecNormalize)
+    metadata.json      algo, env id and kwargs, observation keys, residual settings,
+                       training budget, wall time, hardware, versions, sha256 of the files
+
+``PATH`` is the directory, its ``model.zip`` or its ``metadata.json``; a relative path
+that does not exist is also looked up under the shipped ``baselines/checkpoints/``
+(``sb3:ppo_Stand-v0``).
+
+Trust. ``model.zip`` holds cloudpickled objects and ``vecnormalize.pkl`` is a pickle:
+loading them can run arbitrary code. Checkpoints inside this repository (the directory
+that holds the ``baselines`` package and ``pyproject.toml``; symlinks are resolved) load
+as they are; any other location needs an explicit ``trust=True`` (``make_policy("sb3:..",
+env, trust=True)``, CLI ``--trust``) or the environment variable
+``WBC_BENCH_TRUST_CHECKPOINTS=1`` (for runners that build policies in worker processes);
+otherwise :class:`UntrustedCheckpointError` is raised before anything is unpickled.
+
+The policy maps the env's observation (dict or flat) to an action exactly as in training:
+it picks the checkpoint's observation keys (so a ``privileged=True`` env still works),
+flattens them in training order, normalizes with the saved statistics and calls
+``model.predict(deterministic=True)``. A checkpoint trained in pd mode needs a pd-mode
+env (``wbc-bench evaluate ... --env control=pd``) and says so otherwise; a residual
+checkpoint runs MCB + the agent (:class:`~wbc_bench.baselines.residual.ResidualMCBPolicy`)
+in the torque-mode env.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import pickle
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["SB3Policy", "AgentFunction", "UntrustedCheckpointError", "CheckpointError", "resolve_checkpoint",
+           "repository_root", "is_inside_repository", "checkpoints_dir", "load_metadata", "file_sha256",
+           "TRUST_ENV_VAR", "METADATA_FORMAT"]
+
+TRUST_ENV_VAR = "WBC_BENCH_TRUST_CHECKPOINTS"
+METADATA_FORMAT = "wbc-bench/sb3-checkpoint"
+MODEL_FILE, VECNORM_FILE, META_FILE = "model.zip", "vecnormalize.pkl", "metadata.json"
+
+
+class CheckpointError(ValueError):
+    """A missing, incomplete or inconsistent checkpoint (the message names the path)."""
+
+
+class UntrustedCheckpointError(CheckpointError):
+    """A pickle-based checkpoint from outside the repository, loaded without ``trust=True``."""
+
+
+def repository_root() -> Path:
+    """The repository (or installed package) directory whose checkpoints load without trust."""
+    pkg = Path(__file__).resolve().parent
+    root = pkg.parent
+    return root if (root / "pyproject.toml").is_file() else pkg
+
+
+def checkpoints_dir() -> Path:
+    """The shipped checkpoints, ``baselines/checkpoints``."""
+    return Path(__file__).resolve().parent / "checkpoints"
+
+
+def is_inside_repository(path: str | Path) -> bool:
+    try:
+        Path(path).resolve().relative_to(repository_root())
+        return True
+    except ValueError:
+        return False
+
+
+def resolve_checkpoint(path: str | Path) -> Path:
+    """The checkpoint directory of ``path`` (a directory, its model.zip or metadata.json)."""
+    p = Path(path).expanduser()
+    if not p.exists() and not p.is_absolute() and (checkpoints_dir() / p).exists():
+        p = checkpoints_dir() / p
+    if p.is_file() and p.name in (MODEL_FILE, META_FILE):
+        p = p.parent
+    if not p.is_dir():
+        raise CheckpointError(f"sb3 checkpoint {str(path)!r}: no such directory (nor under {checkpoints_dir()})")
+    missing = [f for f in (MODEL_FILE, VECNORM_FILE, META_FILE) if not (p / f).is_file()]
+    if missing:
+        raise CheckpointError(f"sb3 checkpoint {p}: missing {missing} (expected {MODEL_FILE}, {VECNORM_FILE}, "
+                              f"{META_FILE})")
+    return p
+
+
+def file_sha256(path: str | Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for chunk in iter(lambda: f.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def load_metadata(run: str | Path) -> dict[str, Any]:
+    """Read and check ``metadata.json`` (plain JSON: safe without trust)."""
+    p = Path(run) / META_FILE
+    try:
+        meta = json.loads(p.read_text())
+    except (OSError, json.JSONDecodeError) as e:
+        raise CheckpointError(f"{p}: cannot read checkpoint metadata: {e}") from e
+    if not isinstance(meta, dict) or meta.get("format") != METADATA_FORMAT:
+        raise CheckpointError(f"{p}: not a wbc-bench SB3 checkpoint (field 'format' is not {METADATA_FORMAT!r})")
+    for k in ("algo", "env_id", "env_kwargs", "obs_keys", "control"):
+        if k not in meta:
+            raise CheckpointError(f"{p}: field {k!r} missing")
+    return meta
+
+
+def _trusted(trust: bool | None) -> bool:
+    if trust:
+        return True
+    return os.environ.get(TRUST_ENV_VAR, "").strip().lower() in ("1", "true", "yes")
+
+
+def check_trust(run: Path, trust: bool | None) -> None:
+    if _trusted(trust):
+        return
+    outside = [f for f in (MODEL_FILE, VECNORM_FILE) if not is_inside_repository(run / f)]
+    if outside:
+        raise UntrustedCheckpointError(
+            f"sb3 checkpoint {run}: {', '.join(outside)} lie(s) outside the repository {repository_root()}; "
+            "loading them unpickles Python objects, which can run arbitrary code. Load it only if you trust "
+            f"its source: trust=True (CLI: --trust) or {TRUST_ENV_VAR}=1")
+
+
+class AgentFunction:
+    """obs -> agent action of an SB3 model with (frozen) VecNormalize statistics.
+
+    Args:
+        env: the wbc_bench env whose observations are passed in.
+        model: an SB3 model.
+        vecnorm: a ``VecNormalize`` (only its statistics are used) or ``None``.
+        obs_keys: observation keys the model was trained on, in training order.
+        deterministic: ``model.predict(deterministic=...)``.
+    """
+
+    def __init__(self, env: Any, model: Any, vecnorm: Any, obs_keys: tuple[str, ...], deterministic: bool = True):
+        self.env = env
+        self.model = model
+        self.vecnorm = vecnorm
+        self.obs_keys = tuple(obs_keys)
+        self.deterministic = deterministic
+
+    def __call__(self, obs: Any) -> np.ndarray:
+        from wbc_bench.baselines.residual import flatten_obs
+
+        x = flatten_obs(self.env, obs, self.obs_keys)[None]
+        if self.vecnorm is not None:
+            x = self.vecnorm.normalize_obs(x)
+        a, _ = self.model.predict(x, deterministic=self.deterministic)
+        return np.asarray(a[0], dtype=np.float64)
+
+
+def _load_vecnormalize(path: Path) -> Any:
+    with open(path, "rb") as f:
+        vn = pickle.load(f)  # trust checked by the caller
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    if not isinstance(vn, VecNormalize):
+        raise CheckpointError(f"{path}: not a VecNormalize ({type(vn).__name__})")
+    vn.training = False
+    vn.norm_reward = False
+    return vn
+
+
+class SB3Policy:
+    """A trained SB3 checkpoint as a policy: callable obs -> action with ``reset()``.
+
+    Args:
+        env: the wbc_bench env to act in (wrapped or not).
+        path: the checkpoint (see the module docstring).
+        trust: allow loading a checkpoint from outside the repository (it can run code).
+        deterministic: deterministic actions (the mean of the Gaussian for PPO/SAC).
+        check_env: refuse an env whose control mode or observation does not match.
+    """
+
+    def __init__(self, env: Any, path: str | Path, trust: bool = False, deterministic: bool = True,
+                 check_env: bool = True) -> None:
+        run = resolve_checkpoint(path)
+        meta = load_metadata(run)
+        check_trust(run, trust)
+        files = meta.get("files", {})
+        for f in (MODEL_FILE, VECNORM_FILE):
+            want = files.get(f, {}).get("sha256")
+            if want is not None and file_sha256(run / f) != want:
+                raise CheckpointError(f"{run / f}: sha256 differs from {META_FILE} (the file was replaced or "
+                                      "corrupted)")
+        self.path = run
+        self.metadata = meta
+        self.env = env
+        u = env.unwrapped
+        residual = meta.get("residual")
+        if check_env:
+            self._check_env(u, meta, residual)
+        from stable_baselines3 import PPO, SAC
+
+        algo = {"ppo": PPO, "sac": SAC}.get(meta["algo"])
+        if algo is None:
+            raise CheckpointError(f"{run / META_FILE}: unknown algo {meta['algo']!r}")
+        self.model = algo.load(run / MODEL_FILE, device="cpu")
+        self.vecnorm = _load_vecnormalize(run / VECNORM_FILE)
+        self.agent = AgentFunction(env, self.model, self.vecnorm, tuple(meta["obs_keys"]), deterministic)
+        n_obs = self.model.observation_space.shape[0]
+        n_in = sum(u._obs_sizes[k] for k in meta["obs_keys"])
+        if n_obs != n_in:
+            raise CheckpointError(f"{run}: the model expects {n_obs} observation values, the env's keys "
+                                  f"{meta['obs_keys']} give {n_in}")
+        if residual is not None:
+            from wbc_bench.baselines.residual import ResidualMCBPolicy
+
+            self._impl: Any = ResidualMCBPolicy(env, self.agent, scale=residual["scale"],
+                                                agent_every=residual["agent_every"])
+        else:
+            self._impl = self.agent
+
+    @staticmethod
+    def _check_env(u: Any, meta: dict[str, Any], residual: dict[str, Any] | None) -> None:
+        ctl, fs = u.cfg.control, u.frame_skip
+        want_ctl = "torque" if residual is not None else meta["control"]
+        want_fs = 1 if residual is not None else meta.get("frame_skip", fs)
+        if ctl != want_ctl or fs != want_fs:
+            hint = " (wbc-bench evaluate ... --env control=pd)" if want_ctl == "pd" else ""
+            raise CheckpointError(
+                f"sb3 checkpoint {meta.get('run', '')!s} was trained with control={want_ctl!r}, frame_skip={want_fs}"
+                f"{' (MCB + residual at 1 kHz)' if residual is not None else ''}; this env has control={ctl!r}, "
+                f"frame_skip={fs}: create the env with control={want_ctl!r}{hint}")
+        missing = [k for k in meta["obs_keys"] if k not in u.obs_keys]
+        if missing:
+            raise CheckpointError(f"the checkpoint observes {missing}, which this env does not provide "
+                                  f"(it has {list(u.obs_keys)}); e.g. create it with privileged=True")
+
+    def reset(self) -> None:
+        if hasattr(self._impl, "reset"):
+            self._impl.reset()
+
+    def __call__(self, obs: Any) -> np.ndarray:
+        return self._impl(obs)

@@ -1,0 +1,385 @@
+"""Train a stable-baselines3 agent on a wbc-bench env: ``wbc-bench train``.
+
+::
+
+    wbc-bench train --algo ppo --env wbc_bench/Stand-v0 --timesteps 100000 --seed 0
+    wbc-bench train --algo residual_ppo --env wbc_bench/Push-v0 --timesteps 5000 --out out/train/res
+    python -m wbc_bench.baselines.train --algo sac --env wbc_bench/Push-v0 --config my.yaml
+
+What a run does (config: :mod:`wbc_bench.baselines.config`):
+
+* training envs: ``gym.make(env, **env_kwargs)`` (residual configs:
+  :func:`~wbc_bench.baselines.residual.make_residual_env`) in a ``Monitor``; ``n_envs`` of
+  them in a ``SubprocVecEnv`` (a ``DummyVecEnv`` for one env or ``vec_env: dummy``), env
+  ``i`` seeded ``seed + i``;
+* observation (and reward) normalization with ``VecNormalize``, saved with the checkpoint;
+* the SB3 algorithm with the config's hyperparameters, ``seed`` (python, numpy, torch and
+  the action space), ``torch_threads`` learner threads, on the CPU;
+* TensorBoard logs in ``<out>/tb`` (when tensorboard is installed), periodic checkpoints in
+  ``<out>/checkpoints``, the PI evaluation callback
+  (:class:`~wbc_bench.baselines.evaluation.EvalPIsCallback`, ``<out>/evaluations.json``)
+  and a progress bar;
+* the result ``<out>/model.zip``, ``<out>/vecnormalize.pkl`` and ``<out>/metadata.json``
+  (algo, env, kwargs, observation keys, timesteps, wall time, hardware, versions, the
+  resolved config, the final evaluation, sha256 of the files): a checkpoint for
+  ``make_policy("sb3:<out>", env)``.
+
+Determinism: the same config, seed, number of envs and library versions give identical
+parameters (tested with a short run); a ``--max-minutes`` cap stops on wall time and is
+therefore not reproducible (the metadata says when it triggered).
+"""
+
+from __future__ import annotations
+
+import argparse
+import functools
+import json
+import math
+import os
+import platform
+import sys
+import time
+from importlib import metadata as _md
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+from wbc_bench.baselines.config import TrainConfig, load_config
+from wbc_bench.scoring.results import sanitize
+from wbc_bench.baselines.sb3_policy import META_FILE, METADATA_FORMAT, MODEL_FILE, VECNORM_FILE, file_sha256
+
+__all__ = ["train", "make_env", "env_source_digest", "default_run_dir", "json_ready", "hardware_info", "add_train_parser", "main"]
+
+
+#: JSON-ready copy of metadata (numpy -> Python, nan/inf -> None): the scoring results' sanitizer.
+json_ready = sanitize
+
+
+def hardware_info() -> dict[str, Any]:
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    try:
+        load = list(os.getloadavg())
+    except OSError:
+        load = None
+    return {"cpu": cpu, "logical_cpus": os.cpu_count(), "platform": platform.platform(),
+            "python": platform.python_version(), "loadavg_1_5_15": load}
+
+
+def _versions() -> dict[str, str]:
+    out = {}
+    for p in ("wbc-bench", "stable_baselines3", "torch", "gymnasium", "mujoco", "numpy"):
+        try:
+            out[p] = _md.version(p)
+        except _md.PackageNotFoundError:
+            pass
+    return out
+
+
+#: Core modules a residual agent depends on (MCB and its parts), besides the env's.
+_MCB_SOURCES = ("model.py", "estimation.py", "wrench_qp.py", "contacts.py", "compliance.py", "spatial.py",
+                "transition.py")
+
+
+def env_source_digest(env_id: str, residual: bool = False) -> dict[str, Any]:
+    """sha256 over the source files that define the task an agent trains on: the env's
+    module, ``envs/base.py``, ``envs/scene.py``, ``robot.py``, ``physics.py`` (and MCB with
+    its parts for a residual agent). Equal digests: the checkpoint was trained on the
+    simulation code now installed; the working tree may hold uncommitted changes, hence a
+    content digest rather than only the git commit."""
+    import hashlib
+    import importlib
+
+    import gymnasium as gym
+
+    import wbc_bench
+    import wbc_bench.envs
+
+    entry = gym.spec(env_id).entry_point
+    mod = importlib.import_module(entry.split(":")[0]) if isinstance(entry, str) else None
+    envs_dir = Path(wbc_bench.envs.__file__).resolve().parent
+    core = Path(wbc_bench.__file__).resolve().parent
+    files = [envs_dir / "base.py", envs_dir / "scene.py", core / "robot.py", core / "physics.py"]
+    if mod is not None and getattr(mod, "__file__", None):
+        files.insert(0, Path(mod.__file__).resolve())
+    if residual:
+        import wbc_bench.controllers
+
+        ctl = Path(wbc_bench.controllers.__file__).resolve().parent
+        files += [ctl / "__init__.py", ctl / "mcb.py"] + [core / f for f in _MCB_SOURCES]
+    h = hashlib.sha256()
+    names = []
+    for f in files:
+        if f.is_file():
+            h.update(f.name.encode())
+            h.update(f.read_bytes())
+            names.append(str(f.relative_to(f.parents[1])))
+    commit = None
+    try:
+        from wbc_bench.scoring.results import git_commit
+
+        commit = git_commit()
+    except ImportError:
+        pass
+    return {"sha256": h.hexdigest(), "files": names, "git_commit": commit}
+
+
+def make_env(cfg: TrainConfig, rank: int = 0, seed: int = 0, monitor: bool = True) -> Any:
+    """One training env of ``cfg`` (a ``Monitor`` around it), action space seeded ``seed + rank``."""
+    import gymnasium as gym
+
+    import wbc_bench  # noqa: F401
+
+    if cfg.residual is not None:
+        from wbc_bench.baselines.residual import make_residual_env
+
+        env = make_residual_env(cfg.env, scale=cfg.residual.scale, agent_every=cfg.residual.agent_every,
+                                **cfg.env_kwargs)
+    else:
+        env = gym.make(cfg.env, **cfg.env_kwargs)
+        if not isinstance(env.observation_space, gym.spaces.Box):
+            from gymnasium.wrappers import FlattenObservation
+
+            env = FlattenObservation(env)  # Dict keys in sorted order: use flat_obs=True instead
+    env.action_space.seed(seed + rank)
+    if monitor:
+        from stable_baselines3.common.monitor import Monitor
+
+        env = Monitor(env)
+    return env
+
+
+def _obs_keys(cfg: TrainConfig) -> tuple[tuple[str, ...], dict[str, Any]]:
+    """Observation keys (training order) and the env's control facts, from one env instance."""
+    env = make_env(cfg, monitor=False)
+    try:
+        u = env.unwrapped
+        if cfg.residual is None and not u.cfg.flat_obs:
+            keys = tuple(sorted(u.obs_keys))  # FlattenObservation order
+        else:
+            keys = tuple(u.obs_keys)
+        facts = {"control": u.cfg.control, "frame_skip": u.frame_skip, "dt_agent": float(
+            u.dt * (cfg.residual.agent_every if cfg.residual else 1)), "obs_dim": int(env.observation_space.shape[0]),
+            "action_dim": int(env.action_space.shape[0])}
+    finally:
+        env.close()
+    return keys, facts
+
+
+def default_run_dir(cfg: TrainConfig, seed: int) -> Path:
+    return Path("out") / "train" / f"{cfg.name}_{cfg.env.split('/')[-1]}_s{seed}"
+
+
+def _wall_clock_callback(max_s: float) -> Any:
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class WallClockLimit(BaseCallback):
+        """Stops training after ``max_s`` seconds of wall time."""
+
+        def __init__(self) -> None:
+            super().__init__()
+            self.triggered = False
+            self._t0 = 0.0
+
+        def _on_training_start(self) -> None:
+            self._t0 = time.perf_counter()
+
+        def _on_step(self) -> bool:
+            if time.perf_counter() - self._t0 > max_s:
+                self.triggered = True
+                return False
+            return True
+
+    return WallClockLimit()
+
+
+def train(algo: str, env_id: str, *, timesteps: int | None = None, seed: int = 0, config: str | Path | None = None,
+          out: str | Path | None = None, n_envs: int | None = None, progress: bool = True, verbose: int = 0,
+          max_minutes: float | None = None, tensorboard: bool = True, eval_episodes: int | None = None,
+          notes: str = "") -> Path:
+    """Train and save a checkpoint; returns the run directory.
+
+    Args:
+        algo: config name: ``ppo``, ``sac``, ``residual_ppo`` (MCB + PPO residual), ...
+        env_id: Gymnasium id (e.g. ``wbc_bench/Stand-v0``).
+        timesteps: env steps (agent steps) to train; default the config's ``n_timesteps``.
+        seed: master seed.
+        config: a YAML file; default the shipped config of (algo, env).
+        out: run directory (default ``out/train/<algo>_<Env>_s<seed>``).
+        n_envs: override the config's number of training envs.
+        progress: SB3's progress bar (tqdm + rich).
+        verbose: SB3 verbosity.
+        max_minutes: stop after this much wall time (not reproducible; recorded).
+        tensorboard: write TensorBoard logs (if tensorboard is installed).
+        eval_episodes: override the config's ``eval.n_episodes``.
+        notes: free text stored in the metadata.
+    """
+    import importlib.util
+
+    import torch as th
+    from stable_baselines3 import PPO, SAC
+    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
+    from stable_baselines3.common.utils import set_random_seed
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
+
+    from wbc_bench.baselines.evaluation import EvalPIsCallback
+
+    cfg = load_config(config, algo=algo, env_id=env_id)
+    import wbc_bench  # noqa: F401  (registers the envs)
+
+    if n_envs is not None:
+        if cfg.algo == "sac" and n_envs != 1:
+            raise ValueError(f"n_envs={n_envs}: the SAC baseline trains on 1 env")
+        cfg.n_envs = int(n_envs)
+    if eval_episodes is not None:
+        cfg.eval.n_episodes = int(eval_episodes)
+    total = int(timesteps if timesteps is not None else cfg.n_timesteps)
+    if total < 1:
+        raise ValueError(f"timesteps={total} must be >= 1")
+    run = Path(out) if out is not None else default_run_dir(cfg, seed)
+    run.mkdir(parents=True, exist_ok=True)
+    t_start = time.perf_counter()
+    hw0 = hardware_info()
+    th.set_num_threads(cfg.torch_threads)
+    set_random_seed(seed)
+    obs_keys, facts = _obs_keys(cfg)
+    env_src = env_source_digest(cfg.env, residual=cfg.residual is not None)
+    fns = [functools.partial(make_env, cfg, i, seed) for i in range(cfg.n_envs)]
+    if cfg.n_envs == 1 or cfg.vec_env == "dummy":
+        venv = DummyVecEnv(fns)
+    else:
+        venv = SubprocVecEnv(fns)
+    hp = dict(cfg.hyperparams)
+    norm = {"gamma": hp.get("gamma", 0.99), **cfg.normalize}
+    venv = VecNormalize(venv, **norm)
+    venv.seed(seed)
+    tb = None
+    if tensorboard and importlib.util.find_spec("tensorboard") is not None:
+        tb = str(run / "tb")
+    cls = {"ppo": PPO, "sac": SAC}[cfg.algo]
+    model = cls("MlpPolicy", venv, seed=seed, device="cpu", verbose=verbose, tensorboard_log=tb,
+                policy_kwargs=cfg.sb3_policy_kwargs(), **hp)
+    residual = None if cfg.residual is None else {"scale": cfg.residual.scale, "agent_every": cfg.residual.agent_every}
+    if cfg.residual is not None:
+        eval_env_id, eval_kwargs = cfg.env, {**cfg.env_kwargs, "control": "torque", **cfg.eval.env_kwargs}
+    else:
+        eval_env_id, eval_kwargs = cfg.env, {**cfg.env_kwargs, **cfg.eval.env_kwargs}
+    eval_cb = EvalPIsCallback(eval_env_id, eval_kwargs, obs_keys, residual, cfg.eval.freq, cfg.eval.n_episodes,
+                              cfg.eval.seed, log_path=run / "evaluations.json", verbose=verbose)
+    cbs: list[Any] = [eval_cb]
+    if cfg.checkpoint_freq > 0:
+        cbs.append(CheckpointCallback(max(cfg.checkpoint_freq // cfg.n_envs, 1), str(run / "checkpoints"),
+                                      name_prefix="model", save_vecnormalize=True))
+    wall_cb = None
+    if max_minutes is not None:
+        wall_cb = _wall_clock_callback(60.0 * float(max_minutes))
+        cbs.append(wall_cb)
+    t_learn = time.perf_counter()
+    try:
+        model.learn(total_timesteps=total, callback=CallbackList(cbs), progress_bar=progress, tb_log_name="run")
+    finally:
+        learn_s = time.perf_counter() - t_learn
+        venv.close()
+    model.save(run / MODEL_FILE)
+    venv.save(str(run / VECNORM_FILE))
+    final = eval_cb.history[-1] if eval_cb.history else None
+    eval_s = float(sum(h["wall_s"] for h in eval_cb.history))
+    meta = {
+        "format": METADATA_FORMAT,
+        "format_version": 1,
+        "run": run.name,
+        "algo": cfg.algo,
+        "config_name": cfg.name,
+        "description": cfg.description,
+        "env_id": cfg.env,
+        "env_kwargs": cfg.env_kwargs,
+        "residual": residual,
+        "obs_keys": list(obs_keys),
+        **facts,
+        "seed": seed,
+        "n_envs": cfg.n_envs,
+        "vec_env": "dummy" if (cfg.n_envs == 1 or cfg.vec_env == "dummy") else "subproc",
+        "timesteps_requested": total,
+        "timesteps": int(model.num_timesteps),
+        "simulated_seconds": float(model.num_timesteps * facts["dt_agent"]),
+        "stopped_by_wall_clock": bool(wall_cb.triggered) if wall_cb is not None else False,
+        "max_minutes": max_minutes,
+        "wall_time_s": {"learn": learn_s, "of_which_eval_callback": eval_s,
+                        "total": time.perf_counter() - t_start},
+        "env_steps_per_s": float(model.num_timesteps / max(learn_s - eval_s, 1e-9)),
+        "hardware": {**hw0, "loadavg_at_end": hardware_info()["loadavg_1_5_15"], "torch_threads": cfg.torch_threads,
+                     "device": "cpu"},
+        "versions": _versions(),
+        "env_source": env_src,
+        "config_file": cfg.source,
+        "config": cfg.to_dict(),
+        "final_eval": None if final is None else {"timesteps": final["timesteps"], "scorer": final["scorer"],
+                                                  "eval_env_kwargs": eval_kwargs, "mean": final["mean"],
+                                                  "seeds": [e["seed"] for e in final["episodes"]]},
+        "notes": notes,
+        "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+        "files": {f: {"sha256": file_sha256(run / f), "bytes": (run / f).stat().st_size}
+                  for f in (MODEL_FILE, VECNORM_FILE)},
+    }
+    (run / META_FILE).write_text(json.dumps(json_ready(meta), indent=1) + "\n")
+    return run
+
+
+def add_train_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """The ``train`` subcommand (used by :func:`wbc_bench.cli.main`)."""
+    t = sub.add_parser("train", help="train a stable-baselines3 agent (PPO/SAC, or residual on top of MCB)")
+    _train_args(t)
+    t.set_defaults(fn=_cmd_train)
+    return t
+
+
+def _train_args(t: argparse.ArgumentParser) -> None:
+    t.add_argument("--algo", required=True, help="ppo | sac | residual_ppo | residual_sac (a config name prefix)")
+    t.add_argument("--env", required=True, help="environment id, e.g. wbc_bench/Stand-v0")
+    t.add_argument("--timesteps", type=int, default=None, help="agent steps to train (default: the config's)")
+    t.add_argument("--seed", type=int, default=0)
+    t.add_argument("--config", default=None, help="YAML config (default baselines/configs/<algo>_<Env>.yaml)")
+    t.add_argument("--out", default=None, help="run directory (default out/train/<algo>_<Env>_s<seed>)")
+    t.add_argument("--n-envs", type=int, default=None, help="override the config's number of training envs")
+    t.add_argument("--max-minutes", type=float, default=None, help="stop after this wall time (not reproducible)")
+    t.add_argument("--eval-episodes", type=int, default=None, help="override the config's eval.n_episodes")
+    t.add_argument("--notes", default="", help="free text stored in the checkpoint metadata")
+    t.add_argument("--verbose", type=int, default=0)
+    t.add_argument("--no-progress", action="store_true", help="no progress bar")
+    t.add_argument("--no-tensorboard", action="store_true")
+
+
+def _cmd_train(a: argparse.Namespace) -> int:
+    try:
+        import stable_baselines3  # noqa: F401
+    except ImportError:
+        print("wbc-bench train: error: needs stable-baselines3 and torch: pip install 'wbc-bench[rl]'",
+              file=sys.stderr)
+        return 2
+    run = train(a.algo, a.env, timesteps=a.timesteps, seed=a.seed, config=a.config, out=a.out, n_envs=a.n_envs,
+                progress=not a.no_progress, verbose=a.verbose, max_minutes=a.max_minutes,
+                tensorboard=not a.no_tensorboard, eval_episodes=a.eval_episodes, notes=a.notes)
+    meta = json.loads((run / META_FILE).read_text())
+    fe = (meta.get("final_eval") or {}).get("mean") or {}
+    print(f"trained {meta['config_name']} on {meta['env_id']}: {meta['timesteps']} steps in "
+          f"{meta['wall_time_s']['learn']:.0f} s; final eval: survival {fe.get('survival_time_s')} s, "
+          f"fall rate {fe.get('fall_rate')}")
+    print(f"checkpoint: {run}  (policy: sb3:{run})")
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m wbc_bench.baselines.train", description=__doc__.splitlines()[0])
+    _train_args(p)
+    return _cmd_train(p.parse_args(argv))
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,440 @@
+"""RL baselines (issue [F]): training CLI, checkpoints, trust, residual RL, dm_env, rl_zoo3.
+
+Trainings here are tiny (a few hundred to a few thousand steps, one env, small networks):
+they test the machinery, not the agents' quality.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import uuid
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import wbc_bench  # noqa: F401
+
+pytest.importorskip("stable_baselines3")
+pytest.importorskip("torch")
+
+from wbc_bench.baselines.config import ConfigError, available_configs, load_config  # noqa: E402
+from wbc_bench.baselines.evaluation import rollout_pis  # noqa: E402
+from wbc_bench.baselines.residual import ResidualMCBPolicy, flatten_obs, make_residual_env  # noqa: E402
+from wbc_bench.baselines.sb3_policy import (TRUST_ENV_VAR, CheckpointError, SB3Policy,  # noqa: E402
+                                            UntrustedCheckpointError, checkpoints_dir, repository_root)
+from wbc_bench.controllers import make_policy  # noqa: E402
+
+TINY_PPO = """
+algo: ppo
+env: wbc_bench/Stand-v0
+env_kwargs: {control: pd, flat_obs: true, info_level: minimal, episode_seconds: 2.0}
+n_envs: 1
+n_timesteps: 512
+policy_kwargs: {net_arch: [32, 32], log_std_init: -1.0}
+hyperparams: {n_steps: 128, batch_size: 64, n_epochs: 2}
+eval: {freq: 0, n_episodes: 2, seed: 1000, env_kwargs: {episode_seconds: 1.0}}
+"""
+
+TINY_SAC = """
+algo: sac
+env: wbc_bench/Stand-v0
+env_kwargs: {control: pd, flat_obs: true, info_level: minimal, episode_seconds: 2.0}
+n_timesteps: 300
+policy_kwargs: {net_arch: [32, 32]}
+hyperparams: {learning_starts: 100, batch_size: 32, buffer_size: 1000}
+eval: {freq: 0, n_episodes: 0}
+"""
+
+
+def _write(tmp_path: Path, text: str, name: str = "cfg.yaml") -> Path:
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+def _train_cli(tmp_path: Path, cfg: Path, out: Path, algo: str = "ppo", seed: int = 0, timesteps: int = 512,
+               n_envs: int | None = None) -> Path:
+    from wbc_bench.cli import main
+
+    argv = ["train", "--algo", algo, "--env", "wbc_bench/Stand-v0", "--timesteps", str(timesteps), "--seed",
+            str(seed), "--config", str(cfg), "--out", str(out), "--no-progress"]
+    if n_envs is not None:
+        argv += ["--n-envs", str(n_envs)]
+    assert main(argv) == 0
+    return out
+
+
+def _params(run: Path, algo: str = "ppo") -> dict[str, np.ndarray]:
+    from stable_baselines3 import PPO, SAC
+
+    model = {"ppo": PPO, "sac": SAC}[algo].load(run / "model.zip", device="cpu")
+    return {k: v.detach().numpy().copy() for k, v in model.policy.state_dict().items()}
+
+
+# --------------------------------------------------------------------------- configs
+def test_shipped_configs_load_and_document_their_budget():
+    names = available_configs()
+    for n in ("ppo_Stand-v0", "sac_Stand-v0", "ppo_Push-v0", "sac_Push-v0", "residual_ppo_Push-v0"):
+        assert n in names
+    for n in names:
+        algo, _, env = n.rpartition("_")
+        env_id = f"wbc_bench/{env}" if env != "default" else "wbc_bench/Slope-v0"
+        cfg = load_config(algo=algo, env_id=env_id)
+        assert cfg.name == algo and cfg.env == env_id and cfg.n_timesteps > 0
+    res = load_config(algo="residual_ppo", env_id="wbc_bench/Push-v0")
+    assert res.residual is not None and res.residual.scale == 0.1 and res.residual.agent_every == 20
+    assert load_config(algo="sac", env_id="wbc_bench/Push-v0").n_envs == 1
+
+
+@pytest.mark.parametrize("bad, field", [
+    ("algo: a2c\nenv: wbc_bench/Stand-v0\n", "algo"),
+    ("algo: ppo\nenv: wbc_bench/Stand-v0\nhyperparams: {n_stepz: 5}\n", "hyperparams.n_stepz"),
+    ("algo: ppo\nenv: wbc_bench/Stand-v0\nhyperparams: {n_steps: 100, batch_size: 64}\n", "hyperparams.batch_size"),
+    ("algo: ppo\nenv: wbc_bench/Stand-v0\npolicy_kwargs: {activation_fn: sigmoid}\n", "policy_kwargs.activation_fn"),
+    ("algo: ppo\nenv: wbc_bench/Stand-v0\npolicy_kwargs: {net_arch: [64, -1]}\n", "policy_kwargs.net_arch"),
+    ("algo: sac\nenv: wbc_bench/Stand-v0\nn_envs: 4\n", "n_envs"),
+    ("algo: ppo\nenv: wbc_bench/Stand-v0\nresidual: {scale: 2.0}\n", "residual.scale"),
+    ("algo: ppo\nenv: wbc_bench/Stand-v0\nresidual: {scale: 0.1}\nenv_kwargs: {control: pd}\n", "env_kwargs.control"),
+    ("algo: ppo\nenv: wbc_bench/Stand-v0\nlearning_rate: 0.1\n", "learning_rate"),
+    ("algo: ppo\nenv: wbc_bench/Stand-v0\nnormalize: {norm_obs: 1}\n", "normalize.norm_obs"),
+    ("algo: ppo\nenv: wbc_bench/Stand-v0\neval: {freq: -1}\n", "eval.freq"),
+])
+def test_config_errors_name_file_and_field(tmp_path, bad, field):
+    p = _write(tmp_path, bad, "broken.yaml")
+    with pytest.raises(ConfigError) as e:
+        load_config(p)
+    assert str(p) in str(e.value) and repr(field) in str(e.value)
+
+
+def test_config_env_mismatch_and_unknown_pair(tmp_path):
+    p = _write(tmp_path, TINY_PPO)
+    with pytest.raises(ConfigError, match="wbc_bench/Push-v0"):
+        load_config(p, env_id="wbc_bench/Push-v0")
+    with pytest.raises(ConfigError, match="no config"):
+        load_config(algo="residual_sac", env_id="wbc_bench/Push-v0")
+
+
+# --------------------------------------------------------------------------- training
+def test_smoke_train_save_load_evaluate_gives_the_same_pis(tmp_path):
+    """wbc-bench train -> checkpoint; the loaded policy reproduces the PIs that the
+    in-memory agent scored at the end of training (same seeds), bit for bit."""
+    run = _train_cli(tmp_path, _write(tmp_path, TINY_PPO), tmp_path / "run", timesteps=1024)
+    for f in ("model.zip", "vecnormalize.pkl", "metadata.json", "evaluations.json"):
+        assert (run / f).is_file()
+    assert any((run / "tb").rglob("events.out.tfevents.*")), "TensorBoard logs"
+    meta = json.loads((run / "metadata.json").read_text())
+    assert meta["timesteps"] == 1024 and meta["seed"] == 0 and meta["control"] == "pd" and meta["obs_dim"] == 101
+    assert meta["wall_time_s"]["learn"] > 0 and meta["hardware"]["logical_cpus"] >= 1
+    assert len(meta["env_source"]["sha256"]) == 64 and "envs/stand.py" in meta["env_source"]["files"]
+    final = meta["final_eval"]
+    assert final["scorer"] == "wbc_bench.scoring" and final["seeds"] == [1000, 1001]
+    before = json.loads((run / "evaluations.json").read_text())[-1]["episodes"]
+    kw = final["eval_env_kwargs"]
+    for ep in before:
+        after = rollout_pis("wbc_bench/Stand-v0", kw, lambda env: SB3Policy(env, run, trust=True), ep["seed"])
+        for k, v in ep.items():
+            if isinstance(v, float) or v is None:
+                a = after[k]
+                assert (v is None and not np.isfinite(a)) or a == v, (k, v, a)
+    # the policy also works on a Dict-observation env (it flattens in training order)
+    env = gym.make("wbc_bench/Stand-v0", control="pd", episode_seconds=0.2)
+    pol = make_policy(f"sb3:{run}", env, trust=True)
+    env_f = gym.make("wbc_bench/Stand-v0", control="pd", flat_obs=True, episode_seconds=0.2)
+    pol_f = make_policy(f"sb3:{run}", env_f, trust=True)
+    o, _ = env.reset(seed=4)
+    of, _ = env_f.reset(seed=4)
+    pol.reset()
+    pol_f.reset()
+    for _ in range(5):
+        a, af = pol(o), pol_f(of)
+        np.testing.assert_array_equal(a, af)
+        assert a.shape == (25,) and np.all(np.abs(a) <= 1)
+        o, *_ = env.step(a)
+        of, *_ = env_f.step(af)
+
+
+def test_loaded_checkpoint_gives_the_same_actions_as_the_trained_model(tmp_path):
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    from wbc_bench.baselines.evaluation import make_eval_policy
+    from wbc_bench.baselines.train import make_env
+
+    cfg = load_config(_write(tmp_path, TINY_PPO))
+    venv = VecNormalize(DummyVecEnv([lambda: make_env(cfg, 0, 0)]))
+    model = PPO("MlpPolicy", venv, seed=0, device="cpu", policy_kwargs={"net_arch": [16]}, n_steps=64,
+                batch_size=32, n_epochs=1)
+    model.learn(128)
+    env = gym.make("wbc_bench/Stand-v0", control="pd", flat_obs=True, episode_seconds=0.3)
+    keys = tuple(env.unwrapped.obs_keys)
+    live = make_eval_policy(env, model, venv, keys, None)
+    run = tmp_path / "manual"
+    run.mkdir()
+    model.save(run / "model.zip")
+    venv.save(str(run / "vecnormalize.pkl"))
+    (run / "metadata.json").write_text(json.dumps({
+        "format": "wbc-bench/sb3-checkpoint", "algo": "ppo", "env_id": "wbc_bench/Stand-v0",
+        "env_kwargs": cfg.env_kwargs, "obs_keys": list(keys), "control": "pd", "frame_skip": 20, "residual": None}))
+    loaded = SB3Policy(env, run, trust=True)
+    obs, _ = env.reset(seed=11)
+    live.reset()
+    loaded.reset()
+    for _ in range(15):
+        a = live(obs)
+        np.testing.assert_array_equal(a, loaded(obs))
+        obs, *_ = env.step(a)
+
+
+def test_same_seed_gives_identical_parameters(tmp_path):
+    cfg = _write(tmp_path, TINY_PPO)
+    a = _params(_train_cli(tmp_path, cfg, tmp_path / "a", seed=5))
+    b = _params(_train_cli(tmp_path, cfg, tmp_path / "b", seed=5))
+    c = _params(_train_cli(tmp_path, cfg, tmp_path / "c", seed=6))
+    assert a.keys() == b.keys()
+    for k in a:
+        np.testing.assert_array_equal(a[k], b[k], err_msg=k)
+    assert any(not np.array_equal(a[k], c[k]) for k in a)
+    na = json.loads((tmp_path / "a" / "metadata.json").read_text())["files"]
+    nb = json.loads((tmp_path / "b" / "metadata.json").read_text())["files"]
+    assert na["vecnormalize.pkl"]["sha256"] == nb["vecnormalize.pkl"]["sha256"]
+
+
+def test_same_seed_gives_identical_parameters_sac(tmp_path):
+    cfg = _write(tmp_path, TINY_SAC)
+    a = _params(_train_cli(tmp_path, cfg, tmp_path / "a", algo="sac", seed=2, timesteps=300), "sac")
+    b = _params(_train_cli(tmp_path, cfg, tmp_path / "b", algo="sac", seed=2, timesteps=300), "sac")
+    for k in a:
+        np.testing.assert_array_equal(a[k], b[k], err_msg=k)
+
+
+def test_same_seed_identical_with_subproc_envs(tmp_path):
+    cfg = _write(tmp_path, TINY_PPO.replace("n_envs: 1", "n_envs: 2"))
+    a = _params(_train_cli(tmp_path, cfg, tmp_path / "a", seed=1))
+    b = _params(_train_cli(tmp_path, cfg, tmp_path / "b", seed=1))
+    assert json.loads((tmp_path / "a" / "metadata.json").read_text())["vec_env"] == "subproc"
+    for k in a:
+        np.testing.assert_array_equal(a[k], b[k], err_msg=k)
+
+
+# --------------------------------------------------------------------------- trust
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("tiny")
+    return _train_cli(tmp, _write(tmp, TINY_SAC), tmp / "run", algo="sac", timesteps=150)
+
+
+def test_trust_flag_is_enforced_outside_the_repository(tiny_run, monkeypatch):
+    env = gym.make("wbc_bench/Stand-v0", control="pd")
+    monkeypatch.delenv(TRUST_ENV_VAR, raising=False)
+    with pytest.raises(UntrustedCheckpointError, match="trust=True"):
+        make_policy(f"sb3:{tiny_run}", env)
+    with pytest.raises(UntrustedCheckpointError):
+        SB3Policy(env, tiny_run / "model.zip")
+    assert make_policy(f"sb3:{tiny_run}", env, trust=True) is not None
+    monkeypatch.setenv(TRUST_ENV_VAR, "1")
+    assert make_policy(f"sb3:{tiny_run}", env) is not None
+
+
+def test_checkpoints_inside_the_repository_load_without_trust_but_symlinks_out_do_not(tiny_run, monkeypatch):
+    monkeypatch.delenv(TRUST_ENV_VAR, raising=False)
+    env = gym.make("wbc_bench/Stand-v0", control="pd")
+    inside = repository_root() / "out" / f"test_trust_{uuid.uuid4().hex[:8]}"
+    try:
+        shutil.copytree(tiny_run, inside / "copy")
+        assert SB3Policy(env, inside / "copy") is not None
+        (inside / "link").mkdir()
+        for f in ("model.zip", "vecnormalize.pkl", "metadata.json"):
+            os.symlink(tiny_run / f, inside / "link" / f)
+        with pytest.raises(UntrustedCheckpointError):
+            SB3Policy(env, inside / "link")
+    finally:
+        shutil.rmtree(inside, ignore_errors=True)
+
+
+def test_checkpoint_errors_are_clear(tiny_run, tmp_path):
+    env_t = gym.make("wbc_bench/Stand-v0")  # torque mode: the checkpoint is a pd agent
+    with pytest.raises(CheckpointError, match="control='pd'"):
+        SB3Policy(env_t, tiny_run, trust=True)
+    with pytest.raises(CheckpointError, match="no such directory"):
+        make_policy(f"sb3:{tmp_path / 'nope'}", env_t)
+    broken = tmp_path / "broken"
+    shutil.copytree(tiny_run, broken)
+    (broken / "vecnormalize.pkl").unlink()
+    with pytest.raises(CheckpointError, match="missing"):
+        SB3Policy(env_t, broken, trust=True)
+    tampered = tmp_path / "tampered"
+    shutil.copytree(tiny_run, tampered)
+    with open(tampered / "model.zip", "ab") as f:
+        f.write(b"\0")
+    with pytest.raises(CheckpointError, match="sha256"):
+        SB3Policy(gym.make("wbc_bench/Stand-v0", control="pd"), tampered, trust=True)
+
+
+def test_shipped_checkpoints_are_small_complete_and_load_without_trust(monkeypatch):
+    monkeypatch.delenv(TRUST_ENV_VAR, raising=False)
+    runs = sorted(p for p in checkpoints_dir().glob("*") if p.is_dir()) if checkpoints_dir().is_dir() else []
+    if not runs:
+        pytest.skip("no shipped checkpoints")
+    for run in runs:
+        total = sum(f.stat().st_size for f in run.iterdir() if f.is_file())
+        assert total < 5 * 2**20, f"{run}: {total} bytes"
+        meta = json.loads((run / "metadata.json").read_text())
+        for k in ("timesteps", "wall_time_s", "hardware", "versions", "seed", "config"):
+            assert k in meta, (run, k)
+        ctl = "torque" if meta["residual"] else meta["control"]
+        env = gym.make(meta["env_id"], control=ctl)
+        pol = make_policy(f"sb3:{run}", env)
+        obs, _ = env.reset(seed=0)
+        pol.reset()
+        a = pol(obs)
+        assert a.shape == (25,) and np.all(np.isfinite(a)) and np.all(np.abs(a) <= 1)
+
+
+# --------------------------------------------------------------------------- residual
+def test_zero_residual_reproduces_mcb_exactly():
+    kw = dict(info_level="full", episode_seconds=2.0)
+    env = gym.make("wbc_bench/Push-v0", control="torque", **kw)
+    mcb = make_policy("mcb", env)
+    obs, _ = env.reset(seed=3)
+    mcb.reset()
+    ref_cmd, ref_tau = [], []
+    for _ in range(5 * 20):
+        u = mcb(obs)
+        ref_cmd.append(u)
+        obs, _, term, trunc, info = env.step(u)
+        ref_tau.append(info["tau"])
+    ref_q = env.unwrapped.data.qpos.copy()
+
+    renv = make_residual_env("wbc_bench/Push-v0", scale=0.1, agent_every=20, **kw)
+    assert renv.observation_space.shape == (101,) and renv.action_space.shape == (25,)
+    ro, _ = renv.reset(seed=3)
+    cmds, taus = [], []
+    for _ in range(5):
+        ro, r, term, trunc, info = renv.step(np.zeros(25))
+        assert info["residual_ticks"] == 20
+        cmds.append(renv.last_commands.copy())
+        np.testing.assert_array_equal(renv.last_commands, renv.last_mcb_commands)
+        taus.append(info["tau"])
+    np.testing.assert_array_equal(np.concatenate(cmds), np.array(ref_cmd))
+    np.testing.assert_array_equal(np.array(taus), np.array(ref_tau)[19::20])
+    np.testing.assert_array_equal(renv.unwrapped.data.qpos, ref_q)
+    np.testing.assert_array_equal(ro, flatten_obs(env, obs))
+
+
+def test_residual_is_bounded_and_the_eval_policy_matches_the_wrapper():
+    kw = dict(info_level="minimal", episode_seconds=1.0, sensor_noise=1.0, push_time=0.03, impulse=40.0)
+    renv = make_residual_env("wbc_bench/Push-v0", scale=0.1, agent_every=20, **kw)
+    rng = np.random.default_rng(0)
+    W = rng.normal(0.0, 0.05, (25, 101))
+
+    def agent(obs):  # a fixed nonlinear agent on the raw flat observation
+        return np.tanh(W @ obs) * 3.0  # saturates: tests the clip to [-1, 1]
+
+    ro, _ = renv.reset(seed=1)
+    wrapper_cmds = []
+    for _ in range(4):
+        ro, *_ = renv.step(np.clip(agent(ro), -1, 1))
+        d = renv.last_commands - renv.last_mcb_commands
+        assert np.all(np.abs(d) <= 0.1 + 1e-12)
+        wrapper_cmds.append(renv.last_commands.copy())
+    env = gym.make("wbc_bench/Push-v0", control="torque", **kw)
+    pol = ResidualMCBPolicy(env, lambda o: agent(flatten_obs(env, o)), scale=0.1, agent_every=20)
+    obs, _ = env.reset(seed=1)
+    pol.reset()
+    cmds = []
+    for _ in range(80):
+        u = pol(obs)
+        cmds.append(u)
+        obs, *_ = env.step(u)
+    np.testing.assert_array_equal(np.array(cmds), np.concatenate(wrapper_cmds))
+
+
+def test_residual_env_ids_are_registered_and_torque_only():
+    env = gym.make("wbc_bench/ResidualPush-v0", info_level="minimal", episode_seconds=0.1, push_time=0.05)
+    obs, _ = env.reset(seed=0)
+    obs, r, term, trunc, info = env.step(np.zeros(25))
+    assert obs.shape == (101,) and np.isfinite(r) and info["time"] == pytest.approx(0.02)
+    assert r == pytest.approx(sum(v for k, v in info.items() if k.startswith("reward_")))
+    obs, r, term, trunc, info = env.step(np.zeros(25))
+    obs, r, term, trunc, info = env.step(np.zeros(25))
+    obs, r, term, trunc, info = env.step(np.zeros(25))
+    obs, r, term, trunc, info = env.step(np.zeros(25))
+    assert trunc and not term  # 0.1 s = 5 agent steps
+    with pytest.raises(ValueError, match="torque"):
+        make_residual_env("wbc_bench/Stand-v0", control="pd")
+
+
+# --------------------------------------------------------------------------- dm_env
+def test_dm_env_adapter_specs_and_episode_ends():
+    import dm_env
+
+    from wbc_bench import dm_env as wdm
+
+    env = wdm.load("wbc_bench/Stand-v0", control="pd", episode_seconds=0.1, seed=0)
+    spec = env.observation_spec()
+    assert list(spec) == list(env.gym_env.unwrapped.obs_keys) and spec["joint_pos"].shape == (27,)
+    assert env.action_spec().shape == (25,) and env.action_spec().minimum.min() == -1.0
+    ts = env.step(np.zeros(25))  # fresh env: step() resets
+    assert ts.first() and ts.reward is None and ts.discount is None
+    for k, s in spec.items():
+        s.validate(ts.observation[k])
+    steps = [env.step(np.zeros(25)) for _ in range(5)]
+    assert [s.step_type for s in steps] == [dm_env.StepType.MID] * 4 + [dm_env.StepType.LAST]
+    assert steps[-1].discount == 1.0  # truncation: time limit
+    assert env.step(np.zeros(25)).first()  # after LAST: a new episode
+    # termination: zero torque falls (~0.3 s) -> discount 0
+    env_t = wdm.load("wbc_bench/Stand-v0", control="torque", flat_obs=True, episode_seconds=3.0, seed=0)
+    assert env_t.observation_spec().shape == (101,)
+    ts = env_t.reset()
+    while not ts.last():
+        ts = env_t.step(np.zeros(25))
+    assert ts.discount == 0.0 and env_t.last_info["fallen"]
+    # same seed -> same first observation
+    a = wdm.load("wbc_bench/Stand-v0", seed=7).reset().observation["joint_pos"]
+    b = wdm.load("wbc_bench/Stand-v0", seed=7).reset().observation["joint_pos"]
+    np.testing.assert_array_equal(a, b)
+
+
+try:
+    from absl.testing import absltest
+    from dm_env import test_utils as _dm_test_utils
+except ImportError:  # pragma: no cover
+    _dm_test_utils = None
+
+if _dm_test_utils is not None:
+    class TestDmEnvConformance(_dm_test_utils.EnvironmentTestMixin, absltest.TestCase):
+        """dm_env's own interface checks (reset/step contract, specs), episodes that end."""
+
+        def make_object_under_test(self):
+            from wbc_bench import dm_env as wdm
+
+            return wdm.load("wbc_bench/Push-v0", control="pd", episode_seconds=0.2, push_time=0.1, seed=0)
+
+        def make_action_sequence(self):
+            for _ in range(25):  # 10 steps per episode: covers LAST -> FIRST twice
+                yield np.zeros(25)
+
+
+# --------------------------------------------------------------------------- rl_zoo3
+def test_rl_zoo3_trains_a_suite_env(tmp_path):
+    """A real external client: rl_zoo3's training script on wbc_bench/Stand-v0.
+
+    rl_zoo3's default hyperparameters use ``MlpPolicy``, which SB3 refuses for the
+    env's default ``Dict`` observation; ``--env-kwargs flat_obs:True`` selects the flat
+    ``Box`` observation (the exact command without it fails with "You must use
+    MultiInputPolicy")."""
+    pytest.importorskip("rl_zoo3")
+    cmd = [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", "wbc_bench/Stand-v0", "--gym-packages",
+           "wbc_bench", "-n", "2000", "--env-kwargs", "flat_obs:True", "info_level:'minimal'", "-f", str(tmp_path / "logs"),
+           "--seed", "0"]
+    r = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=600,
+                       env={**os.environ, "OMP_NUM_THREADS": "1"})
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    zips = list((tmp_path / "logs").rglob("wbc_bench-Stand-v0.zip")) or list((tmp_path / "logs").rglob("*.zip"))
+    assert zips, r.stdout[-2000:]
