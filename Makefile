@@ -28,8 +28,9 @@ test: $(VENV)/.dev
 test-all: $(VENV)/.dev
 	$(PY) -m pytest -q
 
-bench: $(VENV)/.core
-	$(PY) benchmarks/bench_env.py
+bench: $(VENV)/.dev
+	@for b in bench_env bench_envs bench_controller bench_qp bench_feasibility bench_eval bench_rl; do \
+	    echo "== benchmarks/$$b.py"; $(PY) benchmarks/$$b.py || exit 1; done
 
 clean:
 	rm -rf $(VENV) out .pytest_cache
