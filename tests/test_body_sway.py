@@ -11,19 +11,13 @@ import wbc_bench  # noqa: F401
 from wbc_bench.controllers import make_policy
 from wbc_bench.envs.body_sway import BodySwayPlatformEnv
 from wbc_bench.ladders import load_ladder
+from helpers import run_policy
 
 
 def _episode(policy, seed=0, **kwargs):
-    env = gym.make("wbc_bench/BodySwayPlatform-v0", **kwargs)
-    pol = make_policy(policy, env)
-    obs, info = env.reset(seed=seed)
-    pol.reset()
     log = []
-    while True:
-        obs, _, term, trunc, info = env.step(pol(obs))
-        log.append(info)
-        if term or trunc:
-            return term, info, log
+    term, info = run_policy("wbc_bench/BodySwayPlatform-v0", policy, seed=seed, log=log, **kwargs)
+    return term, info, log
 
 
 def test_platform_is_servoed_to_the_sway_angle():

@@ -12,23 +12,17 @@ from wbc_bench.controllers import make_policy
 from wbc_bench.envs.compliant_mat import CompliantMatEnv, FoamBed, static_sink
 from wbc_bench.ladders import load_ladder
 from wbc_bench.robot import FOOT_LENGTH, FOOT_WIDTH
+from helpers import run_policy
 
 G = 9.81
 
 
 def _episode(policy, seconds=None, seed=0, **kwargs):
-    env = gym.make("wbc_bench/CompliantMat-v0", **kwargs)
     if seconds is not None:
-        env.unwrapped.max_steps = int(round(seconds / env.unwrapped.dt))
-    pol = make_policy(policy, env)
-    obs, info = env.reset(seed=seed)
-    pol.reset()
+        kwargs["episode_seconds"] = seconds
     log = []
-    while True:
-        obs, _, term, trunc, info = env.step(pol(obs))
-        log.append(info)
-        if term or trunc:
-            return term, info, log
+    term, info = run_policy("wbc_bench/CompliantMat-v0", policy, seed=seed, log=log, **kwargs)
+    return term, info, log
 
 
 def _soft_plane_sink(load_kg, solref=(0.05, 1.0)):
