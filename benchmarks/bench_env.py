@@ -22,8 +22,14 @@ import numpy as np
 import wbc_bench  # noqa: F401
 
 
-def _best(fn, repeats=5):
-    return min(fn() for _ in range(repeats))
+def _best_pair(fn_a, fn_b, repeats=9):
+    """Minimum time of each of two functions, run interleaved (a, b, a, b, ...) so that
+    CPU-frequency drift and neighbours on a shared machine hit both alike."""
+    ta, tb = [], []
+    for _ in range(repeats):
+        ta.append(fn_a())
+        tb.append(fn_b())
+    return min(ta), min(tb)
 
 
 def bench_torque(n_resets: int = 8, horizon: int = 250, info_level: str = "full") -> dict:
@@ -51,7 +57,7 @@ def bench_torque(n_resets: int = 8, horizon: int = 250, info_level: str = "full"
             t += time.perf_counter() - t0
         return t / (n_resets * horizon)
 
-    raw, stepped = _best(raw_run), _best(env_run)
+    raw, stepped = _best_pair(raw_run, env_run)
     return {"raw_mj_step_us": 1e6 * raw, "env_step_us": 1e6 * stepped, "overhead_us": 1e6 * (stepped - raw),
             "goal_overhead_us": 30.0}
 
@@ -76,7 +82,7 @@ def bench_pd(n_steps: int = 200, info_level: str = "full") -> dict:
             mujoco.mj_step(m, d, k)
         return (time.perf_counter() - t0) / n_steps
 
-    raw, stepped = _best(raw_run), _best(env_run)
+    raw, stepped = _best_pair(raw_run, env_run)
     return {"frame_skip": k, "raw_mj_steps_us": 1e6 * raw, "env_step_us": 1e6 * stepped,
             "overhead_pct": 100.0 * (stepped - raw) / raw, "goal_overhead_pct": 15.0,
             "env_steps_per_s": 1.0 / stepped, "raw_ceiling_steps_per_s": 1.0 / raw}

@@ -288,13 +288,35 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
             root_body=self.robot_spec.base_body, allowed_contact_geoms=allowed_geoms,
             fall_height=cfg.fall_height,
         )
-        self._foot_sites = [m.site(self.robot_spec.contact(n).site).id for n in self.robot_spec.default_support]
+        self._foot_sites = np.array([m.site(self.robot_spec.contact(n).site).id for n in self.robot_spec.default_support])
         self._key_stand = m.key("stand").id
         self._renderer: mujoco.Renderer | None = None
         self._viewer = None
         self._steps = 0
         self.clip_count = 0
         self._noise_std = self._build_noise_std()
+        # hot-path views on MjData (they alias its buffers for the data's lifetime)
+        d = self.data
+        self._sd = d.sensordata
+        self._ctrl_act = d.ctrl[self._act_sl]
+        self._force_act = d.actuator_force[self._act_sl]
+        self._vel_act = d.actuator_velocity[self._act_sl]
+        self._absF = np.zeros_like(self._F)
+        self._pd_scale = float(cfg.pd_action_scale)
+        self._torque_mode = cfg.control == "torque"
+        #: True when the category perturbs the physics before every physics step; the
+        #: step loop then calls the hook and keeps the mj_step2/mj_step1 split per step.
+        self._has_substep_hook = type(self)._before_substep is not MultiContactBalanceEnv._before_substep
+        sl_ = self._obs_slices
+        self._info_slices = (self._com_sl, self._comvel_sl, sl_["base_pos"], sl_["base_quat"])
+        self._info_end = max(x.stop for x in self._info_slices)
+        self._obs_items = tuple((k, self._obs_slices[k]) for k in self._sensor_obs_keys)
+        #: flat observations that are one contiguous run of sensordata: a single copy
+        self._flat_slice: slice | None = None
+        items = self._obs_items
+        if (cfg.flat_obs and self._noise_std is None and len(self.obs_keys) == len(items)
+                and all(items[i][1].stop == items[i + 1][1].start for i in range(len(items) - 1))):
+            self._flat_slice = slice(items[0][1].start, items[-1][1].stop)
 
     # ------------------------------------------------------------------ hooks
     def _add_scene_objects(self, spec: mujoco.MjSpec) -> None:
@@ -328,18 +350,16 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
         feet midpoint (3 cm bound, 10 cm margin); ``control`` = -1e-3 x mean squared
         normalized action. Each is scaled by the step duration, so returns are per second.
         """
-        q = info["base_quat"]
-        tilt = 2.0 * math.asin(min(1.0, math.hypot(q[1], q[2])))
-        fp = self.data.site_xpos
-        l, r = self._foot_sites
-        c = info["com_pos"]
-        com_err = math.hypot(c[0] - 0.5 * (fp[l, 0] + fp[r, 0]), c[1] - 0.5 * (fp[l, 1] + fp[r, 1]))
-        a = self._last_action
+        _, qx, qy, _ = info["base_quat"].tolist()
+        tilt = 2.0 * math.asin(min(1.0, math.hypot(qx, qy)))
+        (lx, ly, _), (rx, ry, _) = self.data.site_xpos.take(self._foot_sites, axis=0).tolist()
+        cx, cy, _ = info["com_pos"].tolist()
+        com_err = math.hypot(cx - 0.5 * (lx + rx), cy - 0.5 * (ly + ry))
         return {
             "alive": self.dt,
             "upright": self.dt * tolerance(tilt, 0.1, 0.5),
             "com_centred": self.dt * tolerance(com_err, 0.03, 0.10),
-            "control": -self.dt * 1e-3 * float(a @ a) / self.n_act,
+            "control": -self.dt * 1e-3 * self._action_sq / self.n_act,
         }
 
     # ------------------------------------------------------------- internals
@@ -387,8 +407,10 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
         return {}
 
     def _get_obs(self) -> dict[str, np.ndarray] | np.ndarray:
-        sd = self.data.sensordata
-        obs = {k: sd[self._obs_slices[k]].copy() for k in self._sensor_obs_keys}
+        if self._flat_slice is not None:
+            return self._sd[self._flat_slice].copy()
+        sd = self._sd.copy()  # one fresh buffer a step; the keys are views into it
+        obs = {k: sd[s] for k, s in self._obs_items}
         if self._noise_std is not None:
             rng = self.np_random
             for k, s in self._noise_std.items():
@@ -409,14 +431,16 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
         a = np.asarray(action, dtype=np.float64)
         if a.shape != (self.n_act,):
             raise ValueError(f"action has shape {a.shape}, expected ({self.n_act},)")
-        amax = float(np.abs(a).max())  # NaN propagates, inf stays inf
-        if not math.isfinite(amax):
+        sq = float(a.dot(a))  # NaN/inf propagate; sq <= 1 implies every |a_i| <= 1
+        if not math.isfinite(sq):
             bad = np.flatnonzero(~np.isfinite(a))
             raise ValueError(f"action contains NaN/inf at indices {bad.tolist()}")
         n_out = 0
-        if amax > 1.0:
+        if sq > 1.0 and np.abs(a).max() > 1.0:
             n_out = int(np.count_nonzero(np.abs(a) > 1.0))
             a = np.clip(a, -1.0, 1.0)
+            sq = float(a.dot(a))
+        self._action_sq = sq
         self._n_clipped = n_out
         self.clip_count += n_out
         return a
@@ -435,6 +459,7 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
         self.clip_count = 0
         self._n_clipped = 0
         self._last_action = np.zeros(self.n_act)
+        self._action_sq = 0.0
         self._on_reset(options)
         mujoco.mj_forward(m, d)
         self._wrench = self.quantities.contact_wrenches().copy()
@@ -444,26 +469,40 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
         a = self._check_action(action)
         self._last_action = a
         m, d = self.model, self.data
-        if self.cfg.control == "torque":
-            np.multiply(a, self.tau_max, out=d.ctrl[self._act_sl])
+        ctrl = self._ctrl_act
+        if self._torque_mode:
+            np.multiply(a, self.tau_max, out=ctrl)
         else:
-            d.ctrl[self._act_sl] = self.q_nominal + a * self.cfg.pd_action_scale
-        force = d.actuator_force[self._act_sl]
-        vel = d.actuator_velocity[self._act_sl]
+            np.multiply(a, self._pd_scale, out=ctrl)
+            ctrl += self.q_nominal
+        force, vel = self._force_act, self._vel_act
         F, V = self._F, self._V
-        last = self.frame_skip - 1
-        for i in range(self.frame_skip):
-            self._before_substep()
+        n = self.frame_skip
+        if self._has_substep_hook:
+            for i in range(n):
+                self._before_substep()
+                mujoco.mj_step2(m, d)
+                F[i] = force  # torques and joint velocities of this physics step's instant
+                V[i] = vel
+                if i < n - 1:
+                    mujoco.mj_step1(m, d)
+        else:
+            # mj_step = mj_step1 + mj_step2 (bitwise): the same physics in fewer calls
             mujoco.mj_step2(m, d)
-            F[i] = force  # torques and joint velocities of this physics step's instant
-            V[i] = vel
-            if i == last and self._full_info:
-                self.quantities.contact_wrenches(self._wrench)
-            mujoco.mj_step1(m, d)
-        P = np.multiply(F, V, out=self._P)
-        e_in = float(P.sum())
-        e_abs = float(np.abs(P, out=P).sum())
-        ratio = float((np.abs(F, out=P).max(axis=0) * self._inv_tau_max).max())
+            F[0] = force
+            V[0] = vel
+            for i in range(1, n):
+                mujoco.mj_step(m, d)
+                F[i] = force
+                V[i] = vel
+        if self._full_info:
+            self.quantities.contact_wrenches(self._wrench)  # instant t of the last step
+        mujoco.mj_step1(m, d)
+        # energy flow and torque ratio over the step's physics steps
+        absF = np.abs(F, out=self._absF)
+        e_in = float(F.ravel().dot(V.ravel()))
+        e_abs = float(absF.ravel().dot(np.abs(V, out=self._P).ravel()))
+        ratio = float(np.multiply(absF, self._inv_tau_max, out=absF).max())
         self._steps += 1
         dt = self.dt_physics
         info = self._info(ratio, e_abs * dt, e_in * dt)
@@ -480,15 +519,16 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
 
     def _info(self, ratio: float, e_abs: float, e_in: float) -> dict[str, Any]:
         d, q = self.data, self.quantities
-        sd = d.sensordata
-        base_pos = sd[self._obs_slices["base_pos"]].copy()
+        sd = self._sd[: self._info_end].copy()
+        com_sl, comvel_sl, base_sl, quat_sl = self._info_slices
+        base_pos = sd[base_sl]
         fallen = bool(base_pos[2] < q.fall_height or q.forbidden_contact())
         info = {
-            "time": float(d.time),
-            "com_pos": sd[self._com_sl].copy(),
-            "com_vel": sd[self._comvel_sl].copy(),
+            "time": d.time,
+            "com_pos": sd[com_sl],
+            "com_vel": sd[comvel_sl],
             "base_pos": base_pos,
-            "base_quat": sd[self._obs_slices["base_quat"]].copy(),
+            "base_quat": sd[quat_sl],
             "fallen": fallen,
             "tau_ratio_max": ratio,
             "energy_abs": e_abs,
@@ -501,10 +541,10 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
             local = q.local_wrenches(W)
             info["contact_wrench"] = W
             info["contact_wrench_local"] = local
-            info["contact_pos"] = d.site_xpos[q.frame_site].copy()
+            info["contact_pos"] = q.frame_pos()
             info["cop"] = q.cop(local)
             info["contact_active"] = local[:, 2] >= 5.0
-            info["tau"] = d.actuator_force[self._act_sl].copy()
+            info["tau"] = self._force_act.copy()
         info.update(self._task_info())
         return info
 

@@ -159,3 +159,40 @@ def test_privileged_base_state_is_the_pelvis_frame():
     mujoco.mj_objectVelocity(env.model, d, mujoco.mjtObj.mjOBJ_XBODY, b, v, 0)  # world frame, (rot, lin)
     np.testing.assert_allclose(obs["base_angvel"], v[0:3], atol=1e-9)
     np.testing.assert_allclose(obs["base_linvel"], v[3:6], atol=1e-9)
+
+
+def test_pd_fast_step_loop_equals_hooked_loop():
+    """Without a substep hook the pd step runs mj_step2, mj_step x (n-1), mj_step1; with
+    one it keeps the mj_step2/mj_step1 split per physics step. Both are the same physics
+    bitwise (mj_step = mj_step1 + mj_step2), energy and torque-ratio bookkeeping included."""
+    envs = [gym.make("wbc_bench/Stand-v0", control="pd").unwrapped for _ in range(2)]
+    assert not envs[0]._has_substep_hook
+    envs[1]._has_substep_hook = True
+    rng = np.random.default_rng(3)
+    for e in envs:
+        e.reset(seed=4)
+    for _ in range(15):
+        a = rng.uniform(-0.2, 0.2, 25)
+        out = [e.step(a) for e in envs]
+        (o0, r0, _, _, i0), (o1, r1, _, _, i1) = out
+        for k in o0:
+            np.testing.assert_array_equal(o0[k], o1[k])
+        assert r0 == r1
+        for k in ("energy_in", "energy_abs", "tau_ratio_max"):
+            assert i0[k] == i1[k]
+        np.testing.assert_array_equal(i0["contact_wrench"], i1["contact_wrench"])
+
+
+def test_step_outputs_are_fresh_arrays():
+    """Observation and info arrays of one step are not overwritten by the next one."""
+    env = gym.make("wbc_bench/Stand-v0").unwrapped
+    env.reset(seed=0)
+    o1, _, _, _, i1 = env.step(np.zeros(25))
+    snap_o = {k: v.copy() for k, v in o1.items()}
+    snap_i = {k: np.array(v, copy=True) for k, v in i1.items()}
+    for _ in range(5):
+        env.step(np.full(25, 0.05))
+    for k, v in o1.items():
+        np.testing.assert_array_equal(v, snap_o[k])
+    for k, v in i1.items():
+        np.testing.assert_array_equal(np.asarray(v), snap_i[k])

@@ -70,12 +70,21 @@ class PhysicsQuantities:
         k = len(self.frames)
         self._buf6 = np.zeros((k, 6))
         self._r = np.zeros((k, 3))
-        self._tmp = np.zeros(k)
+        self._cr = np.zeros((k, 3))
+        self._i120 = np.array([1, 2, 0])
+        self._i201 = np.array([2, 0, 1])
+        self._i43 = np.array([4, 3])
+        # hot-path views on MjData (they alias its buffers for the data's lifetime)
+        self._cfrc_ext = data.cfrc_ext
+        self._subtree_com = data.subtree_com
+        self._site_xpos = data.site_xpos
+        self._site_xmat = data.site_xmat
 
     def _update_bad_pairs(self) -> None:
         """(ngeom, ngeom) table: True for (forbidden robot geom, ground geom) pairs."""
         f, g = self.forbidden_geom, self.ground_geom
         self._bad_pair = np.outer(f, g) | np.outer(g, f)
+        self._bad_set = {(int(a), int(b)) for a, b in np.argwhere(self._bad_pair)}
 
     def set_ground_geoms(self, mask: np.ndarray) -> None:
         """Replace the set of geoms that count as ground for the fall check (e.g. add
@@ -97,45 +106,36 @@ class PhysicsQuantities:
 
     def frame_pos(self) -> np.ndarray:
         """(k, 3) positions of the contact frames."""
-        return self.d.site_xpos[self.frame_site].copy()
+        return self._site_xpos.take(self.frame_site, axis=0)
 
     # --------------------------------------------------------------- contacts
     def contact_wrenches(self, out: np.ndarray | None = None) -> np.ndarray:
         """(k, 6) measured wrench (f, tau) at each contact frame, world-aligned.
 
         Valid right after ``mj_step2``/``mj_forward`` (cfrc_ext and the kinematics of the
-        same instant). Includes every external force on the frame's body. Allocation-
-        light: this runs once per env step.
+        same instant). Includes every external force on the frame's body. The torque is
+        shifted from the subtree CoM c to the frame origin x_i: tau_i = tau_c + (c - x_i)
+        x f. Elementwise numpy on preallocated buffers: this runs once per env step.
         """
-        d = self.d
         out = self._buf6 if out is None else out
-        ext = d.cfrc_ext[self.frame_body]  # (k, 6): torque, force at the subtree CoM c
+        ext = self._cfrc_ext.take(self.frame_body, axis=0)  # (k, 6): torque, force at c
         f = ext[:, 3:6]
+        r = np.subtract(self._subtree_com[self.root], self._site_xpos.take(self.frame_site, axis=0), out=self._r)
+        i120, i201 = self._i120, self._i201
+        cr = np.multiply(r.take(i120, axis=1), f.take(i201, axis=1), out=self._cr)
+        cr -= r.take(i201, axis=1) * f.take(i120, axis=1)
         out[:, 0:3] = f
-        # torque about the frame origin: tau_i = tau_c + r x f with r = c - x_i
-        r = np.subtract(d.subtree_com[self.root], d.site_xpos[self.frame_site], out=self._r)
-        t, tmp = out[:, 3:6], self._tmp
-        np.multiply(r[:, 1], f[:, 2], out=t[:, 0])
-        np.multiply(r[:, 2], f[:, 1], out=tmp)
-        t[:, 0] -= tmp
-        np.multiply(r[:, 2], f[:, 0], out=t[:, 1])
-        np.multiply(r[:, 0], f[:, 2], out=tmp)
-        t[:, 1] -= tmp
-        np.multiply(r[:, 0], f[:, 1], out=t[:, 2])
-        np.multiply(r[:, 1], f[:, 0], out=tmp)
-        t[:, 2] -= tmp
-        t += ext[:, 0:3]
+        np.add(ext[:, 0:3], cr, out=out[:, 3:6])
         return out
 
     def local_wrenches(self, W: np.ndarray) -> np.ndarray:
         """Rotate world-aligned wrenches (k, 6) into the contact frames."""
-        R = self.d.site_xmat[self.frame_site].reshape(-1, 3, 3)
+        R = self._site_xmat.take(self.frame_site, axis=0).reshape(-1, 3, 3)
         # (k,3,3)^T @ (k,3,2): force and torque columns in one batched product
         loc = np.matmul(R.transpose(0, 2, 1), W.reshape(-1, 2, 3).transpose(0, 2, 1))
         return loc.transpose(0, 2, 1).reshape(-1, 6)
 
-    @staticmethod
-    def cop(local: np.ndarray, f_threshold: float = 5.0) -> np.ndarray:
+    def cop(self, local: np.ndarray, f_threshold: float = 5.0) -> np.ndarray:
         """(k, 2) centre of pressure in each contact frame; 0 where f_z < threshold.
 
         From the definition (3.29)-(3.30) (tau_x = int y sigma, tau_y = -int x sigma):
@@ -143,9 +143,9 @@ class PhysicsQuantities:
         sign, which contradicts 3.29 and 3.38; see ``wbc_bench.contacts``.)
         """
         fz = local[:, 2]
-        # (-tau_y, tau_x) / f_z where loaded, 0 elsewhere
-        scale = (fz >= f_threshold) / np.maximum(fz, f_threshold)
-        p = local[:, 4:2:-1] * scale[:, None]
+        inv = np.divide(1.0, fz, out=np.zeros(fz.shape[0]), where=fz >= f_threshold)
+        p = local.take(self._i43, axis=1)  # (tau_y, tau_x)
+        p *= inv[:, None]
         p[:, 0] *= -1.0
         return p
 
@@ -155,4 +155,7 @@ class PhysicsQuantities:
         if n == 0:
             return False
         g = self.d.contact.geom
-        return bool(self._bad_pair[g[:n, 0], g[:n, 1]].any())
+        if n <= 16:  # few contacts (feet on flat ground): a set lookup beats numpy
+            bad = self._bad_set
+            return any((a, b) in bad for a, b in g.tolist())
+        return bool(self._bad_pair[g[:, 0], g[:, 1]].any())
