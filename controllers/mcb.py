@@ -135,7 +135,7 @@ class MCB:
         self.tau_max = self.spec.tau_max
         psi = len(self.ee)
         self.contact_models = [contact_model_for(self.spec.contact(n)) for n in self.ee]
-        rows = [cm.n_rows for cm in self.contact_models]
+        rows = [cm.n_qp_rows for cm in self.contact_models]  # two-sided rows (3.44 equalities)
         self._row_off = np.r_[0, np.cumsum(rows)]
         self.qp = WrenchDistributionQP(psi, rows, len(self.act), solver=solver)
         g = self.gains
@@ -159,6 +159,7 @@ class MCB:
         self._W = np.zeros(6 * psi)
         self._A = np.zeros((int(self._row_off[-1]), 6))
         self._b = np.zeros(int(self._row_off[-1]))
+        self._lb = np.full(int(self._row_off[-1]), -np.inf)
         self.reset()
 
     # ------------------------------------------------------------- interface
@@ -295,7 +296,8 @@ class MCB:
         g, psi = self.gains, len(self.ee)
         # (6.1): CoM compliance at C (x_c, R_c = R_b), v_c = (xdot_c, omega_b)
         v_c = st.nu[0:6]
-        F_c, V_c = self.com_cpl.wrench(st.x_c, st.R_b, v_c, self.x_cd, self.R_cd, self.v_cd)
+        v_cd = self.v_cd if self.v_cd.any() else None  # None: the fixed-setpoint short path
+        F_c, V_c = self.com_cpl.wrench(st.x_c, st.R_b, v_c, self.x_cd, self.R_cd, v_cd)
         V_int = 0.0
         self._AdT = st.AdT_stack
         self._JT = st.Jp_stack.T
@@ -325,7 +327,7 @@ class MCB:
             x_d, R_d = self.ee_target[name]
             if rows_active[i]:
                 r = slice(int(self._row_off[i]), int(self._row_off[i + 1]))
-                self.contact_models[i].world_rows(R_i, self._A[r], self._b[r])
+                self.contact_models[i].world_qp_rows(R_i, self._A[r], self._lb[r], self._b[r])
             # default wrench: contact frame -> world-aligned
             np.matmul(R_i, F_def_local[0:3], out=self._F_def[6 * i : 6 * i + 3])
             np.matmul(R_i, F_def_local[3:6], out=self._F_def[6 * i + 3 : 6 * i + 6])
@@ -351,7 +353,7 @@ class MCB:
             F_des = F_des + F_ff  # (6.45)
         JT_act = self._JT[self.act] if self._act_is_prefix is False else self._JT[: len(self.act)]
         self.qp.update(self._AdT, F_des, self._F_ref, self._W, self.Q_c, self._A, self._b, rows_active,
-                       JT_act, self.tau_max)
+                       JT_act, self.tau_max, lb_contact=self._lb, check=False)  # our own arrays
         sol = self.qp.solve()
         F = sol.F
         tau = -self._JT @ F  # (6.17)
@@ -362,7 +364,7 @@ class MCB:
             tau += self._null_projected(st, tau_pose)
         # diagnostics
         e_rot = rotation_error(st.R_b, self.R_cd)
-        V = 0.5 * st.nu @ st.M @ st.nu + V_c + V_int  # storage function (6.23)
+        V = st.kinetic_energy + V_c + V_int  # storage function (6.23); 1/2 nu^T M nu = 1/2 v^T M_pin v
         self.diagnostics.update(
             F_opt=F.reshape(psi, 6).copy(), F_com=F_c.copy(), com_error=st.x_c - self.x_cd,
             hip_error=e_rot, qp_status=sol.status, qp_ok=sol.status is QPStatus.OPTIMAL,
@@ -399,17 +401,17 @@ class MCB:
         """N_null tau_pose with N_null = I - J'^T (J'^{M+})^T (6.31), (6.32).
 
         (J'^{M+})^T = (J' M_qq^-1 J'^T)^-1 J' M_qq^-1 (dynamically consistent inverse,
-        Dietrich 2016). With the Cholesky factor M_qq = L L^T (LAPACK) and
-        X = L^-1 J'^T: N tau = tau - J'^T (X^T X)^-1 X^T L^-1 tau — matrix-vector products
-        only, no explicit projector.
+        Dietrich 2016). With the Cholesky factor M_qq = U^T U (LAPACK, upper triangle of
+        ``st.M_qq``) and X = U^-T J'^T: N tau = tau - J'^T (X^T X)^-1 X^T U^-T tau —
+        matrix-vector products only, no explicit projector.
         """
-        L, info = dpotrf(st.M[6:, 6:], lower=1)
+        U, info = dpotrf(st.M_qq, lower=0)
         if info != 0:
             raise np.linalg.LinAlgError("M_qq is not positive definite")
-        X = dtrsm(1.0, L, self._JT, lower=1)  # L^-1 J'^T  (n, 6 psi)
+        X = dtrsm(1.0, U, self._JT, lower=0, trans_a=1)  # U^-T J'^T  (n, 6 psi)
         Lam = X.T @ X
         Lam.flat[:: Lam.shape[0] + 1] += self.gains.null_damping
-        y = dtrsm(1.0, L, tau_pose[:, None], lower=1)[:, 0]  # L^-1 tau
+        y = dtrsm(1.0, U, tau_pose[:, None], lower=0, trans_a=1)[:, 0]  # U^-T tau
         c, info = dpotrf(Lam, lower=1)
         z, _ = dpotrs(c, X.T @ y, lower=1)  # Lambda^-1 J' M^-1 tau
         return tau_pose - self._JT @ z

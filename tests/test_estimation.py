@@ -94,3 +94,25 @@ def test_average_rotations_of_close_rotations():
     A = exp_so3([0.02, 0, 0]) @ R
     B = exp_so3([-0.02, 0, 0]) @ R
     np.testing.assert_allclose(average_rotations([A, B], [0.5, 0.5]), R, atol=1e-12)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_full_imu_fast_path_equals_the_general_steps(model, seed):
+    """alpha_IMU = 1 takes a shorter path (yaw of the unnormalised quaternion sum); with
+    inconsistent sensors (noisy encoders, tilted IMU, unequal weights) it must give the
+    same estimate as the general steps of Fig. 5.2."""
+    rng = np.random.default_rng(100 + seed)
+    q, v, R_imu, gyro, poses = _true_state(model, rng)
+    R_noisy = exp_so3(rng.normal(0, 0.05, 3)) @ R_imu
+    qj = q[7:] + rng.normal(0, 0.02, model.n)
+    out = []
+    for fast in (True, False):
+        est = BaseEstimator(model, alpha_imu=1.0)
+        est.fast_path = fast
+        est.set_weights({"left_foot": 0.3, "right_foot": 0.7})
+        for n, (R, x) in poses.items():
+            est.anchor(n, R, x)
+        out.append(est.update(qj, v[6:], rotation_to_quat(R_noisy), gyro))
+    a, b = out
+    for f in ("R_b", "omega_b", "x_b", "xdot_b"):
+        np.testing.assert_allclose(getattr(a, f), getattr(b, f), atol=1e-12)

@@ -537,3 +537,75 @@ def test_update_does_not_allocate_arrays():
     # are numpy's small reduction buffers and Python view objects.
     assert peak < 4096
     assert current < 1024
+
+
+# --------------------------------------------------------------------------
+# Point contacts (3.44): equalities as two-sided rows
+# --------------------------------------------------------------------------
+def _multi_contact_problems(n, seed=0):
+    """Two feet (3.42) and two hands (3.44) pressing on a wall, random geometry/targets."""
+    from wbc_bench.contacts import PointContact, RectangularContact
+    from wbc_bench.spatial import exp_so3
+
+    rng = np.random.default_rng(seed)
+    cms = [RectangularContact(*FOOT_PX, *FOOT_PY, MU, 20.0)] * 2 + [PointContact(10.0)] * 2
+    rows = [c.n_qp_rows for c in cms]
+    off = np.r_[0, np.cumsum(rows)]
+    for _ in range(n):
+        x_c = np.array([0, 0, 0.9]) + rng.normal(0, 0.03, 3)
+        P = np.array([[0, 0.1, 0], [0, -0.1, 0], [0.4, 0.3, 1.0], [0.4, -0.3, 1.0]]) + rng.normal(0, 0.02, (4, 3))
+        Rs = [exp_so3(rng.normal(0, 0.05, 3)) for _ in range(4)]
+        Rs[2] = exp_so3([0, -np.pi / 2, 0]) @ Rs[2]  # palm normal -x: pushing on a wall
+        Rs[3] = exp_so3([0, -np.pi / 2, 0]) @ Rs[3]
+        A, lb, ub = np.zeros((off[-1], 6)), np.zeros(off[-1]), np.zeros(off[-1])
+        for i, (c, R) in enumerate(zip(cms, Rs)):
+            c.world_qp_rows(R, A[off[i]:off[i + 1]], lb[off[i]:off[i + 1]], ub[off[i]:off[i + 1]])
+        F_des = np.r_[0, 0, MG, 0, 0, 0] + rng.normal(0, [20, 20, 20, 5, 5, 5])
+        yield dict(cms=cms, rows=rows, Rs=Rs, AdT=stacked_contact_map(P, x_c), F_des=F_des, A=A, lb=lb, ub=ub,
+                   JT=rng.normal(0, 0.3, (25, 24)))
+
+
+@pytest.mark.parametrize("backend", EXACT_BACKENDS)
+def test_point_contact_problems_never_fall_back(backend):
+    """Regression: with the equalities of (3.44) as pairs of opposite inequalities, daqp
+    (primal_tol 1e-9) failed on 18 % and quadprog on 98 % of these problems. As two-sided
+    rows (equalities) every one is solved and satisfies the one-sided model rows."""
+    qp = None
+    W = np.tile(np.r_[np.full(3, 1e-3), np.full(3, 1e-2)], 4)
+    for p in _multi_contact_problems(60):
+        if qp is None:
+            qp = WrenchDistributionQP(4, p["rows"], 25, solver=backend)
+        qp.update(p["AdT"], p["F_des"], np.zeros(24), W, np.full(6, 1e3), p["A"], p["ub"], np.ones(4, bool),
+                  p["JT"], np.full(25, 300.0), lb_contact=p["lb"])
+        sol = qp.solve()
+        assert sol.status is QPStatus.OPTIMAL, sol.backend_status
+        F = sol.F.reshape(4, 6)
+        for c, R, Fi in zip(p["cms"], p["Rs"], F):
+            local = np.r_[R.T @ Fi[:3], R.T @ Fi[3:]]
+            assert c.contains(local, tol=1e-6)
+        assert np.abs(p["JT"] @ sol.F).max() <= 300.0 + 1e-6
+    assert qp.n_fallbacks == 0
+
+
+def test_two_sided_rows_are_the_same_polyhedron():
+    """world_qp_rows (lb <= A F <= ub) and world_rows (A F <= b) accept the same wrenches."""
+    from wbc_bench.contacts import PointContact, RectangularContact
+    from wbc_bench.spatial import exp_so3
+
+    rng = np.random.default_rng(5)
+    for c in (PointContact(10.0), RectangularContact(*FOOT_PX, *FOOT_PY, MU, 20.0)):
+        R = exp_so3(rng.normal(0, 0.5, 3))
+        A1, b1 = c.world_rows(R)
+        m = c.n_qp_rows
+        A2, lb2, ub2 = np.zeros((m, 6)), np.zeros(m), np.zeros(m)
+        c.world_qp_rows(R, A2, lb2, ub2)
+        for _ in range(200):
+            F = rng.normal(0, 30, 6)
+            if rng.random() < 0.5:  # points on the equality set of the point contact
+                loc = np.zeros(6)
+                loc[2] = rng.uniform(-20, 60)
+                F = np.r_[R @ loc[:3], R @ loc[3:]] if isinstance(c, PointContact) else F
+            in1 = bool(np.all(A1 @ F <= b1 + 1e-9))
+            y = A2 @ F
+            in2 = bool(np.all(y <= ub2 + 1e-9) and np.all(y >= lb2 - 1e-9))
+            assert in1 == in2

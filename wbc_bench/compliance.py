@@ -118,6 +118,19 @@ class CartesianCompliance:
         _check_sym(self.D_prime, "D", definite=False)
         for arr in (self.K_trans, self.K_rot, self.K_co, self.D_prime):
             arr.flags.writeable = False
+        #: Per-axis (k_t, kc, d_t, d_r) (kc: diagonal of the co-stiffness K_co) when K
+        #: and D' are diagonal and do not need rotating: reference frame "W", or scalar
+        #: multiples of I in any frame (R k I R^T = k I; S(e) k e = 0; Kc = k_r/2 I
+        #: commutes with R). Then :meth:`wrench` takes a short path, same result.
+        self.diagonal_fast: tuple[tuple[float, ...], ...] | None = None
+        D = self.D_prime
+        blocks = [self.K_trans, self.K_rot, D[:3, :3], D[3:, 3:]]
+        diag = all(np.array_equal(B, np.diag(np.diag(B))) for B in blocks) and not D[:3, 3:].any() \
+            and not D[3:, :3].any()
+        iso = diag and all(np.all(np.diag(B) == B[0, 0]) for B in blocks)
+        if diag and (frame == "W" or iso):
+            self.diagonal_fast = (tuple(np.diag(self.K_trans)), tuple(np.diag(self.K_co)),
+                                  tuple(np.diag(D[:3, :3])), tuple(np.diag(D[3:, 3:])))
         # scratch for the 1 kHz loop
         self._Kt = np.empty((3, 3))
         self._M = np.empty((3, 3))
@@ -205,6 +218,20 @@ class CartesianCompliance:
         np.matmul(np.matmul(Rb, self.D_prime, out=self._RD), Rb.T, out=out)
         return out
 
+    def _wrench_diagonal(self, x: Array, R: Array, v: ArrayLike, x_d: Array, R_d: Array,
+                         out: Array) -> tuple[Array, float]:
+        """(4.10) for diagonal K, D' needing no rotation and a fixed setpoint (see
+        ``diagonal_fast``): f = -K x_DA - D_t xdot; M = Kc R_D R_A^T (4.28), S(tau) = M - M^T;
+        V = 1/2 x_DA^T K x_DA + tr(Kc) - tr(M) (4.12), (4.22). Python floats: no array ops."""
+        (k0, k1, k2), (c0, c1, c2), (d0, d1, d2), (r0, r1, r2) = self.diagonal_fast
+        (m00, m01, m02), (m10, m11, m12), (m20, m21, m22) = (R_d @ R.T).tolist()
+        ex, ey, ez = (x - x_d).tolist()
+        vx, vy, vz, wx, wy, wz = np.asarray(v, float).tolist()
+        out[:] = (-k0 * ex - d0 * vx, -k1 * ey - d1 * vy, -k2 * ez - d2 * vz,
+                  c2 * m21 - c1 * m12 - r0 * wx, c0 * m02 - c2 * m20 - r1 * wy, c1 * m10 - c0 * m01 - r2 * wz)
+        V = 0.5 * (k0 * ex * ex + k1 * ey * ey + k2 * ez * ez) + self._tr_K_co - (c0 * m00 + c1 * m11 + c2 * m22)
+        return out, V
+
     # -- main entry ---------------------------------------------------------------------
 
     def wrench(
@@ -237,6 +264,8 @@ class CartesianCompliance:
         R = np.asarray(R, float)
         x_d = np.asarray(x_d, float)
         R_d = np.asarray(R_d, float)
+        if self.diagonal_fast is not None and v_d is None:
+            return self._wrench_diagonal(x, R, v, x_d, R_d, out)
         V = self._stiffness(x, R, x_d, R_d, out)
         dv = self._dv
         dv[:] = v

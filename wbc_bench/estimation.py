@@ -28,6 +28,7 @@ import math
 from dataclasses import dataclass
 from typing import Mapping, Sequence
 
+import mujoco
 import numpy as np
 import pinocchio as pin
 
@@ -101,6 +102,9 @@ class BaseEstimator:
         self.weights: dict[str, float] = {}
         self._q = pin.neutral(self.pm)
         self._v = np.zeros(self.pm.nv)
+        #: alpha_IMU = 1 uses :meth:`_update_full_imu` (same estimate, fewer operations;
+        #: False runs the general steps of Fig. 5.2, for tests)
+        self.fast_path = True
 
     # ----------------------------------------------------------- relative FK
     def _relative_kinematics(self, q_joints: np.ndarray, qdot: np.ndarray) -> None:
@@ -155,6 +159,8 @@ class BaseEstimator:
                imu_gyro: np.ndarray) -> BaseEstimate:
         """One estimation step (Fig. 5.2) from encoders and IMU."""
         self._relative_kinematics(q_joints, qdot)
+        if self.alpha_imu >= 1.0 and self.fast_path:
+            return self._update_full_imu(imu_quat_wxyz, imu_gyro)
         rel = {n: self._rel(n) for n in self.weights}
         # 1. orientation
         Rs = [self.contact_pose[n][0] @ rel[n][0].T for n in self.weights]
@@ -196,6 +202,50 @@ class BaseEstimator:
             xdot_b[0] -= w * (wy * r[2] - wz * r[1])
             xdot_b[1] -= w * (wz * r[0] - wx * r[2])
             xdot_b[2] -= w * (wx * r[1] - wy * r[0])
+        return BaseEstimate(R_b, omega_b, x_b, xdot_b)
+
+    def _update_full_imu(self, imu_quat_wxyz: np.ndarray, imu_gyro: np.ndarray) -> BaseEstimate:
+        """:meth:`update` for alpha_IMU = 1 (the thesis experiments), the same estimate in
+        fewer operations: only the yaw of the kinematic orientation average is used, and
+        the yaw of a quaternion (w, x, y, z) is atan2(2 w z, w^2 - z^2) for any scale, so
+        the weighted quaternion sum (11.8) needs no normalisation; omega_b is the IMU's."""
+        pd, fids = self.pd, self.model._frame_ids
+        acc = np.zeros(4)
+        qk = np.empty(4)
+        q0 = None
+        n = len(self.weights)
+        X = np.empty((n, 3))  # anchored contact positions
+        P = np.empty((n, 3))  # contact positions relative to the base, base coordinates
+        Vl = np.empty((n, 3))  # their linear velocities (base-aligned)
+        w = np.empty(n)
+        for k, (name, wk) in enumerate(self.weights.items()):
+            fid = fids[name]
+            M = pd.oMf[fid]
+            R_c, x_c = self.contact_pose[name]
+            mujoco.mju_mat2Quat(qk, (R_c @ M.rotation.T).ravel())
+            if q0 is None:
+                q0 = qk.copy()
+            elif qk @ q0 < 0.0:
+                qk *= -1.0
+            acc += wk * qk
+            X[k] = x_c
+            P[k] = M.translation
+            Vl[k] = pin.getFrameVelocity(self.pm, pd, fid, pin.LOCAL_WORLD_ALIGNED).linear
+            w[k] = wk
+        qw, qz = acc[0], acc[3]
+        psi_kin = math.atan2(2.0 * qw * qz, qw * qw - qz * qz)
+        R_imu = self._imu_base_rotation(imu_quat_wxyz)
+        dpsi = psi_kin - _yaw(R_imu)
+        c, s_ = math.cos(dpsi), math.sin(dpsi)
+        Rz = np.array([[c, -s_, 0.0], [s_, c, 0.0], [0.0, 0.0, 1.0]])
+        R_b = Rz @ R_imu
+        R_bi = pd.oMf[self.imu_id].rotation
+        w_rel_imu = pin.getFrameVelocity(self.pm, pd, self.imu_id, pin.LOCAL_WORLD_ALIGNED).angular
+        omega_b = R_b @ (R_bi @ np.asarray(imu_gyro, float) - w_rel_imu)
+        # x_b = sum w (x_i - R_b p_i); xdot_b = -sum w (R_b v_i + omega_b x R_b p_i)
+        r = P @ R_b.T
+        x_b = w @ (X - r)
+        xdot_b = -(w @ (Vl @ R_b.T + r @ skew(omega_b).T))
         return BaseEstimate(R_b, omega_b, x_b, xdot_b)
 
     # ------------------------------------------------------ pin conversion

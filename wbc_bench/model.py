@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import os
 import tempfile
-from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
@@ -33,17 +32,26 @@ import pinocchio as pin
 from wbc_bench.robot import RobotParams, RobotSpec, robot_xml, toro_like_spec
 from wbc_bench.spatial import skew
 
-__all__ = ["RobotModel", "RobotState", "UnknownFrame"]
+__all__ = ["RobotModel", "RobotState", "StaleState", "UnknownFrame"]
 
 
 class UnknownFrame(KeyError):
     """A frame name that the model does not know."""
 
 
-@dataclass
+class StaleState(RuntimeError):
+    """A lazily computed quantity of a :class:`RobotState` was read after the model's
+    next update (the state's buffers belong to the newer tick)."""
+
+
 class RobotState:
     """Quantities of one tick, all world-aligned (thesis 3.1.2). Treat as read-only:
     the arrays are the model's buffers and are overwritten by the next update.
+
+    The quantities the 1 kHz tick needs are computed by :meth:`RobotModel.update`; the
+    others (``M_bar``, ``M``, ``h_bar``, ``T_bc``, ``J_bar``, ``J_bar_stack``,
+    ``M_pin``, ``Tw_inv``) are computed on first access and must be read before the
+    model's next update (else :class:`StaleState`).
 
     Attributes:
         q, v: Pinocchio configuration and velocity.
@@ -53,6 +61,10 @@ class RobotState:
         nu: (xdot_c, omega_c, qdot), the generalized velocity of (3.20).
         M_bar: inertia matrix for ``v_bar`` (3.9).
         M: inertia matrix in CoM coordinates (3.20).
+        M_qq: its joint block ``M[6:, 6:]``, computed as ``M_pin,qq - P^T P / m`` with
+            ``P = M_pin[0:3, 6:]`` (the free-flyer's linear block of M_pin is m I); only
+            the upper triangle is filled (what LAPACK's ``dpotrf(lower=0)`` reads).
+        kinetic_energy: 1/2 v^T M_pin v (= 1/2 nu^T M nu, coordinate invariant).
         h_bar: bias forces C v + g for ``v_bar``.
         T_bc: the transformation (3.19), ``v_bar = T_bc nu``.
         J_com_q: J_bc = d x_bc / dq (3 x n).
@@ -61,6 +73,8 @@ class RobotState:
         Ad: per frame, Ad_i = Ad(I, x_c - x_i) (6 x 6), the CoM block of (3.21).
         Jp: per frame, J'_i (6 x n), the joint block of (3.21).
         frame_vel: per frame, the world-aligned twist (6,).
+        frame_pos_stack, frame_rot_stack: (psi, 3), (psi, 3, 3) in the order of
+            ``RobotModel.frames``.
         J_bar_stack, Jp_stack, frame_vel_stack: the same, stacked in the order of
             ``RobotModel.frames`` ((6 psi, 6+n), (6 psi, n), (6 psi,)).
         AdT_stack: the contact map Ad^T = [Ad_1^T ... Ad_psi^T] (6, 6 psi) of (3.24).
@@ -69,32 +83,23 @@ class RobotState:
         mass: total mass of the model.
     """
 
-    q: np.ndarray
-    v: np.ndarray
-    R_b: np.ndarray
-    x_b: np.ndarray
-    v_bar: np.ndarray
-    x_c: np.ndarray
-    xdot_c: np.ndarray
-    nu: np.ndarray
-    M_bar: np.ndarray
-    M: np.ndarray
-    h_bar: np.ndarray
-    T_bc: np.ndarray
-    J_com_q: np.ndarray
-    frame_pos: dict[str, np.ndarray]
-    frame_rot: dict[str, np.ndarray]
-    J_bar: dict[str, np.ndarray]
-    Ad: dict[str, np.ndarray]
-    Jp: dict[str, np.ndarray]
-    frame_vel: dict[str, np.ndarray]
-    J_bar_stack: np.ndarray
-    Jp_stack: np.ndarray
-    AdT_stack: np.ndarray
-    frame_vel_stack: np.ndarray
-    M_pin: np.ndarray
-    Tw_inv: np.ndarray
-    mass: float
+    _LAZY = ("M_pin", "Tw_inv", "M_bar", "M", "h_bar", "T_bc", "J_bar_stack", "J_bar")
+
+    def __init__(self, model: "RobotModel", **fields: np.ndarray | dict | float) -> None:
+        self._model = model
+        self._gen = model._gen
+        self.__dict__.update(fields)
+
+    def __getattr__(self, name: str):  # only called for attributes not yet set
+        if name in RobotState._LAZY:
+            if self._gen != self._model._gen:
+                raise StaleState(f"RobotState.{name} read after the model's next update()")
+            self._model._fill_lazy(self)
+            return self.__dict__[name]
+        raise AttributeError(name)
+
+    def __repr__(self) -> str:
+        return f"RobotState(x_c={self.x_c}, x_b={self.x_b})"
 
 
 class RobotModel:
@@ -149,14 +154,27 @@ class RobotModel:
         self._lower = np.tril(np.ones((nv, nv), dtype=bool), -1)
         self._fids = [self._frame_ids[n] for n in self.frames]
         nf = len(self.frames)
+        self._gen = 0  # update counter (stale-state check of the lazy quantities)
+        # does crba/computeAllTerms fill the whole symmetric M (pin 4) or its upper part?
+        rng = np.random.default_rng(0)
+        pin.computeAllTerms(self.pin_model, self.data, pin.neutral(self.pin_model), rng.normal(size=nv))
+        self._M_full = bool(np.array_equal(self.data.M, self.data.M.T))
         self._buf = {
             "M_pin": np.zeros((nv, nv)), "tmp": np.zeros((nv, nv)), "M_bar": np.zeros((nv, nv)),
-            "M": np.zeros((nv, nv)), "h_bar": np.zeros(nv), "v_bar": np.zeros(nv), "nu": np.zeros(nv),
-            "x_c": np.zeros(3), "Jcom_bar": np.zeros((3, nv)),
+            "M": np.zeros((nv, nv)), "M_qq": np.zeros((nv - 6, nv - 6)), "h_bar": np.zeros(nv),
+            "v_bar": np.zeros(nv), "nu": np.zeros(nv), "x_c": np.zeros(3), "xdot_c": np.zeros(3),
+            "Jcom_bar": np.zeros((3, nv)),
             "J_stack": np.zeros((6 * nf, nv)), "J_bar_stack": np.zeros((6 * nf, nv)),
             "Jp_stack": np.zeros((6 * nf, nv - 6)), "AdT_stack": np.tile(np.eye(6), (1, nf)),
             "frame_vel_stack": np.zeros(6 * nf), "frame_pos": np.zeros((nf, 3)), "frame_rot": np.zeros((nf, 3, 3)),
         }
+        # AdT_stack entries of the S(x_i - x_c) blocks: rows 3..5, per frame k the columns
+        # 6k + (1, 2, 0, 2, 0, 1), filled from r = x_i - x_c with the signs below
+        k = np.repeat(np.arange(nf), 6)
+        self._adt_rows = np.tile([3, 3, 4, 4, 5, 5], nf)
+        self._adt_cols = 6 * k + np.tile([1, 2, 0, 2, 0, 1], nf)
+        self._adt_src = 3 * k + np.tile([2, 1, 2, 0, 1, 0], nf)  # index into r.ravel()
+        self._adt_sign = np.tile([-1.0, 1.0, 1.0, -1.0, -1.0, 1.0], nf)
         b = self._buf
         # per-frame views on the stacked buffers (the dict interface of RobotState)
         self._views = {
@@ -239,69 +257,94 @@ class RobotModel:
         """Run the Pinocchio computations for (q, v) once and return the tick's state.
 
         The returned arrays are buffers of this model, overwritten by the next call.
+        Coordinate-invariant shortcuts keep the tick small: frame twists are J_i v (any
+        coordinates), the joint block of the Jacobians w.r.t. v_bar equals Pinocchio's,
+        and xdot_c is Pinocchio's CoM velocity.
         """
-        model, data, nv = self.pin_model, self.data, self.nv
+        model, data = self.pin_model, self.data
         pin.computeAllTerms(model, data, q, v)  # FK, joint Jacobians, M (crba), nle, CoM, Jcom
         pin.updateFramePlacements(model, data)
+        self._gen += 1
         b = self._buf
-        M_pin = b["M_pin"]
-        M_pin[:] = data.M
-        np.copyto(M_pin, data.M.T, where=self._lower)  # crba fills the upper triangle only
-        R_b = data.oMi[1].rotation
-        x_b = data.oMi[1].translation
-        # T_w: v_bar = T_w v_pin,  T_w = blockdiag(R_b, R_b, I);  Tw_inv = T_w^-1
-        Tw_inv = self._Tw_inv
-        Tw_inv[0:3, 0:3] = R_b.T
-        Tw_inv[3:6, 3:6] = R_b.T
+        oMb = data.oMi[1]
+        R_b = oMb.rotation
+        x_b = oMb.translation
         v_bar = b["v_bar"]
         v_bar[6:] = v[6:]
         np.matmul(R_b, v[0:3], out=v_bar[0:3])
         np.matmul(R_b, v[3:6], out=v_bar[3:6])
-        M_bar = np.matmul(Tw_inv.T, np.matmul(M_pin, Tw_inv, out=b["tmp"]), out=b["M_bar"])
-        h_bar = np.matmul(Tw_inv.T, data.nle, out=b["h_bar"])
         x_c = b["x_c"]
         x_c[:] = data.com[0]
-        Jcom_bar = np.matmul(data.Jcom, Tw_inv, out=b["Jcom_bar"])  # (3, nv) w.r.t. v_bar
-        J_bc = Jcom_bar[:, 6:]
-        x_bc = x_c - x_b
+        xdot_c = b["xdot_c"]
+        xdot_c[:] = data.vcom[0]
+        Jcom = data.Jcom
+        J_bc = Jcom[:, 6:]  # the joint block is the same w.r.t. v_pin and v_bar
+        nu = b["nu"]
+        nu[:] = v_bar
+        nu[0:3] = xdot_c
+        # locked joint inertia in CoM coordinates, upper triangle: M_qq = M_pin,qq - P^T P / m
+        Mp = data.M  # crba fills the upper triangle
+        P = Mp[0:3, 6:]
+        M_qq = b["M_qq"]
+        np.matmul(P.T, P, out=M_qq)
+        M_qq *= -1.0 / self.mass
+        M_qq += Mp[6:, 6:]
+        if self._M_full:
+            kin = 0.5 * float(v @ (Mp @ v))
+        else:  # upper triangle U only: v^T (U + U^T - diag) v = 2 v^T U v - v^T diag v
+            U = np.triu(Mp)
+            kin = float(v @ (U @ v)) - 0.5 * float((Mp.diagonal() * v) @ v)
+        # task frames, stacked in the order of ``self.frames`` (3.21)-(3.23)
+        Jst = b["J_stack"]
+        Pf, Rs = b["frame_pos"], b["frame_rot"]
+        oMf = data.oMf
+        for k, fid in enumerate(self._fids):
+            M = oMf[fid]
+            Pf[k] = M.translation
+            Rs[k] = M.rotation
+            Jst[6 * k : 6 * k + 6] = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
+        # J_i T_bc = [Ad(I, x_c - x_i), J'_i] with J'_i = Jbar'_i - [J_bc; 0]
+        Jp = b["Jp_stack"]
+        np.copyto(Jp, Jst[:, 6:])
+        Jp.reshape(-1, 6, self.n)[:, 0:3] -= J_bc
+        AdT = b["AdT_stack"]  # (6, 6 psi): blocks Ad_i^T = [[I, 0], [S(x_i - x_c), I]]
+        r = (Pf - x_c).ravel()  # x_i - x_c
+        AdT[self._adt_rows, self._adt_cols] = r.take(self._adt_src) * self._adt_sign
+        fvel = np.matmul(Jst, v, out=b["frame_vel_stack"])  # world-aligned twists
+        return RobotState(
+            self, q=q, v=v, R_b=R_b, x_b=x_b, v_bar=v_bar, x_c=x_c, xdot_c=xdot_c, nu=nu,
+            M_qq=M_qq, kinetic_energy=kin, J_com_q=J_bc,
+            frame_pos=self._views["pos"], frame_rot=self._views["rot"],
+            Ad=self._views["Ad"], Jp=self._views["Jp"], frame_vel=self._views["vel"],
+            frame_pos_stack=Pf, frame_rot_stack=Rs,
+            Jp_stack=Jp, AdT_stack=AdT, frame_vel_stack=fvel, mass=self.mass,
+        )
+
+    def _fill_lazy(self, st: RobotState) -> None:
+        """Compute the quantities of ``st`` that the tick does not need (see RobotState)."""
+        data, b = self.data, self._buf
+        R_b = st.R_b
+        M_pin = b["M_pin"]
+        M_pin[:] = data.M
+        np.copyto(M_pin, data.M.T, where=self._lower)  # crba fills the upper triangle only
+        # T_w: v_bar = T_w v_pin,  T_w = blockdiag(R_b, R_b, I);  Tw_inv = T_w^-1
+        Tw_inv = self._Tw_inv
+        Tw_inv[0:3, 0:3] = R_b.T
+        Tw_inv[3:6, 3:6] = R_b.T
+        M_bar = np.matmul(Tw_inv.T, np.matmul(M_pin, Tw_inv, out=b["tmp"]), out=b["M_bar"])
+        h_bar = np.matmul(Tw_inv.T, data.nle, out=b["h_bar"])
+        x_bc = st.x_c - st.x_b
         # (3.19): v_bar = T_bc nu
         T_bc = self._T_bc
         T_bc[0, 4], T_bc[0, 5], T_bc[1, 3] = -x_bc[2], x_bc[1], x_bc[2]
         T_bc[1, 5], T_bc[2, 3], T_bc[2, 4] = -x_bc[0], -x_bc[1], x_bc[0]
-        np.negative(J_bc, out=T_bc[0:3, 6:])
+        np.negative(st.J_com_q, out=T_bc[0:3, 6:])
         M = np.matmul(T_bc.T, np.matmul(M_bar, T_bc, out=b["tmp"]), out=b["M"])
-        xdot_c = Jcom_bar @ v_bar
-        nu = b["nu"]
-        nu[:] = v_bar
-        nu[0:3] = xdot_c
-        # task frames, stacked in the order of ``self.frames`` (3.21)-(3.23)
-        Jst = b["J_stack"]
-        P, Rs = b["frame_pos"], b["frame_rot"]
-        for k, fid in enumerate(self._fids):
-            oMf = data.oMf[fid]
-            P[k] = oMf.translation
-            Rs[k] = oMf.rotation
-            Jst[6 * k : 6 * k + 6] = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
-        J = np.matmul(Jst, Tw_inv, out=b["J_bar_stack"])  # w.r.t. v_bar
-        # J_i T_bc = [Ad(I, x_c - x_i), J'_i] with J'_i = Jbar'_i - [J_bc; 0]
-        Jp = b["Jp_stack"]
-        Jp[:] = J[:, 6:]
-        Jp.reshape(-1, 6, self.n)[:, 0:3] -= J_bc
-        AdT = b["AdT_stack"]  # (6, 6 psi): blocks Ad_i^T = [[I, 0], [S(x_i - x_c), I]]
-        r = P - x_c  # x_i - x_c
-        for k in range(len(self._fids)):
-            c = 6 * k
-            AdT[3, c + 1], AdT[3, c + 2] = -r[k, 2], r[k, 1]
-            AdT[4, c + 0], AdT[4, c + 2] = r[k, 2], -r[k, 0]
-            AdT[5, c + 0], AdT[5, c + 1] = -r[k, 1], r[k, 0]
-        fvel = np.matmul(J, v_bar, out=b["frame_vel_stack"])
-        return RobotState(
-            q=q, v=v, R_b=R_b, x_b=x_b, v_bar=v_bar, x_c=x_c, xdot_c=xdot_c, nu=nu,
-            M_bar=M_bar, M=M, h_bar=h_bar, T_bc=T_bc, J_com_q=J_bc,
-            frame_pos=self._views["pos"], frame_rot=self._views["rot"], J_bar=self._views["J_bar"],
-            Ad=self._views["Ad"], Jp=self._views["Jp"], frame_vel=self._views["vel"],
-            J_bar_stack=J, Jp_stack=Jp, AdT_stack=AdT, frame_vel_stack=fvel, M_pin=M_pin, Tw_inv=Tw_inv,
-            mass=self.mass,
+        J = np.matmul(b["J_stack"], Tw_inv, out=b["J_bar_stack"])  # w.r.t. v_bar
+        nf = len(self.frames)
+        st.__dict__.update(
+            M_pin=M_pin, Tw_inv=Tw_inv, M_bar=M_bar, M=M, h_bar=h_bar, T_bc=T_bc, J_bar_stack=J,
+            J_bar={n: J[6 * k : 6 * k + 6] for k, n in zip(range(nf), self.frames)},
         )
 
     def neutral_stand(self) -> np.ndarray:

@@ -250,14 +250,14 @@ def rotation_error(R: ArrayLike, R_d: ArrayLike) -> Array:
     ``R_DA = R_D^T R_A`` (4.2) has the rotation vector ``R_d^T theta`` (in the
     coordinates of the desired frame).
     """
-    R = np.asarray(R)
-    R_d = np.asarray(R_d)
-    q = rotation_to_quat(R @ R_d.T)
-    v = q[1:]
-    n = float(np.linalg.norm(v))
-    if n < 1e-12:
-        return 2.0 * v / q[0]
-    return (2.0 * math.atan2(n, q[0]) / n) * v
+    q = np.empty(4)
+    mujoco.mju_mat2Quat(q, (np.asarray(R) @ np.asarray(R_d).T).ravel())
+    w, x, y, z = q.tolist()
+    if w < 0.0:
+        w, x, y, z = -w, -x, -y, -z
+    n = math.sqrt(x * x + y * y + z * z)
+    s = 2.0 / w if n < 1e-12 else 2.0 * math.atan2(n, w) / n
+    return np.array([s * x, s * y, s * z])
 
 
 def quat_wxyz_to_xyzw(q: ArrayLike) -> Array:

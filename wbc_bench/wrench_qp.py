@@ -225,7 +225,7 @@ class DaqpBackend:
     """
 
     name = "daqp"
-    DEFAULT_SETTINGS = {"primal_tol": 1e-9}
+    DEFAULT_SETTINGS: dict[str, Any] = {}  # primal_tol 1e-9 made 22 % of point-contact problems "infeasible"
     default_feasibility_tol = 1e-6
     INF = 1e30  # DAQP_INF
 
@@ -238,6 +238,10 @@ class DaqpBackend:
         self._ub: np.ndarray | None = None
         self._n_rows = 0
         self._update_failed = False
+        self._eq: np.ndarray | None = None
+        self._sense_arr = np.zeros(0, dtype=np.int32)
+        #: solves retried without warm start (see ``solve``)
+        self.cold_restarts = 0
         self.iterations: int | None = None
         self.status: Any = None
 
@@ -248,40 +252,63 @@ class DaqpBackend:
         if self._lb is None or self._lb.shape != lb.shape:
             self._lb = np.empty_like(lb)
             self._ub = np.empty_like(ub)
-        np.clip(lb, -self.INF, self.INF, out=self._lb)
-        np.clip(ub, -self.INF, self.INF, out=self._ub)
+        np.maximum(lb, -self.INF, out=self._lb)  # (np.clip is several times slower)
+        np.minimum(ub, self.INF, out=self._ub)
         return self._lb, self._ub
+
+    #: DAQP's constraint type of an equality (ACTIVE | IMMUTABLE); rows with lb == ub
+    #: get it, so that the active set never has to choose between its two bounds
+    EQUALITY = 5
+
+    def _sense(self, lb, ub) -> tuple[np.ndarray, bool]:
+        """Constraint types (equality where lb == ub) and whether they changed."""
+        eq = lb == ub
+        if self._eq is not None and np.array_equal(eq, self._eq):
+            return self._sense_arr, False
+        self._eq = eq
+        self._sense_arr = eq.astype(np.int32) * self.EQUALITY
+        return self._sense_arr, True
 
     def setup(self, H, f, A, lb, ub) -> None:
         self._update_failed = False
         lb, ub = self._bounds(lb, ub)
         self._n_rows = A.shape[0]
+        self._eq = None
+        sense, _ = self._sense(lb, ub)
         if not self._reuse:
-            self._data = (H, f, A, lb, ub)
+            self._data = (H, f, A, lb, ub, sense)
             return
         self._model = _daqp.Model()
         self._model.settings = dict(self._settings)
-        code, _ = self._model.setup(H, f, A, ub, lb)
+        code, _ = self._model.setup(H, f, A, ub, lb, sense)
         self._update_failed = code < 0
 
     def update(self, H, f, A, lb, ub) -> None:
         lb, ub = self._bounds(lb, ub)
+        sense, changed = self._sense(lb, ub)
         if not self._reuse:
-            self._data = (H, f, A, lb, ub)
+            self._data = (H, f, A, lb, ub, sense)
             return
-        code = self._model.update(H=H, f=f, A=A, bupper=ub, blower=lb)
+        if changed:
+            code = self._model.update(H=H, f=f, A=A, bupper=ub, blower=lb, sense=sense)
+        else:
+            code = self._model.update(H=H, f=f, A=A, bupper=ub, blower=lb)
         self._update_failed = code < 0
 
     def solve(self) -> tuple[np.ndarray, bool]:
         if self._reuse:
             x, _, flag, info = self._model.solve()
-            if flag == 1 and not self._update_failed and not math.isfinite(float(x.sum())):
-                # defensive: drop the warm start once and resolve cold
-                self._model.update(sense=np.zeros(self._n_rows, dtype=np.int32))
+            if not self._update_failed and (flag != 1 or not math.isfinite(float(x.sum()))):
+                # The warm start (last working set) can mislead daqp 0.11 on a problem
+                # that changed much: it reports infeasible (-1) where a cold solve finds
+                # the optimum (measured: 28-50 % of random multi-contact problems with
+                # point contacts). Drop the warm start once and resolve cold.
+                self._model.update(sense=self._sense_arr.copy())
                 x, _, flag, info = self._model.solve()
+                self.cold_restarts += 1
         else:
-            H, f, A, lb, ub = self._data
-            x, _, flag, info = _daqp.solve(H, f, A, ub, lb, **self._settings)
+            H, f, A, lb, ub, sense = self._data
+            x, _, flag, info = _daqp.solve(H, f, A, ub, lb, sense, **self._settings)
         self.iterations = int(info["iterations"])
         self.status = int(flag) if not self._update_failed else "update failed"
         ok = flag == 1 and not self._update_failed
@@ -404,10 +431,16 @@ class QuadprogBackend:
         np.copyto(self._b[m:], lb)
 
     def solve(self) -> tuple[np.ndarray, bool]:
+        m = self._b.shape[0] // 2
+        ub_neg, lb = self._b[:m], self._b[m:]
+        eq = -ub_neg == lb  # lb == ub: one equality (meq), not two opposite inequalities
         keep = np.isfinite(self._b)
+        keep[:m] &= ~eq
+        keep[m:] &= ~eq
+        C = np.hstack([self._C[:, m:][:, eq], self._C[:, keep]])
+        b = np.concatenate([lb[eq], self._b[keep]])
         try:
-            x, _, _, iters, _, _ = _quadprog.solve_qp(
-                self._G, self._a, self._C[:, keep], self._b[keep], 0)
+            x, _, _, iters, _, _ = _quadprog.solve_qp(self._G, self._a, C, b, int(eq.sum()))
         except ValueError as exc:  # "constraints are inconsistent", non-PD G
             self.status = str(exc)
             self.iterations = None
@@ -566,7 +599,8 @@ class WrenchDistributionQP:
 
     Per tick: :meth:`update` (fills preallocated arrays in place), then
     :meth:`solve`.  Sizes: ``n_var = 6 n_ee``; rows: ``sum(rows_per_ee)``
-    contact rows (lb = -inf) followed by ``n_joints`` two-sided torque rows.
+    contact rows (lb = -inf unless ``lb_contact`` is given) followed by ``n_joints``
+    two-sided torque rows.
     """
 
     def __init__(self, n_ee: int, rows_per_ee: Sequence[int], n_joints: int,
@@ -637,6 +671,9 @@ class WrenchDistributionQP:
               + 6 * i + np.arange(6)[None, :]).ravel() for i in range(psi)]
         ).astype(np.intp) if mc else np.zeros(0, dtype=np.intp)
         self._ub_contact = self.ub[:mc]
+        self._lb_contact = self.lb[:mc]
+        self._lb_contact_set = False
+        self._lb_blocks = [self.lb[s] for s in self._row_slices]
         self._A_tau = self.A[mc:, :]
         self._lb_tau = self.lb[mc:]
         self._ub_tau = self.ub[mc:]
@@ -652,7 +689,8 @@ class WrenchDistributionQP:
     def update(self, AdT: np.ndarray, F_c_des: np.ndarray, F_ref: np.ndarray,
                weights: np.ndarray, Q_c: np.ndarray, A_contact: Any,
                b_contact: Any, support: Any, JT: np.ndarray | None = None,
-               tau_max: np.ndarray | None = None) -> None:
+               tau_max: np.ndarray | None = None, lb_contact: np.ndarray | None = None,
+               check: bool = True) -> None:
         """Load one tick's data (in place into the preallocated arrays).
 
         Args:
@@ -668,6 +706,12 @@ class WrenchDistributionQP:
             support: (psi,) bool; False switches the rows of that ee off (b -> inf).
             JT: (n, 6 psi) J'^T; required when n_joints > 0.
             tau_max: (n,) torque limits >= 0 [Nm]; +inf allowed.
+            lb_contact: optional stacked (sum m_i,) lower bounds of the contact rows
+                (two-sided rows ``lb <= A F <= b``, e.g. equalities with lb = b; see
+                ``ContactModel.world_qp_rows``); default -inf (one-sided ``A F <= b``).
+            check: validate shapes and signs of the inputs (default). A controller
+                that hands over its own preallocated arrays of the right shapes may
+                pass False; the finiteness of the assembled data is checked always.
 
         Raises:
             InvalidQPInput: a shape does not fit or an entry is NaN / invalid.
@@ -680,6 +724,12 @@ class WrenchDistributionQP:
         # Failing validation leaves the QP marked invalid: solve() then
         # returns FALLBACK until the next successful update().
         self._valid = False
+        if not check:
+            A_list = b_list = None
+            Ac, bc, lbc = A_contact, b_contact, lb_contact
+            self._assemble(AdT, F_c_des, F_ref, weights, Q_c, Ac, bc, lbc, lb_contact, support, JT, tau_max,
+                           A_list, b_list)
+            return
         # ---- shapes (before anything is written)
         AdT = _as_float_array("AdT", AdT)
         _check_shape("AdT", AdT, (6, nv))
@@ -719,6 +769,13 @@ class WrenchDistributionQP:
             _check_shape("A_contact", Ac, (self.n_contact_rows, 6))
             _check_shape("b_contact", bc, (self.n_contact_rows,))
             A_list = b_list = None
+        if lb_contact is not None:
+            if A_list is not None:
+                raise InvalidQPInput("lb_contact needs the stacked A_contact/b_contact form")
+            lbc = _as_float_array("lb_contact", lb_contact)
+            _check_shape("lb_contact", lbc, (self.n_contact_rows,))
+            if np.isnan(lbc).any() or (lbc > bc).any():
+                raise InvalidQPInput("lb_contact: NaN or above b_contact")
         # ---- sign conditions (cheap reductions)
         if weights.ndim == 1 and not weights.min() >= 0.0:
             raise InvalidQPInput("weights: diagonal weights must be >= 0 (no NaN)")
@@ -726,7 +783,15 @@ class WrenchDistributionQP:
             raise InvalidQPInput("Q_c: diagonal weights must be >= 0 (no NaN)")
         if n > 0 and not tau_max.min() >= 0.0:
             raise InvalidQPInput("tau_max: must be >= 0 (inf allowed), no NaN")
+        if lb_contact is None:
+            lbc = None
+        self._assemble(AdT, F_c_des, F_ref, weights, Q_c, Ac if A_list is None else None,
+                       bc if A_list is None else None, lbc, lb_contact, support, JT, tau_max, A_list, b_list)
 
+    def _assemble(self, AdT, F_c_des, F_ref, weights, Q_c, Ac, bc, lbc, lb_contact, support, JT, tau_max,
+                  A_list, b_list) -> None:
+        """Write H, f, A, lb, ub from validated inputs (see :meth:`update`)."""
+        psi, n = self.n_ee, self.n_joints
         # ---- store caller data
         np.copyto(self.AdT, AdT)
         np.copyto(self.F_c_des, F_c_des)
@@ -780,10 +845,18 @@ class WrenchDistributionQP:
         if A_list is None:  # stacked input
             np.put(self.A, self._A_contact_idx, Ac)
             np.copyto(self._ub_contact, bc)
+            if lb_contact is None:
+                if self._lb_contact_set:
+                    self._lb_contact.fill(-np.inf)
+                    self._lb_contact_set = False
+            else:
+                np.copyto(self._lb_contact, lbc)
+                self._lb_contact_set = True
             if not self.support.all():
                 for i in range(psi):
                     if not self.support[i]:
                         self._ub_blocks[i].fill(np.inf)  # b_i -> inf (6.7.2)
+                        self._lb_blocks[i].fill(-np.inf)
         else:
             for i in range(psi):
                 if not self.rows_per_ee[i]:
