@@ -31,6 +31,9 @@ ENVS["wbc_bench/Rocker-v0"] = (
 ENVS["wbc_bench/BodySwayPlatform-v0"] = (
     "wbc_bench.envs.body_sway:BodySwayPlatformEnv",
     "platform pitch servoed to the robot's body sway (EUROBENCH body-sway referenced; open challenge)")
+ENVS["wbc_bench/TablePush-v0"] = (
+    "wbc_bench.envs.table_push:TablePushEnv",
+    "push a heavy table forward with both hands, hand setpoints +25 cm (thesis E9; high-force interaction)")
 
 #: Residual-RL ids (issue [F]): id -> (base env id, one-line description). MCB runs at 1 kHz
 #: in torque mode underneath; the agent adds torques bounded by 10 % of tau_max at 50 Hz
