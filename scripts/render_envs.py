@@ -33,6 +33,8 @@ SHOTS = {
     "RoughTerrain": ("rough_terrain", {"max_height": 0.06}, 0.3,
                      dict(azimuth=-35, elevation=-30, distance=2.2, lookat=(0, 0, 0.35))),
     "Ridge": ("ridge", {}, 0.3, dict(azimuth=0, elevation=-8, distance=3.0, lookat=(0, 0, 0.8))),
+    "TablePush": ("table_push", {"table_mass": 10.0, "start_seconds": 0.1, "push_seconds": 1.5}, 1.8,
+                  dict(azimuth=-125, elevation=-15, distance=3.2, lookat=(0.3, 0, 0.7))),
 }
 
 
