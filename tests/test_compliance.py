@@ -184,6 +184,17 @@ def test_invalid_parameters_raise():
         CartesianCompliance(np.ones((2, 2)), 1.0)
 
 
+def _assert_same_wrench(a: CartesianCompliance, b: CartesianCompliance, rng, n: int = 20) -> None:
+    for _ in range(n):
+        x, x_d = rng.normal(0, 0.1, 3), rng.normal(0, 0.1, 3)
+        R, R_d = exp_so3(rng.normal(0, 0.8, 3)), exp_so3(rng.normal(0, 0.8, 3))
+        v = rng.normal(0, 1.0, 6)
+        Fa, Va = a.wrench(x, R, v, x_d, R_d)
+        Fb, Vb = b.wrench(x, R, v, x_d, R_d)
+        np.testing.assert_allclose(Fa, Fb, atol=1e-10)
+        assert abs(Va - Vb) < 1e-10
+
+
 @pytest.mark.parametrize("frame", ["W", "A", "D"])
 def test_diagonal_short_path_equals_general_path(frame, rng):
     """Scalar (any frame) or diagonal (frame W) stiffness/damping take a short path in
@@ -192,25 +203,11 @@ def test_diagonal_short_path_equals_general_path(frame, rng):
     slow = CartesianCompliance(800.0, 30.0, 25.0, 0.7, frame=frame)
     assert fast.diagonal_fast is not None
     slow.diagonal_fast = None
-    for _ in range(20):
-        x, x_d = rng.normal(0, 0.1, 3), rng.normal(0, 0.1, 3)
-        R, R_d = exp_so3(rng.normal(0, 0.8, 3)), exp_so3(rng.normal(0, 0.8, 3))
-        v = rng.normal(0, 1.0, 6)
-        Ff, Vf = fast.wrench(x, R, v, x_d, R_d)
-        Fs, Vs = slow.wrench(x, R, v, x_d, R_d)
-        np.testing.assert_allclose(Ff, Fs, atol=1e-10)
-        assert abs(Vf - Vs) < 1e-10
-    aniso = CartesianCompliance(np.array([900.0, 700.0, 1500.0]), np.array([40.0, 25.0, 10.0]),
-                                np.array([20.0, 30.0, 10.0]), np.array([1.0, 0.5, 0.2]), frame=frame)
+    _assert_same_wrench(fast, slow, rng)
+    gains = (np.array([900.0, 700.0, 1500.0]), np.array([40.0, 25.0, 10.0]),
+             np.array([20.0, 30.0, 10.0]), np.array([1.0, 0.5, 0.2]))
+    aniso = CartesianCompliance(*gains, frame=frame)
     assert (aniso.diagonal_fast is not None) == (frame == "W")
-    ref = CartesianCompliance(np.array([900.0, 700.0, 1500.0]), np.array([40.0, 25.0, 10.0]),
-                              np.array([20.0, 30.0, 10.0]), np.array([1.0, 0.5, 0.2]), frame=frame)
+    ref = CartesianCompliance(*gains, frame=frame)
     ref.diagonal_fast = None
-    for _ in range(20):
-        x, x_d = rng.normal(0, 0.1, 3), rng.normal(0, 0.1, 3)
-        R, R_d = exp_so3(rng.normal(0, 0.8, 3)), exp_so3(rng.normal(0, 0.8, 3))
-        v = rng.normal(0, 1.0, 6)
-        Fa, Va = aniso.wrench(x, R, v, x_d, R_d)
-        Fr, Vr = ref.wrench(x, R, v, x_d, R_d)
-        np.testing.assert_allclose(Fa, Fr, atol=1e-10)
-        assert abs(Va - Vr) < 1e-10
+    _assert_same_wrench(aniso, ref, rng)

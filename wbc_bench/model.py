@@ -180,7 +180,6 @@ class RobotModel:
         self._views = {
             "pos": {n: b["frame_pos"][k] for k, n in enumerate(self.frames)},
             "rot": {n: b["frame_rot"][k] for k, n in enumerate(self.frames)},
-            "J_bar": {n: b["J_bar_stack"][6 * k : 6 * k + 6] for k, n in enumerate(self.frames)},
             "Ad": {n: b["AdT_stack"][:, 6 * k : 6 * k + 6].T for k, n in enumerate(self.frames)},
             "Jp": {n: b["Jp_stack"][6 * k : 6 * k + 6] for k, n in enumerate(self.frames)},
             "vel": {n: b["frame_vel_stack"][6 * k : 6 * k + 6] for k, n in enumerate(self.frames)},
