@@ -196,3 +196,18 @@ def test_step_outputs_are_fresh_arrays():
         np.testing.assert_array_equal(v, snap_o[k])
     for k, v in i1.items():
         np.testing.assert_array_equal(np.asarray(v), snap_i[k])
+
+
+def test_cli_run_passes_env_kwargs(capsys):
+    import json
+
+    from wbc_bench.cli import main
+
+    rc = main(["run", "wbc_bench/TablePush-v0", "--policy", "pd_hold", "--seconds", "0.05", "--quiet", "--json",
+               "--env-kwarg", "table_mass=12.5", "--env-kwarg", "push_distance=0.1"])
+    assert rc == 0
+    s = json.loads(capsys.readouterr().out)
+    assert s["env_kwargs"] == {"table_mass": 12.5, "push_distance": 0.1}
+    assert s["survived"]
+    rc = main(["run", "wbc_bench/Stand-v0", "--seconds", "0.01", "--quiet", "--env-kwarg", "nope=1"])
+    assert rc == 2 and "unknown keyword argument(s) ['nope']" in capsys.readouterr().err

@@ -92,7 +92,7 @@ def run_episode(env_id: str, policy: str, seconds: float, seed: int = 0, video: 
     com = np.array(trace["com"])
     err = np.linalg.norm(com - com0, axis=1)
     summary = {
-        "env": env_id, "policy": policy, "seed": seed,
+        "env": env_id, "policy": policy, "seed": seed, "env_kwargs": dict(env_kwargs or {}),
         "survived": not term, "time": float(info["time"]),
         "com_error_rms_m": float(np.sqrt(np.mean(err**2))), "com_error_max_m": float(err.max()),
         "tau_ratio_max": float(ratio), "energy_abs_J": float(e_abs), "energy_in_J": float(e_in),
@@ -145,11 +145,26 @@ def plot_trace(summary: dict[str, Any], path: str) -> None:
     plt.close(fig)
 
 
+def _parse_env_kwargs(items: Sequence[str] | None) -> dict[str, Any]:
+    """``["table_mass=25", "axis=roll"]`` -> ``{"table_mass": 25, "axis": "roll"}`` (values
+    parsed as YAML scalars/lists: numbers, booleans, ``null``, ``[1, 2]``)."""
+    import yaml
+
+    out: dict[str, Any] = {}
+    for item in items or ():
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise SystemExit(f"--env-kwarg {item!r}: expected KEY=VALUE")
+        out[key.strip()] = yaml.safe_load(value)
+    return out
+
+
 def _cmd_run(a: argparse.Namespace) -> int:
     from rich.console import Console
     from rich.table import Table
 
-    s = run_episode(a.env, a.policy, a.seconds, seed=a.seed, video=a.video, progress=not a.quiet)
+    s = run_episode(a.env, a.policy, a.seconds, seed=a.seed, video=a.video, progress=not a.quiet,
+                    env_kwargs=_parse_env_kwargs(a.env_kwarg))
     if a.plot:
         plot_trace(s, a.plot)
     trace = s.pop("trace")
@@ -187,6 +202,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     r.add_argument("--plot", default=None, help="write a PNG plot of CoM and CoP")
     r.add_argument("--json", action="store_true", help="print the summary as JSON")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
+    r.add_argument("--env-kwarg", action="append", default=[], metavar="KEY=VALUE",
+                   help="environment keyword argument (repeatable), e.g. --env-kwarg table_mass=25")
     r.set_defaults(fn=_cmd_run)
     from wbc_bench.scoring.commands import add_parsers as add_scoring_parsers
 
