@@ -32,6 +32,8 @@ POLICIES: dict[str, tuple[str, str]] = {
     "mcb": ("wbc_bench.controllers.mcb:MCB", "multi-contact balancer MCB (thesis 6.1), estimated base state"),
     "mcb_plus": ("wbc_bench.controllers.mcb_plus:MCBPlus", "MCB+ (thesis 6.3): MCB with trajectory feedforward"),
     "mcb_pc": ("wbc_bench.controllers.mcb_pc:MCBPC", "MCB-PC (thesis 6.4): passivity control on movable/deformable ground"),
+    "mcb_act": ("wbc_bench.controllers.mcb_act:MCBACT",
+                "MCB-ACT (thesis 6.5): MCB with the automatic CoM task for high-force interaction"),
 }
 
 

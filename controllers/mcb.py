@@ -347,6 +347,7 @@ class MCB:
                 F_cpl, V_i = self.int_cpl.wrench(st.frame_pos[name], R_i, st.frame_vel[name], x_d, R_d, v_d)
                 V_int += V_i
                 np.subtract(self._F_def[s], F_cpl, out=self._F_ref[s])
+        F_c = self._com_wrench(st, F_c, v_c)
         F_ff, tau_ff = self._feedforward(st)
         F_des = self.sigma_g * st.mass * G0 + F_c  # (6.6); sigma_g of MCB-PC (6.65)
         if F_ff is not None:
@@ -373,6 +374,12 @@ class MCB:
         )
         return tau, F
 
+    def _com_wrench(self, st: RobotState, F_c: np.ndarray, v_c: np.ndarray) -> np.ndarray:
+        """The CoM wrench of (6.6) from the CoM compliance (6.1); MCB-ACT mixes in the
+        automatic CoM task (6.101). Called after the end-effector loop, so the support
+        flags (``self._use_sup_cpl``) and references (``self._F_ref``) of this tick exist."""
+        return F_c
+
     def _feedforward(self, st: RobotState) -> tuple[np.ndarray | None, np.ndarray | None]:
         """Tracking terms (F_ff, tau_ff) of MCB+ (6.43), (6.51); none in MCB (regulation)."""
         return None, None
@@ -393,6 +400,8 @@ class MCB:
             self._track_com(tr.com)
         for name, ft in tr.ee.items():
             self.set_ee_target(name, ft.pos, ft.rot)
+        for name, w in tr.F_def.items():  # Table 6.2: default wrench of an interaction task
+            self.set_ee_feedforward(name, w)
 
     def _track_com(self, ft) -> None:
         """MCB+ stores the desired CoM twist and its derivative; MCB ignores them."""

@@ -121,8 +121,9 @@ class BoxLiftScene(MultiContactBalanceEnv):
         g.contype, g.conaffinity = 3, 3
         g.friction = [self.cfg.table_friction, 0.005, 0.0001]
         top = c[2] - h / 2 + self.cfg.table_preload
-        add_static_box(spec, "table", (0.25, 0.40, top / 2), (c[0] + 0.15, 0.0, top / 2),
-                       friction=self.cfg.table_friction, rgba=(0.45, 0.35, 0.25, 1))
+        if getattr(self.cfg, "mode", "table") == "table":
+            add_static_box(spec, "table", (0.25, 0.40, top / 2), (c[0] + 0.15, 0.0, top / 2),
+                           friction=self.cfg.table_friction, rgba=(0.45, 0.35, 0.25, 1))
         for side in ("left", "right"):
             eq = spec.add_equality(name=f"{side}_grasp", type=mujoco.mjtEq.mjEQ_WELD)
             eq.objtype = mujoco.mjtObj.mjOBJ_BODY

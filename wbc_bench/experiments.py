@@ -355,4 +355,99 @@ def run_e3(kick_impulse: float = 7.0, kick_time: float = 1.0, kick_duration: flo
 
 
 #: id -> experiment function
-EXPERIMENTS: dict[str, Callable[..., Reproduction]] = {"E1": run_e1, "E2": run_e2, "E3": run_e3, "E4": run_e4, "E5": run_e5}
+def _interaction_episode(env_id: str, policy: str, env_kwargs: dict[str, Any], policy_kwargs: dict[str, Any],
+                         seed: int, progress: bool) -> dict[str, np.ndarray]:
+    """One episode of a two-hand interaction env; per step: time, CoM, feet CoP (x),
+    hand forces, and the env's task quantity (table displacement or box height)."""
+    import gymnasium as gym
+
+    from wbc_bench.controllers import make_policy
+
+    env = gym.make(env_id, **env_kwargs)
+    u = env.unwrapped
+    pol = make_policy(policy, env, **policy_kwargs)
+    obs, info = env.reset(seed=seed)
+    pol.reset()
+    names = u.contact_frame_names
+    feet = [names.index("left_foot"), names.index("right_foot")]
+    rec: dict[str, list] = {k: [] for k in ("t", "com", "cop_x", "hand_f", "hand_fz", "task")}
+    term = trunc = False
+    with tqdm(total=u.max_steps, disable=not progress, desc=f"{env_id} / {policy}") as bar:
+        while not (term or trunc):
+            obs, _, term, trunc, info = env.step(pol(obs))
+            fz = info["contact_wrench"][feet, 2]
+            P = info["contact_pos"][feet, :2] + info["cop"][feet]
+            rec["t"].append(info["time"])
+            rec["com"].append(info["com_pos"])
+            rec["cop_x"].append(float(fz @ P[:, 0]) / max(fz.sum(), 1e-9))
+            rec["hand_f"].append(np.linalg.norm(info["hand_force"], axis=1))
+            rec["hand_fz"].append(-float(info["hand_force"][:, 2].sum()))  # load the hands carry (N)
+            rec["task"].append(info.get("table_displacement", info.get("box_pos", np.zeros(3))[2]))
+            bar.update()
+    out = {k: np.asarray(v) for k, v in rec.items()}
+    out["fell"] = np.array(bool(term))
+    return out
+
+
+def run_e8(box_mass: float = 25.0, seed: int = 0, progress: bool = False) -> Reproduction:
+    """E8 (thesis 6.5.3, Fig. 6.15): a 25 kg box handed into both hands (BoxLift-v0,
+    ``mode="handover"``: the human's support ramps 245 N -> 0 over 3.3-6.5 s; the load is
+    the hands' F_def of Table 6.2). MCB vs MCB-ACT: the thesis' MCB-ACT moves the CoM
+    10 cm back with the CoP near the centre; MCB shifts the CoP instead."""
+    kw = dict(mode="handover", box_mass=box_mass)
+    r = {p: _interaction_episode("wbc_bench/BoxLift-v0", p, kw, {}, seed, progress) for p in ("mcb", "mcb_act")}
+    r["carry"] = _interaction_episode("wbc_bench/BoxLift-v0", "mcb_act", kw, {"carry_interaction": True}, seed, progress)
+    nan = float("nan")
+
+    def stat(tr, before, after):
+        t = tr["t"]
+        b, a = (t > before[0]) & (t < before[1]), t > after
+        if bool(tr["fell"]) or not a.any():
+            return nan, nan
+        return 100 * (tr["com"][a, 0].mean() - tr["com"][b, 0].mean()), 100 * (tr["cop_x"][a].mean() - tr["cop_x"][b].mean())
+
+    dc_m, dp_m = stat(r["mcb"], (2.5, 3.3), 8.0)
+    dc_a, dp_a = stat(r["mcb_act"], (2.5, 3.3), 8.0)
+    dc_c, dp_c = stat(r["carry"], (2.5, 3.3), 8.0)
+    c = r["carry"]
+    drift_y = 100 * float(np.abs(c["com"][:, 1] - c["com"][0, 1]).max()) if not bool(c["fell"]) else float("nan")
+    rows = [
+        ("MCB-ACT: CoM moves (x)", "-10 cm", dc_a, "cm"),
+        ("MCB-ACT: feet CoP moves (x)", "~0 cm (stays centred)", dp_a, "cm"),
+        ("MCB-ACT, hands carried with the CoM: CoM (x)", "-10 cm", dc_c, "cm"),
+        ("  ... feet CoP moves (x)", "~0 cm", dp_c, "cm"),
+        ("  ... lateral CoM drift (max |dy|)", "-", drift_y, "cm"),
+        ("MCB: CoM moves (x)", "(holds it)", dc_m, "cm"),
+        ("MCB: feet CoP moves (x)", "(limited by the foot CoP)", dp_m, "cm"),
+        ("load on the hands after the handover", "262 N", float(r["mcb_act"]["hand_fz"][-500:].mean()), "N"),
+    ]
+    survived = not any(bool(v["fell"]) for v in r.values())
+    return Reproduction("E8", f"{box_mass:g} kg box handed over, MCB vs MCB-ACT (thesis 6.5.3, Fig. 6.15)", rows,
+                        survived, {f"{p}_{k}": v for p, tr in r.items() for k, v in tr.items()})
+
+
+def run_e9(table_mass: float = 40.0, seed: int = 0, progress: bool = False) -> Reproduction:
+    """E9 (thesis 6.5.3, Fig. 6.16): push a heavy table (TablePush-v0, friction 0.35):
+    hand setpoints 25 cm forward. MCB-ACT leans against the table (thesis: CoM +16.8 cm,
+    hand forces 79.5 N and 60.8 N, CoP stays); MCB holds its CoM and pushes less."""
+    kw = dict(table_mass=table_mass)
+    r = {p: _interaction_episode("wbc_bench/TablePush-v0", p, kw, {}, seed, progress) for p in ("mcb", "mcb_act")}
+    a, m = r["mcb_act"], r["mcb"]
+    lean = 100 * float((a["com"][:, 0] - a["com"][0, 0]).max())
+    f = a["hand_f"].max(axis=0)
+    rows = [
+        ("MCB-ACT: CoM moves forward (max)", "16.8 cm", lean, "cm"),
+        ("MCB-ACT: hand forces (max, left / right)", "79.5 / 60.8 N", float(f[0]), "N"),
+        ("", "", float(f[1]), "N"),
+        ("MCB-ACT: feet CoP range (x)", "stays", 100 * float(np.ptp(a["cop_x"][a["t"] > 0.5])), "cm"),
+        ("MCB-ACT: table pushed", "(full 25 cm)", 100 * float(a["task"][-1]), "cm"),
+        ("MCB: table pushed", "(less)", 100 * float(m["task"][-1]), "cm"),
+        ("MCB: CoM moves forward (max)", "-", 100 * float((m["com"][:, 0] - m["com"][0, 0]).max()), "cm"),
+    ]
+    survived = not (bool(a["fell"]) or bool(m["fell"]))
+    return Reproduction("E9", f"pushing a {table_mass:g} kg table, MCB-ACT vs MCB (thesis 6.5.3, Fig. 6.16)", rows,
+                        survived, {"mcb_" + k: v for k, v in m.items()} | {"act_" + k: v for k, v in a.items()})
+
+
+EXPERIMENTS: dict[str, Callable[..., Reproduction]] = {"E1": run_e1, "E2": run_e2, "E3": run_e3, "E4": run_e4, "E5": run_e5,
+                                                       "E8": run_e8, "E9": run_e9}

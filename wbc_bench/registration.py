@@ -34,6 +34,9 @@ ENVS["wbc_bench/BodySwayPlatform-v0"] = (
 ENVS["wbc_bench/TablePush-v0"] = (
     "wbc_bench.envs.table_push:TablePushEnv",
     "push a heavy table forward with both hands, hand setpoints +25 cm (thesis E9; high-force interaction)")
+ENVS["wbc_bench/BoxLift-v0"] = (
+    "wbc_bench.envs.box_lift:BoxLiftEnv",
+    "carry a box with both hands: lift it from a table (E2) or take it over from a human (E8); bearing weight")
 
 #: Residual-RL ids (issue [F]): id -> (base env id, one-line description). MCB runs at 1 kHz
 #: in torque mode underneath; the agent adds torques bounded by 10 % of tau_max at 50 Hz

@@ -1,0 +1,213 @@
+"""MCB-ACT: MCB with the automatic CoM task for high-force interaction (thesis 6.5.1).
+
+The horizontal CoM position is no longer held by the CoM compliance but driven by the
+gradient of a potential on the polyhedron P(A, b) of feasible overall support wrenches
+(Sec. 3.6, :mod:`wbc_bench.feasibility`), so that the robot leans against the
+interaction wrenches instead of pushing its CoP to the edge of the feet:
+
+* (6.96) distance of the overall support wrench to face k (rows of unit norm):
+  ``d_k = b_k - a_k^T F_sup,W``;
+* (6.98) the overall support wrench the contacts must produce, at the world origin, as
+  a function of the horizontal CoM position (the CoM compliance is neglected, as in the
+  thesis): ``F_sup,W = (0, 0, m g, m g y_c, -m g x_c, 0) - sum_int Ad(I, -x_i)^T F_i``
+  with F_i the interaction wrench the environment exerts on the robot (our QP variable;
+  its reference is -F_int^cpl, 6.12);
+* (6.99) ``V_P = sum_k 1 / d_k``; (6.100) ``F_c^P = -k_P dV_P / d(x_c, y_c)``;
+* (6.101) the CoM wrench: the horizontal force from F_c^P, the other four coordinates
+  from the CoM compliance, damping on all six.
+
+Sign note: d(F_sup,W)/d x_c = m g (0, 0, 0, 0, -1, 0) and d/d y_c = m g (0, 0, 0, 1, 0,
+0) follow from (6.98); the matrix printed in (6.100) has the opposite sign. With it the
+gradient law would drive the support wrench *towards* the faces; this module uses the
+derivative of (6.98), which makes V_P decrease along the CoM motion that F_c^P causes.
+
+The polyhedron is built (pycddlib/Qhull) for the support contacts' poses when the support
+set changes and cached per configuration; "all contact frames are stationary" (6.5.1).
+Below ``d_min`` (and outside P, d_k <= 0, e.g. after a sudden large interaction
+wrench) 1/d_k is continued linearly (C1), so the gradient stays finite and points back
+inside; |F_c^P| is bounded by ``F_P_max``; the commanded interaction wrenches that enter
+V_P are low-pass filtered (``filter_tau``). The gain k_P defaults to the value that gives the potential the CoM
+compliance's horizontal stiffness at the optimum without interaction (``k_P = auto``).
+
+Not implemented yet: the contact-transition variant of 6.5.2 (6.102-6.106, optimal CoM
+before/after, via-point, V_sw); :meth:`MCBACT.optimal_com` gives the optimum (6.102).
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+
+from wbc_bench.controllers.mcb import MCB
+from wbc_bench.feasibility import FeasibleWrenchPolyhedron, feasible_wrench_polyhedron
+from wbc_bench.model import RobotState
+
+__all__ = ["MCBACT", "support_wrench_at_origin"]
+
+G = 9.81
+
+
+def support_wrench_at_origin(mass: float, com_xy: np.ndarray, F_int: np.ndarray, x_int: np.ndarray) -> np.ndarray:
+    """(6.98): the overall support wrench at the world origin that balances gravity at the
+    CoM (horizontal position ``com_xy``) and the interaction wrenches ``F_int`` (k, 6),
+    exerted by the environment on the robot at the frames ``x_int`` (k, 3)."""
+    mg = mass * G
+    F = np.array([0.0, 0.0, mg, mg * com_xy[1], -mg * com_xy[0], 0.0])
+    if len(F_int):
+        f = F_int[:, 0:3]
+        F[0:3] -= f.sum(axis=0)
+        F[3:6] -= (F_int[:, 3:6] + np.cross(x_int, f)).sum(axis=0)
+    return F
+
+
+class MCBACT(MCB):
+    """MCB-ACT (thesis 6.5.1). Args as :class:`MCB`, plus
+
+    Args:
+        k_P: gain of the gradient law (6.100) [N^2 m / ... so that F is in N]; ``None``
+            (default) = automatic: the potential's horizontal stiffness at the optimum
+            without interaction equals the CoM compliance's (``gains.com_K``).
+        d_min: distance (N) below which 1/d_k is continued linearly: keeps (6.100)
+            finite near and outside the faces.
+        F_P_max: bound on |F_c^P| (N); default: the CoM compliance's horizontal force at
+            10 cm displacement (200 N with the default gains). Near a face the gradient
+            of 1/d_k grows without bound; a spike of the commanded interaction wrench
+            (contact transients) would otherwise throw the CoM.
+        carry_interaction: move the interaction setpoints horizontally with the CoM (a
+            carried load: the hands go where the body leans, E8). Default False: the
+            setpoints stay where the task puts them (a push, E9).
+        filter_tau: time constant (s) of a first-order low-pass on the commanded
+            interaction wrenches that enter V_P (0: none). Their damping part reacts to
+            the hands' velocity, which the CoM motion itself causes: unfiltered, stiff
+            hands (2500 N/m) holding a box made that loop oscillate and fall.
+    """
+
+    def __init__(self, env: Any, *args: Any, k_P: float | None = None, d_min: float = 50.0,
+                 F_P_max: float | None = None, filter_tau: float = 0.05, carry_interaction: bool = False,
+                 **kwargs: Any) -> None:
+        self.filter_tau = float(filter_tau)
+        self.carry_interaction = bool(carry_interaction)
+        self._k_P_arg = k_P
+        self.d_min = float(d_min)
+        self._F_P_max_arg = F_P_max
+        super().__init__(env, *args, **kwargs)
+
+    def reset(self) -> None:
+        super().reset()
+        self.poly: FeasibleWrenchPolyhedron | None = None
+        self._poly_support: tuple[bool, ...] | None = None
+        self.k_P = self._k_P_arg
+        self.F_P_max: float | None = None
+        self._F_int_f = np.zeros((len(self.ee), 6))
+        self._carry_ref: tuple[np.ndarray, dict[str, np.ndarray]] | None = None
+        self.polyhedron_builds: list[float] = []  # build times (s) of the polyhedra used
+
+    # ------------------------------------------------------------ polyhedron
+    def _polyhedron(self, st: RobotState, support: np.ndarray) -> FeasibleWrenchPolyhedron:
+        key = tuple(bool(s) for s in support)
+        if self.poly is None or key != self._poly_support:
+            contacts = [(self.contact_models[i], st.frame_rot[n].copy(), st.frame_pos[n].copy())
+                        for i, n in enumerate(self.ee) if support[i]]
+            t0 = time.perf_counter()
+            self.poly = feasible_wrench_polyhedron(contacts)
+            self.polyhedron_builds.append(time.perf_counter() - t0)
+            self._poly_support = key
+            if self.k_P is None:
+                self.k_P = self._auto_gain(st.mass)
+            if self.F_P_max is None:
+                self.F_P_max = float(self._F_P_max_arg) if self._F_P_max_arg is not None else \
+                    0.1 * float(np.mean(self.gains.com_K[0:2]))
+        return self.poly
+
+    def potential(self, mass: float, com_xy: np.ndarray, F_int: np.ndarray, x_int: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+        """(6.96), (6.99) and the gradient/Hessian of V_P w.r.t. (x_c, y_c) for the current
+        polyhedron. Returns (V_P, dV (2,), d2V (2, 2))."""
+        P = self.poly
+        F = support_wrench_at_origin(mass, com_xy, F_int, x_int)
+        d = P.b - P.A @ F  # rows have unit norm: (6.96)
+        dm = self.d_min
+        inside = d >= dm
+        # 1/d_k, continued linearly below d_min (C1: finite slope -1/d_min^2 that still
+        # points back inside P)
+        dc = np.where(inside, d, dm)
+        V = np.where(inside, 1.0 / dc, 2.0 / dm - d / (dm * dm))
+        slope = 1.0 / (dc * dc)  # -dV_k/dd_k
+        curv = np.where(inside, 2.0 / (dc * dc * dc), 0.0)  # d2V_k/dd_k^2
+        mg = mass * G
+        # dF/dx_c = mg (0,0,0,0,-1,0), dF/dy_c = mg (0,0,0,1,0,0)  (from 6.98); dd_k/dx = -g_k
+        g = mg * np.stack([-P.A[:, 4], P.A[:, 3]], axis=1)  # a_k^T dF/d(x, y), (K, 2)
+        dV = slope @ g
+        d2V = (g * curv[:, None]).T @ g
+        return float(V.sum()), dV, d2V
+
+    def _auto_gain(self, mass: float) -> float:
+        """k_P with the potential's mean horizontal stiffness at the optimum without
+        interaction equal to that of the CoM compliance (trace of the 2x2 Hessian)."""
+        empty = (np.zeros((0, 6)), np.zeros((0, 3)))
+        xy = self.optimal_com(mass, *empty)
+        _, _, H = self.potential(mass, xy, *empty)
+        K = np.asarray(self.gains.com_K, float)[0:2]
+        return float(K.sum() / max(np.trace(H), 1e-12))
+
+    def optimal_com(self, mass: float, F_int: np.ndarray, x_int: np.ndarray, xy0: np.ndarray | None = None,
+                    iters: int = 30) -> np.ndarray:
+        """(6.102): argmin of V_P over the horizontal CoM position (damped Newton; V_P is
+        convex where the support wrench is inside P)."""
+        xy = np.zeros(2) if xy0 is None else np.asarray(xy0, float).copy()
+        if xy0 is None:  # start at the centroid of the support contacts
+            pts = np.array([c[2][0:2] for c in self.poly.contacts])
+            xy = pts.mean(axis=0)
+        V, dV, H = self.potential(mass, xy, F_int, x_int)
+        for _ in range(iters):
+            step = -np.linalg.solve(H + 1e-9 * np.eye(2), dV)
+            t = 1.0
+            while t > 1e-4:
+                V2, dV2, H2 = self.potential(mass, xy + t * step, F_int, x_int)
+                if V2 <= V:
+                    break
+                t *= 0.5
+            xy = xy + t * step
+            if np.linalg.norm(t * step) < 1e-7:
+                break
+            V, dV, H = V2, dV2, H2
+        return xy
+
+    # ------------------------------------------------------------------ tick
+    def _control(self, st: RobotState):
+        if self.carry_interaction:
+            if self._carry_ref is None:
+                self._carry_ref = (st.x_c[0:2].copy(), {n: t[0].copy() for n, t in self.ee_target.items()})
+            xy0, targets0 = self._carry_ref
+            shift = st.x_c[0:2] - xy0
+            for i, n in enumerate(self.ee):
+                if not self._use_sup_cpl[i] and n not in self.transitions:
+                    x0 = targets0[n]
+                    self.ee_target[n] = (np.r_[x0[0:2] + shift, x0[2]], self.ee_target[n][1])
+        return super()._control(st)
+
+    def _com_wrench(self, st: RobotState, F_c: np.ndarray, v_c: np.ndarray) -> np.ndarray:
+        support = self._rows_active
+        poly = self._polyhedron(st, support)
+        idx = [i for i in range(len(self.ee)) if not support[i]]
+        F_raw = self._F_ref.reshape(-1, 6)
+        if self.filter_tau > 0.0:  # first-order low-pass of the commanded interaction wrenches
+            a = min(1.0, self.env.dt / self.filter_tau)
+            self._F_int_f += a * (F_raw - self._F_int_f)
+            F_raw = self._F_int_f
+        F_int = F_raw[idx] if idx else np.zeros((0, 6))
+        x_int = np.array([st.frame_pos[self.ee[i]] for i in idx]) if idx else np.zeros((0, 3))
+        V_P, dV, _ = self.potential(st.mass, st.x_c[0:2], F_int, x_int)
+        F_P = -self.k_P * dV  # (6.100)
+        n = float(np.hypot(F_P[0], F_P[1]))
+        if n > self.F_P_max:  # bounded near the faces (1/d_k^2 grows without bound)
+            F_P *= self.F_P_max / n
+        # (6.101): horizontal force from the potential, the rest from the compliance;
+        # the compliance's damping acts on all six coordinates (frame W, diagonal D)
+        out = F_c.copy()
+        D = self.com_cpl.D_prime
+        out[0:2] = F_P - D[0:2, 0:2] @ v_c[0:2]
+        self.diagnostics["F_P"] = F_P
+        self.diagnostics["V_P"] = V_P
+        return out

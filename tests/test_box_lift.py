@@ -1,0 +1,52 @@
+"""BoxLift-v0 (thesis E2 / E8, bearing weight): modes, the handover profile and where the
+box's weight goes."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import wbc_bench  # noqa: F401
+from wbc_bench.controllers import make_policy
+
+
+def test_handover_profile_and_modes():
+    env = gym.make("wbc_bench/BoxLift-v0", mode="handover", box_mass=20.0).unwrapped
+    w = 20.0 * 9.81
+    assert env.human_force(1.0) == pytest.approx(w)
+    assert env.human_force(0.5 * (3.3 + 6.5)) == pytest.approx(0.5 * w)
+    assert env.human_force(7.0) == 0.0
+    tr = env.trajectory(0.5 * (3.3 + 6.5))
+    np.testing.assert_allclose(tr.F_def["left_hand"], [0, 0, 0.25 * w, 0, 0, 0])
+    names = [env.model.geom(i).name for i in range(env.model.ngeom)]
+    assert "table" not in names
+    table_env = gym.make("wbc_bench/BoxLift-v0").unwrapped
+    assert "table" in [table_env.model.geom(i).name for i in range(table_env.model.ngeom)]
+    assert table_env.trajectory is not None and table_env.human_force(1.0) == 0.0
+    with pytest.raises(ValueError, match="mode"):
+        gym.make("wbc_bench/BoxLift-v0", mode="juggle")
+    with pytest.raises(ValueError, match="handover_start"):
+        gym.make("wbc_bench/BoxLift-v0", mode="handover", handover_start=5.0, handover_end=4.0)
+
+
+def test_box_weight_ends_up_on_the_hands_and_feet():
+    """After the handover (MCB, 20 kg) the hands carry the box's weight (within 5 %) and
+    the feet carry robot + box (within 2 %): nothing else holds the box up."""
+    env = gym.make("wbc_bench/BoxLift-v0", mode="handover", box_mass=20.0, handover_start=0.5,
+                   handover_end=1.5, episode_seconds=2.5)
+    u = env.unwrapped
+    pol = make_policy("mcb", env)
+    obs, info = env.reset(seed=0)
+    pol.reset()
+    feet = [u.contact_frame_names.index(n) for n in ("left_foot", "right_foot")]
+    hands, fz_feet = [], []
+    term = trunc = False
+    while not (term or trunc):
+        obs, _, term, trunc, info = env.step(pol(obs))
+        if info["time"] > 2.0:
+            hands.append(-info["hand_force"][:, 2].sum())
+            fz_feet.append(info["contact_wrench"][feet, 2].sum())
+    assert not term
+    w_box = 20.0 * 9.81
+    assert np.mean(hands) == pytest.approx(w_box, rel=0.05)
+    m_robot = float(u.model.body_subtreemass[u.model.body("pelvis").id])
+    assert np.mean(fz_feet) == pytest.approx((m_robot + 20.0) * 9.81, rel=0.02)

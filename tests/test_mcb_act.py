@@ -1,0 +1,133 @@
+"""MCB-ACT (thesis 6.5.1): the potential on the feasible-wrench polyhedron and the
+automatic CoM task, on quiet stance, the table push (E9) and the box handover (E8)."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import wbc_bench  # noqa: F401
+from wbc_bench.controllers import make_policy
+from wbc_bench.controllers.mcb_act import support_wrench_at_origin
+from wbc_bench.feasibility import static_support_polygon
+
+
+@pytest.fixture(scope="module")
+def act_on_stand():
+    env = gym.make("wbc_bench/Stand-v0", episode_seconds=2.0)
+    pol = make_policy("mcb_act", env)
+    obs, _ = env.reset(seed=0)
+    pol.reset()
+    obs, *_ = env.step(pol(obs))  # builds the polyhedron
+    return env, pol
+
+
+def test_support_wrench_at_origin_balances_gravity_and_interaction():
+    """(6.98): sum of the support wrench and the interaction wrenches (all at the origin)
+    equals the weight at the CoM."""
+    m, xy = 76.4, np.array([0.03, -0.02])
+    F_int = np.array([[-40.0, 5.0, -20.0, 1.0, 0.5, 0.2]])
+    x_int = np.array([[0.4, 0.2, 1.0]])
+    F = support_wrench_at_origin(m, xy, F_int, x_int)
+    f, tau = F_int[0, :3], F_int[0, 3:] + np.cross(x_int[0], F_int[0, :3])
+    total = F + np.r_[f, tau]
+    w = np.array([0.0, 0.0, m * 9.81])
+    np.testing.assert_allclose(total, np.r_[w, np.cross([xy[0], xy[1], 0.9], w)], atol=1e-9)
+
+
+def test_potential_gradient_matches_finite_differences(act_on_stand):
+    _, pol = act_on_stand
+    F_int = np.array([[-30.0, 0.0, -50.0, 0, 0, 0], [-30.0, 0.0, -50.0, 0, 0, 0]])
+    x_int = np.array([[0.35, 0.2, 0.95], [0.35, -0.2, 0.95]])
+    xy = np.array([0.0, 0.01])
+    V, dV, H = pol.potential(76.4, xy, F_int, x_int)
+    h = 1e-6
+    for k in range(2):
+        e = np.zeros(2)
+        e[k] = h
+        Vp, dVp, _ = pol.potential(76.4, xy + e, F_int, x_int)
+        Vm, dVm, _ = pol.potential(76.4, xy - e, F_int, x_int)
+        assert dV[k] == pytest.approx((Vp - Vm) / (2 * h), rel=1e-5)
+        np.testing.assert_allclose(H[:, k], (dVp - dVm) / (2 * h), rtol=1e-4)
+
+
+def test_optimal_com_inside_support_polygon_and_shifts_against_the_load(act_on_stand):
+    """(6.102): without interaction the optimum lies inside the feet's support polygon;
+    a load pulling the hands forward-down moves it backwards, by about the moment balance."""
+    _, pol = act_on_stand
+    m = 76.4
+    none = (np.zeros((0, 6)), np.zeros((0, 3)))
+    xy0 = pol.optimal_com(m, *none)
+    poly = static_support_polygon(pol.poly, m)
+    assert poly.contains(xy0)
+    load = 200.0  # N down on the hands, 0.35 m in front
+    F_int = np.array([[0.0, 0.0, -load / 2, 0, 0, 0]] * 2)
+    x_int = np.array([[0.35, 0.2, 0.95], [0.35, -0.2, 0.95]])
+    xy1 = pol.optimal_com(m, F_int, x_int)
+    # the support wrench's "CoP" stays where it was: m g dx = -load (0.35 - x_cop)
+    x_cop = xy0[0]
+    expected = -load * (0.35 - x_cop) / (m * 9.81)
+    assert xy1[0] - xy0[0] == pytest.approx(expected, rel=0.25)
+    assert abs(xy1[1] - xy0[1]) < 5e-3
+
+
+def test_mcb_act_stands_like_mcb():
+    """Quiet stance: MCB-ACT stays within 1.5 cm of its start, CoM at the potential's
+    optimum within 1 cm, no QP fallback; one polyhedron build."""
+    env = gym.make("wbc_bench/Stand-v0", episode_seconds=3.0)
+    pol = make_policy("mcb_act", env)
+    obs, info = env.reset(seed=0)
+    pol.reset()
+    c0 = info["com_pos"].copy()
+    term = trunc = False
+    while not (term or trunc):
+        obs, _, term, trunc, info = env.step(pol(obs))
+    assert not term
+    assert np.linalg.norm(info["com_pos"][:2] - c0[:2]) < 0.015
+    opt = pol.optimal_com(pol.model.mass, np.zeros((0, 6)), np.zeros((0, 3)))
+    assert np.linalg.norm(info["com_pos"][:2] - opt) < 0.01
+    assert pol.diagnostics["n_fallbacks"] == 0 and len(pol.polyhedron_builds) == 1
+
+
+@pytest.mark.slow
+def test_e9_mcb_act_leans_and_pushes_the_heavy_table():
+    """E9 (thesis: CoM +16.8 cm, hand forces 80 / 61 N): measured (seed 0) CoM +15.5 cm,
+    hand forces 71 / 70 N, table 6.3 cm; MCB 0.3 cm with no lean."""
+    from wbc_bench.experiments import run_e9
+
+    r = run_e9()
+    assert r.survived
+    vals = {q: v for q, _, v, _ in r.rows}
+    assert vals["MCB-ACT: CoM moves forward (max)"] > 10.0
+    assert vals["MCB-ACT: table pushed"] > 3.0
+    assert vals["MCB: table pushed"] < 1.0
+    assert vals["MCB-ACT: hand forces (max, left / right)"] > 50.0
+
+
+def test_e9_short_mcb_act_leans_forward_when_pushing():
+    """A shorter E9 for the quick set: during a 2 s push of the 40 kg table MCB-ACT moves
+    its CoM forward by > 5 cm (MCB: < 1 cm)."""
+    from wbc_bench.experiments import _interaction_episode
+
+    kw = dict(table_mass=40.0, push_seconds=2.0, start_seconds=0.5, episode_seconds=3.0)
+    lean = {}
+    for p in ("mcb", "mcb_act"):
+        tr = _interaction_episode("wbc_bench/TablePush-v0", p, kw, {}, 0, False)
+        assert not bool(tr["fell"])
+        lean[p] = float((tr["com"][:, 0] - tr["com"][0, 0]).max())
+    assert lean["mcb_act"] > 0.05
+    assert lean["mcb"] < 0.01
+
+
+@pytest.mark.slow
+def test_e8_mcb_act_keeps_the_cop_nearer_the_centre_than_mcb():
+    """E8 (25 kg handover): measured (seed 0) feet-CoP shift MCB 6.4 cm, MCB-ACT 2.7 cm
+    (CoM -3.9 cm); with the hands carried along, CoM -9.3 cm, CoP 0.9 cm (thesis: -10 cm,
+    CoP centred) but a lateral drift of 7.4 cm."""
+    from wbc_bench.experiments import run_e8
+
+    r = run_e8()
+    assert r.survived
+    vals = {q: v for q, _, v, _ in r.rows}
+    assert vals["MCB-ACT: feet CoP moves (x)"] < 0.6 * vals["MCB: feet CoP moves (x)"]
+    assert vals["MCB-ACT: CoM moves (x)"] < -2.0
+    assert vals["MCB-ACT, hands carried with the CoM: CoM (x)"] < -7.0
