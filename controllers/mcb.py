@@ -402,6 +402,10 @@ class MCB:
             self.set_ee_target(name, ft.pos, ft.rot)
         for name, w in tr.F_def.items():  # Table 6.2: default wrench of an interaction task
             self.set_ee_feedforward(name, w)
+        for name, sup in tr.support.items():  # contact plan: start the fader (6.7.3)
+            i = self.ee.index(name)
+            if bool(self.support[i]) != bool(sup) and name not in self.transitions:
+                self.start_transition(name, "support" if sup else "interaction")
 
     def _track_com(self, ft) -> None:
         """MCB+ stores the desired CoM twist and its derivative; MCB ignores them."""

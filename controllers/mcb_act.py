@@ -29,8 +29,12 @@ inside; |F_c^P| is bounded by ``F_P_max``; the commanded interaction wrenches th
 V_P are low-pass filtered (``filter_tau``). The gain k_P defaults to the value that gives the potential the CoM
 compliance's horizontal stiffness at the optimum without interaction (``k_P = auto``).
 
-Not implemented yet: the contact-transition variant of 6.5.2 (6.102-6.106, optimal CoM
-before/after, via-point, V_sw); :meth:`MCBACT.optimal_com` gives the optimum (6.102).
+Contact transitions (6.5.2): releasing a support first moves the CoM from the optimum of
+the current polyhedron (6.102) via a point inside both polyhedra (the minimiser of
+V_before + V_after, which lies in their intersection) to the optimum without the
+contact (6.103), tracked by V_sw (6.104)-(6.106) with k_sw = the CoM stiffness; the fader
+(6.7.3) starts when the CoM has arrived. A support that is added enlarges P: the
+potential switches to the new polyhedron when its rows become active.
 """
 
 from __future__ import annotations
@@ -75,6 +79,7 @@ class MCBACT(MCB):
             10 cm displacement (200 N with the default gains). Near a face the gradient
             of 1/d_k grows without bound; a spike of the commanded interaction wrench
             (contact transients) would otherwise throw the CoM.
+        shift_seconds: duration of the CoM shift before a support is released (6.5.2).
         carry_interaction: move the interaction setpoints horizontally with the CoM (a
             carried load: the hands go where the body leans, E8). Default False: the
             setpoints stay where the task puts them (a push, E9).
@@ -86,7 +91,8 @@ class MCBACT(MCB):
 
     def __init__(self, env: Any, *args: Any, k_P: float | None = None, d_min: float = 50.0,
                  F_P_max: float | None = None, filter_tau: float = 0.05, carry_interaction: bool = False,
-                 **kwargs: Any) -> None:
+                 shift_seconds: float = 1.5, **kwargs: Any) -> None:
+        self.shift_seconds = float(shift_seconds)
         self.filter_tau = float(filter_tau)
         self.carry_interaction = bool(carry_interaction)
         self._k_P_arg = k_P
@@ -102,6 +108,8 @@ class MCBACT(MCB):
         self.F_P_max: float | None = None
         self._F_int_f = np.zeros((len(self.ee), 6))
         self._carry_ref: tuple[np.ndarray, dict[str, np.ndarray]] | None = None
+        self.shift: dict[str, Any] | None = None
+        self._last_state: RobotState | None = None
         self.polyhedron_builds: list[float] = []  # build times (s) of the polyhedra used
 
     # ------------------------------------------------------------ polyhedron
@@ -121,10 +129,11 @@ class MCBACT(MCB):
                     0.1 * float(np.mean(self.gains.com_K[0:2]))
         return self.poly
 
-    def potential(self, mass: float, com_xy: np.ndarray, F_int: np.ndarray, x_int: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
-        """(6.96), (6.99) and the gradient/Hessian of V_P w.r.t. (x_c, y_c) for the current
-        polyhedron. Returns (V_P, dV (2,), d2V (2, 2))."""
-        P = self.poly
+    def potential(self, mass: float, com_xy: np.ndarray, F_int: np.ndarray, x_int: np.ndarray,
+                  poly: FeasibleWrenchPolyhedron | None = None) -> tuple[float, np.ndarray, np.ndarray]:
+        """(6.96), (6.99) and the gradient/Hessian of V_P w.r.t. (x_c, y_c) for ``poly``
+        (default: the current polyhedron). Returns (V_P, dV (2,), d2V (2, 2))."""
+        P = self.poly if poly is None else poly
         F = support_wrench_at_origin(mass, com_xy, F_int, x_int)
         d = P.b - P.A @ F  # rows have unit norm: (6.96)
         dm = self.d_min
@@ -152,19 +161,31 @@ class MCBACT(MCB):
         return float(K.sum() / max(np.trace(H), 1e-12))
 
     def optimal_com(self, mass: float, F_int: np.ndarray, x_int: np.ndarray, xy0: np.ndarray | None = None,
-                    iters: int = 30) -> np.ndarray:
-        """(6.102): argmin of V_P over the horizontal CoM position (damped Newton; V_P is
-        convex where the support wrench is inside P)."""
-        xy = np.zeros(2) if xy0 is None else np.asarray(xy0, float).copy()
+                    iters: int = 30, polys: tuple[FeasibleWrenchPolyhedron, ...] | None = None) -> np.ndarray:
+        """(6.102)/(6.103): argmin of V_P over the horizontal CoM position (damped Newton;
+        V_P is convex where the support wrench is inside P). With several ``polys`` the sum
+        of their potentials is minimised: a point inside their intersection (the via-point
+        of 6.5.2)."""
+        polys = (self.poly,) if polys is None else tuple(polys)
+
+        def pot(xy):
+            V, dV, H = 0.0, np.zeros(2), np.zeros((2, 2))
+            for P in polys:
+                v, g, h = self.potential(mass, xy, F_int, x_int, P)
+                V, dV, H = V + v, dV + g, H + h
+            return V, dV, H
+
         if xy0 is None:  # start at the centroid of the support contacts
-            pts = np.array([c[2][0:2] for c in self.poly.contacts])
+            pts = np.array([c[2][0:2] for c in polys[-1].contacts])
             xy = pts.mean(axis=0)
-        V, dV, H = self.potential(mass, xy, F_int, x_int)
+        else:
+            xy = np.asarray(xy0, float).copy()
+        V, dV, H = pot(xy)
         for _ in range(iters):
             step = -np.linalg.solve(H + 1e-9 * np.eye(2), dV)
             t = 1.0
             while t > 1e-4:
-                V2, dV2, H2 = self.potential(mass, xy + t * step, F_int, x_int)
+                V2, dV2, H2 = pot(xy + t * step)
                 if V2 <= V:
                     break
                 t *= 0.5
@@ -174,8 +195,60 @@ class MCBACT(MCB):
             V, dV, H = V2, dV2, H2
         return xy
 
+    # ------------------------------------------------- contact transitions (6.5.2)
+    def start_transition(self, name: str, to: str, durations: tuple[float, float, float] = (0.5, 0.5, 0.5),
+                         delay: float = 0.0):
+        """As :meth:`MCB.start_transition`; releasing a support first moves the CoM (6.5.2):
+        from the optimum of the current polyhedron (6.102) via a point inside both
+        polyhedra to the optimum of the one without this contact (6.103), tracked by the
+        quadratic potential V_sw (6.104)-(6.106) for ``shift_seconds``; the fader starts
+        after that."""
+        i = self.ee.index(name) if name in self.ee else None
+        if to == "interaction" and i is not None and self.support[i] and self._last_state is not None \
+                and self.poly is not None:
+            st = self._last_state
+            sup_after = np.array(self._rows_active, dtype=bool)
+            sup_after[i] = False
+            contacts = [(self.contact_models[k], st.frame_rot[n].copy(), st.frame_pos[n].copy())
+                        for k, n in enumerate(self.ee) if sup_after[k]]
+            t0 = time.perf_counter()
+            after = feasible_wrench_polyhedron(contacts)
+            self.polyhedron_builds.append(time.perf_counter() - t0)
+            F_int, x_int = self._interaction(st, self._rows_active)
+            m = st.mass
+            x0 = st.x_c[0:2].copy()
+            x_via = self.optimal_com(m, F_int, x_int, xy0=x0, polys=(self.poly, after))
+            x_end = self.optimal_com(m, F_int, x_int, xy0=x_via, polys=(after,))
+            self.shift = dict(t0=self.time + delay, T=self.shift_seconds, points=(x0, x_via, x_end), name=name)
+            self.diagnostics["shift_points"] = (x0, x_via, x_end)
+            delay = delay + self.shift_seconds
+        return super().start_transition(name, to, durations, delay)
+
+    def _shift_target(self) -> np.ndarray | None:
+        """Piecewise-linear interpolation start -> via -> end (6.104), or None."""
+        sh = self.shift
+        if sh is None:
+            return None
+        s = (self.time - sh["t0"]) / sh["T"]
+        if s <= 0.0:
+            return None
+        a, v, b = sh["points"]
+        if s >= 1.0:
+            if sh["name"] not in self.transitions:  # the fader is done: back to (6.101)
+                self.shift = None
+                return None
+            return b
+        return a + 2 * s * (v - a) if s < 0.5 else v + (2 * s - 1) * (b - v)
+
+    def _interaction(self, st: RobotState, support: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        idx = [i for i in range(len(self.ee)) if not support[i]]
+        F_int = self._F_int_f[idx] if idx else np.zeros((0, 6))
+        x_int = np.array([st.frame_pos[self.ee[i]] for i in idx]) if idx else np.zeros((0, 3))
+        return F_int, x_int
+
     # ------------------------------------------------------------------ tick
     def _control(self, st: RobotState):
+        self._last_state = st
         if self.carry_interaction:
             if self._carry_ref is None:
                 self._carry_ref = (st.x_c[0:2].copy(), {n: t[0].copy() for n, t in self.ee_target.items()})
@@ -195,11 +268,15 @@ class MCBACT(MCB):
         if self.filter_tau > 0.0:  # first-order low-pass of the commanded interaction wrenches
             a = min(1.0, self.env.dt / self.filter_tau)
             self._F_int_f += a * (F_raw - self._F_int_f)
-            F_raw = self._F_int_f
-        F_int = F_raw[idx] if idx else np.zeros((0, 6))
+        else:
+            self._F_int_f[:] = F_raw
+        F_int = self._F_int_f[idx] if idx else np.zeros((0, 6))
         x_int = np.array([st.frame_pos[self.ee[i]] for i in idx]) if idx else np.zeros((0, 3))
         V_P, dV, _ = self.potential(st.mass, st.x_c[0:2], F_int, x_int)
         F_P = -self.k_P * dV  # (6.100)
+        target = self._shift_target()
+        if target is not None:  # (6.105): F_sw = -k_sw (x_c - x_ipol), k_sw = K_c (horizontal)
+            F_P = -np.asarray(self.gains.com_K[0:2], float) * (st.x_c[0:2] - target)
         n = float(np.hypot(F_P[0], F_P[1]))
         if n > self.F_P_max:  # bounded near the faces (1/d_k^2 grows without bound)
             F_P *= self.F_P_max / n

@@ -35,6 +35,11 @@ SHOTS = {
     "Ridge": ("ridge", {}, 0.3, dict(azimuth=0, elevation=-8, distance=3.0, lookat=(0, 0, 0.8))),
     "TablePush": ("table_push", {"table_mass": 10.0, "start_seconds": 0.1, "push_seconds": 1.5}, 1.8,
                   dict(azimuth=-125, elevation=-15, distance=3.2, lookat=(0.3, 0, 0.7))),
+    "BoxLift": ("box_lift", {"handover_start": 0.1, "handover_end": 0.6}, 1.0,
+                dict(azimuth=-125, elevation=-15, distance=3.0, lookat=(0.15, 0, 0.8))),
+    "HandSupport": ("hand_support", {"switch_time": 0.2, "release_time": 0.8, "lift_time": 3.0, "lift_seconds": 0.5,
+                                     "lift_height": 0.10}, 3.6,
+                    dict(azimuth=-150, elevation=-10, distance=3.2, lookat=(0, -0.2, 0.8))),
 }
 
 

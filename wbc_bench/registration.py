@@ -37,6 +37,9 @@ ENVS["wbc_bench/TablePush-v0"] = (
 ENVS["wbc_bench/BoxLift-v0"] = (
     "wbc_bench.envs.box_lift:BoxLiftEnv",
     "carry a box with both hands: lift it from a table (E2) or take it over from a human (E8); bearing weight")
+ENVS["wbc_bench/HandSupport-v0"] = (
+    "wbc_bench.envs.hand_support:HandSupportEnv",
+    "contact switching: right hand to support, lift the right foot, balance on left foot + hand (thesis E10)")
 
 #: Residual-RL ids (issue [F]): id -> (base env id, one-line description). MCB runs at 1 kHz
 #: in torque mode underneath; the agent adds torques bounded by 10 % of tau_max at 50 Hz

@@ -35,3 +35,7 @@ class TaskTrajectory:
     ee: dict[str, FrameTrajectory] = field(default_factory=dict)
     q_d: dict[str, float] | None = None
     F_def: dict[str, np.ndarray] = field(default_factory=dict)
+    #: contact plan (an extension of Table 6.2 for contact switching, 6.7.3): the task
+    #: each listed end-effector should have now, True = support, False = interaction; a
+    #: controller starts its transition when this differs from its current assignment
+    support: dict[str, bool] = field(default_factory=dict)

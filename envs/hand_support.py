@@ -1,0 +1,123 @@
+"""``wbc_bench/HandSupport-v0``: switch the right hand to support and lift the right foot
+(contact switching; thesis E10, 6.5.3, Fig. 6.17).
+
+The right hand rests sideways on a vertical support at shoulder height (the arm and
+support of E1, :class:`~wbc_bench.envs.thesis_scenes.HandWallScene`). The env gives the
+scripted sequence of E10 through the trajectory interface (Table 6.2 and its contact
+plan, ``TaskTrajectory.support``):
+
+1. ``t < switch_time``: quiet stance, the hand touches the support (interaction task);
+2. ``switch_time``: the plan makes the right hand a support (the controller fades it in,
+   6.7.3);
+3. ``release_time``: the plan makes the right foot an interaction task (a controller
+   must first move its CoM over the remaining support: left foot + right hand);
+4. ``lift_time``: the right foot's setpoint rises by ``lift_height`` within
+   ``lift_seconds`` (minimum jerk) and stays there: balance on the left foot and the
+   right hand until the end of the episode.
+
+Arguments (besides :class:`~wbc_bench.envs.base.EnvConfig`)
+    ================ ====== ======= =============================================
+    name             unit   default meaning
+    ================ ====== ======= =============================================
+    switch_time      s      1.0     right hand -> support
+    release_time     s      3.0     right foot -> interaction
+    lift_time        s      7.0     right foot setpoint starts to rise
+    lift_height      m      0.05    foot lift
+    lift_seconds     s      1.0     duration of the lift
+    balance_seconds  s      10.0    one-foot + hand balance after the lift
+    wall_friction    -      0.8     friction of the hand support
+    ================ ====== ======= =============================================
+
+Info adds ``phase`` (0-3 as above), ``right_foot_height`` (m, sole above its start) and
+``hand_force`` (3,): the force the support exerts on the right hand.
+
+Termination: the common fall check with the right hand an allowed contact; the right
+foot may touch the ground again (it is an allowed contact) — success is measured by
+``right_foot_height`` and survival.
+
+Version history: v0 — initial version.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from wbc_bench.envs.table_push import min_jerk
+from wbc_bench.envs.thesis_scenes import HandWallConfig, HandWallScene
+from wbc_bench.trajectory import FrameTrajectory, TaskTrajectory
+
+__all__ = ["HandSupportConfig", "HandSupportEnv"]
+
+
+@dataclass
+class HandSupportConfig(HandWallConfig):
+    switch_time: float = 1.0
+    release_time: float = 3.0
+    lift_time: float = 7.0
+    lift_height: float = 0.05
+    lift_seconds: float = 1.0
+    balance_seconds: float = 10.0
+    episode_seconds: float | None = None  # default: lift_time + lift_seconds + balance_seconds
+
+    def __post_init__(self) -> None:
+        if self.episode_seconds is None:
+            self.episode_seconds = self.lift_time + self.lift_seconds + self.balance_seconds
+        super().__post_init__()
+        if not (0.0 <= self.switch_time < self.release_time < self.lift_time):
+            raise ValueError("need 0 <= switch_time < release_time < lift_time "
+                             f"(got {self.switch_time}, {self.release_time}, {self.lift_time})")
+        if not (0.0 <= self.lift_height <= 0.3) or self.lift_seconds <= 0:
+            raise ValueError(f"lift_height={self.lift_height} outside [0, 0.3] m or lift_seconds <= 0")
+
+
+class HandSupportEnv(HandWallScene):
+    """E10: right hand to support, lift the right foot, balance on left foot + right hand."""
+
+    config_class = HandSupportConfig
+    description = "contact switching: right hand to support, lift the right foot, balance on left foot + hand (thesis E10)"
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(**kwargs)
+        m = self.model
+        self._rf_site = m.site(self.robot_spec.contact("right_foot").site).id
+        self._hand_idx = self.contact_frame_names.index("right_hand")
+        self._rf0 = np.zeros(3)
+        self._rfR0 = np.eye(3)
+
+    def phase(self, t: float) -> int:
+        c = self.cfg
+        return int(t >= c.switch_time) + int(t >= c.release_time) + int(t >= c.lift_time)
+
+    def trajectory(self, t: float | None = None) -> TaskTrajectory:
+        """Table 6.2 with the contact plan of E10 at time ``t`` (default: now)."""
+        t = self.data.time if t is None else t
+        ph = self.phase(t)
+        tr = TaskTrajectory(support={"right_hand": ph >= 1, "right_foot": ph < 2})
+        if ph >= 3:
+            c = self.cfg
+            s, ds, dds = min_jerk((t - c.lift_time) / c.lift_seconds)
+            T = c.lift_seconds
+            tr.ee["right_foot"] = FrameTrajectory(
+                pos=self._rf0 + np.array([0.0, 0.0, c.lift_height * s]), rot=self._rfR0.copy(),
+                vel=np.r_[0, 0, c.lift_height * ds / T, 0, 0, 0], acc=np.r_[0, 0, c.lift_height * dds / T ** 2, 0, 0, 0])
+        return tr
+
+    def _on_reset(self, options: dict[str, Any] | None) -> None:
+        import mujoco
+
+        super()._on_reset(options)
+        mujoco.mj_kinematics(self.model, self.data)
+        self._rf0 = self.data.site_xpos[self._rf_site].copy()
+        self._rfR0 = self.data.site_xmat[self._rf_site].reshape(3, 3).copy()
+
+    def _task_info(self) -> dict[str, Any]:
+        info = super()._task_info()
+        d = self.data
+        info["phase"] = self.phase(d.time)
+        info["right_foot_height"] = float(d.site_xpos[self._rf_site, 2] - self._rf0[2])
+        if self._full_info:
+            info["hand_force"] = self._wrench[self._hand_idx, 0:3].copy()
+        return info
