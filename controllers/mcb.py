@@ -320,6 +320,8 @@ class MCB:
                 if fs.done:
                     self.support[i] = tr.to_support
                     del self.transitions[name]
+                    if tr.to_support and not self.privileged:  # a (re)placed contact: anchor it (5.2)
+                        self.estimator.anchor(name, R_i, st.frame_pos[name])
                     self._update_estimator_weights()
             if use_sup != self._use_sup_cpl[i]:  # compliance switch: restart at the current pose
                 self.ee_target[name] = (st.frame_pos[name].copy(), R_i.copy())

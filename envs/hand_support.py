@@ -45,7 +45,7 @@ from typing import Any
 
 import numpy as np
 
-from wbc_bench.envs.table_push import min_jerk
+from wbc_bench.contact_sequence import min_jerk
 from wbc_bench.envs.thesis_scenes import HandWallConfig, HandWallScene
 from wbc_bench.trajectory import FrameTrajectory, TaskTrajectory
 

@@ -48,24 +48,15 @@ from gymnasium import spaces
 
 from wbc_bench.envs.base import EnvConfig, MultiContactBalanceEnv
 from wbc_bench.envs.thesis_scenes import E2_ARMS, _site_pose
+from wbc_bench.contact_sequence import min_jerk
 from wbc_bench.trajectory import FrameTrajectory, TaskTrajectory
 
-__all__ = ["TablePushConfig", "TablePushEnv", "min_jerk"]
+__all__ = ["TablePushConfig", "TablePushEnv"]
 
 #: Table geometry (m): top half sizes (depth, width, thickness), leg half size, and the
 #: gap between the near face of the top and the palms' front at reset.
 TOP_HALF = (0.40, 0.45, 0.025)  # deep enough that a 40 kg table slides before it tips
 LEG_HALF = 0.025
-
-
-def min_jerk(s: float) -> tuple[float, float, float]:
-    """Minimum-jerk blend 10 s^3 - 15 s^4 + 6 s^5 on s in [0, 1] and its first two
-    derivatives with respect to s (0 outside the interval)."""
-    if s <= 0.0:
-        return 0.0, 0.0, 0.0
-    if s >= 1.0:
-        return 1.0, 0.0, 0.0
-    return (s ** 3 * (10 - 15 * s + 6 * s * s), 30 * s * s * (1 - s) ** 2, 60 * s * (1 - s) * (1 - 2 * s))
 
 
 @dataclass

@@ -40,6 +40,9 @@ ENVS["wbc_bench/BoxLift-v0"] = (
 ENVS["wbc_bench/HandSupport-v0"] = (
     "wbc_bench.envs.hand_support:HandSupportEnv",
     "contact switching: right hand to support, lift the right foot, balance on left foot + hand (thesis E10)")
+ENVS["wbc_bench/Stairs-v0"] = (
+    "wbc_bench.envs.stairs:StairsEnv",
+    "quasi-static stair climbing with a hand rail: step-to contact sequence (thesis 9.1.2, E18)")
 
 #: Residual-RL ids (issue [F]): id -> (base env id, one-line description). MCB runs at 1 kHz
 #: in torque mode underneath; the agent adds torques bounded by 10 % of tau_max at 50 Hz

@@ -1,0 +1,191 @@
+"""``wbc_bench/Stairs-v0``: quasi-static stair climbing (thesis 9.1.2, E18, Figs. 9.4-9.6).
+
+A straight staircase in front of the robot: ``n_steps`` steps of ``step_height`` x
+``step_depth`` (0.9 m wide), the first riser ``start_gap`` in front of the toes, a top
+landing, and a hand rail on the left (a horizontal bar at ``rail_height`` above each
+tread's nose line, following the slope). The env gives the reference contact sequence of
+:func:`wbc_bench.contact_sequence.stair_climb_sequence` (step-to gait: shift the CoM over
+the stance foot, unload and swing the other foot onto the next tread, place it, switch
+support, then the other foot) through the trajectory interface with its contact plan
+(Table 6.2 + ``TaskTrajectory.support``), which MCB follows; learned agents see their
+progress in the observation key ``stairs`` (3,: CoM x relative to the first riser,
+height of the lower foot, steps climbed).
+
+Arguments (besides :class:`~wbc_bench.envs.base.EnvConfig`)
+    ================ ====== ======= =============================================
+    name             unit   default meaning
+    ================ ====== ======= =============================================
+    step_height      m      0.05    riser height (ladder 0.05 ... 0.20)
+    step_depth       m      0.28    tread depth (0.20 ... 0.28)
+    n_steps          -      3       number of steps (then a landing)
+    start_gap        m      0.03    toes to the first riser at the start
+    rail_height      m      0.9     hand-rail height above the nose line
+    rail_side        -      left    side of the rail
+    clearance        m      0.05    swing height above the higher tread
+    ================ ====== ======= =============================================
+
+Info adds ``steps_climbed`` (both feet on tread k, k = 0 ... n_steps), ``max_step_height``
+(m, height of the highest tread both feet stood on), ``success`` (both feet on the top
+tread, standing), ``knee_torque_ratio`` (max |tau_knee| / tau_max of the step) and the
+``phase`` name of the reference sequence. Reward (training only): ``alive``, ``upright``
+plus ``progress`` = 1 per metre the CoM rises, per second of rise.
+
+Not implemented yet (issue [H]): toe-off of the rear foot, the rail as a support in the
+reference sequence, whole-body-IK keyframes; E18's 18 cm x 28 cm climb.
+
+Version history: v0 — initial version.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import mujoco
+import numpy as np
+from gymnasium import spaces
+
+from wbc_bench.contact_sequence import ContactSequence, stair_climb_duration, stair_climb_sequence
+from wbc_bench.contacts import RectangularContact
+from wbc_bench.envs.base import EnvConfig, MultiContactBalanceEnv, tolerance
+from wbc_bench.envs.scene import add_static_box
+from wbc_bench.robot import JOINTS
+from wbc_bench.trajectory import TaskTrajectory
+
+__all__ = ["StairsConfig", "StairsEnv"]
+
+#: sole extent about the sole site (m), as the robot's foot: x in [-0.08, 0.13]
+FOOT_PX = (-0.08, 0.13)
+
+
+@dataclass
+class StairsConfig(EnvConfig):
+    step_height: float = 0.05
+    step_depth: float = 0.28
+    n_steps: int = 3
+    start_gap: float = 0.03
+    rail_height: float = 0.9
+    rail_side: str = "left"
+    clearance: float = 0.05
+    episode_seconds: float | None = None  # default: the reference sequence + 3 s
+
+    def __post_init__(self) -> None:
+        self._auto_length = self.episode_seconds is None
+        if self._auto_length:  # provisional; the env sets it from its reference sequence
+            self.episode_seconds = stair_climb_duration(int(self.n_steps)) + 2.0
+        super().__post_init__()
+        if not (0.0 < self.step_height <= 0.3):
+            raise ValueError(f"step_height={self.step_height} outside (0, 0.3] m")
+        if not (0.22 <= self.step_depth <= 0.5):
+            raise ValueError(f"step_depth={self.step_depth} outside [0.22, 0.5] m (the foot is 0.21 m long)")
+        if not (1 <= int(self.n_steps) <= 10):
+            raise ValueError(f"n_steps={self.n_steps} outside [1, 10]")
+        if self.rail_side not in ("left", "right"):
+            raise ValueError(f"rail_side={self.rail_side!r}; valid: 'left', 'right'")
+        if not (0.0 <= self.start_gap <= 0.3) or not (0.0 < self.clearance <= 0.2):
+            raise ValueError("start_gap must be in [0, 0.3] m and clearance in (0, 0.2] m")
+
+
+class StairsEnv(MultiContactBalanceEnv):
+    """Climb a straight staircase quasi-statically (thesis 9.1.2)."""
+
+    config_class = StairsConfig
+    description = "quasi-static stair climbing with a hand rail: step-to contact sequence (thesis 9.1.2, E18)"
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(**kwargs)
+        m = self.model
+        self._sole = {n: m.site(self.robot_spec.contact(n).site).id for n in ("left_foot", "right_foot")}
+        self._climbed = 0
+        self._com_z0 = 0.0
+        self._knees = np.array([j for j, jt in enumerate(JOINTS) if jt.name.endswith("knee")])
+        self.sequence: ContactSequence | None = None
+        if getattr(self.cfg, "_auto_length", False):  # the reference sequence + 3 s
+            scratch = mujoco.MjData(self.model)
+            mujoco.mj_resetDataKeyframe(self.model, scratch, self._key_stand)
+            mujoco.mj_forward(self.model, scratch)
+            self.cfg.episode_seconds = self._build_sequence(scratch).duration + 3.0
+            self.max_steps = int(round(self.cfg.episode_seconds / self.dt))
+
+    def _add_scene_objects(self, spec: mujoco.MjSpec) -> None:
+        c = self.cfg
+        self.first_riser_x = FOOT_PX[1] + c.start_gap
+        w = 0.45
+        for k in range(1, int(c.n_steps) + 1):
+            x0 = self.first_riser_x + (k - 1) * c.step_depth
+            depth = c.step_depth if k < c.n_steps else c.step_depth + 0.6  # top landing
+            h = k * c.step_height
+            add_static_box(spec, f"step{k}", (depth / 2, w, h / 2), (x0 + depth / 2, 0.0, h / 2),
+                           rgba=(0.55, 0.52, 0.48, 1))
+        # hand rail: a bar along the stair slope at rail_height above the nose line
+        y = (1 if c.rail_side == "left" else -1) * 0.42
+        L = c.n_steps * c.step_depth
+        slope = math.atan2(c.n_steps * c.step_height, L)
+        x_mid = self.first_riser_x + L / 2 - 0.2
+        z_mid = c.rail_height + 0.5 * c.n_steps * c.step_height
+        half = 0.5 * math.hypot(L + 0.6, c.n_steps * c.step_height)
+        q = np.zeros(4)
+        mujoco.mju_axisAngle2Quat(q, np.array([0.0, 1.0, 0.0]), -slope)
+        add_static_box(spec, "rail", (half, 0.02, 0.02), (x_mid, y, z_mid), quat=tuple(q), rgba=(0.4, 0.4, 0.45, 1))
+
+    # ------------------------------------------------------------------ task
+    def _on_reset(self, options: dict[str, Any] | None) -> None:
+        mujoco.mj_forward(self.model, self.data)
+        self.sequence = self._build_sequence(self.data)
+        self._com_z0 = float(self.data.sensordata[self._com_sl][2])
+        self._climbed = 0
+
+    def _build_sequence(self, d: mujoco.MjData) -> ContactSequence:
+        """The reference contact sequence from the stance in ``d`` (kinematics computed)."""
+        m, c = self.model, self.cfg
+        feet = {n: d.site_xpos[s].copy() for n, s in self._sole.items()}
+        rots = {n: d.site_xmat[s].reshape(3, 3).copy() for n, s in self._sole.items()}
+        com = d.sensordata[self._com_sl].copy()
+        foot = self.robot_spec.contact("left_foot")
+        model = RectangularContact(foot.px[0], foot.px[1], foot.py[0], foot.py[1], foot.mu, foot.f_min)
+        return stair_climb_sequence(feet, rots, com, self.first_riser_x, c.step_height, c.step_depth,
+                                    int(c.n_steps), FOOT_PX, foot_model=model,
+                                    mass=float(m.body_subtreemass[m.body(self.robot_spec.base_body).id]),
+                                    clearance=c.clearance)
+
+    def trajectory(self, t: float | None = None) -> TaskTrajectory:
+        """Table 6.2 + contact plan of the reference climb at time ``t`` (default: now)."""
+        return self.sequence.trajectory(self.data.time if t is None else t)
+
+    def _tread_of(self, p: np.ndarray) -> int:
+        """Index k of the tread under the sole-site position p (0: the floor)."""
+        c = self.cfg
+        k = int(math.floor((p[0] - self.first_riser_x) / c.step_depth)) + 1
+        k = max(0, min(int(c.n_steps), k))
+        return k if abs(p[2] - k * c.step_height) < 0.02 else -1
+
+    def _extra_obs_spaces(self) -> dict[str, spaces.Box]:
+        return {"stairs": spaces.Box(-np.inf, np.inf, (3,), np.float64)}
+
+    def _extra_obs(self) -> dict[str, np.ndarray]:
+        d = self.data
+        low = min(d.site_xpos[s][2] for s in self._sole.values())
+        return {"stairs": np.array([d.sensordata[self._com_sl][0] - self.first_riser_x, low, float(self._climbed)])}
+
+    def _task_info(self) -> dict[str, Any]:
+        d = self.data
+        ks = [self._tread_of(d.site_xpos[s]) for s in self._sole.values()]
+        if ks[0] == ks[1] and ks[0] > self._climbed:
+            self._climbed = ks[0]
+        tau = d.actuator_force[self._knees]
+        _, ph = self.sequence.phase_at(d.time)
+        return {
+            "steps_climbed": self._climbed,
+            "max_step_height": self._climbed * self.cfg.step_height,
+            "success": self._climbed == int(self.cfg.n_steps),
+            "knee_torque_ratio": float(np.max(np.abs(tau) / self.tau_max[self._knees])),
+            "phase": ph.name,
+        }
+
+    def _reward_terms(self, info: dict[str, Any]) -> dict[str, float]:
+        """``alive`` and ``upright`` as the base env, ``progress``: CoM height gained since
+        reset (m) x dt — 1 per metre and second (training only)."""
+        base = super()._reward_terms(info)
+        return {"alive": base["alive"], "upright": base["upright"],
+                "progress": self.dt * (float(info["com_pos"][2]) - self._com_z0)}

@@ -1,0 +1,223 @@
+"""Quasi-static contact sequences for multi-contact motions (thesis 9.1.2, 6.7.3).
+
+A :class:`ContactSequence` is a list of timed :class:`Phase` objects. Each phase holds
+the contact plan (which end-effectors support), the CoM target and the swing targets of
+the interaction end-effectors; :meth:`ContactSequence.trajectory` turns it into the
+trajectory interface of Table 6.2 (with its contact plan ``TaskTrajectory.support``),
+which MCB follows: it moves its CoM setpoint, starts the fader (6.7.3) when the plan
+changes, and tracks the swing foot with its interaction compliance.
+
+:func:`stair_climb_sequence` generates the phases of a quasi-static "step-to" stair
+climb from the stair geometry: for every step, each foot in turn (right first)
+
+1. ``shift``: CoM over the stance foot (checked against its static support polygon,
+   Sec. 3.6, :func:`wbc_bench.feasibility.static_support_polygon`),
+2. ``release``: the swing foot becomes an interaction task (the fader unloads it),
+3. ``swing``: the swing foot rises to the step height + clearance, moves over the next
+   tread and lowers onto it (three minimum-jerk segments); ``land``: the target holds
+   while the foot arrives,
+4. ``place``: the swing foot becomes a support again,
+
+and finally the CoM moves between both feet on the new step.
+
+Not implemented yet (issue [H]): toe-off of the rear foot (9.1.2, Fig. 9.6b), the hand
+rail as an extra support, keyframe postures from whole-body IK and their torque-limit
+check; each phase is checked for static balance only.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+import numpy as np
+
+from wbc_bench.contacts import ContactModel
+from wbc_bench.feasibility import static_support_polygon
+from wbc_bench.trajectory import FrameTrajectory, TaskTrajectory
+
+__all__ = ["Phase", "ContactSequence", "stair_climb_sequence", "stair_climb_duration", "STAIR_TIMING", "min_jerk"]
+
+
+def min_jerk(s: float) -> tuple[float, float, float]:
+    """Minimum-jerk blend 10 s^3 - 15 s^4 + 6 s^5 on s in [0, 1] and its first two
+    derivatives with respect to s (clamped outside the interval)."""
+    if s <= 0.0:
+        return 0.0, 0.0, 0.0
+    if s >= 1.0:
+        return 1.0, 0.0, 0.0
+    return (s ** 3 * (10 - 15 * s + 6 * s * s), 30 * s * s * (1 - s) ** 2, 60 * s * (1 - s) * (1 - 2 * s))
+
+
+@dataclass
+class Phase:
+    """One phase of a contact sequence, from ``t0`` for ``duration`` seconds.
+
+    ``com`` moves (minimum jerk) from ``com_from`` to ``com`` during the phase; each
+    entry of ``swing`` is a list of waypoints that the end-effector passes through in
+    equal time slices (minimum jerk per slice); ``support`` is the contact plan.
+    """
+
+    name: str
+    t0: float
+    duration: float
+    support: dict[str, bool]
+    com_from: np.ndarray
+    com: np.ndarray
+    swing: dict[str, list[np.ndarray]] = field(default_factory=dict)
+    rot: dict[str, np.ndarray] = field(default_factory=dict)
+
+    @property
+    def t1(self) -> float:
+        return self.t0 + self.duration
+
+
+@dataclass
+class ContactSequence:
+    phases: list[Phase]
+
+    @property
+    def duration(self) -> float:
+        return self.phases[-1].t1 if self.phases else 0.0
+
+    def phase_at(self, t: float) -> tuple[int, Phase]:
+        for k, ph in enumerate(self.phases):
+            if t < ph.t1:
+                return k, ph
+        return len(self.phases) - 1, self.phases[-1]
+
+    def trajectory(self, t: float) -> TaskTrajectory:
+        """Table 6.2 at time t: CoM target, swing-foot targets and the contact plan."""
+        k, ph = self.phase_at(t)
+        s = min(1.0, max(0.0, (t - ph.t0) / ph.duration))
+        b, db, ddb = min_jerk(s)
+        T = ph.duration
+        dcom = ph.com - ph.com_from
+        com = FrameTrajectory(pos=ph.com_from + b * dcom, vel=np.r_[db / T * dcom, 0, 0, 0],
+                              acc=np.r_[ddb / T ** 2 * dcom, 0, 0, 0])
+        tr = TaskTrajectory(com=com, support=dict(ph.support))
+        for name, pts in ph.swing.items():
+            n = len(pts) - 1
+            u = s * n
+            j = min(int(u), n - 1)
+            bj, dbj, ddbj = min_jerk(u - j)
+            Tj = T / n
+            d = pts[j + 1] - pts[j]
+            tr.ee[name] = FrameTrajectory(pos=pts[j] + bj * d, rot=ph.rot.get(name),
+                                          vel=np.r_[dbj / Tj * d, 0, 0, 0], acc=np.r_[ddbj / Tj ** 2 * d, 0, 0, 0])
+        return tr
+
+
+#: default phase durations (s) of :func:`stair_climb_sequence`
+STAIR_TIMING = dict(t_start=1.0, t_shift=1.5, t_release=1.6, t_swing=2.4, t_land=0.6, t_place=1.6, t_end=2.0)
+
+
+def stair_climb_duration(n_steps: int, **timing: float) -> float:
+    """Length (s) of :func:`stair_climb_sequence` for ``n_steps`` with these durations."""
+    T = {**STAIR_TIMING, **timing}
+    return T["t_start"] + n_steps * (2 * (T["t_shift"] + T["t_release"] + T["t_swing"] + T["t_land"] + T["t_place"])
+                                     + T["t_shift"]) + T["t_end"]
+
+
+def stair_climb_sequence(feet0: dict[str, np.ndarray], feet_rot: dict[str, np.ndarray], com0: np.ndarray,
+                         first_riser_x: float, step_height: float, step_depth: float, n_steps: int,
+                         foot_px: tuple[float, float], foot_model: ContactModel | None = None, mass: float = 76.4,
+                         t_start: float = 1.0, t_shift: float = 1.5,
+                         t_release: float = 1.6, t_swing: float = 2.4, t_land: float = 0.6, t_place: float = 1.6,
+                         t_end: float = 2.0,
+                         clearance: float = 0.05, com_margin: float = 0.01, com_speed: float = 0.1,
+                         com_dip: float = 0.0, press: float = 0.01, heel_shift: float = -0.05,
+                         toe_shift: float = 0.04,
+                         polygon_check: bool = True) -> ContactSequence:
+    """Phases of a quasi-static step-to climb of ``n_steps`` steps (see module docstring).
+
+    Args:
+        feet0: sole-site positions of ``left_foot`` and ``right_foot`` at the start.
+        feet_rot: their orientations (kept during the climb).
+        com0: CoM at the start (its height above the soles is kept).
+        first_riser_x: x of the first riser (m); tread k spans
+            [first_riser_x + (k-1) step_depth, first_riser_x + k step_depth] at height
+            k step_height.
+        foot_px: sole extent (p_x min, max) about the sole site: the foot is centred on
+            the tread.
+        t_*: phase durations (s); the fader of 6.7.3 takes 1.5 s (release / place must
+            be longer).
+        clearance: swing height above the higher of the two treads (m).
+        com_speed: mean CoM speed (m/s) that bounds the duration of a shift from below.
+        com_dip: the CoM is this much lower than its standing height while it shifts over
+            a foot with the other foot still a step below (the rear leg stays reachable).
+        press: the landing target lies this far below the tread (m): the compliant foot
+            touches down before the fader loads it.
+        heel_shift: x offset (m) of the CoM target from the sole site when the stance foot
+            is ahead of the swing foot (negative: towards the heel).
+        toe_shift: x offset (m) of the CoM target from the stance sole site while the other
+            foot swings (positive: towards the toe; the swing foot lands a tread ahead).
+        foot_model: contact model of a sole (for the static-balance check).
+        mass: robot mass (kg) for the static support polygon.
+        com_margin: required distance (m) of the CoM target inside the stance foot's
+            static support polygon (3.52-3.56) when ``polygon_check`` and ``foot_model``.
+    Raises:
+        ValueError: a CoM target is not statically balanced on its stance foot.
+    """
+    if n_steps < 1 or step_depth <= foot_px[1] - foot_px[0]:
+        raise ValueError(f"need n_steps >= 1 and a tread deeper than the foot ({foot_px[1] - foot_px[0]:.3f} m)")
+    feet = {n: np.asarray(p, float).copy() for n, p in feet0.items()}
+    h_com = float(com0[2] - np.mean([p[2] for p in feet.values()]))
+    phases: list[Phase] = []
+    t = 0.0
+    support = {"left_foot": True, "right_foot": True}
+    com = np.asarray(com0, float).copy()
+
+    def add(name, dur, sup, com_to, swing=None):
+        nonlocal t, com
+        if swing is None:  # a CoM shift: at most com_speed (m/s) on average
+            dur = max(dur, float(np.linalg.norm(np.asarray(com_to)[0:2] - com[0:2])) / com_speed)
+        phases.append(Phase(name, t, dur, dict(sup), com.copy(), np.asarray(com_to, float).copy(), swing or {},
+                            {n: feet_rot[n] for n in (swing or {})}))
+        t += dur
+        com = np.asarray(com_to, float).copy()
+
+    add("stand", t_start, support, com)
+    x_site = -0.5 * (foot_px[0] + foot_px[1])  # sole-site offset that centres the foot on a tread
+    for k in range(1, n_steps + 1):
+        x_tread = first_riser_x + (k - 0.5) * step_depth + x_site
+        z_tread = k * step_height
+        for swing, stance in (("right_foot", "left_foot"), ("left_foot", "right_foot")):
+            # over the stance foot, at the height of the *lower* foot: raising the hips onto
+            # the upper foot while the rear foot still stands below overstretches the rear
+            # leg (its heel lifts: what toe-off, 9.1.2, would allow)
+            # towards the heel of a stance foot that is ahead of the other: shortens the reach
+            # of the rear leg (kept inside the static support polygon by com_margin)
+            ahead = feet[stance][0] > feet[swing][0] + 0.05
+            xy = feet[stance][0:2] + (np.array([heel_shift, 0.0]) if ahead else 0.0)
+            target_com = np.r_[xy, min(p[2] for p in feet.values()) + h_com - com_dip]
+            if polygon_check and foot_model is not None:
+                poly = static_support_polygon([(foot_model, feet_rot[stance], feet[stance])], mass)
+                if not poly.margin(target_com[0:2]) >= com_margin:
+                    raise ValueError(f"step {k}, {swing}: CoM target {target_com[0:2].round(3)} is not statically "
+                                     f"balanced on the {stance} (support-polygon margin {poly.margin(target_com[0:2]):.3f} m)")
+            add(f"shift{k}_{swing}", t_shift, support, target_com)
+            support = {**support, swing: False}
+            add(f"release{k}_{swing}", t_release, support, target_com)
+            p0 = feet[swing].copy()
+            p1 = np.array([x_tread, p0[1], z_tread])
+            z_clear = max(p0[2], p1[2]) + clearance
+            pts = [p0, np.array([p0[0], p0[1], z_clear]), np.array([p1[0], p1[1], z_clear]), p1]
+            # the released rear leg no longer limits the hips: rise onto the stance foot
+            # ... and lean towards the stance foot's toe: the swing foot lands a tread ahead
+            high_com = np.r_[feet[stance][0:2] + np.array([toe_shift, 0.0]), feet[stance][2] + h_com]
+            if polygon_check and foot_model is not None:
+                poly = static_support_polygon([(foot_model, feet_rot[stance], feet[stance])], mass)
+                if not poly.margin(high_com[0:2]) >= com_margin:
+                    raise ValueError(f"step {k}, {swing}: CoM target {high_com[0:2].round(3)} is not statically "
+                                     f"balanced on the {stance} (margin {poly.margin(high_com[0:2]):.3f} m)")
+            add(f"swing{k}_{swing}", t_swing, support, high_com, {swing: pts})
+            # land: hold the target (``press`` below the tread, so the foot touches down
+            # before the fader loads it) until the lagging foot has arrived
+            p_press = p1 - np.array([0.0, 0.0, press])
+            add(f"land{k}_{swing}", t_land, support, high_com, {swing: [p1, p_press]})
+            feet[swing] = p1
+            support = {**support, swing: True}
+            add(f"place{k}_{swing}", t_place, support, high_com, {swing: [p_press, p_press]})
+        mid = 0.5 * (feet["left_foot"] + feet["right_foot"])
+        add(f"centre{k}", t_shift, support, np.r_[mid[0:2], mid[2] + h_com])
+    add("stand_top", t_end, support, com)
+    return ContactSequence(phases)
