@@ -32,7 +32,7 @@ from scipy.linalg.blas import dtrsm
 from scipy.linalg.lapack import dpotrf, dpotrs
 
 from wbc_bench.compliance import CartesianCompliance
-from wbc_bench.contacts import ContactModel, PointContact, RectangularContact
+from wbc_bench.contacts import ContactModel, PointContact, RectangularContact, ToeOffContact
 from wbc_bench.estimation import BaseEstimator
 from wbc_bench.model import RobotModel, RobotState
 from wbc_bench.robot import ContactFrame, JOINTS
@@ -77,6 +77,8 @@ class MCBGains:
     int_D: tuple[float, float] = (30.0, 1.0)  # Ns/m, Nms/rad
     sup_K: tuple[float, float] = (1000.0, 20.0)  # support compliance (6.107)
     sup_D: tuple[float, float] = (20.0, 0.5)
+    toe_K: tuple[float, float] = (300.0, 150.0)  # toe-off: the five interaction DoFs (9.1.2)
+    toe_D: tuple[float, float] = (30.0, 4.0)
     pose_K: float = 30.0  # Nm/rad, null space (6.33)
     pose_D: float = 3.0  # Nms/rad
     Q_c: tuple[float, float] = (1e3, 1e3)
@@ -135,6 +137,10 @@ class MCB:
         self.tau_max = self.spec.tau_max
         psi = len(self.ee)
         self.contact_models = [contact_model_for(self.spec.contact(n)) for n in self.ee]
+        # toe-off (9.1.2, Fig. 9.6b): a foot's edge as a point contact, z for balancing
+        self._toe_models = {i: ToeOffContact(cm.mu, cm.f_min) for i, cm in enumerate(self.contact_models)
+                            if isinstance(cm, RectangularContact)}
+        self._w_toe = None  # set with the weights below
         rows = [cm.n_qp_rows for cm in self.contact_models]  # two-sided rows (3.44 equalities)
         self._row_off = np.r_[0, np.cumsum(rows)]
         self.qp = WrenchDistributionQP(psi, rows, len(self.act), solver=solver)
@@ -145,9 +151,12 @@ class MCB:
             _damping(np.array(g.hip_K), g.hip_inertia, g.zeta), frame="W")
         self.int_cpl = CartesianCompliance(g.int_K[0], g.int_K[1], g.int_D[0], g.int_D[1], frame="D")
         self.sup_cpl = CartesianCompliance(g.sup_K[0], g.sup_K[1], g.sup_D[0], g.sup_D[1], frame="D")
+        self.toe_cpl = CartesianCompliance(g.toe_K[0], g.toe_K[1], g.toe_D[0], g.toe_D[1], frame="D")
         self._w_sup = np.r_[np.full(3, g.Q_sup[0]), np.full(3, g.Q_sup[1])]
         self._w_int = np.r_[np.full(3, g.Q_int[0]), np.full(3, g.Q_int[1])]
         self.Q_c = np.r_[np.full(3, g.Q_c[0]), np.full(3, g.Q_c[1])]
+        self._w_toe = self._w_int.copy()
+        self._w_toe[2] = self._w_sup[2]  # toe-off: f_z balances, the other five DoFs interact
         self.q_d = np.array([self.spec.nominal_posture.get(nm, 0.0) for nm in self.model.joint_names])
         # RobotModel builds its own nominal spec; controllers use the env's (scene posture)
         self.K_pose = np.full(self.n, g.pose_K)
@@ -178,6 +187,11 @@ class MCB:
         self.R_cd: np.ndarray | None = None
         self.v_cd = np.zeros(6)
         self.ee_target: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        self.toe_off: dict[str, float] = {}  # end-effector -> inclination (rad) in toe-off
+        self._toe_restart: dict[str, str] = {}  # "start"/"end" of a toe-off: reset the setpoint
+        for name in self.ee:
+            if self.model.frame_offset(name) is not None:
+                self.model.set_frame_offset(name)
         self.diagnostics: dict[str, Any] = {}
         self.qp.reset()
 
@@ -206,6 +220,68 @@ class MCB:
             raise KeyError(f"unknown end-effector {name!r}; known: {self.ee}")
         self._F_ff[i] = np.asarray(wrench, float)
         self._has_ff[i] = bool(np.any(self._F_ff[i]))
+
+    def set_toe_off(self, name: str, angle: float) -> None:
+        """Toe-off of foot ``name`` (thesis 9.1.2, Fig. 9.6b): for ``angle`` > 0 (rad) its
+        end-effector frame moves by d_toe to the front edge of the sole and is rotated by
+        beta_toe = -angle about its y-axis; the edge is a point contact (3.44) whose f_z
+        belongs to the balancing task (support weight, f_z >= f_min, friction), while the
+        other five DoFs are interaction DoFs under a compliance (``MCBGains.toe_K``: the
+        interaction compliance's 20 Nm/rad does not lift the heel), whose
+        setpoint is the edge where the toe-off began with the sole's flat orientation: the
+        compliance inclines the foot by ``angle`` (heel up). The foot leaves the base
+        estimation while it is inclined. ``angle`` = 0 ends the toe-off (the frame returns
+        to the sole, the compliance restarts at the current pose). Called every tick with
+        the planned inclination by the trajectory interface (``TaskTrajectory.toe_off``);
+        it takes effect from the next tick's kinematics."""
+        i = self.ee.index(name) if name in self.ee else None
+        if i is None or i not in self._toe_models:
+            raise KeyError(f"toe-off needs a foot end-effector with a rectangular contact; got {name!r}")
+        angle = float(angle)
+        if not 0.0 <= angle < 0.8:
+            raise ValueError(f"toe-off angle={angle} rad outside [0, 0.8)")
+        if angle > 0.0:
+            c, s_ = np.cos(angle), np.sin(angle)
+            R_off = np.array([[c, 0.0, -s_], [0.0, 1.0, 0.0], [s_, 0.0, c]])  # Ry(-angle)
+            self.model.set_frame_offset(name, (self.spec.contact(name).px[1], 0.0, 0.0), R_off)
+            if name not in self.toe_off:
+                self._toe_restart[name] = "start"
+                if self.support[i] and name not in self.transitions:
+                    self._update_estimator_weights(exclude=name)
+            self.toe_off[name] = angle
+        elif name in self.toe_off:
+            del self.toe_off[name]
+            self.model.set_frame_offset(name)
+            self._toe_restart[name] = "end"
+
+    def _toe_block(self, i: int, name: str, st: RobotState, tr: ContactTransition | None,
+                   fs: Any, F_def_local: np.ndarray) -> float:
+        """Rows, weights and reference of end-effector block i in toe-off (9.1.2): returns
+        the interaction compliance's potential."""
+        s = slice(6 * i, 6 * i + 6)
+        R_i = st.frame_rot[name]
+        if self._toe_restart.get(name) == "start":  # edge where it began, flat sole orientation
+            d, R_off = self.model.frame_offset(name)
+            self.ee_target[name] = (st.frame_pos[name].copy(), R_i @ R_off.T)
+            del self._toe_restart[name]
+        if self._rows_active[i]:
+            r0, r1 = int(self._row_off[i]), int(self._row_off[i + 1])
+            tm = self._toe_models[i]
+            k = tm.n_qp_rows
+            tm.world_qp_rows(R_i, self._A[r0 : r0 + k], self._lb[r0 : r0 + k], self._b[r0 : r0 + k])
+            self._A[r0 + k : r1] = 0.0
+            self._lb[r0 + k : r1] = -np.inf
+            self._b[r0 + k : r1] = np.inf
+        if fs is None:
+            self._W[s] = self._w_toe
+        else:  # fader on f_z only; the other DoFs stay interaction
+            self._W[s] = self._w_toe
+            self._W[6 * i + 2] = fs.weight[2]
+        x_d, R_d = self.ee_target[name]
+        F_cpl, V_i = self.toe_cpl.wrench(st.frame_pos[name], R_i, st.frame_vel[name], x_d, R_d)
+        np.subtract(self._F_def[s], F_cpl, out=self._F_ref[s])
+        self._F_ref[6 * i + 2] = self._F_def[6 * i + 2]
+        return V_i
 
     def _require_init(self) -> None:
         if not self._initialized:
@@ -277,6 +353,8 @@ class MCB:
     def __call__(self, obs: Any) -> np.ndarray:
         t0 = time.perf_counter()
         o = self.env.obs_as_dict(obs)
+        if self._initialized:  # setpoints and contact plan first: a toe-off moves a task frame
+            self._follow_env_trajectory()
         st = self._state(o)
         t_state = time.perf_counter()
         if not self._initialized:
@@ -284,7 +362,7 @@ class MCB:
             self.R_cd = st.R_b.copy()
             self.ee_target = {n: (st.frame_pos[n].copy(), st.frame_rot[n].copy()) for n in self.ee}
             self._initialized = True
-        self._follow_env_trajectory()
+            self._follow_env_trajectory()
         tau, F = self._control(st)
         self.time += self.env.dt
         t1 = time.perf_counter()
@@ -305,7 +383,16 @@ class MCB:
         for i, name in enumerate(self.ee):
             s = slice(6 * i, 6 * i + 6)
             R_i = st.frame_rot[name]
+            if self._toe_restart.get(name) == "end":  # toe-off over: the frame is the sole again
+                del self._toe_restart[name]
+                self.ee_target[name] = (st.frame_pos[name].copy(), R_i.copy())
+                if self.support[i] and name not in self.transitions:
+                    if not self.privileged:
+                        self.estimator.anchor(name, R_i, st.frame_pos[name])
+                    self._update_estimator_weights()
+            toe = name in self.toe_off
             tr = self.transitions.get(name)
+            fs = None
             if tr is None:
                 rows_active[i] = self.support[i]
                 use_sup = bool(self.support[i])
@@ -324,10 +411,11 @@ class MCB:
                         self.estimator.anchor(name, R_i, st.frame_pos[name])
                     self._update_estimator_weights()
             if use_sup != self._use_sup_cpl[i]:  # compliance switch: restart at the current pose
-                self.ee_target[name] = (st.frame_pos[name].copy(), R_i.copy())
+                if not toe:  # (a toe-off keeps its setpoint: its five DoFs interact throughout)
+                    self.ee_target[name] = (st.frame_pos[name].copy(), R_i.copy())
                 self._use_sup_cpl[i] = use_sup
             x_d, R_d = self.ee_target[name]
-            if rows_active[i]:
+            if rows_active[i] and not toe:
                 r = slice(int(self._row_off[i]), int(self._row_off[i + 1]))
                 self.contact_models[i].world_qp_rows(R_i, self._A[r], self._lb[r], self._b[r])
             # default wrench: contact frame -> world-aligned
@@ -335,6 +423,9 @@ class MCB:
             np.matmul(R_i, F_def_local[3:6], out=self._F_def[6 * i + 3 : 6 * i + 6])
             if self._has_ff[i]:  # feedforward wrench applied by the robot (world-aligned)
                 self._F_def[s] -= self._F_ff[i]
+            if toe:
+                V_int += self._toe_block(i, name, st, tr, fs, F_def_local)
+                continue
             if use_sup:
                 if self.support_compliance:
                     F_cpl, _ = self.sup_cpl.wrench(st.frame_pos[name], R_i, st.frame_vel[name], x_d, R_d)
@@ -404,6 +495,8 @@ class MCB:
             self.set_ee_target(name, ft.pos, ft.rot)
         for name, w in tr.F_def.items():  # Table 6.2: default wrench of an interaction task
             self.set_ee_feedforward(name, w)
+        for name, angle in tr.toe_off.items():  # toe-off of a supporting foot (9.1.2)
+            self.set_toe_off(name, angle)
         for name, sup in tr.support.items():  # contact plan: start the fader (6.7.3)
             i = self.ee.index(name)
             if bool(self.support[i]) != bool(sup) and name not in self.transitions:

@@ -22,16 +22,25 @@ Arguments (besides :class:`~wbc_bench.envs.base.EnvConfig`)
     rail_height      m      0.9     hand-rail height above the nose line
     rail_side        -      left    side of the rail
     clearance        m      0.05    swing height above the higher tread
+    toe_off          rad    0       toe-off inclination of the rear foot in the
+                                    reference sequence (0: none; E18: 0.35)
+    replan           -      True    re-plan the rest of the climb from the measured
+                                    feet at each foot's ``shift`` phase
     ================ ====== ======= =============================================
 
 Info adds ``steps_climbed`` (both feet on tread k, k = 0 ... n_steps), ``max_step_height``
 (m, height of the highest tread both feet stood on), ``success`` (both feet on the top
-tread, standing), ``knee_torque_ratio`` (max |tau_knee| / tau_max of the step) and the
+tread, standing), ``knee_torque_ratio`` (max |tau_knee| / tau_max of the step),
+``front_knee_torque_ratio`` (the same for the knee of the upper foot while it stands
+on a tread above the other foot, else 0: the quantity of thesis Fig. 9.5) and the
 ``phase`` name of the reference sequence. Reward (training only): ``alive``, ``upright``
 plus ``progress`` = 1 per metre the CoM rises, per second of rise.
 
-Not implemented yet (issue [H]): toe-off of the rear foot, the rail as a support in the
-reference sequence, whole-body-IK keyframes; E18's 18 cm x 28 cm climb.
+With ``toe_off`` > 0 the rear foot rolls onto its toe while the CoM shifts over the front
+foot (9.1.2, Fig. 9.6b; MCB's :meth:`~wbc_bench.controllers.mcb.MCB.set_toe_off`).
+
+Not implemented yet (issue [H]): the rail as a support in the reference sequence,
+whole-body-IK keyframes.
 
 Version history: v0 — initial version.
 """
@@ -68,6 +77,8 @@ class StairsConfig(EnvConfig):
     rail_height: float = 0.9
     rail_side: str = "left"
     clearance: float = 0.05
+    toe_off: float = 0.0
+    replan: bool = True
     episode_seconds: float | None = None  # default: the reference sequence + 3 s
 
     def __post_init__(self) -> None:
@@ -83,6 +94,8 @@ class StairsConfig(EnvConfig):
             raise ValueError(f"n_steps={self.n_steps} outside [1, 10]")
         if self.rail_side not in ("left", "right"):
             raise ValueError(f"rail_side={self.rail_side!r}; valid: 'left', 'right'")
+        if not (0.0 <= self.toe_off <= 0.6):
+            raise ValueError(f"toe_off={self.toe_off} rad outside [0, 0.6]")
         if not (0.0 <= self.start_gap <= 0.3) or not (0.0 < self.clearance <= 0.2):
             raise ValueError("start_gap must be in [0, 0.3] m and clearance in (0, 0.2] m")
 
@@ -100,6 +113,8 @@ class StairsEnv(MultiContactBalanceEnv):
         self._climbed = 0
         self._com_z0 = 0.0
         self._knees = np.array([j for j, jt in enumerate(JOINTS) if jt.name.endswith("knee")])
+        self._knee_of = {f: next(j for j, jt in enumerate(JOINTS) if jt.name == f.replace("foot", "knee"))
+                         for f in ("left_foot", "right_foot")}
         self.sequence: ContactSequence | None = None
         if getattr(self.cfg, "_auto_length", False):  # the reference sequence + 3 s
             scratch = mujoco.MjData(self.model)
@@ -119,7 +134,7 @@ class StairsEnv(MultiContactBalanceEnv):
             add_static_box(spec, f"step{k}", (depth / 2, w, h / 2), (x0 + depth / 2, 0.0, h / 2),
                            rgba=(0.55, 0.52, 0.48, 1))
         # hand rail: a bar along the stair slope at rail_height above the nose line
-        y = (1 if c.rail_side == "left" else -1) * 0.42
+        y = (1 if c.rail_side == "left" else -1) * 0.5  # beside the 0.9 m wide treads
         L = c.n_steps * c.step_depth
         slope = math.atan2(c.n_steps * c.step_height, L)
         x_mid = self.first_riser_x + L / 2 - 0.2
@@ -142,12 +157,32 @@ class StairsEnv(MultiContactBalanceEnv):
         feet = {n: d.site_xpos[s].copy() for n, s in self._sole.items()}
         rots = {n: d.site_xmat[s].reshape(3, 3).copy() for n, s in self._sole.items()}
         com = d.sensordata[self._com_sl].copy()
+        hands = {n: d.site_xpos[m.site(self.robot_spec.contact(n).site).id].copy() for n in ("left_hand", "right_hand")}
         foot = self.robot_spec.contact("left_foot")
         model = RectangularContact(foot.px[0], foot.px[1], foot.py[0], foot.py[1], foot.mu, foot.f_min)
-        return stair_climb_sequence(feet, rots, com, self.first_riser_x, c.step_height, c.step_depth,
-                                    int(c.n_steps), FOOT_PX, foot_model=model,
-                                    mass=float(m.body_subtreemass[m.body(self.robot_spec.base_body).id]),
-                                    clearance=c.clearance)
+        self._plan_args = (rots, com, self.first_riser_x, c.step_height, c.step_depth, int(c.n_steps), FOOT_PX)
+        self._plan_kw = dict(foot_model=model, mass=float(m.body_subtreemass[m.body(self.robot_spec.base_body).id]),
+                             clearance=c.clearance, toe_off=c.toe_off,
+                             h_com=float(com[2] - np.mean([p[2] for p in feet.values()])))
+        self._phase_k = 0
+        return stair_climb_sequence(feet, *self._plan_args, carried=hands, **self._plan_kw)
+
+    def _replan(self, k_phase: int) -> None:
+        """Re-plan the rest of the climb from the measured feet when a foot's ``shift``
+        phase begins (9.1.2: the planner updates its plan after each step): the CoM
+        targets refer to where the stance foot landed, not where it was planned to."""
+        ph = self.sequence.phases[k_phase]
+        step, foot = int(ph.name[5:ph.name.index("_")]), ph.name.split("_", 1)[1]
+        j = 0 if foot == "right_foot" else 1
+        if (step, j) == (1, 0):
+            return
+        d = self.data
+        feet = {n: d.site_xpos[s].copy() for n, s in self._sole.items()}
+        new = stair_climb_sequence(feet, *self._plan_args, resume=(step, j), t0=ph.t0, com_start=ph.com_from,
+                                   **self._plan_kw)
+        old = self.sequence
+        self.sequence = ContactSequence(old.phases[:k_phase] + new.phases, old.carry, old.carry_ref, old.carry_axes,
+                                        old.toe_feet)
 
     def trajectory(self, t: float | None = None) -> TaskTrajectory:
         """Table 6.2 + contact plan of the reference climb at time ``t`` (default: now)."""
@@ -170,16 +205,29 @@ class StairsEnv(MultiContactBalanceEnv):
 
     def _task_info(self) -> dict[str, Any]:
         d = self.data
+        k_ph, ph = self.sequence.phase_at(d.time + self.dt)  # the phase of the next tick
+        if k_ph != self._phase_k:
+            self._phase_k = k_ph
+            if self.cfg.replan and ph.name.startswith("shift"):
+                self._replan(k_ph)
         ks = [self._tread_of(d.site_xpos[s]) for s in self._sole.values()]
         if ks[0] == ks[1] and ks[0] > self._climbed:
             self._climbed = ks[0]
         tau = d.actuator_force[self._knees]
         _, ph = self.sequence.phase_at(d.time)
+        # the knee of the upper foot while the feet stand on different treads (Fig. 9.5)
+        zl, zr = (d.site_xpos[self._sole[f]][2] for f in ("left_foot", "right_foot"))
+        front = 0.0
+        upper = "left_foot" if zl > zr else "right_foot"
+        if abs(zl - zr) > 0.5 * self.cfg.step_height and ks[0 if upper == "left_foot" else 1] >= 1:
+            j = self._knee_of[upper]
+            front = float(abs(d.actuator_force[j]) / self.tau_max[j])
         return {
             "steps_climbed": self._climbed,
             "max_step_height": self._climbed * self.cfg.step_height,
             "success": self._climbed == int(self.cfg.n_steps),
             "knee_torque_ratio": float(np.max(np.abs(tau) / self.tau_max[self._knees])),
+            "front_knee_torque_ratio": front,
             "phase": ph.name,
         }
 

@@ -354,3 +354,18 @@ def test_invalid_parameters_raise():
     with pytest.raises(ValueError, match="unknown contact model"):
         make_contact_model("sphere")
     assert "RectangularContact(px_min=-0.08" in repr(RectangularContact(**FOOT, mu=MU))
+
+
+def test_toe_off_contact_bounds_only_the_edge_forces():
+    """Toe-off edge (9.1.2, 3.44): f_z >= f_min and the friction pyramid; torques are free
+    (they belong to the interaction compliance)."""
+    from wbc_bench.contacts import ToeOffContact, make_contact_model
+
+    c = make_contact_model("toe_off", mu=0.5, f_min=10.0)
+    assert isinstance(c, ToeOffContact) and c.n_rows == 5
+    mt = 0.5 / np.sqrt(2.0)
+    assert c.contains([0.99 * mt * 100, -0.99 * mt * 100, 100.0, 30.0, -40.0, 5.0])
+    assert not c.contains([1.01 * mt * 100, 0.0, 100.0, 0.0, 0.0, 0.0])
+    assert not c.contains([0.0, 0.0, 9.0, 0.0, 0.0, 0.0])
+    with pytest.raises(ValueError):
+        ToeOffContact(mu=0.0)

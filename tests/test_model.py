@@ -117,3 +117,29 @@ def test_gravity_in_com_coordinates(pair):
     g = st.T_bc.T @ st.h_bar
     np.testing.assert_allclose(g[0:3], [0, 0, st.mass * 9.81], atol=1e-8)
     np.testing.assert_allclose(g[3:], 0.0, atol=1e-8)
+
+
+def test_frame_offset_moves_the_task_frame_consistently():
+    """Toe-off frame (9.1.2, Fig. 9.6b): a task frame moved by d and rotated by R_off has
+    the moved position/orientation, and its Jacobian gives the finite-difference twist."""
+    model = RobotModel(frames=("left_foot", "right_foot"))
+    rng = np.random.default_rng(3)
+    q = pin.neutral(model.pin_model)
+    q[7:] += rng.normal(scale=0.3, size=model.nv - 6)
+    q[3:7] = pin.Quaternion(pin.exp3(rng.normal(size=3) * 0.3)).coeffs()
+    v = rng.normal(size=model.nv)
+    st = model.update(q, v)
+    p_sole, R_sole = st.frame_pos["left_foot"].copy(), st.frame_rot["left_foot"].copy()
+    c, s = np.cos(0.3), np.sin(0.3)
+    R_off = np.array([[c, 0, -s], [0, 1, 0], [s, 0, c]])
+    model.set_frame_offset("left_foot", (0.13, 0.0, 0.0), R_off)
+    st = model.update(q, v)
+    p0, R0, tw = st.frame_pos["left_foot"].copy(), st.frame_rot["left_foot"].copy(), st.frame_vel["left_foot"].copy()
+    assert np.allclose(p0, p_sole + R_sole @ [0.13, 0, 0]) and np.allclose(R0, R_sole @ R_off)
+    dt = 1e-6
+    st = model.update(pin.integrate(model.pin_model, q, v * dt), v)
+    assert np.allclose((st.frame_pos["left_foot"] - p0) / dt, tw[:3], atol=1e-4)
+    assert np.allclose(pin.log3(st.frame_rot["left_foot"] @ R0.T) / dt, tw[3:], atol=1e-4)
+    model.set_frame_offset("left_foot")
+    assert model.frame_offset("left_foot") is None
+    assert np.allclose(model.update(q, v).frame_pos["left_foot"], p_sole)

@@ -79,15 +79,77 @@ def test_mcb_plus_climbs_one_5cm_step():
 
 
 @pytest.mark.slow
-def test_mcb_plus_climbs_two_5cm_steps():
-    term, info, _ = _climb("mcb_plus", n_steps=2)
+@pytest.mark.parametrize("policy", ["mcb", "mcb_plus"])
+def test_climbs_three_5cm_steps(policy):
+    """Issue [H] acceptance: three 5 cm steps without toe-off (thesis 9.1.2); the 99th
+    percentile of the knee torque ratio stays below 0.9 (measured 0.82, seed 0)."""
+    term, info, knee = _climb(policy, n_steps=3)
+    assert not term and info["success"] and info["steps_climbed"] == 3
+    assert info["max_step_height"] == pytest.approx(0.15)
+    assert np.percentile(knee, 99) < 0.9
+
+
+@pytest.mark.slow
+def test_mcb_plus_climbs_three_10cm_steps():
+    term, info, _ = _climb("mcb_plus", n_steps=3, step_height=0.10)
+    assert not term and info["success"]
+
+
+def test_mcb_plus_fails_a_15cm_step_without_toe_off():
+    """The ladder's failing level: with the CoM kept at the height of the lower foot while
+    the rear foot still stands (no toe-off), the front knee is bent ~1.37 rad when it takes
+    the full weight and hits its 176 Nm limit; the robot falls in the swing (thesis: 18 cm
+    steps need toe-off and the hand rail)."""
+    term, info, knee = _climb("mcb_plus", n_steps=1, step_height=0.15)
+    assert term and info["steps_climbed"] == 0
+    assert knee.max() > 0.99
+
+
+def test_toe_off_plan():
+    """With ``toe_off`` the rear foot's phases carry the inclination (ramped in ``toe``,
+    held in ``release``, 0 in the swing) and the trajectory interface lists both feet."""
+    env = gym.make("wbc_bench/Stairs-v0", n_steps=1, step_height=0.18, toe_off=0.35).unwrapped
+    env.reset(seed=0)
+    seq = env.sequence
+    names = [ph.name for ph in seq.phases]
+    assert "toe1_left_foot" in names and "toe1_right_foot" not in names  # only the rear foot
+    toe = seq.phases[names.index("toe1_left_foot")]
+    assert toe.toe == {"left_foot": (0.0, 0.35)}
+    assert toe.com[2] - seq.phases[names.index("shift1_left_foot")].com[2] == pytest.approx(0.13 * np.sin(0.35))
+    assert env.trajectory(toe.t0 + 0.5 * toe.duration).toe_off["left_foot"] == pytest.approx(0.175)
+    swing = seq.phases[names.index("swing1_left_foot")]
+    tr = env.trajectory(swing.t0 + 0.1)
+    assert tr.toe_off == {"left_foot": 0.0, "right_foot": 0.0}
+    with pytest.raises(ValueError, match="toe_off"):
+        gym.make("wbc_bench/Stairs-v0", toe_off=1.0)
+
+
+@pytest.mark.slow
+def test_mcb_plus_climbs_18cm_with_toe_off():
+    """E18 (thesis 9.1.2, Fig. 9.6): an 18 cm x 28 cm step needs the toe-off: MCB+ climbs it
+    with the rear foot's toe-off (without it, it falls from 12 cm on)."""
+    term, info, _ = _climb("mcb_plus", n_steps=1, step_height=0.18, toe_off=0.35)
     assert not term and info["success"]
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(reason="third 5 cm step: the swing foot hovers 4 cm above the top tread during 'land' "
-                          "(CoM 5-6 cm behind its target), lands tilted on the tread's edge, and the robot "
-                          "falls in the following shift (seed 0, ~45 s)", strict=True)
-def test_mcb_plus_climbs_three_5cm_steps():
-    term, info, _ = _climb("mcb_plus", n_steps=3)
+def test_toe_off_lowers_the_front_knee_torque():
+    """Fig. 9.5: the toe-off lengthens the rear leg, the hip rises, the front knee bends less.
+    On a 10 cm step (both variants climb it) the front knee's 99th-percentile torque ratio
+    drops from the limit (1.0) to ~0.77 (thesis at 18 cm: 0.96 -> 0.76)."""
+    from wbc_bench.experiments import _stairs_episode
+
+    flat = _stairs_episode("mcb_plus", dict(n_steps=1, step_height=0.10), 0, False)
+    toe = _stairs_episode("mcb_plus", dict(n_steps=1, step_height=0.10, toe_off=0.35), 0, False)
+    assert not flat["fell"] and not toe["fell"]
+    assert flat["p99"] > 0.95 and toe["p99"] < 0.85
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(reason="three 18 cm steps (E18's staircase): in the first step's left swing the foot rises "
+                          "19 cm above its target next to the riser of tread 2, the front foot slides 6 cm "
+                          "back and the robot falls backwards (~16 s, seed 0); one 18 cm step (landing "
+                          "behind it) climbs", strict=True)
+def test_mcb_plus_climbs_three_18cm_steps_with_toe_off():
+    term, info, _ = _climb("mcb_plus", n_steps=3, step_height=0.18, toe_off=0.35)
     assert not term and info["success"]

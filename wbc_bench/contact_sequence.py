@@ -20,8 +20,11 @@ climb from the stair geometry: for every step, each foot in turn (right first)
 
 and finally the CoM moves between both feet on the new step.
 
-Not implemented yet (issue [H]): toe-off of the rear foot (9.1.2, Fig. 9.6b), the hand
-rail as an extra support, keyframe postures from whole-body IK and their torque-limit
+With ``toe_off`` > 0 the rear foot rolls onto the front edge of its sole while the CoM
+shifts over the front foot (9.1.2, Fig. 9.6b; ``TaskTrajectory.toe_off``, followed by
+:meth:`wbc_bench.controllers.mcb.MCB.set_toe_off`).
+
+Not implemented yet (issue [H]): the hand rail as an extra support, keyframe postures from whole-body IK and their torque-limit
 check; each phase is checked for static balance only.
 """
 
@@ -64,6 +67,8 @@ class Phase:
     com: np.ndarray
     swing: dict[str, list[np.ndarray]] = field(default_factory=dict)
     rot: dict[str, np.ndarray] = field(default_factory=dict)
+    #: toe-off inclination (rad) of a foot, (from, to) over the phase (minimum jerk)
+    toe: dict[str, tuple[float, float]] = field(default_factory=dict)
 
     @property
     def t1(self) -> float:
@@ -72,7 +77,17 @@ class Phase:
 
 @dataclass
 class ContactSequence:
+    """Timed phases; ``carry`` maps interaction frames that are not part of the sequence
+    (e.g. the free hands) to their positions at the start: their setpoints follow the
+    CoM target's displacement from ``carry_ref`` along ``carry_axes`` (Table 6.2), instead
+    of staying where the robot started."""
+
     phases: list[Phase]
+    carry: dict[str, np.ndarray] = field(default_factory=dict)
+    carry_ref: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    carry_axes: np.ndarray = field(default_factory=lambda: np.ones(3))
+    #: feet with a toe-off plan: ``TaskTrajectory.toe_off`` lists them in every phase
+    toe_feet: tuple[str, ...] = ()
 
     @property
     def duration(self) -> float:
@@ -94,6 +109,9 @@ class ContactSequence:
         com = FrameTrajectory(pos=ph.com_from + b * dcom, vel=np.r_[db / T * dcom, 0, 0, 0],
                               acc=np.r_[ddb / T ** 2 * dcom, 0, 0, 0])
         tr = TaskTrajectory(com=com, support=dict(ph.support))
+        for name in self.toe_feet:
+            a0, a1 = ph.toe.get(name, (0.0, 0.0))
+            tr.toe_off[name] = a0 + b * (a1 - a0)
         for name, pts in ph.swing.items():
             n = len(pts) - 1
             u = s * n
@@ -103,6 +121,12 @@ class ContactSequence:
             d = pts[j + 1] - pts[j]
             tr.ee[name] = FrameTrajectory(pos=pts[j] + bj * d, rot=ph.rot.get(name),
                                           vel=np.r_[dbj / Tj * d, 0, 0, 0], acc=np.r_[ddbj / Tj ** 2 * d, 0, 0, 0])
+        if self.carry:
+            ax = self.carry_axes
+            dx, vel, acc = ax * (com.pos - self.carry_ref), com.vel * np.r_[ax, 0, 0, 0], com.acc * np.r_[ax, 0, 0, 0]
+            for name, p0 in self.carry.items():
+                if name not in tr.ee:
+                    tr.ee[name] = FrameTrajectory(pos=p0 + dx, vel=vel, acc=acc)
         return tr
 
 
@@ -125,8 +149,12 @@ def stair_climb_sequence(feet0: dict[str, np.ndarray], feet_rot: dict[str, np.nd
                          t_end: float = 2.0,
                          clearance: float = 0.05, com_margin: float = 0.01, com_speed: float = 0.1,
                          com_dip: float = 0.0, press: float = 0.01, heel_shift: float = -0.05,
-                         toe_shift: float = 0.04,
-                         polygon_check: bool = True) -> ContactSequence:
+                         toe_shift: float = 0.04, land_ahead: float = 0.02,
+                         polygon_check: bool = True,
+                         carried: dict[str, np.ndarray] | None = None,
+                         toe_off: float = 0.0, toe_rise: float | None = None,
+                         resume: tuple[int, int] | None = None, t0: float = 0.0, com_start: np.ndarray | None = None,
+                         h_com: float | None = None) -> ContactSequence:
     """Phases of a quasi-static step-to climb of ``n_steps`` steps (see module docstring).
 
     Args:
@@ -147,57 +175,103 @@ def stair_climb_sequence(feet0: dict[str, np.ndarray], feet_rot: dict[str, np.nd
         press: the landing target lies this far below the tread (m): the compliant foot
             touches down before the fader loads it.
         heel_shift: x offset (m) of the CoM target from the sole site when the stance foot
-            is ahead of the swing foot (negative: towards the heel).
+            is ahead of the swing foot (negative: towards the heel), without toe-off (with
+            it, the longer rear leg reaches a CoM over the front sole site).
         toe_shift: x offset (m) of the CoM target from the stance sole site while the other
             foot swings (positive: towards the toe; the swing foot lands a tread ahead).
+        land_ahead: the landing target lies this far (m) ahead of the tread centre: the
+            swing foot's interaction compliance touches down 2.5-4 cm behind its target
+            (measured with MCB+, 5-10 cm steps), and a heel over the riser edge tips the
+            foot when it is loaded.
+        toe_off: inclination (rad) of the rear foot's toe-off (9.1.2, Fig. 9.6b); 0: none.
+            With it, the rear foot rolls onto the front edge of its sole while the CoM
+            shifts over the front foot (phase ``shift``, held in ``release``), which
+            lengthens the rear leg: the CoM shifts ``toe_rise`` higher, so the front knee
+            is less bent when it takes the weight (thesis: 96 % -> 76 % of its torque).
+        toe_rise: extra CoM height (m) of that shift; default: the rise of the ankle about
+            the toe edge, ``foot_px[1] sin(toe_off)``, at most ``step_height - 0.05`` (with
+            the full rise, MCB+ stretches the rear knee straight on a 5 cm step and falls).
         foot_model: contact model of a sole (for the static-balance check).
         mass: robot mass (kg) for the static support polygon.
         com_margin: required distance (m) of the CoM target inside the stance foot's
             static support polygon (3.52-3.56) when ``polygon_check`` and ``foot_model``.
+        carried: positions at the start of interaction frames that move with the CoM
+            (the free hands): :attr:`ContactSequence.carry`, forward and up with the CoM
+            target (not sideways: the CoM sways over each stance foot, a hand next to a
+            rail would hit it). Without it, their setpoints stay where the climb started
+            and their compliances pull the climbing robot back (0.8 m after three steps).
+        resume: (step k, foot j) to re-plan from: the phases of step k's foot j (0: right,
+            1: left) on, starting at ``t0`` with the CoM target ``com_start`` and the CoM
+            height ``h_com`` above the feet of the original plan, from the measured
+            ``feet0`` (the thesis' planner updates its plan after each step, 9.1.2).
     Raises:
         ValueError: a CoM target is not statically balanced on its stance foot.
     """
     if n_steps < 1 or step_depth <= foot_px[1] - foot_px[0]:
         raise ValueError(f"need n_steps >= 1 and a tread deeper than the foot ({foot_px[1] - foot_px[0]:.3f} m)")
     feet = {n: np.asarray(p, float).copy() for n, p in feet0.items()}
-    h_com = float(com0[2] - np.mean([p[2] for p in feet.values()]))
+    if h_com is None:
+        h_com = float(com0[2] - np.mean([p[2] for p in feet.values()]))
     phases: list[Phase] = []
-    t = 0.0
+    t = float(t0)
     support = {"left_foot": True, "right_foot": True}
-    com = np.asarray(com0, float).copy()
+    com = np.asarray(com0 if com_start is None else com_start, float).copy()
 
-    def add(name, dur, sup, com_to, swing=None):
+    if not 0.0 <= toe_off < 0.8:
+        raise ValueError(f"toe_off={toe_off} rad outside [0, 0.8)")
+    if toe_rise is None:  # measured: with the full rise a 5 cm step overstretches the rear knee
+        toe_rise = min(foot_px[1] * float(np.sin(toe_off)), max(0.0, step_height - 0.05))
+
+    def add(name, dur, sup, com_to, swing=None, toe=None):
         nonlocal t, com
         if swing is None:  # a CoM shift: at most com_speed (m/s) on average
             dur = max(dur, float(np.linalg.norm(np.asarray(com_to)[0:2] - com[0:2])) / com_speed)
         phases.append(Phase(name, t, dur, dict(sup), com.copy(), np.asarray(com_to, float).copy(), swing or {},
-                            {n: feet_rot[n] for n in (swing or {})}))
+                            {n: feet_rot[n] for n in (swing or {})}, dict(toe or {})))
         t += dur
         com = np.asarray(com_to, float).copy()
 
-    add("stand", t_start, support, com)
+    if resume is None:
+        add("stand", t_start, support, com)
     x_site = -0.5 * (foot_px[0] + foot_px[1])  # sole-site offset that centres the foot on a tread
-    for k in range(1, n_steps + 1):
-        x_tread = first_riser_x + (k - 0.5) * step_depth + x_site
+    for k in range(1 if resume is None else resume[0], n_steps + 1):
+        x_tread = first_riser_x + (k - 0.5) * step_depth + x_site + land_ahead
         z_tread = k * step_height
-        for swing, stance in (("right_foot", "left_foot"), ("left_foot", "right_foot")):
+        for j, (swing, stance) in enumerate((("right_foot", "left_foot"), ("left_foot", "right_foot"))):
+            if resume is not None and (k, j) < tuple(resume):
+                continue
             # over the stance foot, at the height of the *lower* foot: raising the hips onto
             # the upper foot while the rear foot still stands below overstretches the rear
             # leg (its heel lifts: what toe-off, 9.1.2, would allow)
             # towards the heel of a stance foot that is ahead of the other: shortens the reach
             # of the rear leg (kept inside the static support polygon by com_margin)
             ahead = feet[stance][0] > feet[swing][0] + 0.05
-            xy = feet[stance][0:2] + (np.array([heel_shift, 0.0]) if ahead else 0.0)
-            target_com = np.r_[xy, min(p[2] for p in feet.values()) + h_com - com_dip]
+            toe = ahead and toe_off > 0.0  # the rear foot rolls onto its toe while the CoM shifts
+            xy = feet[stance][0:2] + (np.array([heel_shift, 0.0]) if ahead and not toe else 0.0)
+            target_com = np.r_[xy, min(p[2] for p in feet.values()) + h_com - com_dip + (toe_rise if toe else 0.0)]
             if polygon_check and foot_model is not None:
                 poly = static_support_polygon([(foot_model, feet_rot[stance], feet[stance])], mass)
                 if not poly.margin(target_com[0:2]) >= com_margin:
                     raise ValueError(f"step {k}, {swing}: CoM target {target_com[0:2].round(3)} is not statically "
                                      f"balanced on the {stance} (support-polygon margin {poly.margin(target_com[0:2]):.3f} m)")
-            add(f"shift{k}_{swing}", t_shift, support, target_com)
+            if toe:
+                # first flat, until the CoM is ahead of the rear foot's front edge (an edge
+                # contact transmits no pitch torque: 9.1.2 starts a toe-off with little
+                # load on the rear foot), then rolling onto the toe while it rises
+                x_edge = float(feet[swing][0] + foot_px[1] + 0.02)
+                lam = (x_edge - com[0]) / (target_com[0] - com[0]) if target_com[0] > x_edge > com[0] else 0.0
+                mid = com + lam * (np.r_[target_com[0:2], com[2]] - com)
+                add(f"shift{k}_{swing}", t_shift, support, mid)
+                add(f"toe{k}_{swing}", t_shift, support, target_com, toe={swing: (0.0, toe_off)})
+            else:
+                add(f"shift{k}_{swing}", t_shift, support, target_com)
             support = {**support, swing: False}
-            add(f"release{k}_{swing}", t_release, support, target_com)
+            add(f"release{k}_{swing}", t_release, support, target_com, toe={swing: (toe_off, toe_off)} if toe else None)
             p0 = feet[swing].copy()
+            if toe:  # the sole site after rolling about the front edge (heel up)
+                R = feet_rot[swing]
+                c, s_ = np.cos(toe_off), np.sin(toe_off)
+                p0 = p0 + R @ np.array([foot_px[1] * (1.0 - c), 0.0, foot_px[1] * s_])
             p1 = np.array([x_tread, p0[1], z_tread])
             z_clear = max(p0[2], p1[2]) + clearance
             pts = [p0, np.array([p0[0], p0[1], z_clear]), np.array([p1[0], p1[1], z_clear]), p1]
@@ -220,4 +294,6 @@ def stair_climb_sequence(feet0: dict[str, np.ndarray], feet_rot: dict[str, np.nd
         mid = 0.5 * (feet["left_foot"] + feet["right_foot"])
         add(f"centre{k}", t_shift, support, np.r_[mid[0:2], mid[2] + h_com])
     add("stand_top", t_end, support, com)
-    return ContactSequence(phases)
+    carry = {n: np.asarray(p, float).copy() for n, p in (carried or {}).items()}
+    return ContactSequence(phases, carry, np.asarray(com0, float).copy(), np.array([1.0, 0.0, 1.0]),
+                           tuple(feet) if toe_off > 0.0 else ())

@@ -30,6 +30,7 @@ __all__ = [
     "ContactModel",
     "RectangularContact",
     "PointContact",
+    "ToeOffContact",
     "CaronCWC",
     "CONTACT_MODELS",
     "make_contact_model",
@@ -300,6 +301,45 @@ class PointContact(ContactModel):
         return dict(f_min=self.f_min)
 
 
+class ToeOffContact(ContactModel):
+    """Edge contact of a foot in toe-off (thesis 9.1.2, Fig. 9.6b), as a point contact.
+
+    The thesis models the front edge of an inclined foot as a point contact (3.4.3) of
+    which only the translational z-direction belongs to the balancing task; the other
+    five DoFs are interaction DoFs under a Cartesian compliance (the controller gives
+    them their weights and references). The rows bound only what the edge transmits::
+
+        0  -f_z            <= -f_min   unilaterality (3.34)
+        1   f_x - mt f_z   <= 0        translational friction (3.37), mt = mu / sqrt(2)
+        2  -f_x - mt f_z   <= 0
+        3   f_y - mt f_z   <= 0
+        4  -f_y - mt f_z   <= 0
+
+    Args:
+        mu: Coulomb friction coefficient (> 0).
+        f_min: minimum normal force [N] (>= 0).
+    """
+
+    n_rows = 5
+
+    def __init__(self, mu: float, f_min: float = 0.0) -> None:
+        mu, f_min = float(mu), float(f_min)
+        _check_mu(mu)
+        _check_f_min(f_min)
+        self.mu, self.f_min = mu, f_min
+        self.mu_tilde = mt = mu / math.sqrt(2.0)
+        A = np.zeros((5, 6))
+        A[0, 2] = -1.0
+        A[1, 0], A[2, 0], A[3, 1], A[4, 1] = 1.0, -1.0, 1.0, -1.0
+        A[1:5, 2] = -mt
+        b = np.zeros(5)
+        b[0] = -f_min
+        self._set_rows(A, b)
+
+    def _params(self) -> dict[str, Any]:
+        return dict(mu=self.mu, f_min=self.f_min)
+
+
 def caron_cwc_rows(X: float, Y: float, mu: float) -> Array:
     """The 16 rows ``A`` (``A w <= 0``) of Caron et al. (ICRA 2015) for a centred rectangle.
 
@@ -400,11 +440,12 @@ CONTACT_MODELS: dict[str, type[ContactModel]] = {
     "rectangular": RectangularContact,
     "point": PointContact,
     "caron_cwc": CaronCWC,
+    "toe_off": ToeOffContact,
 }
 
 
 def make_contact_model(kind: str, **params: Any) -> ContactModel:
-    """Build a contact model by name: ``"rectangular"``, ``"point"`` or ``"caron_cwc"``."""
+    """Build a contact model by name: ``"rectangular"``, ``"point"``, ``"caron_cwc"`` or ``"toe_off"``."""
     try:
         cls = CONTACT_MODELS[kind]
     except KeyError:

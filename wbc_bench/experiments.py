@@ -449,5 +449,57 @@ def run_e9(table_mass: float = 40.0, seed: int = 0, progress: bool = False) -> R
                         survived, {"mcb_" + k: v for k, v in m.items()} | {"act_" + k: v for k, v in a.items()})
 
 
+def _stairs_episode(policy: str, env_kwargs: dict[str, Any], seed: int, progress: bool) -> dict[str, Any]:
+    """One Stairs-v0 climb: front-knee torque ratio per step, fall, steps climbed."""
+    import gymnasium as gym
+
+    from wbc_bench.controllers import make_policy
+
+    env = gym.make("wbc_bench/Stairs-v0", **env_kwargs)
+    u = env.unwrapped
+    pol = make_policy(policy, env)
+    obs, info = env.reset(seed=seed)
+    pol.reset()
+    fk, term, trunc = [], False, False
+    with tqdm(total=u.max_steps, disable=not progress, desc=f"Stairs-v0 {env_kwargs}") as bar:
+        while not (term or trunc):
+            obs, _, term, trunc, info = env.step(pol(obs))
+            fk.append(info["front_knee_torque_ratio"])
+            bar.update()
+    fk_a = np.asarray(fk)
+    loaded = fk_a[fk_a > 0]
+    return {"fell": bool(term), "climbed": int(info["steps_climbed"]), "front_knee": fk_a,
+            "p99": float(np.percentile(loaded, 99)) if loaded.size else float("nan"),
+            "at_limit_s": float((fk_a > 0.99).sum() * u.dt)}
+
+
+def run_e18(step_height: float = 0.18, compare_height: float = 0.10, toe_off: float = 0.35, seed: int = 0,
+            progress: bool = False) -> Reproduction:
+    """E18 (thesis 9.1.2, Figs. 9.5, 9.6): one step of ``step_height`` x 28 cm climbed by
+    MCB+ with and without the rear foot's toe-off; the thesis' simulation study reports the
+    front knee at 96 % of its torque limit without toe-off and 76 % with it (18 cm). The
+    front-knee ratio here is the 99th percentile while the upper foot supports
+    (``info["front_knee_torque_ratio"]``); MCB's torque-limit constraint (6.14) caps it at
+    1, so the time at the limit is reported too. ``compare_height``: a step both variants
+    climb, for a like-for-like comparison."""
+    runs = {}
+    for h in (compare_height, step_height):
+        for toe in (0.0, toe_off):
+            runs[(h, toe)] = _stairs_episode("mcb_plus", dict(n_steps=1, step_height=h, toe_off=toe), seed, progress)
+    rows = []
+    for h in (compare_height, step_height):
+        for toe, thesis in ((0.0, "96 %" if h == step_height else "-"), (toe_off, "76 %" if h == step_height else "-")):
+            r = runs[(h, toe)]
+            tag = f"{100 * h:.0f} cm, {'toe-off' if toe else 'no toe-off'}"
+            rows.append((f"{tag}: front knee / limit (p99)", thesis, 100 * r["p99"], "%"))
+            rows.append((f"{tag}: time at the limit", "-", r["at_limit_s"], "s"))
+            rows.append((f"{tag}: climbed (1 = yes)", "yes" if (toe or h < step_height) else "(not tried)",
+                         float(r["climbed"] == 1 and not r["fell"]), ""))
+    survived = not runs[(step_height, toe_off)]["fell"]
+    return Reproduction("E18", f"stair climbing {100 * step_height:.0f} x 28 cm with / without toe-off, MCB+ "
+                        "(thesis 9.1.2, Fig. 9.5)", rows, survived,
+                        {f"front_knee_{100 * h:.0f}cm_toe{toe:g}": r["front_knee"] for (h, toe), r in runs.items()})
+
+
 EXPERIMENTS: dict[str, Callable[..., Reproduction]] = {"E1": run_e1, "E2": run_e2, "E3": run_e3, "E4": run_e4, "E5": run_e5,
-                                                       "E8": run_e8, "E9": run_e9}
+                                                       "E8": run_e8, "E9": run_e9, "E18": run_e18}

@@ -28,6 +28,7 @@ from typing import Sequence
 
 import numpy as np
 import pinocchio as pin
+from numpy.typing import ArrayLike
 
 from wbc_bench.robot import RobotParams, RobotSpec, robot_xml, toro_like_spec
 from wbc_bench.spatial import skew
@@ -153,6 +154,7 @@ class RobotModel:
         self._T_bc = np.eye(nv)
         self._lower = np.tril(np.ones((nv, nv), dtype=bool), -1)
         self._fids = [self._frame_ids[n] for n in self.frames]
+        self._offsets: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         nf = len(self.frames)
         self._gen = 0  # update counter (stale-state check of the lazy quantities)
         # does crba/computeAllTerms fill the whole symmetric M (pin 4) or its upper part?
@@ -184,6 +186,26 @@ class RobotModel:
             "Jp": {n: b["Jp_stack"][6 * k : 6 * k + 6] for k, n in enumerate(self.frames)},
             "vel": {n: b["frame_vel_stack"][6 * k : 6 * k + 6] for k, n in enumerate(self.frames)},
         }
+
+    # ------------------------------------------------------------ task-frame offsets
+    def set_frame_offset(self, name: str, d: ArrayLike | None = None, R_off: ArrayLike | None = None) -> None:
+        """Move task frame ``name`` by ``d`` (m, in the frame) and rotate it by ``R_off``
+        (frame -> moved frame) from the next :meth:`update` on; ``None`` for both removes
+        the offset. The toe-off of thesis 9.1.2 (Fig. 9.6b) moves a sole frame by d_toe to
+        the front edge and inclines it by beta_toe. The moved frame's Jacobian is the
+        shifted-point Jacobian [J_v - S(R d) J_w; J_w] (3.21)."""
+        k = self.frames.index(name) if name in self.frames else None
+        if k is None:
+            raise UnknownFrame(f"unknown task frame {name!r}; known: {self.frames}")
+        if d is None and R_off is None:
+            self._offsets.pop(k, None)
+            return
+        self._offsets[k] = (np.zeros(3) if d is None else np.asarray(d, float).copy(),
+                            np.eye(3) if R_off is None else np.asarray(R_off, float).copy())
+
+    def frame_offset(self, name: str) -> tuple[np.ndarray, np.ndarray] | None:
+        """The offset (d, R_off) of task frame ``name`` set by :meth:`set_frame_offset`."""
+        return self._offsets.get(self.frames.index(name))
 
     # ------------------------------------------------------------ name lookups
     def joint_index(self, name: str) -> int:
@@ -302,6 +324,12 @@ class RobotModel:
             Pf[k] = M.translation
             Rs[k] = M.rotation
             Jst[6 * k : 6 * k + 6] = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
+        for k, (d, R_off) in self._offsets.items():  # moved frames (toe-off, 9.1.2)
+            r = Rs[k] @ d
+            Pf[k] += r
+            Jk = Jst[6 * k : 6 * k + 6]
+            Jk[0:3] -= skew(r) @ Jk[3:6]
+            Rs[k] = Rs[k] @ R_off
         # J_i T_bc = [Ad(I, x_c - x_i), J'_i] with J'_i = Jbar'_i - [J_bc; 0]
         Jp = b["Jp_stack"]
         np.copyto(Jp, Jst[:, 6:])

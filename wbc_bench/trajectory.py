@@ -39,3 +39,7 @@ class TaskTrajectory:
     #: each listed end-effector should have now, True = support, False = interaction; a
     #: controller starts its transition when this differs from its current assignment
     support: dict[str, bool] = field(default_factory=dict)
+    #: toe-off plan (9.1.2, Fig. 9.6b): inclination (rad, heel up) of each listed foot
+    #: about the front edge of its sole; 0 = flat. Listed feet keep their entry while the
+    #: sequence runs, so a controller sees the end of a toe-off as the value 0.
+    toe_off: dict[str, float] = field(default_factory=dict)
