@@ -493,7 +493,7 @@ def run_e18(step_height: float = 0.18, compare_height: float = 0.10, toe_off: fl
             tag = f"{100 * h:.0f} cm, {'toe-off' if toe else 'no toe-off'}"
             rows.append((f"{tag}: front knee / limit (p99)", thesis, 100 * r["p99"], "%"))
             rows.append((f"{tag}: time at the limit", "-", r["at_limit_s"], "s"))
-            rows.append((f"{tag}: climbed (1 = yes)", "yes" if (toe or h < step_height) else "(not tried)",
+            rows.append((f"{tag}: climbed (1 = yes)", "yes" if (toe or h < step_height) else "sim only",
                          float(r["climbed"] == 1 and not r["fell"]), ""))
     survived = not runs[(step_height, toe_off)]["fell"]
     return Reproduction("E18", f"stair climbing {100 * step_height:.0f} x 28 cm with / without toe-off, MCB+ "
