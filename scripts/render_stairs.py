@@ -3,7 +3,9 @@
 MCB+ follows Stairs-v0's reference contact sequence (step-to gait); one frame is
 rendered at the end of each phase, plus a strip of all frames side by side. Usage::
 
-    python scripts/render_stairs.py [--step-height 0.05] [--n-steps 1] [--out docs/img/stairs]
+    python scripts/render_stairs.py [--step-height 0.05] [--n-steps 1] [--toe-off 0] [--out docs/img/stairs]
+
+E18's toe-off climb: ``--step-height 0.18 --toe-off 0.35 --out docs/img/stairs_toe_off``.
 """
 
 from __future__ import annotations
@@ -11,19 +13,21 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-import gymnasium as gym
-import imageio.v2 as imageio
-import mujoco
-import numpy as np
+import wbc_bench  # noqa: F401  (first: it selects the headless GL backend before mujoco loads)
 
-import wbc_bench  # noqa: F401
-from wbc_bench.controllers import make_policy
+import gymnasium as gym  # noqa: E402
+import imageio.v2 as imageio  # noqa: E402
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+
+from wbc_bench.controllers import make_policy  # noqa: E402
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--step-height", type=float, default=0.05)
     ap.add_argument("--n-steps", type=int, default=1)
+    ap.add_argument("--toe-off", type=float, default=0.0, help="toe-off inclination (rad) of the rear foot")
     ap.add_argument("--policy", default="mcb_plus")
     ap.add_argument("--out", default=str(Path(__file__).resolve().parents[1] / "docs" / "img" / "stairs"))
     ap.add_argument("--width", type=int, default=480)
@@ -31,7 +35,7 @@ def main() -> None:
     a = ap.parse_args()
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
-    env = gym.make("wbc_bench/Stairs-v0", step_height=a.step_height, n_steps=a.n_steps)
+    env = gym.make("wbc_bench/Stairs-v0", step_height=a.step_height, n_steps=a.n_steps, toe_off=a.toe_off)
     u = env.unwrapped
     pol = make_policy(a.policy, env)
     obs, info = env.reset(seed=0)
@@ -41,11 +45,14 @@ def main() -> None:
     cam.type = mujoco.mjtCamera.mjCAMERA_FREE
     cam.azimuth, cam.elevation, cam.distance = -60.0, -12.0, 2.8
     frames, names = [], []
-    ends = {round(ph.t1, 3): ph.name for ph in u.sequence.phases
-            if ph.name.startswith(("shift", "swing", "place", "stand_top"))}
+    kinds = ("shift", "toe", "swing", "place", "stand_top")
     term = trunc = False
+    seq = None
     while not (term or trunc):
         obs, _, term, trunc, info = env.step(pol(obs))
+        if u.sequence is not seq:  # the env re-plans after each step
+            seq = u.sequence
+            ends = {round(ph.t1, 3): ph.name for ph in seq.phases if ph.name.startswith(kinds)}
         t = round(info["time"], 3)
         if t in ends:
             cam.lookat[:] = (info["com_pos"][0], 0.0, 0.7 + 0.5 * a.step_height * a.n_steps)

@@ -1,19 +1,19 @@
 # Stairs-v0 ladder: the height of one step (28 cm deep, then the landing), step-to gait
-# of the env's reference contact sequence, no toe-off, rail not used. Measured with seed
-# 0 (torque mode, estimated base state):
+# of the env's reference contact sequence (re-planned after each step), no toe-off, rail
+# not used. Measured with seed 0 (torque mode, estimated base state; front knee: 99th
+# percentile of its torque ratio while the upper foot supports):
 #   level  height   MCB+ (reference)                    MCB
-#   H05     5 cm    climbs                               climbs (knee peak 0.84)
-#   H10    10 cm    climbs                               climbs
-#   H15    15 cm    falls at 14.9 s (rising onto the     falls at 16.0 s (placing the
-#                   upper foot: knee at its limit)       rear foot)
-#   H20    20 cm    falls at 14.8 s                      falls at 14.9 s
-# The thesis climbs 18 cm steps only with toe-off and the hand rail (E18), not
-# implemented yet. Three 5 cm steps: MCB+ climbs two and falls on the third (issue note).
+#   H05     5 cm    climbs (front knee 0.83)             climbs (0.82)
+#   H10    10 cm    climbs (front knee at its limit)     climbs (at its limit)
+#   H15    15 cm    falls at 14.3 s (rising onto the     climbs (at its limit)
+#                   upper foot: knee at its limit)
+#   H20    20 cm    falls                                falls at 11.7 s
+# With the rear foot's toe-off (toe_off=0.35, E18) MCB+ climbs one step of 5-20 cm.
 env: wbc_bench/Stairs-v0
 description: >-
   one step of growing height (28 cm deep), quasi-static step-to climb without toe-off
-  (thesis 9.1.2). MCB+ and MCB climb 5 and 10 cm and fall at 15 cm, where the knee of
-  the leg that lifts the body reaches its torque limit.
+  (thesis 9.1.2). MCB+ climbs 5 and 10 cm and falls at 15 cm, MCB at 20 cm, where the
+  knee of the leg that lifts the body reaches its torque limit.
 parameter: step_height
 unit: m
 default_level: H05
