@@ -29,7 +29,7 @@ test-all: $(VENV)/.dev
 	$(PY) -m pytest -q
 
 bench: $(VENV)/.dev
-	@for b in bench_env bench_envs bench_controller bench_qp bench_feasibility bench_eval bench_rl; do \
+	@for b in bench_env bench_envs bench_controller bench_qp bench_feasibility bench_noise bench_eval bench_rl; do \
 	    echo "== benchmarks/$$b.py"; $(PY) benchmarks/$$b.py || exit 1; done
 
 clean:

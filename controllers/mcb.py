@@ -33,7 +33,7 @@ from scipy.linalg.lapack import dpotrf, dpotrs
 
 from wbc_bench.compliance import CartesianCompliance
 from wbc_bench.contacts import ContactModel, PointContact, RectangularContact, ToeOffContact
-from wbc_bench.estimation import BaseEstimator
+from wbc_bench.estimation import BaseEstimator, ImuFilter, LowPass
 from wbc_bench.model import RobotModel, RobotState
 from wbc_bench.robot import ContactFrame, JOINTS
 from wbc_bench.spatial import rotation_error
@@ -106,12 +106,19 @@ class MCB:
             env has a trajectory interface (e.g. CoMTracking-v0).
         estimator_weights: alpha_i of the base estimation (Table 5.1) per contact frame;
             default: the supporting feet (else knees), equally weighted.
+        imu_filter_tau: time constant (s) of the complementary filter on the IMU's
+            orientation (:class:`~wbc_bench.estimation.ImuFilter`, gyro low-passed at
+            ``velocity_filter_hz``); None feeds the raw IMU to the estimator.
+        velocity_filter_hz: first-order low-pass cut-off of the joint velocities; None:
+            unfiltered. With sensor noise, unfiltered velocities and IMU samples make the
+            contact wrenches chatter (``benchmarks/bench_noise.py``).
     """
 
     def __init__(self, env: Any, end_effectors: Sequence[str] | None = None, support: Sequence[str] | None = None,
                  gains: MCBGains | None = None, solver: str = "daqp", privileged: bool = False,
                  alpha_imu: float = 1.0, null_space: bool = True, support_compliance: bool = True,
-                 follow_trajectory: bool = True, estimator_weights: dict[str, float] | None = None) -> None:
+                 follow_trajectory: bool = True, estimator_weights: dict[str, float] | None = None,
+                 imu_filter_tau: float | None = 0.1, velocity_filter_hz: float | None = 100.0) -> None:
         self.env = env.unwrapped
         if self.env.cfg.control != "torque":
             raise ValueError("MCB commands joint torques: create the env with control='torque'")
@@ -132,6 +139,9 @@ class MCB:
         self._est_weights = dict(estimator_weights) if estimator_weights else None
         self.model = RobotModel(frames=self.ee, spec=self.spec)
         self.estimator = BaseEstimator(self.model, self.spec.imu_site, alpha_imu=alpha_imu)
+        dt = float(self.env.dt)
+        self.imu_filter = ImuFilter(dt, imu_filter_tau, velocity_filter_hz) if imu_filter_tau else None
+        self.vel_filter = LowPass(velocity_filter_hz, dt) if velocity_filter_hz else None
         self.n = self.model.n
         self.act = self.model.actuated_idx
         self.tau_max = self.spec.tau_max
@@ -194,6 +204,9 @@ class MCB:
                 self.model.set_frame_offset(name)
         self.diagnostics: dict[str, Any] = {}
         self.qp.reset()
+        for f in (self.imu_filter, self.vel_filter):
+            if f is not None:
+                f.reset()
 
     def set_com_target(self, x_c: Sequence[float] | None = None, R_c: np.ndarray | None = None) -> None:
         """Move the CoM compliance setpoint (position, hip orientation)."""
@@ -334,6 +347,11 @@ class MCB:
         qj[self.model.passive_idx] = o["joint_pos"][na:]
         dqj[self.act] = o["joint_vel"][:na]
         dqj[self.model.passive_idx] = o["joint_vel"][na:]
+        if self.vel_filter is not None:
+            dqj = self.vel_filter(dqj)
+        imu_q, imu_w = o["imu_quat"], o["imu_gyro"]
+        if self.imu_filter is not None:
+            imu_q, imu_w = self.imu_filter(imu_q, imu_w)
         if self.privileged:
             from wbc_bench.spatial import quat_to_rotation
             from wbc_bench.estimation import BaseEstimate
@@ -342,9 +360,9 @@ class MCB:
             est = BaseEstimate(R, o["base_angvel"].copy(), o["base_pos"].copy(), o["base_linvel"].copy())
         elif not self._initialized:
             stance = getattr(self.env, "stance_origin", (0.0, 0.0, 0.0))
-            est = self.estimator.reset(qj, o["imu_quat"], self._estimator_weights(), stance)
+            est = self.estimator.reset(qj, imu_q, self._estimator_weights(), stance)
         else:
-            est = self.estimator.update(qj, dqj, o["imu_quat"], o["imu_gyro"])
+            est = self.estimator.update(qj, dqj, imu_q, imu_w)
         self.base_estimate = est
         q, v = self.estimator.to_pinocchio(est, qj, dqj)
         return self.model.update(q, v)

@@ -35,7 +35,7 @@ import pinocchio as pin
 from wbc_bench.model import RobotModel
 from wbc_bench.spatial import quat_to_rotation, rotation_to_quat, skew
 
-__all__ = ["BaseEstimate", "BaseEstimator", "split_vertical_horizontal", "average_rotations"]
+__all__ = ["BaseEstimate", "BaseEstimator", "ImuFilter", "LowPass", "split_vertical_horizontal", "average_rotations"]
 
 
 def _yaw(R: np.ndarray) -> float:
@@ -68,6 +68,69 @@ def average_rotations(Rs: Sequence[np.ndarray], weights: Sequence[float]) -> np.
     if n == 0:
         raise ValueError("average_rotations: all weights are zero")
     return quat_to_rotation(acc / n)
+
+
+class LowPass:
+    """First-order low-pass y += beta (x - y), beta = 1 - exp(-2 pi f_c dt), in place on a
+    preallocated array; the first sample initialises it."""
+
+    def __init__(self, cutoff_hz: float, dt: float) -> None:
+        if cutoff_hz <= 0 or dt <= 0:
+            raise ValueError(f"LowPass: cutoff_hz={cutoff_hz} and dt={dt} must be > 0")
+        self.beta = 1.0 - math.exp(-2.0 * math.pi * cutoff_hz * dt)
+        self.y: np.ndarray | None = None
+
+    def reset(self) -> None:
+        self.y = None
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        if self.y is None:
+            self.y = np.array(x, float)
+        else:
+            self.y += self.beta * (x - self.y)
+        return self.y
+
+
+class ImuFilter:
+    """Complementary filter of the IMU orientation (and a low-pass on its gyro) before the
+    estimator of 5.2: the orientation is propagated with the gyro (body rates) and pulled
+    towards the measured quaternion with time constant ``tau`` (s). An IMU's orientation
+    output is such a fused estimate; white noise on each 1 kHz sample (the env's
+    ``sensor_noise``) otherwise reaches the base orientation, and through it the CoM
+    compliance, unfiltered (measured on Stand-v0: it was most of MCB's contact-wrench
+    chatter, see ``benchmarks/bench_noise.py``).
+
+    Args:
+        dt: sample time (s).
+        tau: orientation time constant (s): the correction gain per sample is dt/(tau+dt).
+        gyro_cutoff_hz: low-pass cut-off of the angular rate (None: unfiltered).
+    """
+
+    def __init__(self, dt: float, tau: float = 0.1, gyro_cutoff_hz: float | None = 100.0) -> None:
+        if dt <= 0 or tau <= 0:
+            raise ValueError(f"ImuFilter: dt={dt} and tau={tau} must be > 0")
+        self.dt = float(dt)
+        self.k = dt / (tau + dt)
+        self.gyro_lp = LowPass(gyro_cutoff_hz, dt) if gyro_cutoff_hz else None
+        self.q: np.ndarray | None = None
+
+    def reset(self) -> None:
+        self.q = None
+        if self.gyro_lp is not None:
+            self.gyro_lp.reset()
+
+    def __call__(self, quat_wxyz: np.ndarray, gyro: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        qm = np.asarray(quat_wxyz, float)
+        if self.q is None:
+            self.q = qm / np.linalg.norm(qm)
+        else:
+            mujoco.mju_quatIntegrate(self.q, np.asarray(gyro, float), self.dt)  # body rates
+            if self.q @ qm < 0:
+                qm = -qm
+            self.q += self.k * (qm - self.q)  # normalised lerp: small steps
+            self.q /= np.linalg.norm(self.q)
+        w = self.gyro_lp(np.asarray(gyro, float)) if self.gyro_lp is not None else gyro
+        return self.q, w
 
 
 @dataclass
