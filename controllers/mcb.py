@@ -267,10 +267,10 @@ class MCB:
             self.model.set_frame_offset(name)
             self._toe_restart[name] = "end"
 
-    def _toe_block(self, i: int, name: str, st: RobotState, tr: ContactTransition | None,
-                   fs: Any, F_def_local: np.ndarray) -> float:
-        """Rows, weights and reference of end-effector block i in toe-off (9.1.2): returns
-        the interaction compliance's potential."""
+    def _toe_block(self, i: int, name: str, st: RobotState, fs: Any) -> float:
+        """Rows, weights and reference of end-effector block i in toe-off (9.1.2); ``fs``:
+        the fader state of a transition in progress (or None). Returns the potential of
+        the toe compliance."""
         s = slice(6 * i, 6 * i + 6)
         R_i = st.frame_rot[name]
         if self._toe_restart.get(name) == "start":  # edge where it began, flat sole orientation
@@ -285,10 +285,8 @@ class MCB:
             self._A[r0 + k : r1] = 0.0
             self._lb[r0 + k : r1] = -np.inf
             self._b[r0 + k : r1] = np.inf
-        if fs is None:
-            self._W[s] = self._w_toe
-        else:  # fader on f_z only; the other DoFs stay interaction
-            self._W[s] = self._w_toe
+        self._W[s] = self._w_toe
+        if fs is not None:  # fader on f_z only; the other DoFs stay interaction
             self._W[6 * i + 2] = fs.weight[2]
         x_d, R_d = self.ee_target[name]
         F_cpl, V_i = self.toe_cpl.wrench(st.frame_pos[name], R_i, st.frame_vel[name], x_d, R_d)
@@ -442,7 +440,7 @@ class MCB:
             if self._has_ff[i]:  # feedforward wrench applied by the robot (world-aligned)
                 self._F_def[s] -= self._F_ff[i]
             if toe:
-                V_int += self._toe_block(i, name, st, tr, fs, F_def_local)
+                V_int += self._toe_block(i, name, st, fs)
                 continue
             if use_sup:
                 if self.support_compliance:

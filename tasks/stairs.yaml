@@ -8,7 +8,7 @@
 #   H15    15 cm    falls at 14.3 s (rising onto the     climbs (at its limit)
 #                   upper foot: knee at its limit)
 #   H20    20 cm    falls                                falls at 11.7 s
-# With the rear foot's toe-off (toe_off=0.35, E18) MCB+ climbs one step of 5-20 cm.
+# With the rear foot's toe-off (toe_off=0.35, E18) MCB+ climbs one step of 5-18 cm.
 env: wbc_bench/Stairs-v0
 description: >-
   one step of growing height (28 cm deep), quasi-static step-to climb without toe-off

@@ -136,7 +136,7 @@ def test_mcb_plus_climbs_18cm_with_toe_off():
 def test_toe_off_lowers_the_front_knee_torque():
     """Fig. 9.5: the toe-off lengthens the rear leg, the hip rises, the front knee bends less.
     On a 10 cm step (both variants climb it) the front knee's 99th-percentile torque ratio
-    drops from the limit (1.0) to ~0.77 (thesis at 18 cm: 0.96 -> 0.76)."""
+    drops from the limit (1.0) to ~0.79 (thesis at 18 cm: 0.96 -> 0.76)."""
     from wbc_bench.experiments import _stairs_episode
 
     flat = _stairs_episode("mcb_plus", dict(n_steps=1, step_height=0.10), 0, False)
