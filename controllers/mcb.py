@@ -141,7 +141,7 @@ class MCB:
         self.estimator = BaseEstimator(self.model, self.spec.imu_site, alpha_imu=alpha_imu)
         dt = float(self.env.dt)
         self.imu_filter = ImuFilter(dt, imu_filter_tau, velocity_filter_hz) if imu_filter_tau else None
-        self.vel_filter = LowPass(velocity_filter_hz, dt) if velocity_filter_hz else None
+        self.vel_filter = LowPass.from_cutoff(velocity_filter_hz, dt) if velocity_filter_hz else None
         self.n = self.model.n
         self.act = self.model.actuated_idx
         self.tau_max = self.spec.tau_max

@@ -45,6 +45,7 @@ from typing import Any
 import numpy as np
 
 from wbc_bench.controllers.mcb import MCB
+from wbc_bench.estimation import LowPass
 from wbc_bench.feasibility import FeasibleWrenchPolyhedron, feasible_wrench_polyhedron
 from wbc_bench.model import RobotState
 
@@ -98,6 +99,7 @@ class MCBACT(MCB):
         self._k_P_arg = k_P
         self.d_min = float(d_min)
         self._F_P_max_arg = F_P_max
+        self._int_lp = LowPass.from_tau(self.filter_tau, env.unwrapped.dt) if self.filter_tau > 0.0 else None
         super().__init__(env, *args, **kwargs)
 
     def reset(self) -> None:
@@ -107,6 +109,9 @@ class MCBACT(MCB):
         self.k_P = self._k_P_arg
         self.F_P_max: float | None = None
         self._F_int_f = np.zeros((len(self.ee), 6))
+        if self._int_lp is not None:
+            self._int_lp.reset(self._F_int_f)
+            self._F_int_f = self._int_lp.y
         self._carry_ref: tuple[np.ndarray, dict[str, np.ndarray]] | None = None
         self.shift: dict[str, Any] | None = None
         self._last_state: RobotState | None = None
@@ -263,15 +268,12 @@ class MCBACT(MCB):
     def _com_wrench(self, st: RobotState, F_c: np.ndarray, v_c: np.ndarray) -> np.ndarray:
         support = self._rows_active
         poly = self._polyhedron(st, support)
-        idx = [i for i in range(len(self.ee)) if not support[i]]
         F_raw = self._F_ref.reshape(-1, 6)
-        if self.filter_tau > 0.0:  # first-order low-pass of the commanded interaction wrenches
-            a = min(1.0, self.env.dt / self.filter_tau)
-            self._F_int_f += a * (F_raw - self._F_int_f)
+        if self._int_lp is not None:  # first-order low-pass of the commanded interaction wrenches
+            self._int_lp(F_raw)  # updates self._F_int_f (its state array) in place
         else:
             self._F_int_f[:] = F_raw
-        F_int = self._F_int_f[idx] if idx else np.zeros((0, 6))
-        x_int = np.array([st.frame_pos[self.ee[i]] for i in idx]) if idx else np.zeros((0, 3))
+        F_int, x_int = self._interaction(st, support)
         V_P, dV, _ = self.potential(st.mass, st.x_c[0:2], F_int, x_int)
         F_P = -self.k_P * dV  # (6.100)
         target = self._shift_target()

@@ -116,3 +116,46 @@ def test_full_imu_fast_path_equals_the_general_steps(model, seed):
     a, b = out
     for f in ("R_b", "omega_b", "x_b", "xdot_b"):
         np.testing.assert_allclose(getattr(a, f), getattr(b, f), atol=1e-12)
+
+
+def test_low_pass_discretisations():
+    from wbc_bench.estimation import LowPass
+
+    lp = LowPass.from_cutoff(100.0, 1e-3)
+    assert lp.beta == pytest.approx(1.0 - np.exp(-2 * np.pi * 0.1))
+    lp(np.zeros(2))
+    for _ in range(10):
+        y = lp(np.ones(2))
+    assert y == pytest.approx(1.0 - (1.0 - lp.beta) ** 10)  # step response of y += b (x - y)
+    assert LowPass.from_tau(0.05, 1e-3).beta == pytest.approx(0.02)
+    with pytest.raises(ValueError):
+        LowPass.from_cutoff(0.0, 1e-3)
+
+
+def test_imu_filter_tracks_rotation_and_rejects_orientation_noise():
+    """Complementary filter: with an exact gyro it follows a rotating IMU (the gyro carries
+    the motion, no lag), and white noise of 1e-3 rad on the quaternion samples shrinks by
+    more than 5x (gain dt / (tau + dt) = 0.01: noise x sqrt(0.01 / 2) ~ 0.07)."""
+    import mujoco
+
+    from wbc_bench.estimation import ImuFilter
+
+    dt, w = 1e-3, np.array([0.3, -0.2, 0.5])
+    f = ImuFilter(dt, tau=0.1, gyro_cutoff_hz=None)
+    q = np.array([1.0, 0.0, 0.0, 0.0])
+    rng = np.random.default_rng(0)
+    err_f, err_m = [], []
+    for k in range(2000):
+        mujoco.mju_quatIntegrate(q, w, dt)
+        noise = rng.normal(0, 1e-3, 3)
+        qm = q.copy()
+        mujoco.mju_quatIntegrate(qm, noise, 1.0)  # perturb by a small rotation
+        qf, wf = f(qm, w)
+        if k > 500:
+            for est, out in ((qf, err_f), (qm, err_m)):
+                d = np.empty(3)
+                mujoco.mju_subQuat(d, est, q)
+                out.append(np.linalg.norm(d))
+    assert np.mean(err_m) == pytest.approx(1e-3 * np.sqrt(8 / np.pi), rel=0.1)  # Maxwell mean
+    assert np.mean(err_f) < np.mean(err_m) / 5
+    assert np.allclose(wf, w)

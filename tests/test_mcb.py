@@ -107,3 +107,19 @@ def test_rejects_pd_mode():
     env = gym.make("wbc_bench/Stand-v0", control="pd")
     with pytest.raises(ValueError, match="torque"):
         make_policy("mcb", env)
+
+
+def test_input_filters_reduce_the_chatter_under_sensor_noise():
+    """Sensor noise 1 (Stand-v0, 1 s): MCB's default input filters (IMU complementary
+    filter, 100 Hz joint-velocity and gyro low-pass) cut the tick-to-tick jitter of the
+    commanded contact wrenches (cQP solution) by more than 3x (the torques' jitter over
+    2.8 s: 1.20 -> 0.28 Nm RMS, benchmarks/bench_noise.py)."""
+    jitter = {}
+    for name, kw in (("filtered", {}), ("raw", {"imu_filter_tau": None, "velocity_filter_hz": None})):
+        taus = []
+        term, *_ = _run(1.0, sensor_noise=1.0, policy_kwargs=kw,
+                        on_tick=lambda k, pol: taus.append(pol.diagnostics["F_opt"].copy()))
+        assert not term
+        F = np.array(taus)[200:]
+        jitter[name] = float(np.sqrt((np.diff(F, axis=0) ** 2).mean()))
+    assert jitter["filtered"] < jitter["raw"] / 3

@@ -71,17 +71,33 @@ def average_rotations(Rs: Sequence[np.ndarray], weights: Sequence[float]) -> np.
 
 
 class LowPass:
-    """First-order low-pass y += beta (x - y), beta = 1 - exp(-2 pi f_c dt), in place on a
-    preallocated array; the first sample initialises it."""
+    """First-order low-pass ``y += beta (x - y)`` on a preallocated array (in place).
 
-    def __init__(self, cutoff_hz: float, dt: float) -> None:
-        if cutoff_hz <= 0 or dt <= 0:
-            raise ValueError(f"LowPass: cutoff_hz={cutoff_hz} and dt={dt} must be > 0")
-        self.beta = 1.0 - math.exp(-2.0 * math.pi * cutoff_hz * dt)
+    Build it from a cut-off frequency (:meth:`from_cutoff`, exact discretisation
+    beta = 1 - exp(-2 pi f_c dt)) or a time constant (:meth:`from_tau`, forward Euler
+    beta = min(1, dt / tau)). Without an initial value (:meth:`reset`), the first sample
+    initialises it."""
+
+    def __init__(self, beta: float) -> None:
+        if not 0.0 < beta <= 1.0:
+            raise ValueError(f"LowPass: beta={beta} outside (0, 1]")
+        self.beta = float(beta)
         self.y: np.ndarray | None = None
 
-    def reset(self) -> None:
-        self.y = None
+    @classmethod
+    def from_cutoff(cls, cutoff_hz: float, dt: float) -> "LowPass":
+        if cutoff_hz <= 0 or dt <= 0:
+            raise ValueError(f"LowPass: cutoff_hz={cutoff_hz} and dt={dt} must be > 0")
+        return cls(1.0 - math.exp(-2.0 * math.pi * cutoff_hz * dt))
+
+    @classmethod
+    def from_tau(cls, tau: float, dt: float) -> "LowPass":
+        if tau <= 0 or dt <= 0:
+            raise ValueError(f"LowPass: tau={tau} and dt={dt} must be > 0")
+        return cls(min(1.0, dt / tau))
+
+    def reset(self, y0: np.ndarray | None = None) -> None:
+        self.y = None if y0 is None else np.array(y0, float)
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         if self.y is None:
@@ -111,7 +127,7 @@ class ImuFilter:
             raise ValueError(f"ImuFilter: dt={dt} and tau={tau} must be > 0")
         self.dt = float(dt)
         self.k = dt / (tau + dt)
-        self.gyro_lp = LowPass(gyro_cutoff_hz, dt) if gyro_cutoff_hz else None
+        self.gyro_lp = LowPass.from_cutoff(gyro_cutoff_hz, dt) if gyro_cutoff_hz else None
         self.q: np.ndarray | None = None
 
     def reset(self) -> None:
