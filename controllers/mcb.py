@@ -36,7 +36,7 @@ from wbc_bench.contacts import ContactModel, PointContact, RectangularContact, T
 from wbc_bench.estimation import BaseEstimator, ImuFilter, LowPass
 from wbc_bench.model import RobotModel, RobotState
 from wbc_bench.robot import ContactFrame, JOINTS
-from wbc_bench.spatial import rotation_error
+from wbc_bench.spatial import exp_so3, rotation_error
 from wbc_bench.transition import ContactTransition
 from wbc_bench.wrench_qp import QPStatus, WrenchDistributionQP
 
@@ -150,7 +150,6 @@ class MCB:
         # toe-off (9.1.2, Fig. 9.6b): a foot's edge as a point contact, z for balancing
         self._toe_models = {i: ToeOffContact(cm.mu, cm.f_min) for i, cm in enumerate(self.contact_models)
                             if isinstance(cm, RectangularContact)}
-        self._w_toe = None  # set with the weights below
         rows = [cm.n_qp_rows for cm in self.contact_models]  # two-sided rows (3.44 equalities)
         self._row_off = np.r_[0, np.cumsum(rows)]
         self.qp = WrenchDistributionQP(psi, rows, len(self.act), solver=solver)
@@ -254,8 +253,7 @@ class MCB:
         if not 0.0 <= angle < 0.8:
             raise ValueError(f"toe-off angle={angle} rad outside [0, 0.8)")
         if angle > 0.0:
-            c, s_ = np.cos(angle), np.sin(angle)
-            R_off = np.array([[c, 0.0, -s_], [0.0, 1.0, 0.0], [s_, 0.0, c]])  # Ry(-angle)
+            R_off = exp_so3((0.0, -angle, 0.0))  # beta_toe about the sole's y-axis
             self.model.set_frame_offset(name, (self.spec.contact(name).px[1], 0.0, 0.0), R_off)
             if name not in self.toe_off:
                 self._toe_restart[name] = "start"
@@ -274,7 +272,7 @@ class MCB:
         s = slice(6 * i, 6 * i + 6)
         R_i = st.frame_rot[name]
         if self._toe_restart.get(name) == "start":  # edge where it began, flat sole orientation
-            d, R_off = self.model.frame_offset(name)
+            _, R_off = self.model.frame_offset(name)
             self.ee_target[name] = (st.frame_pos[name].copy(), R_i @ R_off.T)
             del self._toe_restart[name]
         if self._rows_active[i]:
@@ -331,6 +329,13 @@ class MCB:
         if not use:
             raise ValueError("MCB: the base estimator needs a supporting foot or knee")
         return {n: 1.0 / len(use) for n in use}
+
+    def _reanchor(self, name: str, R: np.ndarray, x: np.ndarray) -> None:
+        """A contact that supports again (placed, or flat after a toe-off): anchor its pose
+        in the base estimation (5.2) and give it its weight back."""
+        if not self.privileged:
+            self.estimator.anchor(name, R, x)
+        self._update_estimator_weights()
 
     def _update_estimator_weights(self, exclude: str | None = None) -> None:
         if not self.privileged and self._initialized:
@@ -403,9 +408,7 @@ class MCB:
                 del self._toe_restart[name]
                 self.ee_target[name] = (st.frame_pos[name].copy(), R_i.copy())
                 if self.support[i] and name not in self.transitions:
-                    if not self.privileged:
-                        self.estimator.anchor(name, R_i, st.frame_pos[name])
-                    self._update_estimator_weights()
+                    self._reanchor(name, R_i, st.frame_pos[name])
             toe = name in self.toe_off
             tr = self.transitions.get(name)
             fs = None
@@ -423,9 +426,10 @@ class MCB:
                 if fs.done:
                     self.support[i] = tr.to_support
                     del self.transitions[name]
-                    if tr.to_support and not self.privileged:  # a (re)placed contact: anchor it (5.2)
-                        self.estimator.anchor(name, R_i, st.frame_pos[name])
-                    self._update_estimator_weights()
+                    if tr.to_support:
+                        self._reanchor(name, R_i, st.frame_pos[name])
+                    else:
+                        self._update_estimator_weights()
             if use_sup != self._use_sup_cpl[i]:  # compliance switch: restart at the current pose
                 if not toe:  # (a toe-off keeps its setpoint: its five DoFs interact throughout)
                     self.ee_target[name] = (st.frame_pos[name].copy(), R_i.copy())

@@ -242,18 +242,22 @@ def stair_climb_sequence(feet0: dict[str, np.ndarray], feet_rot: dict[str, np.nd
                 continue
             # over the stance foot, at the height of the *lower* foot: raising the hips onto
             # the upper foot while the rear foot still stands below overstretches the rear
-            # leg (its heel lifts: what toe-off, 9.1.2, would allow)
-            # towards the heel of a stance foot that is ahead of the other: shortens the reach
-            # of the rear leg (kept inside the static support polygon by com_margin)
+            # leg (its heel lifts: what toe-off, 9.1.2, allows); towards the heel of a
+            # stance foot that is ahead of the other: shortens the reach of the rear leg
             ahead = feet[stance][0] > feet[swing][0] + 0.05
+            poly = (static_support_polygon([(foot_model, feet_rot[stance], feet[stance])], mass)
+                    if polygon_check and foot_model is not None else None)
+
+            def check_balanced(xy: np.ndarray) -> None:
+                """The CoM target lies com_margin inside the stance foot's static support polygon."""
+                if poly is not None and not poly.margin(xy) >= com_margin:
+                    raise ValueError(f"step {k}, {swing}: CoM target {xy.round(3)} is not statically balanced on "
+                                     f"the {stance} (support-polygon margin {poly.margin(xy):.3f} m)")
+
             toe = ahead and toe_off > 0.0  # the rear foot rolls onto its toe while the CoM shifts
             xy = feet[stance][0:2] + (np.array([heel_shift, 0.0]) if ahead and not toe else 0.0)
             target_com = np.r_[xy, min(p[2] for p in feet.values()) + h_com - com_dip + (toe_rise if toe else 0.0)]
-            if polygon_check and foot_model is not None:
-                poly = static_support_polygon([(foot_model, feet_rot[stance], feet[stance])], mass)
-                if not poly.margin(target_com[0:2]) >= com_margin:
-                    raise ValueError(f"step {k}, {swing}: CoM target {target_com[0:2].round(3)} is not statically "
-                                     f"balanced on the {stance} (support-polygon margin {poly.margin(target_com[0:2]):.3f} m)")
+            check_balanced(target_com[0:2])
             if toe:
                 # first flat, until the CoM is ahead of the rear foot's front edge (an edge
                 # contact transmits no pitch torque: 9.1.2 starts a toe-off with little
@@ -278,11 +282,7 @@ def stair_climb_sequence(feet0: dict[str, np.ndarray], feet_rot: dict[str, np.nd
             # the released rear leg no longer limits the hips: rise onto the stance foot
             # ... and lean towards the stance foot's toe: the swing foot lands a tread ahead
             high_com = np.r_[feet[stance][0:2] + np.array([toe_shift, 0.0]), feet[stance][2] + h_com]
-            if polygon_check and foot_model is not None:
-                poly = static_support_polygon([(foot_model, feet_rot[stance], feet[stance])], mass)
-                if not poly.margin(high_com[0:2]) >= com_margin:
-                    raise ValueError(f"step {k}, {swing}: CoM target {high_com[0:2].round(3)} is not statically "
-                                     f"balanced on the {stance} (margin {poly.margin(high_com[0:2]):.3f} m)")
+            check_balanced(high_com[0:2])
             add(f"swing{k}_{swing}", t_swing, support, high_com, {swing: pts})
             # land: hold the target (``press`` below the tread, so the foot touches down
             # before the fader loads it) until the lagging foot has arrived
