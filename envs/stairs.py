@@ -24,8 +24,12 @@ Arguments (besides :class:`~wbc_bench.envs.base.EnvConfig`)
     clearance        m      0.05    swing height above the higher tread
     toe_off          rad    0       toe-off inclination of the rear foot in the
                                     reference sequence (0: none; E18: 0.35)
+    toe_rise         m      None    extra CoM height of the shift onto the front
+                                    foot with toe-off (None: the sequence's default)
     replan           -      True    re-plan the rest of the climb from the measured
                                     feet at each foot's ``shift`` phase
+    check_plan       -      True    check the reference plan at reset: whole-body IK
+                                    keyframes, static balance, joint torques
     ================ ====== ======= =============================================
 
 Info adds ``steps_climbed`` (both feet on tread k, k = 0 ... n_steps), ``max_step_height``
@@ -39,8 +43,16 @@ plus ``progress`` = 1 per metre the CoM rises, per second of rise.
 With ``toe_off`` > 0 the rear foot rolls onto its toe while the CoM shifts over the front
 foot (9.1.2, Fig. 9.6b; MCB's :meth:`~wbc_bench.controllers.mcb.MCB.set_toe_off`).
 
-Not implemented yet (issue [H]): the rail as a support in the reference sequence,
-whole-body-IK keyframes.
+Before execution (``check_plan``), :meth:`StairsEnv.plan_keyframes` solves the posture
+at the end of every phase by whole-body IK on the Pinocchio model (pink; feet as hard
+constraints, CoM target, joint ranges) and checks it for static balance and joint
+torques with MCB's wrench distribution (:mod:`wbc_bench.keyframes`); the reset ``info``
+carries the summary (:meth:`StairsEnv.plan_summary`: ``plan_feasible``,
+``plan_first_infeasible``, ``plan_max_tau_ratio``, ``plan_worst``,
+``plan_front_knee_ratio``). An infeasible plan is still executed (the ladder needs levels
+where the reference fails); the summary says why it is expected to.
+
+Not implemented yet (issue [H]): the rail as a support in the reference sequence.
 
 Version history: v0 — initial version.
 """
@@ -56,6 +68,8 @@ import numpy as np
 from gymnasium import spaces
 
 from wbc_bench.contact_sequence import ContactSequence, stair_climb_duration, stair_climb_sequence
+from wbc_bench.keyframes import Keyframe, stair_keyframes
+from wbc_bench.model import RobotModel
 from wbc_bench.contacts import RectangularContact
 from wbc_bench.envs.base import EnvConfig, MultiContactBalanceEnv, tolerance
 from wbc_bench.envs.scene import add_static_box
@@ -78,7 +92,9 @@ class StairsConfig(EnvConfig):
     rail_side: str = "left"
     clearance: float = 0.05
     toe_off: float = 0.0
+    toe_rise: float | None = None
     replan: bool = True
+    check_plan: bool = True
     episode_seconds: float | None = None  # default: the reference sequence + 3 s
 
     def __post_init__(self) -> None:
@@ -96,6 +112,8 @@ class StairsConfig(EnvConfig):
             raise ValueError(f"rail_side={self.rail_side!r}; valid: 'left', 'right'")
         if not (0.0 <= self.toe_off <= 0.6):
             raise ValueError(f"toe_off={self.toe_off} rad outside [0, 0.6]")
+        if self.toe_rise is not None and not (0.0 <= self.toe_rise <= 0.2):
+            raise ValueError(f"toe_rise={self.toe_rise} m outside [0, 0.2]")
         if not (0.0 <= self.start_gap <= 0.3) or not (0.0 < self.clearance <= 0.2):
             raise ValueError("start_gap must be in [0, 0.3] m and clearance in (0, 0.2] m")
 
@@ -116,6 +134,8 @@ class StairsEnv(MultiContactBalanceEnv):
         self._knee_of = {f: next(j for j, jt in enumerate(JOINTS) if jt.name == f.replace("foot", "knee"))
                          for f in ("left_foot", "right_foot")}
         self.sequence: ContactSequence | None = None
+        self._keyframes: list[Keyframe] | None = None
+        self._kf_model: RobotModel | None = None
         if getattr(self.cfg, "_auto_length", False):  # the reference sequence + 3 s
             scratch = mujoco.MjData(self.model)
             mujoco.mj_resetDataKeyframe(self.model, scratch, self._key_stand)
@@ -150,6 +170,52 @@ class StairsEnv(MultiContactBalanceEnv):
         self.sequence = self._build_sequence(self.data)
         self._com_z0 = float(self.data.sensordata[self._com_sl][2])
         self._climbed = 0
+        self._keyframes = None
+        self._q_reset = self.data.qpos.copy()
+        self._reset_plan_info = self.plan_summary() if self.cfg.check_plan else {}
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        obs, info = super().reset(seed=seed, options=options)
+        info.update(self._reset_plan_info)
+        return obs, info
+
+    def plan_keyframes(self) -> list[Keyframe]:
+        """Keyframes of the reference climb planned at reset: the whole-body IK posture at
+        the end of every phase and its static check (balance, joint torques), see
+        :func:`wbc_bench.keyframes.stair_keyframes` (9.1.2: the planner checks static
+        balance and joint limits before MCB executes the motion). Computed once per reset."""
+        if self._keyframes is None:
+            if self._kf_model is None:
+                self._kf_model = RobotModel(spec=self.robot_spec)
+                self._kf_model.bind_mujoco(self.model)
+            rm = self._kf_model
+            d = mujoco.MjData(self.model)
+            d.qpos[:] = self._q_reset
+            mujoco.mj_kinematics(self.model, d)
+            rots = {n: d.site_xmat[s].reshape(3, 3).copy() for n, s in self._sole.items()}
+            self._keyframes = stair_keyframes(self.sequence, rm, rm.q_from_mujoco(d.qpos), rots)
+        return self._keyframes
+
+    def plan_summary(self) -> dict[str, Any]:
+        """The checks of :meth:`plan_keyframes` in a few numbers (reset ``info`` when
+        ``check_plan``): ``plan_feasible`` (every keyframe reached by the IK, statically
+        balanced and within the torque limits), ``plan_first_infeasible`` (phase name or
+        ""), ``plan_max_tau_ratio`` and ``plan_worst`` ("phase:joint"), and
+        ``plan_front_knee_ratio``: the largest static |tau|/tau_max of the knee of a
+        supporting foot that stands a tread above the other (the quantity of Fig. 9.5,
+        thesis 96 % without and 76 % with toe-off on 18 cm x 28 cm steps)."""
+        kfs = self.plan_keyframes()
+        bad = [k for k in kfs if not k.feasible]
+        worst = max(kfs, key=lambda k: k.static.max_tau_ratio)
+        front = 0.0
+        for k in kfs:
+            for f in k.support:
+                other = [p for n, p in k.feet.items() if n != f]
+                if f in k.feet and other and k.feet[f][2] > other[0][2] + 0.5 * self.cfg.step_height:
+                    front = max(front, k.static.ratio(f.replace("foot", "knee")))
+        return {"plan_feasible": not bad, "plan_first_infeasible": bad[0].phase if bad else "",
+                "plan_max_tau_ratio": worst.static.max_tau_ratio,
+                "plan_worst": f"{worst.phase}:{worst.static.worst_joint}", "plan_front_knee_ratio": front}
 
     def _build_sequence(self, d: mujoco.MjData) -> ContactSequence:
         """The reference contact sequence from the stance in ``d`` (kinematics computed)."""
@@ -162,7 +228,7 @@ class StairsEnv(MultiContactBalanceEnv):
         model = RectangularContact(foot.px[0], foot.px[1], foot.py[0], foot.py[1], foot.mu, foot.f_min)
         self._plan_args = (rots, com, self.first_riser_x, c.step_height, c.step_depth, int(c.n_steps), FOOT_PX)
         self._plan_kw = dict(foot_model=model, mass=float(m.body_subtreemass[m.body(self.robot_spec.base_body).id]),
-                             clearance=c.clearance, toe_off=c.toe_off,
+                             clearance=c.clearance, toe_off=c.toe_off, toe_rise=c.toe_rise,
                              h_com=float(com[2] - np.mean([p[2] for p in feet.values()])))
         self._phase_k = 0
         return stair_climb_sequence(feet, *self._plan_args, carried=hands, **self._plan_kw)

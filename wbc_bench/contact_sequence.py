@@ -24,8 +24,11 @@ With ``toe_off`` > 0 the rear foot rolls onto the front edge of its sole while t
 shifts over the front foot (9.1.2, Fig. 9.6b; ``TaskTrajectory.toe_off``, followed by
 :meth:`wbc_bench.controllers.mcb.MCB.set_toe_off`).
 
-Not implemented yet (issue [H]): the hand rail as an extra support, keyframe postures from whole-body IK and their torque-limit
-check; each phase is checked for static balance only.
+Each CoM target is checked against the stance foot's static support polygon here; the
+whole-body posture at the end of each phase (IK keyframes) and its joint torques are
+checked by :func:`wbc_bench.keyframes.stair_keyframes` (``Phase.feet`` are its targets).
+
+Not implemented yet (issue [H]): the hand rail as an extra support.
 """
 
 from __future__ import annotations
@@ -69,6 +72,9 @@ class Phase:
     rot: dict[str, np.ndarray] = field(default_factory=dict)
     #: toe-off inclination (rad) of a foot, (from, to) over the phase (minimum jerk)
     toe: dict[str, tuple[float, float]] = field(default_factory=dict)
+    #: planned sole-site positions of the feet on the ground during the phase (a foot
+    #: in toe-off: where it stands flat; a landing foot: its tread), for keyframes
+    feet: dict[str, np.ndarray] = field(default_factory=dict)
 
     @property
     def t1(self) -> float:
@@ -222,12 +228,13 @@ def stair_climb_sequence(feet0: dict[str, np.ndarray], feet_rot: dict[str, np.nd
     if toe_rise is None:  # measured: with the full rise a 5 cm step overstretches the rear knee
         toe_rise = min(foot_px[1] * float(np.sin(toe_off)), max(0.0, step_height - 0.05))
 
-    def add(name, dur, sup, com_to, swing=None, toe=None):
+    def add(name, dur, sup, com_to, swing=None, toe=None, airborne=False):
         nonlocal t, com
         if swing is None:  # a CoM shift: at most com_speed (m/s) on average
             dur = max(dur, float(np.linalg.norm(np.asarray(com_to)[0:2] - com[0:2])) / com_speed)
+        on_ground = {n: p.copy() for n, p in feet.items() if not (airborne and n in (swing or {}))}
         phases.append(Phase(name, t, dur, dict(sup), com.copy(), np.asarray(com_to, float).copy(), swing or {},
-                            {n: feet_rot[n] for n in (swing or {})}, dict(toe or {})))
+                            {n: feet_rot[n] for n in (swing or {})}, dict(toe or {}), on_ground))
         t += dur
         com = np.asarray(com_to, float).copy()
 
@@ -283,12 +290,12 @@ def stair_climb_sequence(feet0: dict[str, np.ndarray], feet_rot: dict[str, np.nd
             # ... and lean towards the stance foot's toe: the swing foot lands a tread ahead
             high_com = np.r_[feet[stance][0:2] + np.array([toe_shift, 0.0]), feet[stance][2] + h_com]
             check_balanced(high_com[0:2])
-            add(f"swing{k}_{swing}", t_swing, support, high_com, {swing: pts})
+            add(f"swing{k}_{swing}", t_swing, support, high_com, {swing: pts}, airborne=True)
             # land: hold the target (``press`` below the tread, so the foot touches down
             # before the fader loads it) until the lagging foot has arrived
             p_press = p1 - np.array([0.0, 0.0, press])
-            add(f"land{k}_{swing}", t_land, support, high_com, {swing: [p1, p_press]})
             feet[swing] = p1
+            add(f"land{k}_{swing}", t_land, support, high_com, {swing: [p1, p_press]})
             support = {**support, swing: True}
             add(f"place{k}_{swing}", t_place, support, high_com, {swing: [p_press, p_press]})
         mid = 0.5 * (feet["left_foot"] + feet["right_foot"])

@@ -459,6 +459,7 @@ def _stairs_episode(policy: str, env_kwargs: dict[str, Any], seed: int, progress
     u = env.unwrapped
     pol = make_policy(policy, env)
     obs, info = env.reset(seed=seed)
+    plan = {k: v for k, v in info.items() if k.startswith("plan_")}
     pol.reset()
     fk, term, trunc = [], False, False
     with tqdm(total=u.max_steps, disable=not progress, desc=f"Stairs-v0 {env_kwargs}") as bar:
@@ -470,7 +471,7 @@ def _stairs_episode(policy: str, env_kwargs: dict[str, Any], seed: int, progress
     loaded = fk_a[fk_a > 0]
     return {"fell": bool(term), "climbed": int(info["steps_climbed"]), "front_knee": fk_a,
             "p99": float(np.percentile(loaded, 99)) if loaded.size else float("nan"),
-            "at_limit_s": float((fk_a > 0.99).sum() * u.dt)}
+            "at_limit_s": float((fk_a > 0.99).sum() * u.dt), **plan}
 
 
 def run_e18(step_height: float = 0.18, compare_height: float = 0.10, toe_off: float = 0.35, seed: int = 0,
@@ -481,7 +482,10 @@ def run_e18(step_height: float = 0.18, compare_height: float = 0.10, toe_off: fl
     front-knee ratio here is the 99th percentile while the upper foot supports
     (``info["front_knee_torque_ratio"]``); MCB's torque-limit constraint (6.14) caps it at
     1, so the time at the limit is reported too. ``compare_height``: a step both variants
-    climb, for a like-for-like comparison."""
+    climb, for a like-for-like comparison. The thesis' numbers come from a simulation of
+    the *planned* quasi-static motion; the closest quantity here is the static front-knee
+    ratio of the reference plan's whole-body IK keyframes (``plan_front_knee_ratio`` of
+    Stairs-v0, :mod:`wbc_bench.keyframes`), reported first; the executed climb's p99 follows."""
     runs = {}
     for h in (compare_height, step_height):
         for toe in (0.0, toe_off):
@@ -491,6 +495,8 @@ def run_e18(step_height: float = 0.18, compare_height: float = 0.10, toe_off: fl
         for toe, thesis in ((0.0, "96 %" if h == step_height else "-"), (toe_off, "76 %" if h == step_height else "-")):
             r = runs[(h, toe)]
             tag = f"{100 * h:.0f} cm, {'toe-off' if toe else 'no toe-off'}"
+            rows.append((f"{tag}: front knee / limit, planned keyframes", thesis,
+                         100 * r["plan_front_knee_ratio"], "%"))
             rows.append((f"{tag}: front knee / limit (p99)", thesis, 100 * r["p99"], "%"))
             rows.append((f"{tag}: time at the limit", "-", r["at_limit_s"], "s"))
             rows.append((f"{tag}: climbed (1 = yes)", "yes" if (toe or h < step_height) else "sim only",
