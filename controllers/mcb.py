@@ -150,6 +150,10 @@ class MCB:
         # toe-off (9.1.2, Fig. 9.6b): a foot's edge as a point contact, z for balancing
         self._toe_models = {i: ToeOffContact(cm.mu, cm.f_min) for i, cm in enumerate(self.contact_models)
                             if isinstance(cm, RectangularContact)}
+        # edge supports (9.1.2's toe-off model at a point-contact frame, e.g. a hand on a rail)
+        self._toe_models.update({i: ToeOffContact(self.spec.contact(n).mu, cm.f_min)
+                                 for i, (n, cm) in enumerate(zip(self.ee, self.contact_models))
+                                 if isinstance(cm, PointContact)})
         rows = [cm.n_qp_rows for cm in self.contact_models]  # two-sided rows (3.44 equalities)
         self._row_off = np.r_[0, np.cumsum(rows)]
         self.qp = WrenchDistributionQP(psi, rows, len(self.act), solver=solver)
@@ -167,6 +171,8 @@ class MCB:
         self._w_toe = self._w_int.copy()
         self._w_toe[2] = self._w_sup[2]  # toe-off: f_z balances, the other five DoFs interact
         self.q_d = np.array([self.spec.nominal_posture.get(nm, 0.0) for nm in self.model.joint_names])
+        self._q_d0 = self.q_d.copy()
+        self._joint_idx = {nm: k for k, nm in enumerate(self.model.joint_names)}
         # RobotModel builds its own nominal spec; controllers use the env's (scene posture)
         self.K_pose = np.full(self.n, g.pose_K)
         self.D_pose = np.full(self.n, g.pose_D)
@@ -186,7 +192,8 @@ class MCB:
         self.support = self._support0.copy()
         self._use_sup_cpl = self.support.copy()
         self._rows_active = self.support.copy()
-        self._F_def_local = np.zeros((len(self.ee), 6))
+        self._F_def_local = np.zeros((len(self.ee), 6))  # of the interaction task (6.12)
+        self._F_def_sup = np.zeros((len(self.ee), 6))  # support default wrenches (6.108)
         self._F_ff = np.zeros((len(self.ee), 6))
         self._has_ff = np.zeros(len(self.ee), dtype=bool)
         self.transitions: dict[str, ContactTransition] = {}
@@ -196,7 +203,10 @@ class MCB:
         self.R_cd: np.ndarray | None = None
         self.v_cd = np.zeros(6)
         self.ee_target: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        self.q_d[:] = self._q_d0  # the nominal posture until a trajectory gives q_d (Table 6.2)
         self.toe_off: dict[str, float] = {}  # end-effector -> inclination (rad) in toe-off
+        self.edge_support: frozenset[str] = frozenset()  # point contacts with the 9.1.2 model
+        self._edge_on: set[str] = set()
         self._toe_restart: dict[str, str] = {}  # "start"/"end" of a toe-off: reset the setpoint
         for name in self.ee:
             if self.model.frame_offset(name) is not None:
@@ -247,7 +257,7 @@ class MCB:
         the planned inclination by the trajectory interface (``TaskTrajectory.toe_off``);
         it takes effect from the next tick's kinematics."""
         i = self.ee.index(name) if name in self.ee else None
-        if i is None or i not in self._toe_models:
+        if i is None or not isinstance(self.contact_models[i], RectangularContact):
             raise KeyError(f"toe-off needs a foot end-effector with a rectangular contact; got {name!r}")
         angle = float(angle)
         if not 0.0 <= angle < 0.8:
@@ -265,6 +275,39 @@ class MCB:
             self.model.set_frame_offset(name)
             self._toe_restart[name] = "end"
 
+    def set_support_default(self, name: str, wrench_local: Sequence[float]) -> None:
+        """Default wrench F_def_i of end-effector ``name`` as a support (6.108; contact frame,
+        the wrench the environment exerts on the robot, e.g. (0, 0, 100, 0, 0, 0) for a hand
+        that should carry 100 N): the fader (6.7.3) ramps to it when the end-effector
+        becomes a support and from it when it is released; a change while it supports
+        takes effect at once. Default: zero (the cQP distributes freely). Set by the
+        trajectory interface (``TaskTrajectory.F_def_support``)."""
+        i = self.ee.index(name) if name in self.ee else None
+        if i is None:
+            raise KeyError(f"unknown end-effector {name!r}; known: {self.ee}")
+        w = np.asarray(wrench_local, float)
+        if w.shape != (6,) or not np.isfinite(w).all():
+            raise ValueError(f"support default wrench of {name} must be 6 finite numbers, got {wrench_local!r}")
+        self._F_def_sup[i] = w
+
+    def set_edge_support(self, names: Sequence[str]) -> None:
+        """Point-contact end-effectors (hands) whose support follows the toe-off model of
+        9.1.2 instead of (3.44): the normal force f_z belongs to the balancing task (support
+        weight, f_z >= f_min, friction cone rows of :class:`ToeOffContact`), the other five
+        DoFs are interaction DoFs under the edge compliance (``MCBGains.toe_K``/``toe_D``)
+        that holds the pose where the support began. With (3.44) a supporting hand's
+        torques and tangential forces are zero and nothing holds its orientation (its
+        DoFs leave the null space), so a hand pressing on a rail rolls off; a hand that
+        grips the rail (TORO's fingers, 9.1.2) holds its pose. Set by the trajectory
+        interface (``TaskTrajectory.edge_support``)."""
+        unknown = [n for n in names if n not in self.ee]
+        if unknown:
+            raise KeyError(f"unknown end-effectors {unknown}; known: {self.ee}")
+        bad = [n for n in names if not isinstance(self.contact_models[self.ee.index(n)], PointContact)]
+        if bad:
+            raise ValueError(f"edge support needs a point-contact end-effector; got {bad}")
+        self.edge_support = frozenset(names)
+
     def _toe_block(self, i: int, name: str, st: RobotState, fs: Any) -> float:
         """Rows, weights and reference of end-effector block i in toe-off (9.1.2); ``fs``:
         the fader state of a transition in progress (or None). Returns the potential of
@@ -272,8 +315,8 @@ class MCB:
         s = slice(6 * i, 6 * i + 6)
         R_i = st.frame_rot[name]
         if self._toe_restart.get(name) == "start":  # edge where it began, flat sole orientation
-            _, R_off = self.model.frame_offset(name)
-            self.ee_target[name] = (st.frame_pos[name].copy(), R_i @ R_off.T)
+            off = self.model.frame_offset(name)  # (none for an edge support)
+            self.ee_target[name] = (st.frame_pos[name].copy(), R_i if off is None else R_i @ off[1].T)
             del self._toe_restart[name]
         if self._rows_active[i]:
             r0, r1 = int(self._row_off[i]), int(self._row_off[i + 1])
@@ -309,7 +352,8 @@ class MCB:
         if bool(self.support[i]) == to_sup or name in self.transitions:
             raise ValueError(f"{name} is already {to} or in transition")
         tr = ContactTransition(to_sup, self.contact_models[i].f_min, self._w_int, self._w_sup,
-                               F_def_support=np.zeros(6), durations=durations, start_time=self.time + delay)
+                               F_def_support=self._F_def_sup[i].copy(), durations=durations,
+                               start_time=self.time + delay)
         self.transitions[name] = tr
         if not to_sup:  # a releasing contact no longer anchors the base estimate
             self.support[i] = True
@@ -409,14 +453,22 @@ class MCB:
                 self.ee_target[name] = (st.frame_pos[name].copy(), R_i.copy())
                 if self.support[i] and name not in self.transitions:
                     self._reanchor(name, R_i, st.frame_pos[name])
-            toe = name in self.toe_off
             tr = self.transitions.get(name)
+            # toe-off foot, or an edge support (hand on a rail) while it supports or fades
+            edge = name in self.edge_support and i in self._toe_models and (self.support[i] or tr is not None)
+            if edge != (name in self._edge_on):
+                if edge:
+                    self._edge_on.add(name)
+                    self._toe_restart[name] = "start"  # hold the pose where the support began
+                else:
+                    self._edge_on.discard(name)
+            toe = name in self.toe_off or edge
             fs = None
             if tr is None:
                 rows_active[i] = self.support[i]
                 use_sup = bool(self.support[i])
                 self._W[s] = self._w_sup if use_sup else self._w_int
-                F_def_local = self._F_def_local[i]
+                F_def_local = self._F_def_sup[i] if use_sup else self._F_def_local[i]
             else:  # fader (6.7.3)
                 fs = tr.state(self.time)
                 rows_active[i] = fs.rows_active
@@ -431,7 +483,7 @@ class MCB:
                     else:
                         self._update_estimator_weights()
             if use_sup != self._use_sup_cpl[i]:  # compliance switch: restart at the current pose
-                if not toe:  # (a toe-off keeps its setpoint: its five DoFs interact throughout)
+                if not toe:  # (a toe-off / edge keeps its setpoint: its five DoFs interact throughout)
                     self.ee_target[name] = (st.frame_pos[name].copy(), R_i.copy())
                 self._use_sup_cpl[i] = use_sup
             x_d, R_d = self.ee_target[name]
@@ -517,6 +569,14 @@ class MCB:
             self.set_ee_feedforward(name, w)
         for name, angle in tr.toe_off.items():  # toe-off of a supporting foot (9.1.2)
             self.set_toe_off(name, angle)
+        if tr.edge_support is not None:
+            self.set_edge_support(tr.edge_support)
+        for name, w in tr.F_def_support.items():  # support default wrenches (6.108)
+            self.set_support_default(name, w)
+        if tr.q_d is not None:  # Table 6.2: the posture of the null-space controller (6.33)
+            idx = self._joint_idx
+            for name, val in tr.q_d.items():
+                self.q_d[idx[name]] = val
         for name, sup in tr.support.items():  # contact plan: start the fader (6.7.3)
             i = self.ee.index(name)
             if bool(self.support[i]) != bool(sup) and name not in self.transitions:

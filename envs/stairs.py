@@ -21,15 +21,23 @@ Arguments (besides :class:`~wbc_bench.envs.base.EnvConfig`)
     start_gap        m      0.03    toes to the first riser at the start
     rail_height      m      0.9     hand-rail height above the nose line
     rail_side        -      left    side of the rail
+    rail_offset      m      0.5     lateral distance of the rail from the stair axis
     clearance        m      0.05    swing height above the higher tread
     toe_off          rad    0       toe-off inclination of the rear foot in the
                                     reference sequence (0: none; E18: 0.35)
     toe_rise         m      None    extra CoM height of the shift onto the front
                                     foot with toe-off (None: the sequence's default)
+    lean             rad    0       forward hip pitch while the upper foot takes the
+                                    weight (trunk lean of stair ascent)
     replan           -      True    re-plan the rest of the climb from the measured
                                     feet at each foot's ``shift`` phase
     check_plan       -      True    check the reference plan at reset: whole-body IK
                                     keyframes, static balance, joint torques
+    rail_support     -      False   the rail-side hand grips the rail as an extra
+                                    support in the reference sequence (E18)
+    ik_postures      -      False   the reference gives the keyframe postures as the
+                                    null-space posture q_d (Table 6.2), blended
+                                    between phases (needs check_plan)
     ================ ====== ======= =============================================
 
 Info adds ``steps_climbed`` (both feet on tread k, k = 0 ... n_steps), ``max_step_height``
@@ -52,7 +60,9 @@ carries the summary (:meth:`StairsEnv.plan_summary`: ``plan_feasible``,
 ``plan_front_knee_ratio``). An infeasible plan is still executed (the ladder needs levels
 where the reference fails); the summary says why it is expected to.
 
-Not implemented yet (issue [H]): the rail as a support in the reference sequence.
+With ``rail_support`` the rail-side hand grips the rail as an extra support (phases
+``hmove``/``hgrasp``/``hrelease``, :class:`~wbc_bench.contact_sequence.Rail`; MCB's edge
+support and support default wrench); it climbs 5 cm steps, not yet 18 cm ones (issue [H]).
 
 Version history: v0 — initial version.
 """
@@ -67,7 +77,7 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from wbc_bench.contact_sequence import ContactSequence, stair_climb_duration, stair_climb_sequence
+from wbc_bench.contact_sequence import ContactSequence, Rail, stair_climb_duration, stair_climb_sequence
 from wbc_bench.keyframes import Keyframe, stair_keyframes
 from wbc_bench.model import RobotModel
 from wbc_bench.contacts import RectangularContact
@@ -89,12 +99,16 @@ class StairsConfig(EnvConfig):
     n_steps: int = 3
     start_gap: float = 0.03
     rail_height: float = 0.9
+    rail_offset: float = 0.5
     rail_side: str = "left"
     clearance: float = 0.05
     toe_off: float = 0.0
     toe_rise: float | None = None
+    lean: float = 0.0
     replan: bool = True
     check_plan: bool = True
+    rail_support: bool = False
+    ik_postures: bool = False
     episode_seconds: float | None = None  # default: the reference sequence + 3 s
 
     def __post_init__(self) -> None:
@@ -108,10 +122,19 @@ class StairsConfig(EnvConfig):
             raise ValueError(f"step_depth={self.step_depth} outside [0.22, 0.5] m (the foot is 0.21 m long)")
         if not (1 <= int(self.n_steps) <= 10):
             raise ValueError(f"n_steps={self.n_steps} outside [1, 10]")
+        if self.ik_postures and not self.check_plan:
+            raise ValueError("ik_postures needs check_plan=True (the postures come from the plan's keyframes)")
+        if not (0.3 <= self.rail_offset <= 0.8):
+            raise ValueError(f"rail_offset={self.rail_offset} outside [0.3, 0.8] m")
         if self.rail_side not in ("left", "right"):
             raise ValueError(f"rail_side={self.rail_side!r}; valid: 'left', 'right'")
         if not (0.0 <= self.toe_off <= 0.6):
             raise ValueError(f"toe_off={self.toe_off} rad outside [0, 0.6]")
+        hand = f"{self.rail_side}_hand"
+        if self.rail_support and hand not in self.allowed_contacts:  # the hand on the rail is no fall
+            self.allowed_contacts = tuple(self.allowed_contacts) + (hand,)
+        if not (0.0 <= self.lean <= 0.5):
+            raise ValueError(f"lean={self.lean} rad outside [0, 0.5]")
         if self.toe_rise is not None and not (0.0 <= self.toe_rise <= 0.2):
             raise ValueError(f"toe_rise={self.toe_rise} m outside [0, 0.2]")
         if not (0.0 <= self.start_gap <= 0.3) or not (0.0 < self.clearance <= 0.2):
@@ -154,7 +177,7 @@ class StairsEnv(MultiContactBalanceEnv):
             add_static_box(spec, f"step{k}", (depth / 2, w, h / 2), (x0 + depth / 2, 0.0, h / 2),
                            rgba=(0.55, 0.52, 0.48, 1))
         # hand rail: a bar along the stair slope at rail_height above the nose line
-        y = (1 if c.rail_side == "left" else -1) * 0.5  # beside the 0.9 m wide treads
+        y = (1 if c.rail_side == "left" else -1) * c.rail_offset  # beside the 0.9 m wide treads
         L = c.n_steps * c.step_depth
         slope = math.atan2(c.n_steps * c.step_height, L)
         x_mid = self.first_riser_x + L / 2 - 0.2
@@ -163,6 +186,17 @@ class StairsEnv(MultiContactBalanceEnv):
         q = np.zeros(4)
         mujoco.mju_axisAngle2Quat(q, np.array([0.0, 1.0, 0.0]), -slope)
         add_static_box(spec, "rail", (half, 0.02, 0.02), (x_mid, y, z_mid), quat=tuple(q), rgba=(0.4, 0.4, 0.45, 1))
+        R = np.empty(9)
+        mujoco.mju_quat2Mat(R, q)
+        R = R.reshape(3, 3)
+        # palm on the rail's top (its normal R z), fingers forward and outwards at 45 deg:
+        # the forearm comes from inside (fingers along the rail put the forearm onto it;
+        # fingers across it need a shoulder adduction beyond the joint range)
+        out = np.array([0.0, 1.0 if c.rail_side == "left" else -1.0, 0.0])
+        fx = R[:, 0] + out
+        fx /= np.linalg.norm(fx)
+        palm = np.column_stack([fx, np.cross(R[:, 2], fx), R[:, 2]])
+        self._rail = dict(origin=np.array([x_mid, y, z_mid]) + 0.02 * R[:, 2], direction=R[:, 0].copy(), rot=palm)
 
     # ------------------------------------------------------------------ task
     def _on_reset(self, options: dict[str, Any] | None) -> None:
@@ -173,6 +207,14 @@ class StairsEnv(MultiContactBalanceEnv):
         self._keyframes = None
         self._q_reset = self.data.qpos.copy()
         self._reset_plan_info = self.plan_summary() if self.cfg.check_plan else {}
+        if self.cfg.ik_postures:
+            self._set_postures(self.sequence)
+
+    def _set_postures(self, seq: ContactSequence) -> None:
+        """Give ``seq`` the keyframe postures of the plan checked at reset (by phase name)."""
+        kfs = self.plan_keyframes()
+        seq.postures = {k.phase: k.ik.q[7:].copy() for k in kfs}
+        seq.posture_joints = self._kf_model.joint_names
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         obs, info = super().reset(seed=seed, options=options)
@@ -224,12 +266,15 @@ class StairsEnv(MultiContactBalanceEnv):
         rots = {n: d.site_xmat[s].reshape(3, 3).copy() for n, s in self._sole.items()}
         com = d.sensordata[self._com_sl].copy()
         hands = {n: d.site_xpos[m.site(self.robot_spec.contact(n).site).id].copy() for n in ("left_hand", "right_hand")}
+        rail = Rail(f"{c.rail_side}_hand", **self._rail) if c.rail_support else None
         foot = self.robot_spec.contact("left_foot")
         model = RectangularContact(foot.px[0], foot.px[1], foot.py[0], foot.py[1], foot.mu, foot.f_min)
         self._plan_args = (rots, com, self.first_riser_x, c.step_height, c.step_depth, int(c.n_steps), FOOT_PX)
         self._plan_kw = dict(foot_model=model, mass=float(m.body_subtreemass[m.body(self.robot_spec.base_body).id]),
-                             clearance=c.clearance, toe_off=c.toe_off, toe_rise=c.toe_rise,
-                             h_com=float(com[2] - np.mean([p[2] for p in feet.values()])))
+                             clearance=c.clearance, toe_off=c.toe_off, toe_rise=c.toe_rise, lean=c.lean,
+                             hip_rot0=d.xmat[m.body(self.robot_spec.base_body).id].reshape(3, 3).copy()
+                             if c.lean > 0 else None,
+                             h_com=float(com[2] - np.mean([p[2] for p in feet.values()])), rail=rail)
         self._phase_k = 0
         return stair_climb_sequence(feet, *self._plan_args, carried=hands, **self._plan_kw)
 
@@ -244,11 +289,15 @@ class StairsEnv(MultiContactBalanceEnv):
             return
         d = self.data
         feet = {n: d.site_xpos[s].copy() for n, s in self._sole.items()}
+        hand0 = None
+        if self.cfg.rail_support:  # the grip the hand holds (planned: its palm presses into the rail)
+            hand0 = d.site_xpos[self.model.site(self.robot_spec.contact(f"{self.cfg.rail_side}_hand").site).id].copy()
         new = stair_climb_sequence(feet, *self._plan_args, resume=(step, j), t0=ph.t0, com_start=ph.com_from,
-                                   **self._plan_kw)
+                                   hand0=hand0, **self._plan_kw)
         old = self.sequence
         self.sequence = ContactSequence(old.phases[:k_phase] + new.phases, old.carry, old.carry_ref, old.carry_axes,
-                                        old.toe_feet)
+                                        old.toe_feet, old.edge_support, old.F_def_support, old.postures,
+                                        old.posture_joints, old.hip_rot0)
 
     def trajectory(self, t: float | None = None) -> TaskTrajectory:
         """Table 6.2 + contact plan of the reference climb at time ``t`` (default: now)."""

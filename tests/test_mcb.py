@@ -123,3 +123,16 @@ def test_input_filters_reduce_the_chatter_under_sensor_noise():
         F = np.array(taus)[200:]
         jitter[name] = float(np.sqrt((np.diff(F, axis=0) ** 2).mean()))
     assert jitter["filtered"] < jitter["raw"] / 3
+
+
+def test_support_defaults_and_edge_supports_are_validated():
+    env = gym.make("wbc_bench/Stand-v0")
+    pol = make_policy("mcb", env)
+    with pytest.raises(ValueError, match="6 finite"):
+        pol.set_support_default("left_hand", [0, 0, 100])
+    with pytest.raises(KeyError):
+        pol.set_support_default("nose", np.zeros(6))
+    with pytest.raises(ValueError, match="point-contact"):
+        pol.set_edge_support(["left_foot"])
+    pol.set_edge_support(["left_hand"])
+    assert pol.edge_support == frozenset({"left_hand"})

@@ -133,6 +133,15 @@ def test_mcb_plus_climbs_18cm_with_toe_off():
 
 
 @pytest.mark.slow
+def test_mcb_plus_climbs_18cm_without_toe_off_when_leaning():
+    """With the trunk's forward lean (0.3 rad hip pitch while the front foot takes the
+    weight) MCB+ climbs one 18 cm step even without toe-off (planned front knee 0.97 of its
+    limit; executed: at the limit for 0.27 s); upright it falls from 12 cm on."""
+    term, info, _ = _climb("mcb_plus", n_steps=1, step_height=0.18, lean=0.3)
+    assert not term and info["success"]
+
+
+@pytest.mark.slow
 def test_toe_off_lowers_the_front_knee_torque():
     """Fig. 9.5: the toe-off lengthens the rear leg, the hip rises, the front knee bends less.
     On a 10 cm step (both variants climb it) the front knee's 99th-percentile torque ratio
@@ -149,7 +158,76 @@ def test_toe_off_lowers_the_front_knee_torque():
 @pytest.mark.xfail(reason="three 18 cm steps (E18's staircase): in the first step's left swing the foot rises "
                           "19 cm above its target next to the riser of tread 2, the front foot slides 6 cm "
                           "back and the robot falls backwards (~16 s, seed 0); one 18 cm step (landing "
-                          "behind it) climbs", strict=True)
+                          "behind it) climbs. With lean=0.3 the same: the placed front foot slides 6 cm back, "
+                          "its CoP at the heel edge, while the CoM shifts onto it (fall at 12.5 s)", strict=True)
 def test_mcb_plus_climbs_three_18cm_steps_with_toe_off():
     term, info, _ = _climb("mcb_plus", n_steps=3, step_height=0.18, toe_off=0.35)
+    assert not term and info["success"]
+
+
+def test_rail_plan_reaches_and_regrips():
+    """With ``rail_support`` the left hand reaches the rail after ``stand`` (hmove0, hgrasp0),
+    grips with the edge model and the plan's default load, and re-grips before a cycle
+    whose grip lies ahead; its grips are reachable (whole-body IK)."""
+    env = gym.make("wbc_bench/Stairs-v0", n_steps=1, rail_support=True, rail_offset=0.45, rail_height=1.0)
+    _, info = env.reset(seed=0)
+    u = env.unwrapped
+    seq = u.sequence
+    names = [ph.name for ph in seq.phases]
+    assert names[1:3] == ["hmove0", "hgrasp0"] and "hgrasp1_left_foot" in names
+    assert seq.edge_support == ("left_hand",)
+    grip = seq.phases[names.index("hgrasp0")].hands["left_hand"]
+    assert grip[1] == pytest.approx(0.45)  # on the rail's centre line
+    tr = u.trajectory(seq.phases[names.index("shift1_right_foot")].t0)
+    assert tr.support["left_hand"] and tr.edge_support == ("left_hand",)
+    np.testing.assert_allclose(tr.F_def_support["left_hand"], [0, 0, 100.0, 0, 0, 0])
+    assert "left_hand" in u.cfg.allowed_contacts
+    kf = {k.phase: k for k in u.plan_keyframes()}
+    for name in ("hgrasp0", "hgrasp1_left_foot"):  # the grips are reachable, palm on the rail
+        assert kf[name].ik.converged and kf[name].static.balanced and "left_hand" in kf[name].support
+    # the plan check is honest about the rest: the left foot's swing keyframes do not reach
+    # the grip (IK error ~0.2 m), though MCB+ climbs (test_mcb_plus_climbs_5cm_with_the_rail)
+    assert info["plan_first_infeasible"] == "swing1_left_foot"
+
+
+def test_mcb_plus_grips_the_rail():
+    """MCB+ follows the rail plan: the hand moves over the rail (palm down, fingers forward
+    and out), the fader loads it, and during the first weight shift the rail carries on
+    average >= 50 N (plan: 100 N; measured 112 N) with the palm within 5 cm of its grip
+    (measured 3.7 cm: the palm slides inwards on the 4 cm wide rail top; seed 0)."""
+    env = gym.make("wbc_bench/Stairs-v0", n_steps=1, rail_support=True, rail_offset=0.45, rail_height=1.0)
+    u = env.unwrapped
+    pol = make_policy("mcb_plus", env)
+    obs, _ = env.reset(seed=0)
+    pol.reset()
+    names = [ph.name for ph in u.sequence.phases]
+    shift = u.sequence.phases[names.index("shift1_right_foot")]
+    grip = u.sequence.phases[names.index("hgrasp0")].hands["left_hand"]
+    hi = u.contact_frame_names.index("left_hand")
+    palm = u.model.site(u.robot_spec.contact("left_hand").site).id
+    fz, err = [], []
+    term = False
+    while u.data.time < shift.t1 and not term:
+        obs, _, term, _, info = env.step(pol(obs))
+        if u.data.time > shift.t0:
+            fz.append(info["contact_wrench"][hi][2])
+            err.append(np.linalg.norm(u.data.site_xpos[palm] - grip))
+    assert not term
+    assert np.mean(fz) >= 50.0 and max(err) < 0.05
+
+
+@pytest.mark.slow
+def test_mcb_plus_climbs_5cm_with_the_rail():
+    """One 5 cm step with the left hand on the rail (grip, re-grip, 50-110 N on the rail)."""
+    term, info, _ = _climb("mcb_plus", n_steps=1, rail_support=True, rail_offset=0.45, rail_height=1.0)
+    assert not term and info["success"]
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(reason="18 cm x 28 cm with toe-off and the rail: on the 32 deg rail the palm slides 5-7 cm down "
+                          "the slope while the right foot steps (rail load 40-100 N), and in the re-grip before the "
+                          "left foot's cycle the forearm hits the rail (a fall by the contact check, ~17.5 s, seed 0)", strict=True)
+def test_mcb_plus_climbs_18cm_with_toe_off_and_the_rail():
+    term, info, _ = _climb("mcb_plus", n_steps=1, step_height=0.18, toe_off=0.35, rail_support=True,
+                           rail_offset=0.45, rail_height=1.0)
     assert not term and info["success"]

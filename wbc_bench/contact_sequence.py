@@ -28,7 +28,9 @@ Each CoM target is checked against the stance foot's static support polygon here
 whole-body posture at the end of each phase (IK keyframes) and its joint torques are
 checked by :func:`wbc_bench.keyframes.stair_keyframes` (``Phase.feet`` are its targets).
 
-Not implemented yet (issue [H]): the hand rail as an extra support.
+With a :class:`Rail`, the rail hand grips the rail as an extra support (9.1.2, Fig. 9.4):
+it reaches the rail after ``stand``, and before a foot's cycle re-grips ahead when its
+grip lags (``hrelease``, ``hmove``, ``hgrasp``), with the edge model and a default load.
 """
 
 from __future__ import annotations
@@ -40,7 +42,7 @@ from wbc_bench.contacts import ContactModel
 from wbc_bench.feasibility import static_support_polygon
 from wbc_bench.trajectory import FrameTrajectory, TaskTrajectory
 
-__all__ = ["Phase", "ContactSequence", "stair_climb_sequence", "stair_climb_duration", "STAIR_TIMING", "min_jerk"]
+__all__ = ["Phase", "Rail", "ContactSequence", "stair_climb_sequence", "stair_climb_duration", "STAIR_TIMING", "min_jerk"]
 
 
 def min_jerk(s: float) -> tuple[float, float, float]:
@@ -75,10 +77,45 @@ class Phase:
     #: planned sole-site positions of the feet on the ground during the phase (a foot
     #: in toe-off: where it stands flat; a landing foot: its tread), for keyframes
     feet: dict[str, np.ndarray] = field(default_factory=dict)
+    #: planned grip points of the hands that support during the phase (a hand on a rail)
+    hands: dict[str, np.ndarray] = field(default_factory=dict)
+    #: forward pitch (rad) of the hip, (from, to) over the phase (minimum jerk)
+    pitch: tuple[float, float] = (0.0, 0.0)
 
     @property
     def t1(self) -> float:
         return self.t0 + self.duration
+
+
+@dataclass
+class Rail:
+    """A hand rail for :func:`stair_climb_sequence`: the centre line of its top surface,
+    ``origin + s direction``, and the palm orientation ``rot`` of a hand that grips it
+    (z: the top surface's normal, the contact normal of Sec. 3.4.3).
+
+    ``hand`` grips the rail ``ahead`` (m, in x) of the mean CoM target of each foot's
+    cycle, but at most ``reach`` ahead of the CoM where it grips, and moves to a new grip
+    before a cycle when the grip is more than ``regrasp`` (m) away: released with the
+    fader (6.7.3), lifted by ``lift`` along the normal, moved, pressed ``press`` into the
+    rail, and loaded again. While it grips, its default wrench (6.108) is ``load`` (N) along
+    the rail's normal: the share of the weight the plan gives the rail (the cQP with
+    F_def = 0 gives a supporting hand little more than f_min)."""
+
+    hand: str
+    origin: np.ndarray
+    direction: np.ndarray
+    rot: np.ndarray
+    ahead: float = 0.0
+    reach: float = 0.20
+    load: float = 100.0
+    lift: float = 0.08
+    press: float = 0.01
+    regrasp: float = 0.03
+
+    def at_x(self, x: float) -> np.ndarray:
+        """The point of the top-surface centre line at world x."""
+        d = np.asarray(self.direction, float)
+        return np.asarray(self.origin, float) + (float(x) - self.origin[0]) / d[0] * d
 
 
 @dataclass
@@ -94,6 +131,18 @@ class ContactSequence:
     carry_axes: np.ndarray = field(default_factory=lambda: np.ones(3))
     #: feet with a toe-off plan: ``TaskTrajectory.toe_off`` lists them in every phase
     toe_feet: tuple[str, ...] = ()
+    #: point-contact end-effectors supported with the edge model (``TaskTrajectory.edge_support``)
+    edge_support: tuple[str, ...] = ()
+    #: support default wrenches (contact frame) of end-effectors (``TaskTrajectory.F_def_support``)
+    F_def_support: dict[str, np.ndarray] = field(default_factory=dict)
+    #: keyframe postures (joint angles in the order of ``posture_joints``) at the end of
+    #: phases, by phase name (whole-body IK, :func:`wbc_bench.keyframes.stair_keyframes`):
+    #: ``TaskTrajectory.q_d`` blends from one to the next over each phase (minimum jerk)
+    postures: dict[str, np.ndarray] = field(default_factory=dict)
+    posture_joints: tuple[str, ...] = ()
+    #: hip orientation at the start: with it, ``TaskTrajectory.com.rot`` is the phases'
+    #: forward pitch about the world y-axis applied to it (R_cd of the CoM compliance)
+    hip_rot0: np.ndarray | None = None
 
     @property
     def duration(self) -> float:
@@ -114,7 +163,20 @@ class ContactSequence:
         dcom = ph.com - ph.com_from
         com = FrameTrajectory(pos=ph.com_from + b * dcom, vel=np.r_[db / T * dcom, 0, 0, 0],
                               acc=np.r_[ddb / T ** 2 * dcom, 0, 0, 0])
-        tr = TaskTrajectory(com=com, support=dict(ph.support))
+        if self.hip_rot0 is not None:  # hip pitch about the world y-axis: R = R_y(p) R_0
+            p0, p1 = ph.pitch
+            p = p0 + b * (p1 - p0)
+            c, s_ = np.cos(p), np.sin(p)
+            com.rot = np.array([[c, 0.0, s_], [0.0, 1.0, 0.0], [-s_, 0.0, c]]) @ self.hip_rot0
+            com.vel[4] = db / T * (p1 - p0)
+            com.acc[4] = ddb / T ** 2 * (p1 - p0)
+        tr = TaskTrajectory(com=com, support=dict(ph.support), edge_support=self.edge_support or None,
+                            F_def_support={n: w.copy() for n, w in self.F_def_support.items()})
+        if self.postures and ph.name in self.postures:
+            prev = next((self.postures[p.name] for p in reversed(self.phases[:k]) if p.name in self.postures),
+                        self.postures[ph.name])
+            q = prev + b * (self.postures[ph.name] - prev)
+            tr.q_d = dict(zip(self.posture_joints, q.tolist()))
         for name in self.toe_feet:
             a0, a1 = ph.toe.get(name, (0.0, 0.0))
             tr.toe_off[name] = a0 + b * (a1 - a0)
@@ -160,7 +222,9 @@ def stair_climb_sequence(feet0: dict[str, np.ndarray], feet_rot: dict[str, np.nd
                          carried: dict[str, np.ndarray] | None = None,
                          toe_off: float = 0.0, toe_rise: float | None = None,
                          resume: tuple[int, int] | None = None, t0: float = 0.0, com_start: np.ndarray | None = None,
-                         h_com: float | None = None) -> ContactSequence:
+                         h_com: float | None = None, rail: Rail | None = None, t_reach: float = 4.0,
+                         t_hmove: float = 2.5, t_grasp: float = 1.6, hand0: np.ndarray | None = None,
+                         lean: float = 0.0, hip_rot0: np.ndarray | None = None) -> ContactSequence:
     """Phases of a quasi-static step-to climb of ``n_steps`` steps (see module docstring).
 
     Args:
@@ -210,6 +274,21 @@ def stair_climb_sequence(feet0: dict[str, np.ndarray], feet_rot: dict[str, np.nd
             1: left) on, starting at ``t0`` with the CoM target ``com_start`` and the CoM
             height ``h_com`` above the feet of the original plan, from the measured
             ``feet0`` (the thesis' planner updates its plan after each step, 9.1.2).
+        rail: a hand rail as an extra support (9.1.2, Fig. 9.4): the rail hand reaches it
+            after ``stand`` (phases ``hmove0``, ``hgrasp0``: ``t_reach`` s from its position
+            in ``carried``, then the fader, ``t_grasp`` s) and re-grips before a foot's cycle
+            when its grip lags (``hrelease``, ``hmove``, ``hgrasp``: ``t_grasp``, ``t_hmove``,
+            ``t_grasp`` s; see :class:`Rail`); it supports with the edge model
+            (:attr:`ContactSequence.edge_support`). ``hand0``: its measured grip when
+            re-planning (``resume``) while it supports.
+        lean: forward pitch (rad) of the hip while the weight shifts onto a foot a tread
+            above the other and that foot carries it (ramped in its ``shift``, held through
+            ``release``/``swing``/``land``/``place``, back to upright in ``centre``): the
+            trunk's forward lean of human stair ascent, which moves the load from the
+            front knee to the hip (static front-knee torque on 18 cm with toe-off, hips
+            upright: 1.00 of its limit; lean 0.3 rad: 0.82, :mod:`wbc_bench.keyframes`).
+            Needs ``hip_rot0``, the hip orientation at the start (R_cd follows
+            ``TaskTrajectory.com.rot``).
     Raises:
         ValueError: a CoM target is not statically balanced on its stance foot.
     """
@@ -222,21 +301,64 @@ def stair_climb_sequence(feet0: dict[str, np.ndarray], feet_rot: dict[str, np.nd
     t = float(t0)
     support = {"left_foot": True, "right_foot": True}
     com = np.asarray(com0 if com_start is None else com_start, float).copy()
+    carried = dict(carried or {})
+    hand = rail.hand if rail is not None else None
+    rots = dict(feet_rot)
+    grasp: np.ndarray | None = None  # where the rail hand grips (top surface), while it does
+    if hand is not None:
+        rots[hand] = np.asarray(rail.rot, float)
+        hand_start = carried.pop(hand, None)
+        if resume is not None and hand0 is not None:
+            grasp = np.asarray(hand0, float).copy()
+        elif hand_start is None:
+            raise ValueError(f"rail: the start position of {hand} is needed (in carried)")
+        support[hand] = grasp is not None
 
     if not 0.0 <= toe_off < 0.8:
         raise ValueError(f"toe_off={toe_off} rad outside [0, 0.8)")
     if toe_rise is None:  # measured: with the full rise a 5 cm step overstretches the rear knee
         toe_rise = min(foot_px[1] * float(np.sin(toe_off)), max(0.0, step_height - 0.05))
 
-    def add(name, dur, sup, com_to, swing=None, toe=None, airborne=False):
-        nonlocal t, com
+    if lean and hip_rot0 is None:
+        raise ValueError("lean needs hip_rot0, the hip orientation at the start")
+    if not 0.0 <= lean < 0.6:
+        raise ValueError(f"lean={lean} rad outside [0, 0.6)")
+    pitch = 0.0
+
+    def add(name, dur, sup, com_to, swing=None, toe=None, airborne=False, pitch_to=None):
+        nonlocal t, com, pitch
+        p_from = pitch
+        pitch = pitch if pitch_to is None else float(pitch_to)
         if swing is None:  # a CoM shift: at most com_speed (m/s) on average
             dur = max(dur, float(np.linalg.norm(np.asarray(com_to)[0:2] - com[0:2])) / com_speed)
         on_ground = {n: p.copy() for n, p in feet.items() if not (airborne and n in (swing or {}))}
+        grips = {hand: grasp.copy()} if hand is not None and sup.get(hand) and grasp is not None else {}
         phases.append(Phase(name, t, dur, dict(sup), com.copy(), np.asarray(com_to, float).copy(), swing or {},
-                            {n: feet_rot[n] for n in (swing or {})}, dict(toe or {}), on_ground))
+                            {n: rots[n] for n in (swing or {})}, dict(toe or {}), on_ground, grips, (p_from, pitch)))
         t += dur
         com = np.asarray(com_to, float).copy()
+
+    def move_hand(g_new: np.ndarray, tag: str) -> None:
+        """Release the rail hand (if it grips), move it over the rail to g_new, grip."""
+        nonlocal grasp, support
+        n_up = np.asarray(rail.rot, float)[:, 2]  # the rail's top normal
+        if grasp is not None:
+            support = {**support, hand: False}
+            add(f"hrelease{tag}", t_grasp, support, com)
+            pts = [grasp - rail.press * n_up, grasp + rail.lift * n_up, g_new + rail.lift * n_up,
+                   g_new - rail.press * n_up]
+            dur = t_hmove
+        else:  # from the hanging arm: up beside the body (inside the rail), then over it
+            p = np.asarray(hand_start, float)
+            inward = np.array([0.0, -0.08 * np.sign(g_new[1] - p[1]), 0.0])  # keep the fingers off the rail
+            pts = [p, np.array([p[0], p[1], g_new[2] + rail.lift]) + inward, g_new + rail.lift * n_up,
+                   g_new - rail.press * n_up]
+            dur = t_reach
+        add(f"hmove{tag}", dur, support, com, {hand: pts})
+        grasp = np.asarray(g_new, float).copy()
+        support = {**support, hand: True}
+        g_press = grasp - rail.press * n_up
+        add(f"hgrasp{tag}", t_grasp, support, com, {hand: [g_press, g_press]})
 
     if resume is None:
         add("stand", t_start, support, com)
@@ -265,6 +387,14 @@ def stair_climb_sequence(feet0: dict[str, np.ndarray], feet_rot: dict[str, np.nd
             xy = feet[stance][0:2] + (np.array([heel_shift, 0.0]) if ahead and not toe else 0.0)
             target_com = np.r_[xy, min(p[2] for p in feet.values()) + h_com - com_dip + (toe_rise if toe else 0.0)]
             check_balanced(target_com[0:2])
+            # the released rear leg no longer limits the hips: rise onto the stance foot
+            # ... and lean towards the stance foot's toe: the swing foot lands a tread ahead
+            high_com = np.r_[feet[stance][0:2] + np.array([toe_shift, 0.0]), feet[stance][2] + h_com]
+            check_balanced(high_com[0:2])
+            if hand is not None and not (resume is not None and (k, j) == tuple(resume) and grasp is not None):
+                g_new = rail.at_x(min(0.5 * (target_com[0] + high_com[0]) + rail.ahead, com[0] + rail.reach))
+                if grasp is None or float(np.linalg.norm(g_new - grasp)) > rail.regrasp:
+                    move_hand(g_new, f"{k}_{swing}" if grasp is not None else "0")
             if toe:
                 # first flat, until the CoM is ahead of the rear foot's front edge (an edge
                 # contact transmits no pitch torque: 9.1.2 starts a toe-off with little
@@ -272,10 +402,10 @@ def stair_climb_sequence(feet0: dict[str, np.ndarray], feet_rot: dict[str, np.nd
                 x_edge = float(feet[swing][0] + foot_px[1] + 0.02)
                 lam = (x_edge - com[0]) / (target_com[0] - com[0]) if target_com[0] > x_edge > com[0] else 0.0
                 mid = com + lam * (np.r_[target_com[0:2], com[2]] - com)
-                add(f"shift{k}_{swing}", t_shift, support, mid)
+                add(f"shift{k}_{swing}", t_shift, support, mid, pitch_to=lean)
                 add(f"toe{k}_{swing}", t_shift, support, target_com, toe={swing: (0.0, toe_off)})
             else:
-                add(f"shift{k}_{swing}", t_shift, support, target_com)
+                add(f"shift{k}_{swing}", t_shift, support, target_com, pitch_to=lean if ahead else None)
             support = {**support, swing: False}
             add(f"release{k}_{swing}", t_release, support, target_com, toe={swing: (toe_off, toe_off)} if toe else None)
             p0 = feet[swing].copy()
@@ -286,10 +416,6 @@ def stair_climb_sequence(feet0: dict[str, np.ndarray], feet_rot: dict[str, np.nd
             p1 = np.array([x_tread, p0[1], z_tread])
             z_clear = max(p0[2], p1[2]) + clearance
             pts = [p0, np.array([p0[0], p0[1], z_clear]), np.array([p1[0], p1[1], z_clear]), p1]
-            # the released rear leg no longer limits the hips: rise onto the stance foot
-            # ... and lean towards the stance foot's toe: the swing foot lands a tread ahead
-            high_com = np.r_[feet[stance][0:2] + np.array([toe_shift, 0.0]), feet[stance][2] + h_com]
-            check_balanced(high_com[0:2])
             add(f"swing{k}_{swing}", t_swing, support, high_com, {swing: pts}, airborne=True)
             # land: hold the target (``press`` below the tread, so the foot touches down
             # before the fader loads it) until the lagging foot has arrived
@@ -299,8 +425,10 @@ def stair_climb_sequence(feet0: dict[str, np.ndarray], feet_rot: dict[str, np.nd
             support = {**support, swing: True}
             add(f"place{k}_{swing}", t_place, support, high_com, {swing: [p_press, p_press]})
         mid = 0.5 * (feet["left_foot"] + feet["right_foot"])
-        add(f"centre{k}", t_shift, support, np.r_[mid[0:2], mid[2] + h_com])
+        add(f"centre{k}", t_shift, support, np.r_[mid[0:2], mid[2] + h_com], pitch_to=0.0)
     add("stand_top", t_end, support, com)
-    carry = {n: np.asarray(p, float).copy() for n, p in (carried or {}).items()}
+    carry = {n: np.asarray(p, float).copy() for n, p in carried.items()}
     return ContactSequence(phases, carry, np.asarray(com0, float).copy(), np.array([1.0, 0.0, 1.0]),
-                           tuple(feet) if toe_off > 0.0 else ())
+                           tuple(feet) if toe_off > 0.0 else (), (hand,) if hand is not None else (),
+                           {hand: np.array([0.0, 0.0, rail.load, 0.0, 0.0, 0.0])} if hand is not None else {},
+                           hip_rot0=None if hip_rot0 is None else np.asarray(hip_rot0, float).copy())

@@ -474,37 +474,45 @@ def _stairs_episode(policy: str, env_kwargs: dict[str, Any], seed: int, progress
             "at_limit_s": float((fk_a > 0.99).sum() * u.dt), **plan}
 
 
-def run_e18(step_height: float = 0.18, compare_height: float = 0.10, toe_off: float = 0.35, seed: int = 0,
-            progress: bool = False) -> Reproduction:
+def run_e18(step_height: float = 0.18, compare_height: float = 0.10, toe_off: float = 0.35, lean: float = 0.3,
+            seed: int = 0, progress: bool = False) -> Reproduction:
     """E18 (thesis 9.1.2, Figs. 9.5, 9.6): one step of ``step_height`` x 28 cm climbed by
     MCB+ with and without the rear foot's toe-off; the thesis' simulation study reports the
-    front knee at 96 % of its torque limit without toe-off and 76 % with it (18 cm). The
-    front-knee ratio here is the 99th percentile while the upper foot supports
-    (``info["front_knee_torque_ratio"]``); MCB's torque-limit constraint (6.14) caps it at
-    1, so the time at the limit is reported too. ``compare_height``: a step both variants
-    climb, for a like-for-like comparison. The thesis' numbers come from a simulation of
-    the *planned* quasi-static motion; the closest quantity here is the static front-knee
-    ratio of the reference plan's whole-body IK keyframes (``plan_front_knee_ratio`` of
-    Stairs-v0, :mod:`wbc_bench.keyframes`), reported first; the executed climb's p99 follows."""
+    front knee at 96 % of its torque limit without toe-off and 76 % with it (18 cm).
+
+    The thesis' numbers come from a simulation of the *planned* quasi-static motion; the
+    closest quantity here is the static front-knee ratio of the reference plan's
+    whole-body IK keyframes (``plan_front_knee_ratio`` of Stairs-v0,
+    :mod:`wbc_bench.keyframes`), reported first. The executed climb's front-knee ratio is
+    the 99th percentile while the upper foot supports (``info["front_knee_torque_ratio"]``);
+    MCB's torque-limit constraint (6.14) caps it at 1, so the time at the limit is reported
+    too. Variants: hips upright (MCB holds the stand orientation), and with the trunk's
+    forward ``lean`` (rad) while the front foot takes the weight (Stairs-v0 ``lean``).
+    ``compare_height``: a step both upright variants climb, for a like-for-like comparison.
+    The climbs use no rail: with ``rail_support`` MCB+ climbs 5 cm but not yet 18 cm steps."""
+    configs = [(compare_height, 0.0), (step_height, 0.0), (step_height, lean)]
     runs = {}
-    for h in (compare_height, step_height):
+    for h, ln in configs:
         for toe in (0.0, toe_off):
-            runs[(h, toe)] = _stairs_episode("mcb_plus", dict(n_steps=1, step_height=h, toe_off=toe), seed, progress)
+            runs[(h, ln, toe)] = _stairs_episode("mcb_plus", dict(n_steps=1, step_height=h, toe_off=toe, lean=ln),
+                                                 seed, progress)
     rows = []
-    for h in (compare_height, step_height):
+    for h, ln in configs:
         for toe, thesis in ((0.0, "96 %" if h == step_height else "-"), (toe_off, "76 %" if h == step_height else "-")):
-            r = runs[(h, toe)]
-            tag = f"{100 * h:.0f} cm, {'toe-off' if toe else 'no toe-off'}"
+            r = runs[(h, ln, toe)]
+            tag = f"{100 * h:.0f} cm, {'lean ' + format(ln, 'g') + ' rad' if ln else 'upright'}, " \
+                  f"{'toe-off' if toe else 'no toe-off'}"
             rows.append((f"{tag}: front knee / limit, planned keyframes", thesis,
                          100 * r["plan_front_knee_ratio"], "%"))
-            rows.append((f"{tag}: front knee / limit (p99)", thesis, 100 * r["p99"], "%"))
+            rows.append((f"{tag}: front knee / limit (p99)", "-", 100 * r["p99"], "%"))
             rows.append((f"{tag}: time at the limit", "-", r["at_limit_s"], "s"))
             rows.append((f"{tag}: climbed (1 = yes)", "yes" if (toe or h < step_height) else "sim only",
                          float(r["climbed"] == 1 and not r["fell"]), ""))
-    survived = not runs[(step_height, toe_off)]["fell"]
+    survived = not runs[(step_height, 0.0, toe_off)]["fell"]
     return Reproduction("E18", f"stair climbing {100 * step_height:.0f} x 28 cm with / without toe-off, MCB+ "
                         "(thesis 9.1.2, Fig. 9.5)", rows, survived,
-                        {f"front_knee_{100 * h:.0f}cm_toe{toe:g}": r["front_knee"] for (h, toe), r in runs.items()})
+                        {f"front_knee_{100 * h:.0f}cm_lean{ln:g}_toe{toe:g}": r["front_knee"]
+                         for (h, ln, toe), r in runs.items()})
 
 
 EXPERIMENTS: dict[str, Callable[..., Reproduction]] = {"E1": run_e1, "E2": run_e2, "E3": run_e3, "E4": run_e4, "E5": run_e5,

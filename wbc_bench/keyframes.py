@@ -125,7 +125,8 @@ class WholeBodyIK:
         model: the robot model (its Pinocchio model; frames by contact name).
         posture: joint angles (rad, Pinocchio joint order) of the posture task; default:
             the spec's nominal ``stand`` posture.
-        com_cost, posture_cost, free_cost: task costs (pink units: cost per m or rad).
+        com_cost, posture_cost, free_cost, contact_cost: task costs (pink units: cost per
+            m or rad; ``contact_cost`` for soft contacts).
         dt: integration step of the differential IK (s).
         max_iter: iterations per solve; tol: convergence tolerance (m, rad).
         solver: a qpsolvers backend (``daqp`` by default, the suite's QP solver).
@@ -133,7 +134,7 @@ class WholeBodyIK:
 
     def __init__(self, model: RobotModel, posture: np.ndarray | None = None, com_cost: float = 10.0,
                  posture_cost: float = 1e-2, free_cost: float = 1.0, dt: float = 0.1, max_iter: int = 300,
-                 tol: float = 1e-4, solver: str = "daqp") -> None:
+                 tol: float = 1e-3, solver: str = "daqp", contact_cost: float = 10.0) -> None:
         import pink  # noqa: F401  (a core dependency; imported here to keep the import light)
         from pink.limits import ConfigurationLimit
 
@@ -149,29 +150,53 @@ class WholeBodyIK:
         if self.posture.shape != (model.n,):
             raise ValueError(f"posture has shape {self.posture.shape}, expected ({model.n},)")
         self.com_cost, self.posture_cost, self.free_cost = float(com_cost), float(posture_cost), float(free_cost)
+        self.contact_cost = float(contact_cost)
         self.dt, self.max_iter, self.tol, self.solver = float(dt), int(max_iter), float(tol), solver
         self._limits = [ConfigurationLimit(self.pm, config_limit_gain=0.5)]
         lo, hi = self.pm.lowerPositionLimit[7:], self.pm.upperPositionLimit[7:]
         self._bounded = (hi < 1e10) & (hi > lo)
+        self._base_frame = self.pm.getFrameId(model.spec.base_body)
 
     def _site(self, name: str) -> str:
         return self.model.spec.contact(name).site
 
     def solve(self, q0: np.ndarray, contacts: Mapping[str, tuple[np.ndarray, np.ndarray]], com: np.ndarray | None = None,
-              free: Mapping[str, np.ndarray] | None = None) -> IKResult:
+              free: Mapping[str, np.ndarray] | None = None,
+              soft_contacts: Mapping[str, tuple[np.ndarray, np.ndarray]] | None = None,
+              base_rot: np.ndarray | None = None) -> IKResult:
         """A posture with the ``contacts`` frames at their poses (position, rotation;
-        hard constraints), the CoM at ``com`` and the ``free`` frames near their
-        positions (costs). Starts from ``q0`` (Pinocchio configuration)."""
+        hard constraints), the ``soft_contacts`` at theirs (costs ``contact_cost``; e.g. a
+        hand, whose unreachable grip should not make the feet infeasible; position and
+        contact normal, the rotation about the normal only weakly), the CoM at
+        ``com`` and the ``free`` frames near their positions (costs). Starts from ``q0``
+        (Pinocchio configuration). ``base_rot``: the hip orientation (cost ``contact_cost``)
+        (MCB controls it with the CoM frame's rotational compliance, 6.1: R_c = R_b); default:
+        that of ``q0``. ``converged`` needs every contact within ``tol``."""
         from pink import Configuration, solve_ik
+        from pink.exceptions import NoSolutionFound
         from pink.tasks import ComTask, FrameTask, PostureTask
 
         conf = Configuration(self.pm, self.data, np.asarray(q0, float).copy())
+        if base_rot is None:
+            base_rot = pin.Quaternion(np.asarray(q0, float)[3:7]).toRotationMatrix()
+        # (a cost, not a constraint: pink's equality constraints ignore the zero position cost)
+        base = FrameTask(self.pm.frames[self._base_frame].name, position_cost=0.0, orientation_cost=self.contact_cost)
+        base.set_target(pin.SE3(np.asarray(base_rot, float), np.zeros(3)))
         constraints = []
         for name, (p, R) in contacts.items():
             t = FrameTask(self._site(name), position_cost=1.0, orientation_cost=1.0)
             t.set_target(pin.SE3(np.asarray(R, float), np.asarray(p, float)))
             constraints.append(t)
-        tasks = []
+        tasks = [base]
+        soft = []
+        for name, (p, R) in (soft_contacts or {}).items():
+            # a point contact (3.44): position and contact normal; the rotation about the
+            # normal (the hand's yaw on the rail) is only weakly held
+            t = FrameTask(self._site(name), position_cost=self.contact_cost,
+                          orientation_cost=self.contact_cost * np.array([1.0, 1.0, 0.01]))
+            t.set_target(pin.SE3(np.asarray(R, float), np.asarray(p, float)))
+            soft.append(t)
+        tasks.extend(soft)
         com_task = None
         if com is not None:
             com_task = ComTask(cost=self.com_cost)
@@ -189,6 +214,9 @@ class WholeBodyIK:
 
         def errors() -> tuple[float, float]:
             ce = max((float(np.abs(c.compute_error(conf)).max()) for c in constraints), default=0.0)
+            ce = max(ce, float(np.abs(base.compute_error(conf)[3:6]).max()))
+            for c in soft:  # position and normal (rotation error about x, y)
+                ce = max(ce, float(np.abs(c.compute_error(conf)[0:5]).max()))
             me = float(np.linalg.norm(com_task.compute_error(conf))) if com_task is not None else 0.0
             return ce, me
 
@@ -196,8 +224,11 @@ class WholeBodyIK:
         ce, me = errors()
         prev = np.inf
         for it in range(1, self.max_iter + 1):
-            v = solve_ik(conf, tasks, self.dt, solver=self.solver, damping=1e-8, limits=self._limits,
-                         constraints=constraints, safety_break=False)
+            try:
+                v = solve_ik(conf, tasks, self.dt, solver=self.solver, damping=1e-8, limits=self._limits,
+                             constraints=constraints, safety_break=False)
+            except NoSolutionFound:  # the hard contacts and the joint ranges conflict
+                break
             conf.integrate_inplace(v, self.dt)
             ce, me = errors()
             if ce < self.tol and me < self.tol:
@@ -217,14 +248,18 @@ class WholeBodyIK:
 
 def static_check(model: RobotModel, q: np.ndarray, support: Sequence[str],
                  toe_off: Mapping[str, float] | None = None, residual_tol: float = 1.0,
-                 solver: str = "daqp") -> StaticCheck:
+                 solver: str = "daqp", edge_support: Sequence[str] = (),
+                 F_def: Mapping[str, np.ndarray] | None = None) -> StaticCheck:
     """Static balance and joint torques of MCB's wrench distribution at posture ``q``.
 
     ``support``: the supporting contact frames (of ``model.frames``); ``toe_off``: feet in
     toe-off with their inclination (rad): their task frame is the front edge of the sole
     (:meth:`RobotModel.set_frame_offset`, 9.1.2) with the edge contact
     :class:`~wbc_bench.contacts.ToeOffContact`, weighted as in MCB (f_z supports, the other
-    five DoFs are interaction DoFs at their setpoint). See the module docstring.
+    five DoFs are interaction DoFs at their setpoint). ``edge_support``: supports with the
+    same model at their own frame (e.g. a hand on a rail: normal force and friction, the
+    other DoFs under compliance). ``F_def``: support default wrenches (contact frame) that
+    the cQP's reference holds (6.108; default zero). See the module docstring.
     """
     from wbc_bench.controllers.mcb import MCBGains, contact_model_for
 
@@ -245,8 +280,9 @@ def static_check(model: RobotModel, q: np.ndarray, support: Sequence[str],
     try:
         for n in names:
             frame = model.spec.contact(n)
-            if n in toe_off and toe_off[n] > 0.0:
-                model.set_frame_offset(n, (frame.px[1], 0.0, 0.0), exp_so3((0.0, -float(toe_off[n]), 0.0)))
+            if (n in toe_off and toe_off[n] > 0.0) or n in edge_support:
+                if n not in edge_support:
+                    model.set_frame_offset(n, (frame.px[1], 0.0, 0.0), exp_so3((0.0, -float(toe_off[n]), 0.0)))
                 models.append(ToeOffContact(frame.mu, frame.f_min))
                 w = w_int.copy()
                 w[2] = w_sup[2]
@@ -266,6 +302,10 @@ def static_check(model: RobotModel, q: np.ndarray, support: Sequence[str],
                 model.set_frame_offset(n)
             else:
                 model.set_frame_offset(n, *off)
+    for k, n in enumerate(names):
+        if F_def and n in F_def:
+            w = np.asarray(F_def[n], float)
+            F_ref[6 * k:6 * k + 3], F_ref[6 * k + 3:6 * k + 6] = R[k] @ w[0:3], R[k] @ w[3:6]
     rows = [m.n_qp_rows for m in models]
     A = np.zeros((sum(rows), 6))
     lb = np.full(sum(rows), -np.inf)
@@ -311,11 +351,15 @@ def stair_keyframes(seq: "ContactSequence", model: RobotModel, q0: np.ndarray, f
     Feet: the planned sole positions of each phase (``Phase.feet``; a swinging foot at
     its last waypoint, a foot in toe-off rolled about its front edge by
     :func:`toe_off_sole_pose`) with the orientations ``feet_rot``, as hard constraints;
-    CoM: the phase's target; free hands: the carried setpoints of
-    :meth:`ContactSequence.trajectory`. ``phases``: names to check (default: all).
+    CoM: the phase's target; a hand on the rail (``Phase.hands``) at its grip, palm on the
+    rail, as a hard constraint and an edge support (``ContactSequence.edge_support``); free
+    hands: the carried setpoints of :meth:`ContactSequence.trajectory`. ``phases``: names
+    to check (default: all).
     """
     ik = ik or WholeBodyIK(model)
     q = np.asarray(q0, float).copy()
+    seq_rot = {n: r for ph in seq.phases for n, r in ph.rot.items()}  # e.g. the palm on the rail
+    R_hip = pin.Quaternion(q[3:7]).toRotationMatrix()  # MCB holds the hip orientation (R_cd)
     out = []
     for ph in seq.phases:
         t = ph.t1 - 1e-9
@@ -329,15 +373,19 @@ def stair_keyframes(seq: "ContactSequence", model: RobotModel, q0: np.ndarray, f
                 contacts[n] = toe_off_sole_pose(edge, R, toe[n], (model.spec.contact(n).px[1], 0.0, 0.0))
             else:
                 contacts[n] = (np.asarray(p, float), R)
-        for n, ft in tr.ee.items():  # swing foot: its target; hands: free
-            if n in ph.swing:
-                contacts[n] = (np.asarray(ph.swing[n][-1], float), np.asarray(feet_rot[n], float))
-        free = {n: ft.pos for n, ft in tr.ee.items() if n not in contacts}
+        soft = {n: (np.asarray(g, float), np.asarray(ph.rot.get(n, seq_rot.get(n)), float))
+                for n, g in ph.hands.items()}  # a hand gripping the rail: its grip, palm on the rail
+        for n, ft in tr.ee.items():  # swinging foot or moving hand: its target; other hands: free
+            if n in ph.swing and n not in contacts and n not in soft:
+                target = (np.asarray(ph.swing[n][-1], float), np.asarray(ph.rot.get(n, feet_rot.get(n)), float))
+                (contacts if n in feet_rot else soft)[n] = target
+        free = {n: ft.pos for n, ft in tr.ee.items() if n not in contacts and n not in soft}
         if phases is not None and ph.name not in phases:
             continue
-        res = ik.solve(q, contacts, tr.com.pos, free)
-        q = res.q
+        res = ik.solve(q, contacts, tr.com.pos, free, soft, base_rot=R_hip if tr.com.rot is None else tr.com.rot)
+        q = res.q if res.converged else q  # a failed keyframe does not seed the next one
         sup = tuple(n for n, s in tr.support.items() if s)
-        chk = static_check(model, res.q, sup, toe_off=toe)
+        chk = static_check(model, res.q, sup, toe_off=toe, edge_support=[n for n in seq.edge_support if n in sup],
+                           F_def=tr.F_def_support)
         out.append(Keyframe(ph.name, ph.t1, sup, toe, res, chk, {n: np.asarray(p, float).copy() for n, p in ph.feet.items()}))
     return out

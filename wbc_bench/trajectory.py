@@ -43,3 +43,11 @@ class TaskTrajectory:
     #: about the front edge of its sole; 0 = flat. Listed feet keep their entry while the
     #: sequence runs, so a controller sees the end of a toe-off as the value 0.
     toe_off: dict[str, float] = field(default_factory=dict)
+    #: edge supports (9.1.2's toe-off contact model at a point-contact frame, e.g. a hand
+    #: gripping a rail): the normal force balances, the other five DoFs are held by a
+    #: compliance while the end-effector supports; None: keep the controller's set
+    edge_support: tuple[str, ...] | None = None
+    #: default wrench (contact frame, on the robot) of each listed end-effector while it
+    #: supports (F_def_i of 6.108; the fader of 6.7.3 ramps it in and out), e.g. the load
+    #: a hand on a rail should carry; unlisted: zero (the cQP distributes freely)
+    F_def_support: dict[str, np.ndarray] = field(default_factory=dict)
