@@ -45,11 +45,13 @@ __all__ = ["MCBGains", "MCB", "contact_model_for"]
 G0 = np.array([0.0, 0.0, 9.81, 0.0, 0.0, 0.0])
 
 
-def contact_model_for(frame: ContactFrame, f_min: float | None = None) -> ContactModel:
-    """The thesis contact model (3.42 rectangular, 3.44 point) of a contact frame."""
+def contact_model_for(frame: ContactFrame, f_min: float | None = None, cop_margin: float = 0.0) -> ContactModel:
+    """The thesis contact model (3.42 rectangular, 3.44 point) of a contact frame; a
+    rectangle's CoP bounds shrink by ``cop_margin`` (m) on each side."""
     fm = frame.f_min if f_min is None else f_min
     if frame.kind == "rectangular":
-        return RectangularContact(frame.px[0], frame.px[1], frame.py[0], frame.py[1], frame.mu, fm)
+        m = float(cop_margin)
+        return RectangularContact(frame.px[0] + m, frame.px[1] - m, frame.py[0] + m, frame.py[1] - m, frame.mu, fm)
     if frame.kind == "point":
         return PointContact(fm)
     raise ValueError(f"contact frame {frame.name!r}: unknown kind {frame.kind!r}")
@@ -112,13 +114,16 @@ class MCB:
         velocity_filter_hz: first-order low-pass cut-off of the joint velocities; None:
             unfiltered. With sensor noise, unfiltered velocities and IMU samples make the
             contact wrenches chatter (``benchmarks/bench_noise.py``).
+        cop_margin: the cQP keeps each rectangular contact's CoP this far (m) inside the
+            sole (a safety margin against tipping; the thesis uses the full rectangle, 0).
     """
 
     def __init__(self, env: Any, end_effectors: Sequence[str] | None = None, support: Sequence[str] | None = None,
                  gains: MCBGains | None = None, solver: str = "daqp", privileged: bool = False,
                  alpha_imu: float = 1.0, null_space: bool = True, support_compliance: bool = True,
                  follow_trajectory: bool = True, estimator_weights: dict[str, float] | None = None,
-                 imu_filter_tau: float | None = 0.1, velocity_filter_hz: float | None = 100.0) -> None:
+                 imu_filter_tau: float | None = 0.1, velocity_filter_hz: float | None = 100.0,
+                 cop_margin: float = 0.0) -> None:
         self.env = env.unwrapped
         if self.env.cfg.control != "torque":
             raise ValueError("MCB commands joint torques: create the env with control='torque'")
@@ -146,7 +151,9 @@ class MCB:
         self.act = self.model.actuated_idx
         self.tau_max = self.spec.tau_max
         psi = len(self.ee)
-        self.contact_models = [contact_model_for(self.spec.contact(n)) for n in self.ee]
+        if not 0.0 <= cop_margin < 0.04:
+            raise ValueError(f"cop_margin={cop_margin} m outside [0, 0.04)")
+        self.contact_models = [contact_model_for(self.spec.contact(n), cop_margin=cop_margin) for n in self.ee]
         # toe-off (9.1.2, Fig. 9.6b): a foot's edge as a point contact, z for balancing
         self._toe_models = {i: ToeOffContact(cm.mu, cm.f_min) for i, cm in enumerate(self.contact_models)
                             if isinstance(cm, RectangularContact)}

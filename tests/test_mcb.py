@@ -136,3 +136,15 @@ def test_support_defaults_and_edge_supports_are_validated():
         pol.set_edge_support(["left_foot"])
     pol.set_edge_support(["left_hand"])
     assert pol.edge_support == frozenset({"left_hand"})
+
+
+def test_cop_margin_shrinks_the_sole_rectangle():
+    """``cop_margin`` keeps the commanded CoP that far inside the sole (3.42's bounds)."""
+    env = gym.make("wbc_bench/Stand-v0")
+    spec = env.unwrapped.robot_spec
+    px, py = spec.contact("left_foot").px, spec.contact("left_foot").py
+    pol = make_policy("mcb", env, cop_margin=0.02)
+    cm = pol.contact_models[pol.ee.index("left_foot")]
+    assert (cm.px_min, cm.px_max, cm.py_min, cm.py_max) == pytest.approx((px[0] + 0.02, px[1] - 0.02, py[0] + 0.02, py[1] - 0.02))
+    with pytest.raises(ValueError, match="cop_margin"):
+        make_policy("mcb", env, cop_margin=0.05)
