@@ -63,10 +63,14 @@ class ResidualConfig:
     Attributes:
         scale: bound of the residual torque as a fraction of tau_max (a = +-1 -> +-scale tau_max).
         agent_every: physics ticks (1 ms) per agent action; MCB runs every tick underneath.
+        mcb_kwargs: constructor kwargs of the base controller (:class:`~wbc_bench.controllers.mcb.MCB`,
+            e.g. ``{velocity_filter_hz: null}``); stored in the checkpoint, so that evaluation
+            rebuilds the MCB the agent was trained on even after MCB's defaults change.
     """
 
     scale: float = 0.1
     agent_every: int = 20
+    mcb_kwargs: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass
@@ -194,9 +198,11 @@ def _validate(raw: Any, src: str, env_id: str | None = None) -> TrainConfig:
     res = raw.get("residual")
     if res is not None:
         res = _check_mapping(src, "residual", res)
-        bad = sorted(set(res) - {"scale", "agent_every"})
+        bad = sorted(set(res) - {"scale", "agent_every", "mcb_kwargs"})
         if bad:
-            raise _err(src, f"residual.{bad[0]}", "unknown key; valid: ['agent_every', 'scale']")
+            raise _err(src, f"residual.{bad[0]}", "unknown key; valid: ['agent_every', 'mcb_kwargs', 'scale']")
+        if "mcb_kwargs" in res:
+            res["mcb_kwargs"] = _check_mapping(src, "residual.mcb_kwargs", res["mcb_kwargs"])
         rc = ResidualConfig(**res)
         if isinstance(rc.scale, bool) or not isinstance(rc.scale, (int, float)) or not (0.0 < rc.scale <= 1.0):
             raise _err(src, "residual.scale", f"{rc.scale!r} must be in (0, 1] (fraction of tau_max)")

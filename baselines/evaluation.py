@@ -102,7 +102,8 @@ def make_eval_policy(env: Any, model: Any, vecnorm: Any, obs_keys: tuple[str, ..
         return _P()
     from wbc_bench.baselines.residual import ResidualMCBPolicy
 
-    return ResidualMCBPolicy(env, agent, scale=residual["scale"], agent_every=residual["agent_every"])
+    return ResidualMCBPolicy(env, agent, scale=residual["scale"], agent_every=residual["agent_every"],
+                             mcb_kwargs=residual.get("mcb_kwargs"))
 
 
 try:

@@ -35,7 +35,28 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-__all__ = ["ResidualMCBWrapper", "ResidualMCBPolicy", "make_residual_env", "flatten_obs"]
+__all__ = ["ResidualMCBWrapper", "ResidualMCBPolicy", "make_residual_env", "flatten_obs", "resolved_mcb_kwargs"]
+
+
+def resolved_mcb_kwargs(mcb_kwargs: dict[str, Any] | None = None) -> dict[str, Any]:
+    """``mcb_kwargs`` completed with the current defaults of MCB's scalar constructor
+    arguments (filters, solver, estimator settings, ...): what a checkpoint stores, so that
+    its base controller is rebuilt as trained even after MCB's defaults change."""
+    import inspect
+
+    from wbc_bench.controllers.mcb import MCB
+
+    out = {}
+    for name, p in inspect.signature(MCB.__init__).parameters.items():
+        if p.default is inspect.Parameter.empty or name in ("self", "env"):
+            continue
+        if p.default is None or isinstance(p.default, (bool, int, float, str)):
+            out[name] = p.default
+    unknown = set(mcb_kwargs or {}) - set(inspect.signature(MCB.__init__).parameters)
+    if unknown:
+        raise ValueError(f"unknown MCB arguments {sorted(unknown)}")
+    out.update(mcb_kwargs or {})
+    return out
 
 
 def flatten_obs(env: Any, obs: Any, keys: tuple[str, ...] | None = None) -> np.ndarray:

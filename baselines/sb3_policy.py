@@ -34,6 +34,7 @@ import hashlib
 import json
 import os
 import pickle
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -217,8 +218,12 @@ class SB3Policy:
         if residual is not None:
             from wbc_bench.baselines.residual import ResidualMCBPolicy
 
+            if "mcb_kwargs" not in residual:
+                warnings.warn(f"sb3 checkpoint {run.name}: its metadata does not say how its base MCB was "
+                              "configured (no residual.mcb_kwargs); using MCB's current defaults", stacklevel=2)
             self._impl: Any = ResidualMCBPolicy(env, self.agent, scale=residual["scale"],
-                                                agent_every=residual["agent_every"])
+                                                agent_every=residual["agent_every"],
+                                                mcb_kwargs=residual.get("mcb_kwargs"))
         else:
             self._impl = self.agent
 

@@ -141,7 +141,7 @@ def make_env(cfg: TrainConfig, rank: int = 0, seed: int = 0, monitor: bool = Tru
         from wbc_bench.baselines.residual import make_residual_env
 
         env = make_residual_env(cfg.env, scale=cfg.residual.scale, agent_every=cfg.residual.agent_every,
-                                **cfg.env_kwargs)
+                                mcb_kwargs=cfg.residual.mcb_kwargs, **cfg.env_kwargs)
     else:
         env = gym.make(cfg.env, **cfg.env_kwargs)
         if not isinstance(env.observation_space, gym.spaces.Box):
@@ -266,7 +266,13 @@ def train(algo: str, env_id: str, *, timesteps: int | None = None, seed: int = 0
     cls = {"ppo": PPO, "sac": SAC}[cfg.algo]
     model = cls("MlpPolicy", venv, seed=seed, device="cpu", verbose=verbose, tensorboard_log=tb,
                 policy_kwargs=cfg.sb3_policy_kwargs(), **hp)
-    residual = None if cfg.residual is None else {"scale": cfg.residual.scale, "agent_every": cfg.residual.agent_every}
+    if cfg.residual is not None:
+        from wbc_bench.baselines.residual import resolved_mcb_kwargs
+
+        residual = {"scale": cfg.residual.scale, "agent_every": cfg.residual.agent_every,
+                    "mcb_kwargs": resolved_mcb_kwargs(cfg.residual.mcb_kwargs)}
+    else:
+        residual = None
     if cfg.residual is not None:
         eval_env_id, eval_kwargs = cfg.env, {**cfg.env_kwargs, "control": "torque", **cfg.eval.env_kwargs}
     else:

@@ -438,3 +438,39 @@ def test_rl_zoo3_trains_a_suite_env(tmp_path):
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     zips = list((tmp_path / "logs").rglob("wbc_bench-Stand-v0.zip")) or list((tmp_path / "logs").rglob("*.zip"))
     assert zips, r.stdout[-2000:]
+
+
+def test_residual_checkpoint_rebuilds_its_base_mcb(tmp_path):
+    """A residual checkpoint stores MCB's resolved constructor kwargs; loading it rebuilds
+    that MCB (the shipped agent was trained before MCB had input filters: its MCB has
+    none), and a config's ``residual.mcb_kwargs`` reach the training env's MCB."""
+    from wbc_bench.baselines.residual import resolved_mcb_kwargs
+
+    run = checkpoints_dir() / "residual_ppo_Push-v0_s0"
+    if not run.is_dir():
+        pytest.skip("no shipped residual checkpoint")
+    meta = json.loads((run / "metadata.json").read_text())
+    assert meta["residual"]["mcb_kwargs"]["velocity_filter_hz"] is None
+    env = gym.make(meta["env_id"], control="torque")
+    pol = make_policy(f"sb3:{run}", env)
+    assert pol._impl.mcb.vel_filter is None and pol._impl.mcb.imu_filter is None
+    kw = resolved_mcb_kwargs({"velocity_filter_hz": 50.0})
+    assert kw["velocity_filter_hz"] == 50.0 and kw["imu_filter_tau"] == 0.1 and kw["solver"] == "daqp"
+    with pytest.raises(ValueError, match="unknown MCB"):
+        resolved_mcb_kwargs({"velocity_filter": 50.0})
+    p = tmp_path / "c.yaml"
+    p.write_text("algo: ppo\nenv: wbc_bench/Push-v0\nresidual: {scale: 0.1, mcb_kwargs: {velocity_filter_hz: null}}\n"
+                 "env_kwargs: {control: torque}\n")
+    cfg = load_config(p)
+    assert cfg.residual.mcb_kwargs == {"velocity_filter_hz": None}
+    from wbc_bench.baselines.train import make_env
+
+    renv = make_env(cfg, monitor=False)
+    assert renv.unwrapped is not None and _find_wrapper_mcb(renv).vel_filter is None
+
+
+def _find_wrapper_mcb(env):
+    e = env
+    while not hasattr(e, "mcb"):
+        e = e.env
+    return e.mcb
