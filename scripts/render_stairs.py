@@ -5,7 +5,9 @@ rendered at the end of each phase, plus a strip of all frames side by side. Usag
 
     python scripts/render_stairs.py [--step-height 0.05] [--n-steps 1] [--toe-off 0] [--out docs/img/stairs]
 
-E18's toe-off climb: ``--step-height 0.18 --toe-off 0.35 --out docs/img/stairs_toe_off``.
+E18's toe-off climb: ``--step-height 0.18 --toe-off 0.35 --out docs/img/stairs_toe_off``;
+the hand on the rail: ``--rail --out docs/img/stairs_rail``; the trunk lean:
+``--step-height 0.18 --lean 0.3 --out docs/img/stairs_lean``.
 """
 
 from __future__ import annotations
@@ -28,6 +30,8 @@ def main() -> None:
     ap.add_argument("--step-height", type=float, default=0.05)
     ap.add_argument("--n-steps", type=int, default=1)
     ap.add_argument("--toe-off", type=float, default=0.0, help="toe-off inclination (rad) of the rear foot")
+    ap.add_argument("--lean", type=float, default=0.0, help="forward hip pitch (rad) while the upper foot loads")
+    ap.add_argument("--rail", action="store_true", help="the left hand grips the rail (rail_support)")
     ap.add_argument("--policy", default="mcb_plus")
     ap.add_argument("--out", default=str(Path(__file__).resolve().parents[1] / "docs" / "img" / "stairs"))
     ap.add_argument("--width", type=int, default=480)
@@ -35,7 +39,9 @@ def main() -> None:
     a = ap.parse_args()
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
-    env = gym.make("wbc_bench/Stairs-v0", step_height=a.step_height, n_steps=a.n_steps, toe_off=a.toe_off)
+    rail = dict(rail_support=True, rail_offset=0.45, rail_height=1.0) if a.rail else {}
+    env = gym.make("wbc_bench/Stairs-v0", step_height=a.step_height, n_steps=a.n_steps, toe_off=a.toe_off,
+                   lean=a.lean, **rail)
     u = env.unwrapped
     pol = make_policy(a.policy, env)
     obs, info = env.reset(seed=0)
@@ -45,7 +51,7 @@ def main() -> None:
     cam.type = mujoco.mjtCamera.mjCAMERA_FREE
     cam.azimuth, cam.elevation, cam.distance = -60.0, -12.0, 2.8
     frames, names = [], []
-    kinds = ("shift", "toe", "swing", "place", "stand_top")
+    kinds = ("shift", "toe", "swing", "place", "stand_top", "hgrasp")
     term = trunc = False
     seq = None
     while not (term or trunc):
