@@ -212,6 +212,7 @@ class MCB:
         self.ee_target: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         self.q_d[:] = self._q_d0  # the nominal posture until a trajectory gives q_d (Table 6.2)
         self.toe_off: dict[str, float] = {}  # end-effector -> inclination (rad) in toe-off
+        self._ee_vd: dict[str, np.ndarray] = {}  # desired twists of tracked interaction frames (MCB+)
         self.edge_support: frozenset[str] = frozenset()  # point contacts with the 9.1.2 model
         self._edge_on: set[str] = set()
         self._toe_restart: dict[str, str] = {}  # "start"/"end" of a toe-off: reset the setpoint
@@ -512,8 +513,8 @@ class MCB:
                 else:
                     self._F_ref[s] = self._F_def[s]
             else:  # interaction compliance, reference -F_cpl (6.12)
-                v_d = None
-                if self.v_cd.any():  # setpoints moving with the CoM setpoint (MCB-PC, 6.4.2)
+                v_d = self._ee_vd.get(name)  # a tracked interaction trajectory (MCB+, 6.3: Delta v_int)
+                if v_d is None and self.v_cd.any():  # setpoints moving with the CoM setpoint (MCB-PC, 6.4.2)
                     w = self.v_cd[3:6]
                     v_d = np.r_[self.v_cd[0:3] + np.cross(w, x_d - self.x_cd), w]
                 F_cpl, V_i = self.int_cpl.wrench(st.frame_pos[name], R_i, st.frame_vel[name], x_d, R_d, v_d)
@@ -570,6 +571,7 @@ class MCB:
             if tr.com.rot is not None:
                 self.R_cd = np.asarray(tr.com.rot, float).copy()
             self._track_com(tr.com)
+        self._track_ee(tr.ee)
         for name, ft in tr.ee.items():
             self.set_ee_target(name, ft.pos, ft.rot)
         for name, w in tr.F_def.items():  # Table 6.2: default wrench of an interaction task
@@ -591,6 +593,9 @@ class MCB:
 
     def _track_com(self, ft) -> None:
         """MCB+ stores the desired CoM twist and its derivative; MCB ignores them."""
+
+    def _track_ee(self, ee: Mapping[str, Any]) -> None:
+        """MCB+ stores the desired twists of the listed end-effectors; MCB ignores them."""
 
     def _null_projected(self, st: RobotState, tau_pose: np.ndarray) -> np.ndarray:
         """N_null tau_pose with N_null = I - J'^T (J'^{M+})^T (6.31), (6.32).

@@ -12,9 +12,13 @@ the (non-square) sub-Jacobian J' is the damped pseudo-inverse (6.52), and the
 transformation from Pinocchio's velocity coordinates T = T_w^-1 T_bc T_TS^-1 (3.19), the
 Cartesian inertia is Lambda = T^T M_pin T and the Coriolis matrix mu = T^T C_pin T +
 T^T M_pin Tdot (6.36). Tdot is the finite difference of T over one control tick.
-Simplifications (documented): Omega_dot is neglected in (6.43)/(6.51), and the support
-and interaction frames are regulated (v_sup,d = v_int,d = 0), so only the CoM block of
-the desired task velocity is non-zero.
+With ``track_interaction`` the interaction frames listed in the trajectory (e.g. a swing
+foot) are tracked: their compliances use the velocity error Delta v_int = v_int - v_int,d
+(6.5, 6.37) and their desired twists and accelerations enter F_ff and tau_ff (6.43, 6.51)
+with Omega_int = I (their desired rotations are constant in the suite's trajectories);
+without it (default) they are regulated (v_int,d = 0). Simplifications (documented):
+Omega_dot is neglected in (6.43)/(6.51); supports are regulated (v_sup,d = 0, rigid
+ground, 6.38).
 """
 
 from __future__ import annotations
@@ -35,9 +39,18 @@ class MCBPlus(MCB):
 
     Args:
         rho: damping of the pseudo-inverse (6.52).
+        track_interaction: track the interaction frames' desired twists (6.37). Default
+            False: they are regulated as in MCB (v_int,d = 0), the setting of the suite's
+            other results. With True the swing foot follows its trajectory without the
+            damping lag (~v D/K = 5 cm at 0.5 m/s) and lands where planned; the E18
+            staircase (three 18 cm steps) climbs with it and a 2 cm ``cop_margin``, while
+            some single-step climbs tuned without it fall (10 cm without toe-off with the
+            margin; 18 cm with toe-off without it).
     """
 
-    def __init__(self, env: Any, *args: Any, rho: float = 1e-3, **kwargs: Any) -> None:
+    def __init__(self, env: Any, *args: Any, rho: float = 1e-3, track_interaction: bool = False,
+                 **kwargs: Any) -> None:
+        self.track_interaction = bool(track_interaction)
         super().__init__(env, *args, **kwargs)
         self.rho = float(rho)
         psi = len(self.ee)
@@ -57,6 +70,23 @@ class MCBPlus(MCB):
         self.v_cd = np.asarray(ft.vel, float).copy()
         self._wd[0:6] = ft.vel
         self._wd_dot[0:6] = ft.acc
+
+    def _track_ee(self, ee) -> None:
+        """Desired twists of the listed interaction end-effectors (6.37); supports and
+        unlisted end-effectors are regulated."""
+        self._wd[6:] = 0.0
+        self._wd_dot[6:] = 0.0
+        self._ee_vd = {}
+        if not self.track_interaction:
+            return
+        for name, ft in ee.items():
+            i = self.ee.index(name)
+            if self.support[i] or name in self.transitions:
+                continue
+            s = slice(6 + 6 * i, 12 + 6 * i)
+            self._wd[s] = ft.vel
+            self._wd_dot[s] = ft.acc
+            self._ee_vd[name] = np.asarray(ft.vel, float)
 
     def task_transformation(self, st: RobotState) -> np.ndarray:
         """T = T_w^-1 T_bc T_TS^-1: Pinocchio velocity from (v_c, v) (6.35), (3.19)."""

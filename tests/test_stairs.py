@@ -54,9 +54,9 @@ def test_reference_sequence_is_statically_balanced():
                              0.05, 0.28, 1, (-0.08, 0.13), foot_model=foot, toe_shift=0.2)
 
 
-def _climb(policy, **kw):
+def _climb(policy, pol_kw=None, **kw):
     env = gym.make("wbc_bench/Stairs-v0", **kw)
-    pol = make_policy(policy, env)
+    pol = make_policy(policy, env, **(pol_kw or {}))
     obs, info = env.reset(seed=0)
     pol.reset()
     term = trunc = False
@@ -127,7 +127,7 @@ def test_toe_off_plan():
 @pytest.mark.slow
 def test_mcb_plus_climbs_18cm_with_toe_off():
     """E18 (thesis 9.1.2, Fig. 9.6): an 18 cm x 28 cm step needs the toe-off: MCB+ climbs it
-    with the rear foot's toe-off (without it, it falls from 12 cm on)."""
+    with the rear foot's toe-off, hips upright (without it, it falls from 12 cm on)."""
     term, info, _ = _climb("mcb_plus", n_steps=1, step_height=0.18, toe_off=0.35)
     assert not term and info["success"]
 
@@ -155,11 +155,25 @@ def test_toe_off_lowers_the_front_knee_torque():
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(reason="three 18 cm steps (E18's staircase): in the first step's left swing the foot rises "
-                          "19 cm above its target next to the riser of tread 2, the front foot slides 6 cm "
-                          "back and the robot falls backwards (~16 s, seed 0); one 18 cm step (landing "
-                          "behind it) climbs. With lean=0.3 the same: the placed front foot slides 6 cm back, "
-                          "its CoP at the heel edge, while the CoM shifts onto it (fall at 12.5 s)", strict=True)
+def test_mcb_plus_climbs_three_18cm_steps_with_toe_off_and_lean():
+    """Issue [H] / E18: three 18 x 28 cm steps (a normal staircase) with the rear foot's
+    toe-off, the trunk's forward lean (0.3 rad), MCB+ tracking the swing foot (6.3) and a
+    2 cm CoP margin (``E18_STAIR_KWARGS``): all three climbed, the front knee's
+    99th-percentile torque ratio below 0.9 (measured 0.83, never at the limit; seed 0).
+    Without the tracking it falls in step 2, without the margin in step 1."""
+    from wbc_bench.experiments import E18_STAIR_KWARGS, _stairs_episode
+
+    r = _stairs_episode("mcb_plus", dict(n_steps=3, step_height=0.18, toe_off=0.35, lean=0.3), 0, False,
+                        policy_kwargs=E18_STAIR_KWARGS)
+    assert not r["fell"] and r["climbed"] == 3
+    assert r["p99"] < 0.9 and r["at_limit_s"] < 0.05
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(reason="three 18 cm steps with toe-off, hips upright and the full sole: falls in step 1 (the "
+                          "placed front foot's CoP sits at its heel edge while the CoM shifts onto it and the foot "
+                          "rolls back ~6 cm); the staircase needs the lean and the CoP margin (test above)",
+                   strict=True)
 def test_mcb_plus_climbs_three_18cm_steps_with_toe_off():
     term, info, _ = _climb("mcb_plus", n_steps=3, step_height=0.18, toe_off=0.35)
     assert not term and info["success"]

@@ -449,7 +449,8 @@ def run_e9(table_mass: float = 40.0, seed: int = 0, progress: bool = False) -> R
                         survived, {"mcb_" + k: v for k, v in m.items()} | {"act_" + k: v for k, v in a.items()})
 
 
-def _stairs_episode(policy: str, env_kwargs: dict[str, Any], seed: int, progress: bool) -> dict[str, Any]:
+def _stairs_episode(policy: str, env_kwargs: dict[str, Any], seed: int, progress: bool,
+                    policy_kwargs: dict[str, Any] | None = None) -> dict[str, Any]:
     """One Stairs-v0 climb: front-knee torque ratio per step, fall, steps climbed."""
     import gymnasium as gym
 
@@ -457,7 +458,7 @@ def _stairs_episode(policy: str, env_kwargs: dict[str, Any], seed: int, progress
 
     env = gym.make("wbc_bench/Stairs-v0", **env_kwargs)
     u = env.unwrapped
-    pol = make_policy(policy, env)
+    pol = make_policy(policy, env, **(policy_kwargs or {}))
     obs, info = env.reset(seed=seed)
     plan = {k: v for k, v in info.items() if k.startswith("plan_")}
     pol.reset()
@@ -474,8 +475,13 @@ def _stairs_episode(policy: str, env_kwargs: dict[str, Any], seed: int, progress
             "at_limit_s": float((fk_a > 0.99).sum() * u.dt), **plan}
 
 
+#: MCB+ settings of the E18 staircase: the swing foot tracked (6.3) and a 2 cm CoP safety
+#: margin in the soles' contact model
+E18_STAIR_KWARGS: dict[str, Any] = {"track_interaction": True, "cop_margin": 0.02}
+
+
 def run_e18(step_height: float = 0.18, compare_height: float = 0.10, toe_off: float = 0.35, lean: float = 0.3,
-            seed: int = 0, progress: bool = False) -> Reproduction:
+            n_steps: int = 3, seed: int = 0, progress: bool = False) -> Reproduction:
     """E18 (thesis 9.1.2, Figs. 9.5, 9.6): one step of ``step_height`` x 28 cm climbed by
     MCB+ with and without the rear foot's toe-off; the thesis' simulation study reports the
     front knee at 96 % of its torque limit without toe-off and 76 % with it (18 cm).
@@ -489,7 +495,10 @@ def run_e18(step_height: float = 0.18, compare_height: float = 0.10, toe_off: fl
     too. Variants: hips upright (MCB holds the stand orientation), and with the trunk's
     forward ``lean`` (rad) while the front foot takes the weight (Stairs-v0 ``lean``).
     ``compare_height``: a step both upright variants climb, for a like-for-like comparison.
-    The climbs use no rail: with ``rail_support`` MCB+ climbs 5 cm but not yet 18 cm steps."""
+    Finally the staircase: ``n_steps`` steps with toe-off and the lean, MCB+ with
+    :data:`E18_STAIR_KWARGS` (swing foot tracked, 2 cm CoP margin; the single steps use
+    MCB+'s defaults). The climbs use no rail: with
+    ``rail_support`` MCB+ climbs 5 cm but not yet 18 cm steps."""
     configs = [(compare_height, 0.0), (step_height, 0.0), (step_height, lean)]
     runs = {}
     for h, ln in configs:
@@ -508,7 +517,13 @@ def run_e18(step_height: float = 0.18, compare_height: float = 0.10, toe_off: fl
             rows.append((f"{tag}: time at the limit", "-", r["at_limit_s"], "s"))
             rows.append((f"{tag}: climbed (1 = yes)", "yes" if (toe or h < step_height) else "sim only",
                          float(r["climbed"] == 1 and not r["fell"]), ""))
-    survived = not runs[(step_height, 0.0, toe_off)]["fell"]
+    stair = _stairs_episode("mcb_plus", dict(n_steps=n_steps, step_height=step_height, toe_off=toe_off, lean=lean),
+                            seed, progress, E18_STAIR_KWARGS)
+    tag = f"{n_steps} x {100 * step_height:.0f} cm, lean {lean:g} rad, toe-off"
+    rows.append((f"{tag}: front knee / limit (p99)", "-", 100 * stair["p99"], "%"))
+    rows.append((f"{tag}: time at the limit", "-", stair["at_limit_s"], "s"))
+    rows.append((f"{tag}: steps climbed", f"{n_steps}", float(stair["climbed"] if not stair["fell"] else 0), ""))
+    survived = not stair["fell"] and stair["climbed"] == n_steps
     return Reproduction("E18", f"stair climbing {100 * step_height:.0f} x 28 cm with / without toe-off, MCB+ "
                         "(thesis 9.1.2, Fig. 9.5)", rows, survived,
                         {f"front_knee_{100 * h:.0f}cm_lean{ln:g}_toe{toe:g}": r["front_knee"]
