@@ -32,11 +32,11 @@ from scipy.linalg.blas import dtrsm
 from scipy.linalg.lapack import dpotrf, dpotrs
 
 from wbc_bench.compliance import CartesianCompliance
-from wbc_bench.contacts import ContactModel, PointContact, RectangularContact, ToeOffContact
+from wbc_bench.contacts import ContactModel, PointContact, RectangularContact, ToeOffContact, toe_off_frame
 from wbc_bench.estimation import BaseEstimator, ImuFilter, LowPass
 from wbc_bench.model import RobotModel, RobotState
 from wbc_bench.robot import ContactFrame, JOINTS
-from wbc_bench.spatial import exp_so3, rotation_error
+from wbc_bench.spatial import rotation_error
 from wbc_bench.transition import ContactTransition
 from wbc_bench.wrench_qp import QPStatus, WrenchDistributionQP
 
@@ -214,6 +214,7 @@ class MCB:
         self.toe_off: dict[str, float] = {}  # end-effector -> inclination (rad) in toe-off
         self._ee_vd: dict[str, np.ndarray] = {}  # desired twists of tracked interaction frames (MCB+)
         self.edge_support: frozenset[str] = frozenset()  # point contacts with the 9.1.2 model
+        self._edge_names: tuple[str, ...] = ()
         self._edge_on: set[str] = set()
         self._toe_restart: dict[str, str] = {}  # "start"/"end" of a toe-off: reset the setpoint
         for name in self.ee:
@@ -271,8 +272,7 @@ class MCB:
         if not 0.0 <= angle < 0.8:
             raise ValueError(f"toe-off angle={angle} rad outside [0, 0.8)")
         if angle > 0.0:
-            R_off = exp_so3((0.0, -angle, 0.0))  # beta_toe about the sole's y-axis
-            self.model.set_frame_offset(name, (self.spec.contact(name).px[1], 0.0, 0.0), R_off)
+            self.model.set_frame_offset(name, *toe_off_frame(self.spec.contact(name).px[1], angle))
             if name not in self.toe_off:
                 self._toe_restart[name] = "start"
                 if self.support[i] and name not in self.transitions:
@@ -315,6 +315,7 @@ class MCB:
         if bad:
             raise ValueError(f"edge support needs a point-contact end-effector; got {bad}")
         self.edge_support = frozenset(names)
+        self._edge_names = tuple(names)
 
     def _toe_block(self, i: int, name: str, st: RobotState, fs: Any) -> float:
         """Rows, weights and reference of end-effector block i in toe-off (9.1.2); ``fs``:
@@ -578,7 +579,7 @@ class MCB:
             self.set_ee_feedforward(name, w)
         for name, angle in tr.toe_off.items():  # toe-off of a supporting foot (9.1.2)
             self.set_toe_off(name, angle)
-        if tr.edge_support is not None:
+        if tr.edge_support is not None and tr.edge_support != self._edge_names:
             self.set_edge_support(tr.edge_support)
         for name, w in tr.F_def_support.items():  # support default wrenches (6.108)
             self.set_support_default(name, w)

@@ -8,7 +8,8 @@ import pinocchio as pin
 import pytest
 
 import wbc_bench  # noqa: F401
-from wbc_bench.keyframes import WholeBodyIK, static_check, toe_off_sole_pose
+from wbc_bench.contacts import toe_off_sole_pose
+from wbc_bench.keyframes import WholeBodyIK, static_check
 from wbc_bench.model import RobotModel
 
 FEET = ("left_foot", "right_foot")
@@ -112,7 +113,7 @@ def test_knee_torque_grows_with_the_squat_depth(stand):
 def test_toe_off_sole_pose_rolls_about_the_edge():
     R = np.eye(3)
     edge = np.array([0.13, 0.0, 0.0])
-    p, Rs = toe_off_sole_pose(edge, R, 0.3, (0.13, 0.0, 0.0))
+    p, Rs = toe_off_sole_pose(edge, R, 0.3, 0.13)
     np.testing.assert_allclose(p + Rs @ np.array([0.13, 0.0, 0.0]), edge, atol=1e-12)  # edge stays
     assert p[2] == pytest.approx(0.13 * np.sin(0.3))  # heel up: the sole site rises
     assert (Rs @ np.array([1.0, 0.0, 0.0]))[2] < 0  # the sole's x axis points down (toe down)

@@ -38,7 +38,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 import numpy as np
 
-from wbc_bench.contacts import ContactModel
+from wbc_bench.contacts import ContactModel, toe_off_sole_pose
 from wbc_bench.feasibility import static_support_polygon
 from wbc_bench.trajectory import FrameTrajectory, TaskTrajectory
 
@@ -411,8 +411,7 @@ def stair_climb_sequence(feet0: dict[str, np.ndarray], feet_rot: dict[str, np.nd
             p0 = feet[swing].copy()
             if toe:  # the sole site after rolling about the front edge (heel up)
                 R = feet_rot[swing]
-                c, s_ = np.cos(toe_off), np.sin(toe_off)
-                p0 = p0 + R @ np.array([foot_px[1] * (1.0 - c), 0.0, foot_px[1] * s_])
+                p0 = toe_off_sole_pose(p0 + R @ np.array([foot_px[1], 0.0, 0.0]), R, toe_off, foot_px[1])[0]
             p1 = np.array([x_tread, p0[1], z_tread])
             z_clear = max(p0[2], p1[2]) + clearance
             pts = [p0, np.array([p0[0], p0[1], z_clear]), np.array([p1[0], p1[1], z_clear]), p1]

@@ -24,13 +24,15 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from wbc_bench.spatial import adjoint_world
+from wbc_bench.spatial import adjoint_world, exp_so3
 
 __all__ = [
     "ContactModel",
     "RectangularContact",
     "PointContact",
     "ToeOffContact",
+    "toe_off_frame",
+    "toe_off_sole_pose",
     "CaronCWC",
     "CONTACT_MODELS",
     "make_contact_model",
@@ -338,6 +340,22 @@ class ToeOffContact(ContactModel):
 
     def _params(self) -> dict[str, Any]:
         return dict(mu=self.mu, f_min=self.f_min)
+
+
+def toe_off_frame(px_max: float, angle: float) -> tuple[Array, Array]:
+    """The moved task frame of a foot in toe-off (9.1.2, Fig. 9.6b): the offset d_toe =
+    (px_max, 0, 0) to the front edge of the sole and the rotation R_off = R_y(beta_toe),
+    beta_toe = -angle (sole frame -> moved frame; its z axis perpendicular to the floor)."""
+    return np.array([float(px_max), 0.0, 0.0]), exp_so3((0.0, -float(angle), 0.0))
+
+
+def toe_off_sole_pose(edge_pos: ArrayLike, R_flat: ArrayLike, angle: float, px_max: float) -> tuple[Array, Array]:
+    """Sole-frame pose of a foot rolled by ``angle`` (rad, heel up) about its front edge,
+    the edge at ``edge_pos`` and the flat sole orientation ``R_flat`` (the inverse of
+    :func:`toe_off_frame`): R_sole = R_flat R_off^T, x_sole = x_edge - R_sole d_toe."""
+    d, R_off = toe_off_frame(px_max, angle)
+    R = np.asarray(R_flat, float) @ R_off.T
+    return np.asarray(edge_pos, float) - R @ d, R
 
 
 def caron_cwc_rows(X: float, Y: float, mu: float) -> Array:

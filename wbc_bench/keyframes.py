@@ -33,16 +33,14 @@ from typing import TYPE_CHECKING, Mapping, Sequence
 import numpy as np
 import pinocchio as pin
 
-from wbc_bench.contacts import ContactModel, ToeOffContact
+from wbc_bench.contacts import ContactModel, ToeOffContact, toe_off_frame, toe_off_sole_pose
 from wbc_bench.model import RobotModel
-from wbc_bench.spatial import exp_so3
 from wbc_bench.wrench_qp import WrenchDistributionQP
 
 if TYPE_CHECKING:
     from wbc_bench.contact_sequence import ContactSequence
 
-__all__ = ["IKResult", "StaticCheck", "Keyframe", "WholeBodyIK", "static_check", "toe_off_sole_pose",
-           "stair_keyframes"]
+__all__ = ["IKResult", "StaticCheck", "Keyframe", "WholeBodyIK", "static_check", "stair_keyframes"]
 
 G0 = np.array([0.0, 0.0, 9.81, 0.0, 0.0, 0.0])
 
@@ -103,19 +101,6 @@ class Keyframe:
     def feasible(self) -> bool:
         """IK converged, statically balanced and within the joint-torque limits."""
         return self.ik.converged and self.static.balanced and self.static.within_limits
-
-
-def toe_off_sole_pose(edge_pos: np.ndarray, R_flat: np.ndarray, angle: float, d: Sequence[float]
-                      ) -> tuple[np.ndarray, np.ndarray]:
-    """Sole-site pose of a foot rolled by ``angle`` (rad, heel up) about its front edge.
-
-    ``edge_pos``: the edge point (sole frame offset ``d``, e.g. (p_x,max, 0, 0)) where the
-    toe-off began, ``R_flat``: the flat sole orientation. The inverse of the moved task
-    frame of :meth:`~wbc_bench.model.RobotModel.set_frame_offset` with beta_toe = -angle
-    (9.1.2): R_sole = R_flat R_y(angle), x_sole = x_edge - R_sole d.
-    """
-    R = np.asarray(R_flat, float) @ exp_so3((0.0, float(angle), 0.0))
-    return np.asarray(edge_pos, float) - R @ np.asarray(d, float), R
 
 
 class WholeBodyIK:
@@ -282,7 +267,7 @@ def static_check(model: RobotModel, q: np.ndarray, support: Sequence[str],
             frame = model.spec.contact(n)
             if (n in toe_off and toe_off[n] > 0.0) or n in edge_support:
                 if n not in edge_support:
-                    model.set_frame_offset(n, (frame.px[1], 0.0, 0.0), exp_so3((0.0, -float(toe_off[n]), 0.0)))
+                    model.set_frame_offset(n, *toe_off_frame(frame.px[1], toe_off[n]))
                 models.append(ToeOffContact(frame.mu, frame.f_min))
                 w = w_int.copy()
                 w[2] = w_sup[2]
@@ -350,7 +335,7 @@ def stair_keyframes(seq: "ContactSequence", model: RobotModel, q0: np.ndarray, f
 
     Feet: the planned sole positions of each phase (``Phase.feet``; a swinging foot at
     its last waypoint, a foot in toe-off rolled about its front edge by
-    :func:`toe_off_sole_pose`) with the orientations ``feet_rot``, as hard constraints;
+    :func:`~wbc_bench.contacts.toe_off_sole_pose`) with the orientations ``feet_rot``, as hard constraints;
     CoM: the phase's target; a hand on the rail (``Phase.hands``) at its grip, palm on the
     rail, as a hard constraint and an edge support (``ContactSequence.edge_support``); free
     hands: the carried setpoints of :meth:`ContactSequence.trajectory`. ``phases``: names
@@ -370,7 +355,7 @@ def stair_keyframes(seq: "ContactSequence", model: RobotModel, q0: np.ndarray, f
             R = np.asarray(feet_rot[n], float)
             if n in toe:
                 edge = np.asarray(p, float) + R @ np.array([model.spec.contact(n).px[1], 0.0, 0.0])
-                contacts[n] = toe_off_sole_pose(edge, R, toe[n], (model.spec.contact(n).px[1], 0.0, 0.0))
+                contacts[n] = toe_off_sole_pose(edge, R, toe[n], model.spec.contact(n).px[1])
             else:
                 contacts[n] = (np.asarray(p, float), R)
         soft = {n: (np.asarray(g, float), np.asarray(ph.rot.get(n, seq_rot.get(n)), float))
