@@ -342,7 +342,8 @@ def stair_keyframes(seq: "ContactSequence", model: RobotModel, q0: np.ndarray, f
     to check (default: all).
     """
     ik = ik or WholeBodyIK(model)
-    q = np.asarray(q0, float).copy()
+    q0 = np.asarray(q0, float)
+    q = q0.copy()
     seq_rot = {n: r for ph in seq.phases for n, r in ph.rot.items()}  # e.g. the palm on the rail
     R_hip = pin.Quaternion(q[3:7]).toRotationMatrix()  # MCB holds the hip orientation (R_cd)
     out = []
@@ -367,7 +368,12 @@ def stair_keyframes(seq: "ContactSequence", model: RobotModel, q0: np.ndarray, f
         free = {n: ft.pos for n, ft in tr.ee.items() if n not in contacts and n not in soft}
         if phases is not None and ph.name not in phases:
             continue
-        res = ik.solve(q, contacts, tr.com.pos, free, soft, base_rot=R_hip if tr.com.rot is None else tr.com.rot)
+        base_rot = R_hip if tr.com.rot is None else tr.com.rot
+        res = ik.solve(q, contacts, tr.com.pos, free, soft, base_rot=base_rot)
+        if not res.converged and not np.array_equal(q, q0):  # a local minimum: retry from the start posture
+            again = ik.solve(q0, contacts, tr.com.pos, free, soft, base_rot=base_rot)
+            if again.converged or again.contact_error + again.com_error < res.contact_error + res.com_error:
+                res = again
         q = res.q if res.converged else q  # a failed keyframe does not seed the next one
         sup = tuple(n for n, s in tr.support.items() if s)
         chk = static_check(model, res.q, sup, toe_off=toe, edge_support=[n for n in seq.edge_support if n in sup],
