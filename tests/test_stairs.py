@@ -241,7 +241,8 @@ def test_mcb_plus_climbs_5cm_with_the_rail():
 @pytest.mark.xfail(reason="18 cm x 28 cm with toe-off and the rail: on the 32 deg rail the palm slides 5-7 cm down "
                           "the slope while the right foot steps (rail load 40-100 N), and in the re-grip before the "
                           "left foot's cycle the forearm hits the rail (a fall by the contact check, ~17.5 s, seed 0); "
-                          "also with lean 0.3, the swing tracking and the CoP margin (fall at 18.6 s)", strict=True)
+                          "with lean 0.3, the swing tracking and the CoP margin the palm holds its grip, but in the "
+                          "re-grip the hand swings 11 cm outwards past the rail and the forearm lands on it (18.6 s)", strict=True)
 def test_mcb_plus_climbs_18cm_with_toe_off_and_the_rail():
     term, info, _ = _climb("mcb_plus", n_steps=1, step_height=0.18, toe_off=0.35, rail_support=True,
                            rail_offset=0.45, rail_height=1.0)
