@@ -254,7 +254,7 @@ class StairsEnv(MultiContactBalanceEnv):
             for f in k.support:
                 other = [p for n, p in k.feet.items() if n != f]
                 if f in k.feet and other and k.feet[f][2] > other[0][2] + 0.5 * self.cfg.step_height:
-                    front = max(front, k.static.ratio(f.replace("foot", "knee")))
+                    front = max(front, float(k.static.tau_ratio[self._knee_of[f]]))
         return {"plan_feasible": not bad, "plan_first_infeasible": bad[0].phase if bad else "",
                 "plan_max_tau_ratio": worst.static.max_tau_ratio,
                 "plan_worst": f"{worst.phase}:{worst.static.worst_joint}", "plan_front_knee_ratio": front}
