@@ -231,11 +231,8 @@ class StairsEnv(MultiContactBalanceEnv):
                 self._kf_model = RobotModel(spec=self.robot_spec)
                 self._kf_model.bind_mujoco(self.model)
             rm = self._kf_model
-            d = mujoco.MjData(self.model)
-            d.qpos[:] = self._q_reset
-            mujoco.mj_kinematics(self.model, d)
-            rots = {n: d.site_xmat[s].reshape(3, 3).copy() for n, s in self._sole.items()}
-            self._keyframes = stair_keyframes(self.sequence, rm, rm.q_from_mujoco(d.qpos), rots)
+            rots = self._plan_args[0]  # the soles' orientations at reset (the plan's)
+            self._keyframes = stair_keyframes(self.sequence, rm, rm.q_from_mujoco(self._q_reset), rots)
         return self._keyframes
 
     def plan_summary(self) -> dict[str, Any]:
