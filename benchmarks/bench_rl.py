@@ -7,7 +7,10 @@ Measured (one process = one core; issue [F] goal: >= 1000 env steps/s per core):
   and ``"minimal"`` (RL training), flat observation, through ``gymnasium.make`` (so with the
   order-enforcing/checker wrappers an RL library sees);
 * ``raw_ceiling``: the same states advanced by a bare ``mujoco.mj_step(m, d, 20)`` — the
-  scene's physics ceiling for one 50 Hz action;
+  scene's physics ceiling for one 50 Hz action with every sensor computed in every step;
+* ``raw_ceiling_sensors_last``: ``mj_step(m, d, 19)`` with sensors disabled, then one step
+  with them — the physics the env runs (it computes sensors only in the last physics step
+  of an action, bitwise the same states), so the env can beat ``raw_ceiling``;
 * ``residual``: agent steps/s of ``wbc_bench/ResidualPush-v0`` (MCB at 1 kHz underneath:
   20 MCB ticks + 20 torque-mode steps per agent action);
 * ``training``: the throughput the shipped checkpoints recorded (``baselines/checkpoints``).
@@ -108,6 +111,31 @@ def bench_raw(action: np.ndarray, seconds: float) -> dict:
     return _rate(step, reset, seconds)
 
 
+def bench_raw_sensors_last(action: np.ndarray, seconds: float) -> dict:
+    env = gym.make("wbc_bench/Stand-v0", control="pd", flat_obs=True).unwrapped
+    m, d = env.model, env.data
+    k = env.frame_skip
+    flags = m.opt.disableflags
+    off = flags | int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
+    st = {"seed": 0, "t": 0}
+
+    def reset():
+        env.reset(seed=st["seed"])
+        st["seed"] += 1
+        st["t"] = 0
+        d.ctrl[: env.n_act] = env.q_nominal + action * env.cfg.pd_action_scale
+
+    def step():
+        m.opt.disableflags = off
+        mujoco.mj_step(m, d, k - 1)
+        m.opt.disableflags = flags
+        mujoco.mj_step(m, d)
+        st["t"] += 1
+        return st["t"] >= env.max_steps
+
+    return _rate(step, reset, seconds)
+
+
 def bench_residual(seconds: float) -> dict:
     env = gym.make("wbc_bench/ResidualPush-v0", info_level="minimal")
     a = np.zeros(25)
@@ -153,6 +181,7 @@ def main() -> None:
     full = bench_pd("full", a, secs)
     minimal = bench_pd("minimal", a, secs)
     raw = bench_raw(a, secs)
+    raw_last = bench_raw_sensors_last(a, secs)
     res = bench_residual(secs)
     best = max(full["steps_per_cpu_s"], minimal["steps_per_cpu_s"])
     try:
@@ -167,9 +196,10 @@ def main() -> None:
         "pd_full": full,
         "pd_minimal": minimal,
         "raw_ceiling_mj_step_x20": raw,
-        "env_overhead_pct_cpu": {
-            "full": 100.0 * (raw["steps_per_cpu_s"] / full["steps_per_cpu_s"] - 1.0),
-            "minimal": 100.0 * (raw["steps_per_cpu_s"] / minimal["steps_per_cpu_s"] - 1.0)},
+        "raw_ceiling_sensors_last": raw_last,
+        "env_overhead_pct_cpu": {  # relative to the physics the env runs (sensors in the last step)
+            "full": 100.0 * (raw_last["steps_per_cpu_s"] / full["steps_per_cpu_s"] - 1.0),
+            "minimal": 100.0 * (raw_last["steps_per_cpu_s"] / minimal["steps_per_cpu_s"] - 1.0)},
         "goal_steps_per_s_per_core": GOAL_STEPS_PER_S,
         "goal_met": bool(best >= GOAL_STEPS_PER_S),
         "residual_push_mcb": res,

@@ -79,6 +79,8 @@ from wbc_bench.physics import PhysicsQuantities
 from wbc_bench.robot import JOINTS, NECK_JOINTS, RobotParams, RobotSpec, toro_like_spec
 from wbc_bench.envs.scene import build_scene, finalize_scene
 
+_DSBL_SENSOR = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
+
 __all__ = ["EnvConfig", "MultiContactBalanceEnv", "tolerance"]
 
 #: Sensor noise standard deviations at ``sensor_noise=1`` (realistic for TORO-class
@@ -478,23 +480,42 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
         force, vel = self._force_act, self._vel_act
         F, V = self._F, self._V
         n = self.frame_skip
-        if self._has_substep_hook:
-            for i in range(n):
-                self._before_substep()
+        # Sensors are outputs only: the observation reads those of the last physics step
+        # (position/velocity sensors of the final mj_step1, acceleration and force sensors
+        # of the final mj_step2), so the intermediate steps skip them (mjDSBL_SENSOR;
+        # bitwise the same physics, ~10 % of a physics step: benchmarks/bench_rl.py).
+        opt = m.opt
+        flags = opt.disableflags
+        if n > 1:
+            opt.disableflags = flags | _DSBL_SENSOR
+        try:
+            if self._has_substep_hook:
+                for i in range(n):
+                    self._before_substep()
+                    if i == n - 1:
+                        opt.disableflags = flags
+                    mujoco.mj_step2(m, d)
+                    F[i] = force  # torques and joint velocities of this physics step's instant
+                    V[i] = vel
+                    if i < n - 1:
+                        mujoco.mj_step1(m, d)
+            else:
+                # mj_step = mj_step1 + mj_step2 (bitwise): the same physics in fewer calls
                 mujoco.mj_step2(m, d)
-                F[i] = force  # torques and joint velocities of this physics step's instant
-                V[i] = vel
-                if i < n - 1:
+                F[0] = force
+                V[0] = vel
+                for i in range(1, n - 1):
+                    mujoco.mj_step(m, d)
+                    F[i] = force
+                    V[i] = vel
+                if n > 1:
                     mujoco.mj_step1(m, d)
-        else:
-            # mj_step = mj_step1 + mj_step2 (bitwise): the same physics in fewer calls
-            mujoco.mj_step2(m, d)
-            F[0] = force
-            V[0] = vel
-            for i in range(1, n):
-                mujoco.mj_step(m, d)
-                F[i] = force
-                V[i] = vel
+                    opt.disableflags = flags
+                    mujoco.mj_step2(m, d)
+                    F[n - 1] = force
+                    V[n - 1] = vel
+        finally:
+            opt.disableflags = flags
         if self._full_info:
             self.quantities.contact_wrenches(self._wrench)  # instant t of the last step
         mujoco.mj_step1(m, d)

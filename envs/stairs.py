@@ -35,6 +35,9 @@ Arguments (besides :class:`~wbc_bench.envs.base.EnvConfig`)
                                     keyframes, static balance, joint torques
     rail_support     -      False   the rail-side hand grips the rail as an extra
                                     support in the reference sequence (E18)
+    rail_grasp       -      True    with rail_support: the fingers close around the
+                                    rail while the hand grips (a connect constraint
+                                    at the palm; False: the palm rests on the rail)
     ik_postures      -      False   the reference gives the keyframe postures as the
                                     null-space posture q_d (Table 6.2), blended
                                     between phases (needs check_plan)
@@ -62,7 +65,16 @@ where the reference fails); the summary says why it is expected to.
 
 With ``rail_support`` the rail-side hand grips the rail as an extra support (phases
 ``hmove``/``hgrasp``/``hrelease``, :class:`~wbc_bench.contact_sequence.Rail`; MCB's edge
-support and support default wrench); it climbs 5 cm steps, not yet 18 cm ones (issue [H]).
+support and support default wrench). TORO's hands close their fingers around a hand rail
+(thesis 2.2: "holding onto a handrail") while its controller still treats the hand as a
+unilateral point contact (3.4.3); ``rail_grasp`` models the closed fingers as a MuJoCo
+``connect`` constraint between the palm and the rail, switched on when a grip phase
+(``hgrasp``) starts with the palm within :data:`GRASP_RADIUS` of the rail's top centre
+line and off when the unloaded hand moves away (``hmove``). The palm then cannot slide
+off the 4 cm bar (without it, it slides 4-7 cm outwards on 18 cm steps and the forearm
+lands on the rail); the constraint's force is part of the hand's measured
+``contact_wrench`` (MuJoCo's ``cfrc_ext``), so a pull on the rail shows there, and
+``info["rail_grasp"]`` says whether the fingers are closed.
 
 Version history: v0 — initial version.
 """
@@ -90,6 +102,8 @@ __all__ = ["StairsConfig", "StairsEnv"]
 
 #: sole extent about the sole site (m), as the robot's foot: x in [-0.08, 0.13]
 FOOT_PX = (-0.08, 0.13)
+#: the fingers close around the rail only with the palm this close (m) to its top centre line
+GRASP_RADIUS = 0.03
 
 
 @dataclass
@@ -108,6 +122,7 @@ class StairsConfig(EnvConfig):
     replan: bool = True
     check_plan: bool = True
     rail_support: bool = False
+    rail_grasp: bool = True
     ik_postures: bool = False
     episode_seconds: float | None = None  # default: the reference sequence + 3 s
 
@@ -145,6 +160,7 @@ class StairsEnv(MultiContactBalanceEnv):
     """Climb a straight staircase quasi-statically (thesis 9.1.2)."""
 
     config_class = StairsConfig
+    _grasp_eq = -1  # the rail_grasp equality (-1: none)
     description = "quasi-static stair climbing with a hand rail: step-to contact sequence (thesis 9.1.2, E18)"
 
     def __init__(self, **kwargs: Any) -> None:
@@ -197,6 +213,12 @@ class StairsEnv(MultiContactBalanceEnv):
         fx /= np.linalg.norm(fx)
         palm = np.column_stack([fx, np.cross(R[:, 2], fx), R[:, 2]])
         self._rail = dict(origin=np.array([x_mid, y, z_mid]) + 0.02 * R[:, 2], direction=R[:, 0].copy(), rot=palm)
+        if c.rail_support and c.rail_grasp:  # the closed fingers: palm point held on the rail
+            eq = spec.add_equality(name="rail_grasp", type=mujoco.mjtEq.mjEQ_CONNECT)
+            eq.objtype = mujoco.mjtObj.mjOBJ_BODY
+            eq.name1, eq.name2 = self.robot_spec.contact(f"{c.rail_side}_hand").body, "world"
+            eq.active = False
+            eq.solref = [0.01, 1.0]
 
     # ------------------------------------------------------------------ task
     def _on_reset(self, options: dict[str, Any] | None) -> None:
@@ -206,6 +228,10 @@ class StairsEnv(MultiContactBalanceEnv):
         self._climbed = 0
         self._keyframes = None
         self._q_reset = self.data.qpos.copy()
+        self._grasp_eq = -1
+        if self.cfg.rail_support and self.cfg.rail_grasp:
+            self._grasp_eq = self.model.equality("rail_grasp").id
+            self.data.eq_active[self._grasp_eq] = 0
         self._reset_plan_info = self.plan_summary() if self.cfg.check_plan else {}
         if self.cfg.ik_postures:
             self._set_postures(self.sequence)
@@ -322,6 +348,8 @@ class StairsEnv(MultiContactBalanceEnv):
             self._phase_k = k_ph
             if self.cfg.replan and ph.name.startswith("shift"):
                 self._replan(k_ph)
+            if self._grasp_eq >= 0:
+                self._update_grasp(ph.name)
         ks = [self._tread_of(d.site_xpos[s]) for s in self._sole.values()]
         if ks[0] == ks[1] and ks[0] > self._climbed:
             self._climbed = ks[0]
@@ -341,7 +369,26 @@ class StairsEnv(MultiContactBalanceEnv):
             "knee_torque_ratio": float(np.max(np.abs(tau) / self.tau_max[self._knees])),
             "front_knee_torque_ratio": front,
             "phase": ph.name,
+            "rail_grasp": bool(self._grasp_eq >= 0 and self.data.eq_active[self._grasp_eq]),
         }
+
+    def _update_grasp(self, phase: str) -> None:
+        """Close the fingers around the rail when a grip phase starts (palm within
+        :data:`GRASP_RADIUS` of the rail's top centre line: the palm point is held where
+        it is), open them when the hand moves (``hmove``: after ``hrelease`` unloaded it)."""
+        m, d, e = self.model, self.data, self._grasp_eq
+        if phase.startswith("hmove"):
+            d.eq_active[e] = 0
+        elif phase.startswith("hgrasp") and not d.eq_active[e]:
+            hand = self.robot_spec.contact(f"{self.cfg.rail_side}_hand")
+            p = d.site_xpos[m.site(hand.site).id]
+            o, u = self._rail["origin"], self._rail["direction"]
+            r = p - o
+            if float(np.linalg.norm(r - (r @ u) * u)) <= GRASP_RADIUS:
+                b = m.body(hand.body).id
+                m.eq_data[e, 0:3] = d.xmat[b].reshape(3, 3).T @ (p - d.xpos[b])  # in the hand body
+                m.eq_data[e, 3:6] = p  # in the world
+                d.eq_active[e] = 1
 
     def _reward_terms(self, info: dict[str, Any]) -> dict[str, float]:
         """``alive`` and ``upright`` as the base env, ``progress``: CoM height gained since

@@ -183,6 +183,37 @@ def test_pd_fast_step_loop_equals_hooked_loop():
         np.testing.assert_array_equal(i0["contact_wrench"], i1["contact_wrench"])
 
 
+@pytest.mark.parametrize("hooked", [False, True])
+def test_pd_step_skips_intermediate_sensors_only(hooked):
+    """The pd step computes sensors only in its last physics step (mjDSBL_SENSOR in the
+    others): state, sensordata and the per-step torques/velocities equal those of plain
+    mj_step calls with every sensor computed, bitwise; the model's flags are restored."""
+    import mujoco
+
+    env, ref = (gym.make("wbc_bench/Stand-v0", control="pd").unwrapped for _ in range(2))
+    env._has_substep_hook = hooked
+    rng = np.random.default_rng(5)
+    for e in (env, ref):
+        e.reset(seed=2)
+    flags = env.model.opt.disableflags
+    m, d = ref.model, ref.data
+    for _ in range(10):
+        a = rng.uniform(-0.2, 0.2, 25)
+        env.step(a)
+        d.ctrl[ref._act_sl] = ref.q_nominal + a * ref.cfg.pd_action_scale
+        F = []
+        mujoco.mj_step2(m, d)
+        F.append(d.actuator_force[ref._act_sl].copy())
+        for _ in range(ref.frame_skip - 1):
+            mujoco.mj_step(m, d)
+            F.append(d.actuator_force[ref._act_sl].copy())
+        mujoco.mj_step1(m, d)
+        np.testing.assert_array_equal(env._F, np.array(F))
+        for field in ("qpos", "qvel", "sensordata", "cfrc_ext"):
+            np.testing.assert_array_equal(getattr(env.data, field), getattr(d, field))
+    assert env.model.opt.disableflags == flags
+
+
 def test_step_outputs_are_fresh_arrays():
     """Observation and info arrays of one step are not overwritten by the next one."""
     env = gym.make("wbc_bench/Stand-v0").unwrapped

@@ -204,12 +204,17 @@ def test_rail_plan_reaches_and_regrips():
     assert info["plan_first_infeasible"] == "swing1_left_foot"
 
 
-def test_mcb_plus_grips_the_rail():
+@pytest.mark.parametrize("grasp", [True, False])
+def test_mcb_plus_grips_the_rail(grasp):
     """MCB+ follows the rail plan: the hand moves over the rail (palm down, fingers forward
-    and out), the fader loads it, and during the first weight shift the rail carries on
-    average >= 50 N (plan: 100 N; measured 112 N) with the palm within 5 cm of its grip
-    (measured 3.7 cm: the palm slides inwards on the 4 cm wide rail top; seed 0)."""
-    env = gym.make("wbc_bench/Stairs-v0", n_steps=1, rail_support=True, rail_offset=0.45, rail_height=1.0)
+    and out), the fader loads it, and during the first weight shift the rail carries the
+    plan's 100 N. With the fingers closed (``rail_grasp``, default) the palm stays within
+    1 cm of its grip (measured 4 mm) and the rail carries >= 80 N on average (measured
+    ~100 N), always pushing (world f_z >= 20 N: the closed hand does not hold the robot up);
+    with the palm resting on the 4 cm bar it slides up to 5 cm inwards (measured 3.7 cm)
+    and the load is >= 50 N (measured 112 N; seed 0)."""
+    env = gym.make("wbc_bench/Stairs-v0", n_steps=1, rail_support=True, rail_offset=0.45, rail_height=1.0,
+                   rail_grasp=grasp)
     u = env.unwrapped
     pol = make_policy("mcb_plus", env)
     obs, _ = env.reset(seed=0)
@@ -219,30 +224,66 @@ def test_mcb_plus_grips_the_rail():
     grip = u.sequence.phases[names.index("hgrasp0")].hands["left_hand"]
     hi = u.contact_frame_names.index("left_hand")
     palm = u.model.site(u.robot_spec.contact("left_hand").site).id
-    fz, err = [], []
+    fz, err, closed = [], [], []
     term = False
     while u.data.time < shift.t1 and not term:
         obs, _, term, _, info = env.step(pol(obs))
         if u.data.time > shift.t0:
             fz.append(info["contact_wrench"][hi][2])
             err.append(np.linalg.norm(u.data.site_xpos[palm] - grip))
+            closed.append(info["rail_grasp"])
     assert not term
-    assert np.mean(fz) >= 50.0 and max(err) < 0.05
+    assert all(closed) if grasp else not any(closed)
+    if grasp:
+        assert np.mean(fz) >= 80.0 and min(fz) >= 20.0 and max(err) < 0.01
+    else:
+        assert np.mean(fz) >= 50.0 and max(err) < 0.05
+
+
+def test_rail_grasp_opens_and_closes():
+    """The closed fingers (a connect constraint) hold only while a grip phase runs and the
+    palm is on the rail: open at reset and while the hand moves (hmove), closed after
+    hgrasp starts; a palm farther than GRASP_RADIUS from the rail does not close them."""
+    from wbc_bench.envs.stairs import GRASP_RADIUS
+
+    env = gym.make("wbc_bench/Stairs-v0", n_steps=1, rail_support=True, rail_offset=0.45, rail_height=1.0).unwrapped
+    env.reset(seed=0)
+    e = env.model.equality("rail_grasp").id
+    assert not env.data.eq_active[e]
+    env._update_grasp("hgrasp0")  # the hand hangs beside the body, far from the rail
+    assert not env.data.eq_active[e]
+    hand = env.robot_spec.contact("left_hand")
+    p = env.data.site_xpos[env.model.site(hand.site).id]
+    o, d = env._rail["origin"], env._rail["direction"]
+    assert np.linalg.norm((p - o) - ((p - o) @ d) * d) > GRASP_RADIUS
+    env._rail = dict(env._rail, origin=p - 0.3 * d)  # a rail through the palm: it closes
+    env._update_grasp("hgrasp0")
+    assert env.data.eq_active[e]
+    b = env.model.body(hand.body).id
+    anchor = env.data.xpos[b] + env.data.xmat[b].reshape(3, 3) @ env.model.eq_data[e, 0:3]
+    np.testing.assert_allclose(anchor, p, atol=1e-9)  # the palm point, held where it is
+    np.testing.assert_allclose(env.model.eq_data[e, 3:6], p, atol=1e-12)
+    env._update_grasp("hmove1_left_foot")
+    assert not env.data.eq_active[e]
+    no = gym.make("wbc_bench/Stairs-v0", n_steps=1, rail_support=True, rail_grasp=False).unwrapped
+    assert no.model.neq == 0
 
 
 @pytest.mark.slow
 def test_mcb_plus_climbs_5cm_with_the_rail():
-    """One 5 cm step with the left hand on the rail (grip, re-grip, 50-110 N on the rail)."""
+    """One 5 cm step with the left hand on the rail (grip, re-grip; closed fingers: mean
+    rail load 100 N between the first shift and the re-grip, measured)."""
     term, info, _ = _climb("mcb_plus", n_steps=1, rail_support=True, rail_offset=0.45, rail_height=1.0)
     assert not term and info["success"]
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(reason="18 cm x 28 cm with toe-off and the rail: on the 32 deg rail the palm slides 5-7 cm down "
-                          "the slope while the right foot steps (rail load 40-100 N), and in the re-grip before the "
-                          "left foot's cycle the forearm hits the rail (a fall by the contact check, ~17.5 s, seed 0); "
-                          "with lean 0.3, the swing tracking and the CoP margin the palm holds its grip, but in the "
-                          "re-grip the hand swings 11 cm outwards past the rail and the forearm lands on it (18.6 s)", strict=True)
+@pytest.mark.xfail(reason="18 cm x 28 cm with toe-off and the rail: the closed hand holds its grip while the right "
+                          "foot steps, but the re-grip before the left foot's cycle starts with the hips a step "
+                          "higher: the arm runs into its shoulder-roll (-0.5 rad) and elbow (2.4 rad) limits, the "
+                          "hand swings ~10 cm outwards past the rail and the forearm lands on it (~18 s, seed 0; "
+                          "the same with lean 0.3 and E18_STAIR_KWARGS, and when the hand first reaches the rail "
+                          "from the hanging arm after the right foot's step)", strict=True)
 def test_mcb_plus_climbs_18cm_with_toe_off_and_the_rail():
     term, info, _ = _climb("mcb_plus", n_steps=1, step_height=0.18, toe_off=0.35, rail_support=True,
                            rail_offset=0.45, rail_height=1.0)
