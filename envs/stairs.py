@@ -38,6 +38,9 @@ Arguments (besides :class:`~wbc_bench.envs.base.EnvConfig`)
     rail_grasp       -      True    with rail_support: the fingers close around the
                                     rail while the hand grips (a connect constraint
                                     at the palm; False: the palm rests on the rail)
+    feet_default     -      True    the reference gives the supporting feet a static
+                                    default distribution of the weight (6.108, lever
+                                    rule on the CoM target; False: none)
     ik_postures      -      False   the reference gives the keyframe postures as the
                                     null-space posture q_d (Table 6.2), blended
                                     between phases (needs check_plan)
@@ -65,22 +68,30 @@ where the reference fails); the summary says why it is expected to.
 
 With ``rail_support`` the rail-side hand grips the rail as an extra support (phases
 ``hmove``/``hgrasp``/``hrelease``, :class:`~wbc_bench.contact_sequence.Rail`; MCB's edge
-support and support default wrench). TORO's hands close their fingers around a hand rail
-(thesis 2.2: "holding onto a handrail") while its controller still treats the hand as a
-unilateral point contact (3.4.3); ``rail_grasp`` models the closed fingers as a MuJoCo
-``connect`` constraint between the palm and the rail, switched on when a grip phase
-(``hgrasp``) starts with the palm within :data:`GRASP_RADIUS` of the rail's top centre
-line and off when the unloaded hand moves away (``hmove``). The palm then cannot slide
-off the 4 cm bar (without it, it slides 4-7 cm outwards on 18 cm steps and the forearm
-lands on the rail); the constraint's force is part of the hand's measured
+support and support default wrench), palm level (contact normal up: the default load is
+vertical) with the fingers forward and outwards. TORO's hands close their fingers around
+a hand rail (thesis 2.2: "holding onto a handrail") while its controller still treats the
+hand as a unilateral point contact (3.4.3); ``rail_grasp`` models the closed fingers as a
+MuJoCo ``connect`` constraint between the palm and the rail, switched on when a grip phase
+(``hgrasp``) starts with the palm over the bar (:data:`GRASP_RADIUS` sideways,
+:data:`GRASP_HEIGHT` above its top centre line) and off when the unloaded hand moves
+away (``hmove``). The palm then cannot slide
+off the 4 cm bar; the constraint's force is part of the hand's measured
 ``contact_wrench`` (MuJoCo's ``cfrc_ext``), so a pull on the rail shows there, and
 ``info["rail_grasp"]`` says whether the fingers are closed.
+
+Physics: elliptic friction cones with 2 noslip iterations
+(:func:`~wbc_bench.envs.compliant_mat.use_noslip_friction`): with MuJoCo's soft friction
+a stance foot creeps under the sustained tangential loads of a 10-20 s quasi-static
+phase (measured: 9.5 deg of yaw in 10 s under the rail hand's forces), which the
+contact-based base estimation cannot see.
 
 Version history: v0 — initial version.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -94,6 +105,7 @@ from wbc_bench.keyframes import Keyframe, stair_keyframes
 from wbc_bench.model import RobotModel
 from wbc_bench.contacts import RectangularContact
 from wbc_bench.envs.base import EnvConfig, MultiContactBalanceEnv, tolerance
+from wbc_bench.envs.compliant_mat import use_noslip_friction
 from wbc_bench.envs.scene import add_static_box
 from wbc_bench.robot import JOINTS
 from wbc_bench.trajectory import TaskTrajectory
@@ -102,8 +114,12 @@ __all__ = ["StairsConfig", "StairsEnv"]
 
 #: sole extent about the sole site (m), as the robot's foot: x in [-0.08, 0.13]
 FOOT_PX = (-0.08, 0.13)
-#: the fingers close around the rail only with the palm this close (m) to its top centre line
-GRASP_RADIUS = 0.03
+#: the fingers close around the rail only with the palm over the bar: at most this far (m)
+#: sideways from its top centre line (the 4 cm bar's half width) ...
+GRASP_RADIUS = 0.02
+#: ... and at most this high (m) above it (the fingers wrap a bar up to 5 cm below the
+#: palm; a level palm on the sloped bar's top rests ~4 cm above its centre line)
+GRASP_HEIGHT = 0.05
 
 
 @dataclass
@@ -123,6 +139,7 @@ class StairsConfig(EnvConfig):
     check_plan: bool = True
     rail_support: bool = False
     rail_grasp: bool = True
+    feet_default: bool = True
     ik_postures: bool = False
     episode_seconds: float | None = None  # default: the reference sequence + 3 s
 
@@ -166,6 +183,10 @@ class StairsEnv(MultiContactBalanceEnv):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
         m = self.model
+        # quasi-static stance phases of 10 s and more: without noslip MuJoCo's soft friction
+        # lets a stance foot creep (measured: 9.5 deg of yaw in 10 s under the rail hand's
+        # forces, which the base estimation cannot see); elliptic cones + 2 noslip iterations
+        use_noslip_friction(m)
         self._sole = {n: m.site(self.robot_spec.contact(n).site).id for n in ("left_foot", "right_foot")}
         self._climbed = 0
         self._com_z0 = 0.0
@@ -205,13 +226,17 @@ class StairsEnv(MultiContactBalanceEnv):
         R = np.empty(9)
         mujoco.mju_quat2Mat(R, q)
         R = R.reshape(3, 3)
-        # palm on the rail's top (its normal R z), fingers forward and outwards at 45 deg:
-        # the forearm comes from inside (fingers along the rail put the forearm onto it;
-        # fingers across it need a shoulder adduction beyond the joint range)
+        # palm level on the rail (z up: the closed fingers carry the load's share along the
+        # sloped bar; a palm normal along the bar's top-face normal, tilted back by the
+        # slope, makes the default load push the robot backwards: 53 N of 100 N on 18 cm
+        # steps), fingers forward and outwards at 45 deg: the forearm comes from inside
+        # (fingers along the rail put the forearm onto it; fingers across it need a
+        # shoulder adduction beyond the joint range)
         out = np.array([0.0, 1.0 if c.rail_side == "left" else -1.0, 0.0])
-        fx = R[:, 0] + out
+        fx = np.array([1.0, 0.0, 0.0]) + out
         fx /= np.linalg.norm(fx)
-        palm = np.column_stack([fx, np.cross(R[:, 2], fx), R[:, 2]])
+        up = np.array([0.0, 0.0, 1.0])
+        palm = np.column_stack([fx, np.cross(up, fx), up])
         self._rail = dict(origin=np.array([x_mid, y, z_mid]) + 0.02 * R[:, 2], direction=R[:, 0].copy(), rot=palm)
         if c.rail_support and c.rail_grasp:  # the closed fingers: palm point held on the rail
             eq = spec.add_equality(name="rail_grasp", type=mujoco.mjtEq.mjEQ_CONNECT)
@@ -297,7 +322,8 @@ class StairsEnv(MultiContactBalanceEnv):
                              clearance=c.clearance, toe_off=c.toe_off, toe_rise=c.toe_rise, lean=c.lean,
                              hip_rot0=d.xmat[m.body(self.robot_spec.base_body).id].reshape(3, 3).copy()
                              if c.lean > 0 else None,
-                             h_com=float(com[2] - np.mean([p[2] for p in feet.values()])), rail=rail)
+                             h_com=float(com[2] - np.mean([p[2] for p in feet.values()])), rail=rail,
+                             feet_default=c.feet_default)
         self._phase_k = 0
         return stair_climb_sequence(feet, *self._plan_args, carried=hands, **self._plan_kw)
 
@@ -318,9 +344,7 @@ class StairsEnv(MultiContactBalanceEnv):
         new = stair_climb_sequence(feet, *self._plan_args, resume=(step, j), t0=ph.t0, com_start=ph.com_from,
                                    hand0=hand0, **self._plan_kw)
         old = self.sequence
-        self.sequence = ContactSequence(old.phases[:k_phase] + new.phases, old.carry, old.carry_ref, old.carry_axes,
-                                        old.toe_feet, old.edge_support, old.F_def_support, old.postures,
-                                        old.posture_joints, old.hip_rot0)
+        self.sequence = dataclasses.replace(old, phases=old.phases[:k_phase] + new.phases)
 
     def trajectory(self, t: float | None = None) -> TaskTrajectory:
         """Table 6.2 + contact plan of the reference climb at time ``t`` (default: now)."""
@@ -374,7 +398,8 @@ class StairsEnv(MultiContactBalanceEnv):
 
     def _update_grasp(self, phase: str) -> None:
         """Close the fingers around the rail when a grip phase starts (palm within
-        :data:`GRASP_RADIUS` of the rail's top centre line: the palm point is held where
+        :data:`GRASP_RADIUS` sideways and :data:`GRASP_HEIGHT` above the rail's top centre
+        line, over the bar: the palm point is held where
         it is), open them when the hand moves (``hmove``: after ``hrelease`` unloaded it)."""
         m, d, e = self.model, self.data, self._grasp_eq
         if phase.startswith("hmove"):
@@ -384,7 +409,10 @@ class StairsEnv(MultiContactBalanceEnv):
             p = d.site_xpos[m.site(hand.site).id]
             o, u = self._rail["origin"], self._rail["direction"]
             r = p - o
-            if float(np.linalg.norm(r - (r @ u) * u)) <= GRASP_RADIUS:
+            side = np.cross(np.array([0.0, 0.0, 1.0]), u)  # horizontal, across the bar
+            side /= np.linalg.norm(side)
+            up = np.cross(u, side)  # across the bar, upwards
+            if abs(float(r @ side)) <= GRASP_RADIUS and -GRASP_RADIUS <= float(r @ up) <= GRASP_HEIGHT:
                 b = m.body(hand.body).id
                 m.eq_data[e, 0:3] = d.xmat[b].reshape(3, 3).T @ (p - d.xpos[b])  # in the hand body
                 m.eq_data[e, 3:6] = p  # in the world

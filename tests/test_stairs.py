@@ -105,6 +105,63 @@ def test_mcb_plus_fails_a_15cm_step_without_toe_off():
     assert knee.max() > 0.99
 
 
+def test_feet_default_distribution():
+    """``feet_default`` (6.108): every supporting foot gets f_z by the lever rule on the CoM
+    target, the shares sum to m g less the rail's vertical default load while the hand
+    grips, a single stance foot takes it all; without it no foot default is listed."""
+    env = gym.make("wbc_bench/Stairs-v0", n_steps=1, step_height=0.18, toe_off=0.35, rail_support=True,
+                   rail_offset=0.45, rail_height=1.0).unwrapped
+    env.reset(seed=0)
+    seq = env.sequence
+    mg = seq.feet_weight
+    assert mg == pytest.approx(env.model.body_subtreemass[env.model.body("pelvis").id] * 9.81)
+    assert seq.hand_vertical["left_hand"] == pytest.approx(100.0)  # level palm: the load is vertical
+    for ph in seq.phases:
+        tr = seq.trajectory(ph.t0 + 0.5 * ph.duration)
+        feet = [n for n in ("left_foot", "right_foot") if ph.support[n]]
+        fz = {n: tr.F_def_support[n][2] for n in feet}
+        hand = 100.0 if ph.support.get("left_hand") else 0.0
+        assert sum(fz.values()) == pytest.approx(mg - hand), ph.name
+        if len(feet) == 2:  # lever rule along the line between the soles
+            pl, pr = ph.feet["left_foot"][0:2], ph.feet["right_foot"][0:2]
+            d = pr - pl
+            s = np.clip((tr.com.pos[0:2] - pl) @ d / (d @ d), 0, 1)
+            assert fz["right_foot"] == pytest.approx(s * (mg - hand))
+    off = gym.make("wbc_bench/Stairs-v0", n_steps=1, feet_default=False).unwrapped
+    off.reset(seed=0)
+    assert off.sequence.feet_weight is None
+    assert "left_foot" not in off.trajectory(1.0).F_def_support
+
+
+def test_placed_upper_foot_holds_without_internal_forces():
+    """After the right foot is placed on an 18 cm tread with the CoM still over the lower
+    foot, the feet's default distribution keeps the cQP from spreading the load evenly:
+    the upper foot carries ~10 % (lever rule), its tangential force stays small (t/n
+    measured <= 0.09 in the placement) and it does not slide (0.2 mm by 1.5 s into the
+    next shift). (Without it: both CoPs on their heel edges, +-50 N in x and +-70 N in y
+    between the feet, t/n 0.4-0.5, the upper foot slides 5.6 cm back by then; seed 0.)"""
+    env = gym.make("wbc_bench/Stairs-v0", n_steps=1, step_height=0.18, toe_off=0.35)
+    u = env.unwrapped
+    pol = make_policy("mcb_plus", env)
+    obs, _ = env.reset(seed=0)
+    pol.reset()
+    names = [ph.name for ph in u.sequence.phases]
+    place = u.sequence.phases[names.index("place1_right_foot")]
+    ri = u.contact_frame_names.index("right_foot")
+    sole = u._sole["right_foot"]
+    x0, ratio = None, []
+    while u.data.time < place.t1 + 1.5:
+        obs, _, term, _, info = env.step(pol(obs))
+        assert not term
+        if place.t0 + 0.5 * place.duration < u.data.time:
+            x0 = u.data.site_xpos[sole].copy() if x0 is None else x0
+            if u.data.time < place.t1:
+                f = info["contact_wrench_local"][ri]
+                ratio.append(np.hypot(f[0], f[1]) / max(f[2], 1.0))
+    assert max(ratio) < 0.15
+    assert np.linalg.norm(u.data.site_xpos[sole] - x0) < 0.002
+
+
 def test_toe_off_plan():
     """With ``toe_off`` the rear foot's phases carry the inclination (ramped in ``toe``,
     held in ``release``, 0 in the swing) and the trajectory interface lists both feet."""
@@ -208,11 +265,11 @@ def test_rail_plan_reaches_and_regrips():
 def test_mcb_plus_grips_the_rail(grasp):
     """MCB+ follows the rail plan: the hand moves over the rail (palm down, fingers forward
     and out), the fader loads it, and during the first weight shift the rail carries the
-    plan's 100 N. With the fingers closed (``rail_grasp``, default) the palm stays within
-    1 cm of its grip (measured 4 mm) and the rail carries >= 80 N on average (measured
-    ~100 N), always pushing (world f_z >= 20 N: the closed hand does not hold the robot up);
-    with the palm resting on the 4 cm bar it slides up to 5 cm inwards (measured 3.7 cm)
-    and the load is >= 50 N (measured 112 N; seed 0)."""
+    plan's share. With the fingers closed (``rail_grasp``, default) the palm stays where
+    they closed (< 2 mm; 1.4 cm from the planned grip, the press target inside the bar) and the rail carries >= 50 N on average (measured
+    55 N: the elbow's 40 Nm limit, 6.14, caps the plan's 100 N), always pushing (world
+    f_z >= 20 N: the closed hand does not hold the robot up); with the palm resting on the
+    4 cm bar it slides up to 5 cm (seed 0)."""
     env = gym.make("wbc_bench/Stairs-v0", n_steps=1, rail_support=True, rail_offset=0.45, rail_height=1.0,
                    rail_grasp=grasp)
     u = env.unwrapped
@@ -224,27 +281,28 @@ def test_mcb_plus_grips_the_rail(grasp):
     grip = u.sequence.phases[names.index("hgrasp0")].hands["left_hand"]
     hi = u.contact_frame_names.index("left_hand")
     palm = u.model.site(u.robot_spec.contact("left_hand").site).id
-    fz, err, closed = [], [], []
+    fz, err, closed, pos = [], [], [], []
     term = False
     while u.data.time < shift.t1 and not term:
         obs, _, term, _, info = env.step(pol(obs))
         if u.data.time > shift.t0:
             fz.append(info["contact_wrench"][hi][2])
             err.append(np.linalg.norm(u.data.site_xpos[palm] - grip))
+            pos.append(u.data.site_xpos[palm].copy())
             closed.append(info["rail_grasp"])
     assert not term
     assert all(closed) if grasp else not any(closed)
+    assert np.mean(fz) >= 50.0 and min(fz) >= 20.0
+    assert max(err) < (0.02 if grasp else 0.05)  # closed: where the fingers closed, 1.4 cm from the plan
     if grasp:
-        assert np.mean(fz) >= 80.0 and min(fz) >= 20.0 and max(err) < 0.01
-    else:
-        assert np.mean(fz) >= 50.0 and max(err) < 0.05
+        assert np.ptp(np.asarray(pos), axis=0).max() < 0.002
 
 
 def test_rail_grasp_opens_and_closes():
     """The closed fingers (a connect constraint) hold only while a grip phase runs and the
-    palm is on the rail: open at reset and while the hand moves (hmove), closed after
-    hgrasp starts; a palm farther than GRASP_RADIUS from the rail does not close them."""
-    from wbc_bench.envs.stairs import GRASP_RADIUS
+    palm is over the bar: open at reset and while the hand moves (hmove), closed after
+    hgrasp starts; a palm beside the bar or too high above it does not close them."""
+    from wbc_bench.envs.stairs import GRASP_HEIGHT, GRASP_RADIUS
 
     env = gym.make("wbc_bench/Stairs-v0", n_steps=1, rail_support=True, rail_offset=0.45, rail_height=1.0).unwrapped
     env.reset(seed=0)
@@ -256,7 +314,14 @@ def test_rail_grasp_opens_and_closes():
     p = env.data.site_xpos[env.model.site(hand.site).id]
     o, d = env._rail["origin"], env._rail["direction"]
     assert np.linalg.norm((p - o) - ((p - o) @ d) * d) > GRASP_RADIUS
-    env._rail = dict(env._rail, origin=p - 0.3 * d)  # a rail through the palm: it closes
+    side = np.cross([0.0, 0.0, 1.0], d)
+    side /= np.linalg.norm(side)
+    up = np.cross(d, side)
+    for off in (1.2 * GRASP_RADIUS * side, -1.2 * GRASP_RADIUS * side, -(GRASP_HEIGHT + 0.01) * up):
+        env._rail = dict(env._rail, origin=p - 0.3 * d + off)  # palm beside / above the bar
+        env._update_grasp("hgrasp0")
+        assert not env.data.eq_active[e]
+    env._rail = dict(env._rail, origin=p - 0.3 * d - 0.04 * up)  # palm 4 cm above the bar: closes
     env._update_grasp("hgrasp0")
     assert env.data.eq_active[e]
     b = env.model.body(hand.body).id
@@ -278,13 +343,26 @@ def test_mcb_plus_climbs_5cm_with_the_rail():
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(reason="18 cm x 28 cm with toe-off and the rail: the closed hand holds its grip while the right "
-                          "foot steps, but the re-grip before the left foot's cycle starts with the hips a step "
-                          "higher: the arm runs into its shoulder-roll (-0.5 rad) and elbow (2.4 rad) limits, the "
-                          "hand swings ~10 cm outwards past the rail and the forearm lands on it (~18 s, seed 0; "
-                          "the same with lean 0.3 and E18_STAIR_KWARGS, and when the hand first reaches the rail "
-                          "from the hanging arm after the right foot's step)", strict=True)
 def test_mcb_plus_climbs_18cm_with_toe_off_and_the_rail():
-    term, info, _ = _climb("mcb_plus", n_steps=1, step_height=0.18, toe_off=0.35, rail_support=True,
-                           rail_offset=0.45, rail_height=1.0)
+    """Issue [H] acceptance / E18: an 18 cm x 28 cm step with the rear foot's toe-off and
+    the left hand on the rail (grip, re-grip before the left foot's cycle), MCB+'s
+    defaults, hips upright: climbed (seed 0: front knee at its limit for 35 ms, p99 0.985;
+    the closed hand carries 37 N on average through the left foot's cycle)."""
+    env = gym.make("wbc_bench/Stairs-v0", n_steps=1, step_height=0.18, toe_off=0.35, rail_support=True,
+                   rail_offset=0.45, rail_height=1.0)
+    u = env.unwrapped
+    pol = make_policy("mcb_plus", env)
+    obs, _ = env.reset(seed=0)
+    pol.reset()
+    hi = u.contact_frame_names.index("left_hand")
+    term = trunc = False
+    front, fz, closed = [], [], []
+    while not (term or trunc):
+        obs, _, term, trunc, info = env.step(pol(obs))
+        front.append(info["front_knee_torque_ratio"])
+        if info["phase"].endswith("1_left_foot") and not info["phase"].startswith("h"):
+            fz.append(info["contact_wrench"][hi][2])
+        closed.append(info["rail_grasp"])
     assert not term and info["success"]
+    assert (np.asarray(front) > 0.99).sum() * u.dt < 0.2
+    assert np.mean(fz) >= 20.0 and np.mean(closed) > 0.5

@@ -91,14 +91,15 @@ class Phase:
 class Rail:
     """A hand rail for :func:`stair_climb_sequence`: the centre line of its top surface,
     ``origin + s direction``, and the palm orientation ``rot`` of a hand that grips it
-    (z: the top surface's normal, the contact normal of Sec. 3.4.3).
+    (z: the contact normal of Sec. 3.4.3; Stairs-v0 uses the world's vertical, the
+    closed fingers carrying the share along the sloped bar).
 
     ``hand`` grips the rail ``ahead`` (m, in x) of the mean CoM target of each foot's
     cycle, but at most ``reach`` ahead of the CoM where it grips, and moves to a new grip
     before a cycle when the grip is more than ``regrasp`` (m) away: released with the
     fader (6.7.3), lifted by ``lift`` along the normal, moved, pressed ``press`` into the
     rail, and loaded again. While it grips, its default wrench (6.108) is ``load`` (N) along
-    the rail's normal: the share of the weight the plan gives the rail (the cQP with
+    the contact normal ``rot`` z: the share of the weight the plan gives the rail (the cQP with
     F_def = 0 gives a supporting hand little more than f_min)."""
 
     hand: str
@@ -143,6 +144,15 @@ class ContactSequence:
     #: hip orientation at the start: with it, ``TaskTrajectory.com.rot`` is the phases'
     #: forward pitch about the world y-axis applied to it (R_cd of the CoM compliance)
     hip_rot0: np.ndarray | None = None
+    #: static default distribution of the feet (6.108): this weight (N, m g) minus the
+    #: world-vertical default loads of the supporting hands (``hand_vertical``) is shared
+    #: by the supporting feet by the lever rule on the CoM target (the point of the line
+    #: between their support points nearest to it); ``TaskTrajectory.F_def_support``
+    #: lists it for each supporting foot as f_z along its contact normal. None: the feet
+    #: get no default (the cQP's near-zero support weights spread the load evenly, with
+    #: internal forces between the feet when the CoM is over one of them)
+    feet_weight: float | None = None
+    hand_vertical: dict[str, float] = field(default_factory=dict)
 
     @property
     def duration(self) -> float:
@@ -172,6 +182,8 @@ class ContactSequence:
             com.acc[4] = ddb / T ** 2 * (p1 - p0)
         tr = TaskTrajectory(com=com, support=dict(ph.support), edge_support=self.edge_support or None,
                             F_def_support={n: w.copy() for n, w in self.F_def_support.items()})
+        if self.feet_weight is not None:
+            self._feet_default(ph, com.pos, tr.F_def_support)
         if self.postures and ph.name in self.postures:
             prev = next((self.postures[p.name] for p in reversed(self.phases[:k]) if p.name in self.postures),
                         self.postures[ph.name])
@@ -196,6 +208,22 @@ class ContactSequence:
                 if name not in tr.ee:
                     tr.ee[name] = FrameTrajectory(pos=p0 + dx, vel=vel, acc=acc)
         return tr
+
+    def _feet_default(self, ph: Phase, c: np.ndarray, out: dict[str, np.ndarray]) -> None:
+        """Lever-rule shares of ``feet_weight`` (see the field) for the supporting feet."""
+        feet = [n for n in ("left_foot", "right_foot") if ph.support.get(n) and n in ph.feet]
+        if not feet:
+            return
+        w = self.feet_weight - sum(v for n, v in self.hand_vertical.items() if ph.support.get(n))
+        w = max(w, 0.0)
+        if len(feet) == 1:
+            out[feet[0]] = np.array([0.0, 0.0, w, 0.0, 0.0, 0.0])
+            return
+        pa, pb = (ph.feet[n][0:2] for n in feet)
+        d = pb - pa
+        s = float(np.clip((c[0:2] - pa) @ d / max(float(d @ d), 1e-9), 0.0, 1.0))
+        out[feet[0]] = np.array([0.0, 0.0, (1.0 - s) * w, 0.0, 0.0, 0.0])
+        out[feet[1]] = np.array([0.0, 0.0, s * w, 0.0, 0.0, 0.0])
 
 
 #: default phase durations (s) of :func:`stair_climb_sequence`
@@ -224,7 +252,8 @@ def stair_climb_sequence(feet0: dict[str, np.ndarray], feet_rot: dict[str, np.nd
                          resume: tuple[int, int] | None = None, t0: float = 0.0, com_start: np.ndarray | None = None,
                          h_com: float | None = None, rail: Rail | None = None, t_reach: float = 4.0,
                          t_hmove: float = 2.5, t_grasp: float = 1.6, hand0: np.ndarray | None = None,
-                         lean: float = 0.0, hip_rot0: np.ndarray | None = None) -> ContactSequence:
+                         lean: float = 0.0, hip_rot0: np.ndarray | None = None,
+                         feet_default: bool = False) -> ContactSequence:
     """Phases of a quasi-static step-to climb of ``n_steps`` steps (see module docstring).
 
     Args:
@@ -289,6 +318,13 @@ def stair_climb_sequence(feet0: dict[str, np.ndarray], feet_rot: dict[str, np.nd
             upright: 1.00 of its limit; lean 0.3 rad: 0.82, :mod:`wbc_bench.keyframes`).
             Needs ``hip_rot0``, the hip orientation at the start (R_cd follows
             ``TaskTrajectory.com.rot``).
+        feet_default: give the supporting feet a static default distribution of the
+            weight (``mass`` g, less the rail's default load) by the lever rule on the CoM
+            target (:attr:`ContactSequence.feet_weight`, 6.108): without it the cQP's
+            near-zero support weights spread the load evenly over both feet, which, with
+            the CoM over the lower foot after a placement, puts both CoPs on their heel
+            edges with internal forces of ~50-70 N between the feet (the upper foot slides
+            back ~4 cm per second on 18 cm steps).
     Raises:
         ValueError: a CoM target is not statically balanced on its stance foot.
     """
@@ -341,7 +377,7 @@ def stair_climb_sequence(feet0: dict[str, np.ndarray], feet_rot: dict[str, np.nd
     def move_hand(g_new: np.ndarray, tag: str) -> None:
         """Release the rail hand (if it grips), move it over the rail to g_new, grip."""
         nonlocal grasp, support
-        n_up = np.asarray(rail.rot, float)[:, 2]  # the rail's top normal
+        n_up = np.asarray(rail.rot, float)[:, 2]  # the contact normal: lift and press along it
         if grasp is not None:
             support = {**support, hand: False}
             add(f"hrelease{tag}", t_grasp, support, com)
@@ -430,4 +466,7 @@ def stair_climb_sequence(feet0: dict[str, np.ndarray], feet_rot: dict[str, np.nd
     return ContactSequence(phases, carry, np.asarray(com0, float).copy(), np.array([1.0, 0.0, 1.0]),
                            tuple(feet) if toe_off > 0.0 else (), (hand,) if hand is not None else (),
                            {hand: np.array([0.0, 0.0, rail.load, 0.0, 0.0, 0.0])} if hand is not None else {},
-                           hip_rot0=None if hip_rot0 is None else np.asarray(hip_rot0, float).copy())
+                           hip_rot0=None if hip_rot0 is None else np.asarray(hip_rot0, float).copy(),
+                           feet_weight=mass * 9.81 if feet_default else None,
+                           hand_vertical={hand: float(np.asarray(rail.rot, float)[2, 2] * rail.load)}
+                           if hand is not None else {})
