@@ -497,8 +497,9 @@ def run_e18(step_height: float = 0.18, compare_height: float = 0.10, toe_off: fl
     ``compare_height``: a step both upright variants climb, for a like-for-like comparison.
     Finally the staircase: ``n_steps`` steps with toe-off and the lean, MCB+ with
     :data:`E18_STAIR_KWARGS` (swing foot tracked, 2 cm CoP margin; the single steps use
-    MCB+'s defaults). The climbs use no rail: with
-    ``rail_support`` MCB+ climbs 5 cm but not yet 18 cm steps."""
+    MCB+'s defaults). Last, E18's setting with the hand rail: one step with toe-off, hips
+    upright, the left hand on the rail (``rail_support``, ``rail_offset=0.45``,
+    ``rail_height=1.0``: where the arm reaches it), MCB+'s defaults."""
     configs = [(compare_height, 0.0), (step_height, 0.0), (step_height, lean)]
     runs = {}
     for h, ln in configs:
@@ -523,7 +524,14 @@ def run_e18(step_height: float = 0.18, compare_height: float = 0.10, toe_off: fl
     rows.append((f"{tag}: front knee / limit (p99)", "-", 100 * stair["p99"], "%"))
     rows.append((f"{tag}: time at the limit", "-", stair["at_limit_s"], "s"))
     rows.append((f"{tag}: steps climbed", f"{n_steps}", float(stair["climbed"] if not stair["fell"] else 0), ""))
-    survived = not stair["fell"] and stair["climbed"] == n_steps
+    rail = _stairs_episode("mcb_plus", dict(n_steps=1, step_height=step_height, toe_off=toe_off, rail_support=True,
+                                            rail_offset=0.45, rail_height=1.0), seed, progress)
+    tag = f"{100 * step_height:.0f} cm, upright, toe-off, hand rail"
+    rows.append((f"{tag}: front knee / limit, planned keyframes", "76 %", 100 * rail["plan_front_knee_ratio"], "%"))
+    rows.append((f"{tag}: front knee / limit (p99)", "-", 100 * rail["p99"], "%"))
+    rows.append((f"{tag}: time at the limit", "-", rail["at_limit_s"], "s"))
+    rows.append((f"{tag}: climbed (1 = yes)", "yes", float(rail["climbed"] == 1 and not rail["fell"]), ""))
+    survived = not stair["fell"] and stair["climbed"] == n_steps and not rail["fell"] and rail["climbed"] == 1
     return Reproduction("E18", f"stair climbing {100 * step_height:.0f} x 28 cm with / without toe-off, MCB+ "
                         "(thesis 9.1.2, Fig. 9.5)", rows, survived,
                         {f"front_knee_{100 * h:.0f}cm_lean{ln:g}_toe{toe:g}": r["front_knee"]
