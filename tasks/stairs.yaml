@@ -3,12 +3,14 @@
 # not used. Measured with seed 0 (torque mode, estimated base state; front knee: 99th
 # percentile of its torque ratio while the upper foot supports):
 #   level  height   MCB+ (reference)                    MCB
-#   H05     5 cm    climbs (front knee 0.83)             climbs (0.82)
+#   H05     5 cm    climbs (front knee 0.84)             climbs (0.83)
 #   H10    10 cm    climbs (front knee at its limit)     climbs (at its limit)
-#   H15    15 cm    falls at 14.3 s (rising onto the     climbs (at its limit)
+#   H15    15 cm    falls at 15.6 s (rising onto the     climbs (at its limit)
 #                   upper foot: knee at its limit)
-#   H20    20 cm    falls                                falls at 11.7 s
-# With the rear foot's toe-off (toe_off=0.35, E18) MCB+ climbs one step of 5-18 cm.
+#   H20    20 cm    falls                                falls at 18.5 s
+# With the rear foot's toe-off (toe_off=0.35, E18) MCB+ climbs one step of 5-18 cm, and
+# 18 cm also with the left hand on the rail (rail_support, rail_offset 0.45, rail_height 1.0).
+# (Re-measured after the feet's default distribution and noslip friction, session 5.)
 env: wbc_bench/Stairs-v0
 description: >-
   one step of growing height (28 cm deep), quasi-static step-to climb without toe-off
