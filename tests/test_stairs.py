@@ -366,3 +366,17 @@ def test_mcb_plus_climbs_18cm_with_toe_off_and_the_rail():
     assert not term and info["success"]
     assert (np.asarray(front) > 0.99).sum() * u.dt < 0.2
     assert np.mean(fz) >= 20.0 and np.mean(closed) > 0.5
+
+
+@pytest.mark.slow
+def test_mcb_plus_climbs_three_18cm_steps_with_toe_off_and_the_rail():
+    """Three 18 cm x 28 cm steps (a normal staircase) with toe-off and the left hand on the
+    rail, MCB+'s defaults, hips upright: climbed (seed 0: front knee at its limit for
+    0.22 s, p99 0.986; 96 s). Without the rail the same staircase is a strict xfail
+    (test_mcb_plus_climbs_three_18cm_steps_with_toe_off): the thesis' 18 cm climb needs
+    the toe-off *and* the rail (9.1.2). The fingers close in 4 of the 6 grips; from the
+    second step's left-foot re-grip on, the palm lands 2-7 cm outwards of the bar's centre
+    line and rests on its edge (measured, not asserted)."""
+    term, info, _ = _climb("mcb_plus", n_steps=3, step_height=0.18, toe_off=0.35, rail_support=True,
+                           rail_offset=0.45, rail_height=1.0)
+    assert not term and info["success"] and info["steps_climbed"] == 3
