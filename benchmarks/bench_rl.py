@@ -91,27 +91,9 @@ def bench_pd(info_level: str, action: np.ndarray, seconds: float) -> dict:
     return out
 
 
-def bench_raw(action: np.ndarray, seconds: float) -> dict:
-    env = gym.make("wbc_bench/Stand-v0", control="pd", flat_obs=True).unwrapped
-    m, d = env.model, env.data
-    k = env.frame_skip
-    st = {"seed": 0, "t": 0}
-
-    def reset():
-        env.reset(seed=st["seed"])
-        st["seed"] += 1
-        st["t"] = 0
-        d.ctrl[: env.n_act] = env.q_nominal + action * env.cfg.pd_action_scale
-
-    def step():
-        mujoco.mj_step(m, d, k)
-        st["t"] += 1
-        return st["t"] >= env.max_steps
-
-    return _rate(step, reset, seconds)
-
-
-def bench_raw_sensors_last(action: np.ndarray, seconds: float) -> dict:
+def bench_raw(action: np.ndarray, seconds: float, sensors_last: bool = False) -> dict:
+    """Bare MuJoCo for one 50 Hz action: ``mj_step(m, d, 20)`` with every sensor, or
+    (``sensors_last``) 19 steps without sensors and one with them, as the env runs it."""
     env = gym.make("wbc_bench/Stand-v0", control="pd", flat_obs=True).unwrapped
     m, d = env.model, env.data
     k = env.frame_skip
@@ -126,10 +108,13 @@ def bench_raw_sensors_last(action: np.ndarray, seconds: float) -> dict:
         d.ctrl[: env.n_act] = env.q_nominal + action * env.cfg.pd_action_scale
 
     def step():
-        m.opt.disableflags = off
-        mujoco.mj_step(m, d, k - 1)
-        m.opt.disableflags = flags
-        mujoco.mj_step(m, d)
+        if sensors_last:
+            m.opt.disableflags = off
+            mujoco.mj_step(m, d, k - 1)
+            m.opt.disableflags = flags
+            mujoco.mj_step(m, d)
+        else:
+            mujoco.mj_step(m, d, k)
         st["t"] += 1
         return st["t"] >= env.max_steps
 
@@ -181,7 +166,7 @@ def main() -> None:
     full = bench_pd("full", a, secs)
     minimal = bench_pd("minimal", a, secs)
     raw = bench_raw(a, secs)
-    raw_last = bench_raw_sensors_last(a, secs)
+    raw_last = bench_raw(a, secs, sensors_last=True)
     res = bench_residual(secs)
     best = max(full["steps_per_cpu_s"], minimal["steps_per_cpu_s"])
     try:

@@ -54,6 +54,15 @@ def test_reference_sequence_is_statically_balanced():
                              0.05, 0.28, 1, (-0.08, 0.13), foot_model=foot, toe_shift=0.2)
 
 
+def _start(policy, **kw):
+    """Stairs-v0 with ``kw``, the policy reset, and the names of the reference's phases."""
+    env = gym.make("wbc_bench/Stairs-v0", **kw)
+    pol = make_policy(policy, env)
+    obs, _ = env.reset(seed=0)
+    pol.reset()
+    return env, env.unwrapped, pol, obs, [ph.name for ph in env.unwrapped.sequence.phases]
+
+
 def _climb(policy, pol_kw=None, **kw):
     env = gym.make("wbc_bench/Stairs-v0", **kw)
     pol = make_policy(policy, env, **(pol_kw or {}))
@@ -140,12 +149,7 @@ def test_placed_upper_foot_holds_without_internal_forces():
     measured <= 0.09 in the placement) and it does not slide (0.2 mm by 1.5 s into the
     next shift). (Without it: both CoPs on their heel edges, +-50 N in x and +-70 N in y
     between the feet, t/n 0.4-0.5, the upper foot slides 5.6 cm back by then; seed 0.)"""
-    env = gym.make("wbc_bench/Stairs-v0", n_steps=1, step_height=0.18, toe_off=0.35)
-    u = env.unwrapped
-    pol = make_policy("mcb_plus", env)
-    obs, _ = env.reset(seed=0)
-    pol.reset()
-    names = [ph.name for ph in u.sequence.phases]
+    env, u, pol, obs, names = _start("mcb_plus", n_steps=1, step_height=0.18, toe_off=0.35)
     place = u.sequence.phases[names.index("place1_right_foot")]
     ri = u.contact_frame_names.index("right_foot")
     sole = u._sole["right_foot"]
@@ -266,17 +270,13 @@ def test_mcb_plus_grips_the_rail(grasp):
     """MCB+ follows the rail plan: the hand moves over the rail (palm down, fingers forward
     and out), the fader loads it, and during the first weight shift the rail carries the
     plan's share. With the fingers closed (``rail_grasp``, default) the palm stays where
-    they closed (< 2 mm; 1.4 cm from the planned grip, the press target inside the bar) and the rail carries >= 50 N on average (measured
-    55 N: the elbow's 40 Nm limit, 6.14, caps the plan's 100 N), always pushing (world
-    f_z >= 20 N: the closed hand does not hold the robot up); with the palm resting on the
-    4 cm bar it slides up to 5 cm (seed 0)."""
-    env = gym.make("wbc_bench/Stairs-v0", n_steps=1, rail_support=True, rail_offset=0.45, rail_height=1.0,
-                   rail_grasp=grasp)
-    u = env.unwrapped
-    pol = make_policy("mcb_plus", env)
-    obs, _ = env.reset(seed=0)
-    pol.reset()
-    names = [ph.name for ph in u.sequence.phases]
+    they closed (< 2 mm; 1.4 cm from the planned grip, the press target inside the bar)
+    and the rail carries >= 50 N on average (measured 55 N: the elbow's 40 Nm limit,
+    6.14, caps the plan's 100 N), always pushing (world f_z >= 20 N: the closed hand does
+    not hold the robot up); with the palm resting on the 4 cm bar it slides up to 5 cm
+    (seed 0)."""
+    env, u, pol, obs, names = _start("mcb_plus", n_steps=1, rail_support=True, rail_offset=0.45, rail_height=1.0,
+                                     rail_grasp=grasp)
     shift = u.sequence.phases[names.index("shift1_right_foot")]
     grip = u.sequence.phases[names.index("hgrasp0")].hands["left_hand"]
     hi = u.contact_frame_names.index("left_hand")
@@ -348,12 +348,8 @@ def test_mcb_plus_climbs_18cm_with_toe_off_and_the_rail():
     the left hand on the rail (grip, re-grip before the left foot's cycle), MCB+'s
     defaults, hips upright: climbed (seed 0: front knee at its limit for 35 ms, p99 0.985;
     the closed hand carries 37 N on average through the left foot's cycle)."""
-    env = gym.make("wbc_bench/Stairs-v0", n_steps=1, step_height=0.18, toe_off=0.35, rail_support=True,
-                   rail_offset=0.45, rail_height=1.0)
-    u = env.unwrapped
-    pol = make_policy("mcb_plus", env)
-    obs, _ = env.reset(seed=0)
-    pol.reset()
+    env, u, pol, obs, _ = _start("mcb_plus", n_steps=1, step_height=0.18, toe_off=0.35, rail_support=True,
+                                 rail_offset=0.45, rail_height=1.0)
     hi = u.contact_frame_names.index("left_hand")
     term = trunc = False
     front, fz, closed = [], [], []
