@@ -75,10 +75,9 @@ hand as a unilateral point contact (3.4.3); ``rail_grasp`` models the closed fin
 MuJoCo ``connect`` constraint between the palm and the rail, switched on when a grip phase
 (``hgrasp``) starts with the palm over the bar (:data:`GRASP_RADIUS` sideways,
 :data:`GRASP_HEIGHT` above its top centre line) and off when the unloaded hand moves
-away (``hmove``). The palm then cannot slide
-off the 4 cm bar; the constraint's force is part of the hand's measured
-``contact_wrench`` (MuJoCo's ``cfrc_ext``), so a pull on the rail shows there, and
-``info["rail_grasp"]`` says whether the fingers are closed.
+away (``hmove``). The palm then cannot slide off the 4 cm bar; the constraint's force is
+part of the hand's measured ``contact_wrench`` (MuJoCo's ``cfrc_ext``), so a pull on the
+rail shows there, and ``info["rail_grasp"]`` says whether the fingers are closed.
 
 Physics: elliptic friction cones with 2 noslip iterations
 (:func:`~wbc_bench.envs.compliant_mat.use_noslip_friction`): with MuJoCo's soft friction
@@ -397,10 +396,10 @@ class StairsEnv(MultiContactBalanceEnv):
         }
 
     def _update_grasp(self, phase: str) -> None:
-        """Close the fingers around the rail when a grip phase starts (palm within
-        :data:`GRASP_RADIUS` sideways and :data:`GRASP_HEIGHT` above the rail's top centre
-        line, over the bar: the palm point is held where
-        it is), open them when the hand moves (``hmove``: after ``hrelease`` unloaded it)."""
+        """Close the fingers around the rail when a grip phase starts with the palm over the
+        bar (within :data:`GRASP_RADIUS` sideways and :data:`GRASP_HEIGHT` above its top
+        centre line; the palm point is held where it is), open them when the hand moves
+        (``hmove``: after ``hrelease`` unloaded it)."""
         m, d, e = self.model, self.data, self._grasp_eq
         if phase.startswith("hmove"):
             d.eq_active[e] = 0

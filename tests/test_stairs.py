@@ -54,20 +54,17 @@ def test_reference_sequence_is_statically_balanced():
                              0.05, 0.28, 1, (-0.08, 0.13), foot_model=foot, toe_shift=0.2)
 
 
-def _start(policy, **kw):
+def _start(policy, pol_kw=None, **kw):
     """Stairs-v0 with ``kw``, the policy reset, and the names of the reference's phases."""
     env = gym.make("wbc_bench/Stairs-v0", **kw)
-    pol = make_policy(policy, env)
+    pol = make_policy(policy, env, **(pol_kw or {}))
     obs, _ = env.reset(seed=0)
     pol.reset()
     return env, env.unwrapped, pol, obs, [ph.name for ph in env.unwrapped.sequence.phases]
 
 
 def _climb(policy, pol_kw=None, **kw):
-    env = gym.make("wbc_bench/Stairs-v0", **kw)
-    pol = make_policy(policy, env, **(pol_kw or {}))
-    obs, info = env.reset(seed=0)
-    pol.reset()
+    env, _, pol, obs, _ = _start(policy, pol_kw, **kw)
     term = trunc = False
     knee = []
     while not (term or trunc):
