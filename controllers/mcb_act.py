@@ -165,39 +165,65 @@ class MCBACT(MCB):
         K = np.asarray(self.gains.com_K, float)[0:2]
         return float(K.sum() / max(np.trace(H), 1e-12))
 
+    @staticmethod
+    def _slice(mass: float, F_int: np.ndarray, x_int: np.ndarray,
+               P: FeasibleWrenchPolyhedron) -> tuple[np.ndarray, np.ndarray]:
+        """The face distances (6.96) as an affine function of the horizontal CoM:
+        ``d = c - G @ (x_c, y_c)`` (from 6.98; G's rows are the ``g_k`` of :meth:`potential`)."""
+        F0 = support_wrench_at_origin(mass, np.zeros(2), F_int, x_int)
+        mg = mass * G
+        return P.b - P.A @ F0, mg * np.stack([-P.A[:, 4], P.A[:, 3]], axis=1)
+
     def optimal_com(self, mass: float, F_int: np.ndarray, x_int: np.ndarray, xy0: np.ndarray | None = None,
-                    iters: int = 30, polys: tuple[FeasibleWrenchPolyhedron, ...] | None = None) -> np.ndarray:
-        """(6.102)/(6.103): argmin of V_P over the horizontal CoM position (damped Newton;
-        V_P is convex where the support wrench is inside P). With several ``polys`` the sum
-        of their potentials is minimised: a point inside their intersection (the via-point
-        of 6.5.2)."""
+                    iters: int = 50, polys: tuple[FeasibleWrenchPolyhedron, ...] | None = None) -> np.ndarray:
+        """(6.102)/(6.103): argmin of V_P = sum_k 1/d_k (6.99) over the horizontal CoM
+        position. With several ``polys`` the sum of their potentials is minimised: a
+        point inside their intersection (the via-point of 6.5.2).
+
+        The optimum is that of the exact barrier (no continuation below ``d_min``, which
+        only keeps the control law 6.100 finite): V_P is convex on the slice of P that
+        the CoM position spans, so damped Newton with a backtracking line search that
+        stays strictly inside converges. It starts from the slice's deepest point (an LP:
+        max t s.t. d_k >= t), so ``xy0`` is only used when the slice is empty (then the
+        least-violating point is returned, with a warning in ``diagnostics``).
+        """
+        from scipy.optimize import linprog
+
         polys = (self.poly,) if polys is None else tuple(polys)
+        parts = [self._slice(mass, F_int, x_int, P) for P in polys]
+        c = np.concatenate([p[0] for p in parts])
+        Gm = np.concatenate([p[1] for p in parts])
+        # deepest point of the slice: max t  s.t.  G xy + t <= c   (|xy| <= 2 m keeps it bounded)
+        lp = linprog(np.r_[0.0, 0.0, -1.0], A_ub=np.c_[Gm, np.ones(len(c))], b_ub=c,
+                     bounds=[(-2.0, 2.0), (-2.0, 2.0), (None, None)], method="highs")
+        if lp.status != 0 or lp.x[2] <= 0.0:
+            self.diagnostics["optimal_com_warning"] = "the CoM slice of the polyhedron is empty"
+            return lp.x[0:2].copy() if lp.status == 0 else (np.zeros(2) if xy0 is None else np.asarray(xy0, float))
+        xy = lp.x[0:2].copy()
 
-        def pot(xy):
-            V, dV, H = 0.0, np.zeros(2), np.zeros((2, 2))
-            for P in polys:
-                v, g, h = self.potential(mass, xy, F_int, x_int, P)
-                V, dV, H = V + v, dV + g, H + h
-            return V, dV, H
+        def pot(xy: np.ndarray) -> tuple[float, np.ndarray, np.ndarray] | None:
+            d = c - Gm @ xy
+            if np.any(d <= 0.0):
+                return None
+            w = 1.0 / (d * d)
+            return float(np.sum(1.0 / d)), w @ Gm, (Gm * (2.0 * w / d)[:, None]).T @ Gm
 
-        if xy0 is None:  # start at the centroid of the support contacts
-            pts = np.array([c[2][0:2] for c in polys[-1].contacts])
-            xy = pts.mean(axis=0)
-        else:
-            xy = np.asarray(xy0, float).copy()
         V, dV, H = pot(xy)
         for _ in range(iters):
-            step = -np.linalg.solve(H + 1e-9 * np.eye(2), dV)
-            t = 1.0
-            while t > 1e-4:
-                V2, dV2, H2 = pot(xy + t * step)
-                if V2 <= V:
+            step = -np.linalg.solve(H + 1e-12 * np.trace(H) * np.eye(2), dV)
+            t, new = 1.0, None
+            while t > 1e-10:  # Armijo backtracking, strictly inside P
+                new = pot(xy + t * step)
+                if new is not None and new[0] <= V + 1e-4 * t * (dV @ step):
                     break
                 t *= 0.5
+                new = None
+            if new is None:
+                break
             xy = xy + t * step
+            V, dV, H = new
             if np.linalg.norm(t * step) < 1e-7:
                 break
-            V, dV, H = V2, dV2, H2
         return xy
 
     # ------------------------------------------------- contact transitions (6.5.2)

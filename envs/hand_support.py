@@ -1,10 +1,20 @@
 """``wbc_bench/HandSupport-v0``: switch the right hand to support and lift the right foot
 (contact switching; thesis E10, 6.5.3, Fig. 6.17).
 
-The right hand rests sideways on a vertical support at shoulder height (the arm and
-support of E1, :class:`~wbc_bench.envs.thesis_scenes.HandWallScene`). The env gives the
-scripted sequence of E10 through the trajectory interface (Table 6.2 and its contact
-plan, ``TaskTrajectory.support``):
+TORO stands next to a support structure and rests its right hand on the *handle*
+(thesis Fig. 6.17): a post beside the right hip whose flat top is at palm height
+(0.90 m, 0.38 m to the right of the feet's centre, 5 cm forward). The palm lies on it
+face down, so the support pushes the hand *up* (contact normal world z): the hand is
+a point contact (3.44) whose normal force carries part of the weight, and left foot +
+right hand span a support polygon similar to that of both feet — which is why the
+thesis can replace the right foot by the hand. ``support="wall"`` keeps the first
+version of this env: the hand pressed sideways against a vertical wall at shoulder
+height (the scene of E1, :class:`~wbc_bench.envs.thesis_scenes.HandWallScene`); a
+sideways normal force is bounded only by the feet's friction, so a controller that
+optimises the support wrench (MCB-ACT) leans far into the wall.
+
+The env gives the scripted sequence of E10 through the trajectory interface (Table 6.2
+and its contact plan, ``TaskTrajectory.support``):
 
 1. ``t < switch_time``: quiet stance, the hand touches the support (interaction task);
 2. ``switch_time``: the plan makes the right hand a support (the controller fades it in,
@@ -19,13 +29,15 @@ Arguments (besides :class:`~wbc_bench.envs.base.EnvConfig`)
     ================ ====== ======= =============================================
     name             unit   default meaning
     ================ ====== ======= =============================================
+    support          -      handle  ``handle`` (palm down on a post, E10) or
+                                    ``wall`` (palm sideways on a wall, E1 scene)
     switch_time      s      1.0     right hand -> support
     release_time     s      3.0     right foot -> interaction
     lift_time        s      7.0     right foot setpoint starts to rise
     lift_height      m      0.05    foot lift
     lift_seconds     s      1.0     duration of the lift
     balance_seconds  s      10.0    one-foot + hand balance after the lift
-    wall_friction    -      0.8     friction of the hand support
+    wall_friction    -      0.8     friction of the hand support (handle or wall)
     ================ ====== ======= =============================================
 
 Info adds ``phase`` (0-3 as above), ``right_foot_height`` (m, sole above its start) and
@@ -35,7 +47,8 @@ Termination: the common fall check with the right hand an allowed contact; the r
 foot may touch the ground again (it is an allowed contact) — success is measured by
 ``right_foot_height`` and survival.
 
-Version history: v0 — initial version.
+Version history: v0 — first released with the wall (now ``support="wall"``); the
+handle of Fig. 6.17 became the default before any leaderboard result used this env.
 """
 
 from __future__ import annotations
@@ -45,11 +58,23 @@ from typing import Any
 
 import numpy as np
 
+import mujoco
+
 from wbc_bench.contact_sequence import min_jerk
-from wbc_bench.envs.thesis_scenes import HandWallConfig, HandWallScene
+from wbc_bench.envs.scene import add_static_box
+from wbc_bench.envs.thesis_scenes import E1_RIGHT_ARM, HandWallConfig, HandWallScene, _site_pose
 from wbc_bench.trajectory import FrameTrajectory, TaskTrajectory
 
-__all__ = ["HandSupportConfig", "HandSupportEnv"]
+__all__ = ["HandSupportConfig", "HandSupportEnv", "E10_RIGHT_ARM"]
+
+#: Right arm with the palm face down on the handle (palm site at (0.05, -0.38, 0.90) m,
+#: site z = world up, fingers forward and outwards at 45 deg; found by inverse
+#: kinematics of the palm site from the ``stand`` keyframe, all joints >= 0.31 rad inside
+#: their ranges). The elbow is bent 0.70 rad: 130 N on the palm need 59 % of its 40 Nm.
+E10_RIGHT_ARM: dict[str, float] = {
+    "right_shoulder_pitch": 0.3136, "right_shoulder_roll": -0.0930, "right_shoulder_yaw": -0.4161,
+    "right_elbow": 0.6956, "right_wrist_yaw": -0.4571, "right_wrist_pitch": -1.0865,
+}
 
 
 @dataclass
@@ -60,12 +85,15 @@ class HandSupportConfig(HandWallConfig):
     lift_height: float = 0.05
     lift_seconds: float = 1.0
     balance_seconds: float = 10.0
+    support: str = "handle"
     episode_seconds: float | None = None  # default: lift_time + lift_seconds + balance_seconds
 
     def __post_init__(self) -> None:
         if self.episode_seconds is None:
             self.episode_seconds = self.lift_time + self.lift_seconds + self.balance_seconds
         super().__post_init__()
+        if self.support not in ("handle", "wall"):
+            raise ValueError(f"support={self.support!r}: expected 'handle' or 'wall'")
         if not (0.0 <= self.switch_time < self.release_time < self.lift_time):
             raise ValueError("need 0 <= switch_time < release_time < lift_time "
                              f"(got {self.switch_time}, {self.release_time}, {self.lift_time})")
@@ -86,6 +114,20 @@ class HandSupportEnv(HandWallScene):
         self._hand_idx = self.contact_frame_names.index("right_hand")
         self._rf0 = np.zeros(3)
         self._rfR0 = np.eye(3)
+
+    def _posture_overrides(self) -> dict[str, float]:
+        return dict(E10_RIGHT_ARM if self.cfg.support == "handle" else E1_RIGHT_ARM)
+
+    def _add_scene_objects(self, spec: mujoco.MjSpec) -> None:
+        if self.cfg.support == "wall":
+            return super()._add_scene_objects(spec)
+        p, _ = _site_pose(E10_RIGHT_ARM, "right_palm_site")
+        self.palm_contact = p
+        # the handle: a post whose 12 x 12 cm top face is at the palm (Fig. 6.17's support
+        # structure); it stands 0.38 m to the side, clear of the right foot and leg
+        half = np.array([0.06, 0.06, 0.5 * p[2]])
+        add_static_box(spec, "hand_support", half, (p[0], p[1], half[2]), friction=self.cfg.wall_friction,
+                       rgba=(0.6, 0.55, 0.5, 1))
 
     def phase(self, t: float) -> int:
         c = self.cfg

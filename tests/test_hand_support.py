@@ -40,23 +40,45 @@ def _run(policy, **kw):
 
 
 def test_mcb_lifts_the_right_foot_and_balances_on_left_foot_and_hand():
-    """Shortened E10 with MCB: the right foot rises >= 3.5 cm of 5, the left foot carries
-    the robot's weight (within 3 %), the hand presses on its support above f_min = 20 N,
+    """Shortened E10 with MCB: the right foot rises >= 3.5 cm of 5, left foot and handle
+    carry the robot's weight (within 3 %), the hand rests on the handle above f_min = 20 N
+    (MCB holds its CoM between the feet, so the hand carries ~200 N, 27 % of the weight)
     and the robot stands 1.5 s on left foot + hand. (Default timeline, seed 0: the foot
-    rises 4.2 cm and MCB balances the full 10 s; the CoM drifts 4.4 cm sideways.)"""
+    rises 4.2 cm and MCB balances the full 10 s.)"""
     term, info, fz_left, pol = _run("mcb", **SHORT)
     assert not term
     assert info["right_foot_height"] >= 0.035
     m = pol.model.mass
-    assert fz_left == pytest.approx(m * 9.81, rel=0.03)
-    assert np.linalg.norm(info["hand_force"]) > 20.0
+    assert fz_left + info["hand_force"][2] == pytest.approx(m * 9.81, rel=0.03)
+    assert info["hand_force"][2] > 150.0
     assert not pol.support[pol.ee.index("right_foot")] and pol.support[pol.ee.index("right_hand")]
 
 
-@pytest.mark.xfail(reason="MCB-ACT's potential optimum without the right foot lies 29 cm to the right "
-                          "(leaning on the wall: the point contact's normal force is bounded only by the "
-                          "feet's friction); the 6.5.2 shift drives the CoM there and the robot falls at ~3.8 s. "
-                          "The thesis (E10) moved the CoM back to y = 1.5 cm before the lift.", strict=True)
 def test_mcb_act_completes_e10():
-    term, info, _, _ = _run("mcb_act", **SHORT)
+    """Shortened E10 with MCB-ACT (6.5.2): before the right foot is released the CoM moves
+    towards the left foot, to the optimum of the left foot + hand polyhedron (6.103;
+    measured 6.5 cm, thesis: back to y = 1.5 cm); the hand then carries less than with
+    MCB, which keeps its CoM between the feet (measured 113 N vs 200 N); the foot rises
+    >= 3.5 cm and the robot balances on left foot + hand. (Default timeline, seed 0: foot
+    4.5 cm, 10 s balanced.)"""
+    term, info, fz_left, pol = _run("mcb_act", **SHORT)
     assert not term and info["right_foot_height"] >= 0.035
+    x0, x_via, x_end = pol.diagnostics["shift_points"]
+    assert 0.03 < x_end[1] - x0[1] < 0.10  # towards the left foot (y = +0.1 m)
+    assert info["com_pos"][1] == pytest.approx(x_end[1], abs=0.01)  # it got there
+    assert 20.0 < info["hand_force"][2] < 150.0  # the handle pushes up, less than MCB's ~200 N
+    assert fz_left + info["hand_force"][2] == pytest.approx(pol.model.mass * 9.81, rel=0.03)
+
+
+def test_wall_variant_keeps_the_e1_scene():
+    """``support="wall"``: the hand rests sideways on the E1 wall (contact normal +y)."""
+    env = gym.make("wbc_bench/HandSupport-v0", support="wall").unwrapped
+    env.reset(seed=0)
+    assert "hand_wall" in [env.model.geom(i).name for i in range(env.model.ngeom)]
+    s = env.model.site("right_palm_site").id
+    assert env.data.site_xmat[s].reshape(3, 3)[:, 2] @ np.array([0.0, 1.0, 0.0]) > 0.99
+    h = gym.make("wbc_bench/HandSupport-v0").unwrapped
+    h.reset(seed=0)
+    assert h.data.site_xmat[s].reshape(3, 3)[:, 2] @ np.array([0.0, 0.0, 1.0]) > 0.999  # palm face down
+    with pytest.raises(ValueError, match="support"):
+        gym.make("wbc_bench/HandSupport-v0", support="table")

@@ -70,6 +70,30 @@ def test_optimal_com_inside_support_polygon_and_shifts_against_the_load(act_on_s
     assert abs(xy1[1] - xy0[1]) < 5e-3
 
 
+def test_optimal_com_of_one_foot_is_the_sole_centre(act_on_stand):
+    """(6.103) for a single flat foot: all CoP faces are closer than ``d_min`` there (the
+    control law's linear continuation has no curvature), so the optimum must come from
+    the exact barrier: the centre of the sole's CoP rectangle, p_x in [-0.08, 0.13] m
+    about the sole site -> 2.5 cm ahead of it, p_y = 0 (to 1 mm), and the support wrench
+    strictly inside P. (The continued potential's Newton steps diverged to ~1e4 m.)"""
+    from wbc_bench.feasibility import feasible_wrench_polyhedron
+
+    _, pol = act_on_stand
+    st = pol._last_state
+    i = pol.ee.index("left_foot")
+    P = feasible_wrench_polyhedron([(pol.contact_models[i], st.frame_rot["left_foot"].copy(),
+                                     st.frame_pos["left_foot"].copy())])
+    m = st.mass
+    none = (np.zeros((0, 6)), np.zeros((0, 3)))
+    xy = pol.optimal_com(m, *none, polys=(P,))
+    centre = st.frame_pos["left_foot"][0:2] + st.frame_rot["left_foot"][0:2, 0:2] @ np.array([0.025, 0.0])
+    np.testing.assert_allclose(xy, centre, atol=1e-3)
+    d = P.b - P.A @ support_wrench_at_origin(m, xy, *none)
+    assert d.min() > 0.0
+    # started far outside the foot (a point the slice does not contain): same optimum
+    np.testing.assert_allclose(pol.optimal_com(m, *none, xy0=np.array([0.5, -0.5]), polys=(P,)), xy, atol=1e-9)
+
+
 def test_mcb_act_stands_like_mcb():
     """Quiet stance: MCB-ACT stays within 1.5 cm of its start, CoM at the potential's
     optimum within 1 cm, no QP fallback; one polyhedron build."""
