@@ -58,11 +58,12 @@ import math
 from dataclasses import dataclass
 from typing import Any, Sequence
 
+import mujoco
 import numpy as np
 
 from wbc_bench.envs.base import EnvConfig, MultiContactBalanceEnv
 
-__all__ = ["PushConfig", "PushEnv", "push_force_step"]
+__all__ = ["BodyPush", "PushConfig", "PushEnv", "push_force_step"]
 
 BODIES = ("pelvis", "torso")
 #: Overlaps of a physics step with a push shorter than this (s) are rounding noise.
@@ -135,17 +136,25 @@ class PushConfig(EnvConfig):
         self._pushes = tuple(checked)
 
 
-class PushEnv(MultiContactBalanceEnv):
-    """Quiet stance perturbed by impulsive pushes applied as a body force."""
+class BodyPush:
+    """Horizontal pushes on one robot body through ``xfrc_applied`` (the mechanics of
+    Push-v0, shared with the envs that add a push to their scene, e.g. Slope-v0).
 
-    config_class = PushConfig
-    description = "impulsive pushes on pelvis/torso (EUROBENCH DYSTURBANCE / BenchBalance)"
+    Args:
+        model: the scene's MjModel.
+        body: name of the pushed body.
+        pushes: (start s, impulse N s, direction deg or None = random, duration s) each,
+            validated by the env's config.
+        profile: ``"rect"`` or ``"half_sine"`` (see the module docstring).
+        push_height: application point along the body's z axis from its origin (m).
+        dt: the physics step (s).
+    """
 
-    def __init__(self, **kwargs: Any) -> None:
-        super().__init__(**kwargs)
-        cfg = self.cfg
-        self._body = self.model.body(cfg.body).id
-        self._pushes = cfg._pushes
+    def __init__(self, model: mujoco.MjModel, body: str, pushes: Sequence[tuple[float, float, float | None, float]],
+                 profile: str, push_height: float, dt: float) -> None:
+        self._body = model.body(body).id
+        self._pushes = tuple(pushes)
+        self.profile, self.push_height, self.dt = profile, float(push_height), float(dt)
         n = len(self._pushes)
         self._t0 = np.array([p[0] for p in self._pushes])
         self._J = np.array([p[1] for p in self._pushes])
@@ -159,9 +168,10 @@ class PushEnv(MultiContactBalanceEnv):
         self._active = -1
         self._last_active = -1
 
-    def _on_reset(self, options: dict[str, Any] | None) -> None:
+    def reset(self, data: mujoco.MjData, rng: np.random.Generator) -> None:
+        """Draw the random directions (env RNG) and clear the state and the body force."""
         for i, p in enumerate(self._pushes):
-            d = p[2] if p[2] is not None else float(self.np_random.uniform(0.0, 360.0))
+            d = p[2] if p[2] is not None else float(rng.uniform(0.0, 360.0))
             self._dirs[i] = d
             r = math.radians(d)
             self._u[i] = (math.cos(r), math.sin(r), 0.0)
@@ -169,15 +179,16 @@ class PushEnv(MultiContactBalanceEnv):
         self._impulse[:] = 0.0
         self._step_impulse[:] = 0.0
         self._active = self._last_active = -1
-        self.data.xfrc_applied[self._body] = 0.0
-        self._update_point()
+        data.xfrc_applied[self._body] = 0.0
+        self._update_point(data)
 
-    def _update_point(self) -> None:
-        d, b = self.data, self._body
-        self._point[:] = d.xpos[b] + self.cfg.push_height * d.xmat[b].reshape(3, 3)[:, 2]
+    def _update_point(self, d: mujoco.MjData) -> None:
+        b = self._body
+        self._point[:] = d.xpos[b] + self.push_height * d.xmat[b].reshape(3, 3)[:, 2]
 
-    def _before_substep(self) -> None:
-        d, dt = self.data, self.dt_physics
+    def before_substep(self, d: mujoco.MjData) -> None:
+        """Set the body force of the physics step that starts at ``d.time``."""
+        dt = self.dt
         t = round(d.time / dt) * dt  # on the step grid (data.time accumulates rounding)
         f = self._force
         f[:] = 0.0
@@ -186,7 +197,7 @@ class PushEnv(MultiContactBalanceEnv):
             t0 = self._t0[i]
             if min(t + dt, t0 + self._T[i]) - max(t, t0) <= _T_EPS:  # no overlap (float-safe)
                 continue
-            mag = push_force_step(self.cfg.profile, self._J[i], self._T[i], t0, t, dt)
+            mag = push_force_step(self.profile, self._J[i], self._T[i], t0, t, dt)
             f += mag * self._u[i]
             self._active = self._last_active = i
         x = d.xfrc_applied[self._body]
@@ -194,17 +205,18 @@ class PushEnv(MultiContactBalanceEnv):
             x[:] = 0.0
             return
         # force at the application point: add the torque about the body's CoM
-        self._update_point()
+        self._update_point(d)
         r = self._point - d.xipos[self._body]
         x[0:3] = f
         x[3:6] = np.cross(r, f)
         self._impulse += f * dt
         self._step_impulse += f * dt
 
-    def _task_info(self) -> dict[str, Any]:
-        # called once per env step (and at reset): report and restart the step's sums
+    def info(self, env_dt: float) -> dict[str, Any]:
+        """The ``push_*`` info keys of the env step that just ended (``env_dt`` long);
+        restarts the step's sums (call once per env step and at reset)."""
         last = self._last_active
-        force = self._step_impulse / self.dt
+        force = self._step_impulse / env_dt
         self._step_impulse[:] = 0.0
         self._last_active = -1
         return {
@@ -215,3 +227,25 @@ class PushEnv(MultiContactBalanceEnv):
             "push_point": self._point.copy(),
             "push_directions": self._dirs.copy(),
         }
+
+
+class PushEnv(MultiContactBalanceEnv):
+    """Quiet stance perturbed by impulsive pushes applied as a body force."""
+
+    config_class = PushConfig
+    description = "impulsive pushes on pelvis/torso (EUROBENCH DYSTURBANCE / BenchBalance)"
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(**kwargs)
+        cfg = self.cfg
+        self.push = BodyPush(self.model, cfg.body, cfg._pushes, cfg.profile, cfg.push_height, self.dt_physics)
+
+    def _on_reset(self, options: dict[str, Any] | None) -> None:
+        self.push.reset(self.data, self.np_random)
+
+    def _before_substep(self) -> None:
+        self.push.before_substep(self.data)
+
+    def _task_info(self) -> dict[str, Any]:
+        # called once per env step (and at reset): report and restart the step's sums
+        return self.push.info(self.dt)

@@ -34,17 +34,32 @@ Arguments (besides those of :class:`~wbc_bench.envs.base.EnvConfig`)
     ``direction``  deg    0.0      direction of steepest ascent in the horizontal
                                    plane: 0 = +x (the robot faces uphill), 90 = +y
                                    (left foot uphill), 180 = facing downhill
+    ``push_impulse`` N s  0.0      an optional push on the pelvis (the mechanics of
+                                   Push-v0, :class:`~wbc_bench.envs.push.BodyPush`),
+                                   in [0, 300]; 0 = quiet stance
+    ``push_direction`` deg 180.0   push direction relative to the uphill direction
+                                   (180 = downhill, 0 = uphill, 90 = to its left)
+    ``push_time``  s      1.0      start of the push, in [0, episode)
+    ``push_duration`` s   0.1      duration of the (rectangular) push, [0.001, 1]
     =============  =====  =======  ==================================================
+
+    Why a push: on a rigid slope a stiff posture holds (``pd_hold`` stands on 36 deg with
+    friction 1.0: its CoM stays above the feet and the plane's friction holds them), so
+    quiet stance measures only a controller's friction model. A push downhill needs the
+    tangential forces to grow at the tilted friction cone's steep side and the CoM to be
+    caught: the ladder in ``tasks/slope.yaml`` pushes at every level.
 
     ``ground_friction`` (inherited) is the friction of the inclined plane. Postures that
     need a joint beyond its range (e.g. a cross slope above ~21 deg: ankle roll limit
     0.4 rad) raise ``ValueError`` naming the joint.
 
 Info keys added
-    ``slope_angle`` (rad), ``slope_normal`` (3,) unit normal of the plane (world).
+    ``slope_angle`` (rad), ``slope_normal`` (3,) unit normal of the plane (world); with a
+    push also the ``push_*`` keys of Push-v0.
 
 Version history
-    v0 — initial version.
+    v0 — initial version; the optional push (default off) added later, quiet stance
+    unchanged.
 """
 
 from __future__ import annotations
@@ -57,6 +72,7 @@ import mujoco
 import numpy as np
 
 from wbc_bench.envs.base import EnvConfig, MultiContactBalanceEnv
+from wbc_bench.envs.push import BodyPush
 from wbc_bench.envs.stance import (
     NOMINAL_LEG_LENGTH,
     LegPose,
@@ -83,9 +99,21 @@ class SlopeConfig(EnvConfig):
 
     angle: float = 10.0
     direction: float = 0.0
+    push_impulse: float = 0.0
+    push_direction: float = 180.0
+    push_time: float = 1.0
+    push_duration: float = 0.1
 
     def __post_init__(self) -> None:
         super().__post_init__()
+        if not (math.isfinite(self.push_impulse) and 0.0 <= self.push_impulse <= 300.0):
+            raise ValueError(f"push_impulse={self.push_impulse} N s outside [0, 300] N s")
+        if not math.isfinite(self.push_direction):
+            raise ValueError(f"push_direction={self.push_direction} deg must be finite")
+        if not (math.isfinite(self.push_time) and 0.0 <= self.push_time < self.episode_seconds):
+            raise ValueError(f"push_time={self.push_time} s outside [0, episode_seconds={self.episode_seconds}) s")
+        if not (math.isfinite(self.push_duration) and 0.001 <= self.push_duration <= 1.0):
+            raise ValueError(f"push_duration={self.push_duration} s outside [0.001, 1] s")
         if not (math.isfinite(self.angle) and 0.0 <= self.angle <= 40.0):
             raise ValueError(f"angle={self.angle} deg outside [0, 40] deg")
         if not math.isfinite(self.direction):
@@ -102,6 +130,20 @@ class SlopeEnv(MultiContactBalanceEnv):
         super().__init__(**kwargs)
         set_root_in_key(self.model, self._key_stand, self._root_pos)
         use_exact_friction(self.model)
+        c = self.cfg
+        self.push: BodyPush | None = None
+        if c.push_impulse > 0.0:
+            pushes = [(c.push_time, c.push_impulse, c.direction + c.push_direction, c.push_duration)]
+            self.push = BodyPush(self.model, "pelvis", pushes, "rect", 0.0, self.dt_physics)
+        self._has_substep_hook = self.push is not None  # quiet stance: the plain physics loop
+
+    def _on_reset(self, options: dict[str, Any] | None) -> None:
+        if self.push is not None:
+            self.push.reset(self.data, self.np_random)
+
+    def _before_substep(self) -> None:
+        if self.push is not None:
+            self.push.before_substep(self.data)
 
     def _posture_overrides(self) -> dict[str, float]:
         cfg = self.cfg
@@ -135,4 +177,7 @@ class SlopeEnv(MultiContactBalanceEnv):
         self._slope_angle = math.radians(self.cfg.angle)
 
     def _task_info(self) -> dict[str, Any]:
-        return {"slope_angle": self._slope_angle, "slope_normal": self._normal.copy()}
+        info = {"slope_angle": self._slope_angle, "slope_normal": self._normal.copy()}
+        if self.push is not None:
+            info.update(self.push.info(self.dt))
+        return info

@@ -1,44 +1,49 @@
-# Slope-v0 ladder. Outcomes measured with seed 0, 4 s episodes (ground_friction 1.0):
-#   level  angle    MCB                  pd_hold
-#   S5      5 deg   survives             survives
-#   S10    10 deg   survives (default)   survives
-#   S15    15 deg   survives             survives
-#   S20    20 deg   survives             survives
-#   S22    22 deg   falls at 1.29 s      survives
-#   S25    25 deg   falls at 1.12 s      survives
-# pd_hold survives every level (also 30 and 36 deg): it is a stiff joint PD holding the
-# slope posture, whose CoM stays above the feet, and the plane's friction (1.0) holds
-# its feet. This ladder does NOT discriminate pd_hold from MCB; it measures the limit
-# of MCB's contact model (inscribed friction pyramid, mu / sqrt 2 = 0.354 with mu = 0.5:
-# atan 0.354 = 19.5 deg). Facing downhill MCB already falls at 20 deg.
+# Slope-v0 ladder: facing uphill on a rigid inclined plane (ground_friction 1.0), pushed
+# downhill (backwards) on the pelvis with 20 N s (0.1 s) at t = 1 s, 4 s episodes.
+# Outcomes measured with seed 0 (torque mode, MCB with the estimated base state):
+#   level  angle     MCB                  pd_hold
+#   S00     0 deg    survives             survives
+#   S05     5 deg    survives             falls at 3.17 s
+#   S10    10 deg    survives (default)   falls at 2.91 s
+#   S12    12.5 deg  survives             falls at 2.82 s
+#   S15    15 deg    falls at 2.75 s      falls at 2.73 s
+#   S20    20 deg    falls at 2.27 s      falls at 2.57 s
+# Why the push: quiet stance on the slope does not discriminate (pd_hold, a stiff joint
+# PD holding the slope posture, stands on 36 deg; MCB falls beyond 19.5 deg, where its
+# inscribed friction pyramid mu / sqrt 2 = 0.354 with mu = 0.5 cannot hold the slope).
+# Measure with: python -c "import gymnasium as gym, wbc_bench; ..." (the loop of
+# tests/helpers.run_policy over these kwargs), or `wbc-bench run wbc_bench/Slope-v0
+# --policy mcb --seconds 4 --env-kwarg angle=10 --env-kwarg push_impulse=20`.
 env: wbc_bench/Slope-v0
 description: >-
-  quiet stance facing uphill on a rigid inclined plane (ground_friction 1.0). Seed 0,
-  4 s: MCB survives 20 deg and falls at 22 deg (its friction pyramid mu / sqrt 2 = 0.354
-  makes its wrench QP infeasible beyond 19.5 deg); pd_hold survives every level, so
-  the ladder does not discriminate pd_hold from MCB.
+  facing uphill on a rigid inclined plane (ground_friction 1.0), pushed downhill with
+  20 N s at 1 s. Seed 0, 4 s: pd_hold falls from 5 deg on, MCB survives 12.5 deg and
+  falls at 15 deg.
 parameter: angle
 unit: deg
 default_level: S10
 common:
   episode_seconds: 4.0
   direction: 0.0
+  push_impulse: 20.0
+  push_direction: 180.0
+  push_time: 1.0
 levels:
-  - name: S5
+  - name: S00
+    value: 0.0
+    kwargs: {angle: 0.0}
+  - name: S05
     value: 5.0
     kwargs: {angle: 5.0}
   - name: S10
     value: 10.0
     kwargs: {angle: 10.0}
+  - name: S12
+    value: 12.5
+    kwargs: {angle: 12.5}
   - name: S15
     value: 15.0
     kwargs: {angle: 15.0}
   - name: S20
     value: 20.0
     kwargs: {angle: 20.0}
-  - name: S22
-    value: 22.0
-    kwargs: {angle: 22.0}
-  - name: S25
-    value: 25.0
-    kwargs: {angle: 25.0}

@@ -75,21 +75,45 @@ def test_invalid_kwargs_name_the_value(kw, match):
 
 
 def test_mcb_survives_the_default_level():
+    """S10: 10 deg facing uphill, pushed downhill with 20 N s at 1 s."""
     lad = load_ladder("slope")
     term, info = _run("mcb", **lad.env_kwargs(lad.default_level))
     assert not term and info["time"] == pytest.approx(4.0)
+    np.testing.assert_allclose(info["push_impulse"], [-20.0, 0.0, 0.0], atol=1e-6)  # downhill = -x
 
 
 def test_mcb_falls_at_the_hardest_level():
-    """Beyond atan(0.5 / sqrt 2) = 19.5 deg MCB's friction pyramid cannot hold the slope."""
     lad = load_ladder("slope")
     term, _ = _run("mcb", **lad.env_kwargs(len(lad.levels) - 1))
     assert term
 
 
-def test_pd_hold_does_not_fall_where_mcb_does():
-    """Documents that this env does NOT discriminate pd_hold from MCB (see tasks/slope.yaml):
-    the stiff joint PD holds the slope posture on the level where MCB falls."""
+def test_pd_hold_falls_where_mcb_survives():
+    """The ladder discriminates: on 5 deg the push throws the stiff joint PD over (seed 0:
+    falls at 3.2 s), MCB recovers."""
     lad = load_ladder("slope")
-    term, _ = _run("pd_hold", **lad.env_kwargs(len(lad.levels) - 1))
+    term, info = _run("pd_hold", **lad.env_kwargs("S05"))
+    assert term
+    term, _ = _run("mcb", **lad.env_kwargs("S05"))
     assert not term
+
+
+def test_quiet_stance_on_the_slope_needs_no_controller():
+    """Without the push the stiff joint PD holds 25 deg (friction 1.0: the CoM stays above
+    the feet and the plane holds them), where MCB's friction pyramid (mu / sqrt 2 =
+    0.354 with mu = 0.5: atan 0.354 = 19.5 deg) makes it fall: why the ladder pushes."""
+    term, _ = _run("pd_hold", angle=25.0, episode_seconds=3.0)
+    assert not term
+    term, _ = _run("mcb", angle=25.0, episode_seconds=3.0)
+    assert term
+
+
+def test_push_kwargs_are_validated_and_push_downhill():
+    with pytest.raises(ValueError, match="push_impulse"):
+        gym.make(ENV, push_impulse=-1.0)
+    with pytest.raises(ValueError, match="push_time"):
+        gym.make(ENV, push_impulse=10.0, push_time=99.0)
+    env = gym.make(ENV, angle=10.0, direction=90.0, push_impulse=5.0, push_time=0.0, episode_seconds=0.2)
+    env.reset(seed=0)
+    _, _, _, _, info = env.step(np.zeros(25))
+    np.testing.assert_allclose(info["push_force"] / np.linalg.norm(info["push_force"]), [0.0, -1.0, 0.0], atol=1e-12)
