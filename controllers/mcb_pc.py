@@ -7,6 +7,8 @@ of the contact map (6.75, W_sup = Q_sup):
 
 * mean support twist  vbar = (Ad_sup)^{Q+} v_sup = (Ad_sup^T Q^-1 Ad_sup)^-1 Ad_sup^T Q^-1 v_sup,
 * group-motion power  P_GM = -vbar^T F_sup^res  with F_sup^res = Ad_sup^T F_sup^opt,
+* internal stress     F_sup^int = (I - (Ad_sup^T)^{Q+} Ad_sup^T) F_sup^opt (6.74),
+* relative-motion power P_RM = -v_sup^T F_sup^int (6.76),
 
 and passivates the group motion by moving the setpoints of the CoM compliance and, as one
 rigid body with it, of the interaction compliances (Omega_int v_int,d = Ad_int Omega_c
@@ -23,13 +25,16 @@ tanks (6.92, 6.93):
 
 Tanks with zero capacity give exactly (6.91). The variant with gravity-compensation
 switching (6.81, 6.82) is available (``gravity_switching=True``), as is the relative
-compliance with variable damping (6.66, 6.67, 6.83), off by default as in the thesis
-experiments. Causality is resolved by a unit delay: the power terms use the previous
-tick's F_sup^opt (6.4.2).
+compliance with variable damping (``relative_compliance=True``; (6.66), (6.67), (6.83),
+see :meth:`MCBPC._relative_compliance`), off by default as in the thesis experiments
+(6.4.5); its variable damper acts at once (6.83): the energy tanks of the relative motion
+(6.94), (6.95) are not implemented. Causality is resolved by a unit delay: the power terms
+use the previous tick's F_sup^opt (6.4.2).
 
 Sign note: the thesis defines P_GM with a minus in (6.76) and without in the text after
 (6.91) and in beta_act of (6.92)/(6.93); this module uses the physical meaning throughout
-(P_GM > 0 = the controller injects energy, e.g. a loaded foot moving down).
+(P_GM > 0 = the controller injects energy, e.g. a loaded foot moving down). The same holds
+for P_RM.
 """
 
 from __future__ import annotations
@@ -38,6 +43,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from wbc_bench.compliance import CartesianCompliance
 from wbc_bench.controllers.mcb import G0, MCB
 from wbc_bench.model import RobotState
 from wbc_bench.spatial import exp_so3, rotation_error
@@ -53,24 +59,37 @@ class MCBPC(MCB):
         tank_max: capacity of the tanks, J (E7 uses 3 / 0.2 / 5 J for x / y / z).
         gravity_switching: use (6.81)/(6.82) (disable gravity compensation when P_GM^g > 0)
             instead of the simplified (6.91).
-        relative_compliance: add the relative compliance with variable damping (6.66).
+        relative_compliance: add the relative compliance with variable damping (6.66),
+            (6.67), (6.83) between the support end-effectors (off in the thesis
+            experiments, 6.4.5).
+        rel_K: (translational N/m, rotational Nm/rad) stiffness of the relative compliance
+            (the potential V_RM^K of (6.67)), isotropic, per virtual link.
+        rel_D: (Ns/m, Nms/rad) constant damping D_RM of (6.67), isotropic, per link.
     """
 
     def __init__(self, env: Any, *args: Any, tank_init: Sequence[float] = (0.0,) * 6,
                  tank_max: Sequence[float] = (0.0,) * 6, gravity_switching: bool = False,
-                 relative_compliance: bool = False, **kwargs: Any) -> None:
+                 relative_compliance: bool = False, rel_K: tuple[float, float] = (200.0, 10.0),
+                 rel_D: tuple[float, float] = (20.0, 0.5), **kwargs: Any) -> None:
         self._tank_init = np.asarray(tank_init, float)
         self._tank_max = np.asarray(tank_max, float)
         if self._tank_init.shape != (6,) or self._tank_max.shape != (6,):
             raise ValueError("tank_init and tank_max need 6 entries (x, y, z, rx, ry, rz)")
         if np.any(self._tank_init < 0) or np.any(self._tank_max < 0):
             raise ValueError("tank energies must be >= 0")
-        if relative_compliance:
-            raise NotImplementedError(
-                "the relative compliance (6.66, 6.67, 6.83) is not implemented yet; the thesis "
-                "experiments run MCB-PC without it (6.4.5)")
+        if len(rel_K) != 2 or len(rel_D) != 2 or min(rel_K) <= 0 or min(rel_D) <= 0:
+            raise ValueError(f"rel_K={rel_K}, rel_D={rel_D}: need two positive numbers each (6.67: "
+                             "V_RM^K positive definite, D_RM positive definite)")
         self.gravity_switching = gravity_switching
+        self.relative_compliance = bool(relative_compliance)
+        # one Cartesian compliance (ch. 4) per virtual link, parameters in the desired frame
+        # "D" (so that V_RM^K depends on the relative pose only, and its wrench pair is internal)
+        self.rel_cpl = CartesianCompliance(rel_K[0], rel_K[1], rel_D[0], rel_D[1], frame="D")
+        assert self.rel_cpl.diagonal_fast is not None  # isotropic: see _relative_compliance
         super().__init__(env, *args, **kwargs)
+        self._F_RM = np.zeros(6 * len(self.ee))  # E tau_RM in contact space (6.66), all blocks
+        self._F_int = np.zeros(6 * len(self.ee))
+        self._rm_vrm, self._rm_tau = np.zeros(6), np.zeros(6)
 
     def reset(self) -> None:
         super().reset()
@@ -81,34 +100,59 @@ class MCBPC(MCB):
         self.sigma_g = 1.0
         self.setpoint_offset = np.zeros(6)  # d: setpoint minus initial setpoint (m, rad)
         self.P_GM = np.zeros(6)
+        # relative compliance (6.66), (6.67), (6.83)
+        self._rm_sup: tuple[int, ...] = ()  # the supports its virtual linkage connects
+        self._rm_rest: list[tuple[np.ndarray, np.ndarray]] = []  # rest pose of link j in frame of support 0
+        self.P_RM = 0.0  # (6.76), > 0: the active element injects into the relative motion
+        self.P_RM_var = 0.0  # v_RM^T D_RM^var v_RM, drained by the variable damper (>= 0)
+        self.d_RM_var = 0.0  # trace of D_RM^var (>= 0): the variable damping
+        self.P_RM_cpl = 0.0  # v_RM^T tau_RM^cpl, power of the relative compliance on the robot
+        self.V_RM = 0.0  # V_RM^K (6.67)
+        self.E_RM_act = 0.0  # int P_RM dt
+        self.E_RM_var = 0.0  # int P_RM_var dt (dissipated by the variable damper)
+        self.E_RM_cpl = 0.0  # int P_RM_cpl dt (work of the relative compliance on the robot)
+        self.rm_active = False
+        if hasattr(self, "_F_RM"):
+            self._F_RM[:] = 0.0
 
     # --------------------------------------------------------------- the tick
     def _control(self, st: RobotState):
         if self._x_cd0 is None:
             self._x_cd0, self._R_cd0 = self.x_cd.copy(), self.R_cd.copy()
-        self._passivity_control(st)
+        split = self._support_split(st)
+        self._passivity_control(st, split)
+        if self.relative_compliance:
+            self._relative_compliance(st, split)
         tau, F = super()._control(st)
+        if self.relative_compliance and self._rm_sup:
+            tau += st.Jp_stack.T @ self._F_RM  # (6.66): + (J'_sup)^T E tau_RM^cpl
         self._F_prev = F.copy()
         self.diagnostics.update(self.diagnostics_extra())
         return tau, F
 
-    def _passivity_control(self, st: RobotState) -> None:
+    def _support_split(self, st: RobotState):
+        """The supports' columns, contact map and the Q-weighted pieces of (6.74)-(6.76);
+        None before the first QP solution (unit delay) or without a support."""
+        sup = [i for i in range(len(self.ee)) if self.support[i]]
+        if not sup:
+            return None
+        cols = np.concatenate([np.arange(6 * i, 6 * i + 6) for i in sup])
+        AdT_s = st.AdT_stack[:, cols]  # (6, 6 psi_sup)
+        if self._F_prev is None:  # first tick: no weights and wrenches yet
+            return sup, cols, AdT_s, None, None, st.frame_vel_stack[cols]
+        Qinv = 1.0 / self._W[cols]
+        A = (AdT_s * Qinv) @ AdT_s.T  # Ad^T Q^-1 Ad
+        return sup, cols, AdT_s, Qinv, A, st.frame_vel_stack[cols]
+
+    def _passivity_control(self, st: RobotState, split) -> None:
         """Move the setpoints by (6.91)/(6.93) with the previous tick's wrenches."""
         dt = self.env.dt
         self.v_cd = np.zeros(6)
-        if self._F_prev is None:
+        if split is None or split[3] is None:
             return
-        sup = [i for i in range(len(self.ee)) if self.support[i]]
-        if not sup:
-            return
-        AdT = st.AdT_stack
-        cols = np.concatenate([np.arange(6 * i, 6 * i + 6) for i in sup])
-        AdT_s = AdT[:, cols]  # (6, 6 psi_sup)
-        Qinv = 1.0 / self._W[cols]
-        v_sup = st.frame_vel_stack[cols]
+        sup, cols, AdT_s, Qinv, A, v_sup = split
         F_sup = self._F_prev[cols]
         # (6.75), W = Q_sup: vbar = (Ad^T Q^-1 Ad)^-1 Ad^T Q^-1 v_sup
-        A = (AdT_s * Qinv) @ AdT_s.T
         vbar = np.linalg.solve(A, (AdT_s * Qinv) @ v_sup)
         F_res = AdT_s @ F_sup
         if self.gravity_switching:
@@ -149,6 +193,112 @@ class MCBPC(MCB):
             self.ee_target[name] = (x_old + v_cd[0:3] * dt + dR @ (x_i - x_old), dR @ R_i)
         self.setpoint_offset = np.r_[self.x_cd - self._x_cd0, rotation_error(self.R_cd, self._R_cd0)]
 
+    def _relative_compliance(self, st: RobotState, split) -> None:
+        """The relative compliance with variable damping, (6.66), (6.67), (6.83); writes
+        E tau_RM^cpl (contact space) into ``self._F_RM``.
+
+        Virtual linkage (3.45, Williams and Khatib 1993): the first support r is the root;
+        link j (every other support) carries the generalized force tau_j in R^6, a wrench
+        on support j, and E maps it to the contacts as (block j: tau_j, block r:
+        -X_rj tau_j) with X_rj the transport of a wrench from x_j to x_r (the moment
+        grows by (x_j - x_r) x f). Then Ad_sup^T E = 0: tau_RM never changes the overall
+        support wrench (3.5), so it stays out of the residuum delta_c (6.10) and out of the
+        cQP, as in the thesis (it can therefore violate the contact model, 6.4.2). The
+        link velocity is v_RM = E^T J'_sup qdot = E^T v_sup (the Ad_sup v_c part vanishes),
+        i.e. the twist of support j relative to a frame rigidly attached to the root, at
+        x_j. (The thesis writes E^T for the map to the contacts and E for the velocities
+        with E in R^{6 psi_sup x 6(psi_sup - 1)}; only this transposition is dimensionally
+        consistent.)
+
+        (6.67): tau_RM^cpl = -(grad V_RM^K)^T - (D_RM + D_RM^var) v_RM, where V_RM^K and
+        D_RM are those of a Cartesian compliance (ch. 4, reference frame "D") of support j
+        towards its rest pose relative to the root (the relative pose when the support
+        set formed), the desired frame moving rigidly with the root (v_d of 4.34).
+
+        (6.83) with the unit delay (previous tick's F_sup^opt): if the relative-motion
+        power P_RM = -v_sup^T F_sup^int > 0, the variable damper is switched on with
+        E D_RM^var v_RM = -F_sup^int, i.e. D_RM^var v_RM = -(F_sup^int)_j per link (the
+        link blocks of the internal stress; the root block follows since Ad^T F^int = 0).
+        It drains v_RM^T D_RM^var v_RM = P_RM, exactly the injected power: -v_RM^T
+        D_RM^var v_RM + P_RM = 0 in (6.78). A positive semi-definite D_RM^var with this
+        product is the rank-one w w^T / (v_RM^T w) (w = D_RM^var v_RM, v_RM^T w = P_RM > 0);
+        its trace is reported as the variable damping ``d_RM_var``. Else D_RM^var = 0. The
+        internal stress uses the projector of (6.74)/(6.76), (I - (Ad^T)^{Q+} Ad^T); the
+        thesis prints (I - Ad (Ad)^{Q+}) in (6.83), its transpose, which does not lie in
+        the null space of Ad^T for Q_sup != c I and would not cancel P_RM.
+        """
+        F_RM = self._F_RM
+        F_RM[:] = 0.0
+        self.P_RM = self.P_RM_var = self.d_RM_var = self.P_RM_cpl = self.V_RM = 0.0
+        self.rm_active = False
+        if split is None or len(split[0]) < 2:
+            self._rm_sup = ()
+            return
+        sup, cols, AdT_s, Qinv, A, v_sup = split
+        key = tuple(sup)
+        pos, rot, vel = st.frame_pos_stack, st.frame_rot_stack, st.frame_vel_stack
+        r = sup[0]
+        x_r, R_r, v_r = pos[r], rot[r], vel[6 * r : 6 * r + 6]
+        if key != self._rm_sup:  # a new support set: the linkage rests at the current poses
+            self._rm_sup = key
+            self._rm_rest = [(R_r.T @ (pos[j] - x_r), R_r.T @ rot[j]) for j in sup[1:]]
+        # (6.83): internal stress of the previous tick's F_sup^opt and its power (6.76)
+        w_on = False
+        if self._F_prev is not None:
+            F_sup = self._F_prev[cols]
+            F_int = F_sup - (Qinv[:, None] * AdT_s.T) @ np.linalg.solve(A, AdT_s @ F_sup)
+            self.P_RM = P_RM = -float(v_sup @ F_int)
+            if P_RM > 0.0:
+                w_on = True
+                Fi = self._F_int
+                Fi[cols] = F_int
+        wx, wy, wz = v_r[3:6].tolist()
+        v_rm, tau_j = self._rm_vrm, self._rm_tau
+        P_cpl = 0.0
+        for n, j in enumerate(sup[1:]):
+            p_rel, R_rel = self._rm_rest[n]
+            x_d = x_r + R_r @ p_rel
+            R_d = R_r @ R_rel
+            x_j, v_j = pos[j], vel[6 * j : 6 * j + 6]
+            # v_RM,j = E_j^T v_sup = v_j - X_rj^T v_r (the root's motion rigidly carried to x_j)
+            ax, ay, az = (x_j - x_r).tolist()
+            np.subtract(v_j, v_r, out=v_rm)
+            v_rm[0] -= wy * az - wz * ay
+            v_rm[1] -= wz * ax - wx * az
+            v_rm[2] -= wx * ay - wy * ax
+            # (4.10) towards the rest pose moving rigidly with the root: -(grad V)^T -
+            # D (v_j - Omega_AD v_d), v_d = (v_r + w_r x (x_d - x_r), w_r) (4.34); here
+            # v_j - Omega_AD v_d = v_RM,j, and with isotropic gains the fixed-setpoint
+            # short path of the compliance, fed v_RM,j, gives the same wrench
+            _, V_j = self.rel_cpl.wrench(x_j, rot[j], v_rm, x_d, R_d, out=tau_j)
+            self.V_RM += V_j
+            if w_on:
+                w = self._F_int[6 * j : 6 * j + 6]  # -(D_RM^var v_RM) of link j (6.83)
+                self.P_RM_var -= float(v_rm @ w)
+                self.d_RM_var += float(w @ w)
+                tau_j += w  # tau_RM^cpl,j = ... - D_RM^var v_RM
+            P_cpl += float(v_rm @ tau_j)
+            # E tau: +tau_j on support j, the transported opposite on the root
+            F_RM[6 * j : 6 * j + 6] = tau_j
+            fx, fy, fz = tau_j[0:3].tolist()
+            F_RM[6 * r : 6 * r + 6] -= tau_j
+            F_RM[6 * r + 3] -= ay * fz - az * fy  # (x_j - x_r) x f
+            F_RM[6 * r + 4] -= az * fx - ax * fz
+            F_RM[6 * r + 5] -= ax * fy - ay * fx
+        if w_on:
+            self.rm_active = True
+            self.d_RM_var /= self.P_RM  # tr(w w^T / (v_RM^T w)), v_RM^T w = P_RM > 0
+        self.P_RM_cpl = P_cpl
+        dt = self.env.dt
+        self.E_RM_act += self.P_RM * dt
+        self.E_RM_var += self.P_RM_var * dt
+        self.E_RM_cpl += P_cpl * dt
+
     def diagnostics_extra(self) -> dict[str, Any]:
-        return {"tanks": self.tanks.copy(), "P_GM": self.P_GM.copy(), "setpoint_offset": self.setpoint_offset.copy(),
-                "sigma_g": self.sigma_g}
+        d = {"tanks": self.tanks.copy(), "P_GM": self.P_GM.copy(), "setpoint_offset": self.setpoint_offset.copy(),
+             "sigma_g": self.sigma_g}
+        if self.relative_compliance:
+            d.update(P_RM=self.P_RM, P_RM_var=self.P_RM_var, d_RM_var=self.d_RM_var, P_RM_cpl=self.P_RM_cpl,
+                     V_RM=self.V_RM, E_RM_act=self.E_RM_act, E_RM_var=self.E_RM_var, E_RM_cpl=self.E_RM_cpl,
+                     rm_active=self.rm_active, F_RM=self._F_RM.reshape(-1, 6).copy())
+        return d

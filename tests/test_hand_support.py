@@ -82,3 +82,22 @@ def test_wall_variant_keeps_the_e1_scene():
     assert h.data.site_xmat[s].reshape(3, 3)[:, 2] @ np.array([0.0, 0.0, 1.0]) > 0.999  # palm face down
     with pytest.raises(ValueError, match="support"):
         gym.make("wbc_bench/HandSupport-v0", support="table")
+
+
+@pytest.mark.slow
+def test_e10_reproduction_full_timeline():
+    """``python scripts/reproduce.py E10`` (seed 0, ~2 min): both balance the full 10 s on
+    left foot + hand with the foot lifted ~4.4 cm; MCB-ACT moves its CoM towards the left
+    foot before the release (measured +6.1 cm; thesis: back to y = 1.5 cm) and loads the
+    hand less (120 N vs MCB's 200 N). Not reproduced: the thesis' 6.6 cm shift towards the
+    hand right after the switch (measured -0.3 cm: adding the hand barely moves the
+    optimum of V_P over the 409 faces of the feet + hand polyhedron)."""
+    from wbc_bench.experiments import run_e10
+
+    r = run_e10()
+    assert r.survived
+    v = {q: x for q, _, x, _ in r.rows}
+    assert v["MCB-ACT: balanced on left foot + hand"] == pytest.approx(10.0, abs=0.01)
+    assert v["MCB-ACT: right foot lifted (mean, one-foot phase)"] > 3.5
+    assert v["MCB-ACT: CoM y before the lift"] > 3.0
+    assert v["MCB-ACT: handle force (vertical, mean)"] < 0.8 * v["MCB: handle force (vertical, mean)"]

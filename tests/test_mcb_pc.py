@@ -56,3 +56,188 @@ def test_e5_mcb_pc_drains_energy_and_rides_along(e5):
                           "-1.5 J (no net injection): not reproduced, see the issue note", strict=False)
 def test_e5_mcb_injects_energy(e5):
     assert e5.trace["results"]["MCB"]["E"] > 0.0
+
+
+# ------------------------------------------------ relative compliance (6.66), (6.67), (6.83)
+def test_relative_compliance_on_rigid_ground_stands_and_does_no_work():
+    """Rigid ground (Stand-v0): v_sup ~ 0, so the relative compliance of (6.66)/(6.67) has
+    nothing to do: MCB-PC with it stands like without (CoM error < 5 mm), its variable
+    damper drains >= 0 (6.83), and it does ~no work on the robot after the initial ~30 ms
+    in which the robot settles on its soles (measured: -0.099 J in the first 30 ms, |.| <
+    1e-4 J afterwards; it drains, never injects)."""
+    env = gym.make("wbc_bench/Stand-v0", episode_seconds=3.0)
+    pol = make_policy("mcb_pc", env, relative_compliance=True)
+    obs, _ = env.reset(seed=0)
+    pol.reset()
+    term = trunc = False
+    E_settled = None
+    P_var, P_RM = [], []
+    while not (term or trunc):
+        obs, _, term, trunc, info = env.step(pol(obs))
+        d = pol.diagnostics
+        P_var.append(d["P_RM_var"])
+        P_RM.append(d["P_RM"])
+        if E_settled is None and info["time"] >= 0.5:
+            E_settled = d["E_RM_cpl"]
+    d = pol.diagnostics
+    assert not term
+    assert np.linalg.norm(d["com_error"]) < 0.005
+    assert min(P_var) >= 0.0 and d["d_RM_var"] >= 0.0
+    assert np.all(np.asarray(P_RM) - np.asarray(P_var) <= 1e-9)  # (6.83): compensated every tick
+    assert -0.2 < d["E_RM_cpl"] <= 1e-6  # J: dissipative
+    assert abs(d["E_RM_cpl"] - E_settled) < 1e-3  # J, from 0.5 s to 3 s
+    # the linkage rests at the first tick's relative pose (the reset's joint noise tilts
+    # the soles, which then settle flat): a small constant potential is left (measured 5 mJ)
+    assert 0.0 <= d["V_RM"] < 0.02  # J
+
+
+def test_relative_compliance_short_path_equals_the_moving_setpoint_compliance():
+    """The relative compliance feeds the isotropic Cartesian compliance the relative twist
+    v_RM = v_j - X^T v_r with a fixed setpoint; that must equal (4.10) with the rest pose
+    moving rigidly with the root, v_d = (v_r + w_r x (x_d - x_r), w_r) (4.34)."""
+    from wbc_bench.compliance import CartesianCompliance
+    from wbc_bench.spatial import exp_so3
+
+    rng = np.random.default_rng(0)
+    cpl = CartesianCompliance(200.0, 10.0, 20.0, 0.5, frame="D")
+    for _ in range(20):
+        x_r, x_j = rng.normal(size=3), rng.normal(size=3)
+        R_r, R_j = exp_so3(rng.normal(size=3)), exp_so3(rng.normal(size=3))
+        v_r, v_j = rng.normal(size=6), rng.normal(size=6)
+        x_d = x_r + R_r @ rng.normal(scale=0.2, size=3)
+        R_d = R_r @ exp_so3(rng.normal(scale=0.3, size=3))
+        v_d = np.r_[v_r[:3] + np.cross(v_r[3:], x_d - x_r), v_r[3:]]
+        v_rm = v_j - np.r_[v_r[:3] + np.cross(v_r[3:], x_j - x_r), v_r[3:]]
+        F_ref, V_ref = cpl.wrench(x_j, R_j, v_j, x_d, R_d, v_d)
+        F, V = cpl.wrench(x_j, R_j, v_rm, x_d, R_d)
+        np.testing.assert_allclose(F, F_ref, atol=1e-10)
+        assert V == pytest.approx(V_ref, abs=1e-12)
+
+
+def _rocker_flip(relative_compliance: bool) -> dict:
+    """One E5 flip (left foot on the rocker, 5.6 cm up and down over 1-3 s); per tick: P_RM
+    of the delayed wrench (what (6.83) uses) and of the tick's own wrench (computed after
+    the cQP: includes the unit delay's error), the damper's power, the variable damping,
+    and the residual of Ad^T E tau_RM (0: internal)."""
+    from wbc_bench.controllers.mcb_pc import MCBPC
+
+    class Probe(MCBPC):
+        def _control(self, st):
+            tau, F = super()._control(st)
+            cols = np.r_[0:12]  # both feet support
+            AdT = st.AdT_stack[:, cols]
+            Qi = 1.0 / self._W[cols]
+            Fs = F[cols]
+            F_int = Fs - (Qi[:, None] * AdT.T) @ np.linalg.solve((AdT * Qi) @ AdT.T, AdT @ Fs)
+            self.diagnostics["P_RM_now"] = -float(st.frame_vel_stack[cols] @ F_int)
+            self.diagnostics["internal_residual"] = float(np.abs(st.AdT_stack @ self._F_RM).max())
+            return tau, F
+
+    env = gym.make("wbc_bench/Rocker-v0", drive="flip", pivot_offset=-0.30, flip_angle=10.8, flips=1,
+                   episode_seconds=3.5)
+    pol = Probe(env, relative_compliance=relative_compliance, estimator_weights={"right_foot": 1.0})
+    assert pol.ee[:2] == ("left_foot", "right_foot") and tuple(pol.support[:2]) == (True, True)
+    obs, _ = env.reset(seed=0)
+    pol.reset()
+    keys = ("P_RM", "P_RM_now", "P_RM_var", "d_RM_var", "internal_residual")
+    rec = {k: [] for k in keys}
+    term = trunc = False
+    while not (term or trunc):
+        obs, _, term, trunc, info = env.step(pol(obs))
+        for k in keys:
+            rec[k].append(pol.diagnostics.get(k, 0.0))
+    out = {k: np.asarray(v) for k, v in rec.items()}
+    out["fell"] = term
+    out["E"] = {k: pol.diagnostics.get(k) for k in ("E_RM_act", "E_RM_var", "E_RM_cpl")}
+    return out
+
+
+@pytest.fixture(scope="module")
+def rocker_rc():
+    return {"on": _rocker_flip(True), "off": _rocker_flip(False)}
+
+
+def test_relative_compliance_passivates_the_relative_motion_on_the_rocker(rocker_rc):
+    """Rocker (one E5 flip): the rocker moves one foot relative to the other, so the active
+    element injects into the relative motion. (6.83): the variable damping is >= 0 and the
+    damper drains exactly the injected power (-v_RM^T D_var v_RM + P_RM = 0 while P_RM > 0,
+    D_var = 0 otherwise; measured: 0.25 J drained). Measured with each tick's own wrench
+    (the unit delay's error included), the power left in the relative motion is
+    dissipative over the flip (-1.1 J) and its positive part is 0.12 J, against 1.0 J of
+    positive P_RM without the relative compliance (same flip). The virtual linkage is
+    internal: Ad_sup^T E tau_RM = 0, so it leaves the CoM wrench of (6.6) alone."""
+    r, off, dt = rocker_rc["on"], rocker_rc["off"], 0.001
+    assert not r["fell"] and not off["fell"]
+    assert r["d_RM_var"].min() >= 0.0 and r["P_RM_var"].min() >= 0.0
+    on = r["P_RM"] > 0.0
+    assert on.sum() > 100 and (~on).sum() > 100  # the damper switches (6.83)
+    np.testing.assert_allclose(r["P_RM_var"][on], r["P_RM"][on], rtol=1e-9, atol=1e-9)
+    assert np.all(r["P_RM_var"][~on] == 0.0)
+    assert np.all(r["d_RM_var"][~on] == 0.0)
+    assert np.clip(r["P_RM"], 0, None).sum() * dt > 0.1  # J injected into the relative motion
+    assert r["E"]["E_RM_var"] == pytest.approx(np.clip(r["P_RM"], 0, None).sum() * dt, rel=1e-9)
+    net = r["P_RM_now"] - r["P_RM_var"]
+    assert net.sum() * dt < -0.3  # J: the relative motion is passive over the flip
+    injected_off = np.clip(off["P_RM_now"], 0, None).sum() * dt
+    assert injected_off > 0.5  # J, without the relative compliance
+    assert np.clip(net, 0, None).sum() * dt < 0.3 * injected_off
+    assert r["internal_residual"].max() < 1e-9
+
+
+# ------------------------------------------------------------- E7 (6.4.5, Fig. 6.12)
+@pytest.fixture(scope="module")
+def e7():
+    """E7 over its first 8 s (the thesis' robot stands > 25 s; here it falls at ~4.8 s)."""
+    from wbc_bench.experiments import run_e7
+
+    return run_e7(seconds=8.0)
+
+
+def _row(rep, name):
+    return next(m for q, _, m, _ in rep.rows if q.startswith(name))
+
+
+def test_e7_mcb_pc_equals_mcb_while_the_tanks_have_energy(e7):
+    """Thesis 6.4.4: "the MCB-PC controller is identical to the MCB version ... as long as
+    the energy tanks are filled". An MCB fed the same observations as the MCB-PC of the
+    rollout commands the same torques, bit for bit, until the first tank (y) empties
+    (measured: 2016 ticks, difference 0.0); in the second after, they differ (by up to
+    1.05 tau_max)."""
+    n = e7.trace["n_full"]
+    assert n > 1500  # the 0.5 s settling + more than 1 s of the experiment
+    assert np.max(e7.trace["da"][:n]) <= 1e-12
+    assert _row(e7, "  ... in the 1 s after") > 1e-3
+
+
+def test_e7_y_tank_empties_first_then_the_com_moves_sideways(e7):
+    """E7 in simulation (seed 0): the 0.2 J y tank empties first (measured 1.5 s after the
+    start; thesis 5 s), before the x tank (3.7 s; thesis 25 s) and the z tank (3.5 s).
+    Until a tank is empty its setpoint coordinate does not move; once the y tank is empty
+    the CoM setpoint rides along sideways (6.93) and the CoM and the feet's combined CoP
+    follow: 1 s later the setpoint has moved 1.0 cm, the CoM 1.14 cm and the CoP 1.15 cm
+    (thesis: CoM and CoP 1.1 cm). The match is partly luck: with seeds 1 and 2 the y tank
+    empties 0.04-0.05 s after the start and the CoM has moved 2.8-3.0 cm 1 s later (MCB
+    keeps a small roll oscillation of the feet on the foam going that injects ~0.1-0.3 W
+    into the y group motion, so the 0.2 J tank does not last), and the shift keeps
+    growing (see the xfail below)."""
+    tr, T = e7.trace, e7.trace["times"]
+    t, off = tr["t"], tr["offset"]
+    assert T["y"] < 5.0
+    assert T["y"] < T["x"] and T["y"] < T["z"]
+    assert np.all(off[t < T["x"], 0] == 0.0) and np.all(off[t < T["z"], 2] == 0.0)
+    assert np.all(off[t < T["y"], 1] == 0.0)
+    dy_set = off[np.searchsorted(t, T["y"] + 1.0), 1]
+    dy_com, dy_cop = _row(e7, "CoM y shift 1 s"), _row(e7, "CoP y shift 1 s")  # cm
+    assert abs(dy_set) > 0.005
+    assert 0.5 < abs(dy_com) < 5.0 and 0.5 < abs(dy_cop) < 5.0
+    assert np.sign(dy_com) == np.sign(dy_set) == np.sign(dy_cop)
+
+
+@pytest.mark.xfail(reason="E7 hardware: after the y tank empties the CoM/CoP shift of 1.1 cm stays and the "
+                          "robot stands until the x tank empties at 25 s; in simulation the sideways ride "
+                          "along keeps growing (4.6 cm when the x tank empties at 3.7 s) and the robot falls "
+                          "sideways at 4.8 s: not reproduced, see the issue note", strict=False)
+def test_e7_sideways_shift_stays_small_and_the_robot_stands(e7):
+    assert e7.survived
+    assert _row(e7, "max |CoM y shift|") < 2.2  # cm, 2x the thesis' 1.1 cm
+    assert not e7.trace["times"]["x"] < 8.0  # thesis: the x tank lasts 25 s

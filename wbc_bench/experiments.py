@@ -280,6 +280,126 @@ def run_e5(pivot_offset: float = -0.30, flip_angle_deg: float = 10.8, flips: int
     return rep
 
 
+def run_e7(seconds: float = 30.0, tanks: tuple[float, float, float] = (3.0, 0.2, 5.0), tank_rot: float = float("inf"),
+           settle: float = 0.5, seed: int = 0, progress: bool = False, **mat_kwargs: Any) -> Reproduction:
+    """E7 (thesis 6.4.5, Fig. 6.12): both feet on the gym mats of ``CompliantMat-v0`` (its
+    default foam unless ``mat_kwargs`` say otherwise), MCB-PC with the group-motion energy
+    tanks starting full at ``tanks`` = 3 / 0.2 / 5 J (x / y / z, 6.92, 6.93). The thesis
+    names only the three translational tanks; the rotational ones get ``tank_rot`` (default
+    inf: no rotational passivation, the reading under which MCB-PC "exhibits the same
+    balancing behavior as the basic MCB" until the y tank empties). The experiment starts
+    ``settle`` s after the env's reset, when the feet have settled into the foam (the env's
+    documented ~0.5 s; the tanks are held full until then, as the robot was standing on the
+    mats when the hardware experiment began); all times are measured from that start.
+
+    An MCB runs in the shadow on the same observations (its actions are not applied) to
+    measure "MCB-PC = MCB while the tanks have energy": the largest difference of the
+    normalized torque commands while every tank is above zero. Measures the times at
+    which the tanks empty, the sideways shift of the CoM and of the feet's combined CoP
+    (baseline: the 0.5 s before the y tank empties) 1 s after the y tank empties and at
+    most before the x tank empties, the CoM's drift once the x tank is empty, and when
+    the robot falls (if it does, within ``seconds``).
+
+    Measured (seed 0, default mats): MCB-PC = MCB bit for bit until the y tank empties at
+    1.5 s (thesis 5 s); 1 s later CoM and CoP have moved 1.1 cm sideways (thesis 1.1 cm),
+    but the ride along keeps growing (4.6 cm when the x tank empties at 3.7 s; thesis 25
+    s) and the robot falls sideways at 4.8 s (the thesis' robot stood until the x tank
+    emptied and fell to the front). Seeds 1, 2: the y tank empties within 0.05 s, 2.8-3.0
+    cm after 1 s, falls at 2.4-2.7 s. MCB itself keeps a small roll oscillation of the
+    feet going on these mats that injects ~0.1-0.3 W into the y group motion."""
+    from wbc_bench.controllers.mcb import MCB
+    from wbc_bench.controllers.mcb_pc import MCBPC
+    from wbc_bench.envs.compliant_mat import CompliantMatEnv
+
+    tk = np.r_[np.asarray(tanks, float), np.full(3, float(tank_rot))]
+    env = CompliantMatEnv(variant="both_feet", episode_seconds=settle + seconds, **mat_kwargs)
+    pol = MCBPC(env, tank_init=tk, tank_max=tk)
+    shadow = MCB(env)
+    obs, _ = env.reset(seed=seed)
+    pol.reset()
+    shadow.reset()
+    names = env.contact_frame_names
+    feet = [names.index("left_foot"), names.index("right_foot")]
+    rec: dict[str, list] = {k: [] for k in ("t", "tanks", "offset", "com", "cop", "da")}
+    term = trunc = False
+    for k in tqdm(range(env.max_steps), disable=not progress, desc="E7"):
+        if k * env.dt < settle:  # settling: the tanks are kept full (the setpoints stay put)
+            pol.tanks[:] = tk
+        a = pol(obs)
+        rec["da"].append(float(np.abs(a - shadow(obs)).max()))
+        obs, _, term, trunc, info = env.step(a)
+        t = info["time"] - settle
+        fz = info["contact_wrench"][feet, 2]
+        P = info["contact_pos"][feet, :2] + info["cop"][feet]
+        rec["t"].append(t)
+        rec["tanks"].append(pol.tanks.copy())
+        rec["offset"].append(pol.setpoint_offset[:3].copy())
+        rec["com"].append(info["com_pos"].copy())
+        rec["cop"].append((fz @ P) / max(float(fz.sum()), 1e-9))
+        if term or trunc:
+            break
+    tr = {k: np.asarray(v) for k, v in rec.items()}
+    t, nan = tr["t"], float("nan")
+    run = t >= 0.0
+
+    def empties(k: int) -> float:
+        sel = np.flatnonzero(run & (tr["tanks"][:, k] <= 0.0))
+        return float(t[sel[0]]) if sel.size else nan
+
+    t_x, t_y, t_z = empties(0), empties(1), empties(2)
+    # until a tank first empties (in the tick whose call moves a setpoint), MCB-PC must equal
+    # MCB; later ticks differ even if the tank refills (the setpoints have moved)
+    empty = np.flatnonzero(~(tr["tanks"] > 0.0).all(axis=1))
+    n_full = int(empty[0]) if empty.size else len(t)
+    da_full = float(tr["da"][:n_full].max()) if n_full else nan
+    n_1s = int(round(1.0 / env.dt))
+    da_after = float(tr["da"][n_full:n_full + n_1s].max()) if n_full < len(t) else nan
+
+    def mean(key: str, col: int, t0: float, t1: float) -> float:
+        sel = (t >= t0) & (t < t1)
+        return float(tr[key][sel, col].mean()) if sel.any() else nan
+
+    def shifts(col: int) -> tuple[float, float, float]:
+        """CoM / CoP shift along ``col`` 1 s after the y tank empties, and the largest
+        |CoM shift| between the y tank and the x tank emptying (or the end)."""
+        if not np.isfinite(t_y):
+            return nan, nan, nan
+        b0, b1 = max(t_y - 0.5, 0.0), t_y
+        c0, p0 = mean("com", col, b0, b1), mean("cop", col, b0, b1)
+        end = t_x if np.isfinite(t_x) else t[-1]
+        sel = (t >= t_y) & (t <= end)
+        return (mean("com", col, t_y + 0.9, t_y + 1.1) - c0, mean("cop", col, t_y + 0.9, t_y + 1.1) - p0,
+                float(np.abs(tr["com"][sel, col] - c0).max()))
+
+    com_y1, cop_y1, com_y_max = shifts(1)
+    x_drift = nan
+    if np.isfinite(t_x):
+        after = t >= t_x
+        x_drift = float(tr["com"][after, 0][-1] - mean("com", 0, max(t_x - 0.5, 0.0), t_x))
+    t_end = float(t[-1])
+    d_end = 100 * (tr["com"][-1, :2] - tr["com"][run][0, :2])
+    rows = [
+        ("MCB-PC = MCB while all tanks > 0: max |a_PC - a_MCB|", "identical", da_full, "(tau/tau_max)"),
+        ("  ... in the 1 s after the first tank empties", "differs", da_after, "(tau/tau_max)"),
+        ("y tank (0.2 J) empties at", "5 s", t_y, "s"),
+        ("CoM y shift 1 s after the y tank empties", "1.1 cm", 100 * com_y1, "cm"),
+        ("CoP y shift 1 s after the y tank empties", "1.1 cm", 100 * cop_y1, "cm"),
+        ("max |CoM y shift| until the x tank empties", "1.1 cm (stays)", 100 * com_y_max, "cm"),
+        ("x tank (3 J) empties at", "25 s", t_x, "s"),
+        ("z tank (5 J) empties at", "-", t_z, "s"),
+        ("CoM x drift after the x tank empties (to the end)", "to the front, 13 cm", 100 * x_drift, "cm"),
+        ("fell (1 = yes) / at", "1 (after the x tank)", float(term), ""),
+        ("", "", t_end, "s"),
+        ("CoM displacement at the end x / y", "front", float(d_end[0]), "cm"),
+        ("", "", float(d_end[1]), "cm"),
+    ]
+    rep = Reproduction("E7", "energy tanks 3 / 0.2 / 5 J, both feet on gym mats, MCB-PC (thesis 6.4.5, Fig. 6.12)",
+                       rows, not term, tr)
+    rep.trace["times"] = {"x": t_x, "y": t_y, "z": t_z, "end": t_end}  # type: ignore[assignment]
+    rep.trace["n_full"] = n_full  # type: ignore[assignment]
+    return rep
+
+
 def run_e3(kick_impulse: float = 7.0, kick_time: float = 1.0, kick_duration: float = 0.1, t_after: float = 2.5,
            seed: int = 0, progress: bool = False, **mat_kwargs: Any) -> Reproduction:
     """E3 (thesis 6.1.3, Fig. 6.5): both feet on the gym mats of ``CompliantMat-v0`` (its
@@ -449,6 +569,70 @@ def run_e9(table_mass: float = 40.0, seed: int = 0, progress: bool = False) -> R
                         survived, {"mcb_" + k: v for k, v in m.items()} | {"act_" + k: v for k, v in a.items()})
 
 
+def _e10_episode(policy: str, env_kwargs: dict[str, Any], seed: int, progress: bool) -> dict[str, Any]:
+    import gymnasium as gym
+
+    from wbc_bench.controllers import make_policy
+
+    env = gym.make("wbc_bench/HandSupport-v0", **env_kwargs)
+    u = env.unwrapped
+    pol = make_policy(policy, env)
+    obs, info = env.reset(seed=seed)
+    pol.reset()
+    rec: dict[str, list] = {k: [] for k in ("t", "com", "phase", "foot", "hand_fz")}
+    term = trunc = False
+    with tqdm(total=u.max_steps, disable=not progress, desc=f"HandSupport-v0 / {policy}") as bar:
+        while not (term or trunc):
+            obs, _, term, trunc, info = env.step(pol(obs))
+            rec["t"].append(info["time"])
+            rec["com"].append(info["com_pos"])
+            rec["phase"].append(info["phase"])
+            rec["foot"].append(info["right_foot_height"])
+            rec["hand_fz"].append(info["hand_force"][2])
+            bar.update()
+    out: dict[str, Any] = {k: np.asarray(v) for k, v in rec.items()}
+    out["fell"] = bool(term)
+    out["cfg"] = u.cfg
+    return out
+
+
+def run_e10(seed: int = 0, progress: bool = False) -> Reproduction:
+    """E10 (thesis 6.5.3, Fig. 6.17): the right hand on the handle is switched to support
+    (1 s), the right foot released (3 s) and lifted 5 cm (7-8 s), then 10 s on left foot +
+    hand (HandSupport-v0's default timeline). Thesis (MCB-ACT): the CoM moves 6.6 cm
+    towards the hand (-y) after the switch, back to y = 1.5 cm before the foot is lifted.
+    The shift is measured from the CoM at the switch, y before the lift from the feet's
+    midpoint (the stance origin, y = 0)."""
+    r = {p: _e10_episode(p, {}, seed, progress) for p in ("mcb_act", "mcb")}
+    nan = float("nan")
+
+    def stats(tr):
+        c = tr["cfg"]
+        t, y = tr["t"], tr["com"][:, 1]
+        at = lambda s: float(y[np.searchsorted(t, s)]) if s < t[-1] else nan  # noqa: E731
+        y0 = at(c.switch_time)
+        bal = t > c.lift_time + c.lift_seconds
+        return dict(shift=100 * (at(c.release_time) - y0), before_lift=100 * at(c.lift_time),
+                    foot=100 * float(tr["foot"][bal].mean()) if bal.any() else nan,
+                    hand=float(tr["hand_fz"][bal].mean()) if bal.any() else nan,
+                    balanced=float(t[-1] - (c.lift_time + c.lift_seconds)) if not tr["fell"] else 0.0)
+
+    a, m = stats(r["mcb_act"]), stats(r["mcb"])
+    rows = [
+        ("MCB-ACT: CoM y after the hand switch (from the switch)", "-6.6 cm", a["shift"], "cm"),
+        ("MCB-ACT: CoM y before the lift", "1.5 cm", a["before_lift"], "cm"),
+        ("MCB-ACT: right foot lifted (mean, one-foot phase)", "(lifted)", a["foot"], "cm"),
+        ("MCB-ACT: handle force (vertical, mean)", "-", a["hand"], "N"),
+        ("MCB-ACT: balanced on left foot + hand", "10 s", a["balanced"], "s"),
+        ("MCB: CoM y before the lift", "-", m["before_lift"], "cm"),
+        ("MCB: handle force (vertical, mean)", "-", m["hand"], "N"),
+        ("MCB: balanced on left foot + hand", "-", m["balanced"], "s"),
+    ]
+    survived = not any(tr["fell"] for tr in r.values())
+    return Reproduction("E10", "right hand switched to support, right foot lifted (thesis 6.5.3, Fig. 6.17)", rows,
+                        survived, {f"{p}_{k}": v for p, tr in r.items() for k, v in tr.items() if k != "cfg"})
+
+
 def _stairs_episode(policy: str, env_kwargs: dict[str, Any], seed: int, progress: bool,
                     policy_kwargs: dict[str, Any] | None = None) -> dict[str, Any]:
     """One Stairs-v0 climb: front-knee torque ratio per step, fall, steps climbed."""
@@ -539,4 +723,5 @@ def run_e18(step_height: float = 0.18, compare_height: float = 0.10, toe_off: fl
 
 
 EXPERIMENTS: dict[str, Callable[..., Reproduction]] = {"E1": run_e1, "E2": run_e2, "E3": run_e3, "E4": run_e4, "E5": run_e5,
-                                                       "E8": run_e8, "E9": run_e9, "E18": run_e18}
+                                                       "E7": run_e7, "E8": run_e8, "E9": run_e9, "E10": run_e10,
+                                                       "E18": run_e18}
