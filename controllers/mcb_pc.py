@@ -164,22 +164,27 @@ class MCBPC(MCB):
         else:
             P = -vbar * F_res  # P_GM per DoF (6.76), injected power
         self.P_GM = P
-        d = self.setpoint_offset
-        v_cd = np.zeros(6)
+        # the per-DoF tank logic on Python floats (numpy scalar indexing costs ~1 us a go)
+        Pl, vb, dl = P.tolist(), vbar.tolist(), self.setpoint_offset.tolist()
+        T, Tmax = self.tanks.tolist(), self._tank_max.tolist()
+        vl = [0.0] * 6
         for k in range(6):
-            if self.tanks[k] > 0.0 and (P[k] <= 0.0 or self.tanks[k] >= P[k] * dt):
+            Pk, Tk = Pl[k], T[k]
+            if Tk > 0.0 and (Pk <= 0.0 or Tk >= Pk * dt):
                 # energy left: the tank absorbs the activity / refills (6.92)
-                self.tanks[k] = min(self.tanks[k] - P[k] * dt, max(self._tank_max[k], 0.0))
+                T[k] = min(Tk - Pk * dt, max(Tmax[k], 0.0))
                 continue
-            if P[k] > 0.0:  # empty tank and injection: ride along (6.91, 3rd line)
-                self.tanks[k] = 0.0
-                v_cd[k] = vbar[k]
-            elif d[k] * vbar[k] < 0.0:  # draining: use it to move back (2nd line)
-                v_cd[k] = vbar[k]
+            if Pk > 0.0:  # empty tank and injection: ride along (6.91, 3rd line)
+                T[k] = 0.0
+                vl[k] = vb[k]
+            elif dl[k] * vb[k] < 0.0:  # draining: use it to move back (2nd line)
+                vl[k] = vb[k]
             else:  # draining, nothing to undo: refill the tank (saturates at T_max)
-                self.tanks[k] = min(self.tanks[k] - P[k] * dt, self._tank_max[k])
-        if not v_cd.any():
+                T[k] = min(Tk - Pk * dt, Tmax[k])
+        self.tanks[:] = T
+        if not any(vl):
             return
+        v_cd = np.array(vl)
         self.v_cd = v_cd
         # integrate the CoM setpoint; interaction setpoints move with it as one rigid body
         x_old = self.x_cd.copy()

@@ -188,11 +188,12 @@ def _assert_same_wrench(a: CartesianCompliance, b: CartesianCompliance, rng, n: 
     for _ in range(n):
         x, x_d = rng.normal(0, 0.1, 3), rng.normal(0, 0.1, 3)
         R, R_d = exp_so3(rng.normal(0, 0.8, 3)), exp_so3(rng.normal(0, 0.8, 3))
-        v = rng.normal(0, 1.0, 6)
-        Fa, Va = a.wrench(x, R, v, x_d, R_d)
-        Fb, Vb = b.wrench(x, R, v, x_d, R_d)
-        np.testing.assert_allclose(Fa, Fb, atol=1e-10)
-        assert abs(Va - Vb) < 1e-10
+        v, v_d = rng.normal(0, 1.0, 6), rng.normal(0, 1.0, 6)
+        for vd in (None, v_d):  # fixed and moving setpoint
+            Fa, Va = a.wrench(x, R, v, x_d, R_d, vd)
+            Fb, Vb = b.wrench(x, R, v, x_d, R_d, vd)
+            np.testing.assert_allclose(Fa, Fb, atol=1e-10)
+            assert abs(Va - Vb) < 1e-10
 
 
 @pytest.mark.parametrize("frame", ["W", "A", "D"])

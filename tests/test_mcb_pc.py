@@ -241,3 +241,49 @@ def test_e7_sideways_shift_stays_small_and_the_robot_stands(e7):
     assert e7.survived
     assert _row(e7, "max |CoM y shift|") < 2.2  # cm, 2x the thesis' 1.1 cm
     assert not e7.trace["times"]["x"] < 8.0  # thesis: the x tank lasts 25 s
+
+
+# ------------------------------------------------------------- E6 (6.4.5, Fig. 6.11)
+@pytest.fixture(scope="module")
+def e6():
+    """E6 over 5 s (the thesis runs 20 s; ``scripts/reproduce.py E6``): left foot on the
+    mats, right foot on the rigid pedestal, MCB vs MCB-PC (tanks empty)."""
+    from wbc_bench.experiments import run_e6
+
+    return run_e6(seconds=5.0)
+
+
+def test_e6_numbers_are_finite_and_mcb_stands_still(e6):
+    """E6 in simulation (seed 0): every measured number is finite; MCB stands and its
+    oscillation stays bounded and tiny (measured over 20 s: CoM peak-to-peak 1.0 / 0.25 mm,
+    left foot roll / pitch 0.03 / 0.01 deg, last / first window 0.6)."""
+    r = e6.trace["results"]
+    for d in r.values():
+        for k in ("com_ptp", "com_maxdev", "com_ptp_first", "com_ptp_last", "tilt_ptp", "tilt_ptp_first",
+                  "tilt_ptp_last", "com_drift"):
+            assert np.all(np.isfinite(d[k])), k
+        assert np.isfinite(d["tilt_max"])
+    m = r["MCB"]
+    assert not m["fell"]
+    assert np.all(m["com_ptp_last"] <= 1.5 * m["com_ptp_first"] + 0.05)  # cm
+    assert np.all(m["tilt_ptp_last"] <= 1.5 * m["tilt_ptp_first"] + 0.2)  # deg
+    assert np.max(m["com_ptp"]) < 0.5 and np.max(m["tilt_ptp"]) < 1.0  # cm, deg
+
+
+@pytest.mark.xfail(reason="E6 hardware: MCB oscillates with a growing amplitude (2.6 cm, 10 deg) and is "
+                          "unstable; in simulation it stands still on the mats (CoM < 0.1 cm, tilt < 0.1 deg "
+                          "peak-to-peak, decaying): not reproduced, see docs/envs.md", strict=False)
+def test_e6_mcb_oscillation_grows(e6):
+    m = e6.trace["results"]["MCB"]
+    assert np.max(m["com_ptp_last"]) > 1.5 * np.max(m["com_ptp_first"])
+    assert np.max(m["com_ptp"]) > 1.0  # cm
+
+
+@pytest.mark.xfail(reason="E6 hardware: MCB-PC stays bounded; in simulation MCB-PC (tanks empty) drifts "
+                          "towards the pedestal while the left foot rolls over and falls at 3.2 s (sole tilt "
+                          "> 40 deg): not reproduced", strict=False)
+def test_e6_mcb_pc_stays_bounded(e6):
+    p = e6.trace["results"]["MCB-PC"]
+    assert not p["fell"]
+    assert np.all(p["com_ptp_last"] <= 1.5 * p["com_ptp_first"] + 0.05)
+    assert np.all(p["tilt_ptp_last"] <= 1.5 * p["tilt_ptp_first"] + 0.2)

@@ -219,14 +219,28 @@ class CartesianCompliance:
         return out
 
     def _wrench_diagonal(self, x: Array, R: Array, v: ArrayLike, x_d: Array, R_d: Array,
-                         out: Array) -> tuple[Array, float]:
-        """(4.10) for diagonal K, D' needing no rotation and a fixed setpoint (see
-        ``diagonal_fast``): f = -K x_DA - D_t xdot; M = Kc R_D R_A^T (4.28), S(tau) = M - M^T;
-        V = 1/2 x_DA^T K x_DA + tr(Kc) - tr(M) (4.12), (4.22). Python floats: no array ops."""
+                         out: Array, v_d: ArrayLike | None = None) -> tuple[Array, float]:
+        """(4.10) for diagonal K, D' needing no rotation (see ``diagonal_fast``):
+        f = -K x_DA - D_t (xdot - (Omega_AD v_D)_t); M = Kc R_D R_A^T (4.28),
+        S(tau) = M - M^T; V = 1/2 x_DA^T K x_DA + tr(Kc) - tr(M) (4.12), (4.22), with
+        Omega_AD of Table 4.4 (``omega_ad``) applied to a moving setpoint's twist ``v_d``.
+        Python floats: no array ops."""
         (k0, k1, k2), (c0, c1, c2), (d0, d1, d2), (r0, r1, r2) = self.diagonal_fast
         (m00, m01, m02), (m10, m11, m12), (m20, m21, m22) = (R_d @ R.T).tolist()
         ex, ey, ez = (x - x_d).tolist()
         vx, vy, vz, wx, wy, wz = np.asarray(v, float).tolist()
+        if v_d is not None:
+            ux, uy, uz, ox, oy, oz = np.asarray(v_d, float).tolist()
+            if self.frame == "W":  # diag(I, R_A R_D^T) = diag(I, M^T / Kc)
+                vx, vy, vz = vx - ux, vy - uy, vz - uz
+                wx -= m00 * ox + m10 * oy + m20 * oz
+                wy -= m01 * ox + m11 * oy + m21 * oz
+                wz -= m02 * ox + m12 * oy + m22 * oz
+            else:  # Ad(I, x_AD), x_AD = x_D - x_A = -e: v_A = u + x_AD x omega_D
+                vx -= ux + (-ey) * oz - (-ez) * oy
+                vy -= uy + (-ez) * ox - (-ex) * oz
+                vz -= uz + (-ex) * oy - (-ey) * ox
+                wx, wy, wz = wx - ox, wy - oy, wz - oz
         out[:] = (-k0 * ex - d0 * vx, -k1 * ey - d1 * vy, -k2 * ez - d2 * vz,
                   c2 * m21 - c1 * m12 - r0 * wx, c0 * m02 - c2 * m20 - r1 * wy, c1 * m10 - c0 * m01 - r2 * wz)
         V = 0.5 * (k0 * ex * ex + k1 * ey * ey + k2 * ez * ez) + self._tr_K_co - (c0 * m00 + c1 * m11 + c2 * m22)
@@ -264,8 +278,8 @@ class CartesianCompliance:
         R = np.asarray(R, float)
         x_d = np.asarray(x_d, float)
         R_d = np.asarray(R_d, float)
-        if self.diagonal_fast is not None and v_d is None:
-            return self._wrench_diagonal(x, R, v, x_d, R_d, out)
+        if self.diagonal_fast is not None:
+            return self._wrench_diagonal(x, R, v, x_d, R_d, out, v_d)
         V = self._stiffness(x, R, x_d, R_d, out)
         dv = self._dv
         dv[:] = v

@@ -280,6 +280,110 @@ def run_e5(pivot_offset: float = -0.30, flip_angle_deg: float = 10.8, flips: int
     return rep
 
 
+def _e6_episode(policy: str, seconds: float, settle: float, seed: int, progress: bool) -> dict[str, Any]:
+    """One E6 rollout (left foot on the mats, right foot on the pedestal) with ``policy``;
+    per tick: time, CoM position, left sole's roll / pitch (its z axis vs world z)."""
+    import gymnasium as gym
+
+    from wbc_bench.controllers import make_policy
+
+    env = gym.make("wbc_bench/CompliantMat-v0", variant="left_foot", episode_seconds=seconds)
+    u = env.unwrapped
+    pol = make_policy(policy, env)
+    obs, _ = env.reset(seed=seed)
+    pol.reset()
+    left = u._soles[0]
+    t, com, rp = [], [], []
+    term = trunc = False
+    bar = tqdm(total=u.max_steps, disable=not progress, desc=f"E6 {policy}")
+    while not (term or trunc):
+        obs, _, term, trunc, info = env.step(pol(obs))
+        z = u.data.site_xmat[left].reshape(3, 3)[:, 2]  # sole normal in world coordinates
+        t.append(info["time"])
+        com.append(info["com_pos"][:2].copy())
+        rp.append((float(np.arctan2(-z[1], z[2])), float(np.arctan2(z[0], z[2]))))  # roll (about x), pitch (about y)
+        bar.update(1)
+    bar.close()
+    env.close()
+    t_a, com_a, rp_a = np.asarray(t), np.asarray(com), np.degrees(np.asarray(rp))
+    run = t_a >= settle
+    t_end = float(t_a[-1])
+    # windows: the first and last ``w`` s after settling (5 s for the full 20 s run)
+    w = min(5.0, 0.5 * max(t_end - settle, 0.0))
+    first = run & (t_a < settle + w)
+    last = run & (t_a >= t_end - w)
+
+    def ptp(x: np.ndarray, sel: np.ndarray) -> np.ndarray:
+        return np.ptp(x[sel], axis=0) if sel.any() else np.full(x.shape[1], np.nan)
+
+    def maxdev(x: np.ndarray) -> np.ndarray:
+        return np.abs(x[run] - x[run].mean(axis=0)).max(axis=0) if run.any() else np.full(x.shape[1], np.nan)
+
+    return {
+        "fell": bool(term), "t_end": t_end, "window": w,
+        "com_ptp": 100 * ptp(com_a, run), "com_maxdev": 100 * maxdev(com_a),
+        "com_ptp_first": 100 * ptp(com_a, first), "com_ptp_last": 100 * ptp(com_a, last),
+        "com_drift": 100 * (com_a[last].mean(axis=0) - com_a[first].mean(axis=0)) if first.any() else np.full(2, np.nan),
+        "tilt_ptp": ptp(rp_a, run), "tilt_maxdev": maxdev(rp_a),
+        "tilt_ptp_first": ptp(rp_a, first), "tilt_ptp_last": ptp(rp_a, last),
+        "tilt_max": float(np.degrees(np.arccos(np.clip(np.cos(np.radians(rp_a[run])).prod(axis=1), -1, 1))).max())
+        if run.any() else float("nan"),
+        "trace": {"t": t_a, "com": com_a, "roll_pitch_deg": rp_a},
+    }
+
+
+def run_e6(seconds: float = 20.0, seed: int = 0, progress: bool = False, settle: float = 2.0) -> Reproduction:
+    """E6 (thesis 6.4.5, Fig. 6.11): the left foot on the gym mats of ``CompliantMat-v0``
+    (``variant="left_foot"``, default foam), the right foot on a rigid pedestal; MCB vs
+    MCB-PC (``make_policy`` defaults: tanks empty) standing quietly for ``seconds``.
+    Measured per controller after ``settle`` s: whether it stands, the peak-to-peak of the
+    CoM position x / y (cm) and of the left sole's roll / pitch (deg, its normal vs the
+    vertical), the same in the first and the last window of ``min(5 s, half the run)``
+    (growth = last / first) and the CoM's drift between the two windows. Thesis: MCB
+    oscillates with a growing amplitude (2.6 cm, 10 deg) and is unstable; MCB-PC stays
+    bounded.
+
+    Measured (seed 0, 20 s, default mats): MCB stands still (CoM peak-to-peak 1.0 / 0.25
+    mm, left foot roll / pitch 0.03 / 0.01 deg, decaying: last / first window 0.6): the
+    thesis' growing oscillation is *not* reproduced. MCB-PC (tanks empty) does not
+    oscillate either but drifts monotonically towards the pedestal (-y) while the left
+    foot rolls over, and falls at 3.2 s (left sole tilt > 40 deg), also with the base
+    estimated from the right foot only: the thesis' bounded MCB-PC is not reproduced."""
+    r = {name: _e6_episode(pol, seconds, settle, seed, progress) for name, pol in (("MCB", "mcb"),
+                                                                                   ("MCB-PC", "mcb_pc"))}
+
+    def growth(d: dict[str, Any], key: str) -> float:
+        f, l = d[f"{key}_first"], d[f"{key}_last"]
+        return float(np.max(l) / max(float(np.max(f)), 1e-9))
+
+    rows: list[tuple[str, str, float, str]] = []
+    th = {"MCB": ("2.6 cm", "10 deg", "grows (> 1)", "0 (unstable)"), "MCB-PC": ("bounded", "bounded", "<= 1", "1")}
+    for name, d in r.items():
+        a, b, c, s = th[name]
+        rows += [
+            (f"{name}: survived (1 = yes)", s, float(not d["fell"]), ""),
+            (f"{name}: episode ended at", "-", d["t_end"], "s"),
+            (f"{name}: CoM peak-to-peak x", a, float(d["com_ptp"][0]), "cm"),
+            (f"{name}: CoM peak-to-peak y", a, float(d["com_ptp"][1]), "cm"),
+            (f"{name}: CoM max |dev from mean| x / y (larger)", "-", float(np.max(d["com_maxdev"])), "cm"),
+            (f"{name}: left foot roll peak-to-peak", b, float(d["tilt_ptp"][0]), "deg"),
+            (f"{name}: left foot pitch peak-to-peak", b, float(d["tilt_ptp"][1]), "deg"),
+            (f"{name}: left foot max tilt", "-", d["tilt_max"], "deg"),
+            (f"{name}: CoM p-t-p first window (larger of x / y)", "-", float(np.max(d["com_ptp_first"])), "cm"),
+            (f"{name}: CoM p-t-p last window (larger of x / y)", "-", float(np.max(d["com_ptp_last"])), "cm"),
+            (f"{name}: CoM amplitude growth last / first", c, growth(d, "com_ptp"), ""),
+            (f"{name}: tilt amplitude growth last / first", c, growth(d, "tilt_ptp"), ""),
+            (f"{name}: CoM drift first -> last window x", "-", float(d["com_drift"][0]), "cm"),
+            (f"{name}: CoM drift first -> last window y", "-", float(d["com_drift"][1]), "cm"),
+        ]
+    rows.append(("first / last window length MCB (after settling)", "5 s", r["MCB"]["window"], "s"))
+    rows.append(("first / last window length MCB-PC (shorter if it fell)", "5 s", r["MCB-PC"]["window"], "s"))
+    rep = Reproduction("E6", f"left foot on gym mats, right foot on a pedestal: MCB vs MCB-PC, {seconds:g} s "
+                       "(thesis 6.4.5, Fig. 6.11)", rows, not r["MCB-PC"]["fell"])
+    rep.trace = {"results": r}  # type: ignore[assignment]
+    return rep
+
+
 def run_e7(seconds: float = 30.0, tanks: tuple[float, float, float] = (3.0, 0.2, 5.0), tank_rot: float = float("inf"),
            settle: float = 0.5, seed: int = 0, progress: bool = False, **mat_kwargs: Any) -> Reproduction:
     """E7 (thesis 6.4.5, Fig. 6.12): both feet on the gym mats of ``CompliantMat-v0`` (its
@@ -723,5 +827,5 @@ def run_e18(step_height: float = 0.18, compare_height: float = 0.10, toe_off: fl
 
 
 EXPERIMENTS: dict[str, Callable[..., Reproduction]] = {"E1": run_e1, "E2": run_e2, "E3": run_e3, "E4": run_e4, "E5": run_e5,
-                                                       "E7": run_e7, "E8": run_e8, "E9": run_e9, "E10": run_e10,
+                                                       "E6": run_e6, "E7": run_e7, "E8": run_e8, "E9": run_e9, "E10": run_e10,
                                                        "E18": run_e18}
