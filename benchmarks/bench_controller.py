@@ -3,8 +3,9 @@
 Stages (issue [B]): estimation, model terms, compliances + QP build, QP solve, torque
 mapping (incl. null space). Real-time factor: simulated seconds per wall-clock second for
 MCB + physics at 1 kHz on Stand-v0, one core. Goals: >= 5x real time (stretch 10x), QP
-solve <= 30 us for 4 end-effectors; MCB-ACT's call within 1.5x of MCB's (issue [G]), with
-the time to rebuild its polyhedron on a contact change. Each number is the median over ticks of the best of
+solve <= 30 us for 4 end-effectors; the calls of MCB-ACT (issue [G], with the time to
+rebuild its polyhedron on a contact change), MCB+ and MCB-PC (issue [E]) within 1.5x of
+MCB's. Each number is the median over ticks of the best of
 ``--repeats`` runs (the machines here are noisy). Usage:
 ``python benchmarks/bench_controller.py [--ticks 2000] [--repeats 3]``.
 """
@@ -77,13 +78,14 @@ def realtime_factor(seconds: float) -> float:
     return seconds / (time.perf_counter() - t0)
 
 
-def act_vs_mcb(ticks: int, repeats: int) -> dict[str, float]:
-    """Median policy-call time of MCB-ACT vs MCB on Stand-v0 (goal: ratio <= 1.5), and the
-    time to rebuild the feet's feasible-wrench polyhedron (uncached), as on a contact change."""
+def variants_vs_mcb(ticks: int, repeats: int) -> dict[str, float]:
+    """Median policy-call time of MCB-ACT, MCB+ and MCB-PC vs MCB on Stand-v0 (goals:
+    each ratio <= 1.5, issues [G] and [E]), and the time to rebuild the feet's
+    feasible-wrench polyhedron (uncached), as on a contact change."""
     from wbc_bench.feasibility import FeasibleWrenchPolyhedron
 
     out = {}
-    for name in ("mcb", "mcb_act"):
+    for name in ("mcb", "mcb_act", "mcb_plus", "mcb_pc"):
         best = float("inf")
         for _ in range(repeats):
             env = gym.make("wbc_bench/Stand-v0", episode_seconds=1e3)
@@ -105,8 +107,9 @@ def act_vs_mcb(ticks: int, repeats: int) -> dict[str, float]:
             FeasibleWrenchPolyhedron(pol.poly.contacts)
             out["polyhedron_rebuild_ms"] = 1e3 * (time.perf_counter() - t0)
             out["polyhedron_facets"] = pol.poly.n_facets
-    out["act_over_mcb"] = out["mcb_act_call_us"] / out["mcb_call_us"]
-    out["goal_act_over_mcb"] = 1.5
+    for name, key in (("mcb_act", "act"), ("mcb_plus", "plus"), ("mcb_pc", "pc")):
+        out[f"{key}_over_mcb"] = out[f"{name}_call_us"] / out["mcb_call_us"]
+    out["goal_over_mcb"] = 1.5
     return out
 
 
@@ -123,7 +126,7 @@ def main() -> None:
         "benchmark": "bench_controller", "controller": "mcb", "env": "wbc_bench/Stand-v0",
         "end_effectors": 4, "machine": {"python": platform.python_version(), "cpu": platform.machine()},
         "stage_median_us": stages, "realtime_factor": rtf,
-        "mcb_act": act_vs_mcb(min(a.ticks, 1000), a.repeats),
+        "variants": variants_vs_mcb(min(a.ticks, 1000), a.repeats),
         "goals": {"realtime_factor": 5.0, "realtime_factor_stretch": 10.0, "qp_solve_us": 30.0},
     }
     print(json.dumps(out, indent=2))
