@@ -170,35 +170,66 @@ def run_e2(lift: float = 0.10, f_ff: float = 62.0, t_ramp: float = 3.0, t_hold: 
     return Reproduction("E2", "lifting a 12.2 kg box with MCB (thesis 6.1.3, Fig. 6.4)", rows, survived, tr)
 
 
-def _e4_episode(policy: str, amplitude: float, ramp: float, hold: float, seed: int, progress: bool) -> dict[str, Any]:
+@dataclass
+class Rollout:
+    """One recorded episode: ``rec`` maps each recorded name to its per-step array."""
+
+    rec: dict[str, np.ndarray]
+    fell: bool
+    env: Any  # the unwrapped env (its cfg, dt, ...)
+    reset_info: dict[str, Any]
+    last_info: dict[str, Any]
+
+
+def _rollout(env_id: str, policy: str, env_kwargs: dict[str, Any], seed: int, progress: bool,
+             record: Callable[[dict[str, Any], Any], dict[str, Any]], policy_kwargs: dict[str, Any] | None = None,
+             desc: str | None = None) -> Rollout:
+    """Run ``policy`` on ``env_id`` from ``reset(seed)`` until the episode ends (progress
+    bar); after every step ``record(info, env)`` returns the values to keep (a dict)."""
     import gymnasium as gym
 
     import wbc_bench  # noqa: F401
     from wbc_bench.controllers import make_policy
 
-    env = gym.make("wbc_bench/CoMTracking-v0", amplitude=amplitude, ramp_seconds=ramp, hold_seconds=hold)
+    env = gym.make(env_id, **env_kwargs)
     u = env.unwrapped
-    pol = make_policy(policy, env)
-    obs, _ = env.reset(seed=seed)
+    pol = make_policy(policy, env, **(policy_kwargs or {}))
+    obs, reset_info = env.reset(seed=seed)
     pol.reset()
-    feet = [u.contact_frame_names.index(n) for n in ("left_foot", "right_foot")]
-    t_l, err_l, cop_l, fz_l = [], [], [], []
+    rec: dict[str, list] = {}
     term = trunc = False
-    bar = tqdm(total=u.max_steps, disable=not progress, desc=f"E4 {policy} A={amplitude}")
-    while not (term or trunc):
-        obs, _, term, trunc, info = env.step(pol(obs))
-        fz = info["contact_wrench"][feet, 2]
-        P = info["contact_pos"][feet, 1] + info["cop"][feet, 1]
-        t_l.append(info["time"])
-        err_l.append(info["com_error"][1])
-        cop_l.append(float(fz @ P) / max(float(fz.sum()), 1e-9))
-        fz_l.append(float(fz.min()))
-        bar.update(1)
-    bar.close()
-    t, err, cop = np.array(t_l), np.array(err_l), np.array(cop_l)
-    c = u.cfg
+    info = reset_info
+    with tqdm(total=u.max_steps, disable=not progress, desc=desc or f"{env_id} / {policy}") as bar:
+        while not (term or trunc):
+            obs, _, term, trunc, info = env.step(pol(obs))
+            for k, v in record(info, u).items():
+                rec.setdefault(k, []).append(v)
+            bar.update()
+    env.close()
+    return Rollout({k: np.asarray(v) for k, v in rec.items()}, bool(term), u, reset_info, info)
+
+
+def _feet_cop(info: dict[str, Any], env: Any, axis: int) -> float:
+    """The feet's combined CoP coordinate ``axis`` (world, m), f_z-weighted."""
+    feet = [env.contact_frame_names.index(n) for n in ("left_foot", "right_foot")]
+    fz = info["contact_wrench"][feet, 2]
+    P = info["contact_pos"][feet, axis] + info["cop"][feet, axis]
+    return float(fz @ P) / max(float(fz.sum()), 1e-9)
+
+
+def _e4_episode(policy: str, amplitude: float, ramp: float, hold: float, seed: int, progress: bool) -> dict[str, Any]:
+    def record(info, env):
+        feet = [env.contact_frame_names.index(n) for n in ("left_foot", "right_foot")]
+        return {"t": info["time"], "err": info["com_error"][1], "cop": _feet_cop(info, env, 1),
+                "fz": float(info["contact_wrench"][feet, 2].min())}
+
+    r = _rollout("wbc_bench/CoMTracking-v0", policy, dict(amplitude=amplitude, ramp_seconds=ramp, hold_seconds=hold),
+                 seed, progress, record, desc=f"E4 {policy} A={amplitude}")
+    t, err, cop = r.rec["t"], r.rec["err"], r.rec["cop"]
+    term = r.fell
+    c = r.env.cfg
     hold_sel = (t > c.start_seconds + ramp + 0.5) & (t < c.start_seconds + ramp + hold)
-    out = {"fell": bool(term), "t_end": float(t[-1]), "min_fz": float(np.min(fz_l))}
+    out = {"fell": term, "t_end": float(t[-1]), "min_fz": float(np.min(r.rec["fz"]))}
     if term or not hold_sel.any():
         out.update(err_max=float("nan"), cop_excitation=float("nan"))
         return out
@@ -283,29 +314,15 @@ def run_e5(pivot_offset: float = -0.30, flip_angle_deg: float = 10.8, flips: int
 def _e6_episode(policy: str, seconds: float, settle: float, seed: int, progress: bool) -> dict[str, Any]:
     """One E6 rollout (left foot on the mats, right foot on the pedestal) with ``policy``;
     per tick: time, CoM position, left sole's roll / pitch (its z axis vs world z)."""
-    import gymnasium as gym
+    def record(info, env):
+        z = env.data.site_xmat[env._soles[0]].reshape(3, 3)[:, 2]  # left sole normal in world coordinates
+        return {"t": info["time"], "com": info["com_pos"][:2].copy(),
+                "rp": (float(np.arctan2(-z[1], z[2])), float(np.arctan2(z[0], z[2])))}  # roll (about x), pitch (about y)
 
-    from wbc_bench.controllers import make_policy
-
-    env = gym.make("wbc_bench/CompliantMat-v0", variant="left_foot", episode_seconds=seconds)
-    u = env.unwrapped
-    pol = make_policy(policy, env)
-    obs, _ = env.reset(seed=seed)
-    pol.reset()
-    left = u._soles[0]
-    t, com, rp = [], [], []
-    term = trunc = False
-    bar = tqdm(total=u.max_steps, disable=not progress, desc=f"E6 {policy}")
-    while not (term or trunc):
-        obs, _, term, trunc, info = env.step(pol(obs))
-        z = u.data.site_xmat[left].reshape(3, 3)[:, 2]  # sole normal in world coordinates
-        t.append(info["time"])
-        com.append(info["com_pos"][:2].copy())
-        rp.append((float(np.arctan2(-z[1], z[2])), float(np.arctan2(z[0], z[2]))))  # roll (about x), pitch (about y)
-        bar.update(1)
-    bar.close()
-    env.close()
-    t_a, com_a, rp_a = np.asarray(t), np.asarray(com), np.degrees(np.asarray(rp))
+    r = _rollout("wbc_bench/CompliantMat-v0", policy, dict(variant="left_foot", episode_seconds=seconds), seed, progress,
+                 record, desc=f"E6 {policy}")
+    term = r.fell
+    t_a, com_a, rp_a = r.rec["t"], r.rec["com"], np.degrees(r.rec["rp"])
     run = t_a >= settle
     t_end = float(t_a[-1])
     # windows: the first and last ``w`` s after settling (5 s for the full 20 s run)
@@ -583,34 +600,15 @@ def _interaction_episode(env_id: str, policy: str, env_kwargs: dict[str, Any], p
                          seed: int, progress: bool) -> dict[str, np.ndarray]:
     """One episode of a two-hand interaction env; per step: time, CoM, feet CoP (x),
     hand forces, and the env's task quantity (table displacement or box height)."""
-    import gymnasium as gym
 
-    from wbc_bench.controllers import make_policy
+    def record(info, env):
+        return {"t": info["time"], "com": info["com_pos"], "cop_x": _feet_cop(info, env, 0),
+                "hand_f": np.linalg.norm(info["hand_force"], axis=1),
+                "hand_fz": -float(info["hand_force"][:, 2].sum()),  # load the hands carry (N)
+                "task": info.get("table_displacement", info.get("box_pos", np.zeros(3))[2])}
 
-    env = gym.make(env_id, **env_kwargs)
-    u = env.unwrapped
-    pol = make_policy(policy, env, **policy_kwargs)
-    obs, info = env.reset(seed=seed)
-    pol.reset()
-    names = u.contact_frame_names
-    feet = [names.index("left_foot"), names.index("right_foot")]
-    rec: dict[str, list] = {k: [] for k in ("t", "com", "cop_x", "hand_f", "hand_fz", "task")}
-    term = trunc = False
-    with tqdm(total=u.max_steps, disable=not progress, desc=f"{env_id} / {policy}") as bar:
-        while not (term or trunc):
-            obs, _, term, trunc, info = env.step(pol(obs))
-            fz = info["contact_wrench"][feet, 2]
-            P = info["contact_pos"][feet, :2] + info["cop"][feet]
-            rec["t"].append(info["time"])
-            rec["com"].append(info["com_pos"])
-            rec["cop_x"].append(float(fz @ P[:, 0]) / max(fz.sum(), 1e-9))
-            rec["hand_f"].append(np.linalg.norm(info["hand_force"], axis=1))
-            rec["hand_fz"].append(-float(info["hand_force"][:, 2].sum()))  # load the hands carry (N)
-            rec["task"].append(info.get("table_displacement", info.get("box_pos", np.zeros(3))[2]))
-            bar.update()
-    out = {k: np.asarray(v) for k, v in rec.items()}
-    out["fell"] = np.array(bool(term))
-    return out
+    r = _rollout(env_id, policy, env_kwargs, seed, progress, record, policy_kwargs)
+    return {**r.rec, "fell": np.array(r.fell)}
 
 
 def run_e8(box_mass: float = 25.0, seed: int = 0, progress: bool = False) -> Reproduction:
@@ -674,30 +672,12 @@ def run_e9(table_mass: float = 40.0, seed: int = 0, progress: bool = False) -> R
 
 
 def _e10_episode(policy: str, env_kwargs: dict[str, Any], seed: int, progress: bool) -> dict[str, Any]:
-    import gymnasium as gym
+    def record(info, env):
+        return {"t": info["time"], "com": info["com_pos"], "phase": info["phase"],
+                "foot": info["right_foot_height"], "hand_fz": info["hand_force"][2]}
 
-    from wbc_bench.controllers import make_policy
-
-    env = gym.make("wbc_bench/HandSupport-v0", **env_kwargs)
-    u = env.unwrapped
-    pol = make_policy(policy, env)
-    obs, info = env.reset(seed=seed)
-    pol.reset()
-    rec: dict[str, list] = {k: [] for k in ("t", "com", "phase", "foot", "hand_fz")}
-    term = trunc = False
-    with tqdm(total=u.max_steps, disable=not progress, desc=f"HandSupport-v0 / {policy}") as bar:
-        while not (term or trunc):
-            obs, _, term, trunc, info = env.step(pol(obs))
-            rec["t"].append(info["time"])
-            rec["com"].append(info["com_pos"])
-            rec["phase"].append(info["phase"])
-            rec["foot"].append(info["right_foot_height"])
-            rec["hand_fz"].append(info["hand_force"][2])
-            bar.update()
-    out: dict[str, Any] = {k: np.asarray(v) for k, v in rec.items()}
-    out["fell"] = bool(term)
-    out["cfg"] = u.cfg
-    return out
+    r = _rollout("wbc_bench/HandSupport-v0", policy, env_kwargs, seed, progress, record)
+    return {**r.rec, "fell": r.fell, "cfg": r.env.cfg}
 
 
 def run_e10(seed: int = 0, progress: bool = False) -> Reproduction:
@@ -740,27 +720,14 @@ def run_e10(seed: int = 0, progress: bool = False) -> Reproduction:
 def _stairs_episode(policy: str, env_kwargs: dict[str, Any], seed: int, progress: bool,
                     policy_kwargs: dict[str, Any] | None = None) -> dict[str, Any]:
     """One Stairs-v0 climb: front-knee torque ratio per step, fall, steps climbed."""
-    import gymnasium as gym
-
-    from wbc_bench.controllers import make_policy
-
-    env = gym.make("wbc_bench/Stairs-v0", **env_kwargs)
-    u = env.unwrapped
-    pol = make_policy(policy, env, **(policy_kwargs or {}))
-    obs, info = env.reset(seed=seed)
-    plan = {k: v for k, v in info.items() if k.startswith("plan_")}
-    pol.reset()
-    fk, term, trunc = [], False, False
-    with tqdm(total=u.max_steps, disable=not progress, desc=f"Stairs-v0 {env_kwargs}") as bar:
-        while not (term or trunc):
-            obs, _, term, trunc, info = env.step(pol(obs))
-            fk.append(info["front_knee_torque_ratio"])
-            bar.update()
-    fk_a = np.asarray(fk)
+    r = _rollout("wbc_bench/Stairs-v0", policy, env_kwargs, seed, progress,
+                 lambda info, env: {"fk": info["front_knee_torque_ratio"]}, policy_kwargs, desc=f"Stairs-v0 {env_kwargs}")
+    plan = {k: v for k, v in r.reset_info.items() if k.startswith("plan_")}
+    fk_a = r.rec["fk"]
     loaded = fk_a[fk_a > 0]
-    return {"fell": bool(term), "climbed": int(info["steps_climbed"]), "front_knee": fk_a,
+    return {"fell": r.fell, "climbed": int(r.last_info["steps_climbed"]), "front_knee": fk_a,
             "p99": float(np.percentile(loaded, 99)) if loaded.size else float("nan"),
-            "at_limit_s": float((fk_a > 0.99).sum() * u.dt), **plan}
+            "at_limit_s": float((fk_a > 0.99).sum() * r.env.dt), **plan}
 
 
 #: MCB+ settings of the E18 staircase: the swing foot tracked (6.3) and a 2 cm CoP safety
