@@ -20,7 +20,9 @@ Times are thread CPU times (``time.thread_time``), so that other processes on a 
 machine disturb them less; the envs are measured round robin, best of ``repeats``
 rounds. Usage::
 
-    python benchmarks/bench_envs.py [--repeats 5] [--steps 600]
+    python benchmarks/bench_envs.py [--repeats 5] [--steps 600] [--out FILE]
+
+The tile bed of ``CompliantMat-v0`` is exempt from the goal (issue [C]: its cost is reported).
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ import argparse
 import json
 import platform
 import time
+from pathlib import Path
 
 import gymnasium as gym
 import mujoco
@@ -47,7 +50,12 @@ ENVS = {
     "wbc_bench/Slope-v0": ("slope", {}),
     "wbc_bench/RoughTerrain-v0": ("rough_terrain", {}),
     "wbc_bench/Ridge-v0": ("ridge", {}),
+    "wbc_bench/CompliantMat-v0": ("compliant_mat", {}),  # the tile bed: its cost is reported, not a goal
+    "wbc_bench/Rocker-v0": ("rocker", {}),
+    "wbc_bench/BodySwayPlatform-v0": ("body_sway", {}),
 }
+#: envs whose physics cost is reported but exempt from the 25 % goal (issue [C])
+EXEMPT = {"wbc_bench/CompliantMat-v0"}
 _FULL = mujoco.mjtState.mjSTATE_FULLPHYSICS
 
 
@@ -115,6 +123,8 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--steps", type=int, default=600)
     ap.add_argument("--resets", type=int, default=2)
+    ap.add_argument("--out", default=str(Path(__file__).parent / "results" / "bench_envs.json"),
+                    help="also write the JSON here ('' = print only)")
     args = ap.parse_args()
     benches = {e: EnvBench(e, args.steps, args.resets) for e in ENVS}
     best = {e: np.full(3, np.inf) for e in ENVS}
@@ -143,10 +153,16 @@ def main() -> None:
         "machine": {"python": platform.python_version(), "mujoco": mujoco.__version__,
                     "cpu": platform.processor() or platform.machine()},
         "envs": res,
-        "scene_objects_within_goal": {e: bool(r["mj_step_default_contact_rel_stand"] <= 1.25) for e, r in res.items()},
-        "env_step_within_goal": {e: bool(r["env_step_rel_stand"] <= 1.25) for e, r in res.items()},
+        "exempt_from_goal": sorted(EXEMPT),
+        "scene_objects_within_goal": {e: bool(r["mj_step_default_contact_rel_stand"] <= 1.25)
+                                      for e, r in res.items() if e not in EXEMPT},
+        "env_step_within_goal": {e: bool(r["env_step_rel_stand"] <= 1.25) for e, r in res.items() if e not in EXEMPT},
     }
-    print(json.dumps(out, indent=2))
+    text = json.dumps(out, indent=2)
+    print(text)
+    if args.out:
+        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.out).write_text(text + "\n")
 
 
 if __name__ == "__main__":

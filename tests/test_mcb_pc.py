@@ -287,3 +287,43 @@ def test_e6_mcb_pc_stays_bounded(e6):
     assert not p["fell"]
     assert np.all(p["com_ptp_last"] <= 1.5 * p["com_ptp_first"] + 0.05)
     assert np.all(p["tilt_ptp_last"] <= 1.5 * p["tilt_ptp_first"] + 0.2)
+
+
+@pytest.mark.slow
+def test_e6_mcb_pc_stands_on_stiff_mats():
+    """The E6 failure of MCB-PC is the ride-along feedback through the rolling mat foot
+    (``run_e6`` docstring): on 1500 kPa foam (roll stiffness under a sole 6x the
+    default's) MCB-PC with empty tanks stands 10 s with the CoM bounded (measured: 12 s,
+    CoM y range 1.7 cm); at 1000 kPa it still falls (4.7 s)."""
+    from wbc_bench.experiments import run_e6
+
+    rep = run_e6(seconds=10.0, stiffness=1500.0)
+    p = rep.trace["results"]["MCB-PC"]
+    assert rep.survived and not p["fell"]
+    assert np.max(p["com_ptp"]) < 3.0  # cm, after the 2 s of settling
+    assert p["tilt_max"] < 10.0  # deg
+
+
+@pytest.mark.xfail(reason="while a setpoint DoF rides along, the unit-delayed switching of (6.93) toggles every "
+                          "tick: riding adds D_c v_cd to the commanded wrench, which flips the sign of the P_GM "
+                          "the next tick sees (measured on E6: ride fraction 0.50, |dF_y| 66 N per tick)",
+                   strict=True)
+def test_mcb_pc_support_wrench_does_not_chatter():
+    """E6 scene (left foot on the default mats), MCB-PC with empty tanks, 0.5-1.5 s: the
+    commanded horizontal support force should change smoothly (< 5 N per 1 ms tick on
+    average; MCB's by 0.001 N, MCB-PC's by 52 N) and the y setpoint should not toggle between
+    riding and standing every tick."""
+    env = gym.make("wbc_bench/CompliantMat-v0", variant="left_foot", episode_seconds=1.5)
+    pol = make_policy("mcb_pc", env)
+    obs, _ = env.reset(seed=0)
+    pol.reset()
+    Fy, ride = [], []
+    for k in range(1500):
+        obs, _, term, _, _ = env.step(pol(obs))
+        assert not term
+        if k >= 500:
+            Fy.append(pol.diagnostics["F_opt"][:2, 1].sum())
+            ride.append(bool(pol.v_cd[1] != 0.0))
+    toggles = int(np.abs(np.diff(np.asarray(ride, int))).sum())
+    assert np.abs(np.diff(Fy)).mean() < 5.0
+    assert toggles < 50

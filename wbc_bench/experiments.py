@@ -311,7 +311,8 @@ def run_e5(pivot_offset: float = -0.30, flip_angle_deg: float = 10.8, flips: int
     return rep
 
 
-def _e6_episode(policy: str, seconds: float, settle: float, seed: int, progress: bool) -> dict[str, Any]:
+def _e6_episode(policy: str, seconds: float, settle: float, seed: int, progress: bool,
+                mat_kwargs: dict[str, Any] | None = None) -> dict[str, Any]:
     """One E6 rollout (left foot on the mats, right foot on the pedestal) with ``policy``;
     per tick: time, CoM position, left sole's roll / pitch (its z axis vs world z)."""
     def record(info, env):
@@ -319,8 +320,8 @@ def _e6_episode(policy: str, seconds: float, settle: float, seed: int, progress:
         return {"t": info["time"], "com": info["com_pos"][:2].copy(),
                 "rp": (float(np.arctan2(-z[1], z[2])), float(np.arctan2(z[0], z[2])))}  # roll (about x), pitch (about y)
 
-    r = _rollout("wbc_bench/CompliantMat-v0", policy, dict(variant="left_foot", episode_seconds=seconds), seed, progress,
-                 record, desc=f"E6 {policy}")
+    r = _rollout("wbc_bench/CompliantMat-v0", policy, dict(variant="left_foot", episode_seconds=seconds, **(mat_kwargs or {})),
+                 seed, progress, record, desc=f"E6 {policy}")
     term = r.fell
     t_a, com_a, rp_a = r.rec["t"], r.rec["com"], np.degrees(r.rec["rp"])
     run = t_a >= settle
@@ -349,7 +350,8 @@ def _e6_episode(policy: str, seconds: float, settle: float, seed: int, progress:
     }
 
 
-def run_e6(seconds: float = 20.0, seed: int = 0, progress: bool = False, settle: float = 2.0) -> Reproduction:
+def run_e6(seconds: float = 20.0, seed: int = 0, progress: bool = False, settle: float = 2.0,
+           **mat_kwargs: Any) -> Reproduction:
     """E6 (thesis 6.4.5, Fig. 6.11): the left foot on the gym mats of ``CompliantMat-v0``
     (``variant="left_foot"``, default foam), the right foot on a rigid pedestal; MCB vs
     MCB-PC (``make_policy`` defaults: tanks empty) standing quietly for ``seconds``.
@@ -365,9 +367,34 @@ def run_e6(seconds: float = 20.0, seed: int = 0, progress: bool = False, settle:
     thesis' growing oscillation is *not* reproduced. MCB-PC (tanks empty) does not
     oscillate either but drifts monotonically towards the pedestal (-y) while the left
     foot rolls over, and falls at 3.2 s (left sole tilt > 40 deg), also with the base
-    estimated from the right foot only: the thesis' bounded MCB-PC is not reproduced."""
-    r = {name: _e6_episode(pol, seconds, settle, seed, progress) for name, pol in (("MCB", "mcb"),
-                                                                                   ("MCB-PC", "mcb_pc"))}
+    estimated from the right foot only (and with the true base state): the thesis'
+    bounded MCB-PC is not reproduced. ``mat_kwargs`` go to ``CompliantMat-v0`` (e.g.
+    ``stiffness`` in kPa).
+
+    Why MCB-PC falls (diagnosed in session 7, seed 0, default mats): the left sole rolls
+    on the foam (the bed's roll stiffness under one sole is only ~16 Nm/rad, and the cQP
+    puts a good part of the CoM's moment on the ankle torques), and the weighted mean
+    support twist of (6.75) reads half of that roll as a rotation of the whole support
+    group about the soles: at 1.25 s the sole rolls at 0.25 rad/s, the mean twist has
+    omega_x = 0.12 rad/s and, at the CoM 0.95 m above, v_y = -0.12 m/s. (6.93) lets the
+    y setpoint ride along with it (P_GM,y > 0), the CoM follows towards the pedestal,
+    the ankle moment on the mat foot grows, the sole rolls further: a positive feedback
+    whose loop gain (CoM height / 2) x d(roll)/d(CoM shift) is far above 1 on soft
+    foam. The scalar reading of (6.91) (one test on the summed P_GM, all six DoFs ride)
+    falls as well (3.6 s, towards the mats), as does a 100x heavier torque weight in
+    Q_sup (5.0 s, forwards). Mat stiffness sweep (MCB-PC, 12 s or until the fall):
+    100 / 140 / 250 / 500 / 1000 kPa fall at 2.5 / 2.7 / 3.2 / 3.5 / 4.7 s; 1500 and
+    2000 kPa stand (CoM y range 1.7 cm and 0.4 mm). MCB stands from 30 kPa up (at 30 /
+    60 kPa with the left sole sunk at 8 / 28 deg, CoM y range 1.8 cm, 10 s).
+
+    Also seen: while the y setpoint rides, the unit-delayed switching of (6.93) toggles
+    every tick (ride fraction 0.50, 1999 toggles in 2 s): riding adds the damping
+    D_c v_cd (549 Ns/m x 0.06 m/s) to the commanded wrench, which flips the sign of the
+    P_GM,y that the next tick sees. The commanded horizontal support force jumps by 66 N
+    per tick on average (a discrete sliding mode; the setpoint moves at ~vbar / 2).
+    ``tests/test_mcb_pc.py::test_mcb_pc_support_wrench_does_not_chatter`` (xfail) shows it."""
+    r = {name: _e6_episode(pol, seconds, settle, seed, progress, mat_kwargs)
+         for name, pol in (("MCB", "mcb"), ("MCB-PC", "mcb_pc"))}
 
     def growth(d: dict[str, Any], key: str) -> float:
         f, l = d[f"{key}_first"], d[f"{key}_last"]
