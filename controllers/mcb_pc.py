@@ -18,7 +18,10 @@ tanks (6.92, 6.93):
 * a tank k with energy left absorbs the injected power (T_k -= P_GM,k dt) and the
   setpoints do not move (the controller behaves like MCB);
 * an empty tank k with P_GM,k > 0 (injection) moves the setpoint with vbar_k (the robot
-  "rides the elevator"), so that the power is compensated;
+  "rides the elevator"), so that the power is compensated — discretised as the
+  equivalent control of the sliding mode on P_GM,k = 0: the fraction of vbar_k that
+  cancels the injection (see :meth:`MCBPC._passivity_control`; tested on the previous
+  tick's wrench as it stands, the unit-delayed switch toggles every tick);
 * with P_GM,k <= 0 (the ground drains energy) and an empty tank, the setpoint moves back
   towards its initial value if that decreases the distance d_k (6.91, second line);
   otherwise the tank refills up to T_max,k.
@@ -87,6 +90,10 @@ class MCBPC(MCB):
         self.rel_cpl = CartesianCompliance(rel_K[0], rel_K[1], rel_D[0], rel_D[1], frame="D")
         assert self.rel_cpl.diagonal_fast is not None  # isotropic: see _relative_compliance
         super().__init__(env, *args, **kwargs)
+        # damping of the CoM compliance per DoF (world frame "W", diagonal): the wrench a
+        # moving CoM setpoint adds, d_k v_cd,k (4.10; rotation: to first order)
+        self._d_setpoint = np.diag(self.com_cpl.D_prime).copy()
+        self._d_setpoint_l = self._d_setpoint.tolist()
         self._F_RM = np.zeros(6 * len(self.ee))  # E tau_RM in contact space (6.66), all blocks
         self._F_int = np.zeros(6 * len(self.ee))
         self._rm_vrm, self._rm_tau = np.zeros(6), np.zeros(6)
@@ -145,8 +152,25 @@ class MCBPC(MCB):
         return sup, cols, AdT_s, Qinv, A, st.frame_vel_stack[cols]
 
     def _passivity_control(self, st: RobotState, split) -> None:
-        """Move the setpoints by (6.91)/(6.93) with the previous tick's wrenches."""
+        """Move the setpoints by (6.91)/(6.93) with the previous tick's wrenches.
+
+        Discretisation (the unit delay of 6.4.2): the switching test needs P_GM,k of
+        this tick, which depends on the decision itself — a setpoint that rides with
+        velocity v_k adds the CoM compliance's damping d_k v_k to F_sup^res,k (4.10).
+        Tested on the previous tick's wrench as it stands, the decision flips every tick
+        (riding makes the next P_GM,k negative, standing makes it positive again: the
+        commanded support force jumped by 50-66 N per tick on the E6 mats). So the test
+        uses the previous resultant with the previous setpoint velocity's damping removed,
+        F0 = F_res - d v_prev (P0_k = -vbar_k F0_k: the power injected if the setpoints
+        stood still), and an empty tank with P0_k > 0 rides with the fraction
+        s_k = min(1, P0_k / (d_k vbar_k^2)) of vbar_k, for which P_GM,k = P0_k -
+        s_k d_k vbar_k^2 = 0: the equivalent control of the sliding mode that the
+        continuous-time law (6.93) has on the surface P_GM,k = 0 (s_k = 1 when even full
+        riding leaves P_GM,k > 0, where (6.90) holds with equality). Passivity (6.90) holds
+        in every case. The damping of the interaction setpoints that move along (30 Ns/m
+        against the CoM's ~550 Ns/m) is not part of d."""
         dt = self.env.dt
+        v_prev = self.v_cd
         self.v_cd = np.zeros(6)
         if split is None or split[3] is None:
             return
@@ -155,6 +179,8 @@ class MCBPC(MCB):
         # (6.75), W = Q_sup: vbar = (Ad^T Q^-1 Ad)^-1 Ad^T Q^-1 v_sup
         vbar = np.linalg.solve(A, (AdT_s * Qinv) @ v_sup)
         F_res = AdT_s @ F_sup
+        if v_prev.any():
+            F_res = F_res - self._d_setpoint * v_prev  # the setpoints at rest (see above)
         if self.gravity_switching:
             F_g = st.mass * G0
             P_g = -vbar @ F_g  # P_GM^g (6.77)
@@ -167,6 +193,7 @@ class MCBPC(MCB):
         # the per-DoF tank logic on Python floats (numpy scalar indexing costs ~1 us a go)
         Pl, vb, dl = P.tolist(), vbar.tolist(), self.setpoint_offset.tolist()
         T, Tmax = self.tanks.tolist(), self._tank_max.tolist()
+        dd = self._d_setpoint_l
         vl = [0.0] * 6
         for k in range(6):
             Pk, Tk = Pl[k], T[k]
@@ -174,9 +201,10 @@ class MCBPC(MCB):
                 # energy left: the tank absorbs the activity / refills (6.92)
                 T[k] = min(Tk - Pk * dt, max(Tmax[k], 0.0))
                 continue
-            if Pk > 0.0:  # empty tank and injection: ride along (6.91, 3rd line)
+            if Pk > 0.0:  # empty tank and injection: ride along (6.91, 3rd line), sliding on P_GM,k = 0
                 T[k] = 0.0
-                vl[k] = vb[k]
+                q = dd[k] * vb[k] * vb[k]
+                vl[k] = vb[k] * (Pk / q if Pk < q else 1.0)
             elif dl[k] * vb[k] < 0.0:  # draining: use it to move back (2nd line)
                 vl[k] = vb[k]
             else:  # draining, nothing to undo: refill the tank (saturates at T_max)

@@ -367,8 +367,10 @@ def run_e6(seconds: float = 20.0, seed: int = 0, progress: bool = False, settle:
     thesis' growing oscillation is *not* reproduced. MCB-PC (tanks empty) does not
     oscillate either but drifts monotonically towards the pedestal (-y) while the left
     foot rolls over, and falls at 3.2 s (left sole tilt > 40 deg), also with the base
-    estimated from the right foot only (and with the true base state): the thesis'
-    bounded MCB-PC is not reproduced. ``mat_kwargs`` go to ``CompliantMat-v0`` (e.g.
+    estimated from the right foot only (and with the true base state). With the
+    sliding-mode discretisation of (6.93) (session 7, ``MCBPC._passivity_control``)
+    MCB-PC survives longer but still drifts (x -3.6 cm, y +3.0 cm between the first and
+    last 5 s) and falls at 13.1 s: the thesis' bounded MCB-PC is not reproduced. ``mat_kwargs`` go to ``CompliantMat-v0`` (e.g.
     ``stiffness`` in kPa).
 
     Why MCB-PC falls (diagnosed in session 7, seed 0, default mats): the left sole rolls
@@ -380,19 +382,23 @@ def run_e6(seconds: float = 20.0, seed: int = 0, progress: bool = False, settle:
     y setpoint ride along with it (P_GM,y > 0), the CoM follows towards the pedestal,
     the ankle moment on the mat foot grows, the sole rolls further: a positive feedback
     whose loop gain (CoM height / 2) x d(roll)/d(CoM shift) is far above 1 on soft
-    foam. The scalar reading of (6.91) (one test on the summed P_GM, all six DoFs ride)
-    falls as well (3.6 s, towards the mats), as does a 100x heavier torque weight in
-    Q_sup (5.0 s, forwards). Mat stiffness sweep (MCB-PC, 12 s or until the fall):
-    100 / 140 / 250 / 500 / 1000 kPa fall at 2.5 / 2.7 / 3.2 / 3.5 / 4.7 s; 1500 and
-    2000 kPa stand (CoM y range 1.7 cm and 0.4 mm). MCB stands from 30 kPa up (at 30 /
-    60 kPa with the left sole sunk at 8 / 28 deg, CoM y range 1.8 cm, 10 s).
+    foam. With the per-tick switch (before the sliding-mode discretisation) the scalar
+    reading of (6.91) (one test on the summed P_GM, all six DoFs ride) fell as well (3.6
+    s, towards the mats), as did a 100x heavier torque weight in Q_sup (5.0 s,
+    forwards). Mat stiffness sweep (MCB-PC, 14-20 s or until the fall): 250 / 350 kPa
+    fall at 13.1 / 15.0 s; 500 kPa stands 20 s but wanders (CoM y range 3.6 cm), 700 kPa
+    2.1 cm, 1000 kPa 0.3 mm (slow test ``test_e6_mcb_pc_stands_on_stiffer_mats``); with
+    the per-tick switch 100-1000 kPa fell within 2.5-4.7 s and 1500 kPa stood. MCB
+    stands from 30 kPa up (at 30 / 60 kPa with the left sole sunk at 8 / 28 deg, CoM y
+    range 1.8 cm, 10 s).
 
-    Also seen: while the y setpoint rides, the unit-delayed switching of (6.93) toggles
-    every tick (ride fraction 0.50, 1999 toggles in 2 s): riding adds the damping
-    D_c v_cd (549 Ns/m x 0.06 m/s) to the commanded wrench, which flips the sign of the
-    P_GM,y that the next tick sees. The commanded horizontal support force jumps by 66 N
-    per tick on average (a discrete sliding mode; the setpoint moves at ~vbar / 2).
-    ``tests/test_mcb_pc.py::test_mcb_pc_support_wrench_does_not_chatter`` (xfail) shows it."""
+    The per-tick switch: tested on the previous tick's wrench as it stands, the
+    unit-delayed switching of (6.93) toggled every tick while the y setpoint rode
+    (ride fraction 0.50, 1999 toggles in 2 s): riding adds the damping D_c v_cd (549
+    Ns/m x 0.06 m/s) to the commanded wrench, which flipped the sign of the P_GM,y that
+    the next tick saw, and the commanded horizontal support force jumped by 52-66 N per
+    tick. ``tests/test_mcb_pc.py::test_mcb_pc_support_wrench_does_not_chatter`` checks
+    that it no longer does (now 5e-6 N per tick)."""
     r = {name: _e6_episode(pol, seconds, settle, seed, progress, mat_kwargs)
          for name, pol in (("MCB", "mcb"), ("MCB-PC", "mcb_pc"))}
 
@@ -448,13 +454,17 @@ def run_e7(seconds: float = 30.0, tanks: tuple[float, float, float] = (3.0, 0.2,
     most before the x tank empties, the CoM's drift once the x tank is empty, and when
     the robot falls (if it does, within ``seconds``).
 
-    Measured (seed 0, default mats): MCB-PC = MCB bit for bit until the y tank empties at
-    1.5 s (thesis 5 s); 1 s later CoM and CoP have moved 1.1 cm sideways (thesis 1.1 cm),
-    but the ride along keeps growing (4.6 cm when the x tank empties at 3.7 s; thesis 25
-    s) and the robot falls sideways at 4.8 s (the thesis' robot stood until the x tank
-    emptied and fell to the front). Seeds 1, 2: the y tank empties within 0.05 s, 2.8-3.0
-    cm after 1 s, falls at 2.4-2.7 s. MCB itself keeps a small roll oscillation of the
-    feet going on these mats that injects ~0.1-0.3 W into the y group motion."""
+    Measured (seed 0, default mats, the sliding-mode discretisation of (6.93) of session
+    7): MCB-PC = MCB bit for bit until the y tank empties at 1.5 s (thesis 5 s); 1 s later
+    CoM and CoP have moved 0.6 cm sideways (thesis 1.1 cm), but the ride along keeps
+    growing (3.6 cm before the x tank empties at 4.2 s; thesis 25 s) and the robot falls
+    at 5.8 s, sideways (CoM y -10.7 cm, x -2.5 cm; the thesis' robot stood until the x
+    tank emptied and fell to the front). Seeds 1, 2: the y tank empties within 0.05 s,
+    2.9-3.0 cm after 1 s, the x tank at 1.2-1.3 s, then the CoM drifts 7-8 cm to the
+    front and the robot falls. (Before session 7, with the per-tick toggling switch: 1.1
+    cm after 1 s, 4.6 cm, x tank 3.7 s, fell sideways at 4.8 s.) MCB itself keeps a small
+    roll oscillation of the feet going on these mats that injects ~0.1-0.3 W into the y
+    group motion."""
     from wbc_bench.controllers.mcb import MCB
     from wbc_bench.controllers.mcb_pc import MCBPC
     from wbc_bench.envs.compliant_mat import CompliantMatEnv
