@@ -248,7 +248,17 @@ def run_e4(amplitude: float = 0.06, ramp: float = 5.0, hold: float = 10.0, seed:
     """E4 (thesis 6.3.3, Fig. 6.7): CoM sinusoid along y at 1/3 Hz, amplitude ramped in
     ``ramp`` s, held ``hold`` s; MCB vs MCB+. Measures the max CoM tracking error during
     the hold and the CoP excitation (RMS of the combined CoP of the feet beyond the
-    commanded 1/3 Hz component)."""
+    commanded 1/3 Hz component).
+
+    Amplitude sweep (session 7, seed 0, ramp 5 s, hold 10 s; ``run_e4(amplitude=A)``):
+    at 8 cm MCB does *not* fall (thesis: falls at ~5.1 s) — max CoM error 5.2 cm, CoP
+    excitation 1.49 mm — and MCB+ tracks with 0.69 cm (thesis 0.9 cm), excitation 1.00
+    mm (-33 %); at 10 cm both stand (MCB error 6.4 cm: it lags and never reaches the
+    edges; MCB+ 9.5 cm with 47 mm CoP excitation: saturated); at 11 and 12 cm both fall
+    in the hold (MCB at 8.3 / 7.9 s, MCB+ at 8.2 / 7.6 s), at 14 cm both fall. The
+    outcomes therefore never differ in simulation: both controllers' limit lies between 10
+    and 11 cm; MCB+'s advantage is the tracking error and the CoP excitation, not
+    survival."""
     r = {p: _e4_episode(p, amplitude, ramp, hold, seed, progress) for p in ("mcb", "mcb_plus")}
     thesis = {0.06: ("<= 2.5 cm overshoot", "< 0.7 cm", "~50 % less"), 0.08: ("falls (~5.1 s)", "0.9 cm", "-")}
     th = thesis.get(round(amplitude, 3), ("-", "-", "-"))
