@@ -38,10 +38,20 @@ Arguments (besides :class:`~wbc_bench.envs.base.EnvConfig`)
     lift_seconds     s      1.0     duration of the lift
     balance_seconds  s      10.0    one-foot + hand balance after the lift
     wall_friction    -      0.8     friction of the hand support (handle or wall)
+    push_impulse     N s    0.0     an optional push on the pelvis while the robot
+                                    balances on left foot + hand (the mechanics of
+                                    Push-v0, :class:`~wbc_bench.envs.push.BodyPush`),
+                                    in [0, 300]
+    push_direction   deg    180.0   direction in the world frame (0 = forward, +x;
+                                    90 = to the left, +y; 180 = backwards)
+    push_time        s      None    start of the push; default: 1 s after the lift
+                                    ends (``lift_time + lift_seconds + 1``)
+    push_duration    s      0.1     duration of the (rectangular) push, [0.001, 1]
     ================ ====== ======= =============================================
 
 Info adds ``phase`` (0-3 as above), ``right_foot_height`` (m, sole above its start) and
-``hand_force`` (3,): the force the support exerts on the right hand.
+``hand_force`` (3,): the force the support exerts on the right hand; with a push also the
+``push_*`` keys of Push-v0.
 
 Termination: the common fall check with the right hand an allowed contact; the right
 foot may touch the ground again (it is an allowed contact) — success is measured by
@@ -53,6 +63,7 @@ handle of Fig. 6.17 became the default before any leaderboard result used this e
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -61,6 +72,7 @@ import numpy as np
 import mujoco
 
 from wbc_bench.contact_sequence import min_jerk
+from wbc_bench.envs.push import BodyPush
 from wbc_bench.envs.scene import add_static_box
 from wbc_bench.envs.thesis_scenes import E1_RIGHT_ARM, HandWallConfig, HandWallScene, _site_pose
 from wbc_bench.trajectory import FrameTrajectory, TaskTrajectory
@@ -86,6 +98,10 @@ class HandSupportConfig(HandWallConfig):
     lift_seconds: float = 1.0
     balance_seconds: float = 10.0
     support: str = "handle"
+    push_impulse: float = 0.0
+    push_direction: float = 180.0
+    push_time: float | None = None  # default: 1 s after the lift
+    push_duration: float = 0.1
     episode_seconds: float | None = None  # default: lift_time + lift_seconds + balance_seconds
 
     def __post_init__(self) -> None:
@@ -99,6 +115,16 @@ class HandSupportConfig(HandWallConfig):
                              f"(got {self.switch_time}, {self.release_time}, {self.lift_time})")
         if not (0.0 <= self.lift_height <= 0.3) or self.lift_seconds <= 0:
             raise ValueError(f"lift_height={self.lift_height} outside [0, 0.3] m or lift_seconds <= 0")
+        if self.push_time is None:
+            self.push_time = self.lift_time + self.lift_seconds + 1.0
+        if not (math.isfinite(self.push_impulse) and 0.0 <= self.push_impulse <= 300.0):
+            raise ValueError(f"push_impulse={self.push_impulse} N s outside [0, 300] N s")
+        if not math.isfinite(self.push_direction):
+            raise ValueError(f"push_direction={self.push_direction} deg must be finite")
+        if not (math.isfinite(self.push_time) and 0.0 <= self.push_time < self.episode_seconds):
+            raise ValueError(f"push_time={self.push_time} s outside [0, episode_seconds={self.episode_seconds}) s")
+        if not (math.isfinite(self.push_duration) and 0.001 <= self.push_duration <= 1.0):
+            raise ValueError(f"push_duration={self.push_duration} s outside [0.001, 1] s")
 
 
 class HandSupportEnv(HandWallScene):
@@ -114,6 +140,12 @@ class HandSupportEnv(HandWallScene):
         self._hand_idx = self.contact_frame_names.index("right_hand")
         self._rf0 = np.zeros(3)
         self._rfR0 = np.eye(3)
+        c = self.cfg
+        self.push: BodyPush | None = None
+        if c.push_impulse > 0.0:
+            self.push = BodyPush(m, "pelvis", [(c.push_time, c.push_impulse, c.push_direction, c.push_duration)],
+                                 "rect", 0.0, self.dt_physics)
+        self._has_substep_hook = self.push is not None
 
     def _posture_overrides(self) -> dict[str, float]:
         return dict(E10_RIGHT_ARM if self.cfg.support == "handle" else E1_RIGHT_ARM)
@@ -154,6 +186,12 @@ class HandSupportEnv(HandWallScene):
         mujoco.mj_kinematics(self.model, self.data)
         self._rf0 = self.data.site_xpos[self._rf_site].copy()
         self._rfR0 = self.data.site_xmat[self._rf_site].reshape(3, 3).copy()
+        if self.push is not None:
+            self.push.reset(self.data, self.np_random)
+
+    def _before_substep(self) -> None:
+        if self.push is not None:
+            self.push.before_substep(self.data)
 
     def _task_info(self) -> dict[str, Any]:
         info = super()._task_info()
@@ -162,4 +200,6 @@ class HandSupportEnv(HandWallScene):
         info["right_foot_height"] = float(d.site_xpos[self._rf_site, 2] - self._rf0[2])
         if self._full_info:
             info["hand_force"] = self._wrench[self._hand_idx, 0:3].copy()
+        if self.push is not None:
+            info.update(self.push.info(self.dt))
         return info

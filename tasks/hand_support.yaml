@@ -1,44 +1,47 @@
-# HandSupport-v0 ladder (thesis E10): how high the right foot is lifted while the robot
-# balances on the left foot and the right hand on the handle (5 s after the lift).
-# Measured with seed 0 (torque mode, estimated base state): foot height reached / mean
-# vertical handle force / max torque ratio
-#   level  lift   MCB                        MCB-ACT
-#   L05    5 cm   4.2 cm, 201 N, 0.89        4.4 cm, 120 N, 0.55
-#   L10   10 cm   9.8 cm, 201 N, 0.93        9.8 cm, 120 N, 0.55
-#   L15   15 cm  15.1 cm, 201 N, 0.98       14.9 cm, 120 N, 0.55
-#   L20   20 cm  20.0 cm, 196 N, 1.00       19.8 cm, 120 N, 0.55
-#   L25   25 cm  25.0 cm, 191 N, 1.00       24.8 cm, 120 N, 0.55
-#   L30   30 cm  30.0 cm, 186 N, 1.00       29.8 cm, 120 N, 0.55
-# MCB keeps its CoM between the feet, so the hand carries ~27 % of the weight and an arm
-# joint reaches its torque limit from 20 cm on, but MCB survives every level: the ladder
-# does NOT find MCB's limit (the lift height is not what makes E10 hard; MCB-ACT's
-# advantage is the lower hand load and torque ratio).
+# HandSupport-v0 ladder (thesis E10 + a push): the E10 sequence with the right foot lifted
+# 5 cm, then, 1 s after the lift (t = 9 s), a push of growing impulse on the pelvis
+# backwards (-x: the narrow direction of the left foot + hand support polygon) while the
+# robot balances on the left foot and the right hand; 5 s of balance after the lift.
+# Measured with seed 0 (torque mode, estimated base state):
+#   level  impulse  MCB              MCB-ACT
+#   P00     0 N s   survives         survives
+#   P10    10 N s   survives         survives
+#   P15    15 N s   survives         survives
+#   P20    20 N s   falls at 10.7 s  survives
+#   P25    25 N s   falls at  9.9 s  survives
+#   P30    30 N s   falls at  9.8 s  falls at 11.1 s
+# Forward (0 deg) and sideways (90 / 270 deg) pushes of 20 N s leave MCB standing.
+# History: the first ladder grew the lift height (5-30 cm) and was saturated: MCB and
+# MCB-ACT survived every level (the lift height is not what makes E10 hard).
 env: wbc_bench/HandSupport-v0
 description: >-
-  switch the right hand (palm down on a handle) to support, release and lift the right
-  foot by a growing height, balance on left foot + hand (thesis E10, contact
-  switching). MCB survives 5-30 cm (saturated).
-parameter: lift_height
-unit: m
-default_level: L05
+  switch the right hand (palm down on a handle) to support, lift the right foot 5 cm,
+  balance on left foot + hand and take a backward push of growing impulse on the pelvis
+  (thesis E10, contact switching + EUROBENCH push). MCB survives 15 N s and falls from
+  20 N s on; MCB-ACT survives 25 N s and falls at 30 N s.
+parameter: push_impulse
+unit: N s
+default_level: P00
 common:
+  lift_height: 0.05
   balance_seconds: 5.0
+  push_direction: 180.0
 levels:
-  - name: L05
-    value: 0.05
-    kwargs: {lift_height: 0.05}
-  - name: L10
-    value: 0.10
-    kwargs: {lift_height: 0.10}
-  - name: L15
-    value: 0.15
-    kwargs: {lift_height: 0.15}
-  - name: L20
-    value: 0.20
-    kwargs: {lift_height: 0.20}
-  - name: L25
-    value: 0.25
-    kwargs: {lift_height: 0.25}
-  - name: L30
-    value: 0.30
-    kwargs: {lift_height: 0.30}
+  - name: P00
+    value: 0.0
+    kwargs: {push_impulse: 0.0}
+  - name: P10
+    value: 10.0
+    kwargs: {push_impulse: 10.0}
+  - name: P15
+    value: 15.0
+    kwargs: {push_impulse: 15.0}
+  - name: P20
+    value: 20.0
+    kwargs: {push_impulse: 20.0}
+  - name: P25
+    value: 25.0
+    kwargs: {push_impulse: 25.0}
+  - name: P30
+    value: 30.0
+    kwargs: {push_impulse: 30.0}

@@ -70,6 +70,33 @@ def test_mcb_act_completes_e10():
     assert fz_left + info["hand_force"][2] == pytest.approx(pol.model.mass * 9.81, rel=0.03)
 
 
+def test_push_kwargs_are_validated_and_push_backwards():
+    with pytest.raises(ValueError, match="push_impulse"):
+        gym.make("wbc_bench/HandSupport-v0", push_impulse=-1.0)
+    with pytest.raises(ValueError, match="push_time"):
+        gym.make("wbc_bench/HandSupport-v0", push_impulse=10.0, push_time=99.0)
+    assert gym.make("wbc_bench/HandSupport-v0").unwrapped.cfg.push_time == pytest.approx(9.0)  # 1 s after the lift
+    env = gym.make("wbc_bench/HandSupport-v0", push_impulse=5.0, push_time=0.0, push_duration=0.1)
+    env.reset(seed=0)
+    info = {}
+    for _ in range(150):
+        _, _, _, _, info = env.step(np.zeros(env.action_space.shape))
+    np.testing.assert_allclose(info["push_impulse"], [-5.0, 0.0, 0.0], atol=1e-6)  # 180 deg = -x
+
+
+def test_a_backward_push_on_left_foot_and_hand_separates_mcb_act_from_mcb():
+    """The ladder's P20 level on the shortened timeline (push 1 s after the lift, 20 N s
+    backwards on the pelvis): MCB, whose CoM stays between the feet, falls (measured at
+    6.4 s, 1.4 s after the push); MCB-ACT, its CoM at the optimum of the left foot + hand
+    polyhedron, stands (it also stands 25 N s; default timeline: MCB falls from 20 N s,
+    MCB-ACT at 30 N s, ``tasks/hand_support.yaml``)."""
+    kw = dict(SHORT, balance_seconds=3.0, push_impulse=20.0)
+    term_mcb, *_ = _run("mcb", **kw)
+    term_act, info, _, _ = _run("mcb_act", **kw)
+    assert term_mcb
+    assert not term_act and info["right_foot_height"] >= 0.035
+
+
 def test_wall_variant_keeps_the_e1_scene():
     """``support="wall"``: the hand rests sideways on the E1 wall (contact normal +y)."""
     env = gym.make("wbc_bench/HandSupport-v0", support="wall").unwrapped
