@@ -21,10 +21,19 @@ Arguments (besides :class:`~wbc_bench.envs.base.EnvConfig`)
     table_friction   -      0.8     box / table friction (table mode)
     handover_start   s      3.3     handover: the human starts to let go
     handover_end     s      6.5     handover: the box weight is on the hands
+    drop_height      m      0.10    the task fails (episode terminated, ``fallen``
+                                    and ``box_dropped`` set) once the box is this far
+                                    below its reset height while the robot bears it
+                                    (handover mode: from ``handover_start``), in (0, 1]
     ================ ====== ======= =============================================
 
-Info adds ``box_pos`` (3,), ``human_force`` (N, upward force of the human on the box)
-and ``hand_force`` (2, 3): the force the box exerts on each hand (world frame).
+Info adds ``box_pos`` (3,), ``box_drop`` (m, reset height minus box height, > 0 when it
+sags), ``box_dropped``, ``human_force`` (N, upward force of the human on the box) and
+``hand_force`` (2, 3): the force the box exerts on each hand (world frame).
+
+Termination: besides the base env's fall rule, a box that sinks ``drop_height`` below
+where it started has not been borne: the episode ends as a failure (a controller that
+cannot hold a 60 kg box lets it sag onto its thighs, 20 cm lower, without falling).
 
 Version history: v0 — initial version.
 """
@@ -34,6 +43,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+import mujoco
 import numpy as np
 
 from wbc_bench.envs.thesis_scenes import BoxLiftConfig, BoxLiftScene
@@ -49,6 +59,7 @@ class BoxLiftEnvConfig(BoxLiftConfig):
     mode: str = "table"
     handover_start: float = 3.3
     handover_end: float = 6.5
+    drop_height: float = 0.10
     episode_seconds: float | None = None  # default: 10 s (handover: handover_end + 3.5 s)
 
     def __post_init__(self) -> None:
@@ -59,6 +70,8 @@ class BoxLiftEnvConfig(BoxLiftConfig):
         super().__post_init__()
         if not (0.0 <= self.handover_start < self.handover_end):
             raise ValueError(f"handover_start={self.handover_start} must be >= 0 and < handover_end={self.handover_end}")
+        if not (0.0 < self.drop_height <= 1.0):
+            raise ValueError(f"drop_height={self.drop_height} m outside (0, 1] m")
 
 
 class BoxLiftEnv(BoxLiftScene):
@@ -75,6 +88,7 @@ class BoxLiftEnv(BoxLiftScene):
         self._box = m.body("box").id
         self._hand_idx = np.array([self.contact_frame_names.index(h) for h in self.HANDS])
         self._human = 0.0
+        self._box_z0 = 0.0
 
     def human_force(self, t: float) -> float:
         """Upward force (N) of the human on the box at time t (handover mode)."""
@@ -108,9 +122,20 @@ class BoxLiftEnv(BoxLiftScene):
         self._human = self.human_force(0.0)
         if self.cfg.mode == "handover":
             self.data.xfrc_applied[self._box, 2] = self._human
+        mujoco.mj_kinematics(self.model, self.data)
+        self._box_z0 = float(self.data.xpos[self._box, 2])
 
     def _task_info(self) -> dict[str, Any]:
         info = super()._task_info()
+        drop = self._box_z0 - float(self.data.xpos[self._box, 2])
+        info["box_drop"] = drop
+        c = self.cfg
+        # the robot bears the load from the start of the handover (before it, the human
+        # holds the box); in table mode the table keeps it from sinking below the start
+        bearing = c.mode != "handover" or self.data.time >= c.handover_start
+        info["box_dropped"] = dropped = bool(bearing and drop > c.drop_height)
+        if dropped:
+            info["fallen"] = True  # the load was not borne: the task failed
         info["human_force"] = float(self._human)
         if self._full_info:
             info["hand_force"] = self._wrench[self._hand_idx, 0:3].copy()

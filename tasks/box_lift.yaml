@@ -7,13 +7,18 @@
 #   M30    30 kg   survives, +0.10   survives, +0.075
 #   M40    40 kg   survives, +0.12   survives, +0.08
 #   M50    50 kg   survives, +0.127  survives, +0.086
-# MCB's CoP is at the toe edge at 50 kg; at 60 kg the sagging box reaches the thighs (not
-# a clean level, left out). MCB-ACT leans back (-3.9 cm at 25 kg) instead.
+#   M60    60 kg   fails at 9.6 s    survives (box 0.9 cm low at most)
+# MCB's CoP is at the toe edge at 50 kg; at 60 kg its arms give way and the box sags onto
+# its thighs: the env ends the episode as a failure once the box is 10 cm low
+# (``drop_height``). MCB-ACT leans back (-3.9 cm at 25 kg) instead. From ~57 kg both
+# controllers' elbows are at their 40 Nm torque limit: the top level tests the arms as
+# much as the balance.
 env: wbc_bench/BoxLift-v0
 description: >-
   a box of growing mass handed into both hands (thesis E8: 25 kg; EUROBENCH bearing
   weight). MCB and MCB-ACT survive up to 50 kg; MCB's feet CoP reaches the toe edge
-  (12.7 cm) at 50 kg, MCB-ACT's stays at 8.6 cm.
+  (12.7 cm) at 50 kg, MCB-ACT's stays at 8.6 cm; at 60 kg MCB drops the box (it sags
+  10 cm: failure), MCB-ACT holds it.
 parameter: box_mass
 unit: kg
 default_level: M25
@@ -35,3 +40,6 @@ levels:
   - name: M50
     value: 50.0
     kwargs: {box_mass: 50.0}
+  - name: M60
+    value: 60.0
+    kwargs: {box_mass: 60.0}

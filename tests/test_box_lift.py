@@ -50,3 +50,50 @@ def test_box_weight_ends_up_on_the_hands_and_feet():
     assert np.mean(hands) == pytest.approx(w_box, rel=0.05)
     m_robot = float(u.model.body_subtreemass[u.model.body("pelvis").id])
     assert np.mean(fz_feet) == pytest.approx((m_robot + 20.0) * 9.81, rel=0.02)
+
+
+def _handover(policy: str, mass: float):
+    env = gym.make("wbc_bench/BoxLift-v0", mode="handover", box_mass=mass, handover_start=0.5, handover_end=2.5,
+                   episode_seconds=5.0)
+    pol = make_policy(policy, env)
+    obs, info = env.reset(seed=0)
+    pol.reset()
+    assert info["box_drop"] == pytest.approx(0.0, abs=1e-9) and not info["box_dropped"]
+    term = trunc = False
+    drop = 0.0
+    while not (term or trunc):
+        obs, _, term, trunc, info = env.step(pol(obs))
+        drop = max(drop, info["box_drop"])
+    return term, info, drop
+
+
+def test_the_ladders_hardest_level_drops_mcb_s_box_but_not_mcb_act_s():
+    """M60 (60 kg, fast handover over 0.5-2.5 s): MCB's arms give way and the box sags
+    onto its thighs — the episode ends as a failure once it is 10 cm low (measured at
+    3.8 s; default profile: 9.6 s, the box comes to rest 20 cm low); MCB-ACT, which
+    leans back, keeps it within 1.3 cm (default profile: 0.9 cm)."""
+    term, info, _ = _handover("mcb", 60.0)
+    assert term and info["box_dropped"] and info["fallen"]
+    assert info["box_drop"] > 0.10
+    term, info, drop = _handover("mcb_act", 60.0)
+    assert not term and drop < 0.03
+
+
+def test_drop_height_is_validated():
+    with pytest.raises(ValueError, match="drop_height"):
+        gym.make("wbc_bench/BoxLift-v0", drop_height=0.0)
+
+
+def test_the_drop_criterion_waits_for_the_handover():
+    """Before ``handover_start`` the human holds the box: a box lowered by the hands is not
+    a failure yet (measured: MCB-ACT with carried hand setpoints swings the box 10 cm
+    down at 1 s, run_e8 docstring); after it, the same sag ends the episode."""
+    env = gym.make("wbc_bench/BoxLift-v0", mode="handover", box_mass=25.0, handover_start=3.3)
+    u = env.unwrapped
+    env.reset(seed=0)
+    u.data.xpos[u._box, 2] -= 0.2  # as if the box had sagged 20 cm
+    info = u._task_info()
+    assert info["box_drop"] == pytest.approx(0.2) and not info["box_dropped"]
+    u.data.time = 3.3
+    info = u._task_info()
+    assert info["box_dropped"] and info["fallen"]

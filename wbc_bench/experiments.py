@@ -662,7 +662,15 @@ def run_e8(box_mass: float = 25.0, seed: int = 0, progress: bool = False) -> Rep
     """E8 (thesis 6.5.3, Fig. 6.15): a 25 kg box handed into both hands (BoxLift-v0,
     ``mode="handover"``: the human's support ramps 245 N -> 0 over 3.3-6.5 s; the load is
     the hands' F_def of Table 6.2). MCB vs MCB-ACT: the thesis' MCB-ACT moves the CoM
-    10 cm back with the CoP near the centre; MCB shifts the CoP instead."""
+    10 cm back with the CoP near the centre; MCB shifts the CoP instead.
+
+    Found in session 7 (BoxLift-v0's ``box_drop`` info): with ``carry_interaction=True``
+    MCB-ACT shakes the box before the handover — while the human still holds it, the
+    carried hand setpoints and V_P feed each other (CoM forward -> hands forward -> the
+    box's inertia pushes back on the hands -> V_P's optimum moves forward): in the first
+    2.5 s the CoM goes 9 cm forward and back and the box swings from 7 cm up to 10 cm
+    down (seed 0). The drop criterion of the env counts from ``handover_start``, when the
+    robot starts to bear the load; after it the box stays within 2 cm."""
     kw = dict(mode="handover", box_mass=box_mass)
     r = {p: _interaction_episode("wbc_bench/BoxLift-v0", p, kw, {}, seed, progress) for p in ("mcb", "mcb_act")}
     r["carry"] = _interaction_episode("wbc_bench/BoxLift-v0", "mcb_act", kw, {"carry_interaction": True}, seed, progress)
