@@ -1,5 +1,6 @@
-# The publication protocol: every level of every ladder, 10 seeds, the ladders' own
-# episode lengths (1740 simulated seconds per policy: ~30-45 min of MCB compute per core).
+# The publication protocol: every level of every ladder (all 14 categories), 10 seeds,
+# the ladders' own episode lengths: 790 episodes, 5186 simulated seconds per policy
+# (~1.5 h of MCB compute per core; the interaction and stairs ladders are the long ones).
 # Add an entry here when a new ladder (tasks/<category>.yaml) lands.
 name: full
 description: publication protocol - every level of every ladder, 10 seeds, full-length episodes
@@ -25,5 +26,26 @@ entries:
     levels: all
     seeds: {start: 0, count: 10}
   - ladder: rough_terrain
+    levels: all
+    seeds: {start: 0, count: 10}
+  - ladder: compliant_mat
+    levels: all
+    seeds: {start: 0, count: 10}
+  - ladder: rocker
+    levels: all
+    seeds: {start: 0, count: 10}
+  - ladder: body_sway
+    levels: all
+    seeds: {start: 0, count: 10}
+  - ladder: box_lift
+    levels: all
+    seeds: {start: 0, count: 10}
+  - ladder: table_push
+    levels: all
+    seeds: {start: 0, count: 10}
+  - ladder: hand_support
+    levels: all
+    seeds: {start: 0, count: 10}
+  - ladder: stairs
     levels: all
     seeds: {start: 0, count: 10}
