@@ -30,8 +30,9 @@ Tanks with zero capacity give exactly (6.91). The variant with gravity-compensat
 switching (6.81, 6.82) is available (``gravity_switching=True``), as is the relative
 compliance with variable damping (``relative_compliance=True``; (6.66), (6.67), (6.83),
 see :meth:`MCBPC._relative_compliance`), off by default as in the thesis experiments
-(6.4.5); its variable damper acts at once (6.83): the energy tanks of the relative motion
-(6.94), (6.95) are not implemented. Causality is resolved by a unit delay: the power terms
+(6.4.5); its variable damper acts at once (6.83), or, with ``rm_tank_max``, through the
+per-DoF energy tanks of the relative motion (6.94), (6.95). Causality is resolved by a unit
+delay: the power terms
 use the previous tick's F_sup^opt (6.4.2).
 
 Sign note: the thesis defines P_GM with a minus in (6.76) and without in the text after
@@ -68,12 +69,17 @@ class MCBPC(MCB):
         rel_K: (translational N/m, rotational Nm/rad) stiffness of the relative compliance
             (the potential V_RM^K of (6.67)), isotropic, per virtual link.
         rel_D: (Ns/m, Nms/rad) constant damping D_RM of (6.67), isotropic, per link.
+        rm_tank_init, rm_tank_max: initial energy and capacity (J) of the 6 energy tanks of
+            the relative motion (6.94), (6.95), one per DoF of the virtual links (x, y,
+            z, rx, ry, rz; summed over the links); ``None`` (default): no tanks, the
+            variable damper of (6.83) acts on the whole relative motion at once.
     """
 
     def __init__(self, env: Any, *args: Any, tank_init: Sequence[float] = (0.0,) * 6,
                  tank_max: Sequence[float] = (0.0,) * 6, gravity_switching: bool = False,
                  relative_compliance: bool = False, rel_K: tuple[float, float] = (200.0, 10.0),
-                 rel_D: tuple[float, float] = (20.0, 0.5), **kwargs: Any) -> None:
+                 rel_D: tuple[float, float] = (20.0, 0.5), rm_tank_init: Sequence[float] | None = None,
+                 rm_tank_max: Sequence[float] | None = None, **kwargs: Any) -> None:
         self._tank_init = np.asarray(tank_init, float)
         self._tank_max = np.asarray(tank_max, float)
         if self._tank_init.shape != (6,) or self._tank_max.shape != (6,):
@@ -83,6 +89,18 @@ class MCBPC(MCB):
         if len(rel_K) != 2 or len(rel_D) != 2 or min(rel_K) <= 0 or min(rel_D) <= 0:
             raise ValueError(f"rel_K={rel_K}, rel_D={rel_D}: need two positive numbers each (6.67: "
                              "V_RM^K positive definite, D_RM positive definite)")
+        if (rm_tank_init is None) != (rm_tank_max is None):
+            raise ValueError("give both rm_tank_init and rm_tank_max (or neither)")
+        self._rm_tank_init = self._rm_tank_max = None
+        if rm_tank_max is not None:
+            self._rm_tank_init = np.asarray(rm_tank_init, float)
+            self._rm_tank_max = np.asarray(rm_tank_max, float)
+            if self._rm_tank_init.shape != (6,) or self._rm_tank_max.shape != (6,):
+                raise ValueError("rm_tank_init and rm_tank_max need 6 entries (x, y, z, rx, ry, rz)")
+            if np.any(self._rm_tank_init < 0) or np.any(self._rm_tank_max < 0):
+                raise ValueError("relative-motion tank energies must be >= 0")
+            if not relative_compliance:
+                raise ValueError("rm_tank_* need relative_compliance=True (the tanks drive its variable damper)")
         self.gravity_switching = gravity_switching
         self.relative_compliance = bool(relative_compliance)
         # one Cartesian compliance (ch. 4) per virtual link, parameters in the desired frame
@@ -119,6 +137,10 @@ class MCBPC(MCB):
         self.E_RM_var = 0.0  # int P_RM_var dt (dissipated by the variable damper)
         self.E_RM_cpl = 0.0  # int P_RM_cpl dt (work of the relative compliance on the robot)
         self.rm_active = False
+        #: energy tanks of the relative motion (6.94), per DoF; None without tanks
+        self.rm_tanks = None if self._rm_tank_init is None else self._rm_tank_init.copy()
+        self.P_RM_dof = np.zeros(6)  # per-DoF relative-motion power (summed over the links)
+        self._rm_damped = np.zeros(6, dtype=bool)  # DoFs whose variable damper is on
         if hasattr(self, "_F_RM"):
             self._F_RM[:] = 0.0
 
@@ -277,28 +299,56 @@ class MCBPC(MCB):
             self._rm_rest = [(R_r.T @ (pos[j] - x_r), R_r.T @ rot[j]) for j in sup[1:]]
         # (6.83): internal stress of the previous tick's F_sup^opt and its power (6.76)
         w_on = False
+        tanks = self.rm_tanks
         if self._F_prev is not None:
             F_sup = self._F_prev[cols]
             F_int = F_sup - (Qinv[:, None] * AdT_s.T) @ np.linalg.solve(A, AdT_s @ F_sup)
             self.P_RM = P_RM = -float(v_sup @ F_int)
-            if P_RM > 0.0:
-                w_on = True
-                Fi = self._F_int
-                Fi[cols] = F_int
+            Fi = self._F_int
+            Fi[cols] = F_int
+            w_on = P_RM > 0.0 if tanks is None else True
         wx, wy, wz = v_r[3:6].tolist()
-        v_rm, tau_j = self._rm_vrm, self._rm_tau
-        P_cpl = 0.0
-        for n, j in enumerate(sup[1:]):
-            p_rel, R_rel = self._rm_rest[n]
-            x_d = x_r + R_r @ p_rel
-            R_d = R_r @ R_rel
-            x_j, v_j = pos[j], vel[6 * j : 6 * j + 6]
+        tau_j = self._rm_tau
+        links = []  # (j, v_RM,j, x_j - x_r)
+        for j in sup[1:]:
             # v_RM,j = E_j^T v_sup = v_j - X_rj^T v_r (the root's motion rigidly carried to x_j)
-            ax, ay, az = (x_j - x_r).tolist()
-            np.subtract(v_j, v_r, out=v_rm)
+            a = pos[j] - x_r
+            ax, ay, az = a.tolist()
+            v_rm = vel[6 * j : 6 * j + 6] - v_r
             v_rm[0] -= wy * az - wz * ay
             v_rm[1] -= wz * ax - wx * az
             v_rm[2] -= wx * ay - wy * ax
+            links.append((j, v_rm, a))
+        damp = None  # the DoFs whose variable damper is on (tanks) or all (6.83)
+        if tanks is not None and w_on:
+            # (6.94), (6.95): per DoF k, P_k = -sum_j (v_RM,j)_k (F_int,j)_k (the link blocks
+            # of F_int are the links' generalized forces: v_sup^T F_int = v_RM^T tau)
+            P = np.zeros(6)
+            for j, v_rm, _ in links:
+                P -= v_rm * self._F_int[6 * j : 6 * j + 6]
+            self.P_RM_dof = P
+            dt_ = self.env.dt
+            damp = self._rm_damped
+            damp[:] = False
+            Tl, Tm, Pl = tanks.tolist(), self._rm_tank_max.tolist(), P.tolist()
+            for k in range(6):
+                Pk, Tk = Pl[k], Tl[k]
+                if Tk > 0.0 and (Pk <= 0.0 or Tk >= Pk * dt_):  # the tank absorbs / refills
+                    Tl[k] = min(Tk - Pk * dt_, Tm[k])
+                elif Pk > 0.0:  # empty and injecting: the damper drains exactly P_k
+                    Tl[k] = 0.0
+                    damp[k] = True
+                else:  # empty and draining: refill (saturates at T_max)
+                    Tl[k] = min(Tk - Pk * dt_, Tm[k])
+            tanks[:] = Tl
+            w_on = bool(damp.any())
+        P_cpl = 0.0
+        for n, (j, v_rm, a) in enumerate(links):
+            ax, ay, az = a.tolist()
+            p_rel, R_rel = self._rm_rest[n]
+            x_d = x_r + R_r @ p_rel
+            R_d = R_r @ R_rel
+            x_j = pos[j]
             # (4.10) towards the rest pose moving rigidly with the root: -(grad V)^T -
             # D (v_j - Omega_AD v_d), v_d = (v_r + w_r x (x_d - x_r), w_r) (4.34); here
             # v_j - Omega_AD v_d = v_RM,j, and with isotropic gains the fixed-setpoint
@@ -307,6 +357,8 @@ class MCBPC(MCB):
             self.V_RM += V_j
             if w_on:
                 w = self._F_int[6 * j : 6 * j + 6]  # -(D_RM^var v_RM) of link j (6.83)
+                if damp is not None:
+                    w = np.where(damp, w, 0.0)  # (6.95): only the DoFs whose tank is empty
                 self.P_RM_var -= float(v_rm @ w)
                 self.d_RM_var += float(w @ w)
                 tau_j += w  # tau_RM^cpl,j = ... - D_RM^var v_RM
@@ -320,7 +372,8 @@ class MCBPC(MCB):
             F_RM[6 * r + 5] -= ax * fy - ay * fx
         if w_on:
             self.rm_active = True
-            self.d_RM_var /= self.P_RM  # tr(w w^T / (v_RM^T w)), v_RM^T w = P_RM > 0
+            # tr(w w^T / (v_RM^T w)), v_RM^T w = the drained power > 0
+            self.d_RM_var = self.d_RM_var / self.P_RM_var if self.P_RM_var > 0.0 else 0.0
         self.P_RM_cpl = P_cpl
         dt = self.env.dt
         self.E_RM_act += self.P_RM * dt
@@ -334,4 +387,6 @@ class MCBPC(MCB):
             d.update(P_RM=self.P_RM, P_RM_var=self.P_RM_var, d_RM_var=self.d_RM_var, P_RM_cpl=self.P_RM_cpl,
                      V_RM=self.V_RM, E_RM_act=self.E_RM_act, E_RM_var=self.E_RM_var, E_RM_cpl=self.E_RM_cpl,
                      rm_active=self.rm_active, F_RM=self._F_RM.reshape(-1, 6).copy())
+            if self.rm_tanks is not None:
+                d.update(rm_tanks=self.rm_tanks.copy(), P_RM_dof=self.P_RM_dof.copy())
         return d

@@ -193,6 +193,46 @@ def test_relative_compliance_passivates_the_relative_motion_on_the_rocker(rocker
     assert r["internal_residual"].max() < 1e-9
 
 
+def test_relative_motion_tanks_drain_only_the_dofs_whose_tank_is_empty():
+    """(6.94), (6.95) on one E5 rocker flip: six tanks of 0.02 J (one per DoF of the
+    virtual link). A tank with energy absorbs its DoF's relative-motion power and that DoF
+    is not damped; once it is empty and its DoF injects, the variable damper drains
+    exactly that power: the damper's power equals the sum of the injecting DoFs' powers,
+    every tank stays in [0, T_max], and the injection first empties a tank and then opens
+    its drain (measured: 0.25 J injected over the flip). With no tanks the damper acts on
+    the whole relative motion at once (6.83; the test above)."""
+    from wbc_bench.controllers.mcb_pc import MCBPC
+
+    env = gym.make("wbc_bench/Rocker-v0", drive="flip", pivot_offset=-0.30, flip_angle=10.8, flips=1,
+                   episode_seconds=3.5)
+    T0 = 0.02
+    pol = MCBPC(env, relative_compliance=True, rm_tank_init=(T0,) * 6, rm_tank_max=(T0,) * 6,
+                estimator_weights={"right_foot": 1.0})
+    obs, _ = env.reset(seed=0)
+    pol.reset()
+    tanks, P, P_var, damped = [], [], [], []
+    term = trunc = False
+    while not (term or trunc):
+        obs, _, term, trunc, _ = env.step(pol(obs))
+        d = pol.diagnostics
+        tanks.append(d["rm_tanks"])
+        P.append(d["P_RM_dof"])
+        P_var.append(d["P_RM_var"])
+        damped.append(pol._rm_damped.copy())
+    assert not term
+    tanks, P, P_var, damped = map(np.asarray, (tanks, P, P_var, damped))
+    assert tanks.min() >= 0.0 and tanks.max() <= T0 + 1e-12
+    assert damped.any() and not damped.all()  # some DoF empties, not all of them all the time
+    assert np.all(tanks[damped] == 0.0) and np.all(P[damped] > 0.0)
+    np.testing.assert_allclose(P_var, np.where(damped, P, 0.0).sum(axis=1), rtol=1e-9, atol=1e-12)
+    first = np.argmax(damped.any(axis=1))
+    assert first > 0 and tanks[:first].min() >= 0.0  # the tanks absorbed the injection before
+    with pytest.raises(ValueError, match="rm_tank"):
+        MCBPC(env, relative_compliance=True, rm_tank_init=(T0,) * 6)
+    with pytest.raises(ValueError, match="relative_compliance"):
+        MCBPC(env, rm_tank_init=(T0,) * 6, rm_tank_max=(T0,) * 6)
+
+
 # ------------------------------------------------------------- E7 (6.4.5, Fig. 6.12)
 @pytest.fixture(scope="module")
 def e7():
