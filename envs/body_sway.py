@@ -23,8 +23,8 @@ What it models
     ``kick_time``; negative = backwards) starts the sway; sensor noise also does.
 
     The platform counts as ground for the fall check; ``fall_height`` is measured from
-    ``platform_height``. MuJoCo runs with elliptic friction cones and 2 noslip iterations
-    (:func:`~wbc_bench.envs.compliant_mat.use_noslip_friction`; the tilting plate carries
+    ``platform_height``. MuJoCo runs with elliptic friction cones and a hard frictional
+    impedance (impratio 100; :func:`~wbc_bench.envs.stance.use_exact_friction`; the tilting plate carries
     the feet by friction).
 
     This is the suite's open challenge: the thesis (ch. 10) names "Body Sway Referenced
@@ -79,7 +79,8 @@ import mujoco
 import numpy as np
 
 from wbc_bench.envs.base import EnvConfig, MultiContactBalanceEnv
-from wbc_bench.envs.compliant_mat import TorsoKick, _check_range, use_noslip_friction
+from wbc_bench.envs.compliant_mat import TorsoKick, _check_range
+from wbc_bench.envs.stance import use_exact_friction
 from wbc_bench.envs.rocker import DRIVEN_ARMATURE, PrescribedJoint
 from wbc_bench.robot import ANKLE_HEIGHT, WORLD_CONAFFINITY, WORLD_CONTYPE
 
@@ -128,7 +129,7 @@ class BodySwayPlatformEnv(MultiContactBalanceEnv):
         mask[m.geom_bodyid == self._plate] = True
         self.quantities.set_ground_geoms(mask)
         self.quantities.fall_height = c.fall_height + c.platform_height
-        use_noslip_friction(m)
+        use_exact_friction(m)
         self._root = m.body(self.robot_spec.base_body).id
         self._axis_xz = (0.0, c.platform_height + ANKLE_HEIGHT)
         self._alpha = self.dt_physics / (c.servo_time_constant + self.dt_physics)

@@ -125,8 +125,7 @@ from wbc_bench.envs.base import EnvConfig, MultiContactBalanceEnv
 from wbc_bench.envs.scene import add_static_box
 from wbc_bench.robot import FOOT_LENGTH, FOOT_WIDTH, HIP_Y, SOLE_PX, TORO_MASS
 
-__all__ = ["CompliantMatConfig", "CompliantMatEnv", "FoamBed", "TorsoKick", "static_sink", "MAT_VARIANTS",
-           "use_noslip_friction"]
+__all__ = ["CompliantMatConfig", "CompliantMatEnv", "FoamBed", "TorsoKick", "static_sink", "MAT_VARIANTS"]
 
 MAT_VARIANTS = ("both_feet", "left_foot")
 #: Tile patch margin beyond the sole: along the foot (toe and heel) and sideways (m).
@@ -146,15 +145,6 @@ TILE_CONTACT_SOLREF = (0.01, 1.0)
 TILE_CONTACT_SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)
 FOAM_RGBA = (0.25, 0.45, 0.75, 1.0)
 TILE_RGBA = (0.45, 0.66, 0.95, 1.0)
-
-
-def use_noslip_friction(model: mujoco.MjModel, iterations: int = 2) -> None:
-    """Elliptic friction cones and noslip iterations: feet on a tilted or moving rigid
-    board are held by friction instead of creeping (MuJoCo's soft friction: a sole on
-    the rocker board at its 15 deg stop creeps 4 mm/s without, 0.01 mm/s with 2
-    iterations, measured). Not used on the tile bed (see the module docstring)."""
-    model.opt.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
-    model.opt.noslip_iterations = iterations
 
 
 @dataclass(frozen=True)

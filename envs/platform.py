@@ -22,7 +22,7 @@ How the platform is driven
 
     The platform's geoms use the world collision bits (they touch the robot, not the
     floor) and count as ground for the fall check. MuJoCo runs with elliptic friction
-    cones and noslip iterations (:func:`wbc_bench.envs.stance.use_exact_friction`): the
+    cones and impratio 100 (:func:`wbc_bench.envs.stance.use_exact_friction`): the
     platform carries the feet by friction.
 
 Motion profiles (:class:`MotionProfile`, tau = t - ``start_time``, x = 0 for tau < 0)

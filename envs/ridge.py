@@ -23,8 +23,8 @@ What it models
     raised so that the plates' inner edges are ``EDGE_HEIGHT`` = 0.3 m above the floor.
     This posture is the scene's nominal posture (``robot_spec.nominal_posture``) and
     the ``stand`` keyframe. ``fall_height`` is measured from the soles' height. MuJoCo
-    runs with elliptic friction cones and noslip iterations here
-    (:func:`wbc_bench.envs.stance.use_exact_friction`), so that a foot sticks exactly
+    runs with elliptic friction cones and impratio 100 here
+    (:func:`wbc_bench.envs.stance.use_exact_friction`), so that a foot sticks (almost) exactly
     while its force is inside the Coulomb cone.
 
     MCB's contact model assumes mu = 0.5 with an inscribed pyramid (mu/sqrt 2 = 0.354

@@ -33,8 +33,8 @@ What it models
     (a balance board / seesaw; ``axis="roll"`` puts the feet on opposite sides of the
     hinge). The board and the pedestal count as ground for the fall check;
     ``fall_height`` is measured from ``board_height``. MuJoCo runs with elliptic friction cones
-    and 2 noslip iterations (:func:`~wbc_bench.envs.compliant_mat.use_noslip_friction`: a
-    sole on the board at its 15 deg stop creeps 4 mm/s without them).
+    and impratio 100 (:func:`~wbc_bench.envs.stance.use_exact_friction`: a sole on
+    the board at its 15 deg stop creeps 4 mm/s with MuJoCo's defaults, 0.04 mm/s so).
 
 What MCB does (measured, seed 0; ``tests/test_rocker.py``, ``tasks/rocker.yaml``)
     Passive default: MCB, which assumes rigid ground, rocks the board onto its 15 deg stop
@@ -95,7 +95,8 @@ import mujoco
 import numpy as np
 
 from wbc_bench.envs.base import EnvConfig, MultiContactBalanceEnv
-from wbc_bench.envs.compliant_mat import _check_range, use_noslip_friction
+from wbc_bench.envs.compliant_mat import _check_range
+from wbc_bench.envs.stance import use_exact_friction
 from wbc_bench.envs.scene import add_static_box
 from wbc_bench.robot import FOOT_WIDTH, HIP_Y, SOLE_PX, WORLD_CONAFFINITY, WORLD_CONTYPE
 
@@ -228,7 +229,7 @@ class RockerEnv(MultiContactBalanceEnv):
         mask[m.geom_bodyid == self._board] = True
         self.quantities.set_ground_geoms(mask)
         self.quantities.fall_height = c.fall_height + c.board_height
-        use_noslip_friction(m)
+        use_exact_friction(m)
         self.profile = FlipProfile(math.radians(c.flip_angle) if c.drive == "flip" else 0.0, c.flip_duration,
                                    c.flip_pause, c.flip_start, int(c.flips))
         self._driven = c.drive == "flip"

@@ -18,9 +18,9 @@ What it models
     tan(angle) exceeds the floor friction ``ground_friction``, and a controller whose
     contact model assumes mu (MCB: 0.5, :class:`~wbc_bench.robot.ContactFrame`) cannot
     satisfy its own friction constraints beyond atan(mu / sqrt 2) = 19.5 deg (its
-    inscribed friction pyramid). MuJoCo runs with elliptic friction cones and noslip
-    iterations here (:func:`wbc_bench.envs.stance.use_exact_friction`), so that a foot
-    sticks exactly while its force is inside the Coulomb cone.
+    inscribed friction pyramid). MuJoCo runs with elliptic friction cones and impratio 100
+    here (:func:`wbc_bench.envs.stance.use_exact_friction`), so that a foot sticks
+    (creep 0.05-0.07 mm/s on 20 deg) while its force is inside the Coulomb cone.
 
 Reference
     EUROBENCH / Torricelli et al. (2015) category "surface inclination" (static

@@ -80,7 +80,7 @@ part of the hand's measured ``contact_wrench`` (MuJoCo's ``cfrc_ext``), so a pul
 rail shows there, and ``info["rail_grasp"]`` says whether the fingers are closed.
 
 Physics: elliptic friction cones with 2 noslip iterations
-(:func:`~wbc_bench.envs.compliant_mat.use_noslip_friction`): with MuJoCo's soft friction
+(:func:`~wbc_bench.envs.stance.use_exact_friction`): with MuJoCo's soft friction
 a stance foot creeps under the sustained tangential loads of a 10-20 s quasi-static
 phase (measured: 9.5 deg of yaw in 10 s under the rail hand's forces), which the
 contact-based base estimation cannot see.
@@ -104,7 +104,7 @@ from wbc_bench.keyframes import Keyframe, stair_keyframes
 from wbc_bench.model import RobotModel
 from wbc_bench.contacts import RectangularContact
 from wbc_bench.envs.base import EnvConfig, MultiContactBalanceEnv, tolerance
-from wbc_bench.envs.compliant_mat import use_noslip_friction
+from wbc_bench.envs.stance import NOSLIP_ITERATIONS, use_exact_friction
 from wbc_bench.envs.scene import add_static_box
 from wbc_bench.robot import JOINTS
 from wbc_bench.trajectory import TaskTrajectory
@@ -185,7 +185,9 @@ class StairsEnv(MultiContactBalanceEnv):
         # quasi-static stance phases of 10 s and more: without noslip MuJoCo's soft friction
         # lets a stance foot creep (measured: 9.5 deg of yaw in 10 s under the rail hand's
         # forces, which the base estimation cannot see); elliptic cones + 2 noslip iterations
-        use_noslip_friction(m)
+        # (the frictional impedance of the other scenes, impratio 100 without noslip, made
+        # MCB+ fall on the third of three 18 cm steps with the rail: measured)
+        use_exact_friction(m, noslip_iterations=NOSLIP_ITERATIONS)
         self._sole = {n: m.site(self.robot_spec.contact(n).site).id for n in ("left_foot", "right_foot")}
         self._climbed = 0
         self._com_z0 = 0.0

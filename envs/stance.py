@@ -39,11 +39,14 @@ from wbc_bench.robot import JOINTS, SHANK, STAND_POSTURE, THIGH, build_robot_spe
 
 __all__ = ["LegPose", "NOMINAL_LEG_LENGTH", "leg_joint_angles", "stand_posture", "sole_poses",
            "check_joint_limits", "set_root_in_key", "foot_angles_for_normal", "use_exact_friction",
-           "NOSLIP_ITERATIONS"]
+           "NOSLIP_ITERATIONS", "IMPRATIO"]
 
-#: MuJoCo noslip iterations of the scenes whose task is a sustained tangential contact
-#: load (see :func:`use_exact_friction`).
+#: MuJoCo noslip iterations of the stairs' long quasi-static stance phases (see
+#: :func:`use_exact_friction`).
 NOSLIP_ITERATIONS = 2
+#: ratio of frictional to normal constraint impedance (MuJoCo ``opt.impratio``) of the
+#: scenes with a sustained tangential contact load (see :func:`use_exact_friction`).
+IMPRATIO = 100.0
 
 #: Hip-pitch-axis to ankle distance of the nominal ``stand`` posture (m).
 NOMINAL_LEG_LENGTH = (THIGH + SHANK) * math.cos(-STAND_POSTURE["left_hip_pitch"])
@@ -132,22 +135,27 @@ def set_root_in_key(model: mujoco.MjModel, key: int, root_pos) -> None:
     model.key_qpos[key, r + 3 : r + 7] = [1.0, 0.0, 0.0, 0.0]
 
 
-def use_exact_friction(model: mujoco.MjModel) -> None:
-    """Contact options of the scenes whose task is a sustained tangential contact load.
+def use_exact_friction(model: mujoco.MjModel, noslip_iterations: int = 0, impratio: float | None = None) -> None:
+    """Contact options of the scenes whose task is a sustained tangential contact load
+    (the one place that sets them: slopes, the ridge, the platforms, the rocker, the
+    body-sway plate, the stairs).
 
     * elliptic friction cones: MuJoCo's default pyramidal cone of condim 3 bounds
       |f_t1| + |f_t2| <= mu f_n in the contact's (arbitrarily oriented) tangent axes, so
       the effective Coulomb coefficient along the slope is between mu/sqrt(2) and mu
       depending on the collision pair's tangent frame — on the ridge a foot slipped at
       |f_t|/f_n = 0.354 with mu = 0.5 (measured);
-    * ``noslip_iterations`` = :data:`NOSLIP_ITERATIONS`: MuJoCo's soft friction lets a
-      loaded foot creep (~1 cm/s downhill on a 20 deg slope at |f_t|/f_n = 0.36 with
-      mu = 1, measured with ``pd_hold``); two noslip iterations reduce the creep to
-      ~0.01 mm/s (five: ~0.002 mm/s, 15 % more physics time).
-
-    Cost: the elliptic cone needs 3-5 Newton iterations of MuJoCo's solver instead of one
-    (pyramidal), which makes a physics step 1.26-1.61 x as expensive as ``Stand-v0``'s
-    (``benchmarks/bench_envs.py``; the scene objects alone add <= 14 %).
+    * ``impratio`` (default :data:`IMPRATIO` = 100 when no noslip iterations are asked
+      for, else 1): MuJoCo's soft friction lets a loaded foot creep (~1 cm/s downhill on
+      a 20 deg slope at |f_t|/f_n = 0.36 with mu = 1; 6 mm/s with elliptic cones alone,
+      measured with ``pd_hold``); a frictional impedance 100 x the normal one makes the
+      friction constraints "harder" without stiffening the normal contact and reduces the
+      creep to 0.05-0.07 mm/s (impratio 10: 0.5-0.65 mm/s; a sole on the rocker board at
+      its 15 deg stop under MCB: 0.04 mm/s). The alternative, noslip iterations
+      (``noslip_iterations=2``: 0.01-0.03 mm/s), costs ~25 us more per physics step
+      (1.54-1.65 x Stand-v0's raw step against 0.96-1.02 x with impratio 100, measured on
+      Slope, Ridge and Rocker); the stairs keep them (see ``envs/stairs.py``).
     """
     model.opt.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
-    model.opt.noslip_iterations = NOSLIP_ITERATIONS
+    model.opt.noslip_iterations = int(noslip_iterations)
+    model.opt.impratio = float(impratio if impratio is not None else (IMPRATIO if noslip_iterations == 0 else 1.0))

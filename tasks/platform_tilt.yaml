@@ -1,11 +1,12 @@
-# PlatformTilt-v0 ladder. Outcomes measured with seed 0, 4 s episodes:
+# PlatformTilt-v0 ladder. Outcomes measured with seed 0, 4 s episodes (times re-measured
+# in session 7 with the impratio-100 friction, the outcomes unchanged):
 #   level  amplitude  MCB                  pd_hold
 #   A2      2 deg     survives             survives
-#   A4      4 deg     survives (default)   falls at 3.42 s
-#   A8      8 deg     survives             falls at 2.97 s
-#   A12    12 deg     survives             falls at 2.42 s
+#   A4      4 deg     survives (default)   falls at 3.43 s
+#   A8      8 deg     survives             falls at 2.98 s
+#   A12    12 deg     survives             falls at 2.43 s
 #   A20    20 deg     survives             falls at 2.04 s
-#   A25    25 deg     falls at 3.10 s      falls at 1.91 s
+#   A25    25 deg     falls at 3.12 s      falls at 1.91 s
 # (pd_hold also falls at 3 deg; MCB also survives 20 deg at 2 Hz and a sudden 15 deg
 # step, and falls after a sudden 20 deg step: a static tilt beyond its friction model.)
 env: wbc_bench/PlatformTilt-v0

@@ -1,11 +1,12 @@
-# PlatformTranslation-v0 ladder. Outcomes measured with seed 0, 4 s episodes:
+# PlatformTranslation-v0 ladder. Outcomes measured with seed 0, 4 s episodes (times
+# re-measured in session 7 with the impratio-100 friction, the outcomes unchanged):
 #   level  displacement  peak accel.   MCB                  pd_hold
 #   D10    0.10 m        0.58 m/s^2    survives             survives
 #   D20    0.20 m        1.15 m/s^2    survives             survives
-#   D25    0.25 m        1.44 m/s^2    survives             falls at 2.46 s
-#   D30    0.30 m        1.73 m/s^2    survives (default)   falls at 2.15 s
-#   D35    0.35 m        2.02 m/s^2    falls at 2.52 s      falls at 1.98 s
-#   D40    0.40 m        2.31 m/s^2    falls at 1.92 s      falls at 1.87 s
+#   D25    0.25 m        1.44 m/s^2    survives             falls at 2.47 s
+#   D30    0.30 m        1.73 m/s^2    survives (default)   falls at 2.16 s
+#   D35    0.35 m        2.02 m/s^2    falls at 2.05 s      falls at 1.99 s
+#   D40    0.40 m        2.31 m/s^2    falls at 1.96 s      falls at 1.88 s
 # (D30 with MCB also survives with seeds 1 and 2.) Sinusoids are not in this ladder: at
 # 1 Hz MCB falls at 0.1 m amplitude while pd_hold survives 0.08 m (falls at 0.12 m),
 # since MCB's CoM compliance resonates at 0.82 Hz (see the env docstring).

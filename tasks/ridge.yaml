@@ -1,10 +1,11 @@
-# Ridge-v0 ladder. Outcomes measured with seed 0, 4 s episodes (plates inclined 30 deg):
+# Ridge-v0 ladder. Outcomes measured with seed 0, 4 s episodes (plates inclined 30 deg;
+# times re-measured in session 7 with the impratio-100 friction, the outcomes unchanged):
 #   level  friction  MCB                  pd_hold
 #   MU080  0.8       survives             survives
 #   MU060  0.6       survives             survives
-#   MU050  0.5       survives (default)   falls at 1.77 s (its feet slip down)
-#   MU040  0.4       survives             falls at 0.72 s
-#   MU030  0.3       falls at 0.42 s      falls at 0.27 s
+#   MU050  0.5       survives (default)   falls at 0.98 s (its feet slip down)
+#   MU040  0.4       survives             falls at 0.74 s
+#   MU030  0.3       falls at 0.40 s      falls at 0.27 s
 #   MU025  0.25      falls at 0.34 s      falls at 0.26 s
 # A vertical force per foot needs mu >= tan 30 deg = 0.577; MCB presses the feet
 # outwards (~70 N squeeze at MU050) and keeps |f_t|/f_n = 0.354 (its model's

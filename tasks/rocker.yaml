@@ -6,7 +6,7 @@ description: >-
   left sole rises 0.30 sin(flip_angle) (E5: 10.8 deg = 5.6 cm, the thesis' foot
   amplitude). EUROBENCH seesaw. Measured, seed 0, 4.5 s episodes: pd_hold survives the
   held board (F0) and falls from 5 deg (2.6 cm) on; MCB (estimated state) survives up to
-  20 deg (10.3 cm) and falls at 25 deg (12.7 cm, at 2.7 s) and 30 deg (15 cm, at 2.2 s).
+  20 deg (10.3 cm) and falls at 25 deg (12.7 cm, at 2.7 s) and 30 deg (15 cm, at 2.3 s).
   The env's default (passive board under the left sole) is not a level here: MCB rocks
   it onto its 15 deg stop within 0.25 s and stands; pd_hold topples.
 parameter: flip_angle

@@ -1,13 +1,14 @@
 # Slope-v0 ladder: facing uphill on a rigid inclined plane (ground_friction 1.0), pushed
 # downhill (backwards) on the pelvis with 20 N s (0.1 s) at t = 1 s, 4 s episodes.
-# Outcomes measured with seed 0 (torque mode, MCB with the estimated base state):
+# Outcomes measured with seed 0 (torque mode, MCB with the estimated base state; times
+# re-measured in session 7 with the impratio-100 friction, the outcomes unchanged):
 #   level  angle     MCB                  pd_hold
 #   S00     0 deg    survives             survives
 #   S05     5 deg    survives             falls at 3.17 s
 #   S10    10 deg    survives (default)   falls at 2.91 s
 #   S12    12.5 deg  survives             falls at 2.82 s
-#   S15    15 deg    falls at 2.75 s      falls at 2.73 s
-#   S20    20 deg    falls at 2.27 s      falls at 2.57 s
+#   S15    15 deg    falls at 2.85 s      falls at 2.74 s
+#   S20    20 deg    falls at 2.36 s      falls at 2.58 s
 # Why the push: quiet stance on the slope does not discriminate (pd_hold, a stiff joint
 # PD holding the slope posture, stands on 36 deg; MCB falls beyond 19.5 deg, where its
 # inscribed friction pyramid mu / sqrt 2 = 0.354 with mu = 0.5 cannot hold the slope).

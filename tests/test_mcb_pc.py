@@ -62,7 +62,8 @@ def test_e5_mcb_pc_drains_energy_and_rides_along(e5):
 
 
 @pytest.mark.xfail(reason="E5 hardware: MCB injects +11.4 J; in simulation its net energy is about "
-                          "-1.5 J (no net injection): not reproduced, see the issue note", strict=False)
+                          "-1.3 J (no net injection; the active element's own integral is +0.2 J: the commanded foot "
+                          "force differs by only 7 N between the board's up and down strokes): not reproduced", strict=False)
 def test_e5_mcb_injects_energy(e5):
     assert e5.trace["results"]["MCB"]["E"] > 0.0
 
