@@ -741,7 +741,17 @@ def run_e10(seed: int = 0, progress: bool = False) -> Reproduction:
     hand (HandSupport-v0's default timeline). Thesis (MCB-ACT): the CoM moves 6.6 cm
     towards the hand (-y) after the switch, back to y = 1.5 cm before the foot is lifted.
     The shift is measured from the CoM at the switch, y before the lift from the feet's
-    midpoint (the stance origin, y = 0)."""
+    midpoint (the stance origin, y = 0).
+
+    Why the 6.6 cm shift is not reproduced (session 7, the polyhedra at the reset pose):
+    adding the hand widens the static support polygon from y in [-0.13, 0.13] m to
+    [-0.35, 0.115] m, but the optimum of V_P (6.99) moves only from y = +0.4 cm to -0.3
+    cm: the analytic centre of the 451-face polyhedron is set by its nearest faces, and
+    those (d = 50-52 N) are the feet's yaw-friction faces (|a_tau_z| ~ 0.94 mixed with
+    tau_y, whose distance depends on x_c), not the support polygon's edges; the hand's
+    faces are far and few. The thesis' contact models include the same rotational
+    friction (3.37 and Fig. 3.7), so the difference is the unknown geometry of its
+    handle and contact parameters, not a missing term."""
     r = {p: _e10_episode(p, {}, seed, progress) for p in ("mcb_act", "mcb")}
     nan = float("nan")
 
