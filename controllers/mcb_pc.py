@@ -114,7 +114,7 @@ class MCBPC(MCB):
         self._d_setpoint_l = self._d_setpoint.tolist()
         self._F_RM = np.zeros(6 * len(self.ee))  # E tau_RM in contact space (6.66), all blocks
         self._F_int = np.zeros(6 * len(self.ee))
-        self._rm_vrm, self._rm_tau = np.zeros(6), np.zeros(6)
+        self._rm_tau = np.zeros(6)
 
     def reset(self) -> None:
         super().reset()

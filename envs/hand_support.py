@@ -63,7 +63,6 @@ handle of Fig. 6.17 became the default before any leaderboard result used this e
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -72,7 +71,7 @@ import numpy as np
 import mujoco
 
 from wbc_bench.contact_sequence import min_jerk
-from wbc_bench.envs.push import BodyPush
+from wbc_bench.envs.push import BodyPush, check_single_push
 from wbc_bench.envs.scene import add_static_box
 from wbc_bench.envs.thesis_scenes import E1_RIGHT_ARM, HandWallConfig, HandWallScene, _site_pose
 from wbc_bench.trajectory import FrameTrajectory, TaskTrajectory
@@ -117,14 +116,8 @@ class HandSupportConfig(HandWallConfig):
             raise ValueError(f"lift_height={self.lift_height} outside [0, 0.3] m or lift_seconds <= 0")
         if self.push_time is None:
             self.push_time = self.lift_time + self.lift_seconds + 1.0
-        if not (math.isfinite(self.push_impulse) and 0.0 <= self.push_impulse <= 300.0):
-            raise ValueError(f"push_impulse={self.push_impulse} N s outside [0, 300] N s")
-        if not math.isfinite(self.push_direction):
-            raise ValueError(f"push_direction={self.push_direction} deg must be finite")
-        if not (math.isfinite(self.push_time) and 0.0 <= self.push_time < self.episode_seconds):
-            raise ValueError(f"push_time={self.push_time} s outside [0, episode_seconds={self.episode_seconds}) s")
-        if not (math.isfinite(self.push_duration) and 0.001 <= self.push_duration <= 1.0):
-            raise ValueError(f"push_duration={self.push_duration} s outside [0.001, 1] s")
+        check_single_push(self.push_impulse, self.push_direction, self.push_time, self.push_duration,
+                          self.episode_seconds)
 
 
 class HandSupportEnv(HandWallScene):

@@ -63,7 +63,7 @@ import numpy as np
 
 from wbc_bench.envs.base import EnvConfig, MultiContactBalanceEnv
 
-__all__ = ["BodyPush", "PushConfig", "PushEnv", "push_force_step"]
+__all__ = ["BodyPush", "PushConfig", "PushEnv", "push_force_step", "check_single_push"]
 
 BODIES = ("pelvis", "torso")
 #: Overlaps of a physics step with a push shorter than this (s) are rounding noise.
@@ -134,6 +134,21 @@ class PushConfig(EnvConfig):
                 raise ValueError(f"{nm[3]}={T} s outside [0.001, 1] s")
             checked.append((t, j, None if d is None else float(d), T))
         self._pushes = tuple(checked)
+
+
+def check_single_push(impulse: float, direction: float, time: float, duration: float,
+                      episode_seconds: float) -> None:
+    """Validate the ``push_*`` kwargs of an env that adds one rectangular push to its scene
+    (Slope-v0, HandSupport-v0): impulse in [0, 300] N s, a finite direction (deg), start in
+    [0, episode_seconds), duration in [0.001, 1] s; a ValueError names the kwarg."""
+    if not (math.isfinite(impulse) and 0.0 <= impulse <= 300.0):
+        raise ValueError(f"push_impulse={impulse} N s outside [0, 300] N s")
+    if not math.isfinite(direction):
+        raise ValueError(f"push_direction={direction} deg must be finite")
+    if not (math.isfinite(time) and 0.0 <= time < episode_seconds):
+        raise ValueError(f"push_time={time} s outside [0, episode_seconds={episode_seconds}) s")
+    if not (math.isfinite(duration) and 0.001 <= duration <= 1.0):
+        raise ValueError(f"push_duration={duration} s outside [0.001, 1] s")
 
 
 class BodyPush:

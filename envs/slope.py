@@ -72,7 +72,7 @@ import mujoco
 import numpy as np
 
 from wbc_bench.envs.base import EnvConfig, MultiContactBalanceEnv
-from wbc_bench.envs.push import BodyPush
+from wbc_bench.envs.push import BodyPush, check_single_push
 from wbc_bench.envs.stance import (
     NOMINAL_LEG_LENGTH,
     LegPose,
@@ -106,14 +106,8 @@ class SlopeConfig(EnvConfig):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        if not (math.isfinite(self.push_impulse) and 0.0 <= self.push_impulse <= 300.0):
-            raise ValueError(f"push_impulse={self.push_impulse} N s outside [0, 300] N s")
-        if not math.isfinite(self.push_direction):
-            raise ValueError(f"push_direction={self.push_direction} deg must be finite")
-        if not (math.isfinite(self.push_time) and 0.0 <= self.push_time < self.episode_seconds):
-            raise ValueError(f"push_time={self.push_time} s outside [0, episode_seconds={self.episode_seconds}) s")
-        if not (math.isfinite(self.push_duration) and 0.001 <= self.push_duration <= 1.0):
-            raise ValueError(f"push_duration={self.push_duration} s outside [0.001, 1] s")
+        check_single_push(self.push_impulse, self.push_direction, self.push_time, self.push_duration,
+                          self.episode_seconds)
         if not (math.isfinite(self.angle) and 0.0 <= self.angle <= 40.0):
             raise ValueError(f"angle={self.angle} deg outside [0, 40] deg")
         if not math.isfinite(self.direction):
