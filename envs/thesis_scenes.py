@@ -125,6 +125,12 @@ class BoxLiftScene(MultiContactBalanceEnv):
             add_static_box(spec, "table", (0.25, 0.40, top / 2), (c[0] + 0.15, 0.0, top / 2),
                            friction=self.cfg.table_friction, rgba=(0.45, 0.35, 0.25, 1))
         for side in ("left", "right"):
+            # the grasp is the weld below; the forearm capsules (radius 4 cm) reach 2.4-3.9 cm
+            # into the box's sides in the E2 posture, and their contacts shoved the arms (the
+            # hands sat 4-6 cm off their setpoints while the human still held the box)
+            for body in (f"{side}_forearm", f"{side}_hand"):
+                ex = spec.add_exclude()
+                ex.bodyname1, ex.bodyname2 = "box", body
             eq = spec.add_equality(name=f"{side}_grasp", type=mujoco.mjtEq.mjEQ_WELD)
             eq.objtype = mujoco.mjtObj.mjOBJ_BODY
             eq.name1, eq.name2 = f"{side}_hand", "box"

@@ -3,22 +3,24 @@
 # F_def (Table 6.2). Measured with seed 0 (torque mode, estimated base state); the feet's
 # combined CoP x at the end (toe edge at +0.13 m):
 #   level  mass    MCB               MCB-ACT
-#   M25    25 kg   survives, +0.09   survives, +0.07
-#   M30    30 kg   survives, +0.10   survives, +0.075
-#   M40    40 kg   survives, +0.12   survives, +0.08
-#   M50    50 kg   survives, +0.127  survives, +0.086
-#   M60    60 kg   fails at 9.6 s    survives (box 0.9 cm low at most)
-# MCB's CoP is at the toe edge at 50 kg; at 60 kg its arms give way and the box sags onto
-# its thighs: the env ends the episode as a failure once the box is 10 cm low
-# (``drop_height``). MCB-ACT leans back (-3.9 cm at 25 kg) instead. From ~57 kg both
-# controllers' elbows are at their 40 Nm torque limit: the top level tests the arms as
-# much as the balance.
+#   M25    25 kg   survives, +0.092  survives, +0.034
+#   M30    30 kg   survives, +0.102  survives, +0.037
+#   M40    40 kg   survives, +0.118  survives, +0.038
+#   M50    50 kg   survives, +0.134  survives, +0.057
+#   M55    55 kg   fails at 8.3 s    survives (the box sags 9.2 cm)
+#   M60    60 kg   fails at 7.8 s    survives (sags 8.8 cm)
+# MCB's CoP is at the toe edge at 50 kg; from 55 kg its arms give way and the box sinks:
+# the env ends the episode as a failure once the box is 10 cm low (``drop_height``).
+# MCB-ACT leans back instead (its CoP stays within 6 cm); from 55 kg its arms are at
+# their limit too (elbows at 40 Nm), so the top levels test the arms as much as the
+# balance. Measured after session 7's fix of the box colliding with the forearms (their
+# penetration contacts had carried part of the load: MCB then "held" 57.5 kg).
 env: wbc_bench/BoxLift-v0
 description: >-
   a box of growing mass handed into both hands (thesis E8: 25 kg; EUROBENCH bearing
   weight). MCB and MCB-ACT survive up to 50 kg; MCB's feet CoP reaches the toe edge
-  (12.7 cm) at 50 kg, MCB-ACT's stays at 8.6 cm; at 60 kg MCB drops the box (it sags
-  10 cm: failure), MCB-ACT holds it.
+  (13.4 cm) at 50 kg, MCB-ACT's stays at 5.7 cm; from 55 kg MCB drops the box (it sags
+  10 cm: failure), MCB-ACT holds it with a 9 cm sag.
 parameter: box_mass
 unit: kg
 default_level: M25
@@ -40,6 +42,9 @@ levels:
   - name: M50
     value: 50.0
     kwargs: {box_mass: 50.0}
+  - name: M55
+    value: 55.0
+    kwargs: {box_mass: 55.0}
   - name: M60
     value: 60.0
     kwargs: {box_mass: 60.0}

@@ -67,16 +67,38 @@ def _handover(policy: str, mass: float):
     return term, info, drop
 
 
-def test_the_ladders_hardest_level_drops_mcb_s_box_but_not_mcb_act_s():
-    """M60 (60 kg, fast handover over 0.5-2.5 s): MCB's arms give way and the box sags
-    onto its thighs — the episode ends as a failure once it is 10 cm low (measured at
-    3.8 s; default profile: 9.6 s, the box comes to rest 20 cm low); MCB-ACT, which
-    leans back, keeps it within 1.3 cm (default profile: 0.9 cm)."""
-    term, info, _ = _handover("mcb", 60.0)
+def test_mcb_holds_50_kg_and_drops_55_kg():
+    """The ladder's failure levels (fast handover over 0.5-2.5 s): MCB holds 50 kg (the box
+    sags 2.8 cm at most, measured) and its arms give way under 55 kg: the box sinks 10 cm
+    and the episode ends as a failure (measured at 4.6 s; default profile: 8.3 s). (Before
+    the box stopped colliding with the forearms, their penetration contacts carried part
+    of the load and MCB "held" 57.5 kg.)"""
+    term, info, drop = _handover("mcb", 50.0)
+    assert not term and drop < 0.05
+    term, info, _ = _handover("mcb", 55.0)
     assert term and info["box_dropped"] and info["fallen"]
     assert info["box_drop"] > 0.10
-    term, info, drop = _handover("mcb_act", 60.0)
-    assert not term and drop < 0.03
+
+
+def test_the_forearms_do_not_collide_with_the_box():
+    """The grasp is the weld; the forearm capsules reach into the box's sides in the E2
+    posture, so box-forearm (and box-hand) contacts are excluded: no contact at reset, and
+    the hands track their setpoints within 5 mm while the human holds the box (they sat
+    4-6 cm off before)."""
+    env = gym.make("wbc_bench/BoxLift-v0", mode="handover", box_mass=25.0, episode_seconds=2.0)
+    u = env.unwrapped
+    pol = make_policy("mcb", env)
+    obs, _ = env.reset(seed=0)
+    pol.reset()
+    m, d = u.model, u.data
+    box_geoms = set(np.flatnonzero(m.geom_bodyid == u._box).tolist())
+    assert not any(c.geom1 in box_geoms or c.geom2 in box_geoms for c in d.contact[:d.ncon])
+    term = trunc = False
+    while not (term or trunc):
+        obs, _, term, trunc, _ = env.step(pol(obs))
+    for n in ("left_hand", "right_hand"):
+        x = d.site_xpos[m.site(u.robot_spec.contact(n).site).id]
+        assert np.linalg.norm(x - pol.ee_target[n][0]) < 0.005
 
 
 def test_drop_height_is_validated():

@@ -144,17 +144,18 @@ def test_e9_short_mcb_act_leans_forward_when_pushing():
 
 @pytest.mark.slow
 def test_e8_mcb_act_keeps_the_cop_nearer_the_centre_than_mcb():
-    """E8 (25 kg handover): measured (seed 0) feet-CoP shift MCB 6.4 cm, MCB-ACT 2.8 cm
-    (CoM -3.9 cm); with the hands carried along, CoM -6.7 cm, CoP 2.4 cm (thesis: -10 cm,
-    CoP centred) and a lateral drift of 7.9 cm. (Session 2 measured -9.3 cm / 0.9 cm for
-    the carried variant, before MCB's input filters and the later MCB changes; found in
-    session 6. Without carrying, the CoM settles 1.5 cm short of the optimum of V_P, which
-    itself lies only 5.4 cm behind the unloaded one, with a steady F_P of 21 N.)"""
+    """E8 (25 kg handover): measured (seed 0) feet-CoP shift MCB 6.8 cm, MCB-ACT 0.9 cm
+    with the CoM -7.5 cm (thesis: -10 cm, CoP centred); with the hands carried along, CoM
+    -6.5 cm, CoP 0.3 cm, lateral drift 0.3 cm. (Before session 7 removed the collisions of
+    the box with the forearms — their penetration contacts pushed the arms and carried
+    part of the load — MCB-ACT moved its CoM -3.9 cm with the CoP 2.8 cm off, and the
+    carried variant drifted 7.9 cm sideways.)"""
     from wbc_bench.experiments import run_e8
 
     r = run_e8()
     assert r.survived
     vals = {q: v for q, _, v, _ in r.rows}
-    assert vals["MCB-ACT: feet CoP moves (x)"] < 0.6 * vals["MCB: feet CoP moves (x)"]
-    assert vals["MCB-ACT: CoM moves (x)"] < -2.0
+    assert vals["MCB-ACT: feet CoP moves (x)"] < 0.3 * vals["MCB: feet CoP moves (x)"]
+    assert vals["MCB-ACT: CoM moves (x)"] < -6.0
     assert vals["MCB-ACT, hands carried with the CoM: CoM (x)"] < -6.0
+    assert vals["  ... lateral CoM drift (max |dy|)"] < 2.0

@@ -664,13 +664,12 @@ def run_e8(box_mass: float = 25.0, seed: int = 0, progress: bool = False) -> Rep
     the hands' F_def of Table 6.2). MCB vs MCB-ACT: the thesis' MCB-ACT moves the CoM
     10 cm back with the CoP near the centre; MCB shifts the CoP instead.
 
-    Found in session 7 (BoxLift-v0's ``box_drop`` info): with ``carry_interaction=True``
-    MCB-ACT shakes the box before the handover — while the human still holds it, the
-    carried hand setpoints and V_P feed each other (CoM forward -> hands forward -> the
-    box's inertia pushes back on the hands -> V_P's optimum moves forward): in the first
-    2.5 s the CoM goes 9 cm forward and back and the box swings from 7 cm up to 10 cm
-    down (seed 0). The drop criterion of the env counts from ``handover_start``, when the
-    robot starts to bear the load; after it the box stays within 2 cm."""
+    Measured (seed 0, session 7, after the box stopped colliding with the forearms —
+    their penetration contacts had pushed the arms 4-6 cm off their setpoints and carried
+    part of the load): MCB-ACT's CoM moves 7.5 cm back with the feet CoP within 0.9 cm
+    (thesis 10 cm, centred; before the fix 3.9 cm / 2.8 cm); with the carried hand
+    setpoints 6.5 cm back, CoP 0.3 cm, lateral drift 0.3 cm (before: 7.9 cm, and the box
+    swung 10 cm while the human still held it); MCB shifts its CoP 6.8 cm."""
     kw = dict(mode="handover", box_mass=box_mass)
     r = {p: _interaction_episode("wbc_bench/BoxLift-v0", p, kw, {}, seed, progress) for p in ("mcb", "mcb_act")}
     r["carry"] = _interaction_episode("wbc_bench/BoxLift-v0", "mcb_act", kw, {"carry_interaction": True}, seed, progress)
