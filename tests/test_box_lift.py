@@ -108,8 +108,7 @@ def test_drop_height_is_validated():
 
 def test_the_drop_criterion_waits_for_the_handover():
     """Before ``handover_start`` the human holds the box: a box lowered by the hands is not
-    a failure yet (measured: MCB-ACT with carried hand setpoints swings the box 10 cm
-    down at 1 s, run_e8 docstring); after it, the same sag ends the episode."""
+    a failure yet (the robot does not bear it); after it, the same sag ends the episode."""
     env = gym.make("wbc_bench/BoxLift-v0", mode="handover", box_mass=25.0, handover_start=3.3)
     u = env.unwrapped
     env.reset(seed=0)
