@@ -55,6 +55,16 @@ from wbc_bench.spatial import exp_so3, rotation_error
 __all__ = ["MCBPC"]
 
 
+def _tank_levels(init: Sequence[float], cap: Sequence[float], names: str, what: str) -> tuple[np.ndarray, np.ndarray]:
+    """Initial levels and capacities of six energy tanks (x, y, z, rx, ry, rz), validated."""
+    a, b = np.asarray(init, float), np.asarray(cap, float)
+    if a.shape != (6,) or b.shape != (6,):
+        raise ValueError(f"{names} need 6 entries (x, y, z, rx, ry, rz)")
+    if np.any(a < 0) or np.any(b < 0):
+        raise ValueError(f"{what} energies must be >= 0")
+    return a, b
+
+
 class MCBPC(MCB):
     """MCB-PC (thesis 6.4). Args as :class:`MCB`, plus
 
@@ -80,12 +90,7 @@ class MCBPC(MCB):
                  relative_compliance: bool = False, rel_K: tuple[float, float] = (200.0, 10.0),
                  rel_D: tuple[float, float] = (20.0, 0.5), rm_tank_init: Sequence[float] | None = None,
                  rm_tank_max: Sequence[float] | None = None, **kwargs: Any) -> None:
-        self._tank_init = np.asarray(tank_init, float)
-        self._tank_max = np.asarray(tank_max, float)
-        if self._tank_init.shape != (6,) or self._tank_max.shape != (6,):
-            raise ValueError("tank_init and tank_max need 6 entries (x, y, z, rx, ry, rz)")
-        if np.any(self._tank_init < 0) or np.any(self._tank_max < 0):
-            raise ValueError("tank energies must be >= 0")
+        self._tank_init, self._tank_max = _tank_levels(tank_init, tank_max, "tank_init and tank_max", "tank")
         if len(rel_K) != 2 or len(rel_D) != 2 or min(rel_K) <= 0 or min(rel_D) <= 0:
             raise ValueError(f"rel_K={rel_K}, rel_D={rel_D}: need two positive numbers each (6.67: "
                              "V_RM^K positive definite, D_RM positive definite)")
@@ -93,12 +98,8 @@ class MCBPC(MCB):
             raise ValueError("give both rm_tank_init and rm_tank_max (or neither)")
         self._rm_tank_init = self._rm_tank_max = None
         if rm_tank_max is not None:
-            self._rm_tank_init = np.asarray(rm_tank_init, float)
-            self._rm_tank_max = np.asarray(rm_tank_max, float)
-            if self._rm_tank_init.shape != (6,) or self._rm_tank_max.shape != (6,):
-                raise ValueError("rm_tank_init and rm_tank_max need 6 entries (x, y, z, rx, ry, rz)")
-            if np.any(self._rm_tank_init < 0) or np.any(self._rm_tank_max < 0):
-                raise ValueError("relative-motion tank energies must be >= 0")
+            self._rm_tank_init, self._rm_tank_max = _tank_levels(rm_tank_init, rm_tank_max,
+                                                                 "rm_tank_init and rm_tank_max", "relative-motion tank")
             if not relative_compliance:
                 raise ValueError("rm_tank_* need relative_compliance=True (the tanks drive its variable damper)")
         self.gravity_switching = gravity_switching

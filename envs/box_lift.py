@@ -43,7 +43,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-import mujoco
 import numpy as np
 
 from wbc_bench.envs.thesis_scenes import BoxLiftConfig, BoxLiftScene
@@ -122,7 +121,6 @@ class BoxLiftEnv(BoxLiftScene):
         self._human = self.human_force(0.0)
         if self.cfg.mode == "handover":
             self.data.xfrc_applied[self._box, 2] = self._human
-        mujoco.mj_kinematics(self.model, self.data)
         self._box_z0 = float(self.data.xpos[self._box, 2])
 
     def _task_info(self) -> dict[str, Any]:
