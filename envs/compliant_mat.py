@@ -83,6 +83,21 @@ Reference
     Fig. 6.12 (E7); EUROBENCH / Torricelli et al. (2015) "compliant terrain" (static
     environment, thesis Fig. 10.1).
 
+Known limitation: the sole's roll stiffness (session 8, measured)
+    A Winkler bed has no shear, so a narrow sole rolls far more easily than on a thick
+    foam layer: the bed's roll-to-vertical stiffness ratio is b^2/12 = 7.5e-4 m^2, an
+    elastic half-space's ~5e-3 m^2 (rocking vs vertical stiffness of a 2.2:1 rectangular
+    footing), i.e. ~7x less roll stiffness for the same static sink. On this bed MCB's
+    feet (both on the mats) have a 2.4 Hz in-phase roll mode that is unstable at the
+    default eta = 15 kPa s once joint friction is off (+-20 deg; 0.02 deg peak-to-peak at
+    eta = 50 kPa s) and with the default 0.3 Nm ankle friction (dead band 0.3 / 16 Nm/rad
+    = +-1.1 deg) a ~2.5 deg stick-slip limit cycle at ~0.8 Hz while the CoM stays within
+    0.5 mm (slow tests ``test_mcb_foot_roll_mode_*``). MCB-PC's group-motion estimate
+    (6.75) reads that roll as CoM motion (~0.9 m of CoM height per rad), which empties
+    E7's 0.2 J y tank within 1.5 s (see :func:`wbc_bench.experiments.run_e7`). Modelling
+    the foam's shear (e.g. Pasternak coupling of neighbouring tiles, with a wider patch)
+    and recalibrating E is the fix that is not done yet.
+
 Arguments (besides those of :class:`~wbc_bench.envs.base.EnvConfig`)
     ==================  ========  ==========  =============================================
     name                unit      default     meaning
@@ -96,6 +111,9 @@ Arguments (besides those of :class:`~wbc_bench.envs.base.EnvConfig`)
     ``kick_time``       s         1.0         start of the kick, in [0, episode_seconds)
     ``kick_duration``   s         0.1         duration of the kick, in [0.02, 0.5]
     ``max_foot_tilt``   deg       40.0        sole tilt that ends the episode, in [10, 90]
+    ``stance_width``    m         0.2         lateral distance of the sole sites, in [0.16,
+                                              0.40]: both hips abducted, soles level
+                                              (:func:`~wbc_bench.envs.stance.stance_width_posture`)
     ==================  ========  ==========  =============================================
 
     ``ground_friction`` (inherited) is the friction of the mats and the pedestal.
@@ -123,6 +141,7 @@ import numpy as np
 
 from wbc_bench.envs.base import EnvConfig, MultiContactBalanceEnv
 from wbc_bench.envs.scene import add_static_box
+from wbc_bench.envs.stance import stance_width_posture
 from wbc_bench.robot import FOOT_LENGTH, FOOT_WIDTH, HIP_Y, SOLE_PX, TORO_MASS
 
 __all__ = ["CompliantMatConfig", "CompliantMatEnv", "FoamBed", "TorsoKick", "static_sink", "MAT_VARIANTS"]
@@ -299,6 +318,7 @@ class CompliantMatConfig(EnvConfig):
     kick_time: float = 1.0
     kick_duration: float = 0.1
     max_foot_tilt: float = 40.0
+    stance_width: float = 2 * HIP_Y
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -311,6 +331,7 @@ class CompliantMatConfig(EnvConfig):
         _check_range("kick_impulse", self.kick_impulse, 0.0, 200.0, "N s")
         _check_range("kick_duration", self.kick_duration, 0.02, 0.5, "s")
         _check_range("max_foot_tilt", self.max_foot_tilt, 10.0, 90.0, "deg")
+        _check_range("stance_width", self.stance_width, 0.16, 0.40, "m")
         if not (math.isfinite(self.kick_time) and self.kick_time >= 0.0):
             raise ValueError(f"kick_time={self.kick_time} s must be finite and >= 0")
         if self.kick_impulse > 0.0 and self.kick_time >= self.episode_seconds:
@@ -324,9 +345,9 @@ def _check_range(name: str, value: float, lo: float, hi: float, unit: str) -> No
         raise ValueError(f"{name}={value}{u} outside [{lo}, {hi}]{u}")
 
 
-def _foot_rect(side: str) -> tuple[np.ndarray, tuple[float, float]]:
-    """Centre (x, y) and half sizes of a sole in the nominal stance (sole sites at y = +-HIP_Y)."""
-    y = HIP_Y if side == "left" else -HIP_Y
+def _foot_rect(side: str, half_width: float = HIP_Y) -> tuple[np.ndarray, tuple[float, float]]:
+    """Centre (x, y) and half sizes of a sole in the stance (sole sites at y = +-half_width)."""
+    y = half_width if side == "left" else -half_width
     return np.array([0.5 * sum(SOLE_PX), y]), (FOOT_LENGTH / 2, FOOT_WIDTH / 2)
 
 
@@ -360,7 +381,7 @@ class CompliantMatEnv(MultiContactBalanceEnv):
         c = self.cfg
         h, a = c.thickness, c.tile_size
         feet = ("left", "right") if c.variant == "both_feet" else ("left",)
-        rects = [_foot_rect(s) for s in feet]
+        rects = [_foot_rect(s, 0.5 * c.stance_width) for s in feet]
         # patch: the soles plus margins, in whole tiles
         x0 = min(r[0][0] - r[1][0] for r in rects) - PATCH_MARGIN_X
         x1 = max(r[0][0] + r[1][0] for r in rects) + PATCH_MARGIN_X
@@ -397,7 +418,7 @@ class CompliantMatEnv(MultiContactBalanceEnv):
             add_static_box(spec, "mat_bottom", (hx, hy, 0.5 * zb), (cx, cy, 0.5 * zb), friction=c.ground_friction,
                            rgba=(0.15, 0.25, 0.45, 1))
         if c.variant == "left_foot":
-            (rx, ry), (rhx, rhy) = _foot_rect("right")
+            (rx, ry), (rhx, rhy) = _foot_rect("right", 0.5 * c.stance_width)
             ped_half = (rhx + 0.15, 0.5 * (cy - hy - 0.005 - (ry - rhy - 0.12)))
             ped_y = cy - hy - 0.005 - ped_half[1]
             top = self._surface
@@ -421,6 +442,11 @@ class CompliantMatEnv(MultiContactBalanceEnv):
 
     def _stand_offset(self) -> tuple[float, float, float]:
         return (0.0, 0.0, float(self._surface))
+
+    def _posture_overrides(self) -> dict[str, float]:
+        if abs(self.cfg.stance_width - 2 * HIP_Y) < 1e-9:
+            return {}
+        return stance_width_posture(self.cfg.stance_width)
 
     # ---------------------------------------------------------------- task
     def _before_substep(self) -> None:

@@ -38,7 +38,7 @@ import numpy as np
 from wbc_bench.robot import JOINTS, SHANK, STAND_POSTURE, THIGH, build_robot_spec
 
 __all__ = ["LegPose", "NOMINAL_LEG_LENGTH", "leg_joint_angles", "stand_posture", "sole_poses",
-           "check_joint_limits", "set_root_in_key", "foot_angles_for_normal", "use_exact_friction",
+           "check_joint_limits", "stance_width_posture", "set_root_in_key", "foot_angles_for_normal", "use_exact_friction",
            "NOSLIP_ITERATIONS", "IMPRATIO"]
 
 #: MuJoCo noslip iterations of the stairs' long quasi-static stance phases (see
@@ -85,6 +85,28 @@ def leg_joint_angles(side: str, pose: LegPose) -> dict[str, float]:
 def stand_posture(left: LegPose, right: LegPose) -> dict[str, float]:
     """The full ``stand`` posture (arms as in :data:`STAND_POSTURE`) with these legs."""
     return {**STAND_POSTURE, **leg_joint_angles("left", left), **leg_joint_angles("right", right)}
+
+
+def stance_width_posture(width: float) -> dict[str, float]:
+    """The ``stand`` posture with level soles whose sites lie ``width`` apart (m): both
+    hips abducted symmetrically (hip roll), the ankles rolled back so the soles stay level
+    (:func:`leg_joint_angles`). The default width is the hips' spacing, 2 ``HIP_Y``."""
+    def half_width(theta: float) -> float:
+        p = stand_posture(LegPose(hip_roll=theta), LegPose(hip_roll=-theta))
+        return float(sole_poses(p)["left"][0][1])
+
+    target = 0.5 * width
+    # secant on the hip-roll angle (the map is ~ (hip-to-sole height) sin(theta))
+    t0, t1 = 0.0, 0.05
+    y0, y1 = half_width(t0), half_width(t1)
+    for _ in range(8):
+        if abs(y1 - target) < 1e-7:
+            break
+        t0, t1 = t1, t1 + (target - y1) * (t1 - t0) / (y1 - y0)
+        y0, y1 = y1, half_width(t1)
+    posture = stand_posture(LegPose(hip_roll=t1), LegPose(hip_roll=-t1))
+    check_joint_limits(posture, f"stance_width={width} m")
+    return posture
 
 
 def check_joint_limits(posture: Mapping[str, float], what: str, margin: float = 0.02) -> None:

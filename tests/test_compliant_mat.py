@@ -112,6 +112,58 @@ def test_kwargs_are_validated():
         CompliantMatEnv(stiffness=20.0, thickness=0.04)
 
 
+def test_stance_width_widens_the_stance_with_level_soles_and_mcb_stands():
+    """``stance_width``: both hips abducted, soles level, sole sites the width apart, the
+    tile patch under both soles; MCB stands on it (CoM centred between the feet, over
+    the soles' middle: x 1.3 cm measured, as in the default stance)."""
+    env = CompliantMatEnv(stance_width=0.3, episode_seconds=1.5)
+    env.reset(seed=0)
+    soles = env.data.site_xpos[env._soles]
+    R = env.data.site_xmat[env._soles].reshape(-1, 3, 3)
+    assert soles[0, 1] - soles[1, 1] == pytest.approx(0.3, abs=0.01)  # settled on the foam
+    assert np.degrees(np.arccos(R[:, 2, 2])).max() < 1.0
+    y = env.bed.xy[:, 1]
+    assert y.max() > 0.15 + FOOT_WIDTH / 2 and y.min() < -0.15 - FOOT_WIDTH / 2
+    term, info, _ = _episode("mcb", seconds=1.5, stance_width=0.3)
+    cx, cy = info["com_pos"][:2]
+    assert not term and abs(cy) < 0.005 and 0.0 < cx < 0.03
+    with pytest.raises(ValueError, match="stance_width"):
+        CompliantMatEnv(stance_width=0.5)
+
+
+def _foot_roll_ptp_deg(seconds: float = 4.0, **kwargs) -> float:
+    """Peak-to-peak roll of the left sole (deg) under MCB after the first second."""
+    env = gym.make("wbc_bench/CompliantMat-v0", episode_seconds=seconds, **kwargs)
+    u = env.unwrapped
+    pol = make_policy("mcb", env)
+    obs, _ = env.reset(seed=0)
+    pol.reset()
+    roll = []
+    for _ in range(u.max_steps):
+        obs, _, term, _, info = env.step(pol(obs))
+        assert not term
+        if info["time"] > 1.0:
+            z = u.data.site_xmat[u._soles[0]].reshape(3, 3)[:, 2]
+            roll.append(math.degrees(math.atan2(-z[1], z[2])))
+    return float(np.ptp(roll))
+
+
+@pytest.mark.slow
+def test_mcb_foot_roll_mode_is_damped_by_the_foam_without_joint_friction():
+    """MCB's feet on the foam without joint friction: with eta = 50 kPa s the feet stay
+    level (measured 0.02 deg peak-to-peak); see the xfail below for the default eta."""
+    assert _foot_roll_ptp_deg(joint_friction_scale=0.0, damping=50.0) < 0.5
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="MCB's feet roll in a 2.4 Hz mode on the default foam (eta = 15 kPa s) "
+                   "once joint friction is off: +-20 deg (measured; with the default 0.3 Nm ankle friction it "
+                   "is a ~2.5 deg stick-slip limit cycle at ~0.8 Hz, which drains E7's y tank in 1.5 s); the "
+                   "Winkler bed's roll stiffness of a sole (16 Nm/rad) lacks the foam's shear")
+def test_mcb_foot_roll_mode_on_the_default_foam_without_joint_friction():
+    assert _foot_roll_ptp_deg(joint_friction_scale=0.0) < 0.5
+
+
 def test_left_foot_variant_has_a_level_pedestal_and_info():
     env = CompliantMatEnv(variant="left_foot")
     obs, info = env.reset(seed=0)

@@ -474,7 +474,27 @@ def run_e7(seconds: float = 30.0, tanks: tuple[float, float, float] = (3.0, 0.2,
     front and the robot falls. (Before session 7, with the per-tick toggling switch: 1.1
     cm after 1 s, 4.6 cm, x tank 3.7 s, fell sideways at 4.8 s.) MCB itself keeps a small
     roll oscillation of the feet going on these mats that injects ~0.1-0.3 W into the y
-    group motion."""
+    group motion.
+
+    Session 8: that roll is a stick-slip limit cycle of MCB's feet on the bed (~2.5 deg
+    peak-to-peak at ~0.8 Hz with the CoM still to 0.5 mm; without joint friction a 2.4 Hz
+    mode, unstable at the default damping: ``CompliantMat-v0``'s "Known limitation"), and
+    the group-motion estimate (6.75) maps a sole's roll to ~0.9 cm of CoM motion per deg.
+    Sweep (``run_e7(seconds=15, **mat_kwargs)``, seed 0; y tank empties / x tank empties /
+    largest CoM y ride-along before it / fall):
+
+    - default (250 kPa, 15 kPa s): 1.5 s / 4.2 s / 3.6 cm / 5.8 s;
+    - damping 30 / 40 / 50 kPa s: y at 2.8 / 4.8 / 6.5 s, x at 6.5 / 8.2 / 10.2 s, 3.5-3.7
+      cm, falls at 9.7 / 11.9 / 13.4 s (at 50: CoM 4.3 cm to the front after the x tank);
+    - stiffness 500 kPa: y at **5.0 s** (thesis 5 s), x at 10.7 s, 4.0 cm, falls at 14.8 s;
+      1000 kPa (damping 15 or 50): no tank empties in 15 s;
+    - ``stance_width`` 0.26 / 0.30 / 0.34 m (thesis: "the stance ... is wide enough"): y
+      at 1.8 / 1.5 / 0.9 s, 3.9-4.4 cm, falls at 10.4 / 8.3 / 11.0 s.
+
+    So the mats set *when* the y tank empties (the thesis' 5 s lies between 250 and 1000
+    kPa), but in every case the sideways ride-along then grows (smoothly, accelerating:
+    0.2 cm/s at first, ~2 cm/s after 3 s) instead of stopping at ~1 cm: that growth is
+    the open E7 defect, on MCB-PC's side of the loop."""
     from wbc_bench.controllers.mcb import MCB
     from wbc_bench.controllers.mcb_pc import MCBPC
     from wbc_bench.envs.compliant_mat import CompliantMatEnv
