@@ -2,26 +2,43 @@
 
 What it models
     A pile of gym mats (thesis 6.1.3, footnote 2: three layers of 2 m x 2 m x 8 cm compound
-    foam, 20 kg/m^3) lying on the floor; its top surface is at z = ``thickness``. Under the
-    feet the foam is a *Winkler bed of spring-damper tiles*: a grid of ``tile_size`` square
-    columns (default 2.5 cm), each a body on a vertical slide joint with the column's
+    foam, 20 kg/m^3) lying on the floor; its top surface is at z = ``thickness``. Under
+    the feet the foam is a *Pasternak bed of spring-damper tiles*: a grid of ``tile_size`` square columns
+    (default 2.5 cm), each a body on a vertical slide joint with the column's
     Kelvin-Voigt stiffness k = E a^2 / h and damping c = eta a^2 / h (E = ``stiffness``,
-    eta = ``damping``, h = ``thickness``, a = ``tile_size``). A foot therefore *sinks* in
-    proportion to its pressure (static sink s = p h / E) and *tilts locally*: the pressure
-    under the sole follows the local compression, so a moment M on a sole tilts it by
-    M / k_rot with k_rot = (E/h) b L^3 / 12 about y (76 Nm/rad for the 21 cm x 9.5 cm sole
-    at the default) and (E/h) L b^3 / 12 about x (16 Nm/rad), and the heel, toe or an
-    edge lifts off once the CoP leaves the middle third of the sole. Each tile touches the
-    sole through one sphere (radius a/2, top at the tile top): one contact point per
-    tile, ~36 under a sole. The tiles cover a patch around the feet (8 cm beyond the soles
-    at toe and heel, 5 cm at the sides) above a rigid bottom (the densified foam, below
-    the tiles' lowest reach at 80 % compression); the rest of the mats is rigid (static
-    boxes with the mats' top surface) and only matters for falls. Tiles never collide
-    with each other; only the soles collide with the tiles (explicit contact pairs: the
-    tiles stay out of MuJoCo's broad phase, which otherwise sorts the ~240 adjacent tile
-    bodies every step, ~100 us); a knee or hand falling into the patch reaches its
-    rigid bottom. Foam shear (load spreading to neighbouring columns) is not modeled.
-    Tiles, bottom and mats count as ground for the fall check.
+    eta = ``damping``, h = ``thickness``, a = ``tile_size``), coupled by the foam's shear:
+    a spring G_p (N/m) between the deflections of every two edge-adjacent tiles (MuJoCo
+    fixed tendons), the discrete form of p = k_w w - G_p laplace(w). G_p follows from the
+    foam with Vlasov's two-parameter model of a layer on a rigid floor, G_p = G h / 3 =
+    E h / (6 (1 + nu)) (nu = ``poisson_ratio``, 0.2; 2333 N/m at the default), so the
+    deflection spreads beyond a sole over lambda = h / sqrt(6 (1 + nu)) = 8.9 cm
+    (:func:`spreading_length`); the bed reaches 2 lambda beyond the soles (621 tiles for
+    both feet), and only the tiles within 8 cm (toe, heel) / 5 cm (sides) of a sole can
+    touch it (one sphere per tile, radius a/2, top at the tile top; ~36 under a sole).
+    A foot therefore *sinks* in proportion to its load and *tilts locally*, and the heel,
+    toe or an edge lifts off once the CoP leaves the middle of the sole. ``shear=False``
+    gives the Winkler bed of independent columns of the earlier versions. Below the
+    tiles lies a rigid bottom (the densified foam, below the tiles' lowest reach at 80 %
+    compression); the rest of the mats is rigid (static boxes with the mats' top
+    surface) and only matters for falls. Tiles never collide with each other; only the
+    soles collide with the tiles (explicit contact pairs: the tiles stay out of
+    MuJoCo's broad phase, which otherwise sorts the adjacent tile bodies every step, ~100
+    us); a knee or hand falling into the patch reaches its rigid bottom. Tiles, bottom
+    and mats count as ground for the fall check.
+
+    Why the shear layer (session 8, measured): a Winkler bed underestimates how hard it
+    is to roll a narrow sole on a thick layer. Its roll-to-vertical stiffness ratio is
+    b^2/12 (7.5e-4 m^2 for the 9.5 cm wide sole); an elastic half-space's is ~5e-3 m^2
+    (rocking vs vertical stiffness of a 2.2:1 rectangular footing). On the Winkler bed
+    at E = 250 kPa (16 Nm/rad of roll per sole) MCB's feet had a 2.4 Hz in-phase roll
+    mode, unstable without joint friction (+-20 deg) and a ~2.5 deg stick-slip limit
+    cycle with the 0.3 Nm ankle friction, which MCB-PC's group-motion estimate (6.75)
+    read as CoM motion (~0.9 cm per deg): E6's MCB-PC fell at 13 s and E7's 0.2 J y tank
+    emptied within 1.5 s. The Pasternak bed at the same static sink has 4.4x the roll and
+    2x the pitch stiffness of a sole (static model, ``tests/test_compliant_mat.py``); MCB's
+    feet on it stay within 0.55 deg (1.2 deg without joint friction), and the calibrated
+    modulus E = 70 kPa lies in the range of real 20 kg/m^3 foam (30-100 kPa), where the
+    Winkler bed needed 250 kPa to sink the thesis' 1-4 cm.
 
     Numerics: a tile moves max(10 g, 0.7 c dt) (27 g at the default; the 2.5 cm x 2.5 cm
     x 24 cm foam column itself weighs 3 g). MuJoCo integrates the joint damping
@@ -41,22 +58,25 @@ What it models
     solref (0.05, 1) whether it weighs 2, 20 or 76 kg (10.3 mm for any load with the
     direct-stiffness form solref = (-30000, -1000)); its four corner contacts do tilt the
     box under a torque, but by 0.25 deg under 5 Nm at 38 kg and 0.13 deg at 76 kg
-    (stiffer with more load) — no foam behaves so. The tile bed sinks 4.4 / 8.7 / 16.4
-    mm under 10 / 20 / 38.2 kg (linear as a foam in its linear range) and a 5 Nm torque
-    tilts a 38 kg block by the Winkler value. MuJoCo flex (FEM) bodies would add 3 DoF
+    (stiffer with more load) — no foam behaves so. The tile bed sinks 4.0 / 7.7 / 14.4
+    mm under 10 / 20 / 38.2 kg (nearly linear, as a foam in its linear range; the
+    Winkler bed at 250 kPa: 4.4 / 8.7 / 16.4 mm) and a 5 Nm torque tilts a 38 kg block
+    on the Winkler bed by its analytic value. MuJoCo flex (FEM) bodies would add 3 DoF
     per node; a patch with the needed 2.5 cm resolution through the 24 cm depth has
     ~1000 nodes (~3000 DoF), too slow at 1 kHz.
 
-    Calibration (default E = 250 kPa, h = 0.24 m, eta = 15 kPa s): the standing robot
-    sinks 1.8 cm (static, sole sites, under MCB, whose feet settle ~3 deg heel-down;
-    the level-sole statics of the bed for 375 N: 1.60 cm; a rigid foot-sized block of
-    38.2 kg: 1.64 cm), a block of 20 kg sinks 0.87 cm (:func:`static_sink`, tested).
-    The robot's vertical mode on the mats has a damping ratio of ~0.7 (the mats are
-    "dead" landing mats). Real 20 kg/m^3 foam is softer (E ~ 30-100 kPa would sink 5-15
-    cm); the default is stiffer so that the static sink lies in the 1-4 cm of the
-    thesis' photographs and MCB stands on it: on this Winkler bed MCB's quiet stance
-    becomes unstable (a growing foot-tilt oscillation, cf. thesis E6) below E ~ 150 kPa
-    at eta = 15 kPa s, and at E = 160 kPa already with eta <= 10 kPa s (measured, 3 s).
+    Numerics of the shear springs: tendon springs are integrated explicitly; a tile of
+    27 g between four of them (4 G_p = 9.3 kN/m) has omega dt = 0.6 < 2 at the 1 ms step.
+    Cost (``benchmarks/bench_envs.py``): mj_step ~2.2x the Winkler bed's (the 381 extra
+    tile bodies and 1192 tendons).
+
+    Calibration (default E = 70 kPa, nu = 0.2, h = 0.24 m, eta = 15 kPa s): the standing
+    robot sinks 1.8 cm (static, sole sites, under MCB; the level-sole statics of the bed
+    for 375 N per foot, both feet: 1.59 cm), a rigid foot-sized block of 38.2 kg sinks
+    1.44 cm (the bed's static model: 1.39 cm), one of 20 kg 0.77 cm (:func:`static_sink`,
+    tested) — in the 1-4 cm of the thesis' photographs. The damping acts on the columns
+    only (eta as for the Winkler bed, whose vertical mode under the robot had a damping
+    ratio of ~0.7: "dead" landing mats).
 
     Initial state: the tiles under the soles start pre-compressed to the static sink of
     an even load (half the simulated robot's weight per foot on the mats) and the robot
@@ -79,31 +99,17 @@ Reference
     Thesis 6.1.3 Fig. 6.5 (E3: both feet on mats, kick from the left; MCB survives),
     6.4.5 Fig. 6.11 (E6: left foot on mats, right on a pedestal; MCB oscillates with a
     growing amplitude on the hardware — not reproduced here: with the right foot on the
-    rigid pedestal MCB stands still on this bed down to E = 120 kPa and eta = 5 kPa s),
+    rigid pedestal MCB stands still on the mats, as it did on the Winkler bed of earlier
+    versions down to E = 120 kPa and eta = 5 kPa s),
     Fig. 6.12 (E7); EUROBENCH / Torricelli et al. (2015) "compliant terrain" (static
     environment, thesis Fig. 10.1).
-
-Known limitation: the sole's roll stiffness (session 8, measured)
-    A Winkler bed has no shear, so a narrow sole rolls far more easily than on a thick
-    foam layer: the bed's roll-to-vertical stiffness ratio is b^2/12 = 7.5e-4 m^2, an
-    elastic half-space's ~5e-3 m^2 (rocking vs vertical stiffness of a 2.2:1 rectangular
-    footing), i.e. ~7x less roll stiffness for the same static sink. On this bed MCB's
-    feet (both on the mats) have a 2.4 Hz in-phase roll mode that is unstable at the
-    default eta = 15 kPa s once joint friction is off (+-20 deg; 0.02 deg peak-to-peak at
-    eta = 50 kPa s) and with the default 0.3 Nm ankle friction (dead band 0.3 / 16 Nm/rad
-    = +-1.1 deg) a ~2.5 deg stick-slip limit cycle at ~0.8 Hz while the CoM stays within
-    0.5 mm (slow tests ``test_mcb_foot_roll_mode_*``). MCB-PC's group-motion estimate
-    (6.75) reads that roll as CoM motion (~0.9 m of CoM height per rad), which empties
-    E7's 0.2 J y tank within 1.5 s (see :func:`wbc_bench.experiments.run_e7`). Modelling
-    the foam's shear (e.g. Pasternak coupling of neighbouring tiles, with a wider patch)
-    and recalibrating E is the fix that is not done yet.
 
 Arguments (besides those of :class:`~wbc_bench.envs.base.EnvConfig`)
     ==================  ========  ==========  =============================================
     name                unit      default     meaning
     ==================  ========  ==========  =============================================
     ``variant``         -         both_feet   ``"both_feet"`` or ``"left_foot"`` (see above)
-    ``stiffness``       kPa       250.0       foam compressive modulus E, in [20, 2000]
+    ``stiffness``       kPa       70.0        foam compressive modulus E, in [20, 2000]
     ``damping``         kPa s     15.0        foam viscosity eta (Kelvin-Voigt), in [0, 50]
     ``thickness``       m         0.24        mat pile height h, in [0.04, 0.5]
     ``tile_size``       m         0.025       tile edge a, in [0.02, 0.03]
@@ -114,6 +120,9 @@ Arguments (besides those of :class:`~wbc_bench.envs.base.EnvConfig`)
     ``stance_width``    m         0.2         lateral distance of the sole sites, in [0.16,
                                               0.40]: both hips abducted, soles level
                                               (:func:`~wbc_bench.envs.stance.stance_width_posture`)
+    ``shear``           -         True        the foam's shear layer (Pasternak bed); False:
+                                              Winkler bed (independent columns)
+    ``poisson_ratio``   -         0.2         foam Poisson ratio nu (G_p, lambda), [0, 0.45]
     ==================  ========  ==========  =============================================
 
     ``ground_friction`` (inherited) is the friction of the mats and the pedestal.
@@ -127,7 +136,9 @@ Info keys added
     now (N, world frame), ``mat_stiffness`` (kPa), ``mat_thickness`` (m).
 
 Version history
-    v0 — initial version.
+    v0 — initial version. Session 8 (same id, the physics changed): the Pasternak shear
+    layer is on by default and E recalibrated from 250 to 70 kPa (``shear=False,
+    stiffness=250`` gives the earlier bed).
 """
 
 from __future__ import annotations
@@ -144,11 +155,16 @@ from wbc_bench.envs.scene import add_static_box
 from wbc_bench.envs.stance import stance_width_posture
 from wbc_bench.robot import FOOT_LENGTH, FOOT_WIDTH, HIP_Y, SOLE_PX, TORO_MASS
 
-__all__ = ["CompliantMatConfig", "CompliantMatEnv", "FoamBed", "TorsoKick", "static_sink", "MAT_VARIANTS"]
+__all__ = ["CompliantMatConfig", "CompliantMatEnv", "FoamBed", "TorsoKick", "static_sink", "shear_parameter",
+           "spreading_length", "bed_margins", "MAT_VARIANTS"]
 
 MAT_VARIANTS = ("both_feet", "left_foot")
-#: Tile patch margin beyond the sole: along the foot (toe and heel) and sideways (m).
+#: Margin beyond the sole of the tiles that can touch it: along the foot (toe and heel)
+#: and sideways (m).
 PATCH_MARGIN_X, PATCH_MARGIN_Y = 0.08, 0.05
+#: A Pasternak bed extends this many load-spreading lengths (lambda, :func:`spreading_length`)
+#: beyond the soles (the deflection decays as ~exp(-r / lambda)).
+SHEAR_MARGIN = 2.0
 #: Half size of the mat pile in x and y (2 m x 2 m).
 MAT_HALF = 1.0
 #: Tiles bottom out at this fraction of the thickness (foam densification).
@@ -183,21 +199,27 @@ class TorsoKick:
 
 
 class FoamBed:
-    """A patch of spring-damper tiles (Winkler foam bed) and its geometry.
+    """A patch of spring-damper tiles (a Winkler or Pasternak foam bed) and its geometry.
 
     Args:
-        name: prefix of the tile bodies/joints/geoms.
+        name: prefix of the tile bodies/joints/tendons/geoms.
         center: (x, y) of the patch centre; ``nx`` x ``ny`` tiles of edge ``a``.
         top: height of the unloaded top surface (m).
         stiffness_pa, damping_pas: foam modulus E (Pa) and viscosity eta (Pa s).
         thickness: foam height h (m); friction: surface friction.
+        shear: Pasternak shear parameter G_p (N/m): a spring of this stiffness between the
+            deflections of every two edge-adjacent tiles (p = k_w w - G_p laplace(w),
+            discretised: the shear force between two columns is G_p (w_i - w_j),
+            independent of the tile size); 0: a Winkler bed (independent columns).
     """
 
     def __init__(self, name: str, center: tuple[float, float], nx: int, ny: int, a: float, top: float,
-                 stiffness_pa: float, damping_pas: float, thickness: float, friction: float) -> None:
+                 stiffness_pa: float, damping_pas: float, thickness: float, friction: float,
+                 shear: float = 0.0) -> None:
         self.name, self.a, self.top, self.h = name, a, top, thickness
         self.k = stiffness_pa * a * a / thickness  # N/m per tile
         self.c = damping_pas * a * a / thickness  # N s/m per tile
+        self.shear = float(shear)
         self.mass = max(TILE_MASS, TILE_DAMPING_STEP * self.c * TIMESTEP)
         self.r = 0.5 * a
         ix, iy = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
@@ -208,13 +230,41 @@ class FoamBed:
         self.friction = friction
         self.half_extent = (0.5 * nx * a, 0.5 * ny * a)
         self.center = center
+        idx = np.arange(self.n).reshape(nx, ny)
+        #: (m, 2) indices of the edge-adjacent tile pairs (the shear springs)
+        self.edges = np.concatenate([np.stack([idx[:-1].ravel(), idx[1:].ravel()], axis=1),
+                                     np.stack([idx[:, :-1].ravel(), idx[:, 1:].ravel()], axis=1)])
 
-    def add_to(self, spec: mujoco.MjSpec, sole_geoms: tuple[str, ...]) -> None:
-        """Add the tiles, and one explicit contact pair per (sole geom, tile): the tiles are
-        outside MuJoCo's broad phase (contype = conaffinity = 0), which would otherwise
-        spend ~100 us per step sorting the 200+ adjacent tile bodies (measured)."""
+    def stiffness_matrix(self) -> "scipy.sparse.csc_matrix":
+        """(n, n) static stiffness of the bed: k I plus G_p times the grid Laplacian."""
+        import scipy.sparse as sparse
+
+        i, j = self.edges[:, 0], self.edges[:, 1]
+        diag = np.full(self.n, self.k)
+        np.add.at(diag, i, self.shear)
+        np.add.at(diag, j, self.shear)
+        off = np.full(i.size, -self.shear)
+        rows = np.concatenate([i, j, np.arange(self.n)])
+        cols = np.concatenate([j, i, np.arange(self.n)])
+        return sparse.csc_matrix((np.concatenate([off, off, diag]), (rows, cols)), shape=(self.n, self.n))
+
+    def add_to(self, spec: mujoco.MjSpec, sole_geoms: tuple[str, ...],
+               contact_region: tuple[float, float, float, float] | None = None) -> None:
+        """Add the tiles, the shear springs (fixed tendons, if ``shear`` > 0) and one
+        explicit contact pair per (sole geom, tile) for the tiles whose centre lies in
+        ``contact_region`` = (x0, x1, y0, y1) (default: all): the tiles are outside
+        MuJoCo's broad phase (contype = conaffinity = 0), which would otherwise spend ~100
+        us per step sorting the 200+ adjacent tile bodies (measured); the outer tiles of a
+        Pasternak bed only carry the load spreading and never touch a sole."""
         wb = spec.worldbody
         h, r = self.h, self.r
+        if contact_region is None:
+            touch = np.ones(self.n, dtype=bool)
+        else:
+            x0, x1, y0, y1 = contact_region
+            x, y = self.xy[:, 0], self.xy[:, 1]
+            touch = (x >= x0) & (x <= x1) & (y >= y0) & (y <= y1)
+        self.touch = touch
         for i, (x, y) in enumerate(self.xy):
             b = wb.add_body(name=f"{self.name}_tile{i}", pos=[float(x), float(y), self.top])
             b.gravcomp = 1.0
@@ -234,12 +284,21 @@ class FoamBed:
                            rgba=list(TILE_RGBA if sum(divmod(i, self.ny)) % 2 else FOAM_RGBA))
             v.contype = v.conaffinity = 0
             v.mass = 0.0
+            if not touch[i]:
+                continue
             for sole in sole_geoms:
                 p = spec.add_pair(name=f"{self.name}_tile{i}_{sole}", geomname1=sole, geomname2=g.name)
                 p.condim = 3
                 p.friction = [self.friction, self.friction, 0.005, 0.0001, 0.0001]
                 p.solref = list(TILE_CONTACT_SOLREF)
                 p.solimp = list(TILE_CONTACT_SOLIMP)
+        if self.shear > 0.0:
+            for e, (i, j) in enumerate(self.edges.tolist()):
+                t = spec.add_tendon(name=f"{self.name}_shear{e}")
+                t.wrap_joint(f"{self.name}_tile{i}_z", 1.0)
+                t.wrap_joint(f"{self.name}_tile{j}_z", -1.0)
+                t.stiffness = [self.shear, 0.0, 0.0]
+                t.springlength = [0.0, 0.0]
 
     # ------------------------------------------------------------ statics
     def _edge_drop(self, rect_center: np.ndarray, half: tuple[float, float]) -> np.ndarray:
@@ -253,43 +312,107 @@ class FoamBed:
         out[ok] = self.r - np.sqrt(self.r**2 - delta[ok] ** 2)
         return out
 
+    def level_soles_state(self, rects: list[tuple[np.ndarray, tuple[float, float]]], loads: list[float]
+                          ) -> tuple[np.ndarray, np.ndarray]:
+        """Static sinks s_k of level rigid soles (rectangles (centre, half sizes)) carrying
+        ``loads`` N, and the tile positions q (m, <= 0) of that equilibrium.
+
+        Tiles whose sphere reaches under sole k are pushed to w_i = s_k - drop_i; the others
+        are free and follow through the shear springs (w_F = -K_FF^-1 K_FC w_C). For a
+        contact set C the loads are linear in s (the Schur complement of K); tiles that
+        would pull on a sole leave C, free tiles that would rise into a sole join it, and
+        the solve repeats (an active set; Winkler: one pass)."""
+        import scipy.sparse.linalg as spla
+
+        K = self.stiffness_matrix()
+        drops = np.array([self._edge_drop(c, h) for c, h in rects])  # (nsoles, n), NaN: out of reach
+        reach = ~np.isnan(drops)
+        owner = np.full(self.n, -1)
+        for k in range(len(rects)):
+            if np.any(reach[k] & (owner >= 0)):
+                raise ValueError(f"{self.name}: two soles share tiles")
+            owner[reach[k]] = k
+        drop = np.where(owner >= 0, np.nan_to_num(drops).max(axis=0), np.nan)
+        loads_a = np.asarray(loads, float)
+        active = owner >= 0
+        for _ in range(50):
+            C = np.flatnonzero(active)
+            Fr = np.flatnonzero(~active)
+            S = np.zeros((C.size, len(rects)))
+            S[np.arange(C.size), owner[C]] = 1.0
+            K_CC = K[C][:, C].toarray()
+            if Fr.size:
+                K_CF = K[C][:, Fr]
+                lu = spla.splu(K[Fr][:, Fr].tocsc())
+                Schur = K_CC - K_CF @ lu.solve(K_CF.T.toarray())
+            else:
+                Schur = K_CC
+            A = S.T @ Schur @ S
+            if np.linalg.matrix_rank(A) < len(rects):
+                raise ValueError(f"{self.name}: a sole does not cover any tile")
+            s = np.linalg.solve(A, loads_a + S.T @ Schur @ drop[C])
+            w = np.zeros(self.n)
+            w[C] = s[owner[C]] - drop[C]
+            if Fr.size:
+                w[Fr] = -lu.solve(K[Fr][:, C] @ w[C])
+            f = K @ w
+            pulls = active & ((w < 0.0) | (f < 0.0))
+            rises = ~active & (owner >= 0) & (w > s[np.maximum(owner, 0)] - np.nan_to_num(drop) + 1e-12)
+            if not pulls.any() and not rises.any():
+                break
+            active = (active & ~pulls) | rises
+        if np.any(w > MAX_COMPRESSION * self.h):
+            raise ValueError(f"{self.name}: the mats bottom out under {loads_a.max():.0f} N (too soft or too thin)")
+        return s, -w
+
     def level_sole_state(self, rect_center: np.ndarray, half: tuple[float, float], load: float
                          ) -> tuple[float, np.ndarray]:
-        """Static sink s of a level rigid sole (rectangle) carrying ``load`` N, and the tile
-        positions q (m, <= 0) of that equilibrium: sum k max(0, s - drop_i) = load."""
-        drop = self._edge_drop(rect_center, half)
-        ok = ~np.isnan(drop)
-        if not ok.any():
-            raise ValueError(f"{self.name}: the sole does not cover any tile")
-
-        def force(s):
-            return self.k * np.maximum(0.0, s - drop[ok]).sum()
-
-        lo, hi = 0.0, MAX_COMPRESSION * self.h
-        if force(hi) < load:
-            raise ValueError(f"{self.name}: the mats bottom out under {load:.0f} N (too soft or too thin)")
-        for _ in range(60):
-            mid = 0.5 * (lo + hi)
-            lo, hi = (mid, hi) if force(mid) < load else (lo, mid)
-        s = 0.5 * (lo + hi)
-        q = np.zeros(self.n)
-        q[ok] = -np.maximum(0.0, s - drop[ok])
-        return s, q
+        """:meth:`level_soles_state` for one sole: its sink s and the tile positions q."""
+        s, q = self.level_soles_state([(np.asarray(rect_center, float), half)], [load])
+        return float(s[0]), q
 
 
-def static_sink(load_kg: float, stiffness: float = 250.0, thickness: float = 0.24, damping: float = 15.0,
-                tile_size: float = 0.025, seconds: float = 3.0) -> float:
+def shear_parameter(stiffness_pa: float, thickness: float, poisson_ratio: float) -> float:
+    """Pasternak shear parameter G_p (N/m) of a foam layer of modulus E on a rigid floor:
+    Vlasov's two-parameter foundation with a deflection decaying linearly through the
+    depth, G_p = G h / 3 = E h / (6 (1 + nu)) (Vlasov and Leont'ev 1966)."""
+    return stiffness_pa * thickness / (6.0 * (1.0 + poisson_ratio))
+
+
+def spreading_length(thickness: float, poisson_ratio: float) -> float:
+    """Load-spreading length lambda = sqrt(G_p / k_w) = h / sqrt(6 (1 + nu)) (m) of the
+    Pasternak bed (k_w = E / h): the deflection beside a loaded sole decays as exp(-r/lambda)."""
+    return thickness / math.sqrt(6.0 * (1.0 + poisson_ratio))
+
+
+def bed_margins(thickness: float, poisson_ratio: float | None) -> tuple[float, float]:
+    """How far (m) a bed reaches beyond the soles along x and y: the contact margins
+    (:data:`PATCH_MARGIN_X`, :data:`PATCH_MARGIN_Y`), for a Pasternak bed (``poisson_ratio``
+    given) at least :data:`SHEAR_MARGIN` spreading lengths."""
+    if poisson_ratio is None:
+        return PATCH_MARGIN_X, PATCH_MARGIN_Y
+    lam = SHEAR_MARGIN * spreading_length(thickness, poisson_ratio)
+    return max(PATCH_MARGIN_X, lam), max(PATCH_MARGIN_Y, lam)
+
+
+def static_sink(load_kg: float, stiffness: float = 70.0, thickness: float = 0.24, damping: float = 15.0,
+                tile_size: float = 0.025, seconds: float = 3.0, poisson_ratio: float | None = 0.2) -> float:
     """Measured static sink (m) of a rigid foot-sized block (0.21 m x 0.095 m) of
     ``load_kg`` kg resting on a tile bed with the given foam parameters (kPa, m, kPa s):
-    the mat calibration's "known test load"."""
+    the mat calibration's "known test load". ``poisson_ratio``: a Pasternak bed (shear
+    layer, as the env's default ``shear=True``) with this nu; None: a Winkler bed."""
     a = tile_size
-    nx = int(math.ceil((FOOT_LENGTH + 2 * PATCH_MARGIN_X) / a))
-    ny = int(math.ceil((FOOT_WIDTH + 2 * PATCH_MARGIN_Y) / a))
+    mx, my = bed_margins(thickness, poisson_ratio)
+    G_p = 0.0 if poisson_ratio is None else shear_parameter(stiffness * 1e3, thickness, poisson_ratio)
+    nx = int(math.ceil((FOOT_LENGTH + 2 * mx) / a))
+    ny = int(math.ceil((FOOT_WIDTH + 2 * my) / a))
     spec = mujoco.MjSpec()
     spec.option.timestep = 0.001
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-    bed = FoamBed("bed", (0.0, 0.0), nx, ny, a, thickness, stiffness * 1e3, damping * 1e3, thickness, 1.0)
-    bed.add_to(spec, ("block",))
+    bed = FoamBed("bed", (0.0, 0.0), nx, ny, a, thickness, stiffness * 1e3, damping * 1e3, thickness, 1.0,
+                  shear=G_p)
+    bed.add_to(spec, ("block",), (-FOOT_LENGTH / 2 - PATCH_MARGIN_X, FOOT_LENGTH / 2 + PATCH_MARGIN_X,
+                                  -FOOT_WIDTH / 2 - PATCH_MARGIN_Y, FOOT_WIDTH / 2 + PATCH_MARGIN_Y))
     half = [FOOT_LENGTH / 2, FOOT_WIDTH / 2, 0.015]
     b = spec.worldbody.add_body(name="block", pos=[0.0, 0.0, thickness + half[2]])
     b.add_freejoint()
@@ -310,7 +433,7 @@ class CompliantMatConfig(EnvConfig):
     """Keyword arguments of :class:`CompliantMatEnv` (see the module docstring)."""
 
     variant: str = "both_feet"
-    stiffness: float = 250.0
+    stiffness: float = 70.0
     damping: float = 15.0
     thickness: float = 0.24
     tile_size: float = 0.025
@@ -319,6 +442,8 @@ class CompliantMatConfig(EnvConfig):
     kick_duration: float = 0.1
     max_foot_tilt: float = 40.0
     stance_width: float = 2 * HIP_Y
+    shear: bool = True
+    poisson_ratio: float = 0.2
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -332,6 +457,9 @@ class CompliantMatConfig(EnvConfig):
         _check_range("kick_duration", self.kick_duration, 0.02, 0.5, "s")
         _check_range("max_foot_tilt", self.max_foot_tilt, 10.0, 90.0, "deg")
         _check_range("stance_width", self.stance_width, 0.16, 0.40, "m")
+        _check_range("poisson_ratio", self.poisson_ratio, 0.0, 0.45, "")
+        if not isinstance(self.shear, bool):
+            raise TypeError(f"shear={self.shear!r} must be a bool")
         if not (math.isfinite(self.kick_time) and self.kick_time >= 0.0):
             raise ValueError(f"kick_time={self.kick_time} s must be finite and >= 0")
         if self.kick_impulse > 0.0 and self.kick_time >= self.episode_seconds:
@@ -382,24 +510,28 @@ class CompliantMatEnv(MultiContactBalanceEnv):
         h, a = c.thickness, c.tile_size
         feet = ("left", "right") if c.variant == "both_feet" else ("left",)
         rects = [_foot_rect(s, 0.5 * c.stance_width) for s in feet]
-        # patch: the soles plus margins, in whole tiles
-        x0 = min(r[0][0] - r[1][0] for r in rects) - PATCH_MARGIN_X
-        x1 = max(r[0][0] + r[1][0] for r in rects) + PATCH_MARGIN_X
-        y0 = min(r[0][1] - r[1][1] for r in rects) - PATCH_MARGIN_Y
-        y1 = max(r[0][1] + r[1][1] for r in rects) + PATCH_MARGIN_Y
+        # the tiles that can touch a sole: the soles plus margins
+        sx0 = min(r[0][0] - r[1][0] for r in rects)
+        sx1 = max(r[0][0] + r[1][0] for r in rects)
+        sy0 = min(r[0][1] - r[1][1] for r in rects)
+        sy1 = max(r[0][1] + r[1][1] for r in rects)
+        region = (sx0 - PATCH_MARGIN_X, sx1 + PATCH_MARGIN_X, sy0 - PATCH_MARGIN_Y, sy1 + PATCH_MARGIN_Y)
+        # the bed: a Pasternak bed reaches SHEAR_MARGIN spreading lengths further (the left-foot
+        # variant's mats end between the feet: there the bed ends with the contact region)
+        mx, my = bed_margins(h, c.poisson_ratio if c.shear else None)
+        G_p = shear_parameter(c.stiffness * 1e3, h, c.poisson_ratio) if c.shear else 0.0
+        x0, x1, y1 = sx0 - mx, sx1 + mx, sy1 + my
+        y0 = sy0 - (my if c.variant == "both_feet" else PATCH_MARGIN_Y)
         nx, ny = int(math.ceil((x1 - x0) / a - 1e-9)), int(math.ceil((y1 - y0) / a - 1e-9))
         center = (0.5 * (x0 + x1), 0.5 * (y0 + y1))
-        self.bed = FoamBed("mat", center, nx, ny, a, h, c.stiffness * 1e3, c.damping * 1e3, h, c.ground_friction)
+        self.bed = FoamBed("mat", center, nx, ny, a, h, c.stiffness * 1e3, c.damping * 1e3, h, c.ground_friction,
+                           shear=G_p)
         self.bed.add_to(spec, ("left_foot_geom", "right_foot_geom") if c.variant == "both_feet"
-                        else ("left_foot_geom",))
-        # nominal stance: half the simulated robot's weight on each foot
+                        else ("left_foot_geom",), region)
+        # nominal stance: half the simulated robot's weight on each foot (both soles at once:
+        # the shear layer couples them)
         load = 0.5 * TORO_MASS * c.mass_scale * G
-        q0 = np.zeros(self.bed.n)
-        sinks = []
-        for r in rects:
-            s, q = self.bed.level_sole_state(r[0], r[1], load)
-            sinks.append(s)
-            q0 = np.minimum(q0, q)
+        sinks, q0 = self.bed.level_soles_state(rects, [load] * len(rects))
         self.static_sink0 = float(np.mean(sinks))
         self._q_tiles0 = q0
         self._surface = h - self.static_sink0  # the soles' height in the stand keyframe

@@ -1,12 +1,15 @@
 env: wbc_bench/CompliantMat-v0
 description: >-
-  both feet on the default gym mats (tile-bed foam, E = 250 kPa, eta = 15 kPa s, 24 cm;
-  static sink 1.8 cm) and a kick from the left (a lateral force on the torso towards -y,
-  0.1 s at t = 1 s) of growing impulse; thesis E3 (Fig. 6.5), EUROBENCH compliant terrain.
-  Measured, seed 0, 4 s episodes: pd_hold falls already without a kick (K0, at 1.8 s: its
-  feet tilt over on the foam); MCB (estimated state) survives up to 10 N s (K7 = the E3
-  reproduction: the left foot's f_z reaches 43 N, its command f_min = 50 N) and falls at
-  15 N s (a sole rolls beyond max_foot_tilt = 40 deg at 1.7 s) and 20 N s (1.9 s).
+  both feet on the default gym mats (Pasternak tile bed: foam columns with a shear layer,
+  E = 70 kPa, eta = 15 kPa s, 24 cm; static sink 1.8 cm) and a kick from the left (a
+  lateral force on the torso towards -y, 0.1 s at t = 1 s) of growing impulse; thesis E3
+  (Fig. 6.5), EUROBENCH compliant terrain. Measured (session 8), seed 0, 4 s episodes:
+  pd_hold falls already without a kick (K0, at 2.05 s: its feet tilt over on the foam);
+  MCB (estimated state) survives K0-K5 (E3 = 6 N s: the left foot's commanded f_z at f_min
+  = 50 N, measured down to 21 N), falls at K7 (3.1 s, a sole tilted beyond max_foot_tilt
+  = 40 deg), survives K10 and falls at K15 (1.9 s) and K20 (1.4 s): between 7 and 15 N s
+  the outcome depends on the seed (seeds 1, 2 survive 7 and 10 N s; seed 0 survives 8 and
+  12 but not 9 N s).
 parameter: kick_impulse
 unit: N s
 default_level: K0

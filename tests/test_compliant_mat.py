@@ -9,7 +9,7 @@ import pytest
 
 import wbc_bench  # noqa: F401
 from wbc_bench.controllers import make_policy
-from wbc_bench.envs.compliant_mat import CompliantMatEnv, FoamBed, static_sink
+from wbc_bench.envs.compliant_mat import CompliantMatEnv, FoamBed, bed_margins, shear_parameter, static_sink
 from wbc_bench.ladders import load_ladder
 from wbc_bench.robot import FOOT_LENGTH, FOOT_WIDTH
 from helpers import run_policy
@@ -45,20 +45,58 @@ def test_soft_contact_sink_is_load_independent():
     assert max(soft) - min(soft) < 1e-4  # 22.6 mm for 2, 20 and 76 kg alike
     assert soft[0] == pytest.approx(0.0226, abs=1e-3)
     tiles = [static_sink(m) for m in (5.0, 10.0, 20.0)]
-    assert tiles[1] / tiles[0] == pytest.approx(2.0, rel=0.03)
-    assert tiles[2] / tiles[1] == pytest.approx(2.0, rel=0.03)
+    # nearly linear (1.92-1.94: the edge tiles' spheres join as the sole sinks deeper)
+    assert tiles[1] / tiles[0] == pytest.approx(2.0, rel=0.05)
+    assert tiles[2] / tiles[1] == pytest.approx(2.0, rel=0.05)
 
 
 def test_mat_calibration_static_sink():
-    """Documented calibration at the default foam (E = 250 kPa, h = 0.24 m): a rigid
-    foot-sized 20 kg block sinks 0.87 cm, a half-robot load (38.2 kg) 1.64 cm, matching
-    the Winkler bed s = m g h / (E A_tiles) of the tiles under the sole (1.60 cm)."""
-    assert static_sink(20.0) == pytest.approx(0.0087, abs=0.0003)
+    """Documented calibration at the default foam (Pasternak bed, E = 70 kPa, nu = 0.2, h =
+    0.24 m): a rigid foot-sized 20 kg block sinks 0.77 cm, a half-robot load (38.2 kg)
+    1.44 cm, matching the bed's static model (1.39 cm); the Winkler bed of the same foam
+    (no shear) would sink 3.6x as far — the shear layer spreads the load beyond the sole."""
+    assert static_sink(20.0) == pytest.approx(0.0077, abs=0.0003)
     s_half = static_sink(76.4 / 2)
-    assert s_half == pytest.approx(0.0164, abs=0.0005)
-    bed = FoamBed("b", (0.0, 0.0), 15, 8, 0.025, 0.24, 250e3, 15e3, 0.24, 1.0)
+    assert s_half == pytest.approx(0.0144, abs=0.0005)
+    a = 0.025
+    mx, my = bed_margins(0.24, 0.2)
+    nx, ny = math.ceil((FOOT_LENGTH + 2 * mx) / a), math.ceil((FOOT_WIDTH + 2 * my) / a)
+    bed = FoamBed("b", (0.0, 0.0), nx, ny, a, 0.24, 70e3, 15e3, 0.24, 1.0, shear=shear_parameter(70e3, 0.24, 0.2))
     s_model, _ = bed.level_sole_state(np.zeros(2), (FOOT_LENGTH / 2, FOOT_WIDTH / 2), 76.4 / 2 * G)
     assert s_half == pytest.approx(s_model, rel=0.1)
+    winkler = FoamBed("w", (0.0, 0.0), nx, ny, a, 0.24, 70e3, 15e3, 0.24, 1.0)
+    s_w, _ = winkler.level_sole_state(np.zeros(2), (FOOT_LENGTH / 2, FOOT_WIDTH / 2), 76.4 / 2 * G)
+    assert 3.0 < s_w / s_model < 4.5
+
+
+def test_shear_layer_stiffens_a_soles_roll_more_than_its_sink():
+    """The Pasternak bed's point (module docstring): at the same static sink, a narrow
+    sole's roll stiffness is several times the Winkler bed's (static model, 38.2 kg on a
+    level 21 x 9.5 cm sole; the moment of a unit tilt about the sole's long axis)."""
+    import scipy.sparse.linalg as spla
+
+    a, h = 0.025, 0.24
+
+    def roll_per_sink(bed):
+        K = bed.stiffness_matrix().tocsc()
+        x, y = bed.xy[:, 0], bed.xy[:, 1]
+        under = (np.abs(x) < FOOT_LENGTH / 2) & (np.abs(y) < FOOT_WIDTH / 2)
+        C, F = np.flatnonzero(under), np.flatnonzero(~under)
+        lu = spla.splu(K[F][:, F].tocsc())
+
+        def load(w_c):
+            w = np.zeros(bed.n)
+            w[C] = w_c
+            w[F] = -lu.solve(K[F][:, C] @ w_c)
+            return (K @ w)[C]
+
+        k_v = load(np.ones(C.size)).sum()  # N/m
+        k_roll = (load(y[C]) * y[C]).sum()  # N m/rad
+        return k_roll / k_v
+
+    winkler = FoamBed("w", (0.0, 0.0), 23, 19, a, h, 250e3, 15e3, h, 1.0)
+    pasternak = FoamBed("p", (0.0, 0.0), 23, 19, a, h, 70e3, 15e3, h, 1.0, shear=shear_parameter(70e3, h, 0.2))
+    assert roll_per_sink(pasternak) > 3.0 * roll_per_sink(winkler)
 
 
 def test_standing_robot_sinks_documented_depth():
@@ -109,7 +147,11 @@ def test_kwargs_are_validated():
     with pytest.raises(ValueError, match="kick_time"):
         CompliantMatEnv(kick_impulse=5.0, kick_time=20.0, episode_seconds=5.0)
     with pytest.raises(ValueError, match="bottom out"):
-        CompliantMatEnv(stiffness=20.0, thickness=0.04)
+        CompliantMatEnv(stiffness=20.0, thickness=0.04, shear=False)
+    with pytest.raises(ValueError, match="poisson_ratio"):
+        CompliantMatEnv(poisson_ratio=0.5)
+    with pytest.raises(TypeError, match="shear"):
+        CompliantMatEnv(shear=1)
 
 
 def test_stance_width_widens_the_stance_with_level_soles_and_mcb_stands():
@@ -149,19 +191,23 @@ def _foot_roll_ptp_deg(seconds: float = 4.0, **kwargs) -> float:
 
 
 @pytest.mark.slow
-def test_mcb_foot_roll_mode_is_damped_by_the_foam_without_joint_friction():
-    """MCB's feet on the foam without joint friction: with eta = 50 kPa s the feet stay
-    level (measured 0.02 deg peak-to-peak); see the xfail below for the default eta."""
-    assert _foot_roll_ptp_deg(joint_friction_scale=0.0, damping=50.0) < 0.5
+def test_mcb_feet_stay_level_on_the_default_foam_even_without_joint_friction():
+    """MCB on both feet on the default (Pasternak) foam: the soles roll by 0.55 deg
+    peak-to-peak (measured; 1.2 deg without joint friction)."""
+    assert _foot_roll_ptp_deg() < 1.5
+    assert _foot_roll_ptp_deg(joint_friction_scale=0.0) < 2.5
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="MCB's feet roll in a 2.4 Hz mode on the default foam (eta = 15 kPa s) "
-                   "once joint friction is off: +-20 deg (measured; with the default 0.3 Nm ankle friction it "
-                   "is a ~2.5 deg stick-slip limit cycle at ~0.8 Hz, which drains E7's y tank in 1.5 s); the "
-                   "Winkler bed's roll stiffness of a sole (16 Nm/rad) lacks the foam's shear")
-def test_mcb_foot_roll_mode_on_the_default_foam_without_joint_friction():
-    assert _foot_roll_ptp_deg(joint_friction_scale=0.0) < 0.5
+def test_mcb_foot_roll_mode_of_the_winkler_bed():
+    """Why the shear layer: on the Winkler bed of earlier versions (``shear=False``, 250 kPa,
+    the same static sink) MCB's feet have a 2.4 Hz roll mode that is unstable without
+    joint friction (measured +-20 deg) and damped by a stiffer eta = 50 kPa s (0.02 deg);
+    with the default 0.3 Nm ankle friction it is a 2.8 deg stick-slip limit cycle."""
+    winkler = dict(shear=False, stiffness=250.0)
+    assert _foot_roll_ptp_deg(joint_friction_scale=0.0, **winkler) > 10.0
+    assert _foot_roll_ptp_deg(joint_friction_scale=0.0, damping=50.0, **winkler) < 0.5
+    assert _foot_roll_ptp_deg(**winkler) > 1.5
 
 
 def test_left_foot_variant_has_a_level_pedestal_and_info():
@@ -170,7 +216,9 @@ def test_left_foot_variant_has_a_level_pedestal_and_info():
     ped = env.model.geom("pedestal")
     top = ped.pos[2] + ped.size[2]
     assert top == pytest.approx(env.stance_origin[2], abs=1e-9)  # right sole on the pedestal, level
-    assert env.bed.n == 15 * 8  # tiles only under the left foot
+    assert env.bed.touch.sum() == 15 * 8  # only tiles around the left foot touch it
+    # the bed ends with the mats, between the feet (at the contact region's edge)
+    assert env.bed.xy[:, 1].min() > -0.01 and env.bed.n > 2 * 15 * 8
     for k in ("mat_sink", "foot_tilt", "mat_max_compression", "kick_force", "mat_stiffness", "mat_thickness"):
         assert k in info
 

@@ -400,7 +400,18 @@ def run_e6(seconds: float = 20.0, seed: int = 0, progress: bool = False, settle:
     2.1 cm, 1000 kPa 0.3 mm (slow test ``test_e6_mcb_pc_stands_on_stiffer_mats``); with
     the per-tick switch 100-1000 kPa fell within 2.5-4.7 s and 1500 kPa stood. MCB
     stands from 30 kPa up (at 30 / 60 kPa with the left sole sunk at 8 / 28 deg, CoM y
-    range 1.8 cm, 10 s).
+    range 1.8 cm, 10 s). (All of this paragraph: the Winkler bed of earlier versions,
+    now ``shear=False``.)
+
+    Session 8, the Pasternak foam (the default: shear layer, 70 kPa; roll stiffness of a
+    sole 4.4x the Winkler bed's at the same sink), 20 s, seed 0: MCB stands still (CoM
+    peak-to-peak 0.9 / 0.1 mm, decaying); **MCB-PC stands the 20 s** (thesis: bounded),
+    CoM peak-to-peak 3.1 / 2.0 cm, drift -2.0 / +1.5 cm between the first and last 5 s,
+    but its sideways motion grows (y 0.28 -> 0.85 cm, the mat foot's roll 0.35 -> 2.5
+    deg: strict slow xfail ``test_e6_mcb_pc_stays_bounded_for_20_s``). With the env's
+    sensor noise (``sensor_noise=1.0``) MCB-PC stays bounded and calm: CoM 0.36 / 0.15
+    cm, growth 0.13 (tilt 0.23), drift 0.2 cm. On the Winkler bed MCB-PC still falls
+    (slow test ``test_e6_mcb_pc_falls_on_the_winkler_bed``).
 
     The per-tick switch: tested on the previous tick's wrench as it stands, the
     unit-delayed switching of (6.93) toggled every tick while the y setpoint rode
@@ -445,9 +456,11 @@ def run_e6(seconds: float = 20.0, seed: int = 0, progress: bool = False, settle:
 
 
 def run_e7(seconds: float = 30.0, tanks: tuple[float, float, float] = (3.0, 0.2, 5.0), tank_rot: float = float("inf"),
-           settle: float = 0.5, seed: int = 0, progress: bool = False, **mat_kwargs: Any) -> Reproduction:
+           settle: float = 0.5, seed: int = 0, progress: bool = False, gains: Any = None,
+           sensor_noise: float = 1.0, **mat_kwargs: Any) -> Reproduction:
     """E7 (thesis 6.4.5, Fig. 6.12): both feet on the gym mats of ``CompliantMat-v0`` (its
-    default foam unless ``mat_kwargs`` say otherwise), MCB-PC with the group-motion energy
+    default foam unless ``mat_kwargs`` say otherwise; the env's realistic sensor noise
+    ``sensor_noise``, see the last paragraph), MCB-PC with the group-motion energy
     tanks starting full at ``tanks`` = 3 / 0.2 / 5 J (x / y / z, 6.92, 6.93). The thesis
     names only the three translational tanks; the rotational ones get ``tank_rot`` (default
     inf: no rotational passivation, the reading under which MCB-PC "exhibits the same
@@ -464,8 +477,8 @@ def run_e7(seconds: float = 30.0, tanks: tuple[float, float, float] = (3.0, 0.2,
     most before the x tank empties, the CoM's drift once the x tank is empty, and when
     the robot falls (if it does, within ``seconds``).
 
-    Measured (seed 0, default mats, the sliding-mode discretisation of (6.93) of session
-    7): MCB-PC = MCB bit for bit until the y tank empties at 1.5 s (thesis 5 s); 1 s later
+    Measured on the Winkler foam of earlier versions (``shear=False``, 250 kPa, no sensor
+    noise; seed 0, the sliding-mode discretisation of (6.93) of session 7): MCB-PC = MCB bit for bit until the y tank empties at 1.5 s (thesis 5 s); 1 s later
     CoM and CoP have moved 0.6 cm sideways (thesis 1.1 cm), but the ride along keeps
     growing (3.6 cm before the x tank empties at 4.2 s; thesis 25 s) and the robot falls
     at 5.8 s, sideways (CoM y -10.7 cm, x -2.5 cm; the thesis' robot stood until the x
@@ -480,8 +493,9 @@ def run_e7(seconds: float = 30.0, tanks: tuple[float, float, float] = (3.0, 0.2,
     peak-to-peak at ~0.8 Hz with the CoM still to 0.5 mm; without joint friction a 2.4 Hz
     mode, unstable at the default damping: ``CompliantMat-v0``'s "Known limitation"), and
     the group-motion estimate (6.75) maps a sole's roll to ~0.9 cm of CoM motion per deg.
-    Sweep (``run_e7(seconds=15, **mat_kwargs)``, seed 0; y tank empties / x tank empties /
-    largest CoM y ride-along before it / fall):
+    Sweep on the Winkler bed (``run_e7(seconds=15, sensor_noise=0, shear=False, **kw)``,
+    stiffness 250 unless given, seed 0; y tank empties / x tank empties / largest CoM y
+    ride-along before it / fall):
 
     - default (250 kPa, 15 kPa s): 1.5 s / 4.2 s / 3.6 cm / 5.8 s;
     - damping 30 / 40 / 50 kPa s: y at 2.8 / 4.8 / 6.5 s, x at 6.5 / 8.2 / 10.2 s, 3.5-3.7
@@ -492,17 +506,36 @@ def run_e7(seconds: float = 30.0, tanks: tuple[float, float, float] = (3.0, 0.2,
       at 1.8 / 1.5 / 0.9 s, 3.9-4.4 cm, falls at 10.4 / 8.3 / 11.0 s.
 
     So the mats set *when* the y tank empties (the thesis' 5 s lies between 250 and 1000
-    kPa), but in every case the sideways ride-along then grows (smoothly, accelerating:
-    0.2 cm/s at first, ~2 cm/s after 3 s) instead of stopping at ~1 cm: that growth is
-    the open E7 defect, on MCB-PC's side of the loop."""
+    kPa), but in every case the sideways ride-along then grew (smoothly, accelerating:
+    0.2 cm/s at first, ~2 cm/s after 3 s) instead of stopping at ~1 cm. The loop: the
+    ride-along moves the CoM, the cQP shifts the feet's CoPs mostly with sole torques
+    (Q_sup's torque weight is 10x its force weight), a sole on the Winkler bed rolls by
+    ~13 deg per cm of CoP shift (16 Nm/rad), and (6.75) reads the roll as group motion:
+    a loop gain far above 1 (with the y tank forced empty it stayed bounded only on 2000
+    kPa foam, or with a torque weight 100x the force weight).
+
+    The Pasternak foam (session 8 default: the shear layer, 70 kPa) ends that loop: MCB's
+    feet stay level (0.55 deg), and noise-free MCB-PC is then so quiet that no tank
+    empties in 40 s. The hardware's tanks drain through the activity that sensor noise
+    causes, so the experiment now runs with the env's realistic sensor noise
+    (``sensor_noise=1.0``, :data:`~wbc_bench.envs.base.SENSOR_NOISE_STD`; the shadow MCB
+    gets the same noisy observations). Measured (seed 0, 40 s): MCB-PC = MCB bit for bit
+    until the **y tank empties at 9.4 s** (thesis 5 s), 1 s later CoM / CoP have moved
+    0.11 / 0.15 cm sideways (thesis 1.1 cm), the largest sideways shift in the 40 s is
+    **1.4 cm and the robot stands** (thesis: 1.1 cm, "the stance of the robot is wide
+    enough"); the x tank still holds energy after 40 s (thesis: empty at 25 s, then the
+    forward drift and the fall: strict slow xfail
+    ``test_e7_x_tank_empties_and_the_com_drifts_forward``). Seed 1: no tank empties in
+    15 s. Sensor noise 2: y empties at 2.2 s, largest shift 2.1 cm, stands 15 s."""
     from wbc_bench.controllers.mcb import MCB
     from wbc_bench.controllers.mcb_pc import MCBPC
     from wbc_bench.envs.compliant_mat import CompliantMatEnv
 
     tk = np.r_[np.asarray(tanks, float), np.full(3, float(tank_rot))]
-    env = CompliantMatEnv(variant="both_feet", episode_seconds=settle + seconds, **mat_kwargs)
-    pol = MCBPC(env, tank_init=tk, tank_max=tk)
-    shadow = MCB(env)
+    env = CompliantMatEnv(variant="both_feet", episode_seconds=settle + seconds, sensor_noise=sensor_noise,
+                          **mat_kwargs)
+    pol = MCBPC(env, tank_init=tk, tank_max=tk, gains=gains)
+    shadow = MCB(env, gains=gains)
     obs, _ = env.reset(seed=seed)
     pol.reset()
     shadow.reset()
@@ -588,15 +621,20 @@ def run_e7(seconds: float = 30.0, tanks: tuple[float, float, float] = (3.0, 0.2,
     return rep
 
 
-def run_e3(kick_impulse: float = 7.0, kick_time: float = 1.0, kick_duration: float = 0.1, t_after: float = 2.5,
+def run_e3(kick_impulse: float = 6.0, kick_time: float = 1.0, kick_duration: float = 0.1, t_after: float = 2.5,
            seed: int = 0, progress: bool = False, **mat_kwargs: Any) -> Reproduction:
     """E3 (thesis 6.1.3, Fig. 6.5): both feet on the gym mats of ``CompliantMat-v0`` (its
     default foam unless ``mat_kwargs`` say otherwise), MCB, a kick from the left on the
     torso (``kick_impulse`` N s over ``kick_duration`` s at ``kick_time``). The thesis does
     not state the kick's strength, only that it brought the robot "to the limit of
-    feasible balancing", the left foot's f_z nearly reaching f_min = 50 N; the default
-    7 N s is the impulse at which this happens here (5 N s: min f_z 118 N; MCB falls at
-    15 N s, ``tasks/compliant_mat.yaml``). Measures, from the kick to ``t_after`` s after
+    feasible balancing", the left foot's f_z nearly reaching f_min = 50 N and the CoP
+    using the full foot length; the default 6 N s is the impulse at which both happen
+    here (Pasternak foam, session 8: commanded f_z exactly f_min, commanded CoP 21.0 /
+    15.3 cm of the 21 cm soles, measured 18.1 / 17.5 cm, measured f_z down to 21 N, feet
+    tilted up to 23 deg; at 5 N s measured f_z 55 N, commanded CoP 14.5 / 8.3 cm; 3 N s
+    345 N; MCB falls at 7 and 9 N s but not at 8, 10, 12 N s (seed 0; seeds 1, 2 survive
+    7 and 10), and at 15 / 20 N s, ``tasks/compliant_mat.yaml``. On the Winkler foam of
+    earlier versions the calibrated kick was 7 N s). Measures, from the kick to ``t_after`` s after
     it: the minimum measured and commanded f_z of the left foot, the range of each
     foot's commanded and measured CoP along the foot (p_x; the sole is 21 cm long), the
     largest deviation between commanded and measured f_z per foot, the peak lateral CoM
