@@ -67,8 +67,8 @@ What it models
 
     Numerics of the shear springs: tendon springs are integrated explicitly; a tile of
     27 g between four of them (4 G_p = 9.3 kN/m) has omega dt = 0.6 < 2 at the 1 ms step.
-    Cost (``benchmarks/bench_envs.py``): mj_step ~2.2x the Winkler bed's (the 381 extra
-    tile bodies and 1192 tendons).
+    Cost (``benchmarks/bench_envs.py``, MCB standing): mj_step 10.8-11.5x Stand-v0's, the
+    Winkler bed's 6.75x (the 381 extra tile bodies, and the 1192 tendons: ~100 us).
 
     Calibration (default E = 70 kPa, nu = 0.2, h = 0.24 m, eta = 15 kPa s): the standing
     robot sinks 1.8 cm (static, sole sites, under MCB; the level-sole statics of the bed
@@ -276,16 +276,16 @@ class FoamBed:
             j.damping = [self.c, 0.0, 0.0]
             j.range = [-MAX_COMPRESSION * h, 0.5 * h]
             j.limited = mujoco.mjtLimited.mjLIMITED_TRUE
-            g = b.add_geom(name=f"{self.name}_tile{i}_col", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[r, 0, 0],
-                           pos=[0, 0, -r], group=3, rgba=[0.2, 0.4, 0.7, 0.5])
-            g.contype = g.conaffinity = 0
             v = b.add_geom(name=f"{self.name}_tile{i}_vis", type=mujoco.mjtGeom.mjGEOM_BOX,
                            size=[0.48 * self.a, 0.48 * self.a, 0.5 * h], pos=[0, 0, -0.5 * h],
                            rgba=list(TILE_RGBA if sum(divmod(i, self.ny)) % 2 else FOAM_RGBA))
             v.contype = v.conaffinity = 0
             v.mass = 0.0
-            if not touch[i]:
+            if not touch[i]:  # an outer tile: no contact sphere (it only spreads the load)
                 continue
+            g = b.add_geom(name=f"{self.name}_tile{i}_col", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[r, 0, 0],
+                           pos=[0, 0, -r], group=3, rgba=[0.2, 0.4, 0.7, 0.5])
+            g.contype = g.conaffinity = 0
             for sole in sole_geoms:
                 p = spec.add_pair(name=f"{self.name}_tile{i}_{sole}", geomname1=sole, geomname2=g.name)
                 p.condim = 3
