@@ -69,6 +69,32 @@ def test_mat_calibration_static_sink():
     assert 3.0 < s_w / s_model < 4.5
 
 
+def test_level_soles_state_is_a_static_equilibrium():
+    """The pre-compression of the reset (two soles on one Pasternak bed, unequal loads):
+    the tiles that carry a sole sum to its load, free tiles carry no net force, no tile
+    pulls on a sole; on a Winkler bed (no shear) the column forces sum to the load too."""
+    bed = FoamBed("b", (0.0, 0.0), 27, 31, 0.025, 0.24, 70e3, 15e3, 0.24, 1.0, shear=shear_parameter(70e3, 0.24, 0.2))
+    rects = [(np.array([0.025, 0.1]), (FOOT_LENGTH / 2, FOOT_WIDTH / 2)),
+             (np.array([0.025, -0.1]), (FOOT_LENGTH / 2, FOOT_WIDTH / 2))]
+    loads = [300.0, 450.0]
+    s, q = bed.level_soles_state(rects, loads)
+    w = -q
+    f = bed.stiffness_matrix() @ w
+    for (c, h), load, s_k in zip(rects, loads, s):
+        drop = bed._edge_drop(c, h)
+        carry = ~np.isnan(drop) & (f > 1e-9)
+        assert f[carry].sum() == pytest.approx(load, rel=1e-9)
+        assert np.allclose(w[carry], s_k - drop[carry], atol=1e-12)  # they follow the sole
+    under = np.zeros(bed.n, dtype=bool)
+    for c, h in rects:
+        under |= ~np.isnan(bed._edge_drop(c, h))
+    assert np.abs(f[~under]).max() < 1e-9 * max(loads)  # free tiles: in equilibrium
+    assert f.min() > -1e-9 and s[1] > s[0] > 0.0
+    winkler = FoamBed("w", (0.0, 0.0), 15, 8, 0.025, 0.24, 250e3, 15e3, 0.24, 1.0)
+    s_w, q_w = winkler.level_sole_state(np.zeros(2), (FOOT_LENGTH / 2, FOOT_WIDTH / 2), 375.0)
+    assert winkler.k * (-q_w).sum() == pytest.approx(375.0, rel=1e-9)
+
+
 def test_shear_layer_stiffens_a_soles_roll_more_than_its_sink():
     """The Pasternak bed's point (module docstring): at the same static sink, a narrow
     sole's roll stiffness is several times the Winkler bed's (static model, 38.2 kg on a
