@@ -248,6 +248,27 @@ class FoamBed:
         cols = np.concatenate([j, i, np.arange(self.n)])
         return sparse.csc_matrix((np.concatenate([off, off, diag]), (rows, cols)), shape=(self.n, self.n))
 
+    def sole_stiffness(self, rect_center: np.ndarray, half: tuple[float, float]) -> tuple[float, float, float]:
+        """Small-motion stiffness of a rigid level sole bonded to the tiles whose centres
+        lie under it: vertical (N/m), roll about the sole's long axis x and pitch about y
+        (N m/rad); the other tiles follow through the shear springs."""
+        import scipy.sparse.linalg as spla
+
+        K = self.stiffness_matrix()
+        dx, dy = self.xy[:, 0] - rect_center[0], self.xy[:, 1] - rect_center[1]
+        under = (np.abs(dx) < half[0]) & (np.abs(dy) < half[1])
+        C, F = np.flatnonzero(under), np.flatnonzero(~under)
+        lu = spla.splu(K[F][:, F].tocsc())
+
+        def loads(w_c: np.ndarray) -> np.ndarray:
+            w = np.zeros(self.n)
+            w[C] = w_c
+            w[F] = -lu.solve(K[F][:, C] @ w_c)
+            return (K @ w)[C]
+
+        y, x = dy[C], dx[C]
+        return float(loads(np.ones(C.size)).sum()), float(loads(y) @ y), float(loads(x) @ x)
+
     def add_to(self, spec: mujoco.MjSpec, sole_geoms: tuple[str, ...],
                contact_region: tuple[float, float, float, float] | None = None) -> None:
         """Add the tiles, the shear springs (fixed tendons, if ``shear`` > 0) and one

@@ -97,32 +97,20 @@ def test_level_soles_state_is_a_static_equilibrium():
 
 def test_shear_layer_stiffens_a_soles_roll_more_than_its_sink():
     """The Pasternak bed's point (module docstring): at the same static sink, a narrow
-    sole's roll stiffness is several times the Winkler bed's (static model, 38.2 kg on a
-    level 21 x 9.5 cm sole; the moment of a unit tilt about the sole's long axis)."""
-    import scipy.sparse.linalg as spla
-
+    sole's roll stiffness is several times the Winkler bed's (``FoamBed.sole_stiffness``,
+    a rigid 21 x 9.5 cm sole; measured 4.4x in roll and 2x in pitch per unit vertical
+    stiffness); the Winkler bed's values are the closed form k n, (E/h) a^2 sum y^2."""
     a, h = 0.025, 0.24
-
-    def roll_per_sink(bed):
-        K = bed.stiffness_matrix().tocsc()
-        x, y = bed.xy[:, 0], bed.xy[:, 1]
-        under = (np.abs(x) < FOOT_LENGTH / 2) & (np.abs(y) < FOOT_WIDTH / 2)
-        C, F = np.flatnonzero(under), np.flatnonzero(~under)
-        lu = spla.splu(K[F][:, F].tocsc())
-
-        def load(w_c):
-            w = np.zeros(bed.n)
-            w[C] = w_c
-            w[F] = -lu.solve(K[F][:, C] @ w_c)
-            return (K @ w)[C]
-
-        k_v = load(np.ones(C.size)).sum()  # N/m
-        k_roll = (load(y[C]) * y[C]).sum()  # N m/rad
-        return k_roll / k_v
-
+    sole = (np.zeros(2), (FOOT_LENGTH / 2, FOOT_WIDTH / 2))
     winkler = FoamBed("w", (0.0, 0.0), 23, 19, a, h, 250e3, 15e3, h, 1.0)
     pasternak = FoamBed("p", (0.0, 0.0), 23, 19, a, h, 70e3, 15e3, h, 1.0, shear=shear_parameter(70e3, h, 0.2))
-    assert roll_per_sink(pasternak) > 3.0 * roll_per_sink(winkler)
+    kv_w, kr_w, kp_w = winkler.sole_stiffness(*sole)
+    kv_p, kr_p, kp_p = pasternak.sole_stiffness(*sole)
+    under = (np.abs(winkler.xy[:, 0]) < FOOT_LENGTH / 2) & (np.abs(winkler.xy[:, 1]) < FOOT_WIDTH / 2)
+    assert kv_w == pytest.approx(winkler.k * under.sum(), rel=1e-9)
+    assert kr_w == pytest.approx(winkler.k * (winkler.xy[under, 1] ** 2).sum(), rel=1e-9)
+    assert kr_p / kv_p > 4.0 * kr_w / kv_w
+    assert kp_p / kv_p > 1.8 * kp_w / kv_w
 
 
 def test_standing_robot_sinks_documented_depth():
