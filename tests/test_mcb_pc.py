@@ -288,6 +288,15 @@ def test_e7_sideways_shift_stays_small_and_the_robot_stands(e7):
     assert _row(e7, "max |CoM y shift|") < 2.2  # cm, 2x the thesis' 1.1 cm
 
 
+def test_e7_figure_is_written(e7, tmp_path):
+    """``scripts/reproduce.py --plot``: E7's figure (thesis Fig. 6.12) is a PNG."""
+    from wbc_bench.experiments import PLOTS
+
+    path = tmp_path / "E7.png"
+    PLOTS["E7"](e7, str(path))
+    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and path.stat().st_size > 10_000
+
+
 @pytest.mark.slow
 @pytest.mark.xfail(reason="E7 hardware: the x tank (3 J) empties at 25 s, then the CoM drifts to the front "
                           "until the robot falls; in simulation (sensor noise 1) the x tank still holds energy "

@@ -917,6 +917,49 @@ def run_e18(step_height: float = 0.18, compare_height: float = 0.10, toe_off: fl
                          for (h, ln, toe), r in runs.items()})
 
 
+def plot_e7(rep: Reproduction, path: str) -> None:
+    """Thesis Fig. 6.12 from an E7 reproduction: the three group-motion tank levels, the
+    CoM, feet-CoP and CoM-setpoint offset along y, and the CoM along x, over time (PNG)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    tr = rep.trace
+    run = tr["t"] >= 0.0  # after the settling (run_e7's ``settle``)
+    t = tr["t"][run]
+    tanks, com, cop, off = (tr[k][run] for k in ("tanks", "com", "cop", "offset"))
+    fig, ax = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
+    for k, name in enumerate("xyz"):
+        ax[0].plot(t, tanks[:, k], label=f"tank {name}")
+    ax[0].set_ylabel("energy (J)")
+    ax[0].legend(loc="upper right")
+    ax[0].set_title(rep.title, fontsize=9)
+    ax[1].plot(t, 100 * (com[:, 1] - com[0, 1]), label="CoM y")
+    ax[1].plot(t, 100 * (cop[:, 1] - com[0, 1]), lw=0.6, alpha=0.7, label="feet CoP y")
+    ax[1].plot(t, 100 * off[:, 1], "--", label="CoM setpoint offset y")
+    ax[1].set_ylabel("y (cm)")
+    ax[1].legend(loc="upper right")
+    ax[2].plot(t, 100 * (com[:, 0] - com[0, 0]), label="CoM x")
+    ax[2].plot(t, 100 * off[:, 0], "--", label="CoM setpoint offset x")
+    ax[2].set_ylabel("x (cm)")
+    ax[2].set_xlabel("time since the start (s)")
+    ax[2].legend(loc="upper right")
+    for name, te in tr.get("times", {}).items():
+        if name in "xyz" and np.isfinite(te):
+            for a in ax:
+                a.axvline(te, color="0.5", lw=0.8, ls=":")
+            ax[0].annotate(f"{name} empty", (te, 0.0), xytext=(3, 3), textcoords="offset points", fontsize=8)
+    for a in ax:
+        a.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+#: plotters of the experiments with a figure (``scripts/reproduce.py --plot DIR``)
+PLOTS: dict[str, Callable[[Reproduction, str], None]] = {"E7": plot_e7}
+
 EXPERIMENTS: dict[str, Callable[..., Reproduction]] = {"E1": run_e1, "E2": run_e2, "E3": run_e3, "E4": run_e4, "E5": run_e5,
                                                        "E6": run_e6, "E7": run_e7, "E8": run_e8, "E9": run_e9, "E10": run_e10,
                                                        "E18": run_e18}
