@@ -528,7 +528,10 @@ def run_e7(seconds: float = 30.0, tanks: tuple[float, float, float] = (3.0, 0.2,
     ``test_e7_x_tank_empties_and_the_com_drifts_forward``). Seed 1: no tank empties in
     15 s. Over 40 s with sensor noise 1.5 / 2: y empties at 5.2 / 2.2 s, largest shift
     1.6 / 2.1 cm, the robot stands, and the x tank still does not empty: the x group
-    motion gets far less of the activity here than on the hardware (3 J in 25 s)."""
+    motion gets far less of the activity here than on the hardware (3 J in 25 s).
+
+    ``gains``: the :class:`~wbc_bench.controllers.mcb.MCBGains` of both MCB-PC and the
+    shadow MCB (default: MCB's)."""
     from wbc_bench.controllers.mcb import MCB
     from wbc_bench.controllers.mcb_pc import MCBPC
     from wbc_bench.envs.compliant_mat import CompliantMatEnv
