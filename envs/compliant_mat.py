@@ -248,26 +248,36 @@ class FoamBed:
         cols = np.concatenate([j, i, np.arange(self.n)])
         return sparse.csc_matrix((np.concatenate([off, off, diag]), (rows, cols)), shape=(self.n, self.n))
 
+    def _deflection(self, K, C: np.ndarray):
+        """The bed's static deflection w(w_C) with the tiles ``C`` held at w_C and the
+        others free (they follow through the shear springs: w_F = -K_FF^-1 K_FC w_C);
+        w_C may be a vector or a matrix of columns."""
+        import scipy.sparse.linalg as spla
+
+        F = np.setdiff1d(np.arange(self.n), C)
+        lu = spla.splu(K[F][:, F].tocsc()) if F.size else None
+        K_FC = K[F][:, C]
+
+        def deflection(w_C: np.ndarray) -> np.ndarray:
+            w = np.zeros((self.n,) + np.shape(w_C)[1:])
+            w[C] = w_C
+            if lu is not None:
+                w[F] = -lu.solve(K_FC @ w_C)
+            return w
+
+        return deflection
+
     def sole_stiffness(self, rect_center: np.ndarray, half: tuple[float, float]) -> tuple[float, float, float]:
         """Small-motion stiffness of a rigid level sole bonded to the tiles whose centres
         lie under it: vertical (N/m), roll about the sole's long axis x and pitch about y
         (N m/rad); the other tiles follow through the shear springs."""
-        import scipy.sparse.linalg as spla
-
         K = self.stiffness_matrix()
         dx, dy = self.xy[:, 0] - rect_center[0], self.xy[:, 1] - rect_center[1]
-        under = (np.abs(dx) < half[0]) & (np.abs(dy) < half[1])
-        C, F = np.flatnonzero(under), np.flatnonzero(~under)
-        lu = spla.splu(K[F][:, F].tocsc())
-
-        def loads(w_c: np.ndarray) -> np.ndarray:
-            w = np.zeros(self.n)
-            w[C] = w_c
-            w[F] = -lu.solve(K[F][:, C] @ w_c)
-            return (K @ w)[C]
-
+        C = np.flatnonzero((np.abs(dx) < half[0]) & (np.abs(dy) < half[1]))
+        deflection = self._deflection(K, C)
         y, x = dy[C], dx[C]
-        return float(loads(np.ones(C.size)).sum()), float(loads(y) @ y), float(loads(x) @ x)
+        loads = (K @ deflection(np.stack([np.ones(C.size), y, x], axis=1)))[C]  # (|C|, 3)
+        return float(loads[:, 0].sum()), float(loads[:, 1] @ y), float(loads[:, 2] @ x)
 
     def add_to(self, spec: mujoco.MjSpec, sole_geoms: tuple[str, ...],
                contact_region: tuple[float, float, float, float] | None = None) -> None:
@@ -343,8 +353,6 @@ class FoamBed:
         contact set C the loads are linear in s (the Schur complement of K); tiles that
         would pull on a sole leave C, free tiles that would rise into a sole join it, and
         the solve repeats (an active set; Winkler: one pass)."""
-        import scipy.sparse.linalg as spla
-
         K = self.stiffness_matrix()
         drops = np.array([self._edge_drop(c, h) for c, h in rects])  # (nsoles, n), NaN: out of reach
         reach = ~np.isnan(drops)
@@ -358,24 +366,15 @@ class FoamBed:
         active = owner >= 0
         for _ in range(50):
             C = np.flatnonzero(active)
-            Fr = np.flatnonzero(~active)
             S = np.zeros((C.size, len(rects)))
             S[np.arange(C.size), owner[C]] = 1.0
-            K_CC = K[C][:, C].toarray()
-            if Fr.size:
-                K_CF = K[C][:, Fr]
-                lu = spla.splu(K[Fr][:, Fr].tocsc())
-                Schur = K_CC - K_CF @ lu.solve(K_CF.T.toarray())
-            else:
-                Schur = K_CC
+            deflection = self._deflection(K, C)
+            Schur = (K @ deflection(np.eye(C.size)))[C]  # loads on C per unit deflection of C
             A = S.T @ Schur @ S
             if np.linalg.matrix_rank(A) < len(rects):
                 raise ValueError(f"{self.name}: a sole does not cover any tile")
             s = np.linalg.solve(A, loads_a + S.T @ Schur @ drop[C])
-            w = np.zeros(self.n)
-            w[C] = s[owner[C]] - drop[C]
-            if Fr.size:
-                w[Fr] = -lu.solve(K[Fr][:, C] @ w[C])
+            w = deflection(s[owner[C]] - drop[C])
             f = K @ w
             pulls = active & ((w < 0.0) | (f < 0.0))
             rises = ~active & (owner >= 0) & (w > s[np.maximum(owner, 0)] - np.nan_to_num(drop) + 1e-12)
