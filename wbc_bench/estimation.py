@@ -28,12 +28,12 @@ import math
 from dataclasses import dataclass
 from typing import Mapping, Sequence
 
-import mujoco
 import numpy as np
 import pinocchio as pin
 
+from wbc_bench.jit import kernel
 from wbc_bench.model import RobotModel
-from wbc_bench.spatial import quat_to_rotation, rotation_to_quat, skew
+from wbc_bench.spatial import quat_to_rotation, rotation_to_quat
 
 __all__ = ["BaseEstimate", "BaseEstimator", "ImuFilter", "LowPass", "split_vertical_horizontal", "average_rotations"]
 
@@ -70,6 +70,163 @@ def average_rotations(Rs: Sequence[np.ndarray], weights: Sequence[float]) -> np.
     return quat_to_rotation(acc / n)
 
 
+@kernel
+def _mat2quat(R, q):  # pragma: no cover - compiled
+    """Unit quaternion (w, x, y, z) of rotation R (Shepperd's branches, as mju_mat2Quat)."""
+    tr = R[0, 0] + R[1, 1] + R[2, 2]
+    if tr > 0.0:
+        s = 2.0 * math.sqrt(tr + 1.0)
+        q[0], q[1], q[2], q[3] = 0.25 * s, (R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s
+    elif R[0, 0] > R[1, 1] and R[0, 0] > R[2, 2]:
+        s = 2.0 * math.sqrt(1.0 + R[0, 0] - R[1, 1] - R[2, 2])
+        q[0], q[1], q[2], q[3] = (R[2, 1] - R[1, 2]) / s, 0.25 * s, (R[0, 1] + R[1, 0]) / s, (R[0, 2] + R[2, 0]) / s
+    elif R[1, 1] > R[2, 2]:
+        s = 2.0 * math.sqrt(1.0 + R[1, 1] - R[0, 0] - R[2, 2])
+        q[0], q[1], q[2], q[3] = (R[0, 2] - R[2, 0]) / s, (R[0, 1] + R[1, 0]) / s, 0.25 * s, (R[1, 2] + R[2, 1]) / s
+    else:
+        s = 2.0 * math.sqrt(1.0 + R[2, 2] - R[0, 0] - R[1, 1])
+        q[0], q[1], q[2], q[3] = (R[1, 0] - R[0, 1]) / s, (R[0, 2] + R[2, 0]) / s, (R[1, 2] + R[2, 1]) / s, 0.25 * s
+    n = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    for i in range(4):
+        q[i] /= n
+
+
+@kernel
+def _quat2mat(q, R):  # pragma: no cover - compiled
+    """Rotation matrix of quaternion q (w, x, y, z), normalised first (mju_quat2Mat)."""
+    n = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    w, x, y, z = q[0] / n, q[1] / n, q[2] / n, q[3] / n
+    R[0, 0] = w * w + x * x - y * y - z * z
+    R[1, 1] = w * w - x * x + y * y - z * z
+    R[2, 2] = w * w - x * x - y * y + z * z
+    R[0, 1] = 2.0 * (x * y - w * z)
+    R[1, 0] = 2.0 * (x * y + w * z)
+    R[0, 2] = 2.0 * (x * z + w * y)
+    R[2, 0] = 2.0 * (x * z - w * y)
+    R[1, 2] = 2.0 * (y * z - w * x)
+    R[2, 1] = 2.0 * (y * z + w * x)
+
+
+@kernel
+def _estimate_full_imu(Hc, J, cols, v, Rc, X, w, H_imu, imu_cols, imu_quat, gyro,
+                       R_b, omega_b, x_b, xdot_b):  # pragma: no cover - compiled
+    """The steps of Fig. 5.2 with alpha_IMU = 1 (:meth:`BaseEstimator._update_full_imu`).
+
+    Inputs: the contacts' placements relative to the base ``Hc`` (k, 4, 4) and the
+    relative joint Jacobians ``J`` (WORLD convention, base at the origin) with each
+    frame's moving columns ``cols``; their anchored world poses ``Rc``, ``X`` and
+    weights ``w``; the IMU's relative placement ``H_imu``, columns, quaternion and gyro.
+    """
+    n = Hc.shape[0]
+    nv = v.shape[0]
+    acc = np.zeros(4)
+    q0 = np.zeros(4)
+    qk = np.zeros(4)
+    Rk = np.zeros((3, 3))
+    for k in range(n):
+        for i in range(3):  # R_c R_rel^T: the base orientation this contact implies
+            for j in range(3):
+                Rk[i, j] = Rc[k, i, 0] * Hc[k, j, 0] + Rc[k, i, 1] * Hc[k, j, 1] + Rc[k, i, 2] * Hc[k, j, 2]
+        _mat2quat(Rk, qk)
+        if k == 0:
+            q0[:] = qk
+        elif qk[0] * q0[0] + qk[1] * q0[1] + qk[2] * q0[2] + qk[3] * q0[3] < 0.0:
+            qk *= -1.0
+        acc += w[k] * qk
+    # the yaw of the weighted quaternion sum (any scale): the kinematic R_ver
+    psi_kin = math.atan2(2.0 * acc[0] * acc[3], acc[0] * acc[0] - acc[3] * acc[3])
+    Rq = np.zeros((3, 3))
+    _quat2mat(imu_quat, Rq)
+    R_imu = np.zeros((3, 3))  # base orientation from the IMU: R_imu,world R_bi^T
+    for i in range(3):
+        for j in range(3):
+            R_imu[i, j] = Rq[i, 0] * H_imu[j, 0] + Rq[i, 1] * H_imu[j, 1] + Rq[i, 2] * H_imu[j, 2]
+    dpsi = psi_kin - math.atan2(R_imu[1, 0] - R_imu[0, 1], R_imu[0, 0] + R_imu[1, 1])
+    c, s = math.cos(dpsi), math.sin(dpsi)
+    for j in range(3):  # R_b = R_z(dpsi) R_imu
+        R_b[0, j] = c * R_imu[0, j] - s * R_imu[1, j]
+        R_b[1, j] = s * R_imu[0, j] + c * R_imu[1, j]
+        R_b[2, j] = R_imu[2, j]
+    # omega_b = R_b (R_bi gyro - omega_imu,rel)
+    wr = np.zeros(3)
+    for c_ in range(nv):
+        if imu_cols[c_]:
+            for i in range(3):
+                wr[i] += J[3 + i, c_] * v[c_]
+    t = np.zeros(3)
+    for i in range(3):
+        t[i] = H_imu[i, 0] * gyro[0] + H_imu[i, 1] * gyro[1] + H_imu[i, 2] * gyro[2] - wr[i]
+    for i in range(3):
+        omega_b[i] = R_b[i, 0] * t[0] + R_b[i, 1] * t[1] + R_b[i, 2] * t[2]
+    ox, oy, oz = omega_b[0], omega_b[1], omega_b[2]
+    # x_b = sum w (x_i - R_b p_i); xdot_b = -sum w (R_b v_i + omega_b x R_b p_i)
+    x_b[:] = 0.0
+    xdot_b[:] = 0.0
+    vl = np.zeros(3)
+    r = np.zeros(3)
+    for k in range(n):
+        px, py, pz = Hc[k, 0, 3], Hc[k, 1, 3], Hc[k, 2, 3]
+        vl[:] = 0.0
+        for c_ in range(nv):
+            if cols[k, c_]:
+                wx, wy, wz = J[3, c_], J[4, c_], J[5, c_]
+                vc = v[c_]
+                vl[0] += (J[0, c_] + wy * pz - wz * py) * vc
+                vl[1] += (J[1, c_] + wz * px - wx * pz) * vc
+                vl[2] += (J[2, c_] + wx * py - wy * px) * vc
+        for i in range(3):
+            r[i] = R_b[i, 0] * px + R_b[i, 1] * py + R_b[i, 2] * pz
+        for i in range(3):
+            x_b[i] += w[k] * (X[k, i] - r[i])
+            xdot_b[i] -= w[k] * (R_b[i, 0] * vl[0] + R_b[i, 1] * vl[1] + R_b[i, 2] * vl[2])
+        xdot_b[0] -= w[k] * (oy * r[2] - oz * r[1])
+        xdot_b[1] -= w[k] * (oz * r[0] - ox * r[2])
+        xdot_b[2] -= w[k] * (ox * r[1] - oy * r[0])
+
+
+@kernel
+def _to_pinocchio(R_b, x_b, xdot_b, omega_b, qj, dqj, q, v):  # pragma: no cover - compiled
+    """Pinocchio (q, v) of a base estimate: quaternion (x, y, z, w), body-frame velocities."""
+    qw = np.zeros(4)
+    _mat2quat(R_b, qw)
+    q[0], q[1], q[2] = x_b[0], x_b[1], x_b[2]
+    q[3], q[4], q[5], q[6] = qw[1], qw[2], qw[3], qw[0]
+    for i in range(3):
+        v[i] = R_b[0, i] * xdot_b[0] + R_b[1, i] * xdot_b[1] + R_b[2, i] * xdot_b[2]
+        v[3 + i] = R_b[0, i] * omega_b[0] + R_b[1, i] * omega_b[1] + R_b[2, i] * omega_b[2]
+    for j in range(qj.shape[0]):
+        q[7 + j] = qj[j]
+        v[6 + j] = dqj[j]
+
+
+@kernel
+def _lowpass_step(y, x, beta):  # pragma: no cover - compiled
+    for i in range(y.shape[0]):
+        y[i] += beta * (x[i] - y[i])
+
+
+@kernel
+def _imu_filter_step(q, qm, gyro, dt, k):  # pragma: no cover - compiled
+    """Propagate q (w, x, y, z) with the body rates ``gyro`` over dt (mju_quatIntegrate),
+    then a normalised lerp by k towards the measurement ``qm`` (on its hemisphere)."""
+    wx, wy, wz = gyro[0] * dt, gyro[1] * dt, gyro[2] * dt
+    ang = math.sqrt(wx * wx + wy * wy + wz * wz)
+    if ang > 0.0:
+        s = math.sin(0.5 * ang) / ang
+        a, b, c, d = math.cos(0.5 * ang), s * wx, s * wy, s * wz
+        w0, x0, y0, z0 = q[0], q[1], q[2], q[3]
+        q[0] = w0 * a - x0 * b - y0 * c - z0 * d
+        q[1] = w0 * b + x0 * a + y0 * d - z0 * c
+        q[2] = w0 * c - x0 * d + y0 * a + z0 * b
+        q[3] = w0 * d + x0 * c - y0 * b + z0 * a
+    sgn = 1.0 if q[0] * qm[0] + q[1] * qm[1] + q[2] * qm[2] + q[3] * qm[3] >= 0.0 else -1.0
+    for i in range(4):
+        q[i] += k * (sgn * qm[i] - q[i])
+    n = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    for i in range(4):
+        q[i] /= n
+
+
 class LowPass:
     """First-order low-pass ``y += beta (x - y)`` on a preallocated array (in place).
 
@@ -103,7 +260,7 @@ class LowPass:
         if self.y is None:
             self.y = np.array(x, float)
         else:
-            self.y += self.beta * (x - self.y)
+            _lowpass_step(self.y, x, self.beta)
         return self.y
 
 
@@ -137,15 +294,12 @@ class ImuFilter:
 
     def __call__(self, quat_wxyz: np.ndarray, gyro: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         qm = np.asarray(quat_wxyz, float)
+        gyro = np.asarray(gyro, float)
         if self.q is None:
             self.q = qm / np.linalg.norm(qm)
-        else:
-            mujoco.mju_quatIntegrate(self.q, np.asarray(gyro, float), self.dt)  # body rates
-            if self.q @ qm < 0:
-                qm = -qm
-            self.q += self.k * (qm - self.q)  # normalised lerp: small steps
-            self.q /= np.linalg.norm(self.q)
-        w = self.gyro_lp(np.asarray(gyro, float)) if self.gyro_lp is not None else gyro
+        else:  # propagate with the body rates, then a normalised lerp (small steps)
+            _imu_filter_step(self.q, qm, gyro, self.dt, self.k)
+        w = self.gyro_lp(gyro) if self.gyro_lp is not None else gyro
         return self.q, w
 
 
@@ -184,6 +338,9 @@ class BaseEstimator:
         #: alpha_IMU = 1 uses :meth:`_update_full_imu` (same estimate, fewer operations;
         #: False runs the general steps of Fig. 5.2, for tests)
         self.fast_path = True
+        self._imu_cols = model.support_columns(self.imu_id)
+        self._H_imu = np.zeros((4, 4))
+        self._packed = False  # weights / anchored poses as the kernel's arrays
 
     # ----------------------------------------------------------- relative FK
     def _relative_kinematics(self, q_joints: np.ndarray, qdot: np.ndarray) -> None:
@@ -217,11 +374,13 @@ class BaseEstimator:
         mean = sum(w * (R_b @ rel[n][1]) for n, w in self.weights.items() if w > 0)
         x_b = np.asarray(stance_origin, float) - mean
         self.contact_pose = {n: (R_b @ rel[n][0], x_b + R_b @ rel[n][1]) for n in self.model.frames}
+        self._packed = False
         return BaseEstimate(R_b, np.zeros(3), x_b, np.zeros(3))
 
     def anchor(self, name: str, R: np.ndarray, x: np.ndarray) -> None:
         """Set the world pose of contact ``name`` (after it was placed)."""
         self.contact_pose[name] = (np.asarray(R, float).copy(), np.asarray(x, float).copy())
+        self._packed = False
 
     def set_weights(self, weights: Mapping[str, float]) -> None:
         w = {k: float(v) for k, v in weights.items() if v > 0}
@@ -232,14 +391,28 @@ class BaseEstimator:
         if unknown:
             raise KeyError(f"BaseEstimator: unknown contact frames {sorted(unknown)}")
         self.weights = {k: v / s for k, v in w.items()}
+        self._packed = False
+
+    def _pack(self) -> None:
+        """The weighted contacts (frame ids, moving columns, anchored poses, weights) as the
+        arrays of :func:`_estimate_full_imu`."""
+        names = list(self.weights)
+        fids = [self.model._frame_ids[n] for n in names]
+        self._w_fids = fids
+        self._w = np.array([self.weights[n] for n in names])
+        self._cols = np.stack([self.model.support_columns(f) for f in fids])
+        self._Rc = np.array([self.contact_pose[n][0] for n in names])
+        self._X = np.array([self.contact_pose[n][1] for n in names])
+        self._Hc = np.zeros((len(names), 4, 4))
+        self._packed = True
 
     # -------------------------------------------------------------- the tick
     def update(self, q_joints: np.ndarray, qdot: np.ndarray, imu_quat_wxyz: np.ndarray,
                imu_gyro: np.ndarray) -> BaseEstimate:
         """One estimation step (Fig. 5.2) from encoders and IMU."""
-        self._relative_kinematics(q_joints, qdot)
         if self.alpha_imu >= 1.0 and self.fast_path:
-            return self._update_full_imu(imu_quat_wxyz, imu_gyro)
+            return self._update_full_imu(q_joints, qdot, imu_quat_wxyz, imu_gyro)
+        self._relative_kinematics(q_joints, qdot)
         rel = {n: self._rel(n) for n in self.weights}
         # 1. orientation
         Rs = [self.contact_pose[n][0] @ rel[n][0].T for n in self.weights]
@@ -283,49 +456,31 @@ class BaseEstimator:
             xdot_b[2] -= w * (wx * r[1] - wy * r[0])
         return BaseEstimate(R_b, omega_b, x_b, xdot_b)
 
-    def _update_full_imu(self, imu_quat_wxyz: np.ndarray, imu_gyro: np.ndarray) -> BaseEstimate:
+    def _update_full_imu(self, q_joints: np.ndarray, qdot: np.ndarray, imu_quat_wxyz: np.ndarray,
+                         imu_gyro: np.ndarray) -> BaseEstimate:
         """:meth:`update` for alpha_IMU = 1 (the thesis experiments), the same estimate in
-        fewer operations: only the yaw of the kinematic orientation average is used, and
-        the yaw of a quaternion (w, x, y, z) is atan2(2 w z, w^2 - z^2) for any scale, so
-        the weighted quaternion sum (11.8) needs no normalisation; omega_b is the IMU's."""
-        pd, fids = self.pd, self.model._frame_ids
-        acc = np.zeros(4)
-        qk = np.empty(4)
-        q0 = None
-        n = len(self.weights)
-        X = np.empty((n, 3))  # anchored contact positions
-        P = np.empty((n, 3))  # contact positions relative to the base, base coordinates
-        Vl = np.empty((n, 3))  # their linear velocities (base-aligned)
-        w = np.empty(n)
-        for k, (name, wk) in enumerate(self.weights.items()):
-            fid = fids[name]
-            M = pd.oMf[fid]
-            R_c, x_c = self.contact_pose[name]
-            mujoco.mju_mat2Quat(qk, (R_c @ M.rotation.T).ravel())
-            if q0 is None:
-                q0 = qk.copy()
-            elif qk @ q0 < 0.0:
-                qk *= -1.0
-            acc += wk * qk
-            X[k] = x_c
-            P[k] = M.translation
-            Vl[k] = pin.getFrameVelocity(self.pm, pd, fid, pin.LOCAL_WORLD_ALIGNED).linear
-            w[k] = wk
-        qw, qz = acc[0], acc[3]
-        psi_kin = math.atan2(2.0 * qw * qz, qw * qw - qz * qz)
-        R_imu = self._imu_base_rotation(imu_quat_wxyz)
-        dpsi = psi_kin - _yaw(R_imu)
-        c, s_ = math.cos(dpsi), math.sin(dpsi)
-        Rz = np.array([[c, -s_, 0.0], [s_, c, 0.0], [0.0, 0.0, 1.0]])
-        R_b = Rz @ R_imu
-        R_bi = pd.oMf[self.imu_id].rotation
-        w_rel_imu = pin.getFrameVelocity(self.pm, pd, self.imu_id, pin.LOCAL_WORLD_ALIGNED).angular
-        omega_b = R_b @ (R_bi @ np.asarray(imu_gyro, float) - w_rel_imu)
-        # x_b = sum w (x_i - R_b p_i); xdot_b = -sum w (R_b v_i + omega_b x R_b p_i)
-        r = P @ R_b.T
-        x_b = w @ (X - r)
-        xdot_b = -(w @ (Vl @ R_b.T + r @ skew(omega_b).T))
-        return BaseEstimate(R_b, omega_b, x_b, xdot_b)
+        fewer operations (:func:`_estimate_full_imu`): only the yaw of the kinematic
+        orientation average is used, and the yaw of a quaternion (w, x, y, z) is
+        atan2(2 w z, w^2 - z^2) for any scale, so the weighted quaternion sum (11.8) needs
+        no normalisation; omega_b is the IMU's. The frames' relative velocities come
+        from the joint Jacobians (one Pinocchio pass, no per-frame velocity calls)."""
+        if not self._packed:
+            self._pack()
+        pm, pd = self.pm, self.pd
+        q, v = self._q, self._v
+        q[7:] = q_joints
+        v[6:] = qdot
+        pin.computeJointJacobians(pm, pd, q)  # base at the origin (q[0:7] stays neutral)
+        pin.updateFramePlacements(pm, pd)
+        oMf, Hc = pd.oMf, self._Hc
+        for k, fid in enumerate(self._w_fids):
+            Hc[k] = oMf[fid].homogeneous
+        self._H_imu[:] = oMf[self.imu_id].homogeneous
+        est = BaseEstimate(np.empty((3, 3)), np.empty(3), np.empty(3), np.empty(3))
+        _estimate_full_imu(Hc, pd.J, self._cols, v, self._Rc, self._X, self._w, self._H_imu,
+                           self._imu_cols, np.asarray(imu_quat_wxyz, float), np.asarray(imu_gyro, float),
+                           est.R_b, est.omega_b, est.x_b, est.xdot_b)
+        return est
 
     # ------------------------------------------------------ pin conversion
     def to_pinocchio(self, est: BaseEstimate, q_joints: np.ndarray, qdot: np.ndarray,
@@ -333,10 +488,6 @@ class BaseEstimator:
         """Pinocchio (q, v) of the estimated state (base velocity rotated into the body frame)."""
         q = np.empty(self.pm.nq) if q_out is None else q_out
         v = np.empty(self.pm.nv) if v_out is None else v_out
-        q[0:3] = est.x_b
-        q[3:7] = pin.Quaternion(est.R_b).coeffs()
-        q[7:] = q_joints
-        v[0:3] = est.R_b.T @ est.xdot_b
-        v[3:6] = est.R_b.T @ est.omega_b
-        v[6:] = qdot
+        _to_pinocchio(np.asarray(est.R_b, float), np.asarray(est.x_b, float), np.asarray(est.xdot_b, float),
+                      np.asarray(est.omega_b, float), np.asarray(q_joints, float), np.asarray(qdot, float), q, v)
         return q, v

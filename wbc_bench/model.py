@@ -30,8 +30,8 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
+from wbc_bench.jit import kernel
 from wbc_bench.robot import RobotParams, RobotSpec, robot_xml, toro_like_spec
-from wbc_bench.spatial import skew
 
 __all__ = ["RobotModel", "RobotState", "StaleState", "UnknownFrame"]
 
@@ -103,6 +103,103 @@ class RobotState:
         return f"RobotState(x_c={self.x_c}, x_b={self.x_b})"
 
 
+@kernel
+def _tick_terms(M, J, Jcom, com, vcom, R_b, v, inv_mass, support, H, P, Rs, has_off, off_d, off_R,
+                v_bar, nu, x_c, xdot_c, M_qq, J_stack, Jp, AdT, fvel):  # pragma: no cover - compiled
+    """The arithmetic of :meth:`RobotModel.update` after Pinocchio's ``computeAllTerms``
+    (M upper triangle, joint Jacobians ``J`` in the WORLD convention, CoM and its
+    Jacobian). Writes the output arrays and returns the kinetic energy 1/2 v^T M v.
+
+    * ``v_bar`` = (R_b v_lin, R_b v_ang, qdot) (3.9); ``nu`` = (xdot_c, omega_b, qdot) (3.20);
+    * ``M_qq`` = M_pin,qq - P^T P / m with P = M_pin[0:3, 6:] (both triangles);
+    * task-frame Jacobians, LOCAL_WORLD_ALIGNED: the columns of the frame's supporting
+      joints (``support[k]``) of ``J`` shifted to the frame's origin p, v_p = v_o + w x p;
+      a moved frame (toe-off, 9.1.2) adds r = R d: J_v -= S(r) J_w (3.21), p += r,
+      R = R R_off;
+    * J'_i = Jbar'_i - [J_bc; 0] and Ad_i^T = [[I, 0], [S(x_i - x_c), I]] (3.21)-(3.24);
+    * frame twists J_i v.
+    """
+    nv = v.shape[0]
+    n = nv - 6
+    for i in range(3):
+        a = 0.0
+        w = 0.0
+        for j in range(3):
+            a += R_b[i, j] * v[j]
+            w += R_b[i, j] * v[3 + j]
+        v_bar[i] = a
+        v_bar[3 + i] = w
+        x_c[i] = com[i]
+        xdot_c[i] = vcom[i]
+        nu[i] = vcom[i]
+        nu[3 + i] = w
+    for j in range(6, nv):
+        v_bar[j] = v[j]
+        nu[j] = v[j]
+    # locked joint inertia in CoM coordinates; kinetic energy from the upper triangle
+    for i in range(n):
+        for j in range(i, n):
+            m = M[6 + i, 6 + j] - inv_mass * (M[0, 6 + i] * M[0, 6 + j] + M[1, 6 + i] * M[1, 6 + j]
+                                              + M[2, 6 + i] * M[2, 6 + j])
+            M_qq[i, j] = m
+            M_qq[j, i] = m
+    kin = 0.0
+    for i in range(nv):
+        s = 0.0
+        for j in range(i + 1, nv):
+            s += M[i, j] * v[j]
+        kin += v[i] * (0.5 * M[i, i] * v[i] + s)
+    psi = P.shape[0]
+    for k in range(psi):
+        r0 = 6 * k
+        for i in range(3):  # frame placement (homogeneous H) -> P, Rs
+            P[k, i] = H[k, i, 3]
+            for j in range(3):
+                Rs[k, i, j] = H[k, i, j]
+        if has_off[k]:
+            d0, d1, d2 = off_d[k, 0], off_d[k, 1], off_d[k, 2]
+            rx = Rs[k, 0, 0] * d0 + Rs[k, 0, 1] * d1 + Rs[k, 0, 2] * d2
+            ry = Rs[k, 1, 0] * d0 + Rs[k, 1, 1] * d1 + Rs[k, 1, 2] * d2
+            rz = Rs[k, 2, 0] * d0 + Rs[k, 2, 1] * d1 + Rs[k, 2, 2] * d2
+            P[k, 0] += rx
+            P[k, 1] += ry
+            P[k, 2] += rz
+            R0 = Rs[k].copy()
+            for i in range(3):
+                for j in range(3):
+                    Rs[k, i, j] = R0[i, 0] * off_R[k, 0, j] + R0[i, 1] * off_R[k, 1, j] + R0[i, 2] * off_R[k, 2, j]
+        px, py, pz = P[k, 0], P[k, 1], P[k, 2]
+        for c in range(nv):
+            if support[k, c]:
+                wx, wy, wz = J[3, c], J[4, c], J[5, c]
+                J_stack[r0, c] = J[0, c] + wy * pz - wz * py
+                J_stack[r0 + 1, c] = J[1, c] + wz * px - wx * pz
+                J_stack[r0 + 2, c] = J[2, c] + wx * py - wy * px
+                J_stack[r0 + 3, c] = wx
+                J_stack[r0 + 4, c] = wy
+                J_stack[r0 + 5, c] = wz
+            else:
+                for i in range(6):
+                    J_stack[r0 + i, c] = 0.0
+        for i in range(6):
+            s = 0.0
+            for c in range(nv):
+                s += J_stack[r0 + i, c] * v[c]
+            fvel[r0 + i] = s
+        for c in range(n):
+            for i in range(3):
+                Jp[r0 + i, c] = J_stack[r0 + i, 6 + c] - Jcom[i, 6 + c]
+                Jp[r0 + 3 + i, c] = J_stack[r0 + 3 + i, 6 + c]
+        ex, ey, ez = px - com[0], py - com[1], pz - com[2]
+        AdT[3, r0 + 1] = -ez
+        AdT[3, r0 + 2] = ey
+        AdT[4, r0 + 0] = ez
+        AdT[4, r0 + 2] = -ex
+        AdT[5, r0 + 0] = -ey
+        AdT[5, r0 + 1] = ex
+    return kin
+
+
 class RobotModel:
     """Pinocchio model of the TORO-like robot with MuJoCo <-> Pinocchio conversions.
 
@@ -156,11 +253,14 @@ class RobotModel:
         self._fids = [self._frame_ids[n] for n in self.frames]
         self._offsets: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         nf = len(self.frames)
+        self._has_off = np.zeros(nf, dtype=np.bool_)
+        self._off_d = np.zeros((nf, 3))
+        self._off_R = np.tile(np.eye(3), (nf, 1, 1))
+        self._offsets_changed = False
+        # per task frame: the velocity columns of the joints that move it (its Jacobian's
+        # nonzero columns)
+        self._support_cols = np.stack([self.support_columns(fid) for fid in self._fids])
         self._gen = 0  # update counter (stale-state check of the lazy quantities)
-        # does crba/computeAllTerms fill the whole symmetric M (pin 4) or its upper part?
-        rng = np.random.default_rng(0)
-        pin.computeAllTerms(self.pin_model, self.data, pin.neutral(self.pin_model), rng.normal(size=nv))
-        self._M_full = bool(np.array_equal(self.data.M, self.data.M.T))
         self._buf = {
             "M_pin": np.zeros((nv, nv)), "tmp": np.zeros((nv, nv)), "M_bar": np.zeros((nv, nv)),
             "M": np.zeros((nv, nv)), "M_qq": np.zeros((nv - 6, nv - 6)), "h_bar": np.zeros(nv),
@@ -169,14 +269,8 @@ class RobotModel:
             "J_stack": np.zeros((6 * nf, nv)), "J_bar_stack": np.zeros((6 * nf, nv)),
             "Jp_stack": np.zeros((6 * nf, nv - 6)), "AdT_stack": np.tile(np.eye(6), (1, nf)),
             "frame_vel_stack": np.zeros(6 * nf), "frame_pos": np.zeros((nf, 3)), "frame_rot": np.zeros((nf, 3, 3)),
+            "frame_H": np.zeros((nf, 4, 4)),
         }
-        # AdT_stack entries of the S(x_i - x_c) blocks: rows 3..5, per frame k the columns
-        # 6k + (1, 2, 0, 2, 0, 1), filled from r = x_i - x_c with the signs below
-        k = np.repeat(np.arange(nf), 6)
-        self._adt_rows = np.tile([3, 3, 4, 4, 5, 5], nf)
-        self._adt_cols = 6 * k + np.tile([1, 2, 0, 2, 0, 1], nf)
-        self._adt_src = 3 * k + np.tile([2, 1, 2, 0, 1, 0], nf)  # index into r.ravel()
-        self._adt_sign = np.tile([-1.0, 1.0, 1.0, -1.0, -1.0, 1.0], nf)
         b = self._buf
         # per-frame views on the stacked buffers (the dict interface of RobotState)
         self._views = {
@@ -186,6 +280,13 @@ class RobotModel:
             "Jp": {n: b["Jp_stack"][6 * k : 6 * k + 6] for k, n in enumerate(self.frames)},
             "vel": {n: b["frame_vel_stack"][6 * k : 6 * k + 6] for k, n in enumerate(self.frames)},
         }
+
+        self._state_fields = dict(
+            v_bar=b["v_bar"], x_c=b["x_c"], xdot_c=b["xdot_c"], nu=b["nu"], M_qq=b["M_qq"],
+            frame_pos=self._views["pos"], frame_rot=self._views["rot"], Ad=self._views["Ad"],
+            Jp=self._views["Jp"], frame_vel=self._views["vel"], frame_pos_stack=b["frame_pos"],
+            frame_rot_stack=b["frame_rot"], Jp_stack=b["Jp_stack"], AdT_stack=b["AdT_stack"],
+            frame_vel_stack=b["frame_vel_stack"], mass=self.mass)
 
     # ------------------------------------------------------------ task-frame offsets
     def set_frame_offset(self, name: str, d: ArrayLike | None = None, R_off: ArrayLike | None = None) -> None:
@@ -197,11 +298,31 @@ class RobotModel:
         k = self.frames.index(name) if name in self.frames else None
         if k is None:
             raise UnknownFrame(f"unknown task frame {name!r}; known: {self.frames}")
+        self._offsets_changed = True
         if d is None and R_off is None:
             self._offsets.pop(k, None)
             return
         self._offsets[k] = (np.zeros(3) if d is None else np.asarray(d, float).copy(),
                             np.eye(3) if R_off is None else np.asarray(R_off, float).copy())
+
+    def _pack_offsets(self) -> None:
+        """The offsets as the arrays of the tick kernel."""
+        self._has_off[:] = False
+        for k, (d, R_off) in self._offsets.items():
+            self._has_off[k] = True
+            self._off_d[k] = d
+            self._off_R[k] = R_off
+        self._offsets_changed = False
+
+    def support_columns(self, frame_id: int) -> np.ndarray:
+        """Boolean mask of the velocity coordinates that move Pinocchio frame ``frame_id``
+        (the nonzero columns of its Jacobian: the joints supporting its parent joint)."""
+        cols = np.zeros(self.nv, dtype=np.bool_)
+        for j in self.pin_model.supports[self.pin_model.frames[frame_id].parentJoint]:
+            if j > 0:
+                jm = self.pin_model.joints[j]
+                cols[jm.idx_v : jm.idx_v + jm.nv] = True
+        return cols
 
     def frame_offset(self, name: str) -> tuple[np.ndarray, np.ndarray] | None:
         """The offset (d, R_off) of task frame ``name`` set by :meth:`set_frame_offset`."""
@@ -290,62 +411,24 @@ class RobotModel:
         oMb = data.oMi[1]
         R_b = oMb.rotation
         x_b = oMb.translation
-        v_bar = b["v_bar"]
-        v_bar[6:] = v[6:]
-        np.matmul(R_b, v[0:3], out=v_bar[0:3])
-        np.matmul(R_b, v[3:6], out=v_bar[3:6])
-        x_c = b["x_c"]
-        x_c[:] = data.com[0]
-        xdot_c = b["xdot_c"]
-        xdot_c[:] = data.vcom[0]
-        Jcom = data.Jcom
-        J_bc = Jcom[:, 6:]  # the joint block is the same w.r.t. v_pin and v_bar
-        nu = b["nu"]
-        nu[:] = v_bar
-        nu[0:3] = xdot_c
-        # locked joint inertia in CoM coordinates, upper triangle: M_qq = M_pin,qq - P^T P / m
-        Mp = data.M  # crba fills the upper triangle
-        P = Mp[0:3, 6:]
-        M_qq = b["M_qq"]
-        np.matmul(P.T, P, out=M_qq)
-        M_qq *= -1.0 / self.mass
-        M_qq += Mp[6:, 6:]
-        if self._M_full:
-            kin = 0.5 * float(v @ (Mp @ v))
-        else:  # upper triangle U only: v^T (U + U^T - diag) v = 2 v^T U v - v^T diag v
-            U = np.triu(Mp)
-            kin = float(v @ (U @ v)) - 0.5 * float((Mp.diagonal() * v) @ v)
-        # task frames, stacked in the order of ``self.frames`` (3.21)-(3.23)
-        Jst = b["J_stack"]
-        Pf, Rs = b["frame_pos"], b["frame_rot"]
+        Pf, Rs, H = b["frame_pos"], b["frame_rot"], b["frame_H"]
         oMf = data.oMf
         for k, fid in enumerate(self._fids):
-            M = oMf[fid]
-            Pf[k] = M.translation
-            Rs[k] = M.rotation
-            Jst[6 * k : 6 * k + 6] = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
-        for k, (d, R_off) in self._offsets.items():  # moved frames (toe-off, 9.1.2)
-            r = Rs[k] @ d
-            Pf[k] += r
-            Jk = Jst[6 * k : 6 * k + 6]
-            Jk[0:3] -= skew(r) @ Jk[3:6]
-            Rs[k] = Rs[k] @ R_off
-        # J_i T_bc = [Ad(I, x_c - x_i), J'_i] with J'_i = Jbar'_i - [J_bc; 0]
-        Jp = b["Jp_stack"]
-        np.copyto(Jp, Jst[:, 6:])
-        Jp.reshape(-1, 6, self.n)[:, 0:3] -= J_bc
-        AdT = b["AdT_stack"]  # (6, 6 psi): blocks Ad_i^T = [[I, 0], [S(x_i - x_c), I]]
-        r = (Pf - x_c).ravel()  # x_i - x_c
-        AdT[self._adt_rows, self._adt_cols] = r.take(self._adt_src) * self._adt_sign
-        fvel = np.matmul(Jst, v, out=b["frame_vel_stack"])  # world-aligned twists
-        return RobotState(
-            self, q=q, v=v, R_b=R_b, x_b=x_b, v_bar=v_bar, x_c=x_c, xdot_c=xdot_c, nu=nu,
-            M_qq=M_qq, kinetic_energy=kin, J_com_q=J_bc,
-            frame_pos=self._views["pos"], frame_rot=self._views["rot"],
-            Ad=self._views["Ad"], Jp=self._views["Jp"], frame_vel=self._views["vel"],
-            frame_pos_stack=Pf, frame_rot_stack=Rs,
-            Jp_stack=Jp, AdT_stack=AdT, frame_vel_stack=fvel, mass=self.mass,
-        )
+            H[k] = oMf[fid].homogeneous  # one conversion per frame (of rotation + translation)
+        if self._offsets_changed:
+            self._pack_offsets()
+        Jcom = data.Jcom
+        kin = _tick_terms(data.M, data.J, Jcom, data.com[0], data.vcom[0], R_b, v, 1.0 / self.mass,
+                          self._support_cols, H, Pf, Rs, self._has_off, self._off_d, self._off_R,
+                          b["v_bar"], b["nu"], b["x_c"], b["xdot_c"], b["M_qq"], b["J_stack"],
+                          b["Jp_stack"], b["AdT_stack"], b["frame_vel_stack"])
+        st = RobotState.__new__(RobotState)
+        d = st.__dict__
+        d.update(self._state_fields)  # the buffers (same arrays every tick)
+        d["_model"], d["_gen"] = self, self._gen
+        d["q"], d["v"], d["R_b"], d["x_b"], d["kinetic_energy"] = q, v, R_b, x_b, kin
+        d["J_com_q"] = Jcom[:, 6:]  # the joint block is the same w.r.t. v_pin and v_bar
+        return st
 
     def _fill_lazy(self, st: RobotState) -> None:
         """Compute the quantities of ``st`` that the tick does not need (see RobotState)."""

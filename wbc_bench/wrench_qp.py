@@ -80,6 +80,8 @@ from typing import Any, Callable, Protocol, Sequence, runtime_checkable
 
 import numpy as np
 
+from wbc_bench.jit import kernel
+
 try:  # import guards: a backend whose package is missing is simply not offered
     import daqp as _daqp
 except ImportError:  # pragma: no cover - depends on the environment
@@ -117,6 +119,101 @@ __all__ = [
 #: Gravity compensation direction of (3.20): m * G0 is the wrench the supports
 #: must produce at the CoM for a robot at rest (world z up, 9.81 m/s^2).
 G0 = np.array([0.0, 0.0, 9.81, 0.0, 0.0, 0.0])
+
+
+
+@kernel
+def _assemble_diagonal(AdT, F_c_des, F_ref, q, qc, reg, Ac, bc, lbc, has_lbc, support, ee_of_row, JT,
+                       tau_max, AdT_o, F_c_des_o, F_ref_o, q_o, qc_o, support_o, H, f, A, lb, ub):  # pragma: no cover
+    """:meth:`WrenchDistributionQP._assemble` for diagonal Q and Q_c and stacked contact
+    rows (the control tick): H = Ad Q_c Ad^T + Q + eps I, f = -(Ad Q_c F_c_des + Q F_ref),
+    the block-diagonal contact rows (6.111; b_i -> inf for interaction end-effectors) and
+    the torque rows (6.112). Copies the caller's data into the ``*_o`` arrays. Returns
+    False if H, f, A are not finite or ub holds NaN / -inf."""
+    nv = H.shape[0]
+    mc = Ac.shape[0]
+    n = JT.shape[0]
+    for k in range(6):
+        F_c_des_o[k] = F_c_des[k]
+        qc_o[k] = qc[k]
+        for a in range(nv):
+            AdT_o[k, a] = AdT[k, a]
+    for i in range(support.shape[0]):
+        support_o[i] = support[i]
+    ok = True
+    for a in range(nv):
+        F_ref_o[a] = F_ref[a]
+        q_o[a] = q[a]
+        for b in range(a, nv):
+            h = 0.0
+            for k in range(6):
+                h += qc[k] * AdT[k, a] * AdT[k, b]
+            H[a, b] = h
+            H[b, a] = h
+        H[a, a] += q[a] + reg
+        g = 0.0
+        for k in range(6):
+            g += AdT[k, a] * (qc[k] * F_c_des[k])
+        f[a] = -(g + q[a] * F_ref[a])
+        if not math.isfinite(f[a]):
+            ok = False
+        for b in range(nv):
+            if not math.isfinite(H[a, b]):
+                ok = False
+    for r in range(mc):
+        i = ee_of_row[r]
+        for j in range(6):
+            A[r, 6 * i + j] = Ac[r, j]
+            if not math.isfinite(Ac[r, j]):
+                ok = False
+        if support[i]:
+            ub[r] = bc[r]
+            lb[r] = lbc[r] if has_lbc else -np.inf
+        else:  # b_i -> inf (6.7.2)
+            ub[r] = np.inf
+            lb[r] = -np.inf
+        if math.isnan(ub[r]) or ub[r] == -np.inf:
+            ok = False
+    for j in range(n):
+        for c in range(nv):
+            A[mc + j, c] = JT[j, c]
+            if not math.isfinite(JT[j, c]):
+                ok = False
+        ub[mc + j] = tau_max[j]
+        lb[mc + j] = -tau_max[j]
+        if math.isnan(tau_max[j]):
+            ok = False
+    return ok
+
+
+@kernel
+def _max_violation(A, x, lb, ub):  # pragma: no cover - compiled
+    """max over rows of max(A x - ub, lb - A x); -inf without rows."""
+    v = -np.inf
+    for r in range(A.shape[0]):
+        s = 0.0
+        for c in range(A.shape[1]):
+            s += A[r, c] * x[c]
+        if s - ub[r] > v:
+            v = s - ub[r]
+        if lb[r] - s > v:
+            v = lb[r] - s
+    return v
+
+
+@kernel
+def _daqp_bounds(lb, ub, inf, lo, hi, eq):  # pragma: no cover - compiled
+    """Bounds clipped to DAQP's infinity (lo, hi); marks equality rows (lb == ub) in
+    ``eq`` and returns whether that pattern changed."""
+    changed = False
+    for r in range(lb.shape[0]):
+        lo[r] = lb[r] if lb[r] > -inf else -inf
+        hi[r] = ub[r] if ub[r] < inf else inf
+        e = lb[r] == ub[r]
+        if e != eq[r]:
+            eq[r] = e
+            changed = True
+    return changed
 
 
 # --------------------------------------------------------------------------
@@ -252,29 +349,30 @@ class DaqpBackend:
         if self._lb is None or self._lb.shape != lb.shape:
             self._lb = np.empty_like(lb)
             self._ub = np.empty_like(ub)
-        np.maximum(lb, -self.INF, out=self._lb)  # (np.clip is several times slower)
-        np.minimum(ub, self.INF, out=self._ub)
+            self._eq = None
         return self._lb, self._ub
 
     #: DAQP's constraint type of an equality (ACTIVE | IMMUTABLE); rows with lb == ub
     #: get it, so that the active set never has to choose between its two bounds
     EQUALITY = 5
 
-    def _sense(self, lb, ub) -> tuple[np.ndarray, bool]:
-        """Constraint types (equality where lb == ub) and whether they changed."""
-        eq = lb == ub
-        if self._eq is not None and np.array_equal(eq, self._eq):
-            return self._sense_arr, False
-        self._eq = eq
-        self._sense_arr = eq.astype(np.int32) * self.EQUALITY
-        return self._sense_arr, True
+    def _clip_and_sense(self, lb, ub) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
+        """Bounds clipped to DAQP's infinity, the constraint types (equality where
+        lb == ub) and whether the types changed."""
+        lo, hi = self._bounds(lb, ub)
+        first = self._eq is None
+        if first:
+            self._eq = np.zeros(lb.shape, dtype=np.bool_)
+        changed = _daqp_bounds(lb, ub, self.INF, lo, hi, self._eq) or first
+        if changed:
+            self._sense_arr = self._eq.astype(np.int32) * self.EQUALITY
+        return lo, hi, self._sense_arr, changed
 
     def setup(self, H, f, A, lb, ub) -> None:
         self._update_failed = False
-        lb, ub = self._bounds(lb, ub)
         self._n_rows = A.shape[0]
         self._eq = None
-        sense, _ = self._sense(lb, ub)
+        lb, ub, sense, _ = self._clip_and_sense(lb, ub)
         if not self._reuse:
             self._data = (H, f, A, lb, ub, sense)
             return
@@ -284,8 +382,7 @@ class DaqpBackend:
         self._update_failed = code < 0
 
     def update(self, H, f, A, lb, ub) -> None:
-        lb, ub = self._bounds(lb, ub)
-        sense, changed = self._sense(lb, ub)
+        lb, ub, sense, changed = self._clip_and_sense(lb, ub)
         if not self._reuse:
             self._data = (H, f, A, lb, ub, sense)
             return
@@ -679,6 +776,7 @@ class WrenchDistributionQP:
         self._ub_tau = self.ub[mc:]
         self._Ax = np.zeros(nr)
         self._viol = np.zeros(nr)
+        self._ee_of_row = np.repeat(np.arange(psi), rows).astype(np.int64)
         self._last_F = np.zeros(nv)
         self._has_last = False
         self._updated = False
@@ -792,6 +890,22 @@ class WrenchDistributionQP:
                   A_list, b_list) -> None:
         """Write H, f, A, lb, ub from validated inputs (see :meth:`update`)."""
         psi, n = self.n_ee, self.n_joints
+        if A_list is None and n > 0 and weights.ndim == 1 and Q_c.ndim == 1:  # the tick: one kernel
+            has_lbc = lbc is not None
+            ok = _assemble_diagonal(AdT, F_c_des, F_ref, weights, Q_c, self.regularization, Ac, bc,
+                                    lbc if has_lbc else bc, has_lbc, support.astype(bool, copy=False),
+                                    self._ee_of_row, JT, tau_max, self.AdT, self.F_c_des, self.F_ref,
+                                    self._q_diag, self._qc_diag, self.support, self.H, self.f, self.A,
+                                    self.lb, self.ub)
+            self._q_is_diag = self._qc_is_diag = True
+            self._lb_contact_set = has_lbc
+            if not ok:
+                self._raise_non_finite(AdT=AdT, F_c_des=F_c_des, F_ref=F_ref, weights=weights, Q_c=Q_c,
+                                       A_contact=[Ac[sl] for sl in self._row_slices],
+                                       b_contact=[bc[sl] for sl in self._row_slices], JT=JT, tau_max=tau_max)
+            self._updated = True
+            self._valid = True
+            return
         # ---- store caller data
         np.copyto(self.AdT, AdT)
         np.copyto(self.F_c_des, F_c_des)
@@ -951,12 +1065,7 @@ class WrenchDistributionQP:
     # --------------------------------------------------------------- utilities
     def max_violation(self, F: np.ndarray) -> float:
         """max over rows of ``max(A F - ub, lb - A F)`` for the current data."""
-        np.matmul(self.A, F, out=self._Ax)
-        np.subtract(self._Ax, self.ub, out=self._viol)
-        v1 = float(self._viol.max()) if self.n_rows else -math.inf
-        np.subtract(self.lb, self._Ax, out=self._viol)
-        v2 = float(self._viol.max()) if self.n_rows else -math.inf
-        return max(v1, v2)
+        return float(_max_violation(self.A, np.asarray(F, dtype=float), self.lb, self.ub))
 
     def unconstrained_solution(self) -> np.ndarray:
         """Weighted least-squares minimiser of the cost without any rows."""
