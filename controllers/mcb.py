@@ -28,12 +28,10 @@ from dataclasses import dataclass, field
 from typing import Any, Mapping, Sequence
 
 import numpy as np
-from scipy.linalg.blas import dtrsm
-from scipy.linalg.lapack import dpotrf, dpotrs
-
 from wbc_bench.compliance import CartesianCompliance
 from wbc_bench.contacts import ContactModel, PointContact, RectangularContact, ToeOffContact, toe_off_frame
 from wbc_bench.estimation import BaseEstimator, ImuFilter, LowPass
+from wbc_bench.jit import kernel
 from wbc_bench.model import RobotModel, RobotState
 from wbc_bench.robot import ContactFrame, JOINTS
 from wbc_bench.spatial import rotation_error
@@ -55,6 +53,91 @@ def contact_model_for(frame: ContactFrame, f_min: float | None = None, cop_margi
     if frame.kind == "point":
         return PointContact(fm)
     raise ValueError(f"contact frame {frame.name!r}: unknown kind {frame.kind!r}")
+
+
+@kernel
+def _null_space_torque(M_qq, JT, tau_pose, damping, out):  # pragma: no cover - compiled
+    """N_null tau_pose with N_null = I - J'^T (J'^{M+})^T (6.31), (6.32), written to ``out``.
+
+    (J'^{M+})^T = (J' M^-1 J'^T)^-1 J' M^-1 (the dynamically consistent inverse, Dietrich
+    2016). With the Cholesky factor M_qq = L L^T and X = L^-1 J'^T:
+    N tau = tau - J'^T (X^T X + eps I)^-1 X^T L^-1 tau — triangular solves and
+    matrix-vector products only, no explicit projector. Returns False if M_qq is not
+    positive definite."""
+    n, m = JT.shape
+    L = np.zeros((n, n))
+    for j in range(n):  # Cholesky (lower), reading M_qq's upper triangle
+        s = M_qq[j, j]
+        for k in range(j):
+            s -= L[j, k] * L[j, k]
+        if not s > 0.0:
+            return False
+        d = np.sqrt(s)
+        L[j, j] = d
+        for i in range(j + 1, n):
+            s = M_qq[j, i]
+            for k in range(j):
+                s -= L[i, k] * L[j, k]
+            L[i, j] = s / d
+    X = np.empty((n, m))  # L^-1 J'^T (row-wise forward substitution: contiguous inner loops)
+    y = np.empty(n)  # L^-1 tau
+    for i in range(n):
+        for c in range(m):
+            X[i, c] = JT[i, c]
+        s = tau_pose[i]
+        for k in range(i):
+            lik = L[i, k]
+            for c in range(m):
+                X[i, c] -= lik * X[k, c]
+            s -= lik * y[k]
+        d = L[i, i]
+        for c in range(m):
+            X[i, c] /= d
+        y[i] = s / d
+    Lam = np.zeros((m, m))  # X^T X + eps I (upper triangle accumulated row by row)
+    b = np.zeros(m)
+    for k in range(n):
+        yk = y[k]
+        for a in range(m):
+            xa = X[k, a]
+            b[a] += xa * yk
+            for c in range(a, m):
+                Lam[a, c] += xa * X[k, c]
+    for a in range(m):
+        Lam[a, a] += damping
+        for c in range(a + 1, m):
+            Lam[c, a] = Lam[a, c]
+    C = np.zeros((m, m))  # Lam = C C^T
+    for j in range(m):
+        s = Lam[j, j]
+        for k in range(j):
+            s -= C[j, k] * C[j, k]
+        if not s > 0.0:
+            return False
+        d = np.sqrt(s)
+        C[j, j] = d
+        for i in range(j + 1, m):
+            s = Lam[i, j]
+            for k in range(j):
+                s -= C[i, k] * C[j, k]
+            C[i, j] = s / d
+    z = np.empty(m)
+    for i in range(m):  # C w = b, then C^T z = w
+        s = b[i]
+        for k in range(i):
+            s -= C[i, k] * z[k]
+        z[i] = s / C[i, i]
+    for i in range(m - 1, -1, -1):
+        s = z[i]
+        for k in range(i + 1, m):
+            s -= C[k, i] * z[k]
+        z[i] = s / C[i, i]
+    for i in range(n):
+        s = tau_pose[i]
+        for c in range(m):
+            s -= JT[i, c] * z[c]
+        out[i] = s
+    return True
 
 
 def _damping(K: np.ndarray, m: float, zeta: float) -> np.ndarray:
@@ -599,23 +682,11 @@ class MCB:
         """MCB+ stores the desired twists of the listed end-effectors; MCB ignores them."""
 
     def _null_projected(self, st: RobotState, tau_pose: np.ndarray) -> np.ndarray:
-        """N_null tau_pose with N_null = I - J'^T (J'^{M+})^T (6.31), (6.32).
-
-        (J'^{M+})^T = (J' M_qq^-1 J'^T)^-1 J' M_qq^-1 (dynamically consistent inverse,
-        Dietrich 2016). With the Cholesky factor M_qq = U^T U (LAPACK, upper triangle of
-        ``st.M_qq``) and X = U^-T J'^T: N tau = tau - J'^T (X^T X)^-1 X^T U^-T tau —
-        matrix-vector products only, no explicit projector.
-        """
-        U, info = dpotrf(st.M_qq, lower=0)
-        if info != 0:
+        """N_null tau_pose (6.31), (6.32) without forming N_null (:func:`_null_space_torque`)."""
+        out = np.empty(self.n)
+        if not _null_space_torque(st.M_qq, self._JT, tau_pose, self.gains.null_damping, out):
             raise np.linalg.LinAlgError("M_qq is not positive definite")
-        X = dtrsm(1.0, U, self._JT, lower=0, trans_a=1)  # U^-T J'^T  (n, 6 psi)
-        Lam = X.T @ X
-        Lam.flat[:: Lam.shape[0] + 1] += self.gains.null_damping
-        y = dtrsm(1.0, U, tau_pose[:, None], lower=0, trans_a=1)[:, 0]  # U^-T tau
-        c, info = dpotrf(Lam, lower=1)
-        z, _ = dpotrs(c, X.T @ y, lower=1)  # Lambda^-1 J' M^-1 tau
-        return tau_pose - self._JT @ z
+        return out
 
     def null_projector(self, st: RobotState) -> np.ndarray:
         """The full matrix N_null (6.31) (for tests and analysis; the tick uses

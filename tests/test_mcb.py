@@ -148,3 +148,25 @@ def test_cop_margin_shrinks_the_sole_rectangle():
     assert (cm.px_min, cm.px_max, cm.py_min, cm.py_max) == pytest.approx((px[0] + 0.02, px[1] - 0.02, py[0] + 0.02, py[1] - 0.02))
     with pytest.raises(ValueError, match="cop_margin"):
         make_policy("mcb", env, cop_margin=0.05)
+
+
+def test_null_space_torque_is_dynamically_consistent():
+    """The compiled null-space torque N_null tau (6.31), (6.32) equals the explicit
+    projector's, and it accelerates no end-effector: J' M_qq^-1 N tau = 0 (to the
+    projector's damping)."""
+    env = gym.make("wbc_bench/Stand-v0")
+    pol = make_policy("mcb", env)
+    obs, _ = env.reset(seed=3)
+    pol.reset()
+    for _ in range(30):
+        obs, *_ = env.step(pol(obs))
+    st = pol._state(env.unwrapped.obs_as_dict(obs))
+    pol._control(st)
+    tau = np.random.default_rng(0).normal(scale=10.0, size=pol.n)
+    Ntau = pol._null_projected(st, tau)
+    np.testing.assert_allclose(Ntau, pol.null_projector(st) @ tau, atol=1e-10 * np.abs(tau).max())
+    M_qq = np.triu(st.M_qq) + np.triu(st.M_qq, 1).T
+    acc = pol._JT.T @ np.linalg.solve(M_qq, Ntau)  # end-effector accelerations of N tau
+    acc_raw = pol._JT.T @ np.linalg.solve(M_qq, tau)
+    assert np.abs(acc).max() < 1e-5 * np.abs(acc_raw).max()
+    assert np.abs(Ntau - tau).max() > 0.1  # it does project something out

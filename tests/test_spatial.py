@@ -168,3 +168,22 @@ def test_quaternion_round_trip_fast_path():
         q = rotation_to_quat(R)
         assert q[0] >= 0 and abs(np.linalg.norm(q) - 1) < 1e-12
         np.testing.assert_allclose(quat_to_rotation(q), R, atol=1e-12)
+
+
+def test_compiled_quaternion_conversions_match_mujoco():
+    """The tick's compiled quaternion <-> matrix conversions equal MuJoCo's, in all four
+    branches of the matrix -> quaternion conversion (up to the quaternion's sign)."""
+    import mujoco
+    from scipy.spatial.transform import Rotation
+
+    from wbc_bench.spatial import mat2quat_kernel, quat2mat_kernel
+
+    rots = list(Rotation.random(200, random_state=0).as_matrix())
+    rots += [np.diag([1.0, -1.0, -1.0]), np.diag([-1.0, 1.0, -1.0]), np.diag([-1.0, -1.0, 1.0])]
+    q, q_mj, R = np.empty(4), np.empty(4), np.empty((3, 3))
+    for Rm in rots:
+        mat2quat_kernel(np.ascontiguousarray(Rm), q)
+        mujoco.mju_mat2Quat(q_mj, np.ascontiguousarray(Rm).ravel())
+        assert min(np.abs(q - q_mj).max(), np.abs(q + q_mj).max()) < 1e-12
+        quat2mat_kernel(3.0 * q, R)  # normalises first
+        np.testing.assert_allclose(R, Rm, atol=1e-12)

@@ -37,6 +37,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from wbc_bench.jit import kernel
 from wbc_bench.spatial import adjoint_world, skew
 
 __all__ = ["CartesianCompliance", "ReferenceFrame"]
@@ -69,6 +70,41 @@ def _check_sym(M: Array, name: str, definite: bool) -> None:
         raise ValueError(f"{name} must be positive definite (min eigenvalue {ev.min():.3g})")
     if not definite and ev.min() < -1e-12 * max(1.0, float(ev.max())):
         raise ValueError(f"{name} must be positive semi-definite (min eigenvalue {ev.min():.3g})")
+
+
+@kernel
+def _wrench_diagonal_kernel(x, R, v, x_d, R_d, v_d, has_vd, frame_w, p, tr_K_co, out):  # pragma: no cover
+    """(4.10) for diagonal K, D' needing no rotation (``CartesianCompliance.diagonal_fast``,
+    packed in ``p`` = (k_t, kc, d_t, d_r) per axis): f = -K x_DA - D_t (xdot - (Omega_AD
+    v_D)_t); M = Kc R_D R_A^T (4.28), S(tau) = M - M^T; V = 1/2 x_DA^T K x_DA + tr(Kc)
+    - tr(M) (4.12), (4.22), with Omega_AD of Table 4.4 applied to a moving setpoint's twist
+    ``v_d`` (if ``has_vd``). Writes ``out``, returns V."""
+    m = np.empty((3, 3))  # R_D R_A^T
+    for i in range(3):
+        for j in range(3):
+            m[i, j] = R_d[i, 0] * R[j, 0] + R_d[i, 1] * R[j, 1] + R_d[i, 2] * R[j, 2]
+    ex, ey, ez = x[0] - x_d[0], x[1] - x_d[1], x[2] - x_d[2]
+    vx, vy, vz, wx, wy, wz = v[0], v[1], v[2], v[3], v[4], v[5]
+    if has_vd:
+        ux, uy, uz, ox, oy, oz = v_d[0], v_d[1], v_d[2], v_d[3], v_d[4], v_d[5]
+        if frame_w:  # diag(I, R_A R_D^T) = diag(I, m^T)
+            vx, vy, vz = vx - ux, vy - uy, vz - uz
+            wx -= m[0, 0] * ox + m[1, 0] * oy + m[2, 0] * oz
+            wy -= m[0, 1] * ox + m[1, 1] * oy + m[2, 1] * oz
+            wz -= m[0, 2] * ox + m[1, 2] * oy + m[2, 2] * oz
+        else:  # Ad(I, x_AD), x_AD = x_D - x_A = -e: v_A = u + x_AD x omega_D
+            vx -= ux + (-ey) * oz - (-ez) * oy
+            vy -= uy + (-ez) * ox - (-ex) * oz
+            vz -= uz + (-ex) * oy - (-ey) * ox
+            wx, wy, wz = wx - ox, wy - oy, wz - oz
+    k0, k1, k2, c0, c1, c2 = p[0], p[1], p[2], p[3], p[4], p[5]
+    out[0] = -k0 * ex - p[6] * vx
+    out[1] = -k1 * ey - p[7] * vy
+    out[2] = -k2 * ez - p[8] * vz
+    out[3] = c2 * m[2, 1] - c1 * m[1, 2] - p[9] * wx
+    out[4] = c0 * m[0, 2] - c2 * m[2, 0] - p[10] * wy
+    out[5] = c1 * m[1, 0] - c0 * m[0, 1] - p[11] * wz
+    return 0.5 * (k0 * ex * ex + k1 * ey * ey + k2 * ez * ez) + tr_K_co - (c0 * m[0, 0] + c1 * m[1, 1] + c2 * m[2, 2])
 
 
 class CartesianCompliance:
@@ -131,6 +167,9 @@ class CartesianCompliance:
         if diag and (frame == "W" or iso):
             self.diagonal_fast = (tuple(np.diag(self.K_trans)), tuple(np.diag(self.K_co)),
                                   tuple(np.diag(D[:3, :3])), tuple(np.diag(D[3:, 3:])))
+        self._p_fast = np.array(self.diagonal_fast, dtype=float).ravel() if self.diagonal_fast else None
+        self._frame_w = frame == "W"
+        self._no_vd = np.zeros(6)
         # scratch for the 1 kHz loop
         self._Kt = np.empty((3, 3))
         self._M = np.empty((3, 3))
@@ -218,34 +257,6 @@ class CartesianCompliance:
         np.matmul(np.matmul(Rb, self.D_prime, out=self._RD), Rb.T, out=out)
         return out
 
-    def _wrench_diagonal(self, x: Array, R: Array, v: ArrayLike, x_d: Array, R_d: Array,
-                         out: Array, v_d: ArrayLike | None = None) -> tuple[Array, float]:
-        """(4.10) for diagonal K, D' needing no rotation (see ``diagonal_fast``):
-        f = -K x_DA - D_t (xdot - (Omega_AD v_D)_t); M = Kc R_D R_A^T (4.28),
-        S(tau) = M - M^T; V = 1/2 x_DA^T K x_DA + tr(Kc) - tr(M) (4.12), (4.22), with
-        Omega_AD of Table 4.4 (``omega_ad``) applied to a moving setpoint's twist ``v_d``.
-        Python floats: no array ops."""
-        (k0, k1, k2), (c0, c1, c2), (d0, d1, d2), (r0, r1, r2) = self.diagonal_fast
-        (m00, m01, m02), (m10, m11, m12), (m20, m21, m22) = (R_d @ R.T).tolist()
-        ex, ey, ez = (x - x_d).tolist()
-        vx, vy, vz, wx, wy, wz = np.asarray(v, float).tolist()
-        if v_d is not None:
-            ux, uy, uz, ox, oy, oz = np.asarray(v_d, float).tolist()
-            if self.frame == "W":  # diag(I, R_A R_D^T) = diag(I, M^T / Kc)
-                vx, vy, vz = vx - ux, vy - uy, vz - uz
-                wx -= m00 * ox + m10 * oy + m20 * oz
-                wy -= m01 * ox + m11 * oy + m21 * oz
-                wz -= m02 * ox + m12 * oy + m22 * oz
-            else:  # Ad(I, x_AD), x_AD = x_D - x_A = -e: v_A = u + x_AD x omega_D
-                vx -= ux + (-ey) * oz - (-ez) * oy
-                vy -= uy + (-ez) * ox - (-ex) * oz
-                vz -= uz + (-ex) * oy - (-ey) * ox
-                wx, wy, wz = wx - ox, wy - oy, wz - oz
-        out[:] = (-k0 * ex - d0 * vx, -k1 * ey - d1 * vy, -k2 * ez - d2 * vz,
-                  c2 * m21 - c1 * m12 - r0 * wx, c0 * m02 - c2 * m20 - r1 * wy, c1 * m10 - c0 * m01 - r2 * wz)
-        V = 0.5 * (k0 * ex * ex + k1 * ey * ey + k2 * ez * ez) + self._tr_K_co - (c0 * m00 + c1 * m11 + c2 * m22)
-        return out, V
-
     # -- main entry ---------------------------------------------------------------------
 
     def wrench(
@@ -278,8 +289,12 @@ class CartesianCompliance:
         R = np.asarray(R, float)
         x_d = np.asarray(x_d, float)
         R_d = np.asarray(R_d, float)
-        if self.diagonal_fast is not None:
-            return self._wrench_diagonal(x, R, v, x_d, R_d, out, v_d)
+        if self._p_fast is not None:
+            has_vd = v_d is not None
+            V = _wrench_diagonal_kernel(x, R, np.asarray(v, float), x_d, R_d,
+                                        np.asarray(v_d, float) if has_vd else self._no_vd, has_vd,
+                                        self._frame_w, self._p_fast, self._tr_K_co, out)
+            return out, V
         V = self._stiffness(x, R, x_d, R_d, out)
         dv = self._dv
         dv[:] = v

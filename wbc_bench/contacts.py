@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from wbc_bench.jit import kernel
 from wbc_bench.spatial import adjoint_world, exp_so3
 
 __all__ = [
@@ -56,6 +57,17 @@ def _check_mu(mu: float) -> None:
 def _check_f_min(f_min: float) -> None:
     if not (math.isfinite(f_min) and f_min >= 0.0):
         raise ValueError(f"f_min must be finite and >= 0 [N], got {f_min}")
+
+
+@kernel
+def _world_qp_rows(A, lb, ub, R, A_out, lb_out, ub_out):  # pragma: no cover - compiled
+    """``A_out = [A_f R^T, A_tau R^T]``, ``lb_out = lb``, ``ub_out = ub``."""
+    for r in range(A.shape[0]):
+        for j in range(3):
+            A_out[r, j] = A[r, 0] * R[j, 0] + A[r, 1] * R[j, 1] + A[r, 2] * R[j, 2]
+            A_out[r, 3 + j] = A[r, 3] * R[j, 0] + A[r, 4] * R[j, 1] + A[r, 5] * R[j, 2]
+        lb_out[r] = lb[r]
+        ub_out[r] = ub[r]
 
 
 class ContactModel(ABC):
@@ -130,11 +142,7 @@ class ContactModel(ABC):
         inequalities (point contact 3.44: measured 18 % failed solves with daqp, 98 %
         with quadprog on random problems); a two-sided row with lb = ub is an equality."""
         A, lb, ub = self._qp_local()
-        Rt = np.asarray(R).T
-        np.matmul(A[:, :3], Rt, out=A_out[:, :3])
-        np.matmul(A[:, 3:], Rt, out=A_out[:, 3:])
-        lb_out[:] = lb
-        ub_out[:] = ub
+        _world_qp_rows(A, lb, ub, np.asarray(R, dtype=float), A_out, lb_out, ub_out)
 
     def contains(self, F_local: ArrayLike, tol: float = 1e-9) -> bool:
         """True if ``A F <= b + tol`` row by row (``F`` in the contact frame, ``tol`` [N]).

@@ -33,7 +33,7 @@ import pinocchio as pin
 
 from wbc_bench.jit import kernel
 from wbc_bench.model import RobotModel
-from wbc_bench.spatial import quat_to_rotation, rotation_to_quat
+from wbc_bench.spatial import mat2quat_kernel as _mat2quat, quat2mat_kernel as _quat2mat, quat_to_rotation, rotation_to_quat
 
 __all__ = ["BaseEstimate", "BaseEstimator", "ImuFilter", "LowPass", "split_vertical_horizontal", "average_rotations"]
 
@@ -68,43 +68,6 @@ def average_rotations(Rs: Sequence[np.ndarray], weights: Sequence[float]) -> np.
     if n == 0:
         raise ValueError("average_rotations: all weights are zero")
     return quat_to_rotation(acc / n)
-
-
-@kernel
-def _mat2quat(R, q):  # pragma: no cover - compiled
-    """Unit quaternion (w, x, y, z) of rotation R (Shepperd's branches, as mju_mat2Quat)."""
-    tr = R[0, 0] + R[1, 1] + R[2, 2]
-    if tr > 0.0:
-        s = 2.0 * math.sqrt(tr + 1.0)
-        q[0], q[1], q[2], q[3] = 0.25 * s, (R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s
-    elif R[0, 0] > R[1, 1] and R[0, 0] > R[2, 2]:
-        s = 2.0 * math.sqrt(1.0 + R[0, 0] - R[1, 1] - R[2, 2])
-        q[0], q[1], q[2], q[3] = (R[2, 1] - R[1, 2]) / s, 0.25 * s, (R[0, 1] + R[1, 0]) / s, (R[0, 2] + R[2, 0]) / s
-    elif R[1, 1] > R[2, 2]:
-        s = 2.0 * math.sqrt(1.0 + R[1, 1] - R[0, 0] - R[2, 2])
-        q[0], q[1], q[2], q[3] = (R[0, 2] - R[2, 0]) / s, (R[0, 1] + R[1, 0]) / s, 0.25 * s, (R[1, 2] + R[2, 1]) / s
-    else:
-        s = 2.0 * math.sqrt(1.0 + R[2, 2] - R[0, 0] - R[1, 1])
-        q[0], q[1], q[2], q[3] = (R[1, 0] - R[0, 1]) / s, (R[0, 2] + R[2, 0]) / s, (R[1, 2] + R[2, 1]) / s, 0.25 * s
-    n = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
-    for i in range(4):
-        q[i] /= n
-
-
-@kernel
-def _quat2mat(q, R):  # pragma: no cover - compiled
-    """Rotation matrix of quaternion q (w, x, y, z), normalised first (mju_quat2Mat)."""
-    n = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
-    w, x, y, z = q[0] / n, q[1] / n, q[2] / n, q[3] / n
-    R[0, 0] = w * w + x * x - y * y - z * z
-    R[1, 1] = w * w - x * x + y * y - z * z
-    R[2, 2] = w * w - x * x - y * y + z * z
-    R[0, 1] = 2.0 * (x * y - w * z)
-    R[1, 0] = 2.0 * (x * y + w * z)
-    R[0, 2] = 2.0 * (x * z + w * y)
-    R[2, 0] = 2.0 * (x * z - w * y)
-    R[1, 2] = 2.0 * (y * z - w * x)
-    R[2, 1] = 2.0 * (y * z + w * x)
 
 
 @kernel

@@ -20,6 +20,8 @@ import mujoco
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from wbc_bench.jit import kernel
+
 __all__ = [
     "skew",
     "vee",
@@ -36,6 +38,8 @@ __all__ = [
     "quat_xyzw_to_wxyz",
     "quat_to_rotation",
     "rotation_to_quat",
+    "mat2quat_kernel",
+    "quat2mat_kernel",
 ]
 
 Array = NDArray[np.float64]
@@ -243,6 +247,59 @@ def rotation_to_quat(R: ArrayLike) -> Array:
     return q
 
 
+@kernel
+def mat2quat_kernel(R, q):  # pragma: no cover - compiled
+    """Unit quaternion (w, x, y, z) of rotation R (Shepperd's branches, as mju_mat2Quat)."""
+    tr = R[0, 0] + R[1, 1] + R[2, 2]
+    if tr > 0.0:
+        s = 2.0 * math.sqrt(tr + 1.0)
+        q[0], q[1], q[2], q[3] = 0.25 * s, (R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s
+    elif R[0, 0] > R[1, 1] and R[0, 0] > R[2, 2]:
+        s = 2.0 * math.sqrt(1.0 + R[0, 0] - R[1, 1] - R[2, 2])
+        q[0], q[1], q[2], q[3] = (R[2, 1] - R[1, 2]) / s, 0.25 * s, (R[0, 1] + R[1, 0]) / s, (R[0, 2] + R[2, 0]) / s
+    elif R[1, 1] > R[2, 2]:
+        s = 2.0 * math.sqrt(1.0 + R[1, 1] - R[0, 0] - R[2, 2])
+        q[0], q[1], q[2], q[3] = (R[0, 2] - R[2, 0]) / s, (R[0, 1] + R[1, 0]) / s, 0.25 * s, (R[1, 2] + R[2, 1]) / s
+    else:
+        s = 2.0 * math.sqrt(1.0 + R[2, 2] - R[0, 0] - R[1, 1])
+        q[0], q[1], q[2], q[3] = (R[1, 0] - R[0, 1]) / s, (R[0, 2] + R[2, 0]) / s, (R[1, 2] + R[2, 1]) / s, 0.25 * s
+    n = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    for i in range(4):
+        q[i] /= n
+
+
+@kernel
+def quat2mat_kernel(q, R):  # pragma: no cover - compiled
+    """Rotation matrix of quaternion q (w, x, y, z), normalised first (mju_quat2Mat)."""
+    n = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    w, x, y, z = q[0] / n, q[1] / n, q[2] / n, q[3] / n
+    R[0, 0] = w * w + x * x - y * y - z * z
+    R[1, 1] = w * w - x * x + y * y - z * z
+    R[2, 2] = w * w - x * x - y * y + z * z
+    R[0, 1] = 2.0 * (x * y - w * z)
+    R[1, 0] = 2.0 * (x * y + w * z)
+    R[0, 2] = 2.0 * (x * z + w * y)
+    R[2, 0] = 2.0 * (x * z - w * y)
+    R[1, 2] = 2.0 * (y * z - w * x)
+    R[2, 1] = 2.0 * (y * z + w * x)
+
+
+@kernel
+def _rotation_error(R, R_d, out):  # pragma: no cover - compiled
+    M = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            M[i, j] = R[i, 0] * R_d[j, 0] + R[i, 1] * R_d[j, 1] + R[i, 2] * R_d[j, 2]
+    q = np.empty(4)
+    mat2quat_kernel(M, q)
+    w, x, y, z = q[0], q[1], q[2], q[3]
+    if w < 0.0:
+        w, x, y, z = -w, -x, -y, -z
+    n = math.sqrt(x * x + y * y + z * z)
+    s = 2.0 / w if n < 1e-12 else 2.0 * math.atan2(n, w) / n
+    out[0], out[1], out[2] = s * x, s * y, s * z
+
+
 def rotation_error(R: ArrayLike, R_d: ArrayLike) -> Array:
     """World-frame rotation vector ``theta`` [rad] with ``R = exp(S(theta)) R_d``.
 
@@ -250,14 +307,9 @@ def rotation_error(R: ArrayLike, R_d: ArrayLike) -> Array:
     ``R_DA = R_D^T R_A`` (4.2) has the rotation vector ``R_d^T theta`` (in the
     coordinates of the desired frame).
     """
-    q = np.empty(4)
-    mujoco.mju_mat2Quat(q, (np.asarray(R) @ np.asarray(R_d).T).ravel())
-    w, x, y, z = q.tolist()
-    if w < 0.0:
-        w, x, y, z = -w, -x, -y, -z
-    n = math.sqrt(x * x + y * y + z * z)
-    s = 2.0 / w if n < 1e-12 else 2.0 * math.atan2(n, w) / n
-    return np.array([s * x, s * y, s * z])
+    out = np.empty(3)
+    _rotation_error(np.asarray(R, dtype=float), np.asarray(R_d, dtype=float), out)
+    return out
 
 
 def quat_wxyz_to_xyzw(q: ArrayLike) -> Array:
