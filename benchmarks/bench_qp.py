@@ -178,7 +178,7 @@ def main() -> None:
     seq = make_sequence(args.ticks, args.seed)
     variants = [(b, b, None) for b in available_backends()]
     if "daqp" in available_backends():
-        variants.insert(1, ("daqp[daqp.solve, no model reuse]", "daqp", {"reuse_model": False}))
+        variants.insert(1, ("daqp[daqp.Model reused, warm start]", "daqp", {"reuse_model": True}))
     results = {}
     forces = {}
     medians: dict[str, list[float]] = {label: [] for label, _, _ in variants}

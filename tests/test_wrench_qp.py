@@ -10,6 +10,7 @@ import pytest
 from wbc_bench.wrench_qp import (
     G0,
     InvalidQPInput,
+    DaqpBackend,
     QPBackend,
     QPStatus,
     UnknownBackend,
@@ -17,9 +18,13 @@ from wbc_bench.wrench_qp import (
     analytic_distribution,
     available_backends,
     make_backend,
+    register_backend,
     stacked_contact_map,
 )
 
+# daqp's warm-started model (not the default since a cold solve is faster on these
+# problems) goes through the same tests as every backend
+register_backend("daqp_warm", lambda **o: DaqpBackend(reuse_model=True, **o))
 BACKENDS = available_backends()
 #: Backends that solve the QP exactly (active-set).  OSQP (ADMM) resolves the
 #: dominant residuum (Q_c) well but not the low-priority null-space

@@ -58,10 +58,13 @@ programming errors and raise :class:`InvalidQPInput` in :meth:`update`.
 
 Backends (import-guarded registry, :func:`available_backends`):
 
-* ``"daqp"`` (default): one ``daqp.Model`` set up once, then
-  ``Model.update(H, f, A, bupper, blower)`` + ``Model.solve()`` every tick; the
-  model keeps the previous active set as warm start.  Exact (dual active set).
-  ``reuse_model=False`` calls ``daqp.solve`` instead (for comparison).
+* ``"daqp"`` (default): ``daqp.solve`` every tick, cold (exact dual active set).
+  ``reuse_model=True`` keeps one ``daqp.Model`` and calls ``Model.update(H, f, A,
+  bupper, blower)`` + ``Model.solve()``, warm-started from the previous active set;
+  since H and A change every tick, ``Model.update`` refactorises anyway and costs more
+  than a cold solve (measured in the MCB loop, 6 s on each of Stand, Push, Stairs,
+  HandSupport, BoxLift, TablePush: solve 31-47 us cold vs 44-50 us warm, 1.0-2.4 vs
+  1.0 iterations on average).
 * ``"osqp"``: ADMM (OSQP 1.x) with a dense sparsity pattern set up once,
   ``update(Px, Ax, q, l, u)`` every tick, warm start, polishing on,
   ``eps_abs = eps_rel = 1e-7`` by default.  Accurate only when polishing
@@ -188,7 +191,11 @@ def _assemble_diagonal(AdT, F_c_des, F_ref, q, qc, reg, Ac, bc, lbc, has_lbc, su
 
 @kernel
 def _max_violation(A, x, lb, ub):  # pragma: no cover - compiled
-    """max over rows of max(A x - ub, lb - A x); -inf without rows."""
+    """max over rows of max(A x - ub, lb - A x); -inf without rows, NaN for a
+    non-finite x."""
+    for c in range(x.shape[0]):
+        if not math.isfinite(x[c]):
+            return np.nan
     v = -np.inf
     for r in range(A.shape[0]):
         s = 0.0
@@ -304,7 +311,8 @@ class QPBackend(Protocol):
 
 
 class DaqpBackend:
-    """daqp 0.11: ``daqp.Model`` reused across ticks (see module docstring).
+    """daqp 0.11: ``daqp.solve`` per tick, or a ``daqp.Model`` reused across ticks
+    (``reuse_model=True``; see module docstring).
 
     daqp facts (0.11, checked by introspection and experiment):
     ``Model.setup(H, f, A, bupper, blower)`` -> (exitflag, setup_time);
@@ -317,8 +325,9 @@ class DaqpBackend:
     +-inf bounds are accepted by setup, but a warm-started active row whose
     bound becomes +inf yields exitflag 1 with x = NaN; bounds are therefore
     clipped to +-1e30 (DAQP's infinity), which daqp handles correctly.
-    Measured: model reuse + update needs ~1 iteration on warm problems versus
-    ~46 for a cold ``daqp.solve``.
+    Measured on the MCB problems (4 end-effectors, 24 variables, 44-59 rows): a cold
+    ``daqp.solve`` needs 1-3 iterations; model reuse ~1, but its update refactorises
+    the changed H and A and is slower in total (``benchmarks/bench_qp.py``).
     """
 
     name = "daqp"
@@ -326,7 +335,7 @@ class DaqpBackend:
     default_feasibility_tol = 1e-6
     INF = 1e30  # DAQP_INF
 
-    def __init__(self, reuse_model: bool = True, **settings: Any) -> None:
+    def __init__(self, reuse_model: bool = False, **settings: Any) -> None:
         self._reuse = bool(reuse_model)
         self._settings = {**self.DEFAULT_SETTINGS, **settings}
         self._model = None
@@ -1041,8 +1050,8 @@ class WrenchDistributionQP:
             self._backend_ready = False  # set the backend up afresh next tick
             backend.status = f"exception: {exc!r}"
         max_viol = float("nan")
-        if x is not None and x.shape == (self.n_var,) and math.isfinite(float(x.sum())):
-            max_viol = self.max_violation(x)
+        if x is not None and x.shape == (self.n_var,):
+            max_viol = self.max_violation(x)  # NaN for a non-finite x
             ok = ok and max_viol <= self.feasibility_tol
         else:
             ok = False
@@ -1064,7 +1073,8 @@ class WrenchDistributionQP:
 
     # --------------------------------------------------------------- utilities
     def max_violation(self, F: np.ndarray) -> float:
-        """max over rows of ``max(A F - ub, lb - A F)`` for the current data."""
+        """max over rows of ``max(A F - ub, lb - A F)`` for the current data (NaN if F
+        is not finite)."""
         return float(_max_violation(self.A, np.asarray(F, dtype=float), self.lb, self.ub))
 
     def unconstrained_solution(self) -> np.ndarray:
