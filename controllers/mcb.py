@@ -140,6 +140,43 @@ def _null_space_torque(M_qq, JT, tau_pose, damping, out):  # pragma: no cover - 
     return True
 
 
+@kernel
+def _rotate_wrench(R, w, out):  # pragma: no cover - compiled
+    """out = diag(R, R) w: a wrench from the contact frame to world-aligned coordinates."""
+    for i in range(3):
+        out[i] = R[i, 0] * w[0] + R[i, 1] * w[1] + R[i, 2] * w[2]
+        out[3 + i] = R[i, 0] * w[3] + R[i, 1] * w[4] + R[i, 2] * w[5]
+
+
+@kernel
+def _joint_torques(JT, F, M_qq, q, v, q_d, K_pose, D_pose, damping, null_space, out):  # pragma: no cover
+    """tau = -J'^T F (6.17) + N_null tau_pose with the posture PD tau_pose = -K (q - q_d)
+    - D qdot (6.33) projected by :func:`_null_space_torque` (if ``null_space``)."""
+    n, m = JT.shape
+    if null_space:
+        tp = np.empty(n)
+        for j in range(n):
+            tp[j] = -K_pose[j] * (q[7 + j] - q_d[j]) - D_pose[j] * v[6 + j]
+        if not _null_space_torque(M_qq, JT, tp, damping, out):
+            return False
+    else:
+        out[:] = 0.0
+    for j in range(n):
+        s = 0.0
+        for c in range(m):
+            s += JT[j, c] * F[c]
+        out[j] -= s
+    return True
+
+
+@kernel
+def _normalized_action(tau, act, tau_max, out):  # pragma: no cover - compiled
+    """The env's action: tau[act] / tau_max clipped to [-1, 1]."""
+    for k in range(act.shape[0]):
+        a = tau[act[k]] / tau_max[k]
+        out[k] = 1.0 if a > 1.0 else (-1.0 if a < -1.0 else a)
+
+
 def _damping(K: np.ndarray, m: float, zeta: float) -> np.ndarray:
     return 2.0 * zeta * np.sqrt(np.asarray(K, float) * m)
 
@@ -280,7 +317,7 @@ class MCB:
     def reset(self) -> None:
         self._initialized = False
         self.support = self._support0.copy()
-        self._use_sup_cpl = self.support.copy()
+        self._use_sup_cpl = [bool(x) for x in self.support]  # Python bools: compared with `is`
         self._rows_active = self.support.copy()
         self._F_def_local = np.zeros((len(self.ee), 6))  # of the interaction task (6.12)
         self._F_def_sup = np.zeros((len(self.ee), 6))  # support default wrenches (6.108)
@@ -525,13 +562,16 @@ class MCB:
         t1 = time.perf_counter()
         self.diagnostics["tick_time_s"] = t1 - t0
         self.diagnostics["state_time_s"] = t_state - t0
-        return np.clip(tau[self.act] / self.tau_max, -1.0, 1.0)
+        action = np.empty(len(self.act))
+        _normalized_action(tau, self.act, self.tau_max, action)
+        return action
 
     def _control(self, st: RobotState) -> tuple[np.ndarray, np.ndarray]:
         g, psi = self.gains, len(self.ee)
         # (6.1): CoM compliance at C (x_c, R_c = R_b), v_c = (xdot_c, omega_b)
         v_c = st.nu[0:6]
-        v_cd = self.v_cd if self.v_cd.any() else None  # None: the fixed-setpoint short path
+        moving = bool(self.v_cd.any())  # a moving CoM setpoint (MCB+, MCB-PC)
+        v_cd = self.v_cd if moving else None  # None: the fixed-setpoint short path
         F_c, V_c = self.com_cpl.wrench(st.x_c, st.R_b, v_c, self.x_cd, self.R_cd, v_cd)
         V_int = 0.0
         self._AdT = st.AdT_stack
@@ -564,7 +604,7 @@ class MCB:
             else:  # fader (6.7.3)
                 fs = tr.state(self.time)
                 rows_active[i] = fs.rows_active
-                use_sup = fs.support_phase
+                use_sup = bool(fs.support_phase)
                 self._W[s] = fs.weight
                 F_def_local = fs.F_def_local
                 if fs.done:
@@ -574,7 +614,7 @@ class MCB:
                         self._reanchor(name, R_i, st.frame_pos[name])
                     else:
                         self._update_estimator_weights()
-            if use_sup != self._use_sup_cpl[i]:  # compliance switch: restart at the current pose
+            if use_sup is not self._use_sup_cpl[i]:  # compliance switch: restart at the current pose
                 if not toe:  # (a toe-off / edge keeps its setpoint: its five DoFs interact throughout)
                     self.ee_target[name] = (st.frame_pos[name].copy(), R_i.copy())
                 self._use_sup_cpl[i] = use_sup
@@ -583,8 +623,7 @@ class MCB:
                 r = slice(int(self._row_off[i]), int(self._row_off[i + 1]))
                 self.contact_models[i].world_qp_rows(R_i, self._A[r], self._lb[r], self._b[r])
             # default wrench: contact frame -> world-aligned
-            np.matmul(R_i, F_def_local[0:3], out=self._F_def[6 * i : 6 * i + 3])
-            np.matmul(R_i, F_def_local[3:6], out=self._F_def[6 * i + 3 : 6 * i + 6])
+            _rotate_wrench(R_i, F_def_local, self._F_def[s])
             if self._has_ff[i]:  # feedforward wrench applied by the robot (world-aligned)
                 self._F_def[s] -= self._F_ff[i]
             if toe:
@@ -598,7 +637,7 @@ class MCB:
                     self._F_ref[s] = self._F_def[s]
             else:  # interaction compliance, reference -F_cpl (6.12)
                 v_d = self._ee_vd.get(name)  # a tracked interaction trajectory (MCB+, 6.3: Delta v_int)
-                if v_d is None and self.v_cd.any():  # setpoints moving with the CoM setpoint (MCB-PC, 6.4.2)
+                if v_d is None and moving:  # setpoints moving with the CoM setpoint (MCB-PC, 6.4.2)
                     w = self.v_cd[3:6]
                     v_d = np.r_[self.v_cd[0:3] + np.cross(w, x_d - self.x_cd), w]
                 F_cpl, V_i = self.int_cpl.wrench(st.frame_pos[name], R_i, st.frame_vel[name], x_d, R_d, v_d)
@@ -614,12 +653,12 @@ class MCB:
                        JT_act, self.tau_max, lb_contact=self._lb, check=False)  # our own arrays
         sol = self.qp.solve()
         F = sol.F
-        tau = -self._JT @ F  # (6.17)
+        tau = np.empty(self.n)  # -J'^T F (6.17) + N_null tau_pose (6.31), (6.33)
+        if not _joint_torques(self._JT, F, st.M_qq, st.q, st.v, self.q_d, self.K_pose, self.D_pose,
+                              self.gains.null_damping, self.null_space, tau):
+            raise np.linalg.LinAlgError("M_qq is not positive definite")
         if tau_ff is not None:
             tau += tau_ff  # (6.50)
-        if self.null_space:
-            tau_pose = -self.K_pose * (st.q[7:] - self.q_d) - self.D_pose * st.v[6:]
-            tau += self._null_projected(st, tau_pose)
         # diagnostics
         e_rot = rotation_error(st.R_b, self.R_cd)
         V = st.kinetic_energy + V_c + V_int  # storage function (6.23); 1/2 nu^T M nu = 1/2 v^T M_pin v
