@@ -75,6 +75,7 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import EzPickle
 
+from wbc_bench.jit import kernel
 from wbc_bench.physics import PhysicsQuantities
 from wbc_bench.robot import JOINTS, NECK_JOINTS, RobotParams, RobotSpec, toro_like_spec
 from wbc_bench.envs.scene import build_scene, finalize_scene
@@ -105,6 +106,24 @@ def tolerance(x: float, bound: float, margin: float) -> float:
     """
     d = max(0.0, abs(x) - bound) / margin
     return math.exp(-0.5 * (d * 2.1459660262893472) ** 2)  # value 0.1 at d = 1
+
+
+@kernel
+def _energy_flow(F, V, inv_tau_max):  # pragma: no cover - compiled
+    """Over a step's physics steps (rows): sum tau^T qdot, sum |tau|^T |qdot| and the
+    largest |tau| / tau_max."""
+    e_in = 0.0
+    e_abs = 0.0
+    ratio = 0.0
+    for i in range(F.shape[0]):
+        for j in range(F.shape[1]):
+            f, v = F[i, j], V[i, j]
+            e_in += f * v
+            e_abs += abs(f) * abs(v)
+            r = abs(f) * inv_tau_max[j]
+            if r > ratio or r != r:
+                ratio = r
+    return e_in, e_abs, ratio
 
 
 @dataclass
@@ -231,7 +250,7 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
         if not np.array_equal(self._act_ids, np.arange(len(JOINTS))):
             raise RuntimeError("the torque actuators must come first, in JOINTS order")
         self._act_sl = slice(0, len(JOINTS))
-        self._F, self._V, self._P = (np.zeros((int(cfg.frame_skip), len(JOINTS))) for _ in range(3))
+        self._F, self._V = (np.zeros((int(cfg.frame_skip), len(JOINTS))) for _ in range(2))
         self._neck_act = np.array([m.actuator(n).id for n, _, _ in NECK_JOINTS])
         self.tau_max = np.array([j.tau_max for j in JOINTS])
         self._inv_tau_max = 1.0 / self.tau_max
@@ -303,7 +322,6 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
         self._ctrl_act = d.ctrl[self._act_sl]
         self._force_act = d.actuator_force[self._act_sl]
         self._vel_act = d.actuator_velocity[self._act_sl]
-        self._absF = np.zeros_like(self._F)
         self._pd_scale = float(cfg.pd_action_scale)
         self._torque_mode = cfg.control == "torque"
         #: True when the category perturbs the physics before every physics step; the
@@ -520,10 +538,7 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
             self.quantities.contact_wrenches(self._wrench)  # instant t of the last step
         mujoco.mj_step1(m, d)
         # energy flow and torque ratio over the step's physics steps
-        absF = np.abs(F, out=self._absF)
-        e_in = float(F.ravel().dot(V.ravel()))
-        e_abs = float(absF.ravel().dot(np.abs(V, out=self._P).ravel()))
-        ratio = float(np.multiply(absF, self._inv_tau_max, out=absF).max())
+        e_in, e_abs, ratio = _energy_flow(F, V, self._inv_tau_max)
         self._steps += 1
         dt = self.dt_physics
         info = self._info(ratio, e_abs * dt, e_in * dt)
@@ -559,11 +574,11 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
         }
         if self._full_info:
             W = self._wrench.copy()
-            local = q.local_wrenches(W)
+            local, cop = q.local_wrenches_and_cop(W)
             info["contact_wrench"] = W
             info["contact_wrench_local"] = local
             info["contact_pos"] = q.frame_pos()
-            info["cop"] = q.cop(local)
+            info["cop"] = cop
             info["contact_active"] = local[:, 2] >= 5.0
             info["tau"] = self._force_act.copy()
         info.update(self._task_info())

@@ -242,3 +242,38 @@ def test_cli_run_passes_env_kwargs(capsys):
     assert s["survived"]
     rc = main(["run", "wbc_bench/Stand-v0", "--seconds", "0.01", "--quiet", "--env-kwarg", "nope=1"])
     assert rc == 2 and "unknown keyword argument(s) ['nope']" in capsys.readouterr().err
+
+
+def test_compiled_contact_quantities_match_their_definitions():
+    """The per-step kernels: contact wrench = cfrc_ext shifted from the subtree CoM to the
+    frame origin, its contact-frame rotation and CoP (3.29)-(3.30), and the energy flow /
+    torque-ratio sums, equal their NumPy definitions."""
+    import mujoco
+
+    from wbc_bench.envs.base import _energy_flow
+
+    env = gym.make("wbc_bench/Stand-v0").unwrapped
+    env.reset(seed=0)
+    for _ in range(50):
+        env.step(np.zeros(25))
+    mujoco.mj_forward(env.model, env.data)
+    q, d = env.quantities, env.data
+    W = q.contact_wrenches().copy()
+    ext = d.cfrc_ext[q.frame_body]
+    r = d.subtree_com[q.root] - d.site_xpos[q.frame_site]
+    np.testing.assert_allclose(W[:, :3], ext[:, 3:], atol=1e-12)
+    np.testing.assert_allclose(W[:, 3:], ext[:, :3] + np.cross(r, ext[:, 3:]), atol=1e-9)
+    assert W[:, 2].sum() > 100.0  # the feet carry the robot
+    local, cop = q.local_wrenches_and_cop(W)
+    R = d.site_xmat[q.frame_site].reshape(-1, 3, 3)
+    np.testing.assert_allclose(local[:, :3], np.einsum("kji,kj->ki", R, W[:, :3]), atol=1e-9)
+    np.testing.assert_allclose(local[:, 3:], np.einsum("kji,kj->ki", R, W[:, 3:]), atol=1e-9)
+    on = local[:, 2] >= 5.0
+    np.testing.assert_allclose(cop[on], np.c_[-local[on, 4], local[on, 3]] / local[on, 2:3], atol=1e-12)
+    assert np.all(cop[~on] == 0.0) and on.sum() >= 2
+    rng = np.random.default_rng(0)
+    F, V, inv = rng.normal(size=(20, 25)), rng.normal(size=(20, 25)), rng.uniform(0.01, 0.1, 25)
+    e_in, e_abs, ratio = _energy_flow(F, V, inv)
+    assert e_in == pytest.approx(float((F * V).sum()), rel=1e-12)
+    assert e_abs == pytest.approx(float((abs(F) * abs(V)).sum()), rel=1e-12)
+    assert ratio == float((abs(F) * inv).max())

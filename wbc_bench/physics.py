@@ -19,9 +19,41 @@ from typing import Sequence
 import mujoco
 import numpy as np
 
+from wbc_bench.jit import kernel
 from wbc_bench.robot import ContactFrame
 
 __all__ = ["PhysicsQuantities"]
+
+
+@kernel
+def _contact_wrenches(cfrc_ext, frame_body, com, site_xpos, frame_site, out):  # pragma: no cover
+    """out[i] = (f, tau_c + (c - x_i) x f) from cfrc_ext = (tau_c, f) of each frame's body."""
+    for i in range(frame_body.shape[0]):
+        b, s = frame_body[i], frame_site[i]
+        fx, fy, fz = cfrc_ext[b, 3], cfrc_ext[b, 4], cfrc_ext[b, 5]
+        rx, ry, rz = com[0] - site_xpos[s, 0], com[1] - site_xpos[s, 1], com[2] - site_xpos[s, 2]
+        out[i, 0], out[i, 1], out[i, 2] = fx, fy, fz
+        out[i, 3] = cfrc_ext[b, 0] + ry * fz - rz * fy
+        out[i, 4] = cfrc_ext[b, 1] + rz * fx - rx * fz
+        out[i, 5] = cfrc_ext[b, 2] + rx * fy - ry * fx
+
+
+@kernel
+def _local_wrenches_and_cop(W, site_xmat, frame_site, f_threshold, local, cop):  # pragma: no cover
+    """Wrenches rotated into the contact frames (diag(R^T, R^T) W) and their CoP
+    (p_x = -tau_y / f_z, p_y = tau_x / f_z; 0 where f_z < f_threshold)."""
+    for i in range(W.shape[0]):
+        s = frame_site[i]
+        for j in range(3):  # R^T w: column j of R (site_xmat is row-major R)
+            local[i, j] = site_xmat[s, j] * W[i, 0] + site_xmat[s, 3 + j] * W[i, 1] + site_xmat[s, 6 + j] * W[i, 2]
+            local[i, 3 + j] = site_xmat[s, j] * W[i, 3] + site_xmat[s, 3 + j] * W[i, 4] + site_xmat[s, 6 + j] * W[i, 5]
+        fz = local[i, 2]
+        if fz >= f_threshold:
+            cop[i, 0] = -local[i, 4] / fz
+            cop[i, 1] = local[i, 3] / fz
+        else:
+            cop[i, 0] = 0.0
+            cop[i, 1] = 0.0
 
 
 class PhysicsQuantities:
@@ -48,8 +80,8 @@ class PhysicsQuantities:
         self.m, self.d = model, data
         self.frames = tuple(contact_frames)
         self.root = model.body(root_body).id
-        self.frame_site = np.array([model.site(f.site).id for f in self.frames], dtype=int)
-        self.frame_body = np.array([model.body(f.body).id for f in self.frames], dtype=int)
+        self.frame_site = np.array([model.site(f.site).id for f in self.frames], dtype=np.int64)
+        self.frame_body = np.array([model.body(f.body).id for f in self.frames], dtype=np.int64)
         self.fall_height = float(fall_height)
         # robot geoms: those in the subtree of the root body
         robot_bodies = np.zeros(model.nbody, dtype=bool)
@@ -118,22 +150,13 @@ class PhysicsQuantities:
         x f. Elementwise numpy on preallocated buffers: this runs once per env step.
         """
         out = self._buf6 if out is None else out
-        ext = self._cfrc_ext.take(self.frame_body, axis=0)  # (k, 6): torque, force at c
-        f = ext[:, 3:6]
-        r = np.subtract(self._subtree_com[self.root], self._site_xpos.take(self.frame_site, axis=0), out=self._r)
-        i120, i201 = self._i120, self._i201
-        cr = np.multiply(r.take(i120, axis=1), f.take(i201, axis=1), out=self._cr)
-        cr -= r.take(i201, axis=1) * f.take(i120, axis=1)
-        out[:, 0:3] = f
-        np.add(ext[:, 0:3], cr, out=out[:, 3:6])
+        _contact_wrenches(self._cfrc_ext, self.frame_body, self._subtree_com[self.root], self._site_xpos,
+                          self.frame_site, out)
         return out
 
     def local_wrenches(self, W: np.ndarray) -> np.ndarray:
         """Rotate world-aligned wrenches (k, 6) into the contact frames."""
-        R = self._site_xmat.take(self.frame_site, axis=0).reshape(-1, 3, 3)
-        # (k,3,3)^T @ (k,3,2): force and torque columns in one batched product
-        loc = np.matmul(R.transpose(0, 2, 1), W.reshape(-1, 2, 3).transpose(0, 2, 1))
-        return loc.transpose(0, 2, 1).reshape(-1, 6)
+        return self.local_wrenches_and_cop(W)[0]
 
     def cop(self, local: np.ndarray, f_threshold: float = 5.0) -> np.ndarray:
         """(k, 2) centre of pressure in each contact frame; 0 where f_z < threshold.
@@ -148,6 +171,14 @@ class PhysicsQuantities:
         p *= inv[:, None]
         p[:, 0] *= -1.0
         return p
+
+    def local_wrenches_and_cop(self, W: np.ndarray, f_threshold: float = 5.0) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`local_wrenches` of ``W`` and their :meth:`cop` (fresh arrays), in one pass."""
+        k = W.shape[0]
+        local, cop = np.empty((k, 6)), np.empty((k, 2))
+        _local_wrenches_and_cop(np.ascontiguousarray(W, dtype=float), self._site_xmat, self.frame_site,
+                                float(f_threshold), local, cop)
+        return local, cop
 
     def forbidden_contact(self) -> bool:
         """True if a robot geom other than the allowed ones touches the ground."""
