@@ -108,6 +108,21 @@ def tolerance(x: float, bound: float, margin: float) -> float:
     return math.exp(-0.5 * (d * 2.1459660262893472) ** 2)  # value 0.1 at d = 1
 
 
+_tolerance = kernel(tolerance)  # its compiled twin, for the step kernels
+
+
+@kernel
+def _stance_shaping(quat, site_xpos, foot_sites, com):  # pragma: no cover - compiled
+    """(upright, com_centred) tolerances of :meth:`MultiContactBalanceEnv._reward_terms`:
+    the pelvis tilt 2 asin |(q_x, q_y)| (0.1 rad bound, 0.5 margin) and the horizontal
+    distance of the CoM to the feet midpoint (3 cm bound, 10 cm margin)."""
+    tilt = 2.0 * math.asin(min(1.0, math.hypot(quat[1], quat[2])))
+    a, b = foot_sites[0], foot_sites[1]
+    ex = com[0] - 0.5 * (site_xpos[a, 0] + site_xpos[b, 0])
+    ey = com[1] - 0.5 * (site_xpos[a, 1] + site_xpos[b, 1])
+    return _tolerance(tilt, 0.1, 0.5), _tolerance(math.hypot(ex, ey), 0.03, 0.10)
+
+
 @kernel
 def _energy_flow(F, V, inv_tau_max):  # pragma: no cover - compiled
     """Over a step's physics steps (rows): sum tau^T qdot, sum |tau|^T |qdot| and the
@@ -124,6 +139,42 @@ def _energy_flow(F, V, inv_tau_max):  # pragma: no cover - compiled
             if r > ratio or r != r:
                 ratio = r
     return e_in, e_abs, ratio
+
+
+@kernel
+def _fill_info(sd, src, W, site_xmat, site_xpos, frame_site, tau, f_threshold, full, buf):  # pragma: no cover
+    """The numbers of one step's ``info`` in one fresh buffer (the dict holds views):
+    ``sd[src]`` (CoM position and velocity, base position and quaternion), then if
+    ``full``: the contact wrenches W (k, 6), rotated into the contact frames, the frames'
+    positions, their CoP (p_x = -tau_y / f_z, p_y = tau_x / f_z; 0 where f_z <
+    f_threshold), the joint torques."""
+    n = src.shape[0]
+    for i in range(n):
+        buf[i] = sd[src[i]]
+    if not full:
+        return
+    k = W.shape[0]
+    o_w, o_l = n, n + 6 * k
+    o_p = o_l + 6 * k
+    o_c = o_p + 3 * k
+    o_t = o_c + 2 * k
+    for i in range(k):
+        s = frame_site[i]
+        for j in range(6):
+            buf[o_w + 6 * i + j] = W[i, j]
+        for j in range(3):  # R^T w with R = site_xmat (row-major)
+            buf[o_l + 6 * i + j] = site_xmat[s, j] * W[i, 0] + site_xmat[s, 3 + j] * W[i, 1] + site_xmat[s, 6 + j] * W[i, 2]
+            buf[o_l + 6 * i + 3 + j] = site_xmat[s, j] * W[i, 3] + site_xmat[s, 3 + j] * W[i, 4] + site_xmat[s, 6 + j] * W[i, 5]
+            buf[o_p + 3 * i + j] = site_xpos[s, j]
+        fz = buf[o_l + 6 * i + 2]
+        if fz >= f_threshold:
+            buf[o_c + 2 * i] = -buf[o_l + 6 * i + 4] / fz
+            buf[o_c + 2 * i + 1] = buf[o_l + 6 * i + 3] / fz
+        else:
+            buf[o_c + 2 * i] = 0.0
+            buf[o_c + 2 * i + 1] = 0.0
+    for j in range(tau.shape[0]):
+        buf[o_t + j] = tau[j]
 
 
 @dataclass
@@ -309,7 +360,8 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
             root_body=self.robot_spec.base_body, allowed_contact_geoms=allowed_geoms,
             fall_height=cfg.fall_height,
         )
-        self._foot_sites = np.array([m.site(self.robot_spec.contact(n).site).id for n in self.robot_spec.default_support])
+        self._foot_sites = np.array([m.site(self.robot_spec.contact(n).site).id for n in self.robot_spec.default_support],
+                                    dtype=np.int64)
         self._key_stand = m.key("stand").id
         self._renderer: mujoco.Renderer | None = None
         self._viewer = None
@@ -328,8 +380,14 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
         #: step loop then calls the hook and keeps the mj_step2/mj_step1 split per step.
         self._has_substep_hook = type(self)._before_substep is not MultiContactBalanceEnv._before_substep
         sl_ = self._obs_slices
-        self._info_slices = (self._com_sl, self._comvel_sl, sl_["base_pos"], sl_["base_quat"])
-        self._info_end = max(x.stop for x in self._info_slices)
+        #: info's sensordata entries (CoM position, velocity, base position, quaternion) and
+        #: the size of its buffer (those 13, then per contact frame wrench, local wrench,
+        #: position, CoP, then the joint torques; see _fill_info)
+        self._info_src = np.concatenate([np.arange(x.start, x.stop) for x in
+                                         (self._com_sl, self._comvel_sl, sl_["base_pos"], sl_["base_quat"])])
+        assert self._info_src.shape == (13,)
+        self._n_frames = len(self.contact_frame_names)
+        self._info_size = 13 + (17 * self._n_frames + self.n_act if self._full_info else 0)
         self._obs_items = tuple((k, self._obs_slices[k]) for k in self._sensor_obs_keys)
         #: flat observations that are one contiguous run of sensordata: a single copy
         self._flat_slice: slice | None = None
@@ -370,15 +428,12 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
         feet midpoint (3 cm bound, 10 cm margin); ``control`` = -1e-3 x mean squared
         normalized action. Each is scaled by the step duration, so returns are per second.
         """
-        _, qx, qy, _ = info["base_quat"].tolist()
-        tilt = 2.0 * math.asin(min(1.0, math.hypot(qx, qy)))
-        (lx, ly, _), (rx, ry, _) = self.data.site_xpos.take(self._foot_sites, axis=0).tolist()
-        cx, cy, _ = info["com_pos"].tolist()
-        com_err = math.hypot(cx - 0.5 * (lx + rx), cy - 0.5 * (ly + ry))
+        upright, centred = _stance_shaping(info["base_quat"], self.data.site_xpos, self._foot_sites,
+                                           info["com_pos"])
         return {
             "alive": self.dt,
-            "upright": self.dt * tolerance(tilt, 0.1, 0.5),
-            "com_centred": self.dt * tolerance(com_err, 0.03, 0.10),
+            "upright": self.dt * upright,
+            "com_centred": self.dt * centred,
             "control": -self.dt * 1e-3 * self._action_sq / self.n_act,
         }
 
@@ -555,16 +610,17 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
 
     def _info(self, ratio: float, e_abs: float, e_in: float) -> dict[str, Any]:
         d, q = self.data, self.quantities
-        sd = self._sd[: self._info_end].copy()
-        com_sl, comvel_sl, base_sl, quat_sl = self._info_slices
-        base_pos = sd[base_sl]
+        buf = np.empty(self._info_size)  # one fresh buffer a step; the arrays are views into it
+        _fill_info(self._sd, self._info_src, self._wrench, q._site_xmat, q._site_xpos, q.frame_site,
+                   self._force_act, 5.0, self._full_info, buf)
+        base_pos = buf[6:9]
         fallen = bool(base_pos[2] < q.fall_height or q.forbidden_contact())
         info = {
             "time": d.time,
-            "com_pos": sd[com_sl],
-            "com_vel": sd[comvel_sl],
+            "com_pos": buf[0:3],
+            "com_vel": buf[3:6],
             "base_pos": base_pos,
-            "base_quat": sd[quat_sl],
+            "base_quat": buf[9:13],
             "fallen": fallen,
             "tau_ratio_max": ratio,
             "energy_abs": e_abs,
@@ -573,15 +629,18 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
             "clip_count": self.clip_count,
         }
         if self._full_info:
-            W = self._wrench.copy()
-            local, cop = q.local_wrenches_and_cop(W)
-            info["contact_wrench"] = W
+            k = self._n_frames
+            o = 13 + 12 * k
+            local = buf[13 + 6 * k : o].reshape(k, 6)
+            info["contact_wrench"] = buf[13 : 13 + 6 * k].reshape(k, 6)
             info["contact_wrench_local"] = local
-            info["contact_pos"] = q.frame_pos()
-            info["cop"] = cop
+            info["contact_pos"] = buf[o : o + 3 * k].reshape(k, 3)
+            info["cop"] = buf[o + 3 * k : o + 5 * k].reshape(k, 2)
             info["contact_active"] = local[:, 2] >= 5.0
-            info["tau"] = self._force_act.copy()
-        info.update(self._task_info())
+            info["tau"] = buf[o + 5 * k :]
+        task = self._task_info()
+        if task:
+            info.update(task)
         return info
 
     # ------------------------------------------------------------ rendering
