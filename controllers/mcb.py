@@ -311,6 +311,11 @@ class MCB:
         self._A = np.zeros((int(self._row_off[-1]), 6))
         self._b = np.zeros(int(self._row_off[-1]))
         self._lb = np.full(int(self._row_off[-1]), -np.inf)
+        ro = [int(r) for r in self._row_off]
+        self._row_views = [(self._A[ro[i]:ro[i + 1]], self._lb[ro[i]:ro[i + 1]], self._b[ro[i]:ro[i + 1]])
+                           for i in range(psi)]  # per end-effector: its rows of A, lb, ub
+        self._F_def_v = [self._F_def[6 * i:6 * i + 6] for i in range(psi)]
+        self._F_ref_v = [self._F_ref[6 * i:6 * i + 6] for i in range(psi)]
         self.reset()
 
     # ------------------------------------------------------------- interface
@@ -459,8 +464,8 @@ class MCB:
         if fs is not None:  # fader on f_z only; the other DoFs stay interaction
             self._W[6 * i + 2] = fs.weight[2]
         x_d, R_d = self.ee_target[name]
-        F_cpl, V_i = self.toe_cpl.wrench(st.frame_pos[name], R_i, st.frame_vel[name], x_d, R_d)
-        np.subtract(self._F_def[s], F_cpl, out=self._F_ref[s])
+        V_i = self.toe_cpl.reference_wrench(self._F_def[s], st.frame_pos[name], R_i, st.frame_vel[name],
+                                            x_d, R_d, None, self._F_ref[s])
         self._F_ref[6 * i + 2] = self._F_def[6 * i + 2]
         return V_i
 
@@ -620,10 +625,10 @@ class MCB:
                 self._use_sup_cpl[i] = use_sup
             x_d, R_d = self.ee_target[name]
             if rows_active[i] and not toe:
-                r = slice(int(self._row_off[i]), int(self._row_off[i + 1]))
-                self.contact_models[i].world_qp_rows(R_i, self._A[r], self._lb[r], self._b[r])
+                self.contact_models[i].world_qp_rows(R_i, *self._row_views[i])
             # default wrench: contact frame -> world-aligned
-            _rotate_wrench(R_i, F_def_local, self._F_def[s])
+            F_def_i = self._F_def_v[i]
+            _rotate_wrench(R_i, F_def_local, F_def_i)
             if self._has_ff[i]:  # feedforward wrench applied by the robot (world-aligned)
                 self._F_def[s] -= self._F_ff[i]
             if toe:
@@ -631,8 +636,8 @@ class MCB:
                 continue
             if use_sup:
                 if self.support_compliance:
-                    F_cpl, _ = self.sup_cpl.wrench(st.frame_pos[name], R_i, st.frame_vel[name], x_d, R_d)
-                    np.subtract(self._F_def[s], F_cpl, out=self._F_ref[s])
+                    self.sup_cpl.reference_wrench(F_def_i, st.frame_pos[name], R_i, st.frame_vel[name], x_d, R_d,
+                                                  None, self._F_ref_v[i])
                 else:
                     self._F_ref[s] = self._F_def[s]
             else:  # interaction compliance, reference -F_cpl (6.12)
@@ -640,9 +645,8 @@ class MCB:
                 if v_d is None and moving:  # setpoints moving with the CoM setpoint (MCB-PC, 6.4.2)
                     w = self.v_cd[3:6]
                     v_d = np.r_[self.v_cd[0:3] + np.cross(w, x_d - self.x_cd), w]
-                F_cpl, V_i = self.int_cpl.wrench(st.frame_pos[name], R_i, st.frame_vel[name], x_d, R_d, v_d)
-                V_int += V_i
-                np.subtract(self._F_def[s], F_cpl, out=self._F_ref[s])
+                V_int += self.int_cpl.reference_wrench(F_def_i, st.frame_pos[name], R_i, st.frame_vel[name],
+                                                       x_d, R_d, v_d, self._F_ref_v[i])
         F_c = self._com_wrench(st, F_c, v_c)
         F_ff, tau_ff = self._feedforward(st)
         F_des = self.sigma_g * st.mass * G0 + F_c  # (6.6); sigma_g of MCB-PC (6.65)

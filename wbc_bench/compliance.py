@@ -107,6 +107,15 @@ def _wrench_diagonal_kernel(x, R, v, x_d, R_d, v_d, has_vd, frame_w, p, tr_K_co,
     return 0.5 * (k0 * ex * ex + k1 * ey * ey + k2 * ez * ez) + tr_K_co - (c0 * m[0, 0] + c1 * m[1, 1] + c2 * m[2, 2])
 
 
+@kernel
+def _reference_diagonal_kernel(x, R, v, x_d, R_d, v_d, has_vd, frame_w, p, tr_K_co, base, out):  # pragma: no cover
+    """out = base - F_cpl with F_cpl of :func:`_wrench_diagonal_kernel`; returns V."""
+    V = _wrench_diagonal_kernel(x, R, v, x_d, R_d, v_d, has_vd, frame_w, p, tr_K_co, out)
+    for i in range(6):
+        out[i] = base[i] - out[i]
+    return V
+
+
 class CartesianCompliance:
     """Spring-damper of thesis Chapter 4 acting on frame F_A towards F_D.
 
@@ -258,6 +267,19 @@ class CartesianCompliance:
         return out
 
     # -- main entry ---------------------------------------------------------------------
+
+    def reference_wrench(self, base: Array, x: Array, R: Array, v: Array, x_d: Array, R_d: Array,
+                         v_d: Array | None, out: Array) -> float:
+        """``out = base - F_A`` with the compliance wrench F_A of :meth:`wrench` — the cQP
+        reference of an end-effector under this compliance (6.12, 6.107: F_def - F_cpl) —
+        for float64 arrays (no conversions: the control tick). Returns V."""
+        if self._p_fast is None:
+            F, V = self.wrench(x, R, v, x_d, R_d, v_d)
+            np.subtract(base, F, out=out)
+            return V
+        has_vd = v_d is not None
+        return _reference_diagonal_kernel(x, R, v, x_d, R_d, v_d if has_vd else self._no_vd, has_vd,
+                                          self._frame_w, self._p_fast, self._tr_K_co, base, out)
 
     def wrench(
         self,
