@@ -68,7 +68,9 @@ def test_dynamics_match_mujoco(pair, seed):
     assert _rel(M_pin, T.T @ M_mj @ T) < 1e-8
     Tdot_v = np.zeros(mj.nv)
     Tdot_v[0:3] = T[0:3, 0:3] @ np.cross(v[3:6], v[0:3])
+    st.h_bar  # the bias forces are computed on first read of a lazy quantity
     assert _rel(model.data.nle, T.T @ (h_mj + M_mj @ Tdot_v)) < 1e-8
+    np.testing.assert_allclose(st.xdot_c, d.subtree_linvel[mj.body("pelvis").id], atol=1e-9)
     # CoM and its Jacobian (MuJoCo: subtree of the root body)
     pelvis = mj.body("pelvis").id
     assert _rel(st.x_c, d.subtree_com[pelvis]) < 1e-8
@@ -83,6 +85,8 @@ def test_dynamics_match_mujoco(pair, seed):
         J_mj = np.vstack([jp, jr])[:, perm] @ T
         J_pin = pin.getFrameJacobian(model.pin_model, model.data, model._frame_ids[name], pin.LOCAL_WORLD_ALIGNED)
         assert _rel(J_pin, J_mj) < 1e-8, name
+        k = model.frames.index(name)  # the tick's own Jacobian (compiled, from the joint Jacobians)
+        assert _rel(model._buf["J_stack"][6 * k : 6 * k + 6], J_mj) < 1e-8, name
         np.testing.assert_allclose(st.frame_pos[name], d.site_xpos[site], atol=1e-10)
         np.testing.assert_allclose(st.frame_rot[name], d.site_xmat[site].reshape(3, 3), atol=1e-10)
 

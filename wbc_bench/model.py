@@ -104,13 +104,14 @@ class RobotState:
 
 
 @kernel
-def _tick_terms(M, J, Jcom, com, vcom, R_b, v, inv_mass, support, H, P, Rs, has_off, off_d, off_R,
+def _tick_terms(M, J, Jcom, com, R_b, v, inv_mass, support, H, P, Rs, has_off, off_d, off_R,
                 v_bar, nu, x_c, xdot_c, M_qq, J_stack, Jp, AdT, fvel):  # pragma: no cover - compiled
-    """The arithmetic of :meth:`RobotModel.update` after Pinocchio's ``computeAllTerms``
+    """The arithmetic of :meth:`RobotModel.update` after Pinocchio's kinematic terms
     (M upper triangle, joint Jacobians ``J`` in the WORLD convention, CoM and its
     Jacobian). Writes the output arrays and returns the kinetic energy 1/2 v^T M v.
 
-    * ``v_bar`` = (R_b v_lin, R_b v_ang, qdot) (3.9); ``nu`` = (xdot_c, omega_b, qdot) (3.20);
+    * ``v_bar`` = (R_b v_lin, R_b v_ang, qdot) (3.9); ``xdot_c`` = J_com v;
+      ``nu`` = (xdot_c, omega_b, qdot) (3.20);
     * ``M_qq`` = M_pin,qq - P^T P / m with P = M_pin[0:3, 6:] (both triangles);
     * task-frame Jacobians, LOCAL_WORLD_ALIGNED: the columns of the frame's supporting
       joints (``support[k]``) of ``J`` shifted to the frame's origin p, v_p = v_o + w x p;
@@ -130,8 +131,11 @@ def _tick_terms(M, J, Jcom, com, vcom, R_b, v, inv_mass, support, H, P, Rs, has_
         v_bar[i] = a
         v_bar[3 + i] = w
         x_c[i] = com[i]
-        xdot_c[i] = vcom[i]
-        nu[i] = vcom[i]
+        c = 0.0
+        for j in range(nv):
+            c += Jcom[i, j] * v[j]
+        xdot_c[i] = c
+        nu[i] = c
         nu[3 + i] = w
     for j in range(6, nv):
         v_bar[j] = v[j]
@@ -401,10 +405,16 @@ class RobotModel:
         The returned arrays are buffers of this model, overwritten by the next call.
         Coordinate-invariant shortcuts keep the tick small: frame twists are J_i v (any
         coordinates), the joint block of the Jacobians w.r.t. v_bar equals Pinocchio's,
-        and xdot_c is Pinocchio's CoM velocity.
+        and xdot_c = J_com v. The bias forces (``data.nle``, ``h_bar``) are computed only
+        when a lazy quantity is read.
         """
         model, data = self.pin_model, self.data
-        pin.computeAllTerms(model, data, q, v)  # FK, joint Jacobians, M (crba), nle, CoM, Jcom
+        # what the tick needs of computeAllTerms, without its velocity pass (nle is lazy,
+        # see _fill_lazy; xdot_c = J_com v in the kernel): M (upper triangle), the joint
+        # placements and Jacobians, the CoM and its Jacobian
+        pin.crba(model, data, q)
+        pin.computeJointJacobians(model, data, q)
+        pin.jacobianCenterOfMass(model, data, False)
         pin.updateFramePlacements(model, data)
         self._gen += 1
         b = self._buf
@@ -418,7 +428,7 @@ class RobotModel:
         if self._offsets_changed:
             self._pack_offsets()
         Jcom = data.Jcom
-        kin = _tick_terms(data.M, data.J, Jcom, data.com[0], data.vcom[0], R_b, v, 1.0 / self.mass,
+        kin = _tick_terms(data.M, data.J, Jcom, data.com[0], R_b, v, 1.0 / self.mass,
                           self._support_cols, H, Pf, Rs, self._has_off, self._off_d, self._off_R,
                           b["v_bar"], b["nu"], b["x_c"], b["xdot_c"], b["M_qq"], b["J_stack"],
                           b["Jp_stack"], b["AdT_stack"], b["frame_vel_stack"])
@@ -433,6 +443,7 @@ class RobotModel:
     def _fill_lazy(self, st: RobotState) -> None:
         """Compute the quantities of ``st`` that the tick does not need (see RobotState)."""
         data, b = self.data, self._buf
+        pin.nonLinearEffects(self.pin_model, data, st.q, st.v)  # C v + g (not needed by the tick)
         R_b = st.R_b
         M_pin = b["M_pin"]
         M_pin[:] = data.M
