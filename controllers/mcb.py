@@ -177,6 +177,17 @@ def _normalized_action(tau, act, tau_max, out):  # pragma: no cover - compiled
         out[k] = 1.0 if a > 1.0 else (-1.0 if a < -1.0 else a)
 
 
+@kernel
+def _carried_twist(v, x, p, out):  # pragma: no cover - compiled
+    """The twist at point p of a body moving with twist v = (xdot, w) given at x:
+    (xdot + w x (p - x), w)."""
+    rx, ry, rz = p[0] - x[0], p[1] - x[1], p[2] - x[2]
+    out[0] = v[0] + v[4] * rz - v[5] * ry
+    out[1] = v[1] + v[5] * rx - v[3] * rz
+    out[2] = v[2] + v[3] * ry - v[4] * rx
+    out[3], out[4], out[5] = v[3], v[4], v[5]
+
+
 def _damping(K: np.ndarray, m: float, zeta: float) -> np.ndarray:
     return 2.0 * zeta * np.sqrt(np.asarray(K, float) * m)
 
@@ -643,8 +654,8 @@ class MCB:
             else:  # interaction compliance, reference -F_cpl (6.12)
                 v_d = self._ee_vd.get(name)  # a tracked interaction trajectory (MCB+, 6.3: Delta v_int)
                 if v_d is None and moving:  # setpoints moving with the CoM setpoint (MCB-PC, 6.4.2)
-                    w = self.v_cd[3:6]
-                    v_d = np.r_[self.v_cd[0:3] + np.cross(w, x_d - self.x_cd), w]
+                    v_d = np.empty(6)
+                    _carried_twist(self.v_cd, self.x_cd, x_d, v_d)
                 V_int += self.int_cpl.reference_wrench(F_def_i, st.frame_pos[name], R_i, st.frame_vel[name],
                                                        x_d, R_d, v_d, self._F_ref_v[i])
         F_c = self._com_wrench(st, F_c, v_c)

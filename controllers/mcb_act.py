@@ -47,6 +47,7 @@ import numpy as np
 from wbc_bench.controllers.mcb import MCB
 from wbc_bench.estimation import LowPass
 from wbc_bench.feasibility import FeasibleWrenchPolyhedron, feasible_wrench_polyhedron
+from wbc_bench.jit import kernel
 from wbc_bench.model import RobotState
 
 __all__ = ["MCBACT", "support_wrench_at_origin"]
@@ -54,17 +55,60 @@ __all__ = ["MCBACT", "support_wrench_at_origin"]
 G = 9.81
 
 
+@kernel
+def _support_wrench_at_origin(mass, com_xy, F_int, x_int, F):  # pragma: no cover - compiled
+    mg = mass * 9.81
+    F[0], F[1], F[2] = 0.0, 0.0, mg
+    F[3], F[4], F[5] = mg * com_xy[1], -mg * com_xy[0], 0.0
+    for k in range(F_int.shape[0]):
+        fx, fy, fz = F_int[k, 0], F_int[k, 1], F_int[k, 2]
+        x, y, z = x_int[k, 0], x_int[k, 1], x_int[k, 2]
+        F[0] -= fx
+        F[1] -= fy
+        F[2] -= fz
+        F[3] -= F_int[k, 3] + y * fz - z * fy
+        F[4] -= F_int[k, 4] + z * fx - x * fz
+        F[5] -= F_int[k, 5] + x * fy - y * fx
+
+
 def support_wrench_at_origin(mass: float, com_xy: np.ndarray, F_int: np.ndarray, x_int: np.ndarray) -> np.ndarray:
     """(6.98): the overall support wrench at the world origin that balances gravity at the
     CoM (horizontal position ``com_xy``) and the interaction wrenches ``F_int`` (k, 6),
     exerted by the environment on the robot at the frames ``x_int`` (k, 3)."""
-    mg = mass * G
-    F = np.array([0.0, 0.0, mg, mg * com_xy[1], -mg * com_xy[0], 0.0])
-    if len(F_int):
-        f = F_int[:, 0:3]
-        F[0:3] -= f.sum(axis=0)
-        F[3:6] -= (F_int[:, 3:6] + np.cross(x_int, f)).sum(axis=0)
+    F = np.empty(6)
+    _support_wrench_at_origin(float(mass), np.asarray(com_xy, float), np.asarray(F_int, float).reshape(-1, 6),
+                              np.asarray(x_int, float).reshape(-1, 3), F)
     return F
+
+
+@kernel
+def _face_potential(A, b, F, mg, d_min, dV, d2V):  # pragma: no cover - compiled
+    """V_P = sum_k 1/d_k on the face distances d = b - A F (6.96), (6.99), continued
+    linearly below d_min; its gradient dV (2,) and Hessian d2V (2, 2) w.r.t. the CoM's
+    (x, y), with dF/dx_c = mg (0,0,0,0,-1,0), dF/dy_c = mg (0,0,0,1,0,0) (6.98)."""
+    V = 0.0
+    dV[0] = dV[1] = 0.0
+    d2V[0, 0] = d2V[0, 1] = d2V[1, 0] = d2V[1, 1] = 0.0
+    for k in range(A.shape[0]):
+        d = b[k]
+        for j in range(6):
+            d -= A[k, j] * F[j]
+        g0, g1 = -mg * A[k, 4], mg * A[k, 3]  # a_k^T dF/d(x, y)
+        if d >= d_min:
+            V += 1.0 / d
+            slope = 1.0 / (d * d)  # -dV_k/dd_k
+            curv = 2.0 / (d * d * d)
+        else:
+            V += 2.0 / d_min - d / (d_min * d_min)
+            slope = 1.0 / (d_min * d_min)
+            curv = 0.0
+        dV[0] += slope * g0
+        dV[1] += slope * g1
+        d2V[0, 0] += curv * g0 * g0
+        d2V[0, 1] += curv * g0 * g1
+        d2V[1, 1] += curv * g1 * g1
+    d2V[1, 0] = d2V[0, 1]
+    return V
 
 
 class MCBACT(MCB):
@@ -105,7 +149,7 @@ class MCBACT(MCB):
     def reset(self) -> None:
         super().reset()
         self.poly: FeasibleWrenchPolyhedron | None = None
-        self._poly_support: tuple[bool, ...] | None = None
+        self._poly_support: bytes | None = None  # the support mask of the polyhedron
         self.k_P = self._k_P_arg
         self.F_P_max: float | None = None
         self._F_int_f = np.zeros((len(self.ee), 6))
@@ -119,7 +163,7 @@ class MCBACT(MCB):
 
     # ------------------------------------------------------------ polyhedron
     def _polyhedron(self, st: RobotState, support: np.ndarray) -> FeasibleWrenchPolyhedron:
-        key = tuple(bool(s) for s in support)
+        key = np.asarray(support, dtype=bool).tobytes()
         if self.poly is None or key != self._poly_support:
             contacts = [(self.contact_models[i], st.frame_rot[n].copy(), st.frame_pos[n].copy())
                         for i, n in enumerate(self.ee) if support[i]]
@@ -140,21 +184,9 @@ class MCBACT(MCB):
         (default: the current polyhedron). Returns (V_P, dV (2,), d2V (2, 2))."""
         P = self.poly if poly is None else poly
         F = support_wrench_at_origin(mass, com_xy, F_int, x_int)
-        d = P.b - P.A @ F  # rows have unit norm: (6.96)
-        dm = self.d_min
-        inside = d >= dm
-        # 1/d_k, continued linearly below d_min (C1: finite slope -1/d_min^2 that still
-        # points back inside P)
-        dc = np.where(inside, d, dm)
-        V = np.where(inside, 1.0 / dc, 2.0 / dm - d / (dm * dm))
-        slope = 1.0 / (dc * dc)  # -dV_k/dd_k
-        curv = np.where(inside, 2.0 / (dc * dc * dc), 0.0)  # d2V_k/dd_k^2
-        mg = mass * G
-        # dF/dx_c = mg (0,0,0,0,-1,0), dF/dy_c = mg (0,0,0,1,0,0)  (from 6.98); dd_k/dx = -g_k
-        g = mg * np.stack([-P.A[:, 4], P.A[:, 3]], axis=1)  # a_k^T dF/d(x, y), (K, 2)
-        dV = slope @ g
-        d2V = (g * curv[:, None]).T @ g
-        return float(V.sum()), dV, d2V
+        dV, d2V = np.empty(2), np.empty((2, 2))  # rows of A have unit norm: d_k in N (6.96)
+        V = _face_potential(P.A, P.b, F, mass * G, float(self.d_min), dV, d2V)
+        return float(V), dV, d2V
 
     def _auto_gain(self, mass: float) -> float:
         """k_P with the potential's mean horizontal stiffness at the optimum without

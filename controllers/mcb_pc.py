@@ -49,6 +49,7 @@ import numpy as np
 
 from wbc_bench.compliance import CartesianCompliance
 from wbc_bench.controllers.mcb import G0, MCB
+from wbc_bench.jit import kernel
 from wbc_bench.model import RobotState
 from wbc_bench.spatial import exp_so3, rotation_error
 
@@ -63,6 +64,34 @@ def _tank_levels(init: Sequence[float], cap: Sequence[float], names: str, what: 
     if np.any(a < 0) or np.any(b < 0):
         raise ValueError(f"{what} energies must be >= 0")
     return a, b
+
+
+@kernel
+def _mean_support_twist(AdT, W, support, v, F_prev, vbar, F_res):  # pragma: no cover - compiled
+    """(6.75) with the weights W = Q_sup of the previous cQP: vbar = (Ad^T Q^-1 Ad)^-1
+    Ad^T Q^-1 v_sup over the supporting blocks, and the resultant of the previous tick's
+    support wrenches F_res = Ad^T F_sup at the CoM."""
+    A = np.zeros((6, 6))
+    b = np.zeros(6)
+    for r in range(6):
+        F_res[r] = 0.0
+    for i in range(support.shape[0]):
+        if not support[i]:
+            continue
+        for c in range(6 * i, 6 * i + 6):
+            qi = 1.0 / W[c]
+            for r in range(6):
+                a = AdT[r, c] * qi
+                b[r] += a * v[c]
+                for s in range(r, 6):
+                    A[r, s] += a * AdT[s, c]
+                F_res[r] += AdT[r, c] * F_prev[c]
+    for r in range(6):
+        for s in range(r + 1, 6):
+            A[s, r] = A[r, s]
+    x = np.linalg.solve(A, b)
+    for r in range(6):
+        vbar[r] = x[r]
 
 
 class MCBPC(MCB):
@@ -149,10 +178,9 @@ class MCBPC(MCB):
     def _control(self, st: RobotState):
         if self._x_cd0 is None:
             self._x_cd0, self._R_cd0 = self.x_cd.copy(), self.R_cd.copy()
-        split = self._support_split(st)
-        self._passivity_control(st, split)
+        self._passivity_control(st)
         if self.relative_compliance:
-            self._relative_compliance(st, split)
+            self._relative_compliance(st, self._support_split(st))
         tau, F = super()._control(st)
         if self.relative_compliance and self._rm_sup:
             tau += st.Jp_stack.T @ self._F_RM  # (6.66): + (J'_sup)^T E tau_RM^cpl
@@ -174,7 +202,7 @@ class MCBPC(MCB):
         A = (AdT_s * Qinv) @ AdT_s.T  # Ad^T Q^-1 Ad
         return sup, cols, AdT_s, Qinv, A, st.frame_vel_stack[cols]
 
-    def _passivity_control(self, st: RobotState, split) -> None:
+    def _passivity_control(self, st: RobotState) -> None:
         """Move the setpoints by (6.91)/(6.93) with the previous tick's wrenches.
 
         Discretisation (the unit delay of 6.4.2): the switching test needs P_GM,k of
@@ -195,13 +223,11 @@ class MCBPC(MCB):
         dt = self.env.dt
         v_prev = self.v_cd
         self.v_cd = np.zeros(6)
-        if split is None or split[3] is None:
+        if self._F_prev is None or not self.support.any():  # first tick (unit delay), or no support
             return
-        sup, cols, AdT_s, Qinv, A, v_sup = split
-        F_sup = self._F_prev[cols]
-        # (6.75), W = Q_sup: vbar = (Ad^T Q^-1 Ad)^-1 Ad^T Q^-1 v_sup
-        vbar = np.linalg.solve(A, (AdT_s * Qinv) @ v_sup)
-        F_res = AdT_s @ F_sup
+        # (6.75), W = Q_sup: vbar = (Ad^T Q^-1 Ad)^-1 Ad^T Q^-1 v_sup; F_res = Ad^T F_sup
+        vbar, F_res = np.empty(6), np.empty(6)
+        _mean_support_twist(st.AdT_stack, self._W, self.support, st.frame_vel_stack, self._F_prev, vbar, F_res)
         if v_prev.any():
             F_res = F_res - self._d_setpoint * v_prev  # the setpoints at rest (see above)
         if self.gravity_switching:
@@ -246,8 +272,11 @@ class MCBPC(MCB):
             if self.support[i]:
                 continue
             x_i, R_i = self.ee_target[name]
-            self.ee_target[name] = (x_old + v_cd[0:3] * dt + dR @ (x_i - x_old), dR @ R_i)
-        self.setpoint_offset = np.r_[self.x_cd - self._x_cd0, rotation_error(self.R_cd, self._R_cd0)]
+            self.ee_target[name] = (self.x_cd + dR @ (x_i - x_old), dR @ R_i)
+        off = np.empty(6)
+        np.subtract(self.x_cd, self._x_cd0, out=off[0:3])
+        off[3:6] = rotation_error(self.R_cd, self._R_cd0)
+        self.setpoint_offset = off
 
     def _relative_compliance(self, st: RobotState, split) -> None:
         """The relative compliance with variable damping, (6.66), (6.67), (6.83); writes

@@ -29,9 +29,74 @@ import numpy as np
 import pinocchio as pin
 
 from wbc_bench.controllers.mcb import MCB
+from wbc_bench.jit import kernel
 from wbc_bench.model import RobotState
 
 __all__ = ["MCBPlus"]
+
+
+@kernel
+def _task_transformation(Jp, AdT, R_b, x_bc, J_com_q, rho, T):  # pragma: no cover - compiled
+    """T = T_w^-1 T_bc T_TS^-1 (3.19), (6.35) with the damped pseudo-inverse (6.52)
+    J'^+ = (J'^T J' + rho^2 I)^-1 J'^T: T_TS^-1 = [[I, 0], [-J'^+ Ad^T, J'^+]],
+    T_bc = I except its first rows [I, S(x_bc), -J_bc], T_w^-1 = diag(R^T, R^T, I)."""
+    m, n = Jp.shape
+    G = np.zeros((n, n))  # J'^T J' + rho^2 I (upper triangle, row by row: contiguous loops)
+    for k in range(m):
+        for i in range(n):
+            a = Jp[k, i]
+            for j in range(i, n):
+                G[i, j] += a * Jp[k, j]
+    for i in range(n):
+        G[i, i] += rho * rho
+        for j in range(i + 1, n):
+            G[j, i] = G[i, j]
+    L = np.linalg.cholesky(G)
+    P = np.empty((n, m))  # J'^+ = G^-1 J'^T: L Y = J'^T, then L^T P = Y (all columns at once)
+    for i in range(n):
+        for c in range(m):
+            P[i, c] = Jp[c, i]
+        for k in range(i):
+            lik = L[i, k]
+            for c in range(m):
+                P[i, c] -= lik * P[k, c]
+        d = L[i, i]
+        for c in range(m):
+            P[i, c] /= d
+    for i in range(n - 1, -1, -1):
+        for k in range(i + 1, n):
+            lki = L[k, i]
+            for c in range(m):
+                P[i, c] -= lki * P[k, c]
+        d = L[i, i]
+        for c in range(m):
+            P[i, c] /= d
+    X = np.zeros((6 + n, 6 + m))  # T_TS^-1
+    for i in range(6):
+        X[i, i] = 1.0
+    for i in range(n):
+        for c in range(m):
+            X[6 + i, 6 + c] = P[i, c]
+        for r in range(6):
+            s = 0.0
+            for c in range(m):
+                s -= P[i, c] * AdT[r, c]
+            X[6 + i, r] = s
+    S = np.array([[0.0, -x_bc[2], x_bc[1]], [x_bc[2], 0.0, -x_bc[0]], [-x_bc[1], x_bc[0], 0.0]])
+    Y = np.empty((6, 6 + m))  # the first six rows of T_bc X
+    for c in range(6 + m):
+        for i in range(3):
+            s = X[i, c] + S[i, 0] * X[3, c] + S[i, 1] * X[4, c] + S[i, 2] * X[5, c]
+            for k in range(n):
+                s -= J_com_q[i, k] * X[6 + k, c]
+            Y[i, c] = s
+            Y[3 + i, c] = X[3 + i, c]
+    for c in range(6 + m):
+        for i in range(3):
+            T[i, c] = R_b[0, i] * Y[0, c] + R_b[1, i] * Y[1, c] + R_b[2, i] * Y[2, c]
+            T[3 + i, c] = R_b[0, i] * Y[3, c] + R_b[1, i] * Y[4, c] + R_b[2, i] * Y[5, c]
+        for k in range(n):
+            T[6 + k, c] = X[6 + k, c]
 
 
 class MCBPlus(MCB):
@@ -90,16 +155,9 @@ class MCBPlus(MCB):
 
     def task_transformation(self, st: RobotState) -> np.ndarray:
         """T = T_w^-1 T_bc T_TS^-1: Pinocchio velocity from (v_c, v) (6.35), (3.19)."""
-        n, m = self.n, 6 * len(self.ee)
-        Jp = st.Jp_stack  # (6 psi, n)
-        # damped pseudo-inverse (6.52): (J'^T J' + rho^2 I)^-1 J'^T
-        JpT = Jp.T
-        Jpinv = np.linalg.solve(JpT @ Jp + self.rho**2 * np.eye(n), JpT)  # (n, 6 psi)
-        T_ts_inv = np.zeros((6 + n, 6 + m))
-        T_ts_inv[0:6, 0:6] = np.eye(6)
-        T_ts_inv[6:, 0:6] = -Jpinv @ st.AdT_stack.T
-        T_ts_inv[6:, 6:] = Jpinv
-        return st.Tw_inv @ (st.T_bc @ T_ts_inv)
+        T = np.empty((6 + self.n, 6 + 6 * len(self.ee)))
+        _task_transformation(st.Jp_stack, st.AdT_stack, st.R_b, st.x_c - st.x_b, st.J_com_q, self.rho, T)
+        return T
 
     def _feedforward(self, st: RobotState) -> tuple[np.ndarray | None, np.ndarray | None]:
         T = self.task_transformation(st)

@@ -95,7 +95,7 @@ class RobotState:
         if name in RobotState._LAZY:
             if self._gen != self._model._gen:
                 raise StaleState(f"RobotState.{name} read after the model's next update()")
-            self._model._fill_lazy(self)
+            self._model._fill_lazy(self, name)
             return self.__dict__[name]
         raise AttributeError(name)
 
@@ -440,33 +440,41 @@ class RobotModel:
         d["J_com_q"] = Jcom[:, 6:]  # the joint block is the same w.r.t. v_pin and v_bar
         return st
 
-    def _fill_lazy(self, st: RobotState) -> None:
-        """Compute the quantities of ``st`` that the tick does not need (see RobotState)."""
+    def _fill_lazy(self, st: RobotState, name: str) -> None:
+        """Compute the quantity ``name`` of ``st`` that the tick does not need (see
+        RobotState), and what it depends on, on first access."""
         data, b = self.data, self._buf
-        pin.nonLinearEffects(self.pin_model, data, st.q, st.v)  # C v + g (not needed by the tick)
-        R_b = st.R_b
-        M_pin = b["M_pin"]
-        M_pin[:] = data.M
-        np.copyto(M_pin, data.M.T, where=self._lower)  # crba fills the upper triangle only
-        # T_w: v_bar = T_w v_pin,  T_w = blockdiag(R_b, R_b, I);  Tw_inv = T_w^-1
-        Tw_inv = self._Tw_inv
-        Tw_inv[0:3, 0:3] = R_b.T
-        Tw_inv[3:6, 3:6] = R_b.T
-        M_bar = np.matmul(Tw_inv.T, np.matmul(M_pin, Tw_inv, out=b["tmp"]), out=b["M_bar"])
-        h_bar = np.matmul(Tw_inv.T, data.nle, out=b["h_bar"])
-        x_bc = st.x_c - st.x_b
-        # (3.19): v_bar = T_bc nu
-        T_bc = self._T_bc
-        T_bc[0, 4], T_bc[0, 5], T_bc[1, 3] = -x_bc[2], x_bc[1], x_bc[2]
-        T_bc[1, 5], T_bc[2, 3], T_bc[2, 4] = -x_bc[0], -x_bc[1], x_bc[0]
-        np.negative(st.J_com_q, out=T_bc[0:3, 6:])
-        M = np.matmul(T_bc.T, np.matmul(M_bar, T_bc, out=b["tmp"]), out=b["M"])
-        J = np.matmul(b["J_stack"], Tw_inv, out=b["J_bar_stack"])  # w.r.t. v_bar
-        nf = len(self.frames)
-        st.__dict__.update(
-            M_pin=M_pin, Tw_inv=Tw_inv, M_bar=M_bar, M=M, h_bar=h_bar, T_bc=T_bc, J_bar_stack=J,
-            J_bar={n: J[6 * k : 6 * k + 6] for k, n in zip(range(nf), self.frames)},
-        )
+        d = st.__dict__
+        if name == "M_pin":
+            M_pin = b["M_pin"]
+            M_pin[:] = data.M
+            np.copyto(M_pin, data.M.T, where=self._lower)  # crba fills the upper triangle only
+            d["M_pin"] = M_pin
+        elif name == "Tw_inv":  # T_w: v_bar = T_w v_pin, T_w = blockdiag(R_b, R_b, I); T_w^-1
+            Tw_inv = self._Tw_inv
+            Tw_inv[0:3, 0:3] = st.R_b.T
+            Tw_inv[3:6, 3:6] = st.R_b.T
+            d["Tw_inv"] = Tw_inv
+        elif name == "T_bc":  # (3.19): v_bar = T_bc nu
+            x_bc = st.x_c - st.x_b
+            T_bc = self._T_bc
+            T_bc[0, 4], T_bc[0, 5], T_bc[1, 3] = -x_bc[2], x_bc[1], x_bc[2]
+            T_bc[1, 5], T_bc[2, 3], T_bc[2, 4] = -x_bc[0], -x_bc[1], x_bc[0]
+            np.negative(st.J_com_q, out=T_bc[0:3, 6:])
+            d["T_bc"] = T_bc
+        elif name == "M_bar":
+            Tw_inv = st.Tw_inv
+            d["M_bar"] = np.matmul(Tw_inv.T, np.matmul(st.M_pin, Tw_inv, out=b["tmp"]), out=b["M_bar"])
+        elif name == "M":
+            T_bc = st.T_bc
+            d["M"] = np.matmul(T_bc.T, np.matmul(st.M_bar, T_bc, out=b["tmp"]), out=b["M"])
+        elif name == "h_bar":
+            pin.nonLinearEffects(self.pin_model, data, st.q, st.v)  # C v + g
+            d["h_bar"] = np.matmul(st.Tw_inv.T, data.nle, out=b["h_bar"])
+        elif name in ("J_bar_stack", "J_bar"):
+            J = np.matmul(b["J_stack"], st.Tw_inv, out=b["J_bar_stack"])  # w.r.t. v_bar
+            d["J_bar_stack"] = J
+            d["J_bar"] = {n: J[6 * k : 6 * k + 6] for k, n in enumerate(self.frames)}
 
     def neutral_stand(self) -> np.ndarray:
         """Pinocchio configuration of the ``stand`` posture (base at its stand height)."""

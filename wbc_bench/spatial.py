@@ -217,12 +217,9 @@ def rotate_wrench(R: ArrayLike, F: ArrayLike, out: Array | None = None) -> Array
     return out
 
 
-def exp_so3(w: ArrayLike, out: Array | None = None) -> Array:
-    """Rodrigues' formula ``exp(S(w))`` for a rotation vector ``w`` [rad] (3,)."""
-    w = np.asarray(w, dtype=float)
-    if out is None:
-        out = np.empty((3, 3))
-    th2 = float(w @ w)
+@kernel
+def _exp_so3(w, out):  # pragma: no cover - compiled
+    th2 = w[0] * w[0] + w[1] * w[1] + w[2] * w[2]
     if th2 < 1e-12:
         a = 1.0 - th2 / 6.0
         b = 0.5 - th2 / 24.0
@@ -230,10 +227,25 @@ def exp_so3(w: ArrayLike, out: Array | None = None) -> Array:
         th = math.sqrt(th2)
         a = math.sin(th) / th
         b = (1.0 - math.cos(th)) / th2
-    S = skew(w)
-    out[:] = np.eye(3)
-    out += a * S
-    out += b * (S @ S)
+    x, y, z = w[0], w[1], w[2]
+    # I + a S + b S^2, S^2 = w w^T - th2 I
+    out[0, 0] = 1.0 + b * (x * x - th2)
+    out[1, 1] = 1.0 + b * (y * y - th2)
+    out[2, 2] = 1.0 + b * (z * z - th2)
+    out[0, 1] = -a * z + b * x * y
+    out[1, 0] = a * z + b * x * y
+    out[0, 2] = a * y + b * x * z
+    out[2, 0] = -a * y + b * x * z
+    out[1, 2] = -a * x + b * y * z
+    out[2, 1] = a * x + b * y * z
+
+
+def exp_so3(w: ArrayLike, out: Array | None = None) -> Array:
+    """Rodrigues' formula ``exp(S(w)) = I + sin(t)/t S + (1 - cos t)/t^2 S^2`` for a
+    rotation vector ``w`` [rad] (3,), t = |w| (series below t^2 = 1e-12)."""
+    if out is None:
+        out = np.empty((3, 3))
+    _exp_so3(np.asarray(w, dtype=float), out)
     return out
 
 
