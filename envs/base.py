@@ -177,6 +177,32 @@ def _fill_info(sd, src, W, site_xmat, site_xpos, frame_site, tau, f_threshold, f
         buf[o_t + j] = tau[j]
 
 
+@kernel
+def _apply_action(a, scale, offset, ctrl):  # pragma: no cover - compiled
+    """ctrl = clip(a, -1, 1) * scale + offset. Returns (sum of squares of the clipped
+    action, number of clipped entries); the sum is NaN/inf if ``a`` is not finite (then
+    ctrl is not written)."""
+    sq = 0.0
+    for i in range(a.shape[0]):
+        sq += a[i] * a[i]
+    if not math.isfinite(sq):
+        return sq, 0
+    n_out = 0
+    if sq > 1.0:
+        sq = 0.0
+        for i in range(a.shape[0]):
+            x = a[i]
+            if x > 1.0 or x < -1.0:
+                n_out += 1
+                x = 1.0 if x > 1.0 else -1.0
+            sq += x * x
+    for i in range(a.shape[0]):
+        x = a[i]
+        x = 1.0 if x > 1.0 else (-1.0 if x < -1.0 else x)
+        ctrl[i] = x * scale[i] + offset[i]
+    return sq, n_out
+
+
 @dataclass
 class EnvConfig:
     """Keyword arguments of :class:`MultiContactBalanceEnv` (all have defaults).
@@ -376,6 +402,11 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
         self._vel_act = d.actuator_velocity[self._act_sl]
         self._pd_scale = float(cfg.pd_action_scale)
         self._torque_mode = cfg.control == "torque"
+        # ctrl = a scale + offset: torques a tau_max, or PD targets q_nominal + a pd_action_scale
+        if self._torque_mode:
+            self._ctrl_scale, self._ctrl_offset = np.asarray(self.tau_max, float), np.zeros(self.n_act)
+        else:
+            self._ctrl_scale, self._ctrl_offset = np.full(self.n_act, self._pd_scale), self.q_nominal
         #: True when the category perturbs the physics before every physics step; the
         #: step loop then calls the hook and keeps the mj_step2/mj_step1 split per step.
         self._has_substep_hook = type(self)._before_substep is not MultiContactBalanceEnv._before_substep
@@ -502,23 +533,19 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
             return np.concatenate([obs[k] for k in self.obs_keys])
         return obs
 
-    def _check_action(self, action: Any) -> np.ndarray:
+    def _apply_action(self, action: Any) -> None:
+        """Validate ``action``, clip it to [-1, 1] (counted) and write the actuator
+        controls: torques a tau_max, or PD targets q_nominal + a pd_action_scale."""
         a = np.asarray(action, dtype=np.float64)
         if a.shape != (self.n_act,):
             raise ValueError(f"action has shape {a.shape}, expected ({self.n_act},)")
-        sq = float(a.dot(a))  # NaN/inf propagate; sq <= 1 implies every |a_i| <= 1
+        sq, n_out = _apply_action(a, self._ctrl_scale, self._ctrl_offset, self._ctrl_act)
         if not math.isfinite(sq):
             bad = np.flatnonzero(~np.isfinite(a))
             raise ValueError(f"action contains NaN/inf at indices {bad.tolist()}")
-        n_out = 0
-        if sq > 1.0 and np.abs(a).max() > 1.0:
-            n_out = int(np.count_nonzero(np.abs(a) > 1.0))
-            a = np.clip(a, -1.0, 1.0)
-            sq = float(a.dot(a))
         self._action_sq = sq
         self._n_clipped = n_out
         self.clip_count += n_out
-        return a
 
     # ------------------------------------------------------------ gym API
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
@@ -533,7 +560,6 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
         self._steps = 0
         self.clip_count = 0
         self._n_clipped = 0
-        self._last_action = np.zeros(self.n_act)
         self._action_sq = 0.0
         self._on_reset(options)
         mujoco.mj_forward(m, d)
@@ -541,15 +567,8 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
         return self._get_obs(), self._info(0.0, 0.0, 0.0)
 
     def step(self, action):
-        a = self._check_action(action)
-        self._last_action = a
+        self._apply_action(action)
         m, d = self.model, self.data
-        ctrl = self._ctrl_act
-        if self._torque_mode:
-            np.multiply(a, self.tau_max, out=ctrl)
-        else:
-            np.multiply(a, self._pd_scale, out=ctrl)
-            ctrl += self.q_nominal
         force, vel = self._force_act, self._vel_act
         F, V = self._F, self._V
         n = self.frame_skip
@@ -557,6 +576,37 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
         # (position/velocity sensors of the final mj_step1, acceleration and force sensors
         # of the final mj_step2), so the intermediate steps skip them (mjDSBL_SENSOR;
         # bitwise the same physics, ~10 % of a physics step: benchmarks/bench_rl.py).
+        if n == 1 and not self._has_substep_hook:  # torque mode: one physics step
+            mujoco.mj_step2(m, d)
+            F[0] = force
+            V[0] = vel
+        else:
+            self._step_physics(n, F, V)
+        if self._full_info:
+            self.quantities.contact_wrenches(self._wrench)  # instant t of the last step
+        mujoco.mj_step1(m, d)
+        # energy flow and torque ratio over the step's physics steps
+        e_in, e_abs, ratio = _energy_flow(F, V, self._inv_tau_max)
+        self._steps += 1
+        dt = self.dt_physics
+        info = self._info(ratio, e_abs * dt, e_in * dt)
+        terms = self._reward_terms(info)
+        reward = 0.0
+        for k, v in terms.items():
+            info["reward_" + k] = v
+            reward += v
+        terminated = info["fallen"]
+        truncated = (not terminated) and self._steps >= self.max_steps
+        if self.render_mode == "human":
+            self.render()
+        return self._get_obs(), reward, terminated, truncated, info
+
+    def _step_physics(self, n: int, F: np.ndarray, V: np.ndarray) -> None:
+        """The n physics steps of one action up to the constraint forces of the last one
+        (its mj_step1 follows in :meth:`step`), recording torques and joint velocities;
+        sensors only in the last step."""
+        m, d = self.model, self.data
+        force, vel = self._force_act, self._vel_act
         opt = m.opt
         flags = opt.disableflags
         if n > 1:
@@ -589,24 +639,6 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
                     V[n - 1] = vel
         finally:
             opt.disableflags = flags
-        if self._full_info:
-            self.quantities.contact_wrenches(self._wrench)  # instant t of the last step
-        mujoco.mj_step1(m, d)
-        # energy flow and torque ratio over the step's physics steps
-        e_in, e_abs, ratio = _energy_flow(F, V, self._inv_tau_max)
-        self._steps += 1
-        dt = self.dt_physics
-        info = self._info(ratio, e_abs * dt, e_in * dt)
-        terms = self._reward_terms(info)
-        reward = 0.0
-        for k, v in terms.items():
-            info["reward_" + k] = v
-            reward += v
-        terminated = info["fallen"]
-        truncated = (not terminated) and self._steps >= self.max_steps
-        if self.render_mode == "human":
-            self.render()
-        return self._get_obs(), reward, terminated, truncated, info
 
     def _info(self, ratio: float, e_abs: float, e_in: float) -> dict[str, Any]:
         d, q = self.data, self.quantities
