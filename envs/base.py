@@ -576,7 +576,9 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
         # (position/velocity sensors of the final mj_step1, acceleration and force sensors
         # of the final mj_step2), so the intermediate steps skip them (mjDSBL_SENSOR;
         # bitwise the same physics, ~10 % of a physics step: benchmarks/bench_rl.py).
-        if n == 1 and not self._has_substep_hook:  # torque mode: one physics step
+        if n == 1:  # torque mode: one physics step (sensors computed; no flag bookkeeping)
+            if self._has_substep_hook:
+                self._before_substep()
             mujoco.mj_step2(m, d)
             F[0] = force
             V[0] = vel

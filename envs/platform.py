@@ -150,6 +150,7 @@ class MovingPlatformEnv(MultiContactBalanceEnv):
         m = self.model
         j = m.joint("platform_joint").id
         self._padr, self._dadr = int(m.jnt_qposadr[j]), int(m.jnt_dofadr[j])
+        self._qpos, self._qvel, self._xpos = self.data.qpos, self.data.qvel, self.data.xpos  # views (hot path)
         self._pbody = m.body("platform").id
         self._pgeom = m.geom("platform_plate").id
         mask = self.quantities.ground_geom.copy()
@@ -197,13 +198,18 @@ class MovingPlatformEnv(MultiContactBalanceEnv):
         ped.contype = ped.conaffinity = 0
 
     def _drive(self, t: float) -> None:
-        x0, _ = self.profile(t)
-        x1, _ = self.profile(t + self.dt_physics)
-        d = self.data
-        d.qpos[self._padr] = x0
-        d.qvel[self._dadr] = (x1 - x0) / self.dt_physics
+        t1 = t + self.dt_physics
+        if t == self._next[0]:  # the previous step's end (data.time advances by the same sum)
+            x0 = self._next[1]
+        else:
+            x0, _ = self.profile(t)
+        x1, _ = self.profile(t1)
+        self._next = (t1, x1)
+        self._qpos[self._padr] = x0
+        self._qvel[self._dadr] = (x1 - x0) / self.dt_physics
 
     def _on_reset(self, options: dict[str, Any] | None) -> None:
+        self._next = (math.nan, 0.0)  # (time, x) of the last profile evaluation ahead
         self._drive(float(self.data.time))
 
     def _before_substep(self) -> None:
@@ -211,4 +217,4 @@ class MovingPlatformEnv(MultiContactBalanceEnv):
 
     def _platform_info(self) -> dict[str, Any]:
         x, v = self.profile(float(self.data.time))
-        return {"cmd": x, "cmd_vel": v, "q": float(self.data.qpos[self._padr])}
+        return {"cmd": x, "cmd_vel": v, "q": float(self._qpos[self._padr])}

@@ -92,10 +92,10 @@ class PlatformTranslationEnv(MovingPlatformEnv):
         j.armature = PLATFORM_ARMATURE
 
     def _task_info(self) -> dict[str, Any]:
-        p = self._platform_info()
+        x, v = self.profile(float(self.data.time))
         return {
-            "platform_disp": p["q"],
-            "platform_disp_cmd": p["cmd"],
-            "platform_vel": p["cmd_vel"],
-            "platform_pos": self.data.xpos[self._pbody].copy(),
+            "platform_disp": float(self._qpos[self._padr]),
+            "platform_disp_cmd": x,
+            "platform_vel": v,
+            "platform_pos": self._xpos[self._pbody].copy(),
         }

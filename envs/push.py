@@ -174,6 +174,7 @@ class BodyPush:
         self._t0 = np.array([p[0] for p in self._pushes])
         self._J = np.array([p[1] for p in self._pushes])
         self._T = np.array([p[3] for p in self._pushes])
+        self._windows = [(float(p[0]), float(p[3])) for p in self._pushes]  # (start, duration)
         self._dirs = np.zeros(n)
         self._u = np.zeros((n, 3))
         self._force = np.zeros(3)  # force of the current physics step
@@ -182,6 +183,8 @@ class BodyPush:
         self._step_impulse = np.zeros(3)  # impulse delivered during the current env step
         self._active = -1
         self._last_active = -1
+        self._data: mujoco.MjData | None = None
+        self._xfrc: np.ndarray | None = None
 
     def reset(self, data: mujoco.MjData, rng: np.random.Generator) -> None:
         """Draw the random directions (env RNG) and clear the state and the body force."""
@@ -208,14 +211,15 @@ class BodyPush:
         f = self._force
         f[:] = 0.0
         self._active = -1
-        for i in range(len(self._pushes)):
-            t0 = self._t0[i]
-            if min(t + dt, t0 + self._T[i]) - max(t, t0) <= _T_EPS:  # no overlap (float-safe)
+        for i, (t0, T_i) in enumerate(self._windows):  # (Python floats: this runs every physics step)
+            if min(t + dt, t0 + T_i) - max(t, t0) <= _T_EPS:  # no overlap (float-safe)
                 continue
-            mag = push_force_step(self.profile, self._J[i], self._T[i], t0, t, dt)
+            mag = push_force_step(self.profile, self._J[i], T_i, t0, t, dt)
             f += mag * self._u[i]
             self._active = self._last_active = i
-        x = d.xfrc_applied[self._body]
+        if d is not self._data:  # a view on the body's row of xfrc_applied (hot path)
+            self._data, self._xfrc = d, d.xfrc_applied[self._body]
+        x = self._xfrc
         if self._active < 0:
             x[:] = 0.0
             return

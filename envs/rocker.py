@@ -152,8 +152,10 @@ class PrescribedJoint:
         self.dt = float(model.opt.timestep)
 
     def apply(self, data: mujoco.MjData, x0: float, x1: float) -> None:
-        data.qpos[self.qadr] = x0
-        data.qvel[self.dadr] = (x1 - x0) / self.dt
+        if data is not getattr(self, "_data", None):  # views on the data's buffers (hot path)
+            self._data, self._qpos, self._qvel = data, data.qpos, data.qvel
+        self._qpos[self.qadr] = x0
+        self._qvel[self.dadr] = (x1 - x0) / self.dt
 
 
 def _rotation(axis: np.ndarray, angle: float) -> np.ndarray:
@@ -321,7 +323,8 @@ class RockerEnv(MultiContactBalanceEnv):
 
     def _task_info(self) -> dict[str, Any]:
         d = self.data
-        z = float(np.mean(d.site_xpos[self._sup_sites, 2]))
+        sx = d.site_xpos
+        z = sum(float(sx[s, 2]) for s in self._sup_sites) / len(self._sup_sites)
         return {
             "board_angle": float(d.qpos[self.hinge.qadr]),
             "board_velocity": float(d.qvel[self.hinge.dadr]),
