@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 from typing import Any, Mapping, Sequence
 
 import numpy as np
-from wbc_bench.compliance import CartesianCompliance
+from wbc_bench.compliance import CartesianCompliance, _wrench_diagonal_kernel
 from wbc_bench.contacts import ContactModel, PointContact, RectangularContact, ToeOffContact, toe_off_frame
 from wbc_bench.estimation import BaseEstimator, ImuFilter, LowPass
 from wbc_bench.jit import kernel
@@ -188,6 +188,75 @@ def _carried_twist(v, x, p, out):  # pragma: no cover - compiled
     out[3], out[4], out[5] = v[3], v[4], v[5]
 
 
+@kernel
+def _steady_references(support, Rs, P, Vf, Xd, Rd, A_loc, lb_loc, ub_loc, row_off, F_def_sup, F_def_int,
+                       w_sup, w_int, p_sup, trK_sup, p_int, trK_int, sup_compliance, moving, v_cd, x_cd,
+                       rows_active, A, lb, ub, W, F_def, F_ref):  # pragma: no cover - compiled
+    """The end-effector part of the MCB tick when no transition, toe-off, edge support,
+    feedforward or tracked interaction is active (the steady state): per end-effector its
+    cQP rows (the contact model rotated to the world, supports only, 6.111), weights,
+    default wrench F_def (contact frame -> world, 6.108) and reference F_ref = F_def -
+    F_cpl with the support (6.107) or interaction (6.12) compliance — the latter with the
+    setpoint twist carried by a moving CoM setpoint (MCB-PC, 6.4.2). Returns the
+    interaction compliances' potential."""
+    V_int = 0.0
+    F_cpl = np.empty(6)
+    vd = np.zeros(6)
+    for i in range(support.shape[0]):
+        sup = support[i]
+        rows_active[i] = sup
+        R = Rs[i]
+        o = 6 * i
+        for j in range(6):
+            W[o + j] = w_sup[j] if sup else w_int[j]
+        for r in range(row_off[i], row_off[i + 1]) if sup else range(0):
+            for j in range(3):
+                A[r, j] = A_loc[r, 0] * R[j, 0] + A_loc[r, 1] * R[j, 1] + A_loc[r, 2] * R[j, 2]
+                A[r, 3 + j] = A_loc[r, 3] * R[j, 0] + A_loc[r, 4] * R[j, 1] + A_loc[r, 5] * R[j, 2]
+            lb[r] = lb_loc[r]
+            ub[r] = ub_loc[r]
+        Fl = F_def_sup[i] if sup else F_def_int[i]
+        for j in range(3):
+            F_def[o + j] = R[j, 0] * Fl[0] + R[j, 1] * Fl[1] + R[j, 2] * Fl[2]
+            F_def[o + 3 + j] = R[j, 0] * Fl[3] + R[j, 1] * Fl[4] + R[j, 2] * Fl[5]
+        v = Vf[o : o + 6]
+        if sup:
+            if sup_compliance:
+                _wrench_diagonal_kernel(P[i], R, v, Xd[i], Rd[i], vd, False, False, p_sup, trK_sup, F_cpl)
+                for j in range(6):
+                    F_ref[o + j] = F_def[o + j] - F_cpl[j]
+            else:
+                for j in range(6):
+                    F_ref[o + j] = F_def[o + j]
+        else:
+            if moving:  # the setpoint rides with the CoM setpoint: its twist at x_d
+                rx, ry, rz = Xd[i, 0] - x_cd[0], Xd[i, 1] - x_cd[1], Xd[i, 2] - x_cd[2]
+                vd[0] = v_cd[0] + v_cd[4] * rz - v_cd[5] * ry
+                vd[1] = v_cd[1] + v_cd[5] * rx - v_cd[3] * rz
+                vd[2] = v_cd[2] + v_cd[3] * ry - v_cd[4] * rx
+                vd[3], vd[4], vd[5] = v_cd[3], v_cd[4], v_cd[5]
+            V_int += _wrench_diagonal_kernel(P[i], R, v, Xd[i], Rd[i], vd, moving, False, p_int, trK_int, F_cpl)
+            for j in range(6):
+                F_ref[o + j] = F_def[o + j] - F_cpl[j]
+    return V_int
+
+
+class _Targets(dict):
+    """``MCB.ee_target`` (name -> (x_d, R_d)), its entries mirrored into stacked arrays
+    (the steady-state kernel's input): the stored tuple holds views of the arrays."""
+
+    def __init__(self, names: Sequence[str] = (), X: np.ndarray | None = None, R: np.ndarray | None = None) -> None:
+        super().__init__()
+        self._idx = {n: i for i, n in enumerate(names)}
+        self._X, self._R = X, R
+
+    def __setitem__(self, name: str, value: tuple[np.ndarray, np.ndarray]) -> None:
+        i = self._idx[name]
+        self._X[i] = value[0]
+        self._R[i] = value[1]
+        super().__setitem__(name, (self._X[i], self._R[i]))
+
+
 def _damping(K: np.ndarray, m: float, zeta: float) -> np.ndarray:
     return 2.0 * zeta * np.sqrt(np.asarray(K, float) * m)
 
@@ -303,6 +372,9 @@ class MCB:
         self.int_cpl = CartesianCompliance(g.int_K[0], g.int_K[1], g.int_D[0], g.int_D[1], frame="D")
         self.sup_cpl = CartesianCompliance(g.sup_K[0], g.sup_K[1], g.sup_D[0], g.sup_D[1], frame="D")
         self.toe_cpl = CartesianCompliance(g.toe_K[0], g.toe_K[1], g.toe_D[0], g.toe_D[1], frame="D")
+        #: the steady-state kernel needs the diagonal fast path of both end-effector compliances
+        self._steady_ok = self.sup_cpl._p_fast is not None and self.int_cpl._p_fast is not None \
+            and self.sup_cpl.frame != "W" and self.int_cpl.frame != "W"
         self._w_sup = np.r_[np.full(3, g.Q_sup[0]), np.full(3, g.Q_sup[1])]
         self._w_int = np.r_[np.full(3, g.Q_int[0]), np.full(3, g.Q_int[1])]
         self.Q_c = np.r_[np.full(3, g.Q_c[0]), np.full(3, g.Q_c[1])]
@@ -322,6 +394,11 @@ class MCB:
         self._A = np.zeros((int(self._row_off[-1]), 6))
         self._b = np.zeros(int(self._row_off[-1]))
         self._lb = np.full(int(self._row_off[-1]), -np.inf)
+        self._A_loc = np.vstack([cm._qp_local()[0] for cm in self.contact_models])  # contact-frame rows
+        self._lb_loc = np.concatenate([cm._qp_local()[1] for cm in self.contact_models])
+        self._ub_loc = np.concatenate([cm._qp_local()[2] for cm in self.contact_models])
+        self._row_off_i = self._row_off.astype(np.int64)
+        self._Xd, self._Rd = np.zeros((psi, 3)), np.tile(np.eye(3), (psi, 1, 1))  # ee_target, stacked
         ro = [int(r) for r in self._row_off]
         self._row_views = [(self._A[ro[i]:ro[i + 1]], self._lb[ro[i]:ro[i + 1]], self._b[ro[i]:ro[i + 1]])
                            for i in range(psi)]  # per end-effector: its rows of A, lb, ub
@@ -339,13 +416,14 @@ class MCB:
         self._F_def_sup = np.zeros((len(self.ee), 6))  # support default wrenches (6.108)
         self._F_ff = np.zeros((len(self.ee), 6))
         self._has_ff = np.zeros(len(self.ee), dtype=bool)
+        self._any_ff = False
         self.transitions: dict[str, ContactTransition] = {}
         self.time = 0.0
         self.sigma_g = 1.0
         self.x_cd: np.ndarray | None = None
         self.R_cd: np.ndarray | None = None
         self.v_cd = np.zeros(6)
-        self.ee_target: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        self.ee_target: dict[str, tuple[np.ndarray, np.ndarray]] = _Targets(self.ee, self._Xd, self._Rd)
         self.q_d[:] = self._q_d0  # the nominal posture until a trajectory gives q_d (Table 6.2)
         self.toe_off: dict[str, float] = {}  # end-effector -> inclination (rad) in toe-off
         self._ee_vd: dict[str, np.ndarray] = {}  # desired twists of tracked interaction frames (MCB+)
@@ -387,6 +465,7 @@ class MCB:
             raise KeyError(f"unknown end-effector {name!r}; known: {self.ee}")
         self._F_ff[i] = np.asarray(wrench, float)
         self._has_ff[i] = bool(np.any(self._F_ff[i]))
+        self._any_ff = bool(self._has_ff.any())
 
     def set_toe_off(self, name: str, angle: float) -> None:
         """Toe-off of foot ``name`` (thesis 9.1.2, Fig. 9.6b): for ``angle`` > 0 (rad) its
@@ -570,7 +649,9 @@ class MCB:
         if not self._initialized:
             self.x_cd = st.x_c.copy()
             self.R_cd = st.R_b.copy()
-            self.ee_target = {n: (st.frame_pos[n].copy(), st.frame_rot[n].copy()) for n in self.ee}
+            self.ee_target = _Targets(self.ee, self._Xd, self._Rd)
+            for n in self.ee:
+                self.ee_target[n] = (st.frame_pos[n], st.frame_rot[n])  # copied into the arrays
             self._initialized = True
             self._follow_env_trajectory()
         tau, F = self._control(st)
@@ -593,7 +674,17 @@ class MCB:
         self._AdT = st.AdT_stack
         self._JT = st.Jp_stack.T
         rows_active = self._rows_active
-        for i, name in enumerate(self.ee):
+        steady = self._steady_ok and not (self.transitions or self.toe_off or self._edge_on or self.edge_support
+                                          or self._toe_restart or self._ee_vd or self._any_ff) \
+            and self._use_sup_cpl == self.support.tolist()
+        if steady:  # one kernel for every end-effector (the loop below handles the rest)
+            V_int = _steady_references(
+                self.support, st.frame_rot_stack, st.frame_pos_stack, st.frame_vel_stack, self._Xd, self._Rd,
+                self._A_loc, self._lb_loc, self._ub_loc, self._row_off_i, self._F_def_sup, self._F_def_local,
+                self._w_sup, self._w_int, self.sup_cpl._p_fast, self.sup_cpl._tr_K_co, self.int_cpl._p_fast,
+                self.int_cpl._tr_K_co, self.support_compliance, moving, self.v_cd, self.x_cd, rows_active,
+                self._A, self._lb, self._b, self._W, self._F_def, self._F_ref)
+        for i, name in enumerate(() if steady else self.ee):
             s = slice(6 * i, 6 * i + 6)
             R_i = st.frame_rot[name]
             if self._toe_restart.get(name) == "end":  # toe-off over: the frame is the sole again

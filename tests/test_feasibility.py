@@ -567,3 +567,39 @@ def test_plot_support_polygon_draws_polygon_trajectories_and_contacts(config_han
                 (foot(f_min=0.0), R_ceiling, np.array([1.0, 0.0, 2.0]))]
     plot_support_polygon(ax, static_support_polygon(FeasibleWrenchPolyhedron(contacts), MASS))
     plt.close(fig)
+
+
+def test_nearly_degenerate_sum_with_a_point_contact_hand_builds():
+    """Regression (E10, HandSupport-v0 seed 0 at the hand switch): feet + a point-contact
+    hand whose Minkowski sum made Qhull stop with a "wide merge" topology error and
+    cdd fail (or crash); Qhull's fallback options give the polyhedron, verified against
+    its generators, with the same feasible set as a 0.1 um shifted input."""
+    from wbc_bench.contacts import PointContact, RectangularContact
+    from wbc_bench.feasibility import feasible_wrench_polyhedron
+
+    foot = RectangularContact(-0.08, 0.13, -0.045, 0.045, 0.5, 50.0)
+    c = [
+        (foot, np.array([[0.9999970089168089, -0.0024309961220280113, -0.00026910089313048714],
+                         [0.0024314319778285017, 0.9999957133709518, 0.001631373120526458],
+                         [0.00026513387786525344, -0.001632022541470557, 0.9999986331022912]]),
+         np.array([0.008053254958480022, 0.09689931366178259, -3.2539154293936834e-06])),
+        (foot, np.array([[0.9999965165520825, -0.0026319725542078725, -0.00019900797570690748],
+                         [0.002632310276976971, 0.999995062696368, 0.0017162533299756259],
+                         [0.00019448986148357106, -0.0017167712022361937, 0.9999985074340528]]),
+         np.array([-0.008053254958480057, -0.09689931366178257, 3.2539154302263507e-06])),
+        (PointContact(20.0), np.array([[0.6997157612317286, 0.7144194658650205, 0.0016371551671758406],
+                                       [-0.7144213327113118, 0.699714278814814, 0.0014447801416072523],
+                                       [-0.00011336179004894917, -0.0021805540129861134, 0.9999976161638089]]),
+         np.array([0.051529789340420275, -0.3837557103239019, 0.9006405397155275])),
+    ]
+    P = feasible_wrench_polyhedron(c)
+    P2 = feasible_wrench_polyhedron([(cm, R, x + 1e-7) for cm, R, x in c])
+    assert P.n_facets > 300
+    mg = 76.4 * 9.81
+    assert P.contains(np.array([0.0, 0.0, mg, 0.0, 0.0, 0.0]))  # standing over the feet' middle
+    assert not P.contains(np.array([0.0, 0.0, mg, mg * 0.3, 0.0, 0.0]))  # CoM 30 cm to the left
+    rng = np.random.default_rng(0)
+    W = rng.normal(size=(5000, 6)) * np.r_[200, 200, 800, 100, 100, 50] + np.r_[0, 0, mg, 0, 0, 0]
+    inside = (W @ P.A.T - P.b <= 1e-6).all(axis=1)
+    np.testing.assert_array_equal(inside, (W @ P2.A.T - P2.b <= 1e-6).all(axis=1))
+    assert 0.05 < inside.mean() < 0.95

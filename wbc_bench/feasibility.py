@@ -555,9 +555,19 @@ def _qhull_convert(v: VRepresentation) -> tuple[HRepresentation, VRepresentation
         return None
     Q = Gn / (Gn @ c)[:, None]
     B = np.linalg.svd(np.eye(d + 1) - np.outer(c, c))[0][:, :d]  # basis of c-perp
-    try:
-        hull = ConvexHull((Q - c) @ B)
-    except Exception:  # noqa: BLE001 - scipy.spatial.QhullError and friends
+    X = (Q - c) @ B
+    hull = None
+    # Qhull's default merging ("Qx Qt") stops with a topology error on some nearly
+    # degenerate sums ("wide merge due to dupridge": feet + a point-contact hand, E10);
+    # then allow those merges (Q12) or joggle the input (QJ). Either result is verified
+    # against the generators below and its facets refit through them (_polish_rows).
+    for options in (None, "Qx Qt Q12", "QJ"):
+        try:
+            hull = ConvexHull(X) if options is None else ConvexHull(X, qhull_options=options)
+            break
+        except Exception:  # noqa: BLE001 - scipy.spatial.QhullError and friends
+            continue
+    if hull is None:
         return None
     E = hull.equations
     N = E[:, :d] @ B.T + E[:, d:] * c[None, :]
