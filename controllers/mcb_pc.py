@@ -51,7 +51,7 @@ from wbc_bench.compliance import CartesianCompliance
 from wbc_bench.controllers.mcb import G0, MCB
 from wbc_bench.jit import kernel
 from wbc_bench.model import RobotState
-from wbc_bench.spatial import exp_so3, rotation_error
+from wbc_bench.spatial import exp_so3_kernel, rotation_error
 
 __all__ = ["MCBPC"]
 
@@ -92,6 +92,32 @@ def _mean_support_twist(AdT, W, support, v, F_prev, vbar, F_res):  # pragma: no 
     x = np.linalg.solve(A, b)
     for r in range(6):
         vbar[r] = x[r]
+
+
+@kernel
+def _ride_setpoints(v, dt, x_cd, R_cd, support, Xd, Rd, x_new, R_new):  # pragma: no cover - compiled
+    """Integrate the CoM setpoint with the twist v over dt (x += v_lin dt, R = exp(S(w dt))
+    R) into x_new, R_new; the interaction setpoints (rows of Xd, Rd where not
+    ``support``) move with it as one rigid body."""
+    dR = np.empty((3, 3))
+    w = np.empty(3)
+    for i in range(3):
+        x_new[i] = x_cd[i] + v[i] * dt
+        w[i] = v[3 + i] * dt
+    exp_so3_kernel(w, dR)
+    for i in range(3):
+        for j in range(3):
+            R_new[i, j] = dR[i, 0] * R_cd[0, j] + dR[i, 1] * R_cd[1, j] + dR[i, 2] * R_cd[2, j]
+    T = np.empty((3, 3))
+    for k in range(support.shape[0]):
+        if support[k]:
+            continue
+        r0, r1, r2 = Xd[k, 0] - x_cd[0], Xd[k, 1] - x_cd[1], Xd[k, 2] - x_cd[2]
+        for i in range(3):
+            Xd[k, i] = x_new[i] + dR[i, 0] * r0 + dR[i, 1] * r1 + dR[i, 2] * r2
+            for j in range(3):
+                T[i, j] = dR[i, 0] * Rd[k, 0, j] + dR[i, 1] * Rd[k, 1, j] + dR[i, 2] * Rd[k, 2, j]
+        Rd[k] = T
 
 
 class MCBPC(MCB):
@@ -264,15 +290,10 @@ class MCBPC(MCB):
         v_cd = np.array(vl)
         self.v_cd = v_cd
         # integrate the CoM setpoint; interaction setpoints move with it as one rigid body
-        x_old = self.x_cd.copy()
-        self.x_cd = self.x_cd + v_cd[0:3] * dt
-        dR = exp_so3(v_cd[3:6] * dt)
-        self.R_cd = dR @ self.R_cd
-        for i, name in enumerate(self.ee):
-            if self.support[i]:
-                continue
-            x_i, R_i = self.ee_target[name]
-            self.ee_target[name] = (self.x_cd + dR @ (x_i - x_old), dR @ R_i)
+        # (in place in the stacked targets that ee_target's entries view)
+        x_new, R_new = np.empty(3), np.empty((3, 3))
+        _ride_setpoints(v_cd, dt, self.x_cd, self.R_cd, self.support, self._Xd, self._Rd, x_new, R_new)
+        self.x_cd, self.R_cd = x_new, R_new
         off = np.empty(6)
         np.subtract(self.x_cd, self._x_cd0, out=off[0:3])
         off[3:6] = rotation_error(self.R_cd, self._R_cd0)

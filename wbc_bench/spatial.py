@@ -40,6 +40,7 @@ __all__ = [
     "rotation_to_quat",
     "mat2quat_kernel",
     "quat2mat_kernel",
+    "exp_so3_kernel",
 ]
 
 Array = NDArray[np.float64]
@@ -218,7 +219,7 @@ def rotate_wrench(R: ArrayLike, F: ArrayLike, out: Array | None = None) -> Array
 
 
 @kernel
-def _exp_so3(w, out):  # pragma: no cover - compiled
+def exp_so3_kernel(w, out):  # pragma: no cover - compiled
     th2 = w[0] * w[0] + w[1] * w[1] + w[2] * w[2]
     if th2 < 1e-12:
         a = 1.0 - th2 / 6.0
@@ -245,7 +246,7 @@ def exp_so3(w: ArrayLike, out: Array | None = None) -> Array:
     rotation vector ``w`` [rad] (3,), t = |w| (series below t^2 = 1e-12)."""
     if out is None:
         out = np.empty((3, 3))
-    _exp_so3(np.asarray(w, dtype=float), out)
+    exp_so3_kernel(np.asarray(w, dtype=float), out)
     return out
 
 
