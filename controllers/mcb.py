@@ -632,6 +632,11 @@ class MCB:
         elif not self._initialized:
             stance = getattr(self.env, "stance_origin", (0.0, 0.0, 0.0))
             est = self.estimator.reset(qj, imu_q, self._estimator_weights(), stance)
+        elif self.estimator.fast_path and self.estimator.alpha_imu >= 1.0:  # one Pinocchio pass, both
+            est = self.estimator.update_from_model(qj, dqj, imu_q, imu_w)
+            self.base_estimate = est
+            q, v = self.estimator.to_pinocchio(est, qj, dqj)
+            return self.model.update_from_relative(q, v, est.R_b, est.x_b)
         else:
             est = self.estimator.update(qj, dqj, imu_q, imu_w)
         self.base_estimate = est

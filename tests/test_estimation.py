@@ -159,3 +159,34 @@ def test_imu_filter_tracks_rotation_and_rejects_orientation_noise():
     assert np.mean(err_m) == pytest.approx(1e-3 * np.sqrt(8 / np.pi), rel=0.1)  # Maxwell mean
     assert np.mean(err_f) < np.mean(err_m) / 5
     assert np.allclose(wf, w)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_one_pinocchio_pass_for_estimator_and_model(seed):
+    """The tick's fused path (estimator on the model's base-at-origin kinematics, then the
+    model moved to the estimate) gives the same estimate as the estimator's own pass and
+    the same RobotState as RobotModel.update at the estimated state."""
+    model = RobotModel(frames=("left_foot", "right_foot", "left_hand", "right_hand"))
+    rng = np.random.default_rng(200 + seed)
+    q, v, R_imu, gyro, poses = _true_state(model, rng)
+    R_noisy = exp_so3(rng.normal(0, 0.05, 3)) @ R_imu
+    qj, dq = q[7:] + rng.normal(0, 0.02, model.n), v[6:] + rng.normal(0, 0.05, model.n)
+    est = BaseEstimator(model, alpha_imu=1.0)
+    est.set_weights({"left_foot": 0.4, "right_foot": 0.6})
+    for n, (R, x) in poses.items():
+        est.anchor(n, R, x)
+    quat = rotation_to_quat(R_noisy)
+    a = est.update(qj, dq, quat, gyro)
+    b = est.update_from_model(qj, dq, quat, gyro)
+    for f in ("R_b", "omega_b", "x_b", "xdot_b"):
+        np.testing.assert_allclose(getattr(b, f), getattr(a, f), atol=1e-12)
+    qp, vp = est.to_pinocchio(b, qj, dq)
+    st = model.update_from_relative(qp, vp, b.R_b, b.x_b)
+    fused = {k: np.array(getattr(st, k), copy=True) for k in
+             ("x_c", "xdot_c", "nu", "M_qq", "Jp_stack", "AdT_stack", "frame_vel_stack", "frame_pos_stack",
+              "frame_rot_stack", "J_com_q")}
+    E_fused = st.kinetic_energy
+    ref = model.update(qp.copy(), vp.copy())
+    for k, val in fused.items():
+        np.testing.assert_allclose(val, getattr(ref, k), atol=1e-10, err_msg=k)
+    assert E_fused == pytest.approx(ref.kinetic_energy, rel=1e-12)

@@ -71,25 +71,28 @@ def average_rotations(Rs: Sequence[np.ndarray], weights: Sequence[float]) -> np.
 
 
 @kernel
-def _estimate_full_imu(Hc, J, cols, v, Rc, X, w, H_imu, imu_cols, imu_quat, gyro,
+def _estimate_full_imu(H, idx, J, cols, v, Rc, X, w, H_imu, imu_cols, imu_quat, gyro,
                        R_b, omega_b, x_b, xdot_b):  # pragma: no cover - compiled
     """The steps of Fig. 5.2 with alpha_IMU = 1 (:meth:`BaseEstimator._update_full_imu`).
 
-    Inputs: the contacts' placements relative to the base ``Hc`` (k, 4, 4) and the
-    relative joint Jacobians ``J`` (WORLD convention, base at the origin) with each
-    frame's moving columns ``cols``; their anchored world poses ``Rc``, ``X`` and
-    weights ``w``; the IMU's relative placement ``H_imu``, columns, quaternion and gyro.
+    Inputs: frame placements relative to the base ``H`` of which the weighted contacts
+    are ``H[idx]``, and the relative joint Jacobians ``J`` (WORLD convention, base at the
+    origin) with each contact's moving columns ``cols``; their anchored world poses
+    ``Rc``, ``X`` and weights ``w``; the IMU's relative placement ``H_imu``, columns,
+    quaternion and gyro.
     """
-    n = Hc.shape[0]
+    n = idx.shape[0]
+    Hc = H
     nv = v.shape[0]
     acc = np.zeros(4)
     q0 = np.zeros(4)
     qk = np.zeros(4)
     Rk = np.zeros((3, 3))
     for k in range(n):
+        h = idx[k]
         for i in range(3):  # R_c R_rel^T: the base orientation this contact implies
             for j in range(3):
-                Rk[i, j] = Rc[k, i, 0] * Hc[k, j, 0] + Rc[k, i, 1] * Hc[k, j, 1] + Rc[k, i, 2] * Hc[k, j, 2]
+                Rk[i, j] = Rc[k, i, 0] * Hc[h, j, 0] + Rc[k, i, 1] * Hc[h, j, 1] + Rc[k, i, 2] * Hc[h, j, 2]
         _mat2quat(Rk, qk)
         if k == 0:
             q0[:] = qk
@@ -128,7 +131,8 @@ def _estimate_full_imu(Hc, J, cols, v, Rc, X, w, H_imu, imu_cols, imu_quat, gyro
     vl = np.zeros(3)
     r = np.zeros(3)
     for k in range(n):
-        px, py, pz = Hc[k, 0, 3], Hc[k, 1, 3], Hc[k, 2, 3]
+        h = idx[k]
+        px, py, pz = Hc[h, 0, 3], Hc[h, 1, 3], Hc[h, 2, 3]
         vl[:] = 0.0
         for c_ in range(nv):
             if cols[k, c_]:
@@ -303,6 +307,7 @@ class BaseEstimator:
         self.fast_path = True
         self._imu_cols = model.support_columns(self.imu_id)
         self._H_imu = np.zeros((4, 4))
+        self._H_imu_x = np.zeros((1, 4, 4))  # the IMU placement gathered by the model
         self._packed = False  # weights / anchored poses as the kernel's arrays
 
     # ----------------------------------------------------------- relative FK
@@ -367,6 +372,9 @@ class BaseEstimator:
         self._Rc = np.array([self.contact_pose[n][0] for n in names])
         self._X = np.array([self.contact_pose[n][1] for n in names])
         self._Hc = np.zeros((len(names), 4, 4))
+        self._Hc_idx = np.arange(len(names), dtype=np.int64)
+        #: the weighted contacts' indices among the model's task frames (update_from_model)
+        self._frame_idx = np.array([self.model.frames.index(n) for n in names], dtype=np.int64)
         self._packed = True
 
     # -------------------------------------------------------------- the tick
@@ -440,9 +448,30 @@ class BaseEstimator:
             Hc[k] = oMf[fid].homogeneous
         self._H_imu[:] = oMf[self.imu_id].homogeneous
         est = BaseEstimate(np.empty((3, 3)), np.empty(3), np.empty(3), np.empty(3))
-        _estimate_full_imu(Hc, pd.J, self._cols, v, self._Rc, self._X, self._w, self._H_imu,
+        _estimate_full_imu(Hc, self._Hc_idx, pd.J, self._cols, v, self._Rc, self._X, self._w, self._H_imu,
                            self._imu_cols, np.asarray(imu_quat_wxyz, float), np.asarray(imu_gyro, float),
                            est.R_b, est.omega_b, est.x_b, est.xdot_b)
+        return est
+
+    def update_from_model(self, q_joints: np.ndarray, qdot: np.ndarray, imu_quat_wxyz: np.ndarray,
+                          imu_gyro: np.ndarray) -> BaseEstimate:
+        """:meth:`update` (alpha_IMU = 1) on the kinematics of the model's own
+        :meth:`~wbc_bench.model.RobotModel.relative_kinematics` for these joint angles
+        (run here), so that the model then only moves them to the estimate
+        (:meth:`~wbc_bench.model.RobotModel.update_from_relative`): one Pinocchio pass per
+        tick. Same estimate as :meth:`update`."""
+        if not (self.alpha_imu >= 1.0 and self.fast_path):
+            raise ValueError("update_from_model is the alpha_IMU = 1 fast path")
+        if not self._packed:
+            self._pack()
+        m = self.model
+        m.relative_kinematics(q_joints, (self.imu_id,), self._H_imu_x)
+        v = self._v
+        v[6:] = qdot
+        est = BaseEstimate(np.empty((3, 3)), np.empty(3), np.empty(3), np.empty(3))
+        _estimate_full_imu(m.relative_frame_placements, self._frame_idx, m.data.J, self._cols, v, self._Rc,
+                           self._X, self._w, self._H_imu_x[0], self._imu_cols, np.asarray(imu_quat_wxyz, float),
+                           np.asarray(imu_gyro, float), est.R_b, est.omega_b, est.x_b, est.xdot_b)
         return est
 
     # ------------------------------------------------------ pin conversion

@@ -204,6 +204,35 @@ def _tick_terms(M, J, Jcom, com, R_b, v, inv_mass, support, H, P, Rs, has_off, o
     return kin
 
 
+@kernel
+def _relative_to_world(R_b, x_b, J, Jcom, com, H, J_w, Jcom_w, com_w, H_w):  # pragma: no cover
+    """Kinematics computed with the base at the origin (``J``, ``Jcom``, ``com``, frame
+    placements ``H``) moved to the base pose (R_b, x_b): the spatial Jacobian at the world
+    origin (v_O = R_b v_B - (R_b w) x x_b, w_O = R_b w), J_com and the CoM, the frame
+    placements. M is the same (base velocity in body coordinates)."""
+    nv = J.shape[1]
+    for c in range(nv):
+        w0 = R_b[0, 0] * J[3, c] + R_b[0, 1] * J[4, c] + R_b[0, 2] * J[5, c]
+        w1 = R_b[1, 0] * J[3, c] + R_b[1, 1] * J[4, c] + R_b[1, 2] * J[5, c]
+        w2 = R_b[2, 0] * J[3, c] + R_b[2, 1] * J[4, c] + R_b[2, 2] * J[5, c]
+        for i in range(3):
+            J_w[i, c] = R_b[i, 0] * J[0, c] + R_b[i, 1] * J[1, c] + R_b[i, 2] * J[2, c]
+            Jcom_w[i, c] = R_b[i, 0] * Jcom[0, c] + R_b[i, 1] * Jcom[1, c] + R_b[i, 2] * Jcom[2, c]
+        J_w[0, c] -= w1 * x_b[2] - w2 * x_b[1]
+        J_w[1, c] -= w2 * x_b[0] - w0 * x_b[2]
+        J_w[2, c] -= w0 * x_b[1] - w1 * x_b[0]
+        J_w[3, c], J_w[4, c], J_w[5, c] = w0, w1, w2
+    for i in range(3):
+        com_w[i] = x_b[i] + R_b[i, 0] * com[0] + R_b[i, 1] * com[1] + R_b[i, 2] * com[2]
+    for k in range(H.shape[0]):
+        for i in range(3):
+            for j in range(3):
+                H_w[k, i, j] = R_b[i, 0] * H[k, 0, j] + R_b[i, 1] * H[k, 1, j] + R_b[i, 2] * H[k, 2, j]
+            H_w[k, i, 3] = x_b[i] + R_b[i, 0] * H[k, 0, 3] + R_b[i, 1] * H[k, 1, 3] + R_b[i, 2] * H[k, 2, 3]
+            H_w[k, 3, i] = 0.0
+        H_w[k, 3, 3] = 1.0
+
+
 class RobotModel:
     """Pinocchio model of the TORO-like robot with MuJoCo <-> Pinocchio conversions.
 
@@ -257,6 +286,7 @@ class RobotModel:
         self._fids = [self._frame_ids[n] for n in self.frames]
         self._offsets: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         nf = len(self.frames)
+        self._q_rel = pin.neutral(self.pin_model)  # base at the origin (relative_kinematics)
         self._has_off = np.zeros(nf, dtype=np.bool_)
         self._off_d = np.zeros((nf, 3))
         self._off_R = np.tile(np.eye(3), (nf, 1, 1))
@@ -273,7 +303,8 @@ class RobotModel:
             "J_stack": np.zeros((6 * nf, nv)), "J_bar_stack": np.zeros((6 * nf, nv)),
             "Jp_stack": np.zeros((6 * nf, nv - 6)), "AdT_stack": np.tile(np.eye(6), (1, nf)),
             "frame_vel_stack": np.zeros(6 * nf), "frame_pos": np.zeros((nf, 3)), "frame_rot": np.zeros((nf, 3, 3)),
-            "frame_H": np.zeros((nf, 4, 4)),
+            "frame_H": np.zeros((nf, 4, 4)), "frame_H_rel": np.zeros((nf, 4, 4)),
+            "J_w": np.zeros((6, nv)), "Jcom_w": np.zeros((3, nv)), "com_w": np.zeros(3),
         }
         b = self._buf
         # per-frame views on the stacked buffers (the dict interface of RobotState)
@@ -419,16 +450,54 @@ class RobotModel:
         self._gen += 1
         b = self._buf
         oMb = data.oMi[1]
-        R_b = oMb.rotation
-        x_b = oMb.translation
-        Pf, Rs, H = b["frame_pos"], b["frame_rot"], b["frame_H"]
+        H = b["frame_H"]
         oMf = data.oMf
         for k, fid in enumerate(self._fids):
             H[k] = oMf[fid].homogeneous  # one conversion per frame (of rotation + translation)
+        return self._finish(q, v, oMb.rotation, oMb.translation, data.J, data.Jcom, data.com[0], H)
+
+    def relative_kinematics(self, q_joints: np.ndarray, extra_frames: Sequence[int] = (),
+                            H_extra: np.ndarray | None = None) -> None:
+        """The kinematic terms of :meth:`update` with the base at the origin (no base
+        state needed: what the base estimator of 5.2 works on) for the joint angles
+        ``q_joints``; the placements of the task frames (and of the Pinocchio frames
+        ``extra_frames``, into ``H_extra``) are gathered. :meth:`update_from_relative`
+        then moves them to an estimated base pose — one Pinocchio pass per tick for
+        estimator and model together."""
+        model, data = self.pin_model, self.data
+        q = self._q_rel
+        q[7:] = q_joints
+        pin.crba(model, data, q)
+        pin.computeJointJacobians(model, data, q)
+        pin.jacobianCenterOfMass(model, data, False)
+        pin.updateFramePlacements(model, data)
+        self._gen += 1
+        oMf, H = data.oMf, self._buf["frame_H_rel"]
+        for k, fid in enumerate(self._fids):
+            H[k] = oMf[fid].homogeneous
+        for k, fid in enumerate(extra_frames):
+            H_extra[k] = oMf[fid].homogeneous
+
+    @property
+    def relative_frame_placements(self) -> np.ndarray:
+        """(psi, 4, 4) task-frame placements of the last :meth:`relative_kinematics`."""
+        return self._buf["frame_H_rel"]
+
+    def update_from_relative(self, q: np.ndarray, v: np.ndarray, R_b: np.ndarray, x_b: np.ndarray) -> RobotState:
+        """:meth:`update` for the state (q, v) whose joint angles were given to the last
+        :meth:`relative_kinematics` and whose base pose is (R_b, x_b) (= q's base)."""
+        data, b = self.data, self._buf
+        J_w, Jcom_w, com_w, H = b["J_w"], b["Jcom_w"], b["com_w"], b["frame_H"]
+        _relative_to_world(R_b, x_b, data.J, data.Jcom, data.com[0], b["frame_H_rel"], J_w, Jcom_w, com_w, H)
+        return self._finish(q, v, R_b, x_b, J_w, Jcom_w, com_w, H)
+
+    def _finish(self, q, v, R_b, x_b, J, Jcom, com, H) -> RobotState:
+        """The tick kernel and the RobotState of :meth:`update` from world kinematics."""
+        b = self._buf
+        Pf, Rs = b["frame_pos"], b["frame_rot"]
         if self._offsets_changed:
             self._pack_offsets()
-        Jcom = data.Jcom
-        kin = _tick_terms(data.M, data.J, Jcom, data.com[0], R_b, v, 1.0 / self.mass,
+        kin = _tick_terms(self.data.M, J, Jcom, com, R_b, v, 1.0 / self.mass,
                           self._support_cols, H, Pf, Rs, self._has_off, self._off_d, self._off_R,
                           b["v_bar"], b["nu"], b["x_c"], b["xdot_c"], b["M_qq"], b["J_stack"],
                           b["Jp_stack"], b["AdT_stack"], b["frame_vel_stack"])

@@ -56,6 +56,15 @@ def _local_wrenches_and_cop(W, site_xmat, frame_site, f_threshold, local, cop): 
             cop[i, 1] = 0.0
 
 
+@kernel
+def _any_bad_pair(geom, bad):  # pragma: no cover - compiled
+    """True if a contact's geom pair (rows of ``geom``) is marked in the table ``bad``."""
+    for k in range(geom.shape[0]):
+        if bad[geom[k, 0], geom[k, 1]]:
+            return True
+    return False
+
+
 class PhysicsQuantities:
     """Name-resolved views on ``MjData`` for one robot in a scene.
 
@@ -116,7 +125,6 @@ class PhysicsQuantities:
         """(ngeom, ngeom) table: True for (forbidden robot geom, ground geom) pairs."""
         f, g = self.forbidden_geom, self.ground_geom
         self._bad_pair = np.outer(f, g) | np.outer(g, f)
-        self._bad_set = {(int(a), int(b)) for a, b in np.argwhere(self._bad_pair)}
 
     def set_ground_geoms(self, mask: np.ndarray) -> None:
         """Replace the set of geoms that count as ground for the fall check (e.g. add
@@ -182,11 +190,6 @@ class PhysicsQuantities:
 
     def forbidden_contact(self) -> bool:
         """True if a robot geom other than the allowed ones touches the ground."""
-        n = self.d.ncon
-        if n == 0:
+        if self.d.ncon == 0:
             return False
-        g = self.d.contact.geom
-        if n <= 16:  # few contacts (feet on flat ground): a set lookup beats numpy
-            bad = self._bad_set
-            return any((a, b) in bad for a, b in g.tolist())
-        return bool(self._bad_pair[g[:, 0], g[:, 1]].any())
+        return bool(_any_bad_pair(self.d.contact.geom, self._bad_pair))
