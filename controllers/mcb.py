@@ -256,6 +256,9 @@ class _Targets(dict):
         self._R[i] = value[1]
         super().__setitem__(name, (self._X[i], self._R[i]))
 
+    def __reduce__(self):  # pickle: rebuild around the same arrays, then set the entries
+        return (_Targets, (tuple(self._idx), self._X, self._R), None, None, iter(dict.items(self)))
+
 
 def _damping(K: np.ndarray, m: float, zeta: float) -> np.ndarray:
     return 2.0 * zeta * np.sqrt(np.asarray(K, float) * m)

@@ -170,3 +170,20 @@ def test_null_space_torque_is_dynamically_consistent():
     acc_raw = pol._JT.T @ np.linalg.solve(M_qq, tau)
     assert np.abs(acc).max() < 1e-5 * np.abs(acc_raw).max()
     assert np.abs(Ntau - tau).max() > 0.1  # it does project something out
+
+
+def test_policy_survives_a_pickle_round_trip():
+    """A running MCB (e.g. sent to a worker process) pickles; the copy's next action and
+    its stacked setpoints equal the original's."""
+    import pickle
+
+    env = gym.make("wbc_bench/Stand-v0")
+    pol = make_policy("mcb", env)
+    obs, _ = env.reset(seed=0)
+    pol.reset()
+    for _ in range(20):
+        obs, *_ = env.step(pol(obs))
+    twin = pickle.loads(pickle.dumps(pol))
+    np.testing.assert_array_equal(twin(obs), pol(obs))
+    x_d, _ = twin.ee_target["left_foot"]
+    assert np.shares_memory(x_d, twin._Xd)  # the entries still view the kernel's arrays
