@@ -1,8 +1,10 @@
 """MCB control-tick cost per stage and closed-loop real-time factor; prints JSON.
 
-Stages (issue [B]): estimation, model terms, compliances + QP build, QP solve, torque
-mapping (incl. null space). Real-time factor: simulated seconds per wall-clock second for
-MCB + physics at 1 kHz on Stand-v0, one core. Goals: >= 5x real time (stretch 10x), QP
+Stages (issue [B]): estimation (incl. the Pinocchio pass it shares with the model),
+model terms, compliances + QP build, QP solve, torque mapping (incl. null space).
+Real-time factor: simulated seconds per wall-clock second for MCB + physics at 1 kHz on
+Stand-v0, one core, through ``env.step`` with the default full info (and with
+``info_level="minimal"``). Goals: >= 5x real time (stretch 10x), QP
 solve <= 30 us for 4 end-effectors; the calls of MCB-ACT (issue [G], with the time to
 rebuild its polyhedron on a contact change), MCB+ and MCB-PC (issue [E]) within 1.5x of
 MCB's. Each number is the median over ticks of the best of
@@ -41,10 +43,11 @@ def stage_times(ticks: int) -> dict[str, float]:
         qj = np.empty(pol.n); dq = np.empty(pol.n)
         qj[pol.act] = q["joint_pos"][:na]; qj[pol.model.passive_idx] = q["joint_pos"][na:]
         dq[pol.act] = q["joint_vel"][:na]; dq[pol.model.passive_idx] = q["joint_vel"][na:]
-        est = pol.estimator.update(qj, dq, q["imu_quat"], q["imu_gyro"])
+        # the tick's path: one Pinocchio pass (base at the origin) for estimator and model
+        est = pol.estimator.update_from_model(qj, dq, q["imu_quat"], q["imu_gyro"])
         t1 = pc()
         qq, vv = pol.estimator.to_pinocchio(est, qj, dq)
-        st = pol.model.update(qq, vv)
+        st = pol.model.update_from_relative(qq, vv, est.R_b, est.x_b)
         t2 = pc()
         pol._control(st)  # compliances + QP build + solve + mapping
         t3 = pc()
@@ -65,8 +68,8 @@ def stage_times(ticks: int) -> dict[str, float]:
     return {k: 1e6 * float(np.median(v)) for k, v in rec.items()}
 
 
-def realtime_factor(seconds: float) -> float:
-    env = gym.make("wbc_bench/Stand-v0", episode_seconds=seconds)
+def realtime_factor(seconds: float, info_level: str = "full") -> float:
+    env = gym.make("wbc_bench/Stand-v0", episode_seconds=seconds, info_level=info_level)
     pol = make_policy("mcb", env)
     obs, _ = env.reset(seed=0)
     pol.reset()
@@ -122,10 +125,11 @@ def main() -> None:
     runs = [stage_times(a.ticks) for _ in range(a.repeats)]
     stages = {k: min(r[k] for r in runs) for k in runs[0]}
     rtf = max(realtime_factor(a.seconds) for _ in range(a.repeats))
+    rtf_min = max(realtime_factor(a.seconds, "minimal") for _ in range(a.repeats))
     out = {
         "benchmark": "bench_controller", "controller": "mcb", "env": "wbc_bench/Stand-v0",
         "end_effectors": 4, "machine": {"python": platform.python_version(), "cpu": platform.machine()},
-        "stage_median_us": stages, "realtime_factor": rtf,
+        "stage_median_us": stages, "realtime_factor": rtf, "realtime_factor_minimal_info": rtf_min,
         "variants": variants_vs_mcb(min(a.ticks, 1000), a.repeats),
         "goals": {"realtime_factor": 5.0, "realtime_factor_stretch": 10.0, "qp_solve_us": 30.0},
     }
