@@ -32,6 +32,7 @@ from wbc_bench.compliance import CartesianCompliance, _wrench_diagonal_kernel
 from wbc_bench.contacts import ContactModel, PointContact, RectangularContact, ToeOffContact, toe_off_frame
 from wbc_bench.estimation import BaseEstimator, ImuFilter, LowPass
 from wbc_bench.jit import kernel
+from wbc_bench.linalg_kernels import cholesky_lower, solve_lower, solve_lower_transposed
 from wbc_bench.model import RobotModel, RobotState
 from wbc_bench.robot import ContactFrame, JOINTS
 from wbc_bench.spatial import rotation_error
@@ -65,77 +66,35 @@ def _null_space_torque(M_qq, JT, tau_pose, damping, out):  # pragma: no cover - 
     matrix-vector products only, no explicit projector. Returns False if M_qq is not
     positive definite."""
     n, m = JT.shape
-    L = np.zeros((n, n))
-    for j in range(n):  # Cholesky (lower), reading M_qq's upper triangle
-        s = M_qq[j, j]
-        for k in range(j):
-            s -= L[j, k] * L[j, k]
-        if not s > 0.0:
-            return False
-        d = np.sqrt(s)
-        L[j, j] = d
-        for i in range(j + 1, n):
-            s = M_qq[j, i]
-            for k in range(j):
-                s -= L[i, k] * L[j, k]
-            L[i, j] = s / d
-    X = np.empty((n, m))  # L^-1 J'^T (row-wise forward substitution: contiguous inner loops)
-    y = np.empty(n)  # L^-1 tau
+    L = np.empty((n, n))
+    if not cholesky_lower(M_qq, L):  # reads M_qq's upper triangle
+        return False
+    X = np.empty((n, m + 1))  # [L^-1 J'^T, L^-1 tau]
     for i in range(n):
         for c in range(m):
             X[i, c] = JT[i, c]
-        s = tau_pose[i]
-        for k in range(i):
-            lik = L[i, k]
-            for c in range(m):
-                X[i, c] -= lik * X[k, c]
-            s -= lik * y[k]
-        d = L[i, i]
-        for c in range(m):
-            X[i, c] /= d
-        y[i] = s / d
+        X[i, m] = tau_pose[i]
+    solve_lower(L, X)
     Lam = np.zeros((m, m))  # X^T X + eps I (upper triangle accumulated row by row)
-    b = np.zeros(m)
+    z = np.zeros((m, 1))  # X^T L^-1 tau, then Lambda^-1 of it
     for k in range(n):
-        yk = y[k]
+        yk = X[k, m]
         for a in range(m):
             xa = X[k, a]
-            b[a] += xa * yk
+            z[a, 0] += xa * yk
             for c in range(a, m):
                 Lam[a, c] += xa * X[k, c]
     for a in range(m):
         Lam[a, a] += damping
-        for c in range(a + 1, m):
-            Lam[c, a] = Lam[a, c]
-    C = np.zeros((m, m))  # Lam = C C^T
-    for j in range(m):
-        s = Lam[j, j]
-        for k in range(j):
-            s -= C[j, k] * C[j, k]
-        if not s > 0.0:
-            return False
-        d = np.sqrt(s)
-        C[j, j] = d
-        for i in range(j + 1, m):
-            s = Lam[i, j]
-            for k in range(j):
-                s -= C[i, k] * C[j, k]
-            C[i, j] = s / d
-    z = np.empty(m)
-    for i in range(m):  # C w = b, then C^T z = w
-        s = b[i]
-        for k in range(i):
-            s -= C[i, k] * z[k]
-        z[i] = s / C[i, i]
-    for i in range(m - 1, -1, -1):
-        s = z[i]
-        for k in range(i + 1, m):
-            s -= C[k, i] * z[k]
-        z[i] = s / C[i, i]
+    C = np.empty((m, m))
+    if not cholesky_lower(Lam, C):
+        return False
+    solve_lower(C, z)
+    solve_lower_transposed(C, z)
     for i in range(n):
         s = tau_pose[i]
         for c in range(m):
-            s -= JT[i, c] * z[c]
+            s -= JT[i, c] * z[c, 0]
         out[i] = s
     return True
 

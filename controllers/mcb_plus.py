@@ -30,6 +30,7 @@ import pinocchio as pin
 
 from wbc_bench.controllers.mcb import MCB
 from wbc_bench.jit import kernel
+from wbc_bench.linalg_kernels import cholesky_lower, solve_lower, solve_lower_transposed
 from wbc_bench.model import RobotState
 
 __all__ = ["MCBPlus"]
@@ -49,28 +50,14 @@ def _task_transformation(Jp, AdT, R_b, x_bc, J_com_q, rho, T):  # pragma: no cov
                 G[i, j] += a * Jp[k, j]
     for i in range(n):
         G[i, i] += rho * rho
-        for j in range(i + 1, n):
-            G[j, i] = G[i, j]
-    L = np.linalg.cholesky(G)
-    P = np.empty((n, m))  # J'^+ = G^-1 J'^T: L Y = J'^T, then L^T P = Y (all columns at once)
+    L = np.empty((n, n))
+    cholesky_lower(G, L)  # positive definite: rho > 0
+    P = np.empty((n, m))  # J'^+ = G^-1 J'^T: L Y = J'^T, then L^T P = Y
     for i in range(n):
         for c in range(m):
             P[i, c] = Jp[c, i]
-        for k in range(i):
-            lik = L[i, k]
-            for c in range(m):
-                P[i, c] -= lik * P[k, c]
-        d = L[i, i]
-        for c in range(m):
-            P[i, c] /= d
-    for i in range(n - 1, -1, -1):
-        for k in range(i + 1, n):
-            lki = L[k, i]
-            for c in range(m):
-                P[i, c] -= lki * P[k, c]
-        d = L[i, i]
-        for c in range(m):
-            P[i, c] /= d
+    solve_lower(L, P)
+    solve_lower_transposed(L, P)
     X = np.zeros((6 + n, 6 + m))  # T_TS^-1
     for i in range(6):
         X[i, i] = 1.0

@@ -18,7 +18,7 @@ from typing import Callable, TypeVar
 
 import numba
 
-__all__ = ["kernel"]
+__all__ = ["kernel", "inline_kernel"]
 
 F = TypeVar("F", bound=Callable)
 
@@ -26,3 +26,9 @@ F = TypeVar("F", bound=Callable)
 def kernel(fn: F) -> F:
     """Compile ``fn`` with numba (nopython, cached, nogil; IEEE arithmetic: no fastmath)."""
     return numba.njit(cache=True, nogil=True, fastmath=False, error_model="numpy")(fn)
+
+
+def inline_kernel(fn: F) -> F:
+    """:func:`kernel` for small helpers called from other kernels: numba inlines them at
+    the call site (``inline="always"``), so the caller's loops stay one compiled body."""
+    return numba.njit(cache=True, nogil=True, fastmath=False, error_model="numpy", inline="always")(fn)
