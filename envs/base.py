@@ -76,7 +76,7 @@ from gymnasium import spaces
 from gymnasium.utils import EzPickle
 
 from wbc_bench.jit import kernel
-from wbc_bench.physics import PhysicsQuantities
+from wbc_bench.physics import PhysicsQuantities, any_bad_contact_pair, contact_wrenches_kernel
 from wbc_bench.robot import JOINTS, NECK_JOINTS, RobotParams, RobotSpec, toro_like_spec
 from wbc_bench.envs.scene import build_scene, finalize_scene
 
@@ -201,6 +201,40 @@ def _apply_action(a, scale, offset, ctrl):  # pragma: no cover - compiled
         x = 1.0 if x > 1.0 else (-1.0 if x < -1.0 else x)
         ctrl[i] = x * scale[i] + offset[i]
     return sq, n_out
+
+
+@kernel
+def _step_numbers(sd, src, W, site_xmat, site_xpos, frame_site, tau, f_threshold, full, buf, active,
+                  F, V, inv_tau_max, with_energy, foot_sites, geom, bad_pair):  # pragma: no cover - compiled
+    """Everything numeric of one step's ``info`` and reward in one call: the info buffer
+    (:func:`_fill_info`) and the contacts' activity (f_z >= f_threshold), the energy flow
+    and torque ratio over the step's physics steps (:func:`_energy_flow`, if
+    ``with_energy``), the stance shaping of the reward (:func:`_stance_shaping`) and
+    whether a forbidden robot geom touches the ground (contact geom pairs in ``bad_pair``).
+    Returns (e_in, e_abs, ratio, upright, centred, forbidden)."""
+    _fill_info(sd, src, W, site_xmat, site_xpos, frame_site, tau, f_threshold, full, buf)
+    if full:
+        k = W.shape[0]
+        o = 13 + 6 * k
+        for i in range(k):
+            active[i] = buf[o + 6 * i + 2] >= f_threshold
+    e_in = e_abs = ratio = 0.0
+    if with_energy:
+        e_in, e_abs, ratio = _energy_flow(F, V, inv_tau_max)
+    upright, centred = _stance_shaping(buf[9:13], site_xpos, foot_sites, buf[0:3])
+    return e_in, e_abs, ratio, upright, centred, any_bad_contact_pair(geom, bad_pair)
+
+
+@kernel
+def _after_constraints(force, vel, F, V, full, cfrc_ext, frame_body, com, site_xpos, frame_site, W):  # pragma: no cover
+    """Right after a one-physics-step action's constraint forces: its actuator forces and
+    velocities into F[0], V[0] and (``full``) the contact wrenches of that instant
+    (:func:`wbc_bench.physics.contact_wrenches_kernel`)."""
+    for j in range(force.shape[0]):
+        F[0, j] = force[j]
+        V[0, j] = vel[j]
+    if full:
+        contact_wrenches_kernel(cfrc_ext, frame_body, com, site_xpos, frame_site, W)
 
 
 @dataclass
@@ -402,6 +436,7 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
         self._vel_act = d.actuator_velocity[self._act_sl]
         self._pd_scale = float(cfg.pd_action_scale)
         self._torque_mode = cfg.control == "torque"
+        self._reward_keys: dict[str, str] = {}  # term -> its info key ("reward_" + term)
         # ctrl = a scale + offset: torques a tau_max, or PD targets q_nominal + a pd_action_scale
         if self._torque_mode:
             self._ctrl_scale, self._ctrl_offset = np.asarray(self.tau_max, float), np.zeros(self.n_act)
@@ -459,8 +494,7 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
         feet midpoint (3 cm bound, 10 cm margin); ``control`` = -1e-3 x mean squared
         normalized action. Each is scaled by the step duration, so returns are per second.
         """
-        upright, centred = _stance_shaping(info["base_quat"], self.data.site_xpos, self._foot_sites,
-                                           info["com_pos"])
+        upright, centred = self._shaping  # computed with the step's info numbers (_step_numbers)
         return {
             "alive": self.dt,
             "upright": self.dt * upright,
@@ -564,7 +598,7 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
         self._on_reset(options)
         mujoco.mj_forward(m, d)
         self._wrench = self.quantities.contact_wrenches().copy()
-        return self._get_obs(), self._info(0.0, 0.0, 0.0)
+        return self._get_obs(), self._info(with_energy=False)
 
     def step(self, action):
         self._apply_action(action)
@@ -576,26 +610,29 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
         # (position/velocity sensors of the final mj_step1, acceleration and force sensors
         # of the final mj_step2), so the intermediate steps skip them (mjDSBL_SENSOR;
         # bitwise the same physics, ~10 % of a physics step: benchmarks/bench_rl.py).
+        q = self.quantities
         if n == 1:  # torque mode: one physics step (sensors computed; no flag bookkeeping)
             if self._has_substep_hook:
                 self._before_substep()
             mujoco.mj_step2(m, d)
-            F[0] = force
-            V[0] = vel
+            # torques, joint velocities and (full info) contact wrenches of its instant t
+            _after_constraints(force, vel, F, V, self._full_info, q._cfrc_ext, q.frame_body,
+                               q._subtree_com[q.root], q._site_xpos, q.frame_site, self._wrench)
         else:
             self._step_physics(n, F, V)
-        if self._full_info:
-            self.quantities.contact_wrenches(self._wrench)  # instant t of the last step
+            if self._full_info:
+                q.contact_wrenches(self._wrench)  # instant t of the last step
         mujoco.mj_step1(m, d)
-        # energy flow and torque ratio over the step's physics steps
-        e_in, e_abs, ratio = _energy_flow(F, V, self._inv_tau_max)
         self._steps += 1
-        dt = self.dt_physics
-        info = self._info(ratio, e_abs * dt, e_in * dt)
+        info = self._info(with_energy=True)  # (with the energy flow over the step's physics steps)
         terms = self._reward_terms(info)
         reward = 0.0
+        keys = self._reward_keys
         for k, v in terms.items():
-            info["reward_" + k] = v
+            key = keys.get(k)
+            if key is None:
+                key = keys[k] = "reward_" + k
+            info[key] = v
             reward += v
         terminated = info["fallen"]
         truncated = (not terminated) and self._steps >= self.max_steps
@@ -642,13 +679,19 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
         finally:
             opt.disableflags = flags
 
-    def _info(self, ratio: float, e_abs: float, e_in: float) -> dict[str, Any]:
+    def _info(self, with_energy: bool) -> dict[str, Any]:
         d, q = self.data, self.quantities
         buf = np.empty(self._info_size)  # one fresh buffer a step; the arrays are views into it
-        _fill_info(self._sd, self._info_src, self._wrench, q._site_xmat, q._site_xpos, q.frame_site,
-                   self._force_act, 5.0, self._full_info, buf)
+        active = np.empty(self._n_frames, dtype=np.bool_)
+        e_in, e_abs, ratio, upright, centred, bad = _step_numbers(
+            self._sd, self._info_src, self._wrench, q._site_xmat, q._site_xpos, q.frame_site, self._force_act,
+            5.0, self._full_info, buf, active, self._F, self._V, self._inv_tau_max, with_energy,
+            self._foot_sites, d.contact.geom, q._bad_pair)
+        self._shaping = (upright, centred)
+        dt = self.dt_physics
+        e_abs, e_in = e_abs * dt, e_in * dt
         base_pos = buf[6:9]
-        fallen = bool(base_pos[2] < q.fall_height or q.forbidden_contact())
+        fallen = bool(base_pos[2] < q.fall_height or bad)
         info = {
             "time": d.time,
             "com_pos": buf[0:3],
@@ -670,7 +713,7 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
             info["contact_wrench_local"] = local
             info["contact_pos"] = buf[o : o + 3 * k].reshape(k, 3)
             info["cop"] = buf[o + 3 * k : o + 5 * k].reshape(k, 2)
-            info["contact_active"] = local[:, 2] >= 5.0
+            info["contact_active"] = active
             info["tau"] = buf[o + 5 * k :]
         task = self._task_info()
         if task:

@@ -610,8 +610,8 @@ class CompliantMatEnv(MultiContactBalanceEnv):
         self.data.xfrc_applied[:] = 0.0
         self._kick_now = np.zeros(3)
 
-    def _info(self, ratio: float, e_abs: float, e_in: float) -> dict[str, Any]:
-        info = super()._info(ratio, e_abs, e_in)
+    def _info(self, with_energy: bool) -> dict[str, Any]:
+        info = super()._info(with_energy)
         if not info["fallen"] and self.data.site_xmat[self._soles, 8].min() < self._cos_tilt_max:
             info["fallen"] = True  # a sole tilted beyond max_foot_tilt has lost its footing
         return info

@@ -22,11 +22,11 @@ import numpy as np
 from wbc_bench.jit import kernel
 from wbc_bench.robot import ContactFrame
 
-__all__ = ["PhysicsQuantities"]
+__all__ = ["PhysicsQuantities", "any_bad_contact_pair", "contact_wrenches_kernel"]
 
 
 @kernel
-def _contact_wrenches(cfrc_ext, frame_body, com, site_xpos, frame_site, out):  # pragma: no cover
+def contact_wrenches_kernel(cfrc_ext, frame_body, com, site_xpos, frame_site, out):  # pragma: no cover
     """out[i] = (f, tau_c + (c - x_i) x f) from cfrc_ext = (tau_c, f) of each frame's body."""
     for i in range(frame_body.shape[0]):
         b, s = frame_body[i], frame_site[i]
@@ -57,7 +57,7 @@ def _local_wrenches_and_cop(W, site_xmat, frame_site, f_threshold, local, cop): 
 
 
 @kernel
-def _any_bad_pair(geom, bad):  # pragma: no cover - compiled
+def any_bad_contact_pair(geom, bad):  # pragma: no cover - compiled
     """True if a contact's geom pair (rows of ``geom``) is marked in the table ``bad``."""
     for k in range(geom.shape[0]):
         if bad[geom[k, 0], geom[k, 1]]:
@@ -158,7 +158,7 @@ class PhysicsQuantities:
         x f. Elementwise numpy on preallocated buffers: this runs once per env step.
         """
         out = self._buf6 if out is None else out
-        _contact_wrenches(self._cfrc_ext, self.frame_body, self._subtree_com[self.root], self._site_xpos,
+        contact_wrenches_kernel(self._cfrc_ext, self.frame_body, self._subtree_com[self.root], self._site_xpos,
                           self.frame_site, out)
         return out
 
@@ -192,4 +192,4 @@ class PhysicsQuantities:
         """True if a robot geom other than the allowed ones touches the ground."""
         if self.d.ncon == 0:
             return False
-        return bool(_any_bad_pair(self.d.contact.geom, self._bad_pair))
+        return bool(any_bad_contact_pair(self.d.contact.geom, self._bad_pair))
