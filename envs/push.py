@@ -62,6 +62,7 @@ import mujoco
 import numpy as np
 
 from wbc_bench.envs.base import EnvConfig, MultiContactBalanceEnv
+from wbc_bench.jit import kernel
 
 __all__ = ["BodyPush", "PushConfig", "PushEnv", "push_force_step", "check_single_push"]
 
@@ -85,6 +86,36 @@ def _profile_integral(profile: str, impulse: float, duration: float, a: float, b
 def push_force_step(profile: str, impulse: float, duration: float, t0: float, t: float, dt: float) -> float:
     """Force magnitude (N) over the physics step [t, t + dt): the profile's mean there."""
     return _profile_integral(profile, impulse, duration, t - t0, t + dt - t0) / dt
+
+
+@kernel
+def _apply_body_force(f, height, xpos, xmat, xipos, xfrc, point, impulse, step_impulse, dt):  # pragma: no cover
+    """The push force f at the point ``height`` along the body's z axis from its origin:
+    xfrc = (f, (point - CoM) x f) (MuJoCo's applied force at the body's CoM); the impulse
+    sums grow by f dt."""
+    for i in range(3):
+        point[i] = xpos[i] + height * xmat[3 * i + 2]
+    rx, ry, rz = point[0] - xipos[0], point[1] - xipos[1], point[2] - xipos[2]
+    xfrc[0], xfrc[1], xfrc[2] = f[0], f[1], f[2]
+    xfrc[3] = ry * f[2] - rz * f[1]
+    xfrc[4] = rz * f[0] - rx * f[2]
+    xfrc[5] = rx * f[1] - ry * f[0]
+    for i in range(3):
+        impulse[i] += f[i] * dt
+        step_impulse[i] += f[i] * dt
+
+
+@kernel
+def _push_info(step_impulse, env_dt, impulse, point, dirs, buf):  # pragma: no cover - compiled
+    """buf = (mean force of the env step, impulse so far, point, directions); restarts the
+    step's impulse sum."""
+    for i in range(3):
+        buf[i] = step_impulse[i] / env_dt
+        step_impulse[i] = 0.0
+        buf[3 + i] = impulse[i]
+        buf[6 + i] = point[i]
+    for i in range(dirs.shape[0]):
+        buf[9 + i] = dirs[i]
 
 
 @dataclass
@@ -217,34 +248,32 @@ class BodyPush:
             mag = push_force_step(self.profile, self._J[i], T_i, t0, t, dt)
             f += mag * self._u[i]
             self._active = self._last_active = i
-        if d is not self._data:  # a view on the body's row of xfrc_applied (hot path)
-            self._data, self._xfrc = d, d.xfrc_applied[self._body]
+        if d is not self._data:  # views on the body's rows of MjData (hot path)
+            b = self._body
+            self._data, self._xfrc = d, d.xfrc_applied[b]
+            self._xpos, self._xmat, self._xipos = d.xpos[b], d.xmat[b], d.xipos[b]
         x = self._xfrc
         if self._active < 0:
             x[:] = 0.0
             return
         # force at the application point: add the torque about the body's CoM
-        self._update_point(d)
-        r = self._point - d.xipos[self._body]
-        x[0:3] = f
-        x[3:6] = np.cross(r, f)
-        self._impulse += f * dt
-        self._step_impulse += f * dt
+        _apply_body_force(f, self.push_height, self._xpos, self._xmat, self._xipos, x, self._point,
+                          self._impulse, self._step_impulse, dt)
 
     def info(self, env_dt: float) -> dict[str, Any]:
         """The ``push_*`` info keys of the env step that just ended (``env_dt`` long);
         restarts the step's sums (call once per env step and at reset)."""
         last = self._last_active
-        force = self._step_impulse / env_dt
-        self._step_impulse[:] = 0.0
         self._last_active = -1
+        buf = np.empty(9 + self._dirs.shape[0])  # one fresh buffer; the arrays are views
+        _push_info(self._step_impulse, env_dt, self._impulse, self._point, self._dirs, buf)
         return {
-            "push_force": force,
+            "push_force": buf[0:3],
             "push_active": last >= 0,
             "push_index": last,
-            "push_impulse": self._impulse.copy(),
-            "push_point": self._point.copy(),
-            "push_directions": self._dirs.copy(),
+            "push_impulse": buf[3:6],
+            "push_point": buf[6:9],
+            "push_directions": buf[9:],
         }
 
 
