@@ -603,3 +603,33 @@ def test_nearly_degenerate_sum_with_a_point_contact_hand_builds():
     inside = (W @ P.A.T - P.b <= 1e-6).all(axis=1)
     np.testing.assert_array_equal(inside, (W @ P2.A.T - P2.b <= 1e-6).all(axis=1))
     assert 0.05 < inside.mean() < 0.95
+
+
+def test_knife_edge_configuration_is_built_by_a_perturbed_retry():
+    """Regression (HandSupport-v0 stance before the switch, feet + point-contact hand, the
+    poses expressed 0.5 m below the origin): on the exact poses Qhull's merged facets miss
+    generators and cdd cycles (NumericalFailure here); feasible_wrench_polyhedron retries
+    with 1e-9 perturbed poses and builds the polyhedron."""
+    from wbc_bench.contacts import PointContact, RectangularContact
+    from wbc_bench.feasibility import feasible_wrench_polyhedron
+
+    foot = RectangularContact(-0.08, 0.13, -0.045, 0.045, 0.5, 50.0)
+    c = [
+        (foot, np.array([[0.999997086286237, -0.002410351084824775, -0.0001327655239625877],
+                         [0.002410365301673883, 0.9999970893379667, 0.00010702667017070894],
+                         [0.00013250716567651376, -0.00010734637173784572, 0.9999999854593038]]),
+         np.array([0.008012968989169955, 0.09689882292116977, -0.500002645113337])),
+        (foot, np.array([[0.9999964687896097, -0.002656495542667161, -7.375461723233435e-05],
+                         [0.002656508843748376, 0.9999964551236424, 0.00018083393726148455],
+                         [7.327397123315553e-05, -0.00018102922849175165, 0.9999999809296718]]),
+         np.array([-0.008012968989169953, -0.09689882292116977, -0.49999735488666275])),
+        (PointContact(20.0), np.array([[0.7067978662937408, 0.7073670791390522, 0.008282001744819646],
+                                       [-0.7073723519758176, 0.7065768623442336, 0.01932597371359288],
+                                       [0.007818686770518161, -0.019518016038117245, 0.9997789331582857]]),
+         np.array([0.05273336063499303, -0.3848714845608487, 0.4027874007694574])),
+    ]
+    P = feasible_wrench_polyhedron(c)
+    mg = 76.4 * 9.81
+    assert P.n_facets > 300
+    assert P.contains(np.array([0.0, 0.0, mg, 0.0, 0.0, 0.0]))  # standing over the feet' middle
+    assert not P.contains(np.array([0.0, 0.0, mg, mg * 0.3, 0.0, 0.0]))  # CoM 30 cm to the left

@@ -117,7 +117,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from wbc_bench.contacts import ContactModel
-from wbc_bench.spatial import adjoint_world, blockdiag_rotation
+from wbc_bench.spatial import adjoint_world, blockdiag_rotation, exp_so3
 
 __all__ = [
     "FeasibilityError",
@@ -556,37 +556,38 @@ def _qhull_convert(v: VRepresentation) -> tuple[HRepresentation, VRepresentation
     Q = Gn / (Gn @ c)[:, None]
     B = np.linalg.svd(np.eye(d + 1) - np.outer(c, c))[0][:, :d]  # basis of c-perp
     X = (Q - c) @ B
-    hull = None
     # Qhull's default merging ("Qx Qt") stops with a topology error on some nearly
-    # degenerate sums ("wide merge due to dupridge": feet + a point-contact hand, E10);
-    # then allow those merges (Q12) or joggle the input (QJ). Either result is verified
-    # against the generators below and its facets refit through them (_polish_rows).
+    # degenerate sums ("wide merge due to dupridge", or a precision error: feet + a
+    # point-contact hand, E10); then allow those merges (Q12) or joggle the input (QJ).
+    # Each result must contain the generators (before or after its facets are refit
+    # through them, _polish_rows), else the next option is tried.
     for options in (None, "Qx Qt Q12", "QJ"):
         try:
             hull = ConvexHull(X) if options is None else ConvexHull(X, qhull_options=options)
-            break
         except Exception:  # noqa: BLE001 - scipy.spatial.QhullError and friends
             continue
-    if hull is None:
-        return None
-    E = hull.equations
-    N = E[:, :d] @ B.T + E[:, d:] * c[None, :]
-    A, b = N[:, 1:], -N[:, 0]
-    nA = np.linalg.norm(A, axis=1)
-    keep = nA > 1e-9 * np.linalg.norm(N, axis=1)
-    A, b = A[keep] / nA[keep, None], b[keep] / nA[keep]
-    A, b = _dedupe_rows(A, b, 1e-7 * max(1.0, float(np.abs(b).max(initial=0.0))))
-    idx = np.sort(hull.vertices)
-    vmin = VRepresentation(v.points[idx[idx < k]], v.rays[idx[idx >= k] - k], v.lines)
-    h = HRepresentation(A, b, np.zeros((0, d)), np.zeros(0))
-    if not _satisfies(h, v):
-        return None
-    h = _polish_rows(h, v)
-    A, b = _dedupe_rows(h.A, h.b, 1e-9 * max(1.0, float(np.abs(h.b).max(initial=0.0))))
-    h = HRepresentation(A, b, h.A_eq, h.b_eq)
-    # Qhull keeps some merged, nearly coplanar points as vertices: keep the
-    # generators that pass the incidence test against the facets.
-    return h, _extreme_generators(h, vmin)
+        E = hull.equations
+        N = E[:, :d] @ B.T + E[:, d:] * c[None, :]
+        A, b = N[:, 1:], -N[:, 0]
+        nA = np.linalg.norm(A, axis=1)
+        keep = nA > 1e-9 * np.linalg.norm(N, axis=1)
+        A, b = A[keep] / nA[keep, None], b[keep] / nA[keep]
+        A, b = _dedupe_rows(A, b, 1e-7 * max(1.0, float(np.abs(b).max(initial=0.0))))
+        idx = np.sort(hull.vertices)
+        vmin = VRepresentation(v.points[idx[idx < k]], v.rays[idx[idx >= k] - k], v.lines)
+        h = HRepresentation(A, b, np.zeros((0, d)), np.zeros(0))
+        ok = _satisfies(h, v)
+        h = _polish_rows(h, v)
+        if not (ok or _satisfies(h, v)):
+            continue
+        A, b = _dedupe_rows(h.A, h.b, 1e-9 * max(1.0, float(np.abs(h.b).max(initial=0.0))))
+        h = HRepresentation(A, b, h.A_eq, h.b_eq)
+        if not _satisfies(h, v):
+            continue
+        # Qhull keeps some merged, nearly coplanar points as vertices: keep the
+        # generators that pass the incidence test against the facets.
+        return h, _extreme_generators(h, vmin)
+    return None
 
 
 def _polish_rows(h: HRepresentation, v: VRepresentation) -> HRepresentation:
@@ -1070,6 +1071,32 @@ def configuration_key(contacts: Sequence[Contact], x_ref: ArrayLike | None = Non
     return (tuple(items), tuple(v + 0.0 for v in xr), decimals)
 
 
+#: pose perturbation (m, rad) of the retries of :func:`_build_robustly`
+_JITTER = 1e-9
+
+
+def _build_robustly(contacts: Sequence[Contact], x_ref: ArrayLike | None) -> FeasibleWrenchPolyhedron:
+    """:class:`FeasibleWrenchPolyhedron`, retried up to three times with the contact poses
+    perturbed by ~1e-9 m / rad (seeded: deterministic) if the exact poses sit on a
+    numerical knife edge of the V -> H conversion (measured: feet + a point-contact hand
+    in HandSupport-v0, where Qhull's merged facets miss generators by 5e-4 and cdd cycles;
+    any perturbation of 1e-9 to 1e-5 converts). 1e-9 is far below the cache key's 1e-6
+    and any physical tolerance."""
+    try:
+        return FeasibleWrenchPolyhedron(contacts, x_ref)
+    except NumericalFailure as exc:
+        last = exc
+    for attempt in range(1, 4):
+        rng = np.random.default_rng(attempt)
+        jittered = [(cm, exp_so3(rng.normal(0.0, _JITTER, 3)) @ np.asarray(R, float),
+                     np.asarray(x, float) + rng.normal(0.0, _JITTER, 3)) for cm, R, x in contacts]
+        try:
+            return FeasibleWrenchPolyhedron(jittered, x_ref)
+        except NumericalFailure as exc:
+            last = exc
+    raise last
+
+
 def feasible_wrench_polyhedron(contacts: Sequence[Contact], x_ref: ArrayLike | None = None,
                                *, decimals: int = 6) -> FeasibleWrenchPolyhedron:
     """Cached :class:`FeasibleWrenchPolyhedron` (same configuration -> same object).
@@ -1088,7 +1115,7 @@ def feasible_wrench_polyhedron(contacts: Sequence[Contact], x_ref: ArrayLike | N
             _CACHE.move_to_end(key)
             _CACHE_STATS["hits"] += 1
             return poly
-    poly = FeasibleWrenchPolyhedron(contacts, x_ref)
+    poly = _build_robustly(contacts, x_ref)
     poly.key = key
     with _CACHE_LOCK:
         _CACHE_STATS["misses"] += 1
