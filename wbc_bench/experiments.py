@@ -813,7 +813,12 @@ def run_e10(seed: int = 0, progress: bool = False) -> Reproduction:
     tau_y, whose distance depends on x_c), not the support polygon's edges; the hand's
     faces are far and few. The thesis' contact models include the same rotational
     friction (3.37 and Fig. 3.7), so the difference is the unknown geometry of its
-    handle and contact parameters, not a missing term."""
+    handle and contact parameters, not a missing term. Session 9 (optimal_com on the
+    polyhedra of the stance just before the switch, seed 0): the feet's friction mu 0.5 /
+    0.7 / 1.0 / 1.5 moves the feet+hand optimum by -1.1 / -1.7 / -2.3 / -2.4 cm (left foot
+    + hand: +6.5 / +5.8 / +5.0 / +4.3 cm from the feet's midpoint); raising the wrench's
+    reference point W by 0.5 / 0.95 / 1.5 m (d_k of 6.96 is not invariant to it): -1.3 /
+    -1.7 / -2.1 cm. Neither reaches the 6.6 cm."""
     r = {p: _e10_episode(p, {}, seed, progress) for p in ("mcb_act", "mcb")}
     nan = float("nan")
 
