@@ -29,7 +29,8 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 from wbc_bench.compliance import CartesianCompliance, _wrench_diagonal_kernel
-from wbc_bench.contacts import ContactModel, PointContact, RectangularContact, ToeOffContact, toe_off_frame
+from wbc_bench.contacts import (ContactModel, PointContact, RectangularContact, ToeOffContact, toe_off_frame,
+                                world_qp_rows_kernel)
 from wbc_bench.estimation import BaseEstimator, ImuFilter, LowPass
 from wbc_bench.jit import kernel
 from wbc_bench.linalg_kernels import cholesky_lower, solve_lower, solve_lower_transposed
@@ -168,16 +169,10 @@ def _steady_references(support, Rs, P, Vf, Xd, Rd, A_loc, lb_loc, ub_loc, row_of
         o = 6 * i
         for j in range(6):
             W[o + j] = w_sup[j] if sup else w_int[j]
-        for r in range(row_off[i], row_off[i + 1]) if sup else range(0):
-            for j in range(3):
-                A[r, j] = A_loc[r, 0] * R[j, 0] + A_loc[r, 1] * R[j, 1] + A_loc[r, 2] * R[j, 2]
-                A[r, 3 + j] = A_loc[r, 3] * R[j, 0] + A_loc[r, 4] * R[j, 1] + A_loc[r, 5] * R[j, 2]
-            lb[r] = lb_loc[r]
-            ub[r] = ub_loc[r]
-        Fl = F_def_sup[i] if sup else F_def_int[i]
-        for j in range(3):
-            F_def[o + j] = R[j, 0] * Fl[0] + R[j, 1] * Fl[1] + R[j, 2] * Fl[2]
-            F_def[o + 3 + j] = R[j, 0] * Fl[3] + R[j, 1] * Fl[4] + R[j, 2] * Fl[5]
+        if sup:
+            r0, r1 = row_off[i], row_off[i + 1]
+            world_qp_rows_kernel(A_loc[r0:r1], lb_loc[r0:r1], ub_loc[r0:r1], R, A[r0:r1], lb[r0:r1], ub[r0:r1])
+        _rotate_wrench(R, F_def_sup[i] if sup else F_def_int[i], F_def[o : o + 6])
         v = Vf[o : o + 6]
         if sup:
             if sup_compliance:
@@ -189,11 +184,7 @@ def _steady_references(support, Rs, P, Vf, Xd, Rd, A_loc, lb_loc, ub_loc, row_of
                     F_ref[o + j] = F_def[o + j]
         else:
             if moving:  # the setpoint rides with the CoM setpoint: its twist at x_d
-                rx, ry, rz = Xd[i, 0] - x_cd[0], Xd[i, 1] - x_cd[1], Xd[i, 2] - x_cd[2]
-                vd[0] = v_cd[0] + v_cd[4] * rz - v_cd[5] * ry
-                vd[1] = v_cd[1] + v_cd[5] * rx - v_cd[3] * rz
-                vd[2] = v_cd[2] + v_cd[3] * ry - v_cd[4] * rx
-                vd[3], vd[4], vd[5] = v_cd[3], v_cd[4], v_cd[5]
+                _carried_twist(v_cd, x_cd, Xd[i], vd)
             V_int += _wrench_diagonal_kernel(P[i], R, v, Xd[i], Rd[i], vd, moving, False, p_int, trK_int, F_cpl)
             for j in range(6):
                 F_ref[o + j] = F_def[o + j] - F_cpl[j]

@@ -76,7 +76,8 @@ from gymnasium import spaces
 from gymnasium.utils import EzPickle
 
 from wbc_bench.jit import kernel
-from wbc_bench.physics import PhysicsQuantities, any_bad_contact_pair, contact_wrenches_kernel
+from wbc_bench.physics import (PhysicsQuantities, any_bad_contact_pair, contact_wrenches_kernel,
+                               local_wrenches_and_cop_kernel)
 from wbc_bench.robot import JOINTS, NECK_JOINTS, RobotParams, RobotSpec, toro_like_spec
 from wbc_bench.envs.scene import build_scene, finalize_scene
 
@@ -162,17 +163,10 @@ def _fill_info(sd, src, W, site_xmat, site_xpos, frame_site, tau, f_threshold, f
         s = frame_site[i]
         for j in range(6):
             buf[o_w + 6 * i + j] = W[i, j]
-        for j in range(3):  # R^T w with R = site_xmat (row-major)
-            buf[o_l + 6 * i + j] = site_xmat[s, j] * W[i, 0] + site_xmat[s, 3 + j] * W[i, 1] + site_xmat[s, 6 + j] * W[i, 2]
-            buf[o_l + 6 * i + 3 + j] = site_xmat[s, j] * W[i, 3] + site_xmat[s, 3 + j] * W[i, 4] + site_xmat[s, 6 + j] * W[i, 5]
+        for j in range(3):
             buf[o_p + 3 * i + j] = site_xpos[s, j]
-        fz = buf[o_l + 6 * i + 2]
-        if fz >= f_threshold:
-            buf[o_c + 2 * i] = -buf[o_l + 6 * i + 4] / fz
-            buf[o_c + 2 * i + 1] = buf[o_l + 6 * i + 3] / fz
-        else:
-            buf[o_c + 2 * i] = 0.0
-            buf[o_c + 2 * i + 1] = 0.0
+    local_wrenches_and_cop_kernel(W, site_xmat, frame_site, f_threshold, buf[o_l:o_p].reshape(k, 6),
+                                  buf[o_c:o_t].reshape(k, 2))
     for j in range(tau.shape[0]):
         buf[o_t + j] = tau[j]
 

@@ -37,6 +37,7 @@ __all__ = [
     "CaronCWC",
     "CONTACT_MODELS",
     "make_contact_model",
+    "world_qp_rows_kernel",
 ]
 
 Array = NDArray[np.float64]
@@ -60,7 +61,7 @@ def _check_f_min(f_min: float) -> None:
 
 
 @kernel
-def _world_qp_rows(A, lb, ub, R, A_out, lb_out, ub_out):  # pragma: no cover - compiled
+def world_qp_rows_kernel(A, lb, ub, R, A_out, lb_out, ub_out):  # pragma: no cover - compiled
     """``A_out = [A_f R^T, A_tau R^T]``, ``lb_out = lb``, ``ub_out = ub``."""
     for r in range(A.shape[0]):
         for j in range(3):
@@ -142,7 +143,7 @@ class ContactModel(ABC):
         inequalities (point contact 3.44: measured 18 % failed solves with daqp, 98 %
         with quadprog on random problems); a two-sided row with lb = ub is an equality."""
         A, lb, ub = self._qp_local()
-        _world_qp_rows(A, lb, ub, np.asarray(R, dtype=float), A_out, lb_out, ub_out)
+        world_qp_rows_kernel(A, lb, ub, np.asarray(R, dtype=float), A_out, lb_out, ub_out)
 
     def contains(self, F_local: ArrayLike, tol: float = 1e-9) -> bool:
         """True if ``A F <= b + tol`` row by row (``F`` in the contact frame, ``tol`` [N]).

@@ -22,7 +22,7 @@ import numpy as np
 from wbc_bench.jit import kernel
 from wbc_bench.robot import ContactFrame
 
-__all__ = ["PhysicsQuantities", "any_bad_contact_pair", "contact_wrenches_kernel"]
+__all__ = ["PhysicsQuantities", "any_bad_contact_pair", "contact_wrenches_kernel", "local_wrenches_and_cop_kernel"]
 
 
 @kernel
@@ -39,7 +39,7 @@ def contact_wrenches_kernel(cfrc_ext, frame_body, com, site_xpos, frame_site, ou
 
 
 @kernel
-def _local_wrenches_and_cop(W, site_xmat, frame_site, f_threshold, local, cop):  # pragma: no cover
+def local_wrenches_and_cop_kernel(W, site_xmat, frame_site, f_threshold, local, cop):  # pragma: no cover
     """Wrenches rotated into the contact frames (diag(R^T, R^T) W) and their CoP
     (p_x = -tau_y / f_z, p_y = tau_x / f_z; 0 where f_z < f_threshold)."""
     for i in range(W.shape[0]):
@@ -110,11 +110,6 @@ class PhysicsQuantities:
         self._update_bad_pairs()
         k = len(self.frames)
         self._buf6 = np.zeros((k, 6))
-        self._r = np.zeros((k, 3))
-        self._cr = np.zeros((k, 3))
-        self._i120 = np.array([1, 2, 0])
-        self._i201 = np.array([2, 0, 1])
-        self._i43 = np.array([4, 3])
         # hot-path views on MjData (they alias its buffers for the data's lifetime)
         self._cfrc_ext = data.cfrc_ext
         self._subtree_com = data.subtree_com
@@ -166,25 +161,17 @@ class PhysicsQuantities:
         """Rotate world-aligned wrenches (k, 6) into the contact frames."""
         return self.local_wrenches_and_cop(W)[0]
 
-    def cop(self, local: np.ndarray, f_threshold: float = 5.0) -> np.ndarray:
-        """(k, 2) centre of pressure in each contact frame; 0 where f_z < threshold.
+    def local_wrenches_and_cop(self, W: np.ndarray, f_threshold: float = 5.0) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`local_wrenches` of ``W`` and their (k, 2) centre of pressure in each
+        contact frame, 0 where f_z < ``f_threshold`` (fresh arrays), in one pass.
 
         From the definition (3.29)-(3.30) (tau_x = int y sigma, tau_y = -int x sigma):
         p_x = -tau_y / f_z, p_y = tau_x / f_z. (The printed eq. 3.31 has the opposite
         sign, which contradicts 3.29 and 3.38; see ``wbc_bench.contacts``.)
         """
-        fz = local[:, 2]
-        inv = np.divide(1.0, fz, out=np.zeros(fz.shape[0]), where=fz >= f_threshold)
-        p = local.take(self._i43, axis=1)  # (tau_y, tau_x)
-        p *= inv[:, None]
-        p[:, 0] *= -1.0
-        return p
-
-    def local_wrenches_and_cop(self, W: np.ndarray, f_threshold: float = 5.0) -> tuple[np.ndarray, np.ndarray]:
-        """:meth:`local_wrenches` of ``W`` and their :meth:`cop` (fresh arrays), in one pass."""
         k = W.shape[0]
         local, cop = np.empty((k, 6)), np.empty((k, 2))
-        _local_wrenches_and_cop(np.ascontiguousarray(W, dtype=float), self._site_xmat, self.frame_site,
+        local_wrenches_and_cop_kernel(np.ascontiguousarray(W, dtype=float), self._site_xmat, self.frame_site,
                                 float(f_threshold), local, cop)
         return local, cop
 
