@@ -150,16 +150,22 @@ def test_cop_margin_shrinks_the_sole_rectangle():
         make_policy("mcb", env, cop_margin=0.05)
 
 
+def _standing_mcb(seed: int, ticks: int):
+    """Stand-v0 with MCB after ``ticks`` control ticks: (env, policy, last observation)."""
+    env = gym.make("wbc_bench/Stand-v0")
+    pol = make_policy("mcb", env)
+    obs, _ = env.reset(seed=seed)
+    pol.reset()
+    for _ in range(ticks):
+        obs, *_ = env.step(pol(obs))
+    return env, pol, obs
+
+
 def test_null_space_torque_is_dynamically_consistent():
     """The compiled null-space torque N_null tau (6.31), (6.32) equals the explicit
     projector's, and it accelerates no end-effector: J' M_qq^-1 N tau = 0 (to the
     projector's damping)."""
-    env = gym.make("wbc_bench/Stand-v0")
-    pol = make_policy("mcb", env)
-    obs, _ = env.reset(seed=3)
-    pol.reset()
-    for _ in range(30):
-        obs, *_ = env.step(pol(obs))
+    env, pol, obs = _standing_mcb(seed=3, ticks=30)
     st = pol._state(env.unwrapped.obs_as_dict(obs))
     pol._control(st)
     tau = np.random.default_rng(0).normal(scale=10.0, size=pol.n)
@@ -177,12 +183,7 @@ def test_policy_survives_a_pickle_round_trip():
     its stacked setpoints equal the original's."""
     import pickle
 
-    env = gym.make("wbc_bench/Stand-v0")
-    pol = make_policy("mcb", env)
-    obs, _ = env.reset(seed=0)
-    pol.reset()
-    for _ in range(20):
-        obs, *_ = env.step(pol(obs))
+    _, pol, obs = _standing_mcb(seed=0, ticks=20)
     twin = pickle.loads(pickle.dumps(pol))
     np.testing.assert_array_equal(twin(obs), pol(obs))
     x_d, _ = twin.ee_target["left_foot"]
