@@ -71,18 +71,17 @@ def average_rotations(Rs: Sequence[np.ndarray], weights: Sequence[float]) -> np.
 
 
 @kernel
-def _estimate_full_imu(H, idx, J, cols, v, Rc, X, w, H_imu, imu_cols, imu_quat, gyro,
+def _estimate_full_imu(Hc, idx, J, cols, v, Rc, X, w, H_imu, imu_cols, imu_quat, gyro,
                        R_b, omega_b, x_b, xdot_b):  # pragma: no cover - compiled
     """The steps of Fig. 5.2 with alpha_IMU = 1 (:meth:`BaseEstimator._update_full_imu`).
 
-    Inputs: frame placements relative to the base ``H`` of which the weighted contacts
-    are ``H[idx]``, and the relative joint Jacobians ``J`` (WORLD convention, base at the
+    Inputs: frame placements relative to the base ``Hc`` of which the weighted contacts
+    are ``Hc[idx]``, and the relative joint Jacobians ``J`` (WORLD convention, base at the
     origin) with each contact's moving columns ``cols``; their anchored world poses
     ``Rc``, ``X`` and weights ``w``; the IMU's relative placement ``H_imu``, columns,
     quaternion and gyro.
     """
     n = idx.shape[0]
-    Hc = H
     nv = v.shape[0]
     acc = np.zeros(4)
     q0 = np.zeros(4)
@@ -447,9 +446,14 @@ class BaseEstimator:
         for k, fid in enumerate(self._w_fids):
             Hc[k] = oMf[fid].homogeneous
         self._H_imu[:] = oMf[self.imu_id].homogeneous
+        return self._estimate(Hc, self._Hc_idx, pd.J, self._H_imu, imu_quat_wxyz, imu_gyro)
+
+    def _estimate(self, Hc: np.ndarray, idx: np.ndarray, J: np.ndarray, H_imu: np.ndarray,
+                  imu_quat_wxyz: np.ndarray, imu_gyro: np.ndarray) -> BaseEstimate:
+        """:func:`_estimate_full_imu` on relative kinematics (``self._v`` holds qdot)."""
         est = BaseEstimate(np.empty((3, 3)), np.empty(3), np.empty(3), np.empty(3))
-        _estimate_full_imu(Hc, self._Hc_idx, pd.J, self._cols, v, self._Rc, self._X, self._w, self._H_imu,
-                           self._imu_cols, np.asarray(imu_quat_wxyz, float), np.asarray(imu_gyro, float),
+        _estimate_full_imu(Hc, idx, J, self._cols, self._v, self._Rc, self._X, self._w, H_imu, self._imu_cols,
+                           np.asarray(imu_quat_wxyz, float), np.asarray(imu_gyro, float),
                            est.R_b, est.omega_b, est.x_b, est.xdot_b)
         return est
 
@@ -466,13 +470,9 @@ class BaseEstimator:
             self._pack()
         m = self.model
         m.relative_kinematics(q_joints, (self.imu_id,), self._H_imu_x)
-        v = self._v
-        v[6:] = qdot
-        est = BaseEstimate(np.empty((3, 3)), np.empty(3), np.empty(3), np.empty(3))
-        _estimate_full_imu(m.relative_frame_placements, self._frame_idx, m.data.J, self._cols, v, self._Rc,
-                           self._X, self._w, self._H_imu_x[0], self._imu_cols, np.asarray(imu_quat_wxyz, float),
-                           np.asarray(imu_gyro, float), est.R_b, est.omega_b, est.x_b, est.xdot_b)
-        return est
+        self._v[6:] = qdot
+        return self._estimate(m.relative_frame_placements, self._frame_idx, m.data.J, self._H_imu_x[0],
+                              imu_quat_wxyz, imu_gyro)
 
     # ------------------------------------------------------ pin conversion
     def to_pinocchio(self, est: BaseEstimate, q_joints: np.ndarray, qdot: np.ndarray,

@@ -290,7 +290,6 @@ class RobotModel:
         self._has_off = np.zeros(nf, dtype=np.bool_)
         self._off_d = np.zeros((nf, 3))
         self._off_R = np.tile(np.eye(3), (nf, 1, 1))
-        self._offsets_changed = False
         # per task frame: the velocity columns of the joints that move it (its Jacobian's
         # nonzero columns)
         self._support_cols = np.stack([self.support_columns(fid) for fid in self._fids])
@@ -333,12 +332,12 @@ class RobotModel:
         k = self.frames.index(name) if name in self.frames else None
         if k is None:
             raise UnknownFrame(f"unknown task frame {name!r}; known: {self.frames}")
-        self._offsets_changed = True
         if d is None and R_off is None:
             self._offsets.pop(k, None)
-            return
-        self._offsets[k] = (np.zeros(3) if d is None else np.asarray(d, float).copy(),
-                            np.eye(3) if R_off is None else np.asarray(R_off, float).copy())
+        else:
+            self._offsets[k] = (np.zeros(3) if d is None else np.asarray(d, float).copy(),
+                                np.eye(3) if R_off is None else np.asarray(R_off, float).copy())
+        self._pack_offsets()
 
     def _pack_offsets(self) -> None:
         """The offsets as the arrays of the tick kernel."""
@@ -347,7 +346,6 @@ class RobotModel:
             self._has_off[k] = True
             self._off_d[k] = d
             self._off_R[k] = R_off
-        self._offsets_changed = False
 
     def support_columns(self, frame_id: int) -> np.ndarray:
         """Boolean mask of the velocity coordinates that move Pinocchio frame ``frame_id``
@@ -439,22 +437,31 @@ class RobotModel:
         and xdot_c = J_com v. The bias forces (``data.nle``, ``h_bar``) are computed only
         when a lazy quantity is read.
         """
-        model, data = self.pin_model, self.data
+        data = self.data
         # what the tick needs of computeAllTerms, without its velocity pass (nle is lazy,
         # see _fill_lazy; xdot_c = J_com v in the kernel): M (upper triangle), the joint
         # placements and Jacobians, the CoM and its Jacobian
+        H = self._buf["frame_H"]
+        self._kinematics(q, H)
+        oMb = data.oMi[1]
+        return self._finish(q, v, oMb.rotation, oMb.translation, data.J, data.Jcom, data.com[0], H)
+
+    def _kinematics(self, q: np.ndarray, H: np.ndarray, extra_frames: Sequence[int] = (),
+                    H_extra: np.ndarray | None = None) -> None:
+        """Pinocchio's terms for configuration q — M (crba, upper triangle), the joint
+        placements and Jacobians, the CoM and its Jacobian, the frame placements — and the
+        task frames' (and ``extra_frames``') placements gathered into ``H`` (``H_extra``)."""
+        model, data = self.pin_model, self.data
         pin.crba(model, data, q)
         pin.computeJointJacobians(model, data, q)
         pin.jacobianCenterOfMass(model, data, False)
         pin.updateFramePlacements(model, data)
         self._gen += 1
-        b = self._buf
-        oMb = data.oMi[1]
-        H = b["frame_H"]
         oMf = data.oMf
         for k, fid in enumerate(self._fids):
             H[k] = oMf[fid].homogeneous  # one conversion per frame (of rotation + translation)
-        return self._finish(q, v, oMb.rotation, oMb.translation, data.J, data.Jcom, data.com[0], H)
+        for k, fid in enumerate(extra_frames):
+            H_extra[k] = oMf[fid].homogeneous
 
     def relative_kinematics(self, q_joints: np.ndarray, extra_frames: Sequence[int] = (),
                             H_extra: np.ndarray | None = None) -> None:
@@ -464,19 +471,9 @@ class RobotModel:
         ``extra_frames``, into ``H_extra``) are gathered. :meth:`update_from_relative`
         then moves them to an estimated base pose — one Pinocchio pass per tick for
         estimator and model together."""
-        model, data = self.pin_model, self.data
         q = self._q_rel
         q[7:] = q_joints
-        pin.crba(model, data, q)
-        pin.computeJointJacobians(model, data, q)
-        pin.jacobianCenterOfMass(model, data, False)
-        pin.updateFramePlacements(model, data)
-        self._gen += 1
-        oMf, H = data.oMf, self._buf["frame_H_rel"]
-        for k, fid in enumerate(self._fids):
-            H[k] = oMf[fid].homogeneous
-        for k, fid in enumerate(extra_frames):
-            H_extra[k] = oMf[fid].homogeneous
+        self._kinematics(q, self._buf["frame_H_rel"], extra_frames, H_extra)
 
     @property
     def relative_frame_placements(self) -> np.ndarray:
@@ -495,8 +492,6 @@ class RobotModel:
         """The tick kernel and the RobotState of :meth:`update` from world kinematics."""
         b = self._buf
         Pf, Rs = b["frame_pos"], b["frame_rot"]
-        if self._offsets_changed:
-            self._pack_offsets()
         kin = _tick_terms(self.data.M, J, Jcom, com, R_b, v, 1.0 / self.mass,
                           self._support_cols, H, Pf, Rs, self._has_off, self._off_d, self._off_R,
                           b["v_bar"], b["nu"], b["x_c"], b["xdot_c"], b["M_qq"], b["J_stack"],
