@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 from typing import Any, Mapping, Sequence
 
 import numpy as np
-from wbc_bench.compliance import CartesianCompliance, _wrench_diagonal_kernel
+from wbc_bench.compliance import CartesianCompliance, _reference_diagonal_kernel
 from wbc_bench.contacts import (ContactModel, PointContact, RectangularContact, ToeOffContact, toe_off_frame,
                                 world_qp_rows_kernel)
 from wbc_bench.estimation import BaseEstimator, ImuFilter, LowPass
@@ -160,7 +160,6 @@ def _steady_references(support, Rs, P, Vf, Xd, Rd, A_loc, lb_loc, ub_loc, row_of
     setpoint twist carried by a moving CoM setpoint (MCB-PC, 6.4.2). Returns the
     interaction compliances' potential."""
     V_int = 0.0
-    F_cpl = np.empty(6)
     vd = np.zeros(6)
     for i in range(support.shape[0]):
         sup = support[i]
@@ -174,20 +173,17 @@ def _steady_references(support, Rs, P, Vf, Xd, Rd, A_loc, lb_loc, ub_loc, row_of
             world_qp_rows_kernel(A_loc[r0:r1], lb_loc[r0:r1], ub_loc[r0:r1], R, A[r0:r1], lb[r0:r1], ub[r0:r1])
         _rotate_wrench(R, F_def_sup[i] if sup else F_def_int[i], F_def[o : o + 6])
         v = Vf[o : o + 6]
+        base, ref = F_def[o : o + 6], F_ref[o : o + 6]
         if sup:
             if sup_compliance:
-                _wrench_diagonal_kernel(P[i], R, v, Xd[i], Rd[i], vd, False, False, p_sup, trK_sup, F_cpl)
-                for j in range(6):
-                    F_ref[o + j] = F_def[o + j] - F_cpl[j]
+                _reference_diagonal_kernel(P[i], R, v, Xd[i], Rd[i], vd, False, False, p_sup, trK_sup, base, ref)
             else:
-                for j in range(6):
-                    F_ref[o + j] = F_def[o + j]
+                ref[:] = base
         else:
             if moving:  # the setpoint rides with the CoM setpoint: its twist at x_d
                 _carried_twist(v_cd, x_cd, Xd[i], vd)
-            V_int += _wrench_diagonal_kernel(P[i], R, v, Xd[i], Rd[i], vd, moving, False, p_int, trK_int, F_cpl)
-            for j in range(6):
-                F_ref[o + j] = F_def[o + j] - F_cpl[j]
+            V_int += _reference_diagonal_kernel(P[i], R, v, Xd[i], Rd[i], vd, moving, False, p_int, trK_int,
+                                                base, ref)
     return V_int
 
 
