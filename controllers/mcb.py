@@ -36,7 +36,7 @@ from wbc_bench.jit import kernel
 from wbc_bench.linalg_kernels import cholesky_lower, solve_lower, solve_lower_transposed
 from wbc_bench.model import RobotModel, RobotState
 from wbc_bench.robot import ContactFrame, JOINTS
-from wbc_bench.spatial import rotation_error
+from wbc_bench.spatial import _rotation_error
 from wbc_bench.transition import ContactTransition
 from wbc_bench.wrench_qp import QPStatus, WrenchDistributionQP
 
@@ -135,6 +135,52 @@ def _normalized_action(tau, act, tau_max, out):  # pragma: no cover - compiled
     for k in range(act.shape[0]):
         a = tau[act[k]] / tau_max[k]
         out[k] = 1.0 if a > 1.0 else (-1.0 if a < -1.0 else a)
+
+
+@kernel
+def _joint_vectors(joint_pos, joint_vel, act, passive, qj, dqj):  # pragma: no cover - compiled
+    """The model's joint angles and velocities from the env's sensors (the torque joints
+    ``act`` first, then the position-servoed ``passive`` ones)."""
+    na = act.shape[0]
+    for k in range(na):
+        qj[act[k]] = joint_pos[k]
+        dqj[act[k]] = joint_vel[k]
+    for k in range(passive.shape[0]):
+        qj[passive[k]] = joint_pos[na + k]
+        dqj[passive[k]] = joint_vel[na + k]
+
+
+@kernel
+def _joint_vectors_lowpass(joint_pos, joint_vel, act, passive, qj, y, beta):  # pragma: no cover - compiled
+    """:func:`_joint_vectors` with the joint velocities low-passed into ``y``
+    (``y += beta (qdot - y)``, :class:`~wbc_bench.estimation.LowPass`)."""
+    na = act.shape[0]
+    for k in range(na):
+        qj[act[k]] = joint_pos[k]
+        y[act[k]] += beta * (joint_vel[k] - y[act[k]])
+    for k in range(passive.shape[0]):
+        qj[passive[k]] = joint_pos[na + k]
+        y[passive[k]] += beta * (joint_vel[na + k] - y[passive[k]])
+
+
+@kernel
+def _tick_diagnostics(F, F_c, x_c, x_cd, R_b, R_cd, AdT, F_des, out):  # pragma: no cover - compiled
+    """The tick's diagnostics in one buffer: F_opt (6 psi), F_com, the CoM error x_c -
+    x_cd, the hip orientation error (rotation vector of R_b R_cd^T, :func:`rotation_error`)
+    and the residual of the CoM wrench AdT F - F_des (6.9)."""
+    m = F.shape[0]
+    for j in range(m):
+        out[j] = F[j]
+    for j in range(6):
+        out[m + j] = F_c[j]
+    for j in range(3):
+        out[m + 6 + j] = x_c[j] - x_cd[j]
+    _rotation_error(R_b, R_cd, out[m + 9:m + 12])
+    for i in range(6):
+        s = -F_des[i]
+        for j in range(m):
+            s += AdT[i, j] * F[j]
+        out[m + 12 + i] = s
 
 
 @kernel
@@ -292,6 +338,7 @@ class MCB:
         self.follow_trajectory = follow_trajectory
         self._est_weights = dict(estimator_weights) if estimator_weights else None
         self.model = RobotModel(frames=self.ee, spec=self.spec)
+        self._weight = self.model.mass * G0  # m g0, the gravity part of the CoM wrench (6.6)
         self.estimator = BaseEstimator(self.model, self.spec.imu_site, alpha_imu=alpha_imu)
         dt = float(self.env.dt)
         self.imu_filter = ImuFilter(dt, imu_filter_tau, velocity_filter_hz) if imu_filter_tau else None
@@ -560,15 +607,16 @@ class MCB:
 
     # ----------------------------------------------------------------- state
     def _state(self, o: Mapping[str, np.ndarray]) -> RobotState:
-        na = len(self.act)
         qj = np.empty(self.n)
-        dqj = np.empty(self.n)
-        qj[self.act] = o["joint_pos"][:na]
-        qj[self.model.passive_idx] = o["joint_pos"][na:]
-        dqj[self.act] = o["joint_vel"][:na]
-        dqj[self.model.passive_idx] = o["joint_vel"][na:]
-        if self.vel_filter is not None:
-            dqj = self.vel_filter(dqj)
+        vf = self.vel_filter
+        if vf is not None and vf.y is not None:  # joint vectors and the velocity low-pass in one call
+            dqj = vf.y
+            _joint_vectors_lowpass(o["joint_pos"], o["joint_vel"], self.act, self.model.passive_idx, qj, dqj, vf.beta)
+        else:
+            dqj = np.empty(self.n)
+            _joint_vectors(o["joint_pos"], o["joint_vel"], self.act, self.model.passive_idx, qj, dqj)
+            if vf is not None:
+                dqj = vf(dqj)
         imu_q, imu_w = o["imu_quat"], o["imu_gyro"]
         if self.imu_filter is not None:
             imu_q, imu_w = self.imu_filter(imu_q, imu_w)
@@ -582,9 +630,8 @@ class MCB:
             stance = getattr(self.env, "stance_origin", (0.0, 0.0, 0.0))
             est = self.estimator.reset(qj, imu_q, self._estimator_weights(), stance)
         elif self.estimator.fast_path and self.estimator.alpha_imu >= 1.0:  # one Pinocchio pass, both
-            est = self.estimator.update_from_model(qj, dqj, imu_q, imu_w)
+            est, q, v = self.estimator.update_from_model_pinocchio(qj, dqj, imu_q, imu_w)
             self.base_estimate = est
-            q, v = self.estimator.to_pinocchio(est, qj, dqj)
             return self.model.update_from_relative(q, v, est.R_b, est.x_b)
         else:
             est = self.estimator.update(qj, dqj, imu_q, imu_w)
@@ -621,7 +668,7 @@ class MCB:
         g, psi = self.gains, len(self.ee)
         # (6.1): CoM compliance at C (x_c, R_c = R_b), v_c = (xdot_c, omega_b)
         v_c = st.nu[0:6]
-        moving = bool(self.v_cd.any())  # a moving CoM setpoint (MCB+, MCB-PC)
+        moving = self.v_cd.dot(self.v_cd) != 0.0  # a moving CoM setpoint (MCB+, MCB-PC); NaN counts as moving
         v_cd = self.v_cd if moving else None  # None: the fixed-setpoint short path
         F_c, V_c = self.com_cpl.wrench(st.x_c, st.R_b, v_c, self.x_cd, self.R_cd, v_cd)
         V_int = 0.0
@@ -705,7 +752,8 @@ class MCB:
                                                        x_d, R_d, v_d, self._F_ref_v[i])
         F_c = self._com_wrench(st, F_c, v_c)
         F_ff, tau_ff = self._feedforward(st)
-        F_des = self.sigma_g * st.mass * G0 + F_c  # (6.6); sigma_g of MCB-PC (6.65)
+        # (6.6); sigma_g of MCB-PC (6.65)
+        F_des = F_c + self._weight if self.sigma_g == 1.0 else F_c + (self.sigma_g * st.mass) * G0
         if F_ff is not None:
             F_des = F_des + F_ff  # (6.45)
         JT_act = self._JT[self.act] if self._act_is_prefix is False else self._JT[: len(self.act)]
@@ -719,14 +767,16 @@ class MCB:
             raise np.linalg.LinAlgError("M_qq is not positive definite")
         if tau_ff is not None:
             tau += tau_ff  # (6.50)
-        # diagnostics
-        e_rot = rotation_error(st.R_b, self.R_cd)
+        # diagnostics: the tick's numbers in one fresh buffer (the arrays are views)
+        buf = np.empty(6 * psi + 18)
+        _tick_diagnostics(F, F_c, st.x_c, self.x_cd, st.R_b, self.R_cd, self._AdT, F_des, buf)
         V = st.kinetic_energy + V_c + V_int  # storage function (6.23); 1/2 nu^T M nu = 1/2 v^T M_pin v
+        o = 6 * psi
         self.diagnostics.update(
-            F_opt=F.reshape(psi, 6).copy(), F_com=F_c.copy(), com_error=st.x_c - self.x_cd,
-            hip_error=e_rot, qp_status=sol.status, qp_ok=sol.status is QPStatus.OPTIMAL,
+            F_opt=buf[:o].reshape(psi, 6), F_com=buf[o:o + 6], com_error=buf[o + 6:o + 9],
+            hip_error=buf[o + 9:o + 12], qp_status=sol.status, qp_ok=sol.status is QPStatus.OPTIMAL,
             solve_time_s=sol.solve_time_s, n_fallbacks=sol.n_fallbacks, V=float(V),
-            com_residual=self._AdT @ F - F_des,
+            com_residual=buf[o + 12:],
         )
         return tau, F
 

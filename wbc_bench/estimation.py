@@ -166,6 +166,15 @@ def _to_pinocchio(R_b, x_b, xdot_b, omega_b, qj, dqj, q, v):  # pragma: no cover
 
 
 @kernel
+def _estimate_full_imu_pinocchio(Hc, idx, J, cols, v, Rc, X, w, H_imu, imu_cols, imu_quat, gyro, R_b, omega_b,
+                                 x_b, xdot_b, qj, q_pin, v_pin):  # pragma: no cover - compiled
+    """:func:`_estimate_full_imu`, then the estimate's Pinocchio state (:func:`_to_pinocchio`
+    with the joint velocities ``v[6:]``)."""
+    _estimate_full_imu(Hc, idx, J, cols, v, Rc, X, w, H_imu, imu_cols, imu_quat, gyro, R_b, omega_b, x_b, xdot_b)
+    _to_pinocchio(R_b, x_b, xdot_b, omega_b, qj, v[6:], q_pin, v_pin)
+
+
+@kernel
 def _lowpass_step(y, x, beta):  # pragma: no cover - compiled
     for i in range(y.shape[0]):
         y[i] += beta * (x[i] - y[i])
@@ -191,6 +200,13 @@ def _imu_filter_step(q, qm, gyro, dt, k):  # pragma: no cover - compiled
     n = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
     for i in range(4):
         q[i] /= n
+
+
+@kernel
+def _imu_filter_gyro_step(q, qm, gyro, dt, k, w, beta):  # pragma: no cover - compiled
+    """:func:`_imu_filter_step`, then the gyro's low-pass ``w += beta (gyro - w)``."""
+    _imu_filter_step(q, qm, gyro, dt, k)
+    _lowpass_step(w, gyro, beta)
 
 
 class LowPass:
@@ -264,6 +280,10 @@ class ImuFilter:
         if self.q is None:
             self.q = qm / np.linalg.norm(qm)
         else:  # propagate with the body rates, then a normalised lerp (small steps)
+            lp = self.gyro_lp
+            if lp is not None and lp.y is not None:  # both filters in one call
+                _imu_filter_gyro_step(self.q, qm, gyro, self.dt, self.k, lp.y, lp.beta)
+                return self.q, lp.y
             _imu_filter_step(self.q, qm, gyro, self.dt, self.k)
         w = self.gyro_lp(gyro) if self.gyro_lp is not None else gyro
         return self.q, w
@@ -464,6 +484,12 @@ class BaseEstimator:
         (run here), so that the model then only moves them to the estimate
         (:meth:`~wbc_bench.model.RobotModel.update_from_relative`): one Pinocchio pass per
         tick. Same estimate as :meth:`update`."""
+        return self.update_from_model_pinocchio(q_joints, qdot, imu_quat_wxyz, imu_gyro)[0]
+
+    def update_from_model_pinocchio(self, q_joints: np.ndarray, qdot: np.ndarray, imu_quat_wxyz: np.ndarray,
+                                    imu_gyro: np.ndarray) -> tuple[BaseEstimate, np.ndarray, np.ndarray]:
+        """:meth:`update_from_model` and :meth:`to_pinocchio` of its estimate in one
+        call (the tick's path): returns (estimate, q, v), fresh arrays."""
         if not (self.alpha_imu >= 1.0 and self.fast_path):
             raise ValueError("update_from_model is the alpha_IMU = 1 fast path")
         if not self._packed:
@@ -471,8 +497,13 @@ class BaseEstimator:
         m = self.model
         m.relative_kinematics(q_joints, (self.imu_id,), self._H_imu_x)
         self._v[6:] = qdot
-        return self._estimate(m.relative_frame_placements, self._frame_idx, m.data.J, self._H_imu_x[0],
-                              imu_quat_wxyz, imu_gyro)
+        est = BaseEstimate(np.empty((3, 3)), np.empty(3), np.empty(3), np.empty(3))
+        q, v = np.empty(self.pm.nq), np.empty(self.pm.nv)
+        _estimate_full_imu_pinocchio(m.relative_frame_placements, self._frame_idx, m.data.J, self._cols, self._v,
+                                     self._Rc, self._X, self._w, self._H_imu_x[0], self._imu_cols,
+                                     np.asarray(imu_quat_wxyz, float), np.asarray(imu_gyro, float),
+                                     est.R_b, est.omega_b, est.x_b, est.xdot_b, q_joints, q, v)
+        return est, q, v
 
     # ------------------------------------------------------ pin conversion
     def to_pinocchio(self, est: BaseEstimate, q_joints: np.ndarray, qdot: np.ndarray,

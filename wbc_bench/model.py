@@ -35,6 +35,8 @@ from wbc_bench.robot import RobotParams, RobotSpec, robot_xml, toro_like_spec
 
 __all__ = ["RobotModel", "RobotState", "StaleState", "UnknownFrame"]
 
+_WORLD = pin.Convention.WORLD
+
 
 class UnknownFrame(KeyError):
     """A frame name that the model does not know."""
@@ -233,6 +235,17 @@ def _relative_to_world(R_b, x_b, J, Jcom, com, H, J_w, Jcom_w, com_w, H_w):  # p
         H_w[k, 3, 3] = 1.0
 
 
+@kernel
+def _tick_terms_from_relative(R_b, x_b, J, Jcom, com, H_rel, J_w, Jcom_w, com_w, H, M, v, inv_mass, support, P, Rs,
+                              has_off, off_d, off_R, v_bar, nu, x_c, xdot_c, M_qq, J_stack, Jp, AdT,
+                              fvel):  # pragma: no cover - compiled
+    """:func:`_relative_to_world` then :func:`_tick_terms` on the world kinematics (one
+    call for :meth:`RobotModel.update_from_relative`)."""
+    _relative_to_world(R_b, x_b, J, Jcom, com, H_rel, J_w, Jcom_w, com_w, H)
+    return _tick_terms(M, J_w, Jcom_w, com_w, R_b, v, inv_mass, support, H, P, Rs, has_off, off_d, off_R,
+                       v_bar, nu, x_c, xdot_c, M_qq, J_stack, Jp, AdT, fvel)
+
+
 class RobotModel:
     """Pinocchio model of the TORO-like robot with MuJoCo <-> Pinocchio conversions.
 
@@ -321,6 +334,12 @@ class RobotModel:
             Jp=self._views["Jp"], frame_vel=self._views["vel"], frame_pos_stack=b["frame_pos"],
             frame_rot_stack=b["frame_rot"], Jp_stack=b["Jp_stack"], AdT_stack=b["AdT_stack"],
             frame_vel_stack=b["frame_vel_stack"], mass=self.mass)
+        self._inv_mass = 1.0 / self.mass
+        #: the tick kernel's arguments after the frame placements H: outputs and the
+        #: frame offsets (all updated in place)
+        self._tick_outputs = (b["frame_pos"], b["frame_rot"], self._has_off, self._off_d, self._off_R, b["v_bar"],
+                              b["nu"], b["x_c"], b["xdot_c"], b["M_qq"], b["J_stack"], b["Jp_stack"], b["AdT_stack"],
+                              b["frame_vel_stack"])
 
     # ------------------------------------------------------------ task-frame offsets
     def set_frame_offset(self, name: str, d: ArrayLike | None = None, R_off: ArrayLike | None = None) -> None:
@@ -452,16 +471,16 @@ class RobotModel:
         placements and Jacobians, the CoM and its Jacobian, the frame placements — and the
         task frames' (and ``extra_frames``') placements gathered into ``H`` (``H_extra``)."""
         model, data = self.pin_model, self.data
-        pin.crba(model, data, q)
-        pin.computeJointJacobians(model, data, q)
+        # crba in the WORLD convention leaves the joint placements and the joint Jacobians
+        # (data.J, world frame) of computeJointJacobians behind: one pass for M and J
+        pin.crba(model, data, q, _WORLD)
         pin.jacobianCenterOfMass(model, data, False)
-        pin.updateFramePlacements(model, data)
         self._gen += 1
-        oMf = data.oMf
+        place = pin.updateFramePlacement  # only the frames the tick reads (data.oMf of the others is stale)
         for k, fid in enumerate(self._fids):
-            H[k] = oMf[fid].homogeneous  # one conversion per frame (of rotation + translation)
+            H[k] = place(model, data, fid).homogeneous
         for k, fid in enumerate(extra_frames):
-            H_extra[k] = oMf[fid].homogeneous
+            H_extra[k] = place(model, data, fid).homogeneous
 
     def relative_kinematics(self, q_joints: np.ndarray, extra_frames: Sequence[int] = (),
                             H_extra: np.ndarray | None = None) -> None:
@@ -484,18 +503,20 @@ class RobotModel:
         """:meth:`update` for the state (q, v) whose joint angles were given to the last
         :meth:`relative_kinematics` and whose base pose is (R_b, x_b) (= q's base)."""
         data, b = self.data, self._buf
-        J_w, Jcom_w, com_w, H = b["J_w"], b["Jcom_w"], b["com_w"], b["frame_H"]
-        _relative_to_world(R_b, x_b, data.J, data.Jcom, data.com[0], b["frame_H_rel"], J_w, Jcom_w, com_w, H)
-        return self._finish(q, v, R_b, x_b, J_w, Jcom_w, com_w, H)
+        Jcom_w = b["Jcom_w"]
+        kin = _tick_terms_from_relative(R_b, x_b, data.J, data.Jcom, data.com[0], b["frame_H_rel"], b["J_w"], Jcom_w,
+                                        b["com_w"], b["frame_H"], data.M, v, self._inv_mass, self._support_cols,
+                                        *self._tick_outputs)
+        return self._state(q, v, R_b, x_b, Jcom_w, kin)
 
     def _finish(self, q, v, R_b, x_b, J, Jcom, com, H) -> RobotState:
         """The tick kernel and the RobotState of :meth:`update` from world kinematics."""
-        b = self._buf
-        Pf, Rs = b["frame_pos"], b["frame_rot"]
-        kin = _tick_terms(self.data.M, J, Jcom, com, R_b, v, 1.0 / self.mass,
-                          self._support_cols, H, Pf, Rs, self._has_off, self._off_d, self._off_R,
-                          b["v_bar"], b["nu"], b["x_c"], b["xdot_c"], b["M_qq"], b["J_stack"],
-                          b["Jp_stack"], b["AdT_stack"], b["frame_vel_stack"])
+        kin = _tick_terms(self.data.M, J, Jcom, com, R_b, v, self._inv_mass, self._support_cols, H,
+                          *self._tick_outputs)
+        return self._state(q, v, R_b, x_b, Jcom, kin)
+
+    def _state(self, q, v, R_b, x_b, Jcom, kin) -> RobotState:
+        """The tick's :class:`RobotState` (its buffers, this update's (q, v) and base pose)."""
         st = RobotState.__new__(RobotState)
         d = st.__dict__
         d.update(self._state_fields)  # the buffers (same arrays every tick)
