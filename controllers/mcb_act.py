@@ -39,6 +39,7 @@ potential switches to the new polyhedron when its rows become active.
 
 from __future__ import annotations
 
+import math
 import time
 from typing import Any
 
@@ -111,6 +112,36 @@ def _face_potential(A, b, F, mg, d_min, dV, d2V):  # pragma: no cover - compiled
     return V
 
 
+@kernel
+def _automatic_com_wrench(mass, x_c, v_c, F_c, support, F_int, frame_pos, A, b, d_min, k_P, F_P_max, D,
+                          switching, K_sw, x_ipol, out, F_P):  # pragma: no cover - compiled
+    """The CoM wrench of MCB-ACT (6.101) in one call: the support wrench (6.98) with the
+    interaction wrenches ``F_int`` of the end-effectors that do not support (at their
+    ``frame_pos``), the gradient of V_P (6.99) as the horizontal force F_P = -k_P dV
+    (6.100) — or, while ``switching``, F_sw = -K_sw (x_c - x_ipol) (6.105) — bounded by
+    ``F_P_max``; ``out`` = F_c with (F_P - D v_c) in x, y. Returns V_P."""
+    F = np.empty(6)
+    inter = ~support
+    _support_wrench_at_origin(mass, x_c[0:2], F_int[inter], frame_pos[inter], F)
+    dV, d2V = np.empty(2), np.empty((2, 2))
+    V = _face_potential(A, b, F, mass * G, d_min, dV, d2V)
+    if switching:
+        F_P[0] = -K_sw[0] * (x_c[0] - x_ipol[0])
+        F_P[1] = -K_sw[1] * (x_c[1] - x_ipol[1])
+    else:
+        F_P[0] = -k_P * dV[0]
+        F_P[1] = -k_P * dV[1]
+    n = math.hypot(F_P[0], F_P[1])
+    if n > F_P_max:  # bounded near the faces (1/d_k^2 grows without bound)
+        F_P[0] *= F_P_max / n
+        F_P[1] *= F_P_max / n
+    for j in range(6):
+        out[j] = F_c[j]
+    for i in range(2):
+        out[i] = F_P[i] - (D[i, 0] * v_c[0] + D[i, 1] * v_c[1])
+    return V
+
+
 class MCBACT(MCB):
     """MCB-ACT (thesis 6.5.1). Args as :class:`MCB`, plus
 
@@ -152,6 +183,7 @@ class MCBACT(MCB):
         self._poly_support: bytes | None = None  # the support mask of the polyhedron
         self.k_P = self._k_P_arg
         self.F_P_max: float | None = None
+        self._no_K = np.zeros(2)  # the switching gain / target arguments when no shift runs
         self._F_int_f = np.zeros((len(self.ee), 6))
         if self._int_lp is not None:
             self._int_lp.reset(self._F_int_f)
@@ -331,20 +363,17 @@ class MCBACT(MCB):
             self._int_lp(F_raw)  # updates self._F_int_f (its state array) in place
         else:
             self._F_int_f[:] = F_raw
-        F_int, x_int = self._interaction(st, support)
-        V_P, dV, _ = self.potential(st.mass, st.x_c[0:2], F_int, x_int)
-        F_P = -self.k_P * dV  # (6.100)
+        # (6.100), or (6.105) while a shift runs: F_sw = -k_sw (x_c - x_ipol), k_sw = K_c
+        # (horizontal); (6.101): horizontal force from the potential, the rest from the
+        # compliance, whose damping acts on all six coordinates (frame W, diagonal D)
         target = self._shift_target()
-        if target is not None:  # (6.105): F_sw = -k_sw (x_c - x_ipol), k_sw = K_c (horizontal)
-            F_P = -np.asarray(self.gains.com_K[0:2], float) * (st.x_c[0:2] - target)
-        n = float(np.hypot(F_P[0], F_P[1]))
-        if n > self.F_P_max:  # bounded near the faces (1/d_k^2 grows without bound)
-            F_P *= self.F_P_max / n
-        # (6.101): horizontal force from the potential, the rest from the compliance;
-        # the compliance's damping acts on all six coordinates (frame W, diagonal D)
-        out = F_c.copy()
-        D = self.com_cpl.D_prime
-        out[0:2] = F_P - D[0:2, 0:2] @ v_c[0:2]
+        switching = target is not None
+        out, F_P = np.empty(6), np.empty(2)
+        V_P = _automatic_com_wrench(float(st.mass), st.x_c, v_c, F_c, support, self._F_int_f, st.frame_pos_stack,
+                                    poly.A, poly.b, float(self.d_min), float(self.k_P), float(self.F_P_max),
+                                    self.com_cpl.D_prime, switching,
+                                    np.asarray(self.gains.com_K, float) if switching else self._no_K,
+                                    target if switching else self._no_K, out, F_P)
         self.diagnostics["F_P"] = F_P
         self.diagnostics["V_P"] = V_P
         return out

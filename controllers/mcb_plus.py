@@ -148,11 +148,11 @@ class MCBPlus(MCB):
 
     def _feedforward(self, st: RobotState) -> tuple[np.ndarray | None, np.ndarray | None]:
         T = self.task_transformation(st)
-        dt = self.env.dt
-        Tdot = np.zeros_like(T) if self._T_prev is None else (T - self._T_prev) / dt
-        self._T_prev = T
-        if not (self._wd.any() or self._wd_dot.any()):
+        T_prev, self._T_prev = self._T_prev, T
+        wd, wd_dot = self._wd, self._wd_dot
+        if wd.dot(wd) == 0.0 and wd_dot.dot(wd_dot) == 0.0:  # regulation: no feedforward
             return None, None
+        Tdot = np.zeros_like(T) if T_prev is None else (T - T_prev) / self.env.dt
         pm, pd = self.model.pin_model, self.model.data
         C = pin.computeCoriolisMatrix(pm, pd, st.q, st.v)
         M = st.M_pin
