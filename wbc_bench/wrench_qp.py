@@ -78,8 +78,7 @@ from __future__ import annotations
 import enum
 import math
 import time
-from dataclasses import dataclass
-from typing import Any, Callable, Protocol, Sequence, runtime_checkable
+from typing import Any, Callable, NamedTuple, Protocol, Sequence, runtime_checkable
 
 import numpy as np
 
@@ -209,6 +208,17 @@ def _max_violation(A, x, lb, ub):  # pragma: no cover - compiled
 
 
 @kernel
+def _accept_solution(A, x, lb, ub, tol, solver_ok, last):  # pragma: no cover - compiled
+    """:func:`_max_violation` of x; x is copied into ``last`` if ``solver_ok`` and the
+    violation is at most ``tol``. Returns the violation."""
+    v = _max_violation(A, x, lb, ub)
+    if solver_ok and v <= tol:
+        for c in range(x.shape[0]):
+            last[c] = x[c]
+    return v
+
+
+@kernel
 def _daqp_bounds(lb, ub, inf, lo, hi, eq):  # pragma: no cover - compiled
     """Bounds clipped to DAQP's infinity (lo, hi); marks equality rows (lb == ub) in
     ``eq`` and returns whether that pattern changed."""
@@ -250,8 +260,7 @@ class QPStatus(enum.Enum):
     FALLBACK = "fallback"
 
 
-@dataclass(frozen=True)
-class QPSolution:
+class QPSolution(NamedTuple):
     """Result of one :meth:`WrenchDistributionQP.solve` call.
 
     Attributes:
@@ -1051,12 +1060,13 @@ class WrenchDistributionQP:
             backend.status = f"exception: {exc!r}"
         max_viol = float("nan")
         if x is not None and x.shape == (self.n_var,):
-            max_viol = self.max_violation(x)  # NaN for a non-finite x
+            # the violation (NaN for a non-finite x); x kept as the last solution if ok
+            max_viol = float(_accept_solution(self.A, np.asarray(x, dtype=float), self.lb, self.ub,
+                                              self.feasibility_tol, ok, self._last_F))
             ok = ok and max_viol <= self.feasibility_tol
         else:
             ok = False
         if ok:
-            np.copyto(self._last_F, x)
             self._has_last = True
             status = QPStatus.OPTIMAL
             F = x
