@@ -157,5 +157,8 @@ def test_e8_mcb_act_keeps_the_cop_nearer_the_centre_than_mcb():
     vals = {q: v for q, _, v, _ in r.rows}
     assert vals["MCB-ACT: feet CoP moves (x)"] < 0.3 * vals["MCB: feet CoP moves (x)"]
     assert vals["MCB-ACT: CoM moves (x)"] < -6.0
+    # the lean is what static balance demands for where the box is held (measured: lever
+    # arm 26.8 cm, predicted -7.54 cm, measured -7.54 cm; the thesis' -10 cm means 30.6 cm)
+    assert abs(vals["MCB-ACT: CoM shift static balance predicts"] - vals["MCB-ACT: CoM moves (x)"]) < 0.5
     assert vals["MCB-ACT, hands carried with the CoM: CoM (x)"] < -6.0
     assert vals["  ... lateral CoM drift (max |dy|)"] < 2.0

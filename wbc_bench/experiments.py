@@ -712,13 +712,16 @@ def _interaction_episode(env_id: str, policy: str, env_kwargs: dict[str, Any], p
     hand forces, and the env's task quantity (table displacement or box height)."""
 
     def record(info, env):
+        box = info.get("box_pos")
         return {"t": info["time"], "com": info["com_pos"], "cop_x": _feet_cop(info, env, 0),
                 "hand_f": np.linalg.norm(info["hand_force"], axis=1),
                 "hand_fz": -float(info["hand_force"][:, 2].sum()),  # load the hands carry (N)
-                "task": info.get("table_displacement", info.get("box_pos", np.zeros(3))[2])}
+                "task": info.get("table_displacement", box[2] if box is not None else 0.0),
+                "box_x": box[0] if box is not None else np.nan}
 
     r = _rollout(env_id, policy, env_kwargs, seed, progress, record, policy_kwargs)
-    return {**r.rec, "fell": np.array(r.fell)}
+    robot_mass = float(r.env.model.body_subtreemass[r.env.quantities.root])  # the simulated robot
+    return {**r.rec, "fell": np.array(r.fell), "robot_mass": np.array(robot_mass)}
 
 
 def run_e8(box_mass: float = 25.0, seed: int = 0, progress: bool = False) -> Reproduction:
@@ -726,6 +729,13 @@ def run_e8(box_mass: float = 25.0, seed: int = 0, progress: bool = False) -> Rep
     ``mode="handover"``: the human's support ramps 245 N -> 0 over 3.3-6.5 s; the load is
     the hands' F_def of Table 6.2). MCB vs MCB-ACT: the thesis' MCB-ACT moves the CoM
     10 cm back with the CoP near the centre; MCB shifts the CoP instead.
+
+    Static balance ties the lean to where the box is held: with the feet CoP p under the
+    CoM of robot (m_r, x_c) and box (m_b, x_b), m_r dx_c = (m_r + m_b) dp - m_b (x_b -
+    x_c0). The thesis' 10 cm with the CoP centred means that the box's centre was
+    10 cm m_r / m_b = 30.6 cm in front of the robot's initial CoM (a distance the thesis
+    does not give). The rows report the lever arm measured here and the lean static
+    balance predicts from it and the measured CoP shift.
 
     Measured (seed 0, session 7, after the box stopped colliding with the forearms —
     their penetration contacts had pushed the arms 4-6 cm off their setpoints and carried
@@ -747,12 +757,28 @@ def run_e8(box_mass: float = 25.0, seed: int = 0, progress: bool = False) -> Rep
 
     dc_m, dp_m = stat(r["mcb"], (2.5, 3.3), 8.0)
     dc_a, dp_a = stat(r["mcb_act"], (2.5, 3.3), 8.0)
+
+    def lever(tr, before, after):
+        """The box's centre ahead of the robot's initial CoM after the hand-over (cm),
+        and the CoM shift that static balance predicts from it and the CoP shift (cm)."""
+        t = tr["t"]
+        b, a = (t > before[0]) & (t < before[1]), t > after
+        if bool(tr["fell"]) or not a.any():
+            return nan, nan
+        m_r = float(tr["robot_mass"])
+        arm = 100 * (tr["box_x"][a].mean() - tr["com"][b, 0].mean())
+        dp = 100 * (tr["cop_x"][a].mean() - tr["cop_x"][b].mean())
+        return arm, ((m_r + box_mass) * dp - box_mass * arm) / m_r
+
+    arm_a, pred_a = lever(r["mcb_act"], (2.5, 3.3), 8.0)
     dc_c, dp_c = stat(r["carry"], (2.5, 3.3), 8.0)
     c = r["carry"]
     drift_y = 100 * float(np.abs(c["com"][:, 1] - c["com"][0, 1]).max()) if not bool(c["fell"]) else float("nan")
     rows = [
         ("MCB-ACT: CoM moves (x)", "-10 cm", dc_a, "cm"),
         ("MCB-ACT: feet CoP moves (x)", "~0 cm (stays centred)", dp_a, "cm"),
+        ("MCB-ACT: box centre ahead of the initial CoM", "30.6 cm (implied)", arm_a, "cm"),
+        ("MCB-ACT: CoM shift static balance predicts", "(= measured)", pred_a, "cm"),
         ("MCB-ACT, hands carried with the CoM: CoM (x)", "-10 cm", dc_c, "cm"),
         ("  ... feet CoP moves (x)", "~0 cm", dp_c, "cm"),
         ("  ... lateral CoM drift (max |dy|)", "-", drift_y, "cm"),
@@ -768,7 +794,10 @@ def run_e8(box_mass: float = 25.0, seed: int = 0, progress: bool = False) -> Rep
 def run_e9(table_mass: float = 40.0, seed: int = 0, progress: bool = False) -> Reproduction:
     """E9 (thesis 6.5.3, Fig. 6.16): push a heavy table (TablePush-v0, friction 0.35):
     hand setpoints 25 cm forward. MCB-ACT leans against the table (thesis: CoM +16.8 cm,
-    hand forces 79.5 N and 60.8 N, CoP stays); MCB holds its CoM and pushes less."""
+    hand forces 79.5 N and 60.8 N, CoP stays); MCB holds its CoM and pushes less. The
+    thesis gives neither the table's mass nor how far it moved; the 40 kg table's static
+    friction (137 N) equals the sum of the thesis' hand forces, so it slides only while
+    the hands' compliance forces exceed that."""
     kw = dict(table_mass=table_mass)
     r = {p: _interaction_episode("wbc_bench/TablePush-v0", p, kw, {}, seed, progress) for p in ("mcb", "mcb_act")}
     a, m = r["mcb_act"], r["mcb"]
@@ -779,7 +808,7 @@ def run_e9(table_mass: float = 40.0, seed: int = 0, progress: bool = False) -> R
         ("MCB-ACT: hand forces (max, left / right)", "79.5 / 60.8 N", float(f[0]), "N"),
         ("", "", float(f[1]), "N"),
         ("MCB-ACT: feet CoP range (x)", "stays", 100 * float(np.ptp(a["cop_x"][a["t"] > 0.5])), "cm"),
-        ("MCB-ACT: table pushed", "(full 25 cm)", 100 * float(a["task"][-1]), "cm"),
+        ("MCB-ACT: table pushed", "(not reported)", 100 * float(a["task"][-1]), "cm"),
         ("MCB: table pushed", "(less)", 100 * float(m["task"][-1]), "cm"),
         ("MCB: CoM moves forward (max)", "-", 100 * float((m["com"][:, 0] - m["com"][0, 0]).max()), "cm"),
     ]
