@@ -51,7 +51,7 @@ from wbc_bench.compliance import CartesianCompliance
 from wbc_bench.controllers.mcb import G0, MCB
 from wbc_bench.jit import kernel
 from wbc_bench.model import RobotState
-from wbc_bench.spatial import exp_so3_kernel, rotation_error
+from wbc_bench.spatial import _rotation_error, exp_so3_kernel
 
 __all__ = ["MCBPC"]
 
@@ -254,7 +254,7 @@ class MCBPC(MCB):
         # (6.75), W = Q_sup: vbar = (Ad^T Q^-1 Ad)^-1 Ad^T Q^-1 v_sup; F_res = Ad^T F_sup
         vbar, F_res = np.empty(6), np.empty(6)
         _mean_support_twist(st.AdT_stack, self._W, self.support, st.frame_vel_stack, self._F_prev, vbar, F_res)
-        if v_prev.any():
+        if v_prev.dot(v_prev) != 0.0:
             F_res = F_res - self._d_setpoint * v_prev  # the setpoints at rest (see above)
         if self.gravity_switching:
             F_g = st.mass * G0
@@ -296,7 +296,7 @@ class MCBPC(MCB):
         self.x_cd, self.R_cd = x_new, R_new
         off = np.empty(6)
         np.subtract(self.x_cd, self._x_cd0, out=off[0:3])
-        off[3:6] = rotation_error(self.R_cd, self._R_cd0)
+        _rotation_error(self.R_cd, self._R_cd0, off[3:6])
         self.setpoint_offset = off
 
     def _relative_compliance(self, st: RobotState, split) -> None:
