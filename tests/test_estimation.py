@@ -161,6 +161,26 @@ def test_imu_filter_tracks_rotation_and_rejects_orientation_noise():
     assert np.allclose(wf, w)
 
 
+def test_imu_filter_with_gyro_low_pass_is_the_two_filters_in_sequence():
+    """ImuFilter's one-call path (orientation and gyro low-pass in one kernel) gives
+    bitwise what the complementary filter and a separate LowPass on the gyro give."""
+    from wbc_bench.estimation import ImuFilter, LowPass
+
+    dt = 1e-3
+    f = ImuFilter(dt, tau=0.1, gyro_cutoff_hz=100.0)
+    ref_q = ImuFilter(dt, tau=0.1, gyro_cutoff_hz=None)
+    ref_w = LowPass.from_cutoff(100.0, dt)
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        qm = rng.normal(size=4)
+        qm /= np.linalg.norm(qm)
+        w = rng.normal(0, 0.5, 3)
+        q1, w1 = f(qm, w)
+        q2, _ = ref_q(qm, w)
+        np.testing.assert_array_equal(q1, q2)
+        np.testing.assert_array_equal(w1, ref_w(w))
+
+
 @pytest.mark.parametrize("seed", range(3))
 def test_one_pinocchio_pass_for_estimator_and_model(seed):
     """The tick's fused path (estimator on the model's base-at-origin kinematics, then the
@@ -181,6 +201,11 @@ def test_one_pinocchio_pass_for_estimator_and_model(seed):
     for f in ("R_b", "omega_b", "x_b", "xdot_b"):
         np.testing.assert_allclose(getattr(b, f), getattr(a, f), atol=1e-12)
     qp, vp = est.to_pinocchio(b, qj, dq)
+    c, qc, vc = est.update_from_model_pinocchio(qj, dq, quat, gyro)  # the tick's one-call form
+    for f in ("R_b", "omega_b", "x_b", "xdot_b"):
+        np.testing.assert_array_equal(getattr(c, f), getattr(b, f))
+    np.testing.assert_array_equal(qc, qp)
+    np.testing.assert_array_equal(vc, vp)
     st = model.update_from_relative(qp, vp, b.R_b, b.x_b)
     fused = {k: np.array(getattr(st, k), copy=True) for k in
              ("x_c", "xdot_c", "nu", "M_qq", "Jp_stack", "AdT_stack", "frame_vel_stack", "frame_pos_stack",

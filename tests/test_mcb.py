@@ -188,3 +188,48 @@ def test_policy_survives_a_pickle_round_trip():
     np.testing.assert_array_equal(twin(obs), pol(obs))
     x_d, _ = twin.ee_target["left_foot"]
     assert np.shares_memory(x_d, twin._Xd)  # the entries still view the kernel's arrays
+
+
+def test_tick_diagnostics_are_their_definitions():
+    """The per-tick diagnostics (one compiled pass into one buffer) are what their names
+    say: F_opt the cQP solution, com_error x_c - x_cd, hip_error the rotation vector of
+    R_b R_cd^T, com_residual Ad^T F_opt - (m g0 + F_com) (6.6), (6.9) — and fresh arrays
+    each tick (a later tick does not overwrite a kept one)."""
+    from wbc_bench.controllers.mcb import G0
+    from wbc_bench.spatial import rotation_error
+
+    env, pol, obs = _standing_mcb(seed=1, ticks=30)
+    st = pol._state(env.unwrapped.obs_as_dict(obs))
+    tau, F = pol._control(st)
+    d = pol.diagnostics
+    np.testing.assert_array_equal(d["F_opt"].ravel(), F)
+    np.testing.assert_array_equal(d["com_error"], st.x_c - pol.x_cd)
+    np.testing.assert_allclose(d["hip_error"], rotation_error(st.R_b, pol.R_cd), atol=1e-15)
+    np.testing.assert_allclose(d["com_residual"], st.AdT_stack @ F - (st.mass * G0 + d["F_com"]), atol=1e-9)
+    assert np.abs(d["com_residual"]).max() < 1.0  # N, Nm: the cQP meets the CoM wrench (Q_c >> Q)
+    kept = {k: d[k].copy() for k in ("F_opt", "com_error", "com_residual")}
+    held = {k: d[k] for k in kept}
+    obs, *_ = env.step(pol(obs))
+    pol(obs)
+    for k in kept:
+        np.testing.assert_array_equal(held[k], kept[k])
+
+
+def test_fused_velocity_filter_equals_the_low_pass():
+    """The joint-vector kernel with the velocity low-pass (the tick's one call) gives
+    bitwise the joint vectors and then LowPass on them."""
+    from wbc_bench.controllers.mcb import _joint_vectors, _joint_vectors_lowpass
+    from wbc_bench.estimation import LowPass
+
+    rng = np.random.default_rng(0)
+    act, passive = np.array([0, 2, 3, 5]), np.array([1, 4])
+    y = rng.normal(size=6)
+    lp = LowPass(0.3)
+    lp.reset(y)
+    for _ in range(5):
+        pos, vel = rng.normal(size=6), rng.normal(size=6)
+        qa, dqa, qb = np.empty(6), np.empty(6), np.empty(6)
+        _joint_vectors(pos, vel, act, passive, qa, dqa)
+        _joint_vectors_lowpass(pos, vel, act, passive, qb, y, 0.3)
+        np.testing.assert_array_equal(qb, qa)
+        np.testing.assert_array_equal(y, lp(dqa))
