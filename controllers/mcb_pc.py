@@ -48,7 +48,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from wbc_bench.compliance import CartesianCompliance
-from wbc_bench.controllers.mcb import G0, MCB
+from wbc_bench.controllers.mcb import MCB
 from wbc_bench.jit import kernel
 from wbc_bench.model import RobotState
 from wbc_bench.spatial import _rotation_error, exp_so3_kernel
@@ -92,6 +92,52 @@ def _mean_support_twist(AdT, W, support, v, F_prev, vbar, F_res):  # pragma: no 
     x = np.linalg.solve(A, b)
     for r in range(6):
         vbar[r] = x[r]
+
+
+@kernel
+def _group_motion_step(AdT, W, support, v_sup, F_prev, v_prev, d, gravity_switching, mass, tanks, tank_max, offset,
+                       dt, vbar, P, v_cd):  # pragma: no cover - compiled
+    """One tick of MCB-PC's passivity control of the group motion (the discretisation of
+    :meth:`MCBPC._passivity_control`): the weighted mean support twist vbar and the
+    previous resultant (:func:`_mean_support_twist`) with the previous setpoint velocity's
+    damping removed (F0 = F_res - d v_prev); the injected power per DoF P = -vbar F0
+    (6.76), or with gravity switching P = -vbar (F0 - sigma_g m g0) with sigma_g = 0 when
+    P_GM^g = -vbar^T m g0 > 0 (6.81), (6.82); then per DoF k: a tank with energy left
+    absorbs the activity or refills (6.92); an empty tank with P_k > 0 rides along with
+    the fraction min(1, P_k / (d_k vbar_k^2)) of vbar_k (6.91, the sliding mode on
+    P_GM,k = 0); a draining DoF moves back (vbar_k) while that undoes the offset, else
+    refills. Updates ``tanks`` in place, writes vbar, P and the setpoint twist ``v_cd``.
+    Returns (sigma_g, whether any setpoint rides)."""
+    F_res = np.empty(6)
+    _mean_support_twist(AdT, W, support, v_sup, F_prev, vbar, F_res)
+    for k in range(6):
+        F_res[k] = F_res[k] - d[k] * v_prev[k]  # the setpoints at rest
+    sigma = 1.0
+    if gravity_switching:
+        mg = mass * 9.81
+        P_g = -(vbar[2] * mg)  # P_GM^g (6.77): m g0 has only a z component
+        sigma = 0.0 if P_g > 0 else 1.0  # (6.82)
+        F_res[2] = F_res[2] - sigma * mg  # F_cpl (6.81)
+    for k in range(6):
+        P[k] = -vbar[k] * F_res[k]
+    riding = False
+    for k in range(6):
+        Pk, Tk = P[k], tanks[k]
+        v_cd[k] = 0.0
+        if Tk > 0.0 and (Pk <= 0.0 or Tk >= Pk * dt):
+            tanks[k] = min(Tk - Pk * dt, max(tank_max[k], 0.0))  # energy left: absorb / refill (6.92)
+            continue
+        if Pk > 0.0:  # empty tank and injection: ride along (6.91, 3rd line), sliding on P_GM,k = 0
+            tanks[k] = 0.0
+            q = d[k] * vbar[k] * vbar[k]
+            v_cd[k] = vbar[k] * (Pk / q if Pk < q else 1.0)
+        elif offset[k] * vbar[k] < 0.0:  # draining: use it to move back (2nd line)
+            v_cd[k] = vbar[k]
+        else:  # draining, nothing to undo: refill the tank (saturates at T_max)
+            tanks[k] = min(Tk - Pk * dt, tank_max[k])
+        if v_cd[k] != 0.0:
+            riding = True
+    return sigma, riding
 
 
 @kernel
@@ -167,7 +213,6 @@ class MCBPC(MCB):
         # damping of the CoM compliance per DoF (world frame "W", diagonal): the wrench a
         # moving CoM setpoint adds, d_k v_cd,k (4.10; rotation: to first order)
         self._d_setpoint = np.diag(self.com_cpl.D_prime).copy()
-        self._d_setpoint_l = self._d_setpoint.tolist()
         self._F_RM = np.zeros(6 * len(self.ee))  # E tau_RM in contact space (6.66), all blocks
         self._F_int = np.zeros(6 * len(self.ee))
         self._rm_tau = np.zeros(6)
@@ -251,43 +296,17 @@ class MCBPC(MCB):
         self.v_cd = np.zeros(6)
         if self._F_prev is None or not self.support.any():  # first tick (unit delay), or no support
             return
-        # (6.75), W = Q_sup: vbar = (Ad^T Q^-1 Ad)^-1 Ad^T Q^-1 v_sup; F_res = Ad^T F_sup
-        vbar, F_res = np.empty(6), np.empty(6)
-        _mean_support_twist(st.AdT_stack, self._W, self.support, st.frame_vel_stack, self._F_prev, vbar, F_res)
-        if v_prev.dot(v_prev) != 0.0:
-            F_res = F_res - self._d_setpoint * v_prev  # the setpoints at rest (see above)
+        # (6.75), W = Q_sup: vbar = (Ad^T Q^-1 Ad)^-1 Ad^T Q^-1 v_sup; F_res = Ad^T F_sup;
+        # the power per DoF and the tanks (6.76), (6.81), (6.82), (6.91)-(6.93) in one call
+        vbar, P, v_cd = np.empty(6), np.empty(6), np.empty(6)
+        sigma, riding = _group_motion_step(st.AdT_stack, self._W, self.support, st.frame_vel_stack, self._F_prev,
+                                           v_prev, self._d_setpoint, self.gravity_switching, float(st.mass),
+                                           self.tanks, self._tank_max, self.setpoint_offset, dt, vbar, P, v_cd)
         if self.gravity_switching:
-            F_g = st.mass * G0
-            P_g = -vbar @ F_g  # P_GM^g (6.77)
-            self.sigma_g = 0.0 if P_g > 0 else 1.0  # (6.82)
-            F_cpl = F_res - self.sigma_g * F_g
-            P = -vbar * F_cpl  # P_GM^cpl per DoF (6.81)
-        else:
-            P = -vbar * F_res  # P_GM per DoF (6.76), injected power
+            self.sigma_g = sigma
         self.P_GM = P
-        # the per-DoF tank logic on Python floats (numpy scalar indexing costs ~1 us a go)
-        Pl, vb, dl = P.tolist(), vbar.tolist(), self.setpoint_offset.tolist()
-        T, Tmax = self.tanks.tolist(), self._tank_max.tolist()
-        dd = self._d_setpoint_l
-        vl = [0.0] * 6
-        for k in range(6):
-            Pk, Tk = Pl[k], T[k]
-            if Tk > 0.0 and (Pk <= 0.0 or Tk >= Pk * dt):
-                # energy left: the tank absorbs the activity / refills (6.92)
-                T[k] = min(Tk - Pk * dt, max(Tmax[k], 0.0))
-                continue
-            if Pk > 0.0:  # empty tank and injection: ride along (6.91, 3rd line), sliding on P_GM,k = 0
-                T[k] = 0.0
-                q = dd[k] * vb[k] * vb[k]
-                vl[k] = vb[k] * (Pk / q if Pk < q else 1.0)
-            elif dl[k] * vb[k] < 0.0:  # draining: use it to move back (2nd line)
-                vl[k] = vb[k]
-            else:  # draining, nothing to undo: refill the tank (saturates at T_max)
-                T[k] = min(Tk - Pk * dt, Tmax[k])
-        self.tanks[:] = T
-        if not any(vl):
+        if not riding:
             return
-        v_cd = np.array(vl)
         self.v_cd = v_cd
         # integrate the CoM setpoint; interaction setpoints move with it as one rigid body
         # (in place in the stacked targets that ee_target's entries view)
