@@ -31,7 +31,7 @@ import numpy as np
 from wbc_bench.compliance import CartesianCompliance, _reference_diagonal_kernel
 from wbc_bench.contacts import (ContactModel, PointContact, RectangularContact, ToeOffContact, toe_off_frame,
                                 world_qp_rows_kernel)
-from wbc_bench.estimation import BaseEstimator, ImuFilter, LowPass
+from wbc_bench.estimation import BaseEstimator, ImuFilter, LowPass, _lowpass_step
 from wbc_bench.jit import kernel
 from wbc_bench.linalg_kernels import cholesky_lower, solve_lower, solve_lower_transposed
 from wbc_bench.model import RobotModel, RobotState
@@ -156,14 +156,10 @@ def _joint_vectors(joint_pos, joint_vel, act, passive, qj, dqj):  # pragma: no c
 @kernel
 def _joint_vectors_lowpass(joint_pos, joint_vel, act, passive, qj, y, beta):  # pragma: no cover - compiled
     """:func:`_joint_vectors` with the joint velocities low-passed into ``y``
-    (``y += beta (qdot - y)``, :class:`~wbc_bench.estimation.LowPass`)."""
-    na = act.shape[0]
-    for k in range(na):
-        qj[act[k]] = joint_pos[k]
-        y[act[k]] += beta * (joint_vel[k] - y[act[k]])
-    for k in range(passive.shape[0]):
-        qj[passive[k]] = joint_pos[na + k]
-        y[passive[k]] += beta * (joint_vel[na + k] - y[passive[k]])
+    (:class:`~wbc_bench.estimation.LowPass`'s step ``y += beta (qdot - y)``)."""
+    dqj = np.empty(y.shape[0])
+    _joint_vectors(joint_pos, joint_vel, act, passive, qj, dqj)
+    _lowpass_step(y, dqj, beta)
 
 
 @kernel
