@@ -42,8 +42,10 @@ def _task_transformation(Jp, AdT, R_b, x_bc, J_com_q, rho, T):  # pragma: no cov
     J'^+ = (J'^T J' + rho^2 I)^-1 J'^T: T_TS^-1 = [[I, 0], [-J'^+ Ad^T, J'^+]],
     T_bc = I except its first rows [I, S(x_bc), -J_bc], T_w^-1 = diag(R^T, R^T, I)."""
     m, n = Jp.shape
-    G = np.zeros((n, n))  # J'^T J' + rho^2 I, row by row (both triangles: the full-width
-    for k in range(m):  # contiguous inner loop vectorizes, the upper-triangle one does not)
+    # G = J'^T J' + rho^2 I, row by row, both triangles (the full-width inner loop
+    # vectorizes; the upper triangle that the Cholesky reads is bitwise the same)
+    G = np.zeros((n, n))
+    for k in range(m):
         for i in range(n):
             a = Jp[k, i]
             for j in range(n):

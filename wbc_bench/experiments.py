@@ -749,29 +749,21 @@ def run_e8(box_mass: float = 25.0, seed: int = 0, progress: bool = False) -> Rep
     nan = float("nan")
 
     def stat(tr, before, after):
+        """CoM and feet-CoP shift (x, cm) from the window ``before`` to after ``after``
+        (s), and the box's centre ahead of the CoM of ``before`` after (cm)."""
         t = tr["t"]
         b, a = (t > before[0]) & (t < before[1]), t > after
         if bool(tr["fell"]) or not a.any():
-            return nan, nan
-        return 100 * (tr["com"][a, 0].mean() - tr["com"][b, 0].mean()), 100 * (tr["cop_x"][a].mean() - tr["cop_x"][b].mean())
+            return nan, nan, nan
+        x0 = tr["com"][b, 0].mean()
+        return (100 * (tr["com"][a, 0].mean() - x0), 100 * (tr["cop_x"][a].mean() - tr["cop_x"][b].mean()),
+                100 * (tr["box_x"][a].mean() - x0))
 
-    dc_m, dp_m = stat(r["mcb"], (2.5, 3.3), 8.0)
-    dc_a, dp_a = stat(r["mcb_act"], (2.5, 3.3), 8.0)
-
-    def lever(tr, before, after):
-        """The box's centre ahead of the robot's initial CoM after the hand-over (cm),
-        and the CoM shift that static balance predicts from it and the CoP shift (cm)."""
-        t = tr["t"]
-        b, a = (t > before[0]) & (t < before[1]), t > after
-        if bool(tr["fell"]) or not a.any():
-            return nan, nan
-        m_r = float(tr["robot_mass"])
-        arm = 100 * (tr["box_x"][a].mean() - tr["com"][b, 0].mean())
-        dp = 100 * (tr["cop_x"][a].mean() - tr["cop_x"][b].mean())
-        return arm, ((m_r + box_mass) * dp - box_mass * arm) / m_r
-
-    arm_a, pred_a = lever(r["mcb_act"], (2.5, 3.3), 8.0)
-    dc_c, dp_c = stat(r["carry"], (2.5, 3.3), 8.0)
+    dc_m, dp_m, _ = stat(r["mcb"], (2.5, 3.3), 8.0)
+    dc_a, dp_a, arm_a = stat(r["mcb_act"], (2.5, 3.3), 8.0)
+    m_r = float(r["mcb_act"]["robot_mass"])
+    pred_a = ((m_r + box_mass) * dp_a - box_mass * arm_a) / m_r  # static balance (see above)
+    dc_c, dp_c, _ = stat(r["carry"], (2.5, 3.3), 8.0)
     c = r["carry"]
     drift_y = 100 * float(np.abs(c["com"][:, 1] - c["com"][0, 1]).max()) if not bool(c["fell"]) else float("nan")
     rows = [
