@@ -34,6 +34,36 @@ def test_on_rigid_ground_behaves_like_mcb():
     assert abs(E) < 0.2  # J
 
 
+def test_group_motion_step_follows_the_tank_law():
+    """The per-DoF law of (6.91)-(6.93) in its discrete form (``_group_motion_step``), one
+    DoF per case, with one support whose contact map is the identity (so vbar = v_sup and
+    F_res = F_prev - d v_prev): a tank with energy absorbs P dt (6.92) and saturates at
+    T_max; an empty tank with P > 0 rides with s = min(1, P / (d vbar^2)) of vbar, for
+    which P_GM = P - s d vbar^2 = 0 when s < 1 (the sliding mode on P_GM = 0); an empty
+    tank that drains moves the setpoint back while that undoes the offset, else refills."""
+    from wbc_bench.controllers.mcb_pc import _group_motion_step
+
+    dt = 1e-3
+    d = np.full(6, 500.0)
+    vbar_in = np.array([0.01, 0.02, 0.01, 0.01, 0.02, 0.02])
+    q = d * vbar_in ** 2  # d vbar^2 per DoF
+    # P = -vbar F_res: choose F_res for the wanted P per DoF
+    P_want = np.array([-2.0, 3.0, 0.5 * q[2], 2.0 * q[3], -1.0, -1.0])
+    F_prev = -P_want / vbar_in
+    tanks = np.array([1.0, 1.0, 0.0, 0.0, 0.0, 0.0])
+    tank_max = np.full(6, 1.0)
+    offset = np.array([0.0, 0.0, 0.0, 0.0, -0.01, 0.01])  # DoF 4: moving back undoes it
+    vbar, P, v_cd = np.empty(6), np.empty(6), np.empty(6)
+    sigma, riding = _group_motion_step(np.eye(6), np.ones(6), np.array([True]), vbar_in.copy(), F_prev, np.zeros(6),
+                                       d, False, 76.4, tanks, tank_max, offset, dt, vbar, P, v_cd)
+    np.testing.assert_allclose(vbar, vbar_in, rtol=1e-12)
+    np.testing.assert_allclose(P, P_want, rtol=1e-12)
+    assert sigma == 1.0 and riding
+    np.testing.assert_allclose(tanks, [1.0, 1.0 - 3.0 * dt, 0.0, 0.0, 0.0, 1.0 * dt], rtol=1e-12)
+    np.testing.assert_allclose(v_cd, [0.0, 0.0, 0.5 * vbar_in[2], vbar_in[3], vbar_in[4], 0.0], rtol=1e-12)
+    assert abs(P[2] - (v_cd[2] / vbar_in[2]) * q[2]) < 1e-12  # riding makes P_GM = 0
+
+
 def test_tank_arguments_are_validated():
     env = gym.make("wbc_bench/Stand-v0")
     with pytest.raises(ValueError, match="6 entries"):
