@@ -633,3 +633,49 @@ def test_knife_edge_configuration_is_built_by_a_perturbed_retry():
     assert P.n_facets > 300
     assert P.contains(np.array([0.0, 0.0, mg, 0.0, 0.0, 0.0]))  # standing over the feet' middle
     assert not P.contains(np.array([0.0, 0.0, mg, mg * 0.3, 0.0, 0.0]))  # CoM 30 cm to the left
+
+
+_SIDEWAYS_HAND = """
+import numpy as np
+from wbc_bench.contacts import PointContact, RectangularContact
+from wbc_bench.feasibility import feasible_wrench_polyhedron
+
+foot = RectangularContact(-0.08, 0.13, -0.045, 0.045, 0.5, 50.0)
+c = [
+    (foot, np.array([[0.9999970862862385, -0.0024103510840443126, -0.00013276552395665667],
+                     [0.0024103653008934463, 0.9999970893379682, 0.00010702667038763877],
+                     [0.00013250716567002937, -0.0001073463719546565, 0.9999999854593037]]),
+     np.array([0.008012968989339283, 0.09689882292136114, -2.6451133346983013e-06])),
+    (foot, np.array([[0.9999964687896074, -0.002656495543447646, -7.375461723342462e-05],
+                     [0.0026565088445288723, 0.9999964551236398, 0.0001808339374510226],
+                     [7.327397123351159e-05, -0.00018102922868134814, 0.9999999809296715]]),
+     np.array([-0.008012968989339281, -0.09689882292136112, 2.645113334920346e-06])),
+    (PointContact(20.0), np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]]),
+     np.array([0.05273336063501859, -0.25, 1.2])),
+]
+P = feasible_wrench_polyhedron(c)
+mg = 76.4 * 9.81
+print(P.n_facets, int(P.contains(np.array([0.0, 0.0, mg, 0.0, 0.0, 0.0]))),
+      int(P.contains(np.array([0.0, 0.0, mg, mg * 0.2, 0.0, 0.0]))),
+      int(P.contains(np.array([0.0, 0.0, mg, -mg * 0.25, 0.0, 0.0]))))
+"""
+
+
+def test_sideways_pushing_hand_does_not_abort_the_conversion():
+    """Regression (session 10): feet + a point-contact hand whose normal is horizontal (the
+    handle pushes it sideways, 1.2 m up): cdd's double description gave a wrong 13-row
+    H-representation on which its LP-based canonicalisation corrupted the heap and aborted
+    the process (free(): invalid next size). Full-dimensional results are now reduced to
+    their facets by incidence with the generators; the polyhedron builds (in a
+    subprocess, so that a regression fails this test instead of killing the run), holds
+    the standing wrench, and the hand's push lets the CoM lean towards the handle (25 cm
+    to that side, beyond the right sole's edge at 14 cm, is supported) but not beyond
+    the left sole (20 cm to the other side)."""
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-c", _SIDEWAYS_HAND], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    n_facets, standing, away, towards = map(int, out.stdout.split())
+    assert n_facets > 20
+    assert standing == 1 and towards == 1 and away == 0

@@ -422,8 +422,50 @@ def _cdd_v_to_h(v: VRepresentation, variant: tuple[str | None, bool, float]) -> 
     mat = cdd.matrix_from_array(arr, lin_set=lin, rep_type=cdd.RepType.GENERATOR)
     row_order = None if order is None else getattr(cdd.RowOrderType, order)
     hmat = cdd.copy_inequalities(cdd.polyhedron_from_matrix(mat, row_order=row_order))
+    if v.lines.shape[0] == 0 and _homogeneous_rank(v) == v.dim + 1:
+        # full-dimensional and pointed: the facets by incidence with the generators. cdd's
+        # LP-based matrix_canonicalize corrupted the heap (abort) on some nearly degenerate
+        # double-description outputs (feet + a hand pushed sideways, session 10)
+        return _facets_by_incidence(_hrep_from_cdd(hmat, v.dim, scale), v)
     cdd.matrix_canonicalize(hmat)  # redundancy removal, implicit equalities
     return _hrep_from_cdd(hmat, v.dim, scale)
+
+
+def _homogeneous_generators(v: VRepresentation) -> Array:
+    """Generators as rows (1, p) for points, (0, r) for rays."""
+    return np.vstack([np.hstack([np.ones((v.points.shape[0], 1)), v.points]),
+                      np.hstack([np.zeros((v.rays.shape[0], 1)), v.rays])])
+
+
+def _homogeneous_rank(v: VRepresentation) -> int:
+    """dim P + 1 for P = conv(points) + cone(rays) (no lines)."""
+    return int(np.linalg.matrix_rank(_homogeneous_generators(v)))
+
+
+def _facets_by_incidence(h: HRepresentation, v: VRepresentation) -> HRepresentation:
+    """The canonical H-representation of a full-dimensional pointed ``P = conv(points) +
+    cone(rays)`` from rows ``h`` that every generator satisfies (a V -> H result): an
+    inequality is a facet iff the generators tight on it span a d-dimensional subspace in
+    homogeneous coordinates (a face of dimension d - 1); other rows are redundant, and a
+    facet found twice is kept once (first occurrence). The incidence tolerances are those
+    of :func:`_extreme_generators`."""
+    d = v.dim
+    tol = 1e-6 * _scale_of(v)
+    G = _homogeneous_generators(v)
+    A = np.vstack([h.A, h.A_eq, -h.A_eq])  # (a full-dimensional P has no implicit equality)
+    b = np.concatenate([h.b, h.b_eq, -h.b_eq])
+    k = v.points.shape[0]
+    S = np.hstack([b[:, None] - A @ v.points.T, -(A @ v.rays.T)]) if A.shape[0] else np.zeros((0, G.shape[0]))
+    lim = np.concatenate([np.full(k, tol), np.full(v.rays.shape[0], 1e-6)])
+    keep = [j for j in range(A.shape[0])
+            if np.linalg.matrix_rank(G[np.abs(S[j]) <= lim], tol=1e-9) == d]
+    A, b = A[keep], b[keep]
+    if A.shape[0] > 1:  # duplicates (cdd can emit a facet twice)
+        X = np.hstack([A, b[:, None]])
+        D = np.sqrt(((X[:, None] - X[None]) ** 2).sum(-1))
+        first = ~np.triu(D <= 1e-9 * max(1.0, float(np.abs(b).max())), k=1).any(axis=0)
+        A, b = A[first], b[first]
+    return HRepresentation(A, b, np.zeros((0, d)), np.zeros(0))
 
 
 def _cdd_h_to_v(h: HRepresentation, order: str | None) -> VRepresentation:
