@@ -34,8 +34,10 @@ Computation (Fig. 3.11), with pycddlib (cdd, floating point) and Qhull:
    = 65536 for four rectangles), so the sum is formed contact by contact and
    the candidates are pruned to the vertices and extreme rays after every
    step (two rectangles: 256 candidates, 32 vertices).
-3. ``V -> H`` and redundancy removal (cdd's ``matrix_canonicalize``), rows
-   scaled to unit Euclidean norm.
+3. ``V -> H`` and redundancy removal, rows scaled to unit Euclidean norm: for a
+   full-dimensional pointed polyhedron the rows of cdd's double description whose
+   tight generators span a facet (incidence, :func:`_facets_by_incidence`), else
+   cdd's ``matrix_canonicalize``.
 
 Numerics.  Floating-point cdd (pycddlib-standalone has no GMP) is not
 reliable on these inputs: for coplanar contacts (highly degenerate sums) it
@@ -43,15 +45,17 @@ silently returns different facet lists for different row orders or stops with
 "numerical inconsistency", its ``H -> V`` drops extreme rays, and for
 contacts in general position (a tilted knee: 512 candidates, ~700 facets) the
 double description takes seconds and the canonicalisation stops with "LP
-cycling".  Therefore (:func:`_convert`):
+cycling" — or, on a wrong double-description output (feet + a hand pushed
+sideways), corrupts the heap and aborts the process, which is why full-dimensional
+results skip it.  Therefore (:func:`_convert`):
 
 * full-dimensional polyhedra (any configuration with a rectangular contact)
   are pruned and converted with Qhull (``scipy.spatial.ConvexHull`` on a cut
   of the homogenised generator cone), the facets refitted through their
   incident generators, and generators kept only if they pass an incidence
   test (a vertex has tight rows of rank d);
-* the final conversion is repeated with cdd (double description +
-  ``matrix_canonicalize``, the thesis' method) when it has at most
+* the final conversion is repeated with cdd (double description, the thesis'
+  method, its rows reduced to the facets by incidence) when it has at most
   :data:`_CDD_MAX_GENERATORS` minimal generators, and cdd's rows are used
   when they agree with Qhull's (``FeasibleWrenchPolyhedron.method == "cdd"``),
   otherwise Qhull's (``"qhull"``);
