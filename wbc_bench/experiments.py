@@ -839,7 +839,12 @@ def run_e10(seed: int = 0, progress: bool = False) -> Reproduction:
     0.7 / 1.0 / 1.5 moves the feet+hand optimum by -1.1 / -1.7 / -2.3 / -2.4 cm (left foot
     + hand: +6.5 / +5.8 / +5.0 / +4.3 cm from the feet's midpoint); raising the wrench's
     reference point W by 0.5 / 0.95 / 1.5 m (d_k of 6.96 is not invariant to it): -1.3 /
-    -1.7 / -2.1 cm. Neither reaches the 6.6 cm."""
+    -1.7 / -2.1 cm. Neither reaches the 6.6 cm. Session 10 (feet mu 1.0, the hand moved
+    sideways at 0.9 m): handle 18.5 / 38.5 / 58.5 / 78.5 cm from the feet's midpoint
+    gives feet + hand -> +0.7 / -2.3 / -6.1 / -9.8 cm and left foot + hand -> +7.2 /
+    +5.0 / +3.0 / +1.3 cm (thesis -6.6 / +1.5): a handle 60-75 cm out would match, but the
+    thesis calls the left-foot + hand support polygon "similar" to the feet's, which
+    places the handle near the right foot."""
     r = {p: _e10_episode(p, {}, seed, progress) for p in ("mcb_act", "mcb")}
     nan = float("nan")
 
