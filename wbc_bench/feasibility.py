@@ -593,8 +593,7 @@ def _qhull_convert(v: VRepresentation) -> tuple[HRepresentation, VRepresentation
 
     d = v.dim
     k = v.points.shape[0]
-    G = np.vstack([np.hstack([np.ones((k, 1)), v.points]),
-                   np.hstack([np.zeros((v.rays.shape[0], 1)), v.rays])])
+    G = _homogeneous_generators(v)
     Gn = G / np.linalg.norm(G, axis=1, keepdims=True)
     c = _interior_direction(Gn)
     if c is None:
@@ -705,8 +704,7 @@ def _convert(v: VRepresentation, final: bool = True
     scale = _scale_of(v)
     v = VRepresentation(_dedupe(v.points, 1e-9 * scale), _dedupe(v.rays, 1e-9), v.lines)
     d = v.dim
-    G = np.vstack([np.hstack([np.ones((v.points.shape[0], 1)), v.points]),
-                   np.hstack([np.zeros((v.rays.shape[0], 1)), v.rays])])
+    G = _homogeneous_generators(v)
     if v.lines.shape[0] == 0 and G.shape[0] > d and np.linalg.matrix_rank(G) == d + 1:
         res = _qhull_convert(v)
         if res is not None:
