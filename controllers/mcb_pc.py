@@ -26,7 +26,9 @@ tanks (6.92, 6.93):
   towards its initial value if that decreases the distance d_k (6.91, second line);
   otherwise the tank refills up to T_max,k.
 
-Tanks with zero capacity give exactly (6.91). The variant with gravity-compensation
+Tanks with zero capacity (the default) give (6.91) applied per DoF: each DoF rides on its
+own power. (6.91) read literally — one decision on the total P_GM, all six DoFs ride
+together — is ``passivity_law="scalar"``; it falls in E5 and E6 (see :class:`MCBPC`). The variant with gravity-compensation
 switching (6.81, 6.82) is available (``gravity_switching=True``), as is the relative
 compliance with variable damping (``relative_compliance=True``; (6.66), (6.67), (6.83),
 see :meth:`MCBPC._relative_compliance`), off by default as in the thesis experiments
@@ -95,19 +97,23 @@ def _mean_support_twist(AdT, W, support, v, F_prev, vbar, F_res):  # pragma: no 
 
 
 @kernel
-def _group_motion_step(AdT, W, support, v_sup, F_prev, v_prev, d, gravity_switching, mass, tanks, tank_max, offset,
-                       dt, vbar, P, v_cd):  # pragma: no cover - compiled
+def _group_motion_step(AdT, W, support, v_sup, F_prev, v_prev, d, gravity_switching, per_dof, mass, tanks, tank_max,
+                       offset, dt, vbar, P, v_cd):  # pragma: no cover - compiled
     """One tick of MCB-PC's passivity control of the group motion (the discretisation of
     :meth:`MCBPC._passivity_control`): the weighted mean support twist vbar and the
     previous resultant (:func:`_mean_support_twist`) with the previous setpoint velocity's
     damping removed (F0 = F_res - d v_prev); the injected power per DoF P = -vbar F0
     (6.76), or with gravity switching P = -vbar (F0 - sigma_g m g0) with sigma_g = 0 when
-    P_GM^g = -vbar^T m g0 > 0 (6.81), (6.82); then per DoF k: a tank with energy left
-    absorbs the activity or refills (6.92); an empty tank with P_k > 0 rides along with
-    the fraction min(1, P_k / (d_k vbar_k^2)) of vbar_k (6.91, the sliding mode on
-    P_GM,k = 0); a draining DoF moves back (vbar_k) while that undoes the offset, else
-    refills. Updates ``tanks`` in place, writes vbar, P and the setpoint twist ``v_cd``.
-    Returns (sigma_g, whether any setpoint rides)."""
+    P_GM^g = -vbar^T m g0 > 0 (6.81), (6.82). Then, with ``per_dof`` (the tanks of 6.4.4),
+    per DoF k: a tank with energy left absorbs the activity or refills (6.92); an empty
+    tank with P_k > 0 rides along with the fraction min(1, P_k / (d_k vbar_k^2)) of vbar_k
+    (6.93, the sliding mode on P_GM,k = 0); a draining DoF moves back (vbar_k) while that
+    undoes the offset, else refills. Without (6.91, the strategy of 6.4.3): one decision
+    on the total P_GM = sum_k P_k — all six DoFs ride with the fraction min(1, P_GM /
+    (vbar^T D vbar)) of vbar when P_GM > 0 (the sliding mode on P_GM = 0), move back with
+    vbar when P_GM <= 0 and d^T vbar < 0, else stand (``tanks`` untouched). Writes vbar,
+    P (per DoF) and the setpoint twist ``v_cd``. Returns (sigma_g, whether the setpoints
+    ride)."""
     F_res = np.empty(6)
     _mean_support_twist(AdT, W, support, v_sup, F_prev, vbar, F_res)
     for k in range(6):
@@ -121,6 +127,24 @@ def _group_motion_step(AdT, W, support, v_sup, F_prev, v_prev, d, gravity_switch
     for k in range(6):
         P[k] = -vbar[k] * F_res[k]
     riding = False
+    if not per_dof:  # (6.91): one decision on the whole group motion, P_GM = sum_k P_k
+        P0 = 0.0
+        q = 0.0
+        back = 0.0
+        for k in range(6):
+            P0 += P[k]
+            q += d[k] * vbar[k] * vbar[k]
+            back += offset[k] * vbar[k]
+            v_cd[k] = 0.0
+        if P0 > 0.0:  # injection: ride along (3rd line), sliding on P_GM = 0
+            s = P0 / q if P0 < q else 1.0
+        elif back < 0.0:  # draining, and moving with vbar decreases |d| (d^T d-dot < 0): move back (2nd line)
+            s = 1.0
+        else:  # draining, nothing to undo: the setpoints stand (1st line)
+            return sigma, False
+        for k in range(6):
+            v_cd[k] = s * vbar[k]
+        return sigma, True
     for k in range(6):
         Pk, Tk = P[k], tanks[k]
         v_cd[k] = 0.0
@@ -172,26 +196,36 @@ class MCBPC(MCB):
     Args:
         tank_init: initial energy of the 6 group-motion tanks (x, y, z, rx, ry, rz), J.
         tank_max: capacity of the tanks, J (E7 uses 3 / 0.2 / 5 J for x / y / z).
-        gravity_switching: use (6.81)/(6.82) (disable gravity compensation when P_GM^g > 0)
-            instead of the simplified (6.91).
-        relative_compliance: add the relative compliance with variable damping (6.66),
-            (6.67), (6.83) between the support end-effectors (off in the thesis
-            experiments, 6.4.5).
-        rel_K: (translational N/m, rotational Nm/rad) stiffness of the relative compliance
-            (the potential V_RM^K of (6.67)), isotropic, per virtual link.
-        rel_D: (Ns/m, Nms/rad) constant damping D_RM of (6.67), isotropic, per link.
-        rm_tank_init, rm_tank_max: initial energy and capacity (J) of the 6 energy tanks of
-            the relative motion (6.94), (6.95), one per DoF of the virtual links (x, y,
-            z, rx, ry, rz; summed over the links); ``None`` (default): no tanks, the
-            variable damper of (6.83) acts on the whole relative motion at once.
+        passivity_law: how the group motion is passivated. ``"per_dof"`` (default): the
+            per-DoF law of the energy tanks (6.92), (6.93) — each DoF of the setpoints
+            rides, moves back, absorbs or refills on its own power P_GM,k; with empty
+            tanks of zero capacity (the default tanks) a DoF rides whenever its own
+            P_GM,k > 0. ``"scalar"``: (6.91) read literally, the strategy of 6.4.3 — one
+            decision on the total P_GM = sum_k P_GM,k, all six DoFs ride together (no
+            tanks). Measured (seed 0): the scalar law falls in E5 (the rocker's flip, the
+            setpoint rides 24 cm forward and pitches 12 deg with the board's rotation, while
+            the thesis reports only the 2.8 cm vertical motion that the per-DoF law gives:
+            3.06 cm, -24 J) and on E6's mats (3.0 s; 6.0 s with the base estimated from the
+            right foot only); the per-DoF law stands E5 and E6 for 27-29 s (see
+            :func:`~wbc_bench.experiments.run_e6`). The total is dominated by the weight's
+            P_GM,z = -vbar_z m g, so a sinking support makes every DoF ride, including the
+            rotation of the weighted mean twist (6.75) that a tilting or rolling foot gives.
     """
 
     def __init__(self, env: Any, *args: Any, tank_init: Sequence[float] = (0.0,) * 6,
                  tank_max: Sequence[float] = (0.0,) * 6, gravity_switching: bool = False,
                  relative_compliance: bool = False, rel_K: tuple[float, float] = (200.0, 10.0),
                  rel_D: tuple[float, float] = (20.0, 0.5), rm_tank_init: Sequence[float] | None = None,
-                 rm_tank_max: Sequence[float] | None = None, **kwargs: Any) -> None:
+                 rm_tank_max: Sequence[float] | None = None, passivity_law: str = "per_dof", **kwargs: Any) -> None:
         self._tank_init, self._tank_max = _tank_levels(tank_init, tank_max, "tank_init and tank_max", "tank")
+        if passivity_law not in ("scalar", "per_dof"):
+            raise ValueError(f"passivity_law={passivity_law!r}: use 'per_dof' (6.93) or 'scalar' (6.91)")
+        if passivity_law == "scalar" and (np.any(self._tank_init > 0) or np.any(self._tank_max > 0)):
+            raise ValueError("passivity_law='scalar' (6.91) has no energy tanks: leave tank_init and tank_max "
+                             "at 0 (the tanks of 6.4.4 are per DoF: passivity_law='per_dof')")
+        #: the law in use: "scalar" (6.91) or "per_dof" (6.93)
+        self.passivity_law = passivity_law
+        self._per_dof = passivity_law == "per_dof"
         if len(rel_K) != 2 or len(rel_D) != 2 or min(rel_K) <= 0 or min(rel_D) <= 0:
             raise ValueError(f"rel_K={rel_K}, rel_D={rel_D}: need two positive numbers each (6.67: "
                              "V_RM^K positive definite, D_RM positive definite)")
@@ -300,7 +334,7 @@ class MCBPC(MCB):
         # the power per DoF and the tanks (6.76), (6.81), (6.82), (6.91)-(6.93) in one call
         vbar, P, v_cd = np.empty(6), np.empty(6), np.empty(6)
         sigma, riding = _group_motion_step(st.AdT_stack, self._W, self.support, st.frame_vel_stack, self._F_prev,
-                                           v_prev, self._d_setpoint, self.gravity_switching, float(st.mass),
+                                           v_prev, self._d_setpoint, self.gravity_switching, self._per_dof, float(st.mass),
                                            self.tanks, self._tank_max, self.setpoint_offset, dt, vbar, P, v_cd)
         if self.gravity_switching:
             self.sigma_g = sigma

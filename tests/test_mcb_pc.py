@@ -55,7 +55,7 @@ def test_group_motion_step_follows_the_tank_law():
     offset = np.array([0.0, 0.0, 0.0, 0.0, -0.01, 0.01])  # DoF 4: moving back undoes it
     vbar, P, v_cd = np.empty(6), np.empty(6), np.empty(6)
     sigma, riding = _group_motion_step(np.eye(6), np.ones(6), np.array([True]), vbar_in.copy(), F_prev, np.zeros(6),
-                                       d, False, 76.4, tanks, tank_max, offset, dt, vbar, P, v_cd)
+                                       d, False, True, 76.4, tanks, tank_max, offset, dt, vbar, P, v_cd)
     np.testing.assert_allclose(vbar, vbar_in, rtol=1e-12)
     np.testing.assert_allclose(P, P_want, rtol=1e-12)
     assert sigma == 1.0 and riding
@@ -64,12 +64,55 @@ def test_group_motion_step_follows_the_tank_law():
     assert abs(P[2] - (v_cd[2] / vbar_in[2]) * q[2]) < 1e-12  # riding makes P_GM = 0
 
 
+def test_group_motion_step_scalar_law():
+    """(6.91) read literally (``per_dof=False``): one decision on the total P_GM. The same
+    vbar and damping as above: with a positive total all six DoFs ride with the fraction
+    s = min(1, P_GM / (vbar^T D vbar)) of vbar (then the total P_GM - s vbar^T D vbar = 0,
+    the sliding mode), even DoFs whose own P_GM,k < 0; with a negative total the setpoints
+    move back with vbar if that decreases |d| (d^T vbar < 0), else they stand; the tanks
+    are not touched."""
+    from wbc_bench.controllers.mcb_pc import _group_motion_step
+
+    d = np.full(6, 500.0)
+    vbar_in = np.array([0.01, 0.02, 0.01, 0.01, 0.02, 0.02])
+    q = float(d @ vbar_in ** 2)
+
+    def step(P_want, offset):
+        F_prev = -np.asarray(P_want) / vbar_in
+        tanks = np.zeros(6)
+        vbar, P, v_cd = np.empty(6), np.empty(6), np.empty(6)
+        sigma, riding = _group_motion_step(np.eye(6), np.ones(6), np.array([True]), vbar_in.copy(), F_prev,
+                                           np.zeros(6), d, False, False, 76.4, tanks, np.zeros(6), np.asarray(offset),
+                                           1e-3, vbar, P, v_cd)
+        assert sigma == 1.0 and np.all(tanks == 0.0)
+        np.testing.assert_allclose(P, P_want, rtol=1e-12)
+        return riding, v_cd
+
+    P_in = np.array([-0.2, 0.4, -0.1, 0.05, 0.02, 0.03]) * q  # total 0.2 q > 0, some DoFs < 0
+    riding, v_cd = step(P_in, np.zeros(6))
+    assert riding
+    np.testing.assert_allclose(v_cd, 0.2 * vbar_in, rtol=1e-12)
+    assert abs(P_in.sum() - float(d @ (v_cd * vbar_in))) < 1e-12  # the total power is cancelled
+    riding, v_cd = step(10.0 * np.abs(P_in), np.zeros(6))  # more than full riding cancels: s = 1
+    np.testing.assert_allclose(v_cd, vbar_in, rtol=1e-12)
+    riding, v_cd = step(-np.abs(P_in), -0.01 * np.sign(vbar_in))  # draining, moving back undoes the offset
+    assert riding
+    np.testing.assert_allclose(v_cd, vbar_in, rtol=1e-12)
+    riding, v_cd = step(-np.abs(P_in), 0.01 * np.sign(vbar_in))  # draining, moving would increase |d|
+    assert not riding and np.all(v_cd == 0.0)
+
+
 def test_tank_arguments_are_validated():
     env = gym.make("wbc_bench/Stand-v0")
     with pytest.raises(ValueError, match="6 entries"):
         make_policy("mcb_pc", env, tank_init=(1.0, 2.0))
     with pytest.raises(ValueError, match=">= 0"):
         make_policy("mcb_pc", env, tank_init=(-1.0,) * 6)
+    with pytest.raises(ValueError, match="passivity_law"):
+        make_policy("mcb_pc", env, passivity_law="total")
+    with pytest.raises(ValueError, match="no energy tanks"):
+        make_policy("mcb_pc", env, passivity_law="scalar", tank_init=(1.0,) * 6, tank_max=(1.0,) * 6)
+    assert make_policy("mcb_pc", env).passivity_law == "per_dof"
 
 
 @pytest.fixture(scope="module")
@@ -388,7 +431,8 @@ def test_e6_mcb_pc_survives_the_first_seconds(e6):
 @pytest.mark.xfail(reason="E6 hardware: MCB-PC stays bounded over 20 s; in simulation MCB-PC (tanks empty) "
                           "stands the 20 s, but its sideways motion and the mat foot's roll grow (CoM y peak-to-"
                           "peak 0.28 -> 0.85 cm, roll 0.35 -> 2.5 deg from the first to the last 5 s; with sensor "
-                          "noise 1 both shrink, growth 0.13 / 0.23): not reproduced", strict=True)
+                          "noise 1 both shrink, growth 0.13 / 0.23); run on, it drifts (setpoint x -3.4 / y +1.6 "
+                          "cm at 20 s) and falls at 29.1 s: not reproduced", strict=True)
 def test_e6_mcb_pc_stays_bounded_for_20_s():
     from wbc_bench.experiments import run_e6
 
@@ -396,6 +440,18 @@ def test_e6_mcb_pc_stays_bounded_for_20_s():
     assert not p["fell"]
     assert np.all(p["com_ptp_last"] <= 1.5 * p["com_ptp_first"] + 0.05)
     assert np.all(p["tilt_ptp_last"] <= 1.5 * p["tilt_ptp_first"] + 0.2)
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(reason="E6 with (6.91) read literally (passivity_law='scalar', one decision on the total "
+                          "P_GM): the weight's P_GM,z dominates the total, a sinking mat foot makes all six DoFs "
+                          "ride, the rolling sole's rotation in the mean twist (6.75) carries the CoM sideways "
+                          "and the robot falls at 3.0 s (6.0 s with the base from the right foot): not reproduced "
+                          "(the default per-DoF law stands 27-29 s)", strict=True)
+def test_e6_mcb_pc_scalar_law_stands_on_the_mats():
+    from wbc_bench.experiments import _e6_episode
+
+    assert not _e6_episode("mcb_pc", 5.0, 2.0, 0, False, None, {"passivity_law": "scalar"})["fell"]
 
 
 @pytest.mark.slow

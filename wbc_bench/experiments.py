@@ -322,16 +322,17 @@ def run_e5(pivot_offset: float = -0.30, flip_angle_deg: float = 10.8, flips: int
 
 
 def _e6_episode(policy: str, seconds: float, settle: float, seed: int, progress: bool,
-                mat_kwargs: dict[str, Any] | None = None) -> dict[str, Any]:
-    """One E6 rollout (left foot on the mats, right foot on the pedestal) with ``policy``;
-    per tick: time, CoM position, left sole's roll / pitch (its z axis vs world z)."""
+                mat_kwargs: dict[str, Any] | None = None, policy_kwargs: dict[str, Any] | None = None) -> dict[str, Any]:
+    """One E6 rollout (left foot on the mats, right foot on the pedestal) with ``policy``
+    (``make_policy`` arguments ``policy_kwargs``); per tick: time, CoM position, left
+    sole's roll / pitch (its z axis vs world z)."""
     def record(info, env):
         z = env.data.site_xmat[env._soles[0]].reshape(3, 3)[:, 2]  # left sole normal in world coordinates
         return {"t": info["time"], "com": info["com_pos"][:2].copy(),
                 "rp": (float(np.arctan2(-z[1], z[2])), float(np.arctan2(z[0], z[2])))}  # roll (about x), pitch (about y)
 
     r = _rollout("wbc_bench/CompliantMat-v0", policy, dict(variant="left_foot", episode_seconds=seconds, **(mat_kwargs or {})),
-                 seed, progress, record, desc=f"E6 {policy}")
+                 seed, progress, record, policy_kwargs, desc=f"E6 {policy}")
     term = r.fell
     t_a, com_a, rp_a = r.rec["t"], r.rec["com"], np.degrees(r.rec["rp"])
     run = t_a >= settle
@@ -412,6 +413,19 @@ def run_e6(seconds: float = 20.0, seed: int = 0, progress: bool = False, settle:
     sensor noise (``sensor_noise=1.0``) MCB-PC stays bounded and calm: CoM 0.36 / 0.15
     cm, growth 0.13 (tilt 0.23), drift 0.2 cm. On the Winkler bed MCB-PC still falls
     (slow test ``test_e6_mcb_pc_falls_on_the_winkler_bed``).
+
+    Session 11, run on beyond the 20 s (seed 0, default mats and estimation): MCB-PC falls
+    at 29.1 s. From 2 s on, the x, y, rx and ry setpoint DoFs ride in every tick (their
+    own P_GM,k > 0 throughout): setpoint offset x / y -1.8 / +0.4 cm at 10 s, -3.4 / +1.6
+    cm at 20 s, -6.5 / +3.6 cm at 27 s, ry -1.0 / -1.9 / -3.6 deg, the mat sole's roll from
+    +2.5 deg (mean, 2-7 s) to -9 deg (22-27 s) — a slow drift, like the thesis' own E7
+    x drift to the front and fall once the x tank is empty, not an oscillation. With the
+    base estimated from the right foot only (the thesis' E6 setting) it falls at 27.3 s.
+    (6.91) read literally (``passivity_law="scalar"``: one decision on the total P_GM,
+    all six DoFs ride) falls at 3.0 s (right-foot estimation: 6.0 s): the weight's
+    P_GM,z = -vbar_z m g dominates the total, so every downward stroke of the mat foot
+    makes all DoFs ride, and the sole's roll in the mean twist (6.75) carries the CoM
+    sideways (slow xfail ``test_e6_mcb_pc_scalar_law_stands_on_the_mats``).
 
     The per-tick switch: tested on the previous tick's wrench as it stands, the
     unit-delayed switching of (6.93) toggled every tick while the y setpoint rode
