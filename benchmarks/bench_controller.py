@@ -24,6 +24,7 @@ import numpy as np
 
 import wbc_bench  # noqa: F401
 from wbc_bench.controllers import make_policy
+from _reference import reference_workload
 
 
 def stage_times(ticks: int) -> dict[str, float]:
@@ -132,6 +133,7 @@ def main() -> None:
         "stage_median_us": stages, "realtime_factor": rtf, "realtime_factor_minimal_info": rtf_min,
         "variants": variants_vs_mcb(min(a.ticks, 1000), a.repeats),
         "goals": {"realtime_factor": 5.0, "realtime_factor_stretch": 10.0, "qp_solve_us": 30.0},
+        "reference": reference_workload(),
     }
     print(json.dumps(out, indent=2))
 

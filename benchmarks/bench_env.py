@@ -20,6 +20,7 @@ import mujoco
 import numpy as np
 
 import wbc_bench  # noqa: F401
+from _reference import reference_workload
 
 
 def _best_pair(fn_a, fn_b, repeats=9):
@@ -97,5 +98,6 @@ if __name__ == "__main__":
         "pd_mode": bench_pd(),
         "torque_mode_minimal_info": bench_torque(info_level="minimal"),
         "pd_mode_minimal_info": bench_pd(info_level="minimal"),
+        "reference": reference_workload(),
     }
     print(json.dumps(out, indent=2))
