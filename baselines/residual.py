@@ -19,7 +19,12 @@ observation of the last tick (the env's ``obs_keys`` order, as with ``flat_obs=T
 Reward: the sum of the env's per-tick rewards over the agent step (the env's rewards
 scale with the step duration, so returns are per second as in pd mode); ``info`` is the
 last tick's, with the ``reward_<term>`` entries summed over the agent step and
-``residual_ticks`` (ticks run), ``mcb_action`` (the last tick's u_mcb).
+``residual_ticks`` (ticks run), ``mcb_action`` (the last tick's u_mcb; NaN in the reset's
+info, before any tick), ``n_clipped`` / ``clip_count`` (entries of the agent's action
+outside [-1, 1], clipped: this step / since the reset; the env itself never clips, the
+command above is already in range) and ``n_saturated`` (entries of u_mcb + scale a
+outside [-1, 1] over the agent step's ticks, i.e. joints held at their torque limit). An
+action of the wrong shape or with NaN/inf raises ``ValueError`` naming the problem.
 
 For evaluation the same controller runs as a 1 kHz policy,
 :class:`ResidualMCBPolicy` (MCB + the residual agent, holding the agent's output for
@@ -91,6 +96,10 @@ class ResidualMCBWrapper(gym.Wrapper):
         mcb_kwargs: keyword arguments of :class:`~wbc_bench.controllers.mcb.MCB`.
     """
 
+    #: its actions are residuals added to MCB's commands (``make_policy`` refuses
+    #: absolute-torque policies for it)
+    takes_residual_actions = True
+
     def __init__(self, env: gym.Env, scale: float = 0.1, agent_every: int = 20,
                  mcb_kwargs: dict[str, Any] | None = None) -> None:
         super().__init__(env)
@@ -112,6 +121,8 @@ class ResidualMCBWrapper(gym.Wrapper):
         self.dt = u.dt * self.agent_every
         self._obs: Any = None
         self._res = np.zeros(u.n_act)
+        #: entries of the agent's actions clipped to [-1, 1] since the last reset
+        self.clip_count = 0
         #: normalized commands sent to the env at each tick of the last agent step
         self.last_commands = np.zeros((self.agent_every, u.n_act))
         #: MCB's own commands at each tick of the last agent step
@@ -121,13 +132,21 @@ class ResidualMCBWrapper(gym.Wrapper):
         obs, info = self.env.reset(seed=seed, options=options)
         self.mcb.reset()
         self._obs = obs
+        self.clip_count = 0
+        info.update(self._wrapper_info(0, np.full(self.action_space.shape, np.nan), 0, 0))
         return flatten_obs(self.env, obs, self.obs_keys), info
 
+    def _wrapper_info(self, ticks: int, mcb_action: np.ndarray, n_clipped: int, n_saturated: int) -> dict[str, Any]:
+        """The wrapper's own ``info`` entries (the same keys after reset and step)."""
+        return {"residual_ticks": ticks, "mcb_action": mcb_action, "n_clipped": n_clipped,
+                "clip_count": self.clip_count, "n_saturated": n_saturated}
+
     def step(self, action):
-        a = np.asarray(action, dtype=np.float64)
-        if a.shape != self.action_space.shape or not np.all(np.isfinite(a)):
-            raise ValueError(f"residual action must be a finite array of shape {self.action_space.shape}")
+        a = _checked_residual_action(action, self.action_space.shape)
+        n_clipped = int(np.count_nonzero(np.abs(a) > 1.0))
+        self.clip_count += n_clipped
         np.multiply(np.clip(a, -1.0, 1.0), self.scale, out=self._res)
+        n_saturated = 0
         total = 0.0
         sums: dict[str, float] = {}
         obs = self._obs
@@ -137,6 +156,7 @@ class ResidualMCBWrapper(gym.Wrapper):
         for k in range(self.agent_every):
             u_mcb = self.mcb(obs)
             u = residual_command(u_mcb, self._res)
+            n_saturated += int(np.count_nonzero(np.abs(u_mcb + self._res) > 1.0))
             self.last_mcb_commands[k] = u_mcb
             self.last_commands[k] = u
             obs, r, term, trunc, info = self.env.step(u)
@@ -148,9 +168,19 @@ class ResidualMCBWrapper(gym.Wrapper):
                 break
         self._obs = obs
         info.update(sums)
-        info["residual_ticks"] = k + 1
-        info["mcb_action"] = self.last_mcb_commands[k].copy()
+        info.update(self._wrapper_info(k + 1, self.last_mcb_commands[k].copy(), n_clipped, n_saturated))
         return flatten_obs(self.env, obs, self.obs_keys), total, term, trunc, info
+
+
+def _checked_residual_action(action: Any, shape: tuple[int, ...]) -> np.ndarray:
+    """``action`` as a float array, or ``ValueError`` saying what is wrong with it."""
+    a = np.asarray(action, dtype=np.float64)
+    if a.shape != shape:
+        raise ValueError(f"residual action has shape {a.shape}, expected {shape}")
+    if not np.all(np.isfinite(a)):
+        bad = np.flatnonzero(~np.isfinite(a))
+        raise ValueError(f"residual action contains NaN/inf at indices {bad.tolist()}")
+    return a
 
 
 def residual_command(u_mcb: np.ndarray, residual: np.ndarray) -> np.ndarray:

@@ -57,8 +57,32 @@ def _load(path: str) -> Callable[..., Policy]:
 SB3_PREFIX = "sb3:"
 
 
+def _is_residual_env(env: Any) -> bool:
+    """Whether ``env`` (or a wrapper inside it) takes residual actions added to MCB's
+    (:class:`wbc_bench.baselines.residual.ResidualMCBWrapper`)."""
+    for _ in range(64):  # the wrapper chain
+        if getattr(type(env), "takes_residual_actions", False):
+            return True
+        inner = getattr(env, "env", None)
+        if inner is None or inner is env:
+            return False
+        env = inner
+    return False
+
+
 def make_policy(name: str, env: Any, **kwargs: Any) -> Policy:
-    """Build policy ``name`` (a registered name, ``module:Class`` or ``sb3:PATH``) for ``env``."""
+    """Build policy ``name`` (a registered name, ``module:Class`` or ``sb3:PATH``) for ``env``.
+
+    Raises:
+        ValueError: an unknown name; or a registered torque-command policy other than
+            ``zero`` for a residual env (``wbc_bench/Residual*-v0``), whose actions are
+            added to MCB's commands: build it for the inner env instead.
+    """
+    if name in POLICIES and name != "zero" and _is_residual_env(env):
+        raise ValueError(
+            f"policy {name!r} gives absolute torque commands, but this env is a residual env: its actions are "
+            "added to MCB's (baselines/residual.py). Build the policy for the inner torque-mode env (env.env), "
+            "or use 'zero' (a zero residual = plain MCB)")
     if name.startswith(SB3_PREFIX):
         from wbc_bench.baselines.sb3_policy import SB3Policy
 

@@ -171,12 +171,16 @@ def check_single_push(impulse: float, direction: float, time: float, duration: f
                       episode_seconds: float) -> None:
     """Validate the ``push_*`` kwargs of an env that adds one rectangular push to its scene
     (Slope-v0, HandSupport-v0): impulse in [0, 300] N s, a finite direction (deg), start in
-    [0, episode_seconds), duration in [0.001, 1] s; a ValueError names the kwarg."""
+    [0, episode_seconds) if there is a push (impulse > 0: a zero push never starts, so a
+    short episode need not contain its default start), duration in [0.001, 1] s; a
+    ValueError names the kwarg."""
     if not (math.isfinite(impulse) and 0.0 <= impulse <= 300.0):
         raise ValueError(f"push_impulse={impulse} N s outside [0, 300] N s")
     if not math.isfinite(direction):
         raise ValueError(f"push_direction={direction} deg must be finite")
-    if not (math.isfinite(time) and 0.0 <= time < episode_seconds):
+    if not (math.isfinite(time) and time >= 0.0):
+        raise ValueError(f"push_time={time} s must be finite and >= 0")
+    if impulse > 0.0 and not time < episode_seconds:
         raise ValueError(f"push_time={time} s outside [0, episode_seconds={episode_seconds}) s")
     if not (math.isfinite(duration) and 0.001 <= duration <= 1.0):
         raise ValueError(f"push_duration={duration} s outside [0.001, 1] s")

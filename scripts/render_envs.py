@@ -1,4 +1,5 @@
-"""Render one PNG per category env of issue [C] into ``docs/img/<EnvName>.png``.
+"""Render one PNG per env (the category envs and TablePush, BoxLift, HandSupport) into
+``docs/img/<EnvName>.png``.
 
 Each env runs its ladder's default level (with the perturbation moved early) under MCB
 for a fraction of a second, then one frame is rendered headless (``MUJOCO_GL=egl`` is
@@ -13,12 +14,13 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-import gymnasium as gym
-import imageio.v2 as imageio
-import mujoco
-import numpy as np
+import wbc_bench  # noqa: F401  (first: it selects the headless GL backend before mujoco loads)
 
-import wbc_bench  # noqa: F401
+import gymnasium as gym  # noqa: E402
+import imageio.v2 as imageio  # noqa: E402
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+
 from wbc_bench.controllers import make_policy
 from wbc_bench.ladders import load_ladder
 

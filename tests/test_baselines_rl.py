@@ -241,6 +241,19 @@ def test_trust_flag_is_enforced_outside_the_repository(tiny_run, monkeypatch):
     assert make_policy(f"sb3:{tiny_run}", env) is not None
 
 
+def test_cli_run_trust_flag_loads_an_outside_checkpoint(tiny_run, monkeypatch, capsys):
+    from wbc_bench.cli import main
+
+    monkeypatch.delenv(TRUST_ENV_VAR, raising=False)
+    args = ["run", "wbc_bench/Stand-v0", "--policy", f"sb3:{tiny_run}", "--seconds", "0.04", "--quiet", "--json",
+            "--env-kwarg", "control=pd"]
+    assert main(args) == 2
+    assert "CLI: --trust" in capsys.readouterr().err
+    monkeypatch.setattr(os, "environ", dict(os.environ))  # the flag sets the variable for this process only
+    assert main(args + ["--trust"]) == 0
+    assert json.loads(capsys.readouterr().out)["time"] == pytest.approx(0.04)
+
+
 def test_checkpoints_inside_the_repository_load_without_trust_but_symlinks_out_do_not(tiny_run, monkeypatch):
     monkeypatch.delenv(TRUST_ENV_VAR, raising=False)
     env = gym.make("wbc_bench/Stand-v0", control="pd")
@@ -368,6 +381,40 @@ def test_residual_env_ids_are_registered_and_torque_only():
     assert trunc and not term  # 0.1 s = 5 agent steps
     with pytest.raises(ValueError, match="torque"):
         make_residual_env("wbc_bench/Stand-v0", control="pd")
+
+
+def test_residual_env_checks_counts_clipping_and_keeps_its_info_keys():
+    """The residual env's contract (the base env's, for the agent's action): a wrong shape
+    or NaN raises ValueError naming it; entries outside [-1, 1] are clipped and counted;
+    reset and step info carry the same keys; absolute-torque policies are refused."""
+    renv = make_residual_env("wbc_bench/Stand-v0", scale=1.0, agent_every=5, info_level="minimal",
+                             episode_seconds=0.2)
+    _, info0 = renv.reset(seed=0)
+    assert info0["residual_ticks"] == 0 and np.all(np.isnan(info0["mcb_action"]))
+    assert info0["n_clipped"] == info0["clip_count"] == info0["n_saturated"] == 0
+    with pytest.raises(ValueError, match=r"shape \(24,\), expected \(25,\)"):
+        renv.step(np.zeros(24))
+    bad = np.zeros(25)
+    bad[3] = np.nan
+    with pytest.raises(ValueError, match=r"NaN/inf at indices \[3\]"):
+        renv.step(bad)
+    a = np.zeros(25)
+    a[0], a[1], a[2] = 5.0, -2.0, 1.0  # two outside [-1, 1], one on the bound
+    _, _, _, _, info = renv.step(a)
+    assert info["n_clipped"] == 2 and info["clip_count"] == 2
+    assert set(info0) == {k for k in info if not k.startswith("reward_")}
+    res = np.clip(a, -1.0, 1.0)  # scale 1: residual = clipped action
+    np.testing.assert_array_equal(renv.last_commands, np.clip(renv.last_mcb_commands + res, -1.0, 1.0))
+    # a full-scale residual of +-1 pushes every joint with an MCB command of its sign to the limit
+    assert info["n_saturated"] == np.count_nonzero(np.abs(renv.last_mcb_commands + res) > 1.0) > 0
+    _, _, _, _, info = renv.step(a)
+    assert info["n_clipped"] == 2 and info["clip_count"] == 4
+    _, info0 = renv.reset(seed=0)
+    assert info0["clip_count"] == 0
+    with pytest.raises(ValueError, match="residual env"):
+        make_policy("mcb", renv)
+    zero = make_policy("zero", renv)  # a zero residual: plain MCB
+    assert np.all(zero(renv.reset(seed=0)[0]) == 0.0)
 
 
 # --------------------------------------------------------------------------- dm_env

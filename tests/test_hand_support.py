@@ -76,6 +76,10 @@ def test_push_kwargs_are_validated_and_push_backwards():
     with pytest.raises(ValueError, match="push_time"):
         gym.make("wbc_bench/HandSupport-v0", push_impulse=10.0, push_time=99.0)
     assert gym.make("wbc_bench/HandSupport-v0").unwrapped.cfg.push_time == pytest.approx(9.0)  # 1 s after the lift
+    # without a push its default start need not lie in a short episode (`wbc-bench run --seconds 5`)
+    assert gym.make("wbc_bench/HandSupport-v0", episode_seconds=5.0).unwrapped.push is None
+    with pytest.raises(ValueError, match="push_time"):
+        gym.make("wbc_bench/HandSupport-v0", push_time=-1.0)
     env = gym.make("wbc_bench/HandSupport-v0", push_impulse=5.0, push_time=0.0, push_duration=0.1)
     env.reset(seed=0)
     info = {}

@@ -113,6 +113,7 @@ def test_push_kwargs_are_validated_and_push_downhill():
         gym.make(ENV, push_impulse=-1.0)
     with pytest.raises(ValueError, match="push_time"):
         gym.make(ENV, push_impulse=10.0, push_time=99.0)
+    assert gym.make(ENV, episode_seconds=0.5).unwrapped.push is None  # no push: its start is not checked
     env = gym.make(ENV, angle=10.0, direction=90.0, push_impulse=5.0, push_time=0.0, episode_seconds=0.2)
     env.reset(seed=0)
     _, _, _, _, info = env.step(np.zeros(25))

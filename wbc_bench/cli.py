@@ -4,10 +4,13 @@ The scoring commands ``evaluate``, ``score``, ``leaderboard`` and ``export-eurob
 implemented in :mod:`wbc_bench.scoring.commands`; ``train`` (stable-baselines3 agents) in
 :mod:`wbc_bench.baselines.train`.
 
-``wbc-bench run ENV --policy NAME --seconds S [--seed N] [--video FILE] [--plot FILE]``
-runs one episode with a progress bar and prints a summary (survived, CoM error, max
-torque ratio, energy). ``--video`` writes an MP4 (or a PNG of the last frame when the
-name ends in ``.png``); ``--plot`` writes a PNG of CoM and CoP over time.
+``wbc-bench run ENV [--policy NAME] [--seconds S] [--seed N] [--video FILE] [--plot FILE]
+[--env-kwarg KEY=VALUE ...] [--json] [--quiet] [--trust]`` runs one episode (defaults:
+``pd_hold``, 10 s, seed 0) with a progress bar and prints a summary (survived, CoM error,
+max torque ratio, energy). ``--video`` writes an MP4 and a PNG of its middle frame beside
+it (or only a PNG of the last frame when the name ends in ``.png``); ``--plot`` writes a
+PNG of CoM and CoP over time; ``--trust`` allows an ``sb3:PATH`` checkpoint from outside
+the repository (a pickle can run code).
 """
 
 from __future__ import annotations
@@ -160,8 +163,13 @@ def _parse_env_kwargs(items: Sequence[str] | None) -> dict[str, Any]:
 
 
 def _cmd_run(a: argparse.Namespace) -> int:
+    import os
+
     from rich.console import Console
     from rich.table import Table
+
+    if a.trust:  # what SB3Policy reads (as with evaluate / score --trust)
+        os.environ["WBC_BENCH_TRUST_CHECKPOINTS"] = "1"
 
     s = run_episode(a.env, a.policy, a.seconds, seed=a.seed, video=a.video, progress=not a.quiet,
                     env_kwargs=_parse_env_kwargs(a.env_kwarg))
@@ -190,12 +198,13 @@ def _cmd_run(a: argparse.Namespace) -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="wbc-bench", description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(prog="wbc-bench", description=__doc__.splitlines()[0].replace("``", "'"))
     sub = p.add_subparsers(dest="cmd", required=True)
     sub.add_parser("list", help="list the environments and reference policies").set_defaults(fn=_cmd_list)
     r = sub.add_parser("run", help="run one episode of ENV with a policy")
     r.add_argument("env", help="environment id, e.g. wbc_bench/Stand-v0")
-    r.add_argument("--policy", default="pd_hold", help="registered policy name or module:Class")
+    r.add_argument("--policy", default="pd_hold",
+                   help="registered policy name, module:Class or sb3:PATH (default: %(default)s)")
     r.add_argument("--seconds", type=float, default=10.0, help="episode length (simulated s)")
     r.add_argument("--seed", type=int, default=0)
     r.add_argument("--video", default=None, help="write an MP4 (or .png) of the episode")
@@ -204,6 +213,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     r.add_argument("--env-kwarg", action="append", default=[], metavar="KEY=VALUE",
                    help="environment keyword argument (repeatable), e.g. --env-kwarg table_mass=25")
+    r.add_argument("--trust", action="store_true",
+                   help="allow loading an sb3: checkpoint from outside the repository (a pickle can run code)")
     r.set_defaults(fn=_cmd_run)
     from wbc_bench.scoring.commands import add_parsers as add_scoring_parsers
 

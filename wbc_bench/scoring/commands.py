@@ -15,7 +15,7 @@ __all__ = ["add_parsers"]
 
 
 def _eval_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--policy", required=True, help="registered policy name or module:Class")
+    p.add_argument("--policy", required=True, help="registered policy name, module:Class or sb3:PATH")
     p.add_argument("--protocol", default="quick", help="protocol name (tasks/protocols/NAME.yaml) or a YAML path")
     p.add_argument("--workers", type=int, default=1, help="parallel episodes (processes or Ray CPUs)")
     p.add_argument("--backend", choices=("local", "ray"), default="local")
@@ -56,7 +56,7 @@ def cmd_evaluate(a: argparse.Namespace) -> int:
     doc = _evaluate(a, a.save_trajectories)
     out = a.out or default_out(a.policy, doc["protocol"]["name"])
     if not a.quiet:
-        print(render_score(check_bars(doc, {})), end="")
+        print(render_score(check_bars(doc, {}), title="wbc-bench evaluate"), end="")
     print(f"results: {out}")
     return 0
 
@@ -118,8 +118,8 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
 
     lb = sub.add_parser("leaderboard", help="merge leaderboard/results/*.json into LEADERBOARD.md and index.html")
     lb.add_argument("--results", default="leaderboard/results", help="directory of results JSON files")
-    lb.add_argument("--md", default="leaderboard/LEADERBOARD.md")
-    lb.add_argument("--html", default="leaderboard/index.html")
+    lb.add_argument("--md", default="leaderboard/LEADERBOARD.md", help="Markdown output (default: %(default)s)")
+    lb.add_argument("--html", default="leaderboard/index.html", help="HTML output (default: %(default)s)")
     lb.set_defaults(fn=cmd_leaderboard)
 
     x = sub.add_parser("export-eurobench", help="write EUROBENCH-style CSV inputs and PI YAML files per run")

@@ -57,12 +57,13 @@ def _f(v: Any, fmt: str) -> str:
     return "–" if v is None else format(v, fmt)
 
 
-def render_score(table: dict[str, Any], fmt: str = "markdown") -> str:
+def render_score(table: dict[str, Any], fmt: str = "markdown", title: str = "wbc-bench score") -> str:
+    """The score table as Markdown (headed ``title: `policy` on protocol ...``) or JSON."""
     if fmt == "json":
         return json.dumps(table, indent=1)
     if fmt != "markdown":
         raise ValueError(f"--format {fmt!r}; valid: markdown, json")
-    L = [f"wbc-bench score: `{table['policy']}` on protocol `{table['protocol']}` ({table['protocol_hash'][:19]}…)", "",
+    L = [f"{title}: `{table['policy']}` on protocol `{table['protocol']}` ({table['protocol_hash'][:19]}…)", "",
          "| category | score | 95 % CI | max survived | fall rate | fail-under | status |",
          "|---|---|---|---|---|---|---|"]
     for c, r in table["rows"].items():
