@@ -6,7 +6,7 @@ VENV   ?= .venv
 PY      = $(VENV)/bin/python
 PIP     = $(PY) -m pip -q --disable-pip-version-check
 
-.PHONY: demo test test-all bench docs clean
+.PHONY: demo test test-all bench clean
 
 $(VENV)/.core: pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -29,8 +29,10 @@ test-all: $(VENV)/.dev
 	$(PY) -m pytest -q
 
 bench: $(VENV)/.dev
+	@mkdir -p benchmarks/results
 	@for b in bench_env bench_envs bench_controller bench_qp bench_feasibility bench_noise bench_eval bench_rl; do \
-	    echo "== benchmarks/$$b.py"; $(PY) benchmarks/$$b.py || exit 1; done
+	    echo "== benchmarks/$$b.py"; $(PY) benchmarks/$$b.py > benchmarks/results/$$b.json.part || exit 1; \
+	    mv benchmarks/results/$$b.json.part benchmarks/results/$$b.json; cat benchmarks/results/$$b.json; done
 
 clean:
 	rm -rf $(VENV) out .pytest_cache

@@ -347,7 +347,7 @@ def add_train_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser
 
 
 def _train_args(t: argparse.ArgumentParser) -> None:
-    t.add_argument("--algo", required=True, help="ppo | sac | residual_ppo | residual_sac (a config name prefix)")
+    t.add_argument("--algo", required=True, help="ppo | sac | residual_ppo: the prefix of a config in baselines/configs/ (<algo>_<Env>.yaml, else <algo>_default.yaml)")
     t.add_argument("--env", required=True, help="environment id, e.g. wbc_bench/Stand-v0")
     t.add_argument("--timesteps", type=int, default=None, help="agent steps to train (default: the config's)")
     t.add_argument("--seed", type=int, default=0)

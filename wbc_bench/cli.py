@@ -31,12 +31,14 @@ def _cmd_list(_: argparse.Namespace) -> int:
     from rich.table import Table
 
     from wbc_bench.controllers import available_policies
-    from wbc_bench.registration import ENVS
+    from wbc_bench.registration import ENVS, RESIDUAL_ENVS
 
     t = Table(title="wbc-bench environments")
     t.add_column("id")
     t.add_column("description")
     for env_id, (_, desc) in sorted(ENVS.items()):
+        t.add_row(env_id, desc)
+    for env_id, (_, desc) in sorted(RESIDUAL_ENVS.items()):  # residual RL (baselines/residual.py)
         t.add_row(env_id, desc)
     p = Table(title="reference policies")
     p.add_column("name")

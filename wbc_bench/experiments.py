@@ -469,7 +469,7 @@ def run_e6(seconds: float = 20.0, seed: int = 0, progress: bool = False, settle:
     return rep
 
 
-def run_e7(seconds: float = 30.0, tanks: tuple[float, float, float] = (3.0, 0.2, 5.0), tank_rot: float = float("inf"),
+def run_e7(seconds: float = 40.0, tanks: tuple[float, float, float] = (3.0, 0.2, 5.0), tank_rot: float = float("inf"),
            settle: float = 0.5, seed: int = 0, progress: bool = False, gains: Any = None,
            sensor_noise: float = 1.0, **mat_kwargs: Any) -> Reproduction:
     """E7 (thesis 6.4.5, Fig. 6.12): both feet on the gym mats of ``CompliantMat-v0`` (its
