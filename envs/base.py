@@ -290,6 +290,10 @@ class EnvConfig:
             raise ValueError(f"episode_seconds={self.episode_seconds} must be > 0")
         if self.render_mode not in (None, "rgb_array", "human"):
             raise ValueError(f"render_mode={self.render_mode!r}; valid: None, 'rgb_array', 'human'")
+        for name in ("width", "height"):  # the rendered image's size in pixels
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
+                raise ValueError(f"{name}={v!r} must be a positive integer (the rendered image's pixels)")
         for name in ("init_noise", "sensor_noise", "joint_friction_scale", "pd_action_scale"):
             if getattr(self, name) < 0:
                 raise ValueError(f"{name}={getattr(self, name)} must be >= 0")

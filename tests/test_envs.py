@@ -97,6 +97,9 @@ def test_unknown_kwarg_lists_valid_ones():
         gym.make("wbc_bench/Stand-v0", contrl="torque")
     with pytest.raises(ValueError, match="control"):
         gym.make("wbc_bench/Stand-v0", control="velocity")
+    # the render size is in pixels (Rocker-v0's board is `board_height`, not `height`)
+    with pytest.raises(ValueError, match="height=0.15 must be a positive integer"):
+        gym.make("wbc_bench/Rocker-v0", height=0.15)
 
 
 def test_async_vector_env():
