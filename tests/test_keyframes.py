@@ -122,18 +122,21 @@ def test_toe_off_sole_pose_rolls_about_the_edge():
 @pytest.mark.parametrize("height, toe, feasible, lo, hi", [
     (0.05, 0.0, True, 0.5, 0.9),
     (0.18, 0.0, False, 1.1, 1.3),
-    (0.18, 0.35, True, 0.9, 1.05),
+    (0.18, 0.35, None, 0.95, 1.05),
 ])
 def test_stairs_plan_check(height, toe, feasible, lo, hi):
     """The reference plan's keyframes (hips upright, as MCB holds them): 18 cm steps
     without toe-off need 1.18x the front knee's maximum torque (thesis Fig. 9.5: 96 %);
-    with toe-off 1.00x, which a redistribution of the foot's CoP keeps within the limit
-    (thesis 76 %); 5 cm steps need 0.84x (seed 0)."""
+    with toe-off they sit at the limit (thesis 76 %), so their feasibility is not
+    asserted: 1.004x (feasible) with OpenBLAS' Haswell kernels, 1.008x (infeasible) with
+    its Zen kernels (the whole-body IK stops at 1 mm, and the rounding changes where),
+    1.015x with the IK converged to 1e-5; 5 cm steps need 0.84x (seed 0)."""
     env = gym.make("wbc_bench/Stairs-v0", step_height=height, toe_off=toe, n_steps=1)
     _, info = env.reset(seed=0)
-    assert info["plan_feasible"] is feasible
+    if feasible is not None:
+        assert info["plan_feasible"] is feasible
     assert lo < info["plan_front_knee_ratio"] < hi
-    if not feasible:
+    if feasible is False:
         assert info["plan_first_infeasible"].startswith("release1")
     kfs = env.unwrapped.plan_keyframes()
     assert all(k.ik.converged and k.static.balanced for k in kfs)
