@@ -385,7 +385,8 @@ def test_e7_x_tank_empties_and_the_com_drifts_forward():
 @pytest.fixture(scope="module")
 def e6():
     """E6 over 5 s (the thesis runs 20 s; ``scripts/reproduce.py E6``): left foot on the
-    mats, right foot on the rigid pedestal, MCB vs MCB-PC (tanks empty)."""
+    mats, right foot on the rigid pedestal, MCB vs MCB-PC (tanks empty), with the env's
+    sensor noise (run_e6's default)."""
     from wbc_bench.experiments import run_e6
 
     return run_e6(seconds=5.0)
@@ -393,8 +394,9 @@ def e6():
 
 def test_e6_numbers_are_finite_and_mcb_stands_still(e6):
     """E6 in simulation (seed 0): every measured number is finite; MCB stands and its
-    oscillation stays bounded and tiny (measured over 20 s: CoM peak-to-peak 1.0 / 0.25 mm,
-    left foot roll / pitch 0.03 / 0.01 deg, last / first window 0.6)."""
+    oscillation stays bounded and tiny (measured over 20 s with the sensor noise: CoM
+    peak-to-peak 0.84 / 0.46 mm, left foot roll / pitch 0.53 / 0.28 deg, last / first
+    window 0.50 / 0.88; with ideal sensors 1.0 / 0.25 mm, 0.03 / 0.01 deg, 0.6)."""
     r = e6.trace["results"]
     for d in r.values():
         for k in ("com_ptp", "com_maxdev", "com_ptp_first", "com_ptp_last", "tilt_ptp", "tilt_ptp_first",
@@ -409,8 +411,9 @@ def test_e6_numbers_are_finite_and_mcb_stands_still(e6):
 
 
 @pytest.mark.xfail(reason="E6 hardware: MCB oscillates with a growing amplitude (2.6 cm, 10 deg) and is "
-                          "unstable; in simulation it stands still on the mats (CoM < 0.1 cm, tilt < 0.1 deg "
-                          "peak-to-peak, decaying): not reproduced, see docs/envs.md", strict=False)
+                          "unstable; in simulation it stands still on the mats (CoM < 0.1 cm, tilt < 0.6 deg "
+                          "peak-to-peak with the sensor noise, < 0.1 deg without; decaying): not reproduced, see "
+                          "docs/envs.md", strict=False)
 def test_e6_mcb_oscillation_grows(e6):
     m = e6.trace["results"]["MCB"]
     assert np.max(m["com_ptp_last"]) > 1.5 * np.max(m["com_ptp_first"])
@@ -419,7 +422,7 @@ def test_e6_mcb_oscillation_grows(e6):
 
 def test_e6_mcb_pc_survives_the_first_seconds(e6):
     """E6, 5 s: MCB-PC (tanks empty) stands (measured over 20 s: it stands, CoM peak-to-
-    peak 3.1 / 2.0 cm x / y; on the Winkler foam of earlier versions it fell at 13.1 s,
+    peak 0.36 / 0.15 cm x / y with the sensor noise, 3.1 / 2.0 cm with ideal sensors; on the Winkler foam of earlier versions it fell at 13.1 s,
     and with the per-tick switch, before the sliding-mode discretisation of (6.93), at
     3.2 s)."""
     p = e6.trace["results"]["MCB-PC"]
@@ -428,18 +431,34 @@ def test_e6_mcb_pc_survives_the_first_seconds(e6):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(reason="E6 hardware: MCB-PC stays bounded over 20 s; in simulation MCB-PC (tanks empty) "
-                          "stands the 20 s, but its sideways motion and the mat foot's roll grow (CoM y peak-to-"
-                          "peak 0.28 -> 0.85 cm, roll 0.35 -> 2.5 deg from the first to the last 5 s; with sensor "
-                          "noise 1 both shrink, growth 0.13 / 0.23); run on, it drifts (setpoint x -3.4 / y +1.6 "
-                          "cm at 20 s) and falls at 29.1 s: not reproduced", strict=True)
-def test_e6_mcb_pc_stays_bounded_for_20_s():
+@pytest.mark.xfail(reason="E6 with ideal sensors (sensor_noise=0): MCB-PC (tanks empty) stands the 20 s, but "
+                          "its sideways motion and the mat foot's roll grow (CoM y peak-to-peak 0.28 -> 0.85 cm, "
+                          "roll 0.35 -> 2.5 deg from the first to the last 5 s); run on, it drifts (setpoint x -3.4 "
+                          "/ y +1.6 cm at 20 s) and falls at 29.1 s. With the env's sensor noise (the default of "
+                          "run_e6, as on the hardware) it stays bounded: test below", strict=True)
+def test_e6_mcb_pc_stays_bounded_for_20_s_with_ideal_sensors():
     from wbc_bench.experiments import run_e6
 
-    p = run_e6(seconds=20.0).trace["results"]["MCB-PC"]
+    p = run_e6(seconds=20.0, sensor_noise=0.0).trace["results"]["MCB-PC"]
     assert not p["fell"]
     assert np.all(p["com_ptp_last"] <= 1.5 * p["com_ptp_first"] + 0.05)
     assert np.all(p["tilt_ptp_last"] <= 1.5 * p["tilt_ptp_first"] + 0.2)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [0, 1])
+def test_e6_mcb_pc_with_sensor_noise_stays_bounded(seed):
+    """E6 (thesis: MCB-PC stays bounded) with the env's realistic sensor noise, as on the
+    hardware and as in E7: MCB-PC with empty tanks stands 20 s on the mats and its motion
+    does not grow from the first to the last 5 s (measured: seed 0 CoM x 0.31 -> 0.03 cm,
+    stands 40 s; seed 1 0.58 -> 0.05 cm (y) after a ~1 cm wander, stands 30 s)."""
+    from wbc_bench.experiments import _e6_episode
+
+    p = _e6_episode("mcb_pc", 20.0, 2.0, seed, False, {"sensor_noise": 1.0})
+    assert not p["fell"]
+    assert np.all(p["com_ptp_last"] <= 1.5 * p["com_ptp_first"] + 0.05)  # cm
+    assert np.all(p["tilt_ptp_last"] <= 1.5 * p["tilt_ptp_first"] + 0.2)  # deg
+    assert np.max(p["com_ptp"]) < 2.0  # cm
 
 
 @pytest.mark.slow
@@ -462,7 +481,7 @@ def test_e6_mcb_pc_falls_on_the_winkler_bed():
     drifts and falls (measured 13.1 s); on the default foam it stands (test above)."""
     from wbc_bench.experiments import run_e6
 
-    p = run_e6(seconds=14.0, shear=False, stiffness=250.0).trace["results"]["MCB-PC"]
+    p = run_e6(seconds=14.0, sensor_noise=0.0, shear=False, stiffness=250.0).trace["results"]["MCB-PC"]
     assert p["fell"]
 
 

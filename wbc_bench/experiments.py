@@ -362,10 +362,13 @@ def _e6_episode(policy: str, seconds: float, settle: float, seed: int, progress:
 
 
 def run_e6(seconds: float = 20.0, seed: int = 0, progress: bool = False, settle: float = 2.0,
-           **mat_kwargs: Any) -> Reproduction:
+           sensor_noise: float = 1.0, **mat_kwargs: Any) -> Reproduction:
     """E6 (thesis 6.4.5, Fig. 6.11): the left foot on the gym mats of ``CompliantMat-v0``
     (``variant="left_foot"``, default foam), the right foot on a rigid pedestal; MCB vs
-    MCB-PC (``make_policy`` defaults: tanks empty) standing quietly for ``seconds``.
+    MCB-PC (``make_policy`` defaults: tanks empty) standing quietly for ``seconds``, with
+    the env's realistic sensor noise ``sensor_noise`` (default 1, as in :func:`run_e7`:
+    the hardware's sensors are noisy; 0 = ideal sensors, the setting of the paragraphs
+    before session 12 below).
     Measured per controller after ``settle`` s: whether it stands, the peak-to-peak of the
     CoM position x / y (cm) and of the left sole's roll / pitch (deg, its normal vs the
     vertical), the same in the first and the last window of ``min(5 s, half the run)``
@@ -425,7 +428,16 @@ def run_e6(seconds: float = 20.0, seed: int = 0, progress: bool = False, settle:
     all six DoFs ride) falls at 3.0 s (right-foot estimation: 6.0 s): the weight's
     P_GM,z = -vbar_z m g dominates the total, so every downward stroke of the mat foot
     makes all DoFs ride, and the sole's roll in the mean twist (6.75) carries the CoM
-    sideways (slow xfail ``test_e6_mcb_pc_scalar_law_stands_on_the_mats``).
+    sideways (slow xfail ``test_e6_mcb_pc_scalar_law_stands_on_the_mats``). All of this
+    paragraph: ideal sensors (``sensor_noise=0``).
+
+    Session 12, the default since: with the env's sensor noise (``sensor_noise=1``)
+    MCB-PC stands and stays bounded — seed 0 over 40 s: CoM peak-to-peak 0.38 / 0.15 cm,
+    first / last 5 s 0.31 / 0.03 cm (x), mat-foot tilt 0.44 -> 0.13 deg, offset 0.34 cm
+    at 30 s; seed 1 over 30 s: 0.86 / 1.12 cm (a ~1 cm wander in the first 10 s), last 5
+    s 0.06 / 0.05 cm, tilt 1.9 -> 0.08 deg — the thesis' outcome. The noise makes the
+    per-DoF group-motion power change sign, so the setpoints ride back and forth instead
+    of one way (slow test ``test_e6_mcb_pc_with_sensor_noise_stays_bounded``).
 
     The per-tick switch: tested on the previous tick's wrench as it stands, the
     unit-delayed switching of (6.93) toggled every tick while the y setpoint rode
@@ -434,7 +446,8 @@ def run_e6(seconds: float = 20.0, seed: int = 0, progress: bool = False, settle:
     the next tick saw, and the commanded horizontal support force jumped by 52-66 N per
     tick. ``tests/test_mcb_pc.py::test_mcb_pc_support_wrench_does_not_chatter`` checks
     that it no longer does (now 5e-6 N per tick)."""
-    r = {name: _e6_episode(pol, seconds, settle, seed, progress, mat_kwargs)
+    env_kwargs = {"sensor_noise": sensor_noise, **mat_kwargs}
+    r = {name: _e6_episode(pol, seconds, settle, seed, progress, env_kwargs)
          for name, pol in (("MCB", "mcb"), ("MCB-PC", "mcb_pc"))}
 
     def growth(d: dict[str, Any], key: str) -> float:
