@@ -392,6 +392,14 @@ def e6():
     return run_e6(seconds=5.0)
 
 
+def _assert_stands_bounded(d):
+    """An E6 episode stood and its motion did not grow from the first to the last window
+    (CoM peak-to-peak by at most 1.5x + 0.5 mm, the mat foot's tilt by 1.5x + 0.2 deg)."""
+    assert not d["fell"]
+    assert np.all(d["com_ptp_last"] <= 1.5 * d["com_ptp_first"] + 0.05)  # cm
+    assert np.all(d["tilt_ptp_last"] <= 1.5 * d["tilt_ptp_first"] + 0.2)  # deg
+
+
 def test_e6_numbers_are_finite_and_mcb_stands_still(e6):
     """E6 in simulation (seed 0): every measured number is finite; MCB stands and its
     oscillation stays bounded and tiny (measured over 20 s with the sensor noise: CoM
@@ -404,9 +412,7 @@ def test_e6_numbers_are_finite_and_mcb_stands_still(e6):
             assert np.all(np.isfinite(d[k])), k
         assert np.isfinite(d["tilt_max"])
     m = r["MCB"]
-    assert not m["fell"]
-    assert np.all(m["com_ptp_last"] <= 1.5 * m["com_ptp_first"] + 0.05)  # cm
-    assert np.all(m["tilt_ptp_last"] <= 1.5 * m["tilt_ptp_first"] + 0.2)  # deg
+    _assert_stands_bounded(m)
     assert np.max(m["com_ptp"]) < 0.5 and np.max(m["tilt_ptp"]) < 1.0  # cm, deg
 
 
@@ -422,9 +428,9 @@ def test_e6_mcb_oscillation_grows(e6):
 
 def test_e6_mcb_pc_survives_the_first_seconds(e6):
     """E6, 5 s: MCB-PC (tanks empty) stands (measured over 20 s: it stands, CoM peak-to-
-    peak 0.36 / 0.15 cm x / y with the sensor noise, 3.1 / 2.0 cm with ideal sensors; on the Winkler foam of earlier versions it fell at 13.1 s,
-    and with the per-tick switch, before the sliding-mode discretisation of (6.93), at
-    3.2 s)."""
+    peak 0.36 / 0.15 cm x / y with the sensor noise, 3.1 / 2.0 cm with ideal sensors; on
+    the Winkler foam of earlier versions it fell at 13.1 s, and with the per-tick switch,
+    before the sliding-mode discretisation of (6.93), at 3.2 s)."""
     p = e6.trace["results"]["MCB-PC"]
     assert not p["fell"]
     assert np.max(p["com_ptp"]) < 5.0  # cm
@@ -440,9 +446,7 @@ def test_e6_mcb_pc_stays_bounded_for_20_s_with_ideal_sensors():
     from wbc_bench.experiments import run_e6
 
     p = run_e6(seconds=20.0, sensor_noise=0.0).trace["results"]["MCB-PC"]
-    assert not p["fell"]
-    assert np.all(p["com_ptp_last"] <= 1.5 * p["com_ptp_first"] + 0.05)
-    assert np.all(p["tilt_ptp_last"] <= 1.5 * p["tilt_ptp_first"] + 0.2)
+    _assert_stands_bounded(p)
 
 
 @pytest.mark.slow
@@ -455,9 +459,7 @@ def test_e6_mcb_pc_with_sensor_noise_stays_bounded(seed):
     from wbc_bench.experiments import _e6_episode
 
     p = _e6_episode("mcb_pc", 20.0, 2.0, seed, False, {"sensor_noise": 1.0})
-    assert not p["fell"]
-    assert np.all(p["com_ptp_last"] <= 1.5 * p["com_ptp_first"] + 0.05)  # cm
-    assert np.all(p["tilt_ptp_last"] <= 1.5 * p["tilt_ptp_first"] + 0.2)  # deg
+    _assert_stands_bounded(p)
     assert np.max(p["com_ptp"]) < 2.0  # cm
 
 
