@@ -6,7 +6,9 @@ pd mode (20 physics steps per action) <= 15 % over 20 raw ``mj_step``.
 Torque mode is timed on the first 250 ms after reset with zero torque (the robot is
 still upright; it falls at ~0.3 s), raw physics on the very same protocol. pd mode is
 timed standing (targets = nominal posture). Both with the default ``info_level="full"``
-and with ``"minimal"`` (RL training). Usage: ``python benchmarks/bench_env.py``.
+and with ``"minimal"`` (RL training). ``torque_mode_python_only*``: the step with its
+physics calls made no-ops (the env's own work, measured directly). Usage:
+``python benchmarks/bench_env.py``.
 """
 
 from __future__ import annotations
@@ -63,6 +65,31 @@ def bench_torque(n_resets: int = 8, horizon: int = 250, info_level: str = "full"
             "goal_overhead_us": 30.0}
 
 
+def bench_torque_python_only(info_level: str = "full", steps: int = 2000, repeats: int = 15) -> dict:
+    """The env's own cost per torque-mode step measured directly: ``env.step`` with the
+    physics calls (``mj_step1``/``mj_step2``) replaced by no-ops on a standing state — the
+    Python/NumPy/kernel work of the step without the noise of subtracting two timings (it
+    misses the cache misses a real physics step causes, so it is a lower bound of the
+    overhead above)."""
+    env = gym.make("wbc_bench/Stand-v0", control="torque", info_level=info_level).unwrapped
+    a = np.zeros(env.n_act)
+    env.reset(seed=0)
+    for _ in range(50):
+        env.step(a)
+    step1, step2 = mujoco.mj_step1, mujoco.mj_step2
+    mujoco.mj_step1 = mujoco.mj_step2 = lambda m, d: None
+    try:
+        best = float("inf")
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            for _ in range(steps):
+                env.step(a)
+            best = min(best, (time.perf_counter() - t0) / steps)
+    finally:
+        mujoco.mj_step1, mujoco.mj_step2 = step1, step2
+    return {"python_only_step_us": 1e6 * best, "goal_overhead_us": 30.0}
+
+
 def bench_pd(n_steps: int = 200, info_level: str = "full") -> dict:
     env = gym.make("wbc_bench/Stand-v0", control="pd", info_level=info_level).unwrapped
     m, d = env.model, env.data
@@ -98,6 +125,8 @@ if __name__ == "__main__":
         "pd_mode": bench_pd(),
         "torque_mode_minimal_info": bench_torque(info_level="minimal"),
         "pd_mode_minimal_info": bench_pd(info_level="minimal"),
+        "torque_mode_python_only": bench_torque_python_only(),
+        "torque_mode_python_only_minimal_info": bench_torque_python_only(info_level="minimal"),
         "reference": reference_workload(),
     }
     print(json.dumps(out, indent=2))
