@@ -62,7 +62,8 @@ def _null_space_torque(M_qq, JT, tau_pose, damping, out):  # pragma: no cover - 
     """N_null tau_pose with N_null = I - J'^T (J'^{M+})^T (6.31), (6.32), written to ``out``.
 
     (J'^{M+})^T = (J' M^-1 J'^T)^-1 J' M^-1 (the dynamically consistent inverse, Dietrich
-    2016). With the Cholesky factor M_qq = L L^T and X = L^-1 J'^T:
+    2016; the thesis prints (6.32) with M_qq for M_qq^-1 inside the inverse, a typo: that
+    form leaves |N J'^T| ~ 1e4 on this robot instead of ~1e-15). With the Cholesky factor M_qq = L L^T and X = L^-1 J'^T:
     N tau = tau - J'^T (X^T X + eps I)^-1 X^T L^-1 tau — triangular solves and
     matrix-vector products only, no explicit projector. Returns False if M_qq is not
     positive definite."""

@@ -77,7 +77,8 @@ Arguments (besides those of :class:`~wbc_bench.envs.base.EnvConfig`)
 Info keys added
     ``board_angle`` (rad) hinge angle (positive lifts the foot end for
     ``pivot_offset != 0``), ``board_velocity`` (rad/s), ``board_angle_ref`` (rad) the
-    driven profile's angle now (0 when passive), ``board_axis`` (3,) hinge axis (world),
+    driven profile's angle now (0 when passive), ``board_drive_velocity`` (rad/s) its
+    velocity (0 when passive or at rest: the scorers' perturbation window), ``board_axis`` (3,) hinge axis (world),
     ``foot_lift`` (m) height of the supported sole site (left, or the midpoint) above its
     initial height.
 
@@ -237,7 +238,7 @@ class RockerEnv(MultiContactBalanceEnv):
         self._driven = c.drive == "flip"
         feet = ("left_foot",) if c.variant == "left_foot" else ("left_foot", "right_foot")
         self._sup_sites = [m.site(self.robot_spec.contact(n).site).id for n in feet]
-        self._ref = 0.0
+        self._ref = self._ref_vel = 0.0
         self._z0 = float(c.board_height)
 
     # ---------------------------------------------------------------- scene
@@ -315,11 +316,13 @@ class RockerEnv(MultiContactBalanceEnv):
         if self._driven:
             t = self.data.time
             x0 = self.profile(t)
-            self.hinge.apply(self.data, x0, self.profile(t + self.dt_physics))
+            x1 = self.profile(t + self.dt_physics)
+            self.hinge.apply(self.data, x0, x1)
             self._ref = x0
+            self._ref_vel = (x1 - x0) / self.dt_physics
 
     def _on_reset(self, options: dict[str, Any] | None) -> None:
-        self._ref = 0.0
+        self._ref = self._ref_vel = 0.0
 
     def _task_info(self) -> dict[str, Any]:
         d = self.data
@@ -329,6 +332,7 @@ class RockerEnv(MultiContactBalanceEnv):
             "board_angle": float(d.qpos[self.hinge.qadr]),
             "board_velocity": float(d.qvel[self.hinge.dadr]),
             "board_angle_ref": float(self._ref),
+            "board_drive_velocity": float(self._ref_vel),
             "board_axis": self._axis.copy(),
             "foot_lift": z - self._z0,
         }

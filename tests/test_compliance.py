@@ -193,7 +193,18 @@ def _assert_same_wrench(a: CartesianCompliance, b: CartesianCompliance, rng, n: 
             Fa, Va = a.wrench(x, R, v, x_d, R_d, vd)
             Fb, Vb = b.wrench(x, R, v, x_d, R_d, vd)
             np.testing.assert_allclose(Fa, Fb, atol=1e-10)
+            base, ra, rb = rng.normal(0, 10.0, 6), np.empty(6), np.empty(6)  # the cQP reference, too
+            assert abs(a.reference_wrench(base, x, R, v, x_d, R_d, vd, ra) - Va) < 1e-10
+            b.reference_wrench(base, x, R, v, x_d, R_d, vd, rb)
+            np.testing.assert_allclose(ra, rb, atol=1e-10)
             assert abs(Va - Vb) < 1e-10
+
+
+def _force_general_path(c: CartesianCompliance) -> None:
+    """Make ``c`` take the general (4.10) path (wrench() and reference_wrench() choose
+    the compiled short path by its packed gains ``_p_fast``)."""
+    c.diagonal_fast = None
+    c._p_fast = None
 
 
 @pytest.mark.parametrize("frame", ["W", "A", "D"])
@@ -203,12 +214,12 @@ def test_diagonal_short_path_equals_general_path(frame, rng):
     fast = CartesianCompliance(800.0, 30.0, 25.0, 0.7, frame=frame)
     slow = CartesianCompliance(800.0, 30.0, 25.0, 0.7, frame=frame)
     assert fast.diagonal_fast is not None
-    slow.diagonal_fast = None
+    _force_general_path(slow)
     _assert_same_wrench(fast, slow, rng)
     gains = (np.array([900.0, 700.0, 1500.0]), np.array([40.0, 25.0, 10.0]),
              np.array([20.0, 30.0, 10.0]), np.array([1.0, 0.5, 0.2]))
     aniso = CartesianCompliance(*gains, frame=frame)
     assert (aniso.diagonal_fast is not None) == (frame == "W")
     ref = CartesianCompliance(*gains, frame=frame)
-    ref.diagonal_fast = None
+    _force_general_path(ref)
     _assert_same_wrench(aniso, ref, rng)

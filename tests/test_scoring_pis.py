@@ -164,6 +164,31 @@ def test_net_cop_with_tangential_force_on_raised_ground():
     np.testing.assert_allclose(p[0], c[:2], atol=1e-12)
 
 
+def test_cop_on_a_moving_platform_is_measured_in_its_frame():
+    """BEAT's CoP comes from the platform's force plate: feet standing still on a plate
+    that translates 0.3 m and pitches 10 deg have a constant CoP in the plate's frame (the
+    world CoP moves with the plate) — the CoP path length is 0 there, not 0.3 m."""
+    T = 100
+    s = np.linspace(0.0, 1.0, T)
+    pitch = np.radians(10.0) * s
+    q = np.stack([np.cos(pitch / 2), 0 * s, np.sin(pitch / 2), 0 * s], 1)
+    o = np.stack([0.3 * s, 0 * s, 0.15 + 0 * s], 1)
+    R = pis.quat_to_matrix(q)
+    feet_local = np.array([[0.0, 0.1, 0.0], [0.0, -0.1, 0.0]])
+    f_local = np.array([[0.0, 0.0, 300.0], [0.0, 0.0, 100.0]])
+    tau_local = np.array([[0.0, -0.02 * 300.0, 0.0], [0.0, 0.0, 0.0]])  # left CoP 2 cm forward
+    X = o[:, None, :] + np.einsum("tij,kj->tki", R, feet_local)
+    W = np.concatenate([np.einsum("tij,kj->tki", R, f_local), np.einsum("tij,kj->tki", R, tau_local)], axis=-1)
+    act = np.ones((T, 2), bool)
+    world, _ = pis.net_cop(W, X, act)
+    assert pis.cop_path_length(world)[0] > 0.25
+    Xs, Ws = pis.to_surface_frame(X, o, q, wrench=W)
+    np.testing.assert_allclose(Xs, np.broadcast_to(feet_local, Xs.shape), atol=1e-12)
+    plate, _ = pis.net_cop(Ws, Xs, act)
+    np.testing.assert_allclose(plate, np.broadcast_to([6.0 / 400, (30 - 10) / 400], plate.shape), atol=1e-12)
+    assert pis.cop_path_length(plate)[0] == pytest.approx(0.0, abs=1e-12)
+
+
 def test_decimate_gives_the_same_grid_for_1khz_and_50hz():
     t1 = np.arange(0, 1001) * 0.001
     t2 = np.arange(0, 51) * 0.02
@@ -239,6 +264,21 @@ def test_torque_ratio_and_energies():
 
 
 # ----------------------------------------------------------------------------- category
+def test_protocol_levels_are_kept_in_ladder_order(tmp_path):
+    """dysturbance_rule reads the levels easy to hard: a protocol that lists them out of
+    order gets them in ladder order (else the stability margin would be the first failed
+    level in the file's order)."""
+    from wbc_bench.ladders import load_ladder
+    from wbc_bench.scoring.protocol import load_protocol
+
+    names = [lv.name for lv in load_ladder("push").levels]
+    pick = [names[3], names[0], names[2]]
+    f = tmp_path / "shuffled.yaml"
+    f.write_text("name: shuffled\ndescription: levels out of order\nentries:\n  - ladder: push\n    levels: [" + ", ".join(pick) + "]\n    seeds: [0]\n")
+    prot = load_protocol(f)
+    assert [lv for lv, _ in prot.categories["push"].levels] == [names[0], names[2], names[3]]
+
+
 def test_dysturbance_rule_on_a_known_impulse_ladder():
     values = [10.0, 20.0, 30.0, 40.0, 50.0]
     falls = [[0] * 10, [0] * 10, [1] * 2 + [0] * 8, [1] * 3 + [0] * 7, [1] * 8 + [0] * 2]

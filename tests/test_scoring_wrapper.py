@@ -131,3 +131,20 @@ def test_slip_on_a_translating_platform_is_relative_to_the_platform():
     moved = np.abs(tr["contact_pos"][-1, 0, 0] - tr["contact_pos"][0, 0, 0])
     assert moved > 0.04  # the feet travel with the platform...
     assert p["fall_check"] == 0.0 and p["contact_slip_max_m"] < 0.005  # ...but do not slide on it
+
+
+def test_kicks_and_a_driven_rocker_mark_the_perturbation_window():
+    """CompliantMat-v0's kick (``kick_force``) and Rocker-v0's driven board
+    (``board_drive_velocity``) are perturbations; a perturbation still active at the end
+    (the board mid-flip) has no recovery time (nan, not 0)."""
+    env = ScoreWrapper(gym.make("wbc_bench/CompliantMat-v0", kick_impulse=5.0, kick_time=0.2, kick_duration=0.1,
+                                episode_seconds=0.5), keep_trajectory=True)
+    _run_policy(env, "pd_hold")
+    on = env.last_trajectory["time"][env.last_trajectory["perturbation"]]
+    assert on.min() == pytest.approx(0.2, abs=2.5e-3) and on.max() == pytest.approx(0.3, abs=2.5e-3)
+    env = ScoreWrapper(gym.make("wbc_bench/Rocker-v0", drive="flip", flip_start=0.1, episode_seconds=0.4),
+                       keep_trajectory=True)
+    p = _run_policy(env, "mcb")
+    tr = env.last_trajectory
+    assert not tr["perturbation"][tr["time"] < 0.099].any() and tr["perturbation"][-1]
+    assert p["fall_check"] == 0.0 and np.isnan(p["recovery_time_s"])

@@ -592,6 +592,25 @@ def test_point_contact_problems_never_fall_back(backend):
     assert qp.n_fallbacks == 0
 
 
+def test_list_form_update_drops_the_lower_bounds_of_a_stacked_one():
+    """A stacked update with two-sided rows (lb_contact), then a list-form update (one-sided
+    A_i F_i <= b_i, 6.111) with the hands switched to interaction (b_i -> inf, 6.7.2): no
+    lower bound of the first update survives (regression: the list branch kept them)."""
+    p = next(_multi_contact_problems(1))
+    qp = WrenchDistributionQP(4, p["rows"], 25)
+    W = np.tile(np.r_[np.full(3, 1e-3), np.full(3, 1e-2)], 4)
+    args = (p["AdT"], p["F_des"], np.zeros(24), W, np.full(6, 1e3))
+    qp.update(*args, p["A"], p["ub"], np.ones(4, bool), p["JT"], np.full(25, 300.0), lb_contact=p["lb"])
+    assert np.isfinite(qp.lb[: len(p["lb"])]).any()
+    off = np.r_[0, np.cumsum(p["rows"])]
+    A_list = [p["A"][off[i]:off[i + 1]] for i in range(4)]
+    b_list = [p["ub"][off[i]:off[i + 1]] for i in range(4)]
+    qp.update(*args, A_list, b_list, np.array([True, True, False, False]), p["JT"], np.full(25, 300.0))
+    assert np.all(qp.lb[: len(p["lb"])] == -np.inf)
+    assert np.all(qp.ub[off[2]:off[4]] == np.inf)
+    assert qp.solve().status is QPStatus.OPTIMAL
+
+
 def test_two_sided_rows_are_the_same_polyhedron():
     """world_qp_rows (lb <= A F <= ub) and world_rows (A F <= b) accept the same wrenches."""
     from wbc_bench.contacts import PointContact, RectangularContact

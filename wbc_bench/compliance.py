@@ -271,7 +271,8 @@ class CartesianCompliance:
     def reference_wrench(self, base: Array, x: Array, R: Array, v: Array, x_d: Array, R_d: Array,
                          v_d: Array | None, out: Array) -> float:
         """``out = base - F_A`` with the compliance wrench F_A of :meth:`wrench` — the cQP
-        reference of an end-effector under this compliance (6.12, 6.107: F_def - F_cpl) —
+        reference of an end-effector under this compliance (6.12, 6.107: F_def - F_cpl, with
+        F_cpl the wrench the robot applies; see the sign note in :mod:`wbc_bench.wrench_qp`) —
         for float64 arrays (no conversions: the control tick). Returns V."""
         if self._p_fast is None:
             F, V = self.wrench(x, R, v, x_d, R_d, v_d)

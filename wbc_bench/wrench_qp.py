@@ -6,7 +6,7 @@ the cQP (6.9)-(6.14)::
     F_opt = argmin_F  1/2 dc^T Q_c dc  +  1/2 d^T Q d  (+ 1/2 eps |F|^2)
 
     dc = Ad^T F - F_c_des            (6.109), F_c_des = m g0 + F_c_cpl (+ F_ff)
-    d  = F - F_ref                   (6.110), F_ref = F_def + F_cpl
+    d  = F - F_ref                   (6.110), F_ref = F_def - F_cpl
 
     s.t.  A_i F_i <= b_i             for every end-effector i = 1..psi  (6.111)
           -tau_max <= J'^T F <= tau_max                                 (6.112)
@@ -33,11 +33,18 @@ Conventions (``DESIGN.md``):
 Support vs. interaction (Sec. 6.7.2): the problem never changes size.  The
 caller picks, per end-effector,
 
-* support: ``F_ref_i = F_def_i (+ F_cpl_i of 6.107)``, weight ``Q_sup,i``
+* support: ``F_ref_i = F_def_i (- F_cpl_i of 6.107)``, weight ``Q_sup,i``
   (small), ``support[i] = True`` -> its contact rows ``A_i F_i <= b_i`` are on;
-* interaction: ``F_ref_i = -F_cpl_i`` (6.12) plus an optional feed-forward,
+* interaction: ``F_ref_i = F_def_i - F_cpl_i`` (6.12; F_def_i = 0 unless a
+  default/feed-forward wrench is given), weight ``Q_int,i`` (large), ``support[i] = False`` -> its rows are switched
   weight ``Q_int,i`` (large), ``support[i] = False`` -> its rows are switched
   off by ``b_i -> +inf`` (the thesis' "b_i -> infinity"), so A_i stays in place.
+
+Sign of F_cpl: it is the compliance wrench the robot applies at the frame (as in (6.12),
+``delta_int = F_int + F_cpl``), so the reference is ``F_def - F_cpl`` for supports and
+interactions alike. The thesis prints (6.107) and (6.110) with ``+ F_cpl``, i.e. with
+F_cpl taken as the ground's reaction to the compliance; with (6.12)'s sign the printed
+``+`` would push a slipping foot further out.
 
 Priorities (Table 6.1) come from the weights: ``Q_c >> Q_int >> Q_sup``; the
 hard rows (contact model, torque limits) always hold.  Smooth contact
@@ -813,7 +820,8 @@ class WrenchDistributionQP:
             AdT: (6, 6 psi) contact map Ad^T (see module docstring).
             F_c_des: (6,) required CoM wrench ``m g0 + F_c_cpl (+ F_ff)`` [N, Nm].
             F_ref: (6 psi,) reference wrench per end-effector: support
-                ``F_def (+ F_sup_cpl, 6.107)``, interaction ``-F_int_cpl`` (6.12).
+                ``F_def (- F_sup_cpl, 6.107)``, interaction ``F_def - F_int_cpl`` (6.12);
+                F_cpl as applied by the robot (module docstring).
             weights: Q of (6.108): (6 psi,) diagonal or (psi, 6, 6) blocks.
             Q_c: (6,) diagonal or (6, 6) weight of the CoM residuum.
             A_contact: world-frame contact rows, stacked (sum m_i, 6), or a
@@ -990,6 +998,9 @@ class WrenchDistributionQP:
                         self._ub_blocks[i].fill(np.inf)  # b_i -> inf (6.7.2)
                         self._lb_blocks[i].fill(-np.inf)
         else:
+            if self._lb_contact_set:  # one-sided rows: drop lower bounds of an earlier stacked update
+                self._lb_contact.fill(-np.inf)
+                self._lb_contact_set = False
             for i in range(psi):
                 if not self.rows_per_ee[i]:
                     continue

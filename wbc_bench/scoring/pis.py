@@ -51,6 +51,7 @@ __all__ = [
     "injected_energy",
     "LevelOutcome",
     "dysturbance_rule",
+    "to_surface_frame",
     "episode_pis",
     "PI_KEYS",
 ]
@@ -257,7 +258,8 @@ def recovery_time(time: ArrayLike, angles: ArrayLike, end_index: int = 0,
 
 # --------------------------------------------------------------------------- CoP
 def net_cop(wrench: ArrayLike, pos: ArrayLike, active: ArrayLike) -> tuple[Array, NDArray[np.bool_]]:
-    """(T, 2) world CoP of the summed support wrench of the active frames, and its validity.
+    """(T, 2) CoP of the summed support wrench of the active frames, and its validity, in
+    the frame of the inputs (the world, or a moving surface's: :func:`to_surface_frame`).
 
     Per sample, the world-aligned wrenches ``(f_i, tau_i)`` at the frame origins ``x_i``
     of the active frames are summed about the world origin, ``f = sum f_i``,
@@ -359,6 +361,34 @@ def quat_to_matrix(q: ArrayLike) -> Array:
     ], -2)
 
 
+def to_surface_frame(pos: ArrayLike, surface_pos: ArrayLike | None = None, surface_quat: ArrayLike | None = None,
+                     wrench: ArrayLike | None = None) -> tuple[Array, Array | None]:
+    """Frame positions (and world-aligned wrenches at them) in the frame of a moving
+    support surface: ``p_rel = R_s^T (p - x_s)``, ``(f, tau)_rel = (R_s^T f, R_s^T tau)``
+    (what a force plate fixed to the surface measures); unchanged where the surface pose
+    is not given.
+
+    Args:
+        pos: (T, k, 3) frame positions (``info["contact_pos"]``).
+        surface_pos: optional (T, 3) surface origin (``info["platform_pos"]``).
+        surface_quat: optional (T, 4) surface orientation (w, x, y, z) (``info["platform_quat"]``).
+        wrench: optional (T, k, 6) world-aligned wrenches at ``pos`` (``info["contact_wrench"]``).
+    Returns:
+        (positions, wrenches or None) in the surface frame.
+    """
+    X = np.asarray(pos, dtype=float)
+    W = None if wrench is None else np.asarray(wrench, dtype=float)
+    if surface_pos is not None:
+        X = X - np.asarray(surface_pos, dtype=float)[:, None, :]
+    if surface_quat is not None:
+        R = quat_to_matrix(surface_quat)  # (T, 3, 3)
+        X = np.einsum("tji,tkj->tki", R, X)  # R^T x
+        if W is not None:
+            W = np.concatenate([np.einsum("tji,tkj->tki", R, W[..., :3]),
+                                np.einsum("tji,tkj->tki", R, W[..., 3:])], axis=-1)
+    return X, W
+
+
 def contact_slip(pos: ArrayLike, active: ArrayLike, surface_pos: ArrayLike | None = None,
                  surface_quat: ArrayLike | None = None) -> float:
     """Support-contact slip: max horizontal displacement of an active frame from its touchdown (m).
@@ -377,12 +407,7 @@ def contact_slip(pos: ArrayLike, active: ArrayLike, surface_pos: ArrayLike | Non
         surface_quat: optional (T, 4) surface orientation (w, x, y, z) (``info["platform_quat"]``).
     Unit: m. Source: wbc-bench (issue [D]; feet must not slide, thesis 3.4).
     """
-    X = np.asarray(pos, dtype=float)
-    if surface_pos is not None:
-        X = X - np.asarray(surface_pos, dtype=float)[:, None, :]
-    if surface_quat is not None:
-        R = quat_to_matrix(surface_quat)  # (T, 3, 3)
-        X = np.einsum("tji,tkj->tki", R, X)  # R^T x
+    X, _ = to_surface_frame(pos, surface_pos, surface_quat)
     A = np.asarray(active, dtype=bool)
     T = X.shape[0]
     if T == 0 or not A.any():
@@ -580,16 +605,18 @@ def episode_pis(tr: dict[str, np.ndarray], *, feet: Sequence[int], models: Seque
     fi = list(feet)
     q = slice(min(int(np.searchsorted(t, settle_s - 1e-9)), len(t) - 1), None)  # after the settle window
     act = tr["contact_active"][q]
-    cop, _ = net_cop(tr["contact_wrench"][q][:, fi], pos[q][:, fi], act[:, fi])
+    # relative to a moving surface only when its origin is known (a rotation about an
+    # unknown origin would add a spurious displacement): the CoP a force plate on the
+    # platform measures (BEAT), and the slip on it
+    surface = (tr["platform_pos"][q], tr["platform_quat"][q] if "platform_quat" in tr else None) \
+        if "platform_pos" in tr else (None, None)
+    pos_s, wrench_s = to_surface_frame(pos[q][:, fi], *surface, wrench=tr["contact_wrench"][q][:, fi])
+    cop, _ = net_cop(wrench_s, pos_s, act[:, fi])
     cop = cop[decimate(t[q], cop_rate_hz)]
     pl, plap, plml = cop_path_length(cop, e_ap, e_ml)
     ea = confidence_ellipse_area(cop)
     margin, viol = contact_wrench_margin(tr["contact_wrench_local"][q], act, models)
     ttf = time_to_fall(t[steps], fallen)
-    # relative to a moving surface only when its origin is known (a rotation about an
-    # unknown origin would add a spurious displacement)
-    surface = (tr["platform_pos"][q], tr["platform_quat"][q] if "platform_quat" in tr else None) \
-        if "platform_pos" in tr else (None, None)
     return {
         "fall_check": fc,
         "success": 1.0 - fc,

@@ -237,6 +237,7 @@ def load_protocol(name_or_path: str | Path) -> Protocol:
                 chosen.append(n)
         else:
             raise _fail(path, f"{where}.levels", "must be 'all' or a non-empty list of level names")
+        chosen.sort(key=names.index)  # ladder order, easy to hard (what dysturbance_rule reads)
         seeds = _seeds(path, f"{where}.seeds", e.get("seeds"))
         secs = e.get("episode_seconds", default_secs)
         if secs is not None:

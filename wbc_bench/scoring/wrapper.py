@@ -51,6 +51,8 @@ __all__ = ["ScoreWrapper", "DEFAULT_PERTURBATION_KEYS", "ankle_joint_ids"]
 #: ``info`` keys that mark an active perturbation (first one present wins).
 DEFAULT_PERTURBATION_KEYS: tuple[str, ...] = (
     "perturbation_active", "push_active", "push_force", "perturbation_force", "external_force",
+    "kick_force",  # CompliantMat-v0's and BodySwayPlatform-v0's kick (before the latter's servoed platform)
+    "board_drive_velocity",  # Rocker-v0's driven board (0 when passive)
     "platform_angvel", "platform_vel",  # commanded platform velocity: non-zero while it moves
 )
 
@@ -168,7 +170,10 @@ class ScoreWrapper(gym.Wrapper):
         if "perturbation" in tr and tr["perturbation"].any():
             on = np.flatnonzero(tr["perturbation"])
             rest = max(int(on[0]) - 1, 0)
-            end = int(on[-1])
+            n = tr["perturbation"].shape[0]
+            # still active at the last sample (a platform sine to the end): it never
+            # ended, so the recovery time is undefined (an end index past the run: nan)
+            end = int(on[-1]) if on[-1] < n - 1 else n
         pis = episode_pis(tr, feet=self._feet, models=self._models, cop_rate_hz=self.cop_rate_hz,
                           settle_s=self.settle_s, rest_index=rest, perturbation_end_index=end)
         if self.keep_trajectory:
