@@ -237,7 +237,8 @@ def load_protocol(name_or_path: str | Path) -> Protocol:
                 chosen.append(n)
         else:
             raise _fail(path, f"{where}.levels", "must be 'all' or a non-empty list of level names")
-        chosen.sort(key=names.index)  # ladder order, easy to hard (what dysturbance_rule reads)
+        order = {n: k for k, n in enumerate(names)}
+        chosen = sorted(chosen, key=order.__getitem__)  # ladder order, easy to hard (dysturbance_rule)
         seeds = _seeds(path, f"{where}.seeds", e.get("seeds"))
         secs = e.get("episode_seconds", default_secs)
         if secs is not None:
