@@ -581,12 +581,16 @@ class MCB:
         return tr
 
     def _estimator_weights(self, exclude: str | None = None) -> dict[str, float]:
-        """Table 5.1: feet if any foot supports, else knees; hands never (alpha = 0).
-        ``estimator_weights`` given to the constructor override this (e.g. E5: the right
-        foot only, because the left one stands on a rocker)."""
+        """Table 5.1: feet if any foot supports, else knees; hands never (alpha = 0). A
+        contact in toe-off or being released (and ``exclude``) has no weight until it is
+        anchored again (5.2). ``estimator_weights`` given to the constructor override this
+        (e.g. E5: the right foot only, because the left one stands on a rocker)."""
+        skip = set(self.toe_off) | {n for n, tr in self.transitions.items() if not tr.to_support}
+        if exclude is not None:
+            skip.add(exclude)
         if self._est_weights is not None:
-            return {n: w for n, w in self._est_weights.items() if n != exclude}
-        sup = [n for n, s in zip(self.ee, self.support) if s and n != exclude]
+            return {n: w for n, w in self._est_weights.items() if n not in skip}
+        sup = [n for n, s in zip(self.ee, self.support) if s and n not in skip]
         feet = [n for n in sup if self.spec.contact(n).kind == "rectangular" and "foot" in n]
         knees = [n for n in sup if self.spec.contact(n).kind == "rectangular" and "knee" in n]
         use = feet or knees

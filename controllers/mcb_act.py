@@ -29,11 +29,15 @@ inside; |F_c^P| is bounded by ``F_P_max``; the commanded interaction wrenches th
 V_P are low-pass filtered (``filter_tau``). The gain k_P defaults to the value that gives the potential the CoM
 compliance's horizontal stiffness at the optimum without interaction (``k_P = auto``).
 
-Contact transitions (6.5.2): releasing a support first moves the CoM from the optimum of
-the current polyhedron (6.102) via a point inside both polyhedra (the minimiser of
+Contact transitions (6.5.2): releasing a support first moves the CoM — from where it is
+(the optimum of the current polyhedron, 6.102, when it has settled there; starting at the
+CoM avoids a jump of F_sw) — via a point inside both polyhedra (the minimiser of
 V_before + V_after, which lies in their intersection) to the optimum without the
-contact (6.103), tracked by V_sw (6.104)-(6.106) with k_sw = the CoM stiffness; the fader
-(6.7.3) starts when the CoM has arrived. A support that is added enlarges P: the
+contact (6.103), tracked by V_sw (6.104)-(6.106) with k_sw = the CoM stiffness. The
+points are computed once, when the transition starts (not recomputed when the
+interaction wrenches change, as the text after 6.103 asks). The fader (6.7.3) starts when
+the interpolated target x_ipol has arrived (``shift_seconds`` after the start); the CoM
+itself lags it. The printed (6.106) has a spurious minus sign; the code applies +F_sw. A support that is added enlarges P: the
 potential switches to the new polyhedron when its rows become active.
 """
 
@@ -146,7 +150,8 @@ class MCBACT(MCB):
     """MCB-ACT (thesis 6.5.1). Args as :class:`MCB`, plus
 
     Args:
-        k_P: gain of the gradient law (6.100) [N^2 m / ... so that F is in N]; ``None``
+        k_P: gain of the gradient law (6.100) [N^2 m: V_P is in 1/N, its gradient in
+            1/(N m)]; ``None``
             (default) = automatic: the potential's horizontal stiffness at the optimum
             without interaction equals the CoM compliance's (``gains.com_K``).
         d_min: distance (N) below which 1/d_k is continued linearly: keeps (6.100)
@@ -257,9 +262,11 @@ class MCBACT(MCB):
         parts = [self._slice(mass, F_int, x_int, P) for P in polys]
         c = np.concatenate([p[0] for p in parts])
         Gm = np.concatenate([p[1] for p in parts])
-        # deepest point of the slice: max t  s.t.  G xy + t <= c   (|xy| <= 2 m keeps it bounded)
+        # deepest point of the slice: max t  s.t.  G xy + t <= c, within 2 m of the contacts'
+        # centroid (keeps the LP bounded wherever the robot stands)
+        o = np.mean([x[0:2] for P in polys for _, _, x in P.contacts], axis=0)
         lp = linprog(np.r_[0.0, 0.0, -1.0], A_ub=np.c_[Gm, np.ones(len(c))], b_ub=c,
-                     bounds=[(-2.0, 2.0), (-2.0, 2.0), (None, None)], method="highs")
+                     bounds=[(o[0] - 2.0, o[0] + 2.0), (o[1] - 2.0, o[1] + 2.0), (None, None)], method="highs")
         if lp.status != 0 or lp.x[2] <= 0.0:
             self.diagnostics["optimal_com_warning"] = "the CoM slice of the polyhedron is empty"
             return lp.x[0:2].copy() if lp.status == 0 else (np.zeros(2) if xy0 is None else np.asarray(xy0, float))
@@ -294,7 +301,7 @@ class MCBACT(MCB):
     def start_transition(self, name: str, to: str, durations: tuple[float, float, float] = (0.5, 0.5, 0.5),
                          delay: float = 0.0):
         """As :meth:`MCB.start_transition`; releasing a support first moves the CoM (6.5.2):
-        from the optimum of the current polyhedron (6.102) via a point inside both
+        from the current CoM (at the optimum of the current polyhedron, 6.102, once settled) via a point inside both
         polyhedra to the optimum of the one without this contact (6.103), tracked by the
         quadratic potential V_sw (6.104)-(6.106) for ``shift_seconds``; the fader starts
         after that."""

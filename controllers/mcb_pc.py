@@ -65,6 +65,8 @@ def _tank_levels(init: Sequence[float], cap: Sequence[float], names: str, what: 
         raise ValueError(f"{names} need 6 entries (x, y, z, rx, ry, rz)")
     if np.any(a < 0) or np.any(b < 0):
         raise ValueError(f"{what} energies must be >= 0")
+    if np.any(a > b):
+        raise ValueError(f"{what} initial energies must not exceed the capacities (0 <= T <= T_max, 6.92)")
     return a, b
 
 
@@ -97,14 +99,15 @@ def _mean_support_twist(AdT, W, support, v, F_prev, vbar, F_res):  # pragma: no 
 
 
 @kernel
-def _group_motion_step(AdT, W, support, v_sup, F_prev, v_prev, d, gravity_switching, per_dof, mass, tanks, tank_max,
-                       offset, dt, vbar, P, v_cd):  # pragma: no cover - compiled
+def _group_motion_step(AdT, W, support, v_sup, F_prev, v_prev, d, gravity_switching, sigma_prev, per_dof, mass, tanks,
+                       tank_max, offset, dt, vbar, P, v_cd):  # pragma: no cover - compiled
     """One tick of MCB-PC's passivity control of the group motion (the discretisation of
     :meth:`MCBPC._passivity_control`): the weighted mean support twist vbar and the
     previous resultant (:func:`_mean_support_twist`) with the previous setpoint velocity's
     damping removed (F0 = F_res - d v_prev); the injected power per DoF P = -vbar F0
-    (6.76), or with gravity switching P = -vbar (F0 - sigma_g m g0) with sigma_g = 0 when
-    P_GM^g = -vbar^T m g0 > 0 (6.81), (6.82). Then, with ``per_dof`` (the tanks of 6.4.4),
+    (6.76), or with gravity switching P = -vbar (F0 - sigma_prev m g0) (6.81: F_cpl, with
+    the sigma_g ``sigma_prev`` that the previous cQP ran with, whose wrench F_prev is) and
+    this tick's sigma_g = 0 when P_GM^g = -vbar^T m g0 > 0 (6.82). Then, with ``per_dof`` (the tanks of 6.4.4),
     per DoF k: a tank with energy left absorbs the activity or refills (6.92); an empty
     tank with P_k > 0 rides along with the fraction min(1, P_k / (d_k vbar_k^2)) of vbar_k
     (6.93, the sliding mode on P_GM,k = 0); a draining DoF moves back (vbar_k) while that
@@ -122,8 +125,8 @@ def _group_motion_step(AdT, W, support, v_sup, F_prev, v_prev, d, gravity_switch
     if gravity_switching:
         mg = mass * 9.81
         P_g = -(vbar[2] * mg)  # P_GM^g (6.77): m g0 has only a z component
-        sigma = 0.0 if P_g > 0 else 1.0  # (6.82)
-        F_res[2] = F_res[2] - sigma * mg  # F_cpl (6.81)
+        sigma = 0.0 if P_g > 0 else 1.0  # (6.82), for this tick's cQP
+        F_res[2] = F_res[2] - sigma_prev * mg  # F_cpl (6.81) of the previous cQP's wrench
     for k in range(6):
         P[k] = -vbar[k] * F_res[k]
     riding = False
@@ -323,7 +326,10 @@ class MCBPC(MCB):
         s_k d_k vbar_k^2 = 0: the equivalent control of the sliding mode that the
         continuous-time law (6.93) has on the surface P_GM,k = 0 (s_k = 1 when even full
         riding leaves P_GM,k > 0, where (6.90) holds with equality). Passivity (6.90) holds
-        in every case. The damping of the interaction setpoints that move along (30 Ns/m
+        exactly for the one-tick-predicted wrench; with the unit delay it holds up to what
+        the wrench changes within a tick (audit, session 12: on 20 000 ticks of independent
+        random inputs with empty tanks the budget was exceeded by 0.0015 J per-DoF, 0.05 J
+        scalar; with smooth inputs never). The damping of the interaction setpoints that move along (30 Ns/m
         against the CoM's ~550 Ns/m) is not part of d."""
         dt = self.env.dt
         v_prev = self.v_cd
@@ -334,7 +340,8 @@ class MCBPC(MCB):
         # the power per DoF and the tanks (6.76), (6.81), (6.82), (6.91)-(6.93) in one call
         vbar, P, v_cd = np.empty(6), np.empty(6), np.empty(6)
         sigma, riding = _group_motion_step(st.AdT_stack, self._W, self.support, st.frame_vel_stack, self._F_prev,
-                                           v_prev, self._d_setpoint, self.gravity_switching, self._per_dof, float(st.mass),
+                                           v_prev, self._d_setpoint, self.gravity_switching, self.sigma_g,
+                                           self._per_dof, float(st.mass),
                                            self.tanks, self._tank_max, self.setpoint_offset, dt, vbar, P, v_cd)
         if self.gravity_switching:
             self.sigma_g = sigma
@@ -361,7 +368,7 @@ class MCBPC(MCB):
         on support j, and E maps it to the contacts as (block j: tau_j, block r:
         -X_rj tau_j) with X_rj the transport of a wrench from x_j to x_r (the moment
         grows by (x_j - x_r) x f). Then Ad_sup^T E = 0: tau_RM never changes the overall
-        support wrench (3.5), so it stays out of the residuum delta_c (6.10) and out of the
+        support wrench (Section 3.5, the virtual linkage 3.45), so it stays out of the residuum delta_c (6.10) and out of the
         cQP, as in the thesis (it can therefore violate the contact model, 6.4.2). The
         link velocity is v_RM = E^T J'_sup qdot = E^T v_sup (the Ad_sup v_c part vanishes),
         i.e. the twist of support j relative to a frame rigidly attached to the root, at

@@ -233,3 +233,23 @@ def test_fused_velocity_filter_equals_the_low_pass():
         _joint_vectors_lowpass(pos, vel, act, passive, qb, y, 0.3)
         np.testing.assert_array_equal(qb, qa)
         np.testing.assert_array_equal(y, lp(dqa))
+
+
+def test_feet_in_toe_off_or_release_stay_out_of_the_base_estimation():
+    """5.2: a foot in toe-off or being released has no weight in the base estimate until
+    it is anchored again — also when another contact's transition ends and the weights
+    are rebuilt (regression: the rebuild gave such a foot its weight back)."""
+    env = gym.make("wbc_bench/Stand-v0")
+    pol = make_policy("mcb", env)
+    obs, _ = env.reset(seed=0)
+    pol.reset()
+    for _ in range(3):
+        obs, *_ = env.step(pol(obs))
+    pol.set_toe_off("left_foot", 0.2)
+    assert pol.estimator.weights == {"right_foot": 1.0}
+    pol._update_estimator_weights()  # what the end of another contact's fader does
+    assert pol.estimator.weights == {"right_foot": 1.0}
+    pol.set_toe_off("left_foot", 0.0)
+    pol.start_transition("right_foot", "interaction")  # released: support[i] stays True while it fades
+    pol._update_estimator_weights()
+    assert pol.estimator.weights == {"left_foot": 1.0}

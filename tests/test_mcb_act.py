@@ -162,3 +162,40 @@ def test_e8_mcb_act_keeps_the_cop_nearer_the_centre_than_mcb():
     assert abs(vals["MCB-ACT: CoM shift static balance predicts"] - vals["MCB-ACT: CoM moves (x)"]) < 0.5
     assert vals["MCB-ACT, hands carried with the CoM: CoM (x)"] < -6.0
     assert vals["  ... lateral CoM drift (max |dy|)"] < 2.0
+
+
+def test_optimal_com_is_found_wherever_the_robot_stands(act_on_stand):
+    """The optimum's search is bounded around the contacts, not the world origin: the
+    same foot 5 m away gives the same sole centre, 5 m away (regression: the LP's box was
+    |x|, |y| <= 2 m about the origin, so it returned (2.0, 0.74) with a warning)."""
+    from wbc_bench.feasibility import feasible_wrench_polyhedron
+
+    _, pol = act_on_stand
+    st = pol._last_state
+    i = pol.ee.index("left_foot")
+    R, x = st.frame_rot["left_foot"].copy(), st.frame_pos["left_foot"].copy()
+    none = (np.zeros((0, 6)), np.zeros((0, 3)))
+    here = pol.optimal_com(st.mass, *none, polys=(feasible_wrench_polyhedron([(pol.contact_models[i], R, x)]),))
+    far = pol.optimal_com(st.mass, *none, polys=(feasible_wrench_polyhedron([(pol.contact_models[i], R,
+                                                                               x + [5.0, 0.0, 0.0])]),))
+    np.testing.assert_allclose(far, here + [5.0, 0.0], atol=2e-3)  # (the polyhedron at the world origin: 0.9 mm)
+
+
+@pytest.mark.xfail(reason="MCB-ACT's control potential continues 1/d_k linearly below d_min = 50 N (to keep "
+                          "(6.100) finite); on one foot every CoM-dependent face is nearer (25.7-33.6 N at the "
+                          "optimum), so the continued V_P is linear there: the gradient law (6.100)/(6.101) has no "
+                          "restoring stiffness on one foot (audit, session 12). A d_min relative to the polyhedron "
+                          "would fix it but moves every MCB-ACT result; not changed yet", strict=True)
+def test_control_potential_restores_the_com_on_one_foot(act_on_stand):
+    from wbc_bench.feasibility import feasible_wrench_polyhedron
+
+    _, pol = act_on_stand
+    st = pol._last_state
+    i = pol.ee.index("left_foot")
+    P = feasible_wrench_polyhedron([(pol.contact_models[i], st.frame_rot["left_foot"].copy(),
+                                     st.frame_pos["left_foot"].copy())])
+    none = (np.zeros((0, 6)), np.zeros((0, 3)))
+    xy = pol.optimal_com(st.mass, *none, polys=(P,))
+    _, _, H = pol.potential(st.mass, xy, *none, poly=P)
+    _, _, H2 = pol.potential(st.mass, pol.optimal_com(st.mass, *none), *none)  # both feet: 2728 / 1272 N/m
+    assert np.trace(H) > 0.1 * np.trace(H2)  # measured: ~1e-30 (linear: no restoring stiffness)

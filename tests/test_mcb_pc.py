@@ -55,13 +55,34 @@ def test_group_motion_step_follows_the_tank_law():
     offset = np.array([0.0, 0.0, 0.0, 0.0, -0.01, 0.01])  # DoF 4: moving back undoes it
     vbar, P, v_cd = np.empty(6), np.empty(6), np.empty(6)
     sigma, riding = _group_motion_step(np.eye(6), np.ones(6), np.array([True]), vbar_in.copy(), F_prev, np.zeros(6),
-                                       d, False, True, 76.4, tanks, tank_max, offset, dt, vbar, P, v_cd)
+                                       d, False, 1.0, True, 76.4, tanks, tank_max, offset, dt, vbar, P, v_cd)
     np.testing.assert_allclose(vbar, vbar_in, rtol=1e-12)
     np.testing.assert_allclose(P, P_want, rtol=1e-12)
     assert sigma == 1.0 and riding
     np.testing.assert_allclose(tanks, [1.0, 1.0 - 3.0 * dt, 0.0, 0.0, 0.0, 1.0 * dt], rtol=1e-12)
     np.testing.assert_allclose(v_cd, [0.0, 0.0, 0.5 * vbar_in[2], vbar_in[3], vbar_in[4], 0.0], rtol=1e-12)
     assert abs(P[2] - (v_cd[2] / vbar_in[2]) * q[2]) < 1e-12  # riding makes P_GM = 0
+
+
+@pytest.mark.parametrize("f_cpl_z, rides", [(10.0, True), (-10.0, False)])
+def test_group_motion_step_gravity_switching_uses_the_previous_sigma(f_cpl_z, rides):
+    """(6.81), (6.82): the decision uses P_GM^cpl = -vbar^T F_cpl with F_cpl = F_res -
+    sigma_g m g0 and the sigma_g the previous cQP ran with (its wrench is F_res). Support
+    sinking at 1 cm/s, sigma_prev = 1: P_z = 0.01 F_cpl,z = +-0.1 W, so the z setpoint
+    rides only for F_cpl,z > 0 — (regression: with this tick's sigma_g = 0 it was 0.01
+    (m g + F_cpl,z) = 7.6 W and rode either way); this tick's sigma_g is 0 (P_GM^g > 0)."""
+    from wbc_bench.controllers.mcb_pc import _group_motion_step
+
+    m = 76.4
+    vbar_in = np.array([0.0, 0.0, -0.01, 0.0, 0.0, 0.0])
+    F_prev = np.array([0.0, 0.0, m * 9.81 + f_cpl_z, 0.0, 0.0, 0.0])
+    vbar, P, v_cd = np.empty(6), np.empty(6), np.empty(6)
+    sigma, riding = _group_motion_step(np.eye(6), np.ones(6), np.array([True]), vbar_in.copy(), F_prev, np.zeros(6),
+                                       np.full(6, 500.0), True, 1.0, True, m, np.zeros(6), np.zeros(6), np.zeros(6),
+                                       1e-3, vbar, P, v_cd)
+    assert sigma == 0.0
+    assert P[2] == pytest.approx(0.01 * f_cpl_z, rel=1e-9)
+    assert riding is rides and bool(v_cd[2] < 0.0) is rides
 
 
 def test_group_motion_step_scalar_law():
@@ -82,7 +103,7 @@ def test_group_motion_step_scalar_law():
         tanks = np.zeros(6)
         vbar, P, v_cd = np.empty(6), np.empty(6), np.empty(6)
         sigma, riding = _group_motion_step(np.eye(6), np.ones(6), np.array([True]), vbar_in.copy(), F_prev,
-                                           np.zeros(6), d, False, False, 76.4, tanks, np.zeros(6), np.asarray(offset),
+                                           np.zeros(6), d, False, 1.0, False, 76.4, tanks, np.zeros(6), np.asarray(offset),
                                            1e-3, vbar, P, v_cd)
         assert sigma == 1.0 and np.all(tanks == 0.0)
         np.testing.assert_allclose(P, P_want, rtol=1e-12)
@@ -108,6 +129,8 @@ def test_tank_arguments_are_validated():
         make_policy("mcb_pc", env, tank_init=(1.0, 2.0))
     with pytest.raises(ValueError, match=">= 0"):
         make_policy("mcb_pc", env, tank_init=(-1.0,) * 6)
+    with pytest.raises(ValueError, match="must not exceed the capacities"):  # was clipped silently on tick 1
+        make_policy("mcb_pc", env, tank_init=(5.0,) * 6, tank_max=(1.0,) * 6)
     with pytest.raises(ValueError, match="passivity_law"):
         make_policy("mcb_pc", env, passivity_law="total")
     with pytest.raises(ValueError, match="no energy tanks"):

@@ -68,8 +68,13 @@ def test_dynamics_match_mujoco(pair, seed):
     assert _rel(M_pin, T.T @ M_mj @ T) < 1e-8
     Tdot_v = np.zeros(mj.nv)
     Tdot_v[0:3] = T[0:3, 0:3] @ np.cross(v[3:6], v[0:3])
-    st.h_bar  # the bias forces are computed on first read of a lazy quantity
+    h_bar = st.h_bar  # the bias forces are computed on first read of a lazy quantity
     assert _rel(model.data.nle, T.T @ (h_mj + M_mj @ Tdot_v)) < 1e-8
+    # for v_bar (world base velocities) MuJoCo's map is diag(I, R_b^T, I), whose derivative
+    # vanishes on v_bar: h_bar = diag(I, R_b, I) h_mj
+    Tm_T = np.eye(mj.nv)
+    Tm_T[3:6, 3:6] = st.R_b
+    assert _rel(h_bar, Tm_T @ h_mj) < 1e-8
     np.testing.assert_allclose(st.xdot_c, d.subtree_linvel[mj.body("pelvis").id], atol=1e-9)
     # CoM and its Jacobian (MuJoCo: subtree of the root body)
     pelvis = mj.body("pelvis").id

@@ -65,10 +65,11 @@ class RobotState:
         M_bar: inertia matrix for ``v_bar`` (3.9).
         M: inertia matrix in CoM coordinates (3.20).
         M_qq: its joint block ``M[6:, 6:]``, computed as ``M_pin,qq - P^T P / m`` with
-            ``P = M_pin[0:3, 6:]`` (the free-flyer's linear block of M_pin is m I); only
-            the upper triangle is filled (what LAPACK's ``dpotrf(lower=0)`` reads).
+            ``P = M_pin[0:3, 6:]`` (the free-flyer's linear block of M_pin is m I); both
+            triangles are filled (the Cholesky kernels read the upper one).
         kinetic_energy: 1/2 v^T M_pin v (= 1/2 nu^T M nu, coordinate invariant).
-        h_bar: bias forces C v + g for ``v_bar``.
+        h_bar: bias forces C v + g for ``v_bar`` (with the term of the time-varying map
+            from Pinocchio's base velocities to ``v_bar``).
         T_bc: the transformation (3.19), ``v_bar = T_bc nu``.
         J_com_q: J_bc = d x_bc / dq (3 x n).
         frame_pos, frame_rot: per task frame (name -> (3,), (3, 3)).
@@ -554,8 +555,12 @@ class RobotModel:
             T_bc = st.T_bc
             d["M"] = np.matmul(T_bc.T, np.matmul(st.M_bar, T_bc, out=b["tmp"]), out=b["M"])
         elif name == "h_bar":
-            pin.nonLinearEffects(self.pin_model, data, st.q, st.v)  # C v + g
-            d["h_bar"] = np.matmul(st.Tw_inv.T, data.nle, out=b["h_bar"])
+            pin.nonLinearEffects(self.pin_model, data, st.q, st.v)  # C v + g (Pinocchio velocities)
+            # v_pin = Tw^-1 v_bar with Tw^-1 time-varying: h_bar = Tw^-T (nle + M_pin d(Tw^-1)/dt v_bar),
+            # d(Tw^-1)/dt v_bar = (-omega x v, 0, 0) in the base's (local) coordinates
+            corr = np.zeros(self.nv)
+            corr[0:3] = -np.cross(st.v[3:6], st.v[0:3])
+            d["h_bar"] = np.matmul(st.Tw_inv.T, data.nle + st.M_pin @ corr, out=b["h_bar"])
         elif name in ("J_bar_stack", "J_bar"):
             J = np.matmul(b["J_stack"], st.Tw_inv, out=b["J_bar_stack"])  # w.r.t. v_bar
             d["J_bar_stack"] = J
