@@ -179,4 +179,7 @@ def test_export_eurobench_files(tiny, tmp_path):
         assert d["type"] == "scalar" and d["value"] == pytest.approx(res["episodes"][0]["pis"][name])
     d = yaml.safe_load((r / "pi" / "cop_path_length.yaml").read_text())
     assert d["type"] == "vector" and d["label"] == ["pl", "plap", "plml"] and len(d["value"]) == 3
+    for alias, name in (("pl", "cop_path_length_m"), ("ea", "cop_ellipse_area_m2"), ("Fall_check", "fall_check")):
+        d = yaml.safe_load((r / "pi" / f"{alias}.yaml").read_text())  # the EUROBENCH file names too
+        assert d["type"] == "scalar" and d["value"] == pytest.approx(res["episodes"][0]["pis"][name])
     assert (tmp_path / "eb" / "subject_pd-hold_info.yaml").is_file()

@@ -39,12 +39,20 @@ import numpy as np
 from wbc_bench.scoring.pis import PI_KEYS, net_cop
 from wbc_bench.scoring.results import atomic_write_text, read_results
 
-__all__ = ["export_eurobench", "pi_yaml", "to_isb"]
+__all__ = ["export_eurobench", "pi_yaml", "to_isb", "EUROBENCH_NAMES"]
 
 #: PIs exported as one vector file each: name -> (label, source PI keys).
 VECTOR_PIS: dict[str, tuple[list[str], list[str]]] = {
     "body_sway": (["total", "ap", "ml"], ["body_sway_deg", "body_sway_ap_deg", "body_sway_ml_deg"]),
     "cop_path_length": (["pl", "plap", "plml"], ["cop_path_length_m", "cop_path_length_ap_m", "cop_path_length_ml_m"]),
+}
+
+
+#: PIs also written under their EUROBENCH file names (PIS.md 1: the file name is the PI
+#: name): BEAT's ``pl``, ``plap``, ``plml``, ``ea`` and DYSTURBANCE's ``Fall_check``.
+EUROBENCH_NAMES: dict[str, str] = {
+    "pl": "cop_path_length_m", "plap": "cop_path_length_ap_m", "plml": "cop_path_length_ml_m",
+    "ea": "cop_ellipse_area_m2", "Fall_check": "fall_check",
 }
 
 
@@ -129,6 +137,9 @@ def export_eurobench(results_path: str | Path, out_dir: str | Path, trajectories
         for k in PI_KEYS:
             if k not in grouped and k in pis:
                 atomic_write_text(rd / "pi" / f"{k}.yaml", pi_yaml(pis[k]))
+        for alias, k in EUROBENCH_NAMES.items():
+            if k in pis:
+                atomic_write_text(rd / "pi" / f"{alias}.yaml", pi_yaml(pis[k]))
         runs.append(rd)
         f = e.get("trajectory")
         if not f or tdir is None or not (tdir / f).is_file():
