@@ -165,13 +165,12 @@ def _parse_env_kwargs(items: Sequence[str] | None) -> dict[str, Any]:
 
 
 def _cmd_run(a: argparse.Namespace) -> int:
-    import os
-
     from rich.console import Console
     from rich.table import Table
 
-    if a.trust:  # what SB3Policy reads (as with evaluate / score --trust)
-        os.environ["WBC_BENCH_TRUST_CHECKPOINTS"] = "1"
+    from wbc_bench.scoring.commands import apply_trust
+
+    apply_trust(a)
 
     s = run_episode(a.env, a.policy, a.seconds, seed=a.seed, video=a.video, progress=not a.quiet,
                     env_kwargs=_parse_env_kwargs(a.env_kwarg))
@@ -215,10 +214,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     r.add_argument("--env-kwarg", action="append", default=[], metavar="KEY=VALUE",
                    help="environment keyword argument (repeatable), e.g. --env-kwarg table_mass=25")
-    r.add_argument("--trust", action="store_true",
-                   help="allow loading an sb3: checkpoint from outside the repository (a pickle can run code)")
-    r.set_defaults(fn=_cmd_run)
     from wbc_bench.scoring.commands import add_parsers as add_scoring_parsers
+    from wbc_bench.scoring.commands import add_trust_argument
+
+    add_trust_argument(r)
+    r.set_defaults(fn=_cmd_run)
 
     add_scoring_parsers(sub)  # evaluate, score, leaderboard, export-eurobench (wbc_bench/scoring/)
     from wbc_bench.baselines.train import add_train_parser

@@ -982,14 +982,13 @@ class WrenchDistributionQP:
         np.negative(self.f, out=self.f)
 
         # ---- rows: contact model (6.111) and torque limits (6.112)
+        if lb_contact is None and self._lb_contact_set:  # one-sided rows (stacked or list form):
+            self._lb_contact.fill(-np.inf)  # drop the lower bounds of an earlier update
+            self._lb_contact_set = False
         if A_list is None:  # stacked input
             np.put(self.A, self._A_contact_idx, Ac)
             np.copyto(self._ub_contact, bc)
-            if lb_contact is None:
-                if self._lb_contact_set:
-                    self._lb_contact.fill(-np.inf)
-                    self._lb_contact_set = False
-            else:
+            if lb_contact is not None:
                 np.copyto(self._lb_contact, lbc)
                 self._lb_contact_set = True
             if not self.support.all():
@@ -998,9 +997,6 @@ class WrenchDistributionQP:
                         self._ub_blocks[i].fill(np.inf)  # b_i -> inf (6.7.2)
                         self._lb_blocks[i].fill(-np.inf)
         else:
-            if self._lb_contact_set:  # one-sided rows: drop lower bounds of an earlier stacked update
-                self._lb_contact.fill(-np.inf)
-                self._lb_contact_set = False
             for i in range(psi):
                 if not self.rows_per_ee[i]:
                     continue

@@ -11,7 +11,22 @@ import os
 import sys
 from pathlib import Path
 
-__all__ = ["add_parsers"]
+__all__ = ["add_parsers", "add_trust_argument", "apply_trust"]
+
+
+def add_trust_argument(p: argparse.ArgumentParser) -> None:
+    """``--trust``: allow an ``sb3:`` checkpoint from outside the repository."""
+    p.add_argument("--trust", action="store_true",
+                   help="allow loading an sb3: checkpoint from outside the repository (a pickle can run code)")
+
+
+def apply_trust(a: argparse.Namespace) -> None:
+    """With ``--trust``, set the variable SB3Policy reads (inherited by spawned workers
+    and passed to Ray workers)."""
+    if getattr(a, "trust", False):
+        from wbc_bench.baselines.sb3_policy import TRUST_ENV_VAR
+
+        os.environ[TRUST_ENV_VAR] = "1"
 
 
 def _eval_args(p: argparse.ArgumentParser) -> None:
@@ -25,15 +40,13 @@ def _eval_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--env", action="append", default=[], metavar="KEY=VALUE",
                    help="env kwarg for every episode: control, frame_skip, flat_obs, privileged (repeatable)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.add_argument("--trust", action="store_true",
-                   help="allow loading an sb3: checkpoint from outside the repository (a pickle can run code)")
+    add_trust_argument(p)
 
 
 def _evaluate(a: argparse.Namespace, trajectories: str | None = None) -> dict:
     from wbc_bench.scoring.evaluate import evaluate, parse_env_overrides
 
-    if getattr(a, "trust", False):  # inherited by spawned workers (and passed to Ray workers)
-        os.environ["WBC_BENCH_TRUST_CHECKPOINTS"] = "1"
+    apply_trust(a)
     return evaluate(a.policy, a.protocol, workers=a.workers, backend=a.backend, address=a.address, out=a.out,
                     save_trajectories=trajectories, env_overrides=parse_env_overrides(a.env), progress=not a.quiet)
 
