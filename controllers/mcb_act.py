@@ -25,7 +25,10 @@ The polyhedron is built (pycddlib/Qhull) for the support contacts' poses when th
 set changes and cached per configuration; "all contact frames are stationary" (6.5.1).
 Below ``d_min`` (and outside P, d_k <= 0, e.g. after a sudden large interaction
 wrench) 1/d_k is continued linearly (C1), so the gradient stays finite and points back
-inside; |F_c^P| is bounded by ``F_P_max``; the commanded interaction wrenches that enter
+inside. ``d_min`` is relative to each polyhedron (default: half the nearest face's
+distance at its optimum without interaction, ``d_min_ratio``): the face distances of
+one foot (26-34 N) are half those of two (51 N and more), and a fixed 50 N made V_P
+linear on one foot — no restoring stiffness at all. |F_c^P| is bounded by ``F_P_max``; the commanded interaction wrenches that enter
 V_P are low-pass filtered (``filter_tau``). The gain k_P defaults to the value that gives the potential the CoM
 compliance's horizontal stiffness at the optimum without interaction (``k_P = auto``).
 
@@ -155,7 +158,12 @@ class MCBACT(MCB):
             (default) = automatic: the potential's horizontal stiffness at the optimum
             without interaction equals the CoM compliance's (``gains.com_K``).
         d_min: distance (N) below which 1/d_k is continued linearly: keeps (6.100)
-            finite near and outside the faces.
+            finite near and outside the faces. ``None`` (default): relative to each
+            polyhedron, ``d_min_ratio`` x the nearest face's distance at the
+            polyhedron's optimum without interaction (6.102); so V_P is the exact
+            barrier (6.99) wherever no face is nearer than that, on two feet (25.7 N)
+            as on one (12.8 N).
+        d_min_ratio: the fraction of ``d_min=None`` (in (0, 1)).
         F_P_max: bound on |F_c^P| (N); default: the CoM compliance's horizontal force at
             10 cm displacement (200 N with the default gains). Near a face the gradient
             of 1/d_k grows without bound; a spike of the commanded interaction wrench
@@ -170,14 +178,20 @@ class MCBACT(MCB):
             hands (2500 N/m) holding a box made that loop oscillate and fall.
     """
 
-    def __init__(self, env: Any, *args: Any, k_P: float | None = None, d_min: float = 50.0,
-                 F_P_max: float | None = None, filter_tau: float = 0.05, carry_interaction: bool = False,
-                 shift_seconds: float = 1.5, **kwargs: Any) -> None:
+    def __init__(self, env: Any, *args: Any, k_P: float | None = None, d_min: float | None = None,
+                 d_min_ratio: float = 0.5, F_P_max: float | None = None, filter_tau: float = 0.05,
+                 carry_interaction: bool = False, shift_seconds: float = 1.5, **kwargs: Any) -> None:
+        if d_min is not None and not d_min > 0.0:
+            raise ValueError(f"d_min must be > 0 N or None (relative to the polyhedron), got {d_min!r}")
+        if not 0.0 < d_min_ratio < 1.0:
+            raise ValueError(f"d_min_ratio must be in (0, 1), got {d_min_ratio!r}")
         self.shift_seconds = float(shift_seconds)
         self.filter_tau = float(filter_tau)
         self.carry_interaction = bool(carry_interaction)
         self._k_P_arg = k_P
-        self.d_min = float(d_min)
+        self._d_min_arg = None if d_min is None else float(d_min)
+        self.d_min_ratio = float(d_min_ratio)
+        self.d_min = float("nan")  # set with each polyhedron (see _polyhedron)
         self._F_P_max_arg = F_P_max
         self._int_lp = LowPass.from_tau(self.filter_tau, env.unwrapped.dt) if self.filter_tau > 0.0 else None
         super().__init__(env, *args, **kwargs)
@@ -208,6 +222,7 @@ class MCBACT(MCB):
             self.poly = feasible_wrench_polyhedron(contacts)
             self.polyhedron_builds.append(time.perf_counter() - t0)
             self._poly_support = key
+            self.d_min = self._d_min_for(st.mass, self.poly)
             if self.k_P is None:
                 self.k_P = self._auto_gain(st.mass)
             if self.F_P_max is None:
@@ -215,14 +230,27 @@ class MCBACT(MCB):
                     0.1 * float(np.mean(self.gains.com_K[0:2]))
         return self.poly
 
+    def _d_min_for(self, mass: float, poly: FeasibleWrenchPolyhedron) -> float:
+        """``d_min`` for ``poly``: the fixed argument, or ``d_min_ratio`` x the nearest
+        face's distance (6.96) at the optimum without interaction (6.102)."""
+        if self._d_min_arg is not None:
+            return self._d_min_arg
+        empty = (np.zeros((0, 6)), np.zeros((0, 3)))
+        c, Gm = self._slice(mass, *empty, poly)
+        d = c - Gm @ self.optimal_com(mass, *empty, polys=(poly,))
+        if not d.min() > 0.0:  # no interior CoM (cannot happen for a support that holds the robot)
+            raise ValueError("the CoM slice of the support polyhedron is empty: the contacts cannot hold the robot")
+        return self.d_min_ratio * float(d.min())
+
     def potential(self, mass: float, com_xy: np.ndarray, F_int: np.ndarray, x_int: np.ndarray,
                   poly: FeasibleWrenchPolyhedron | None = None) -> tuple[float, np.ndarray, np.ndarray]:
         """(6.96), (6.99) and the gradient/Hessian of V_P w.r.t. (x_c, y_c) for ``poly``
         (default: the current polyhedron). Returns (V_P, dV (2,), d2V (2, 2))."""
         P = self.poly if poly is None else poly
+        d_min = self.d_min if P is self.poly else self._d_min_for(mass, P)  # each polyhedron's own
         F = support_wrench_at_origin(mass, com_xy, F_int, x_int)
         dV, d2V = np.empty(2), np.empty((2, 2))  # rows of A have unit norm: d_k in N (6.96)
-        V = _face_potential(P.A, P.b, F, mass * G, float(self.d_min), dV, d2V)
+        V = _face_potential(P.A, P.b, F, mass * G, float(d_min), dV, d2V)
         return float(V), dV, d2V
 
     def _auto_gain(self, mass: float) -> float:

@@ -119,8 +119,8 @@ def test_wall_variant_keeps_the_e1_scene():
 def test_e10_reproduction_full_timeline():
     """``python scripts/reproduce.py E10`` (seed 0, ~2 min): both balance the full 10 s on
     left foot + hand with the foot lifted ~4.4 cm; MCB-ACT moves its CoM towards the left
-    foot before the release (measured +6.1 cm; thesis: back to y = 1.5 cm) and loads the
-    hand less (120 N vs MCB's 200 N). Not reproduced: the thesis' 6.6 cm shift towards the
+    foot before the release (measured +6.4 cm; thesis: back to y = 1.5 cm) and loads the
+    hand less (112 N vs MCB's 201 N). Not reproduced: the thesis' 6.6 cm shift towards the
     hand right after the switch (measured -0.3 cm: adding the hand barely moves the
     optimum of V_P over the 409 faces of the feet + hand polyhedron)."""
     from wbc_bench.experiments import run_e10

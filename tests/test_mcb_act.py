@@ -71,9 +71,8 @@ def test_optimal_com_inside_support_polygon_and_shifts_against_the_load(act_on_s
 
 
 def test_optimal_com_of_one_foot_is_the_sole_centre(act_on_stand):
-    """(6.103) for a single flat foot: all CoP faces are closer than ``d_min`` there (the
-    control law's linear continuation has no curvature), so the optimum must come from
-    the exact barrier: the centre of the sole's CoP rectangle, p_x in [-0.08, 0.13] m
+    """(6.103) for a single flat foot, from the exact barrier (not the control law's
+    linear continuation below ``d_min``): the centre of the sole's CoP rectangle, p_x in [-0.08, 0.13] m
     about the sole site -> 2.5 cm ahead of it, p_y = 0 (to 1 mm), and the support wrench
     strictly inside P. (The continued potential's Newton steps diverged to ~1e4 m.)"""
     from wbc_bench.feasibility import feasible_wrench_polyhedron
@@ -114,8 +113,8 @@ def test_mcb_act_stands_like_mcb():
 
 @pytest.mark.slow
 def test_e9_mcb_act_leans_and_pushes_the_heavy_table():
-    """E9 (thesis: CoM +16.8 cm, hand forces 80 / 61 N): measured (seed 0) CoM +15.5 cm,
-    hand forces 71 / 70 N, table 6.3 cm; MCB 0.3 cm with no lean."""
+    """E9 (thesis: CoM +16.8 cm, hand forces 80 / 61 N): measured (seed 0) CoM +15.6 cm,
+    hand forces 72 / 71 N, table 5.7 cm; MCB 0.3 cm with no lean."""
     from wbc_bench.experiments import run_e9
 
     r = run_e9()
@@ -181,12 +180,10 @@ def test_optimal_com_is_found_wherever_the_robot_stands(act_on_stand):
     np.testing.assert_allclose(far, here + [5.0, 0.0], atol=2e-3)  # (the polyhedron at the world origin: 0.9 mm)
 
 
-@pytest.mark.xfail(reason="MCB-ACT's control potential continues 1/d_k linearly below d_min = 50 N (to keep "
-                          "(6.100) finite); on one foot every CoM-dependent face is nearer (25.7-33.6 N at the "
-                          "optimum), so the continued V_P is linear there: the gradient law (6.100)/(6.101) has no "
-                          "restoring stiffness on one foot (audit, session 12). A d_min relative to the polyhedron "
-                          "would fix it but moves every MCB-ACT result; not changed yet", strict=True)
 def test_control_potential_restores_the_com_on_one_foot(act_on_stand):
+    """The control law's V_P (6.99) with its continuation below ``d_min`` has a positive
+    definite Hessian at the one-foot optimum (6.103): the gradient law (6.100) restores
+    the CoM on one foot, as on two."""
     from wbc_bench.feasibility import feasible_wrench_polyhedron
 
     _, pol = act_on_stand
@@ -197,5 +194,28 @@ def test_control_potential_restores_the_com_on_one_foot(act_on_stand):
     none = (np.zeros((0, 6)), np.zeros((0, 3)))
     xy = pol.optimal_com(st.mass, *none, polys=(P,))
     _, _, H = pol.potential(st.mass, xy, *none, poly=P)
-    _, _, H2 = pol.potential(st.mass, pol.optimal_com(st.mass, *none), *none)  # both feet: 2728 / 1272 N/m
-    assert np.trace(H) > 0.1 * np.trace(H2)  # measured: ~1e-30 (linear: no restoring stiffness)
+    _, _, H2 = pol.potential(st.mass, pol.optimal_com(st.mass, *none), *none)  # both feet
+    # measured: one foot 0.40x the two feet's trace (eigenvalues 28 / 59 vs 68 / 146); with the
+    # fixed d_min = 50 N of sessions 6-12 ~1e-30 (linear: no restoring stiffness on one foot)
+    assert np.trace(H) > 0.1 * np.trace(H2)
+    assert np.all(np.linalg.eigvalsh(H) > 0.0)  # restoring in every horizontal direction
+    # each polyhedron has its own d_min: half its nearest face's distance at the optimum
+    d = pol._slice(st.mass, *none, P)
+    assert pol._d_min_for(st.mass, P) == pytest.approx(0.5 * (d[0] - d[1] @ xy).min())
+    assert 0.4 < pol._d_min_for(st.mass, P) / pol.d_min < 0.6  # one foot ~half of two feet's
+
+
+@pytest.mark.parametrize("kwargs", [{"d_min": 0.0}, {"d_min": -5.0}, {"d_min_ratio": 0.0}, {"d_min_ratio": 1.0}])
+def test_d_min_arguments_are_validated(kwargs):
+    env = gym.make("wbc_bench/Stand-v0", episode_seconds=1.0)
+    with pytest.raises(ValueError, match="d_min"):
+        make_policy("mcb_act", env, **kwargs)
+
+
+def test_a_fixed_d_min_is_used_for_every_polyhedron():
+    env = gym.make("wbc_bench/Stand-v0", episode_seconds=1.0)
+    pol = make_policy("mcb_act", env, d_min=50.0)
+    obs, _ = env.reset(seed=0)
+    pol.reset()
+    pol(obs)
+    assert pol.d_min == 50.0
