@@ -63,7 +63,8 @@ Info keys added
     ``platform_angle`` (rad) pitch of the plate (positive: toes down),
     ``platform_angle_cmd`` (rad) the servo's target gain * theta_sway (before the lag and
     the clamp), ``sway_angle`` (rad) theta_sway, ``kick_force`` (3,) push on the torso now
-    (N, world).
+    (N, world), ``platform_pos`` (3,) / ``platform_quat`` (4,) the plate's pose (the
+    scorers measure slip and CoP in its frame).
 
 Version history
     v0 — initial version.
@@ -201,4 +202,6 @@ class BodySwayPlatformEnv(MultiContactBalanceEnv):
             "platform_angle_cmd": float(self._cmd),
             "sway_angle": float(self._sway),
             "kick_force": self._kick_now.copy(),
+            "platform_pos": self.data.xpos[self._plate].copy(),
+            "platform_quat": self.data.xquat[self._plate].copy(),
         }

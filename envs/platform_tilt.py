@@ -39,7 +39,8 @@ Arguments (besides those of :class:`~wbc_bench.envs.base.EnvConfig`)
 Info keys added
     ``platform_angle`` (rad) measured hinge angle, ``platform_angle_cmd`` (rad) the
     profile value, ``platform_angvel`` (rad/s) the profile's angular velocity,
-    ``platform_quat`` (4,) the plate's world orientation (w, x, y, z).
+    ``platform_pos`` (3,) / ``platform_quat`` (4,) the plate body's world pose (w, x, y,
+    z; the scorers measure slip and CoP in its frame).
 
 Version history
     v0 — initial version.
@@ -101,5 +102,6 @@ class PlatformTiltEnv(MovingPlatformEnv):
             "platform_angle": p["q"],
             "platform_angle_cmd": p["cmd"],
             "platform_angvel": p["cmd_vel"],
+            "platform_pos": self.data.xpos[self._pbody].copy(),
             "platform_quat": self.data.xquat[self._pbody].copy(),
         }

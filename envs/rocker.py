@@ -80,7 +80,10 @@ Info keys added
     driven profile's angle now (0 when passive), ``board_drive_velocity`` (rad/s) its
     velocity (0 when passive or at rest: the scorers' perturbation window), ``board_axis`` (3,) hinge axis (world),
     ``foot_lift`` (m) height of the supported sole site (left, or the midpoint) above its
-    initial height.
+    initial height, ``platform_pos`` (3,) / ``platform_quat`` (4,) the board's pose (its
+    hinge origin, w x y z) and ``platform_contacts`` (k,) which contact frames stand on it
+    (the scorers measure those frames' slip, and the CoP when both feet are on it, in the
+    board's frame).
 
 Version history
     v0 — initial version.
@@ -238,6 +241,7 @@ class RockerEnv(MultiContactBalanceEnv):
         self._driven = c.drive == "flip"
         feet = ("left_foot",) if c.variant == "left_foot" else ("left_foot", "right_foot")
         self._sup_sites = [m.site(self.robot_spec.contact(n).site).id for n in feet]
+        self._on_board = np.array([n in feet for n in self.contact_frame_names])
         self._ref = self._ref_vel = 0.0
         self._z0 = float(c.board_height)
 
@@ -335,4 +339,7 @@ class RockerEnv(MultiContactBalanceEnv):
             "board_drive_velocity": float(self._ref_vel),
             "board_axis": self._axis.copy(),
             "foot_lift": z - self._z0,
+            "platform_pos": d.xpos[self._board].copy(),
+            "platform_quat": d.xquat[self._board].copy(),
+            "platform_contacts": self._on_board.copy(),
         }

@@ -74,7 +74,7 @@ def test_mcb_holds_50_kg_and_drops_55_kg():
     the box stopped colliding with the forearms, their penetration contacts carried part
     of the load and MCB "held" 57.5 kg.)"""
     term, info, drop = _handover("mcb", 50.0)
-    assert not term and drop < 0.05
+    assert not term and drop < 0.04  # measured 2.8 cm
     term, info, _ = _handover("mcb", 55.0)
     assert term and info["box_dropped"] and info["fallen"]
     assert info["box_drop"] > 0.10

@@ -144,6 +144,7 @@ def test_standing_statics_match_weight():
     cop_world = (fz_f[:, None] * (x_feet[:, :2] + cop)).sum(axis=0) / fz_f.sum()
     assert np.linalg.norm(cop_world - info["com_pos"][:2]) < 0.005
     assert np.all((cop[:, 0] > -0.08) & (cop[:, 0] < 0.13))
+    assert np.all(np.abs(cop[:, 1]) < 0.045)
 
 
 def test_privileged_base_state_is_the_pelvis_frame():

@@ -150,12 +150,14 @@ def cqp_residual(contacts, F_c, x_c):
 
 
 def assert_polygon_matches_lp(contacts, poly, n_dirs=24, atol=1e-6):
+    """The polygon's support function equals the LP's in ``n_dirs`` directions (the
+    polygon must be bounded: unbounded cases are tested on their own)."""
+    assert poly.bounded and np.isfinite(poly.area)
     for a in np.linspace(0, 2 * np.pi, n_dirs, endpoint=False):
         u = np.array([np.cos(a), np.sin(a)])
         ref = lp_polygon_support(contacts, u)
-        if poly.bounded:
-            got = float((poly.vertices @ u).max())
-            assert got == pytest.approx(ref, abs=atol), (a, got, ref)
+        got = float((poly.vertices @ u).max())
+        assert got == pytest.approx(ref, abs=atol), (a, got, ref)
 
 
 # ------------------------------------------------------------ fixtures

@@ -96,11 +96,22 @@ def test_robust_to_sensor_noise():
 
 
 def test_privileged_state_ablation_matches_estimate():
-    """With rigid-ish feet the estimator and the true base state give the same behaviour."""
-    term_e, log_e, *_ = _run(2.0)
-    term_p, log_p, *_ = _run(2.0, privileged=True, policy_kwargs={"privileged": True})
-    assert not term_e and not term_p
-    assert abs(log_e["com_err"][-1] - log_p["com_err"][-1]) < 0.002
+    """With rigid-ish feet the estimator and the true base state give the same behaviour:
+    the true CoM trajectories of the two runs agree at every tick to < 1 mm (measured:
+    0.46 mm at most over 2 s, seed 0)."""
+    com = {}
+    for priv in (False, True):
+        env = gym.make("wbc_bench/Stand-v0", episode_seconds=2.0, privileged=priv)
+        pol = make_policy("mcb", env, privileged=priv)
+        obs, _ = env.reset(seed=0)
+        pol.reset()
+        c, term, trunc = [], False, False
+        while not (term or trunc):
+            obs, _, term, trunc, info = env.step(pol(obs))
+            c.append(info["com_pos"])
+        assert not term
+        com[priv] = np.array(c)
+    assert np.abs(com[False] - com[True]).max() < 1e-3
 
 
 def test_rejects_pd_mode():

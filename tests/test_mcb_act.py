@@ -120,10 +120,10 @@ def test_e9_mcb_act_leans_and_pushes_the_heavy_table():
     r = run_e9()
     assert r.survived
     vals = {q: v for q, _, v, _ in r.rows}
-    assert vals["MCB-ACT: CoM moves forward (max)"] > 10.0
+    assert vals["MCB-ACT: CoM moves forward (max)"] > 13.0
     assert vals["MCB-ACT: table pushed"] > 3.0
     assert vals["MCB: table pushed"] < 1.0
-    assert vals["MCB-ACT: hand forces (max, left / right)"] > 50.0
+    assert vals["MCB-ACT: hand forces (max, left / right)"] > 60.0
 
 
 def test_e9_short_mcb_act_leans_forward_when_pushing():
@@ -213,9 +213,16 @@ def test_d_min_arguments_are_validated(kwargs):
 
 
 def test_a_fixed_d_min_is_used_for_every_polyhedron():
+    from wbc_bench.feasibility import feasible_wrench_polyhedron
+
     env = gym.make("wbc_bench/Stand-v0", episode_seconds=1.0)
     pol = make_policy("mcb_act", env, d_min=50.0)
     obs, _ = env.reset(seed=0)
     pol.reset()
     pol(obs)
     assert pol.d_min == 50.0
+    st = pol._last_state
+    i = pol.ee.index("left_foot")
+    one_foot = feasible_wrench_polyhedron([(pol.contact_models[i], st.frame_rot["left_foot"].copy(),
+                                            st.frame_pos["left_foot"].copy())])
+    assert pol._d_min_for(st.mass, one_foot) == 50.0  # not relative: the same on one foot

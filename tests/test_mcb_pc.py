@@ -151,7 +151,7 @@ def test_e5_mcb_pc_drains_energy_and_rides_along(e5):
     the mean support velocity weights both feet equally)."""
     r = e5.trace["results"]
     assert e5.survived
-    assert r["MCB-PC"]["E"] < -5.0
+    assert r["MCB-PC"]["E"] < -15.0  # measured -24.3 J (seed 0)
     assert r["MCB-PC"]["E"] < r["MCB"]["E"]
     assert 0.4 < r["MCB-PC"]["setpoint_dz"] / r["MCB-PC"]["foot_dz"] < 0.6
     assert r["MCB"]["setpoint_dz"] == 0.0  # MCB keeps its setpoints
@@ -159,7 +159,7 @@ def test_e5_mcb_pc_drains_energy_and_rides_along(e5):
 
 @pytest.mark.xfail(reason="E5 hardware: MCB injects +11.4 J; in simulation its net energy is about "
                           "-1.3 J (no net injection; the active element's own integral is +0.2 J: the commanded foot "
-                          "force differs by only 7 N between the board's up and down strokes): not reproduced", strict=False)
+                          "force differs by only 7 N between the board's up and down strokes): not reproduced", strict=True)
 def test_e5_mcb_injects_energy(e5):
     assert e5.trace["results"]["MCB"]["E"] > 0.0
 
@@ -350,7 +350,7 @@ def test_e7_mcb_pc_equals_mcb_while_the_tanks_have_energy(e7):
     (measured: 9934 ticks, difference 0.0); in the second after, they differ (by up to
     0.044 tau_max)."""
     n = e7.trace["n_full"]
-    assert n > 1500  # the 0.5 s settling + more than 1 s of the experiment
+    assert n > 5000  # the 0.5 s settling + more than 4.5 s of the experiment (measured 9934)
     assert np.max(e7.trace["da"][:n]) <= 1e-12
     assert _row(e7, "  ... in the 1 s after") > 1e-3
 
@@ -364,14 +364,14 @@ def test_e7_y_tank_empties_first_then_the_com_moves_sideways(e7):
     cm)."""
     tr, T = e7.trace, e7.trace["times"]
     t, off = tr["t"], tr["offset"]
-    assert T["y"] < 12.0
+    assert 5.0 < T["y"] < 11.5  # measured 9.4 s
     assert not T["x"] <= T["y"] and not T["z"] <= T["y"]  # NaN: the tank did not empty
     assert np.all(off[t < T["y"], 1] == 0.0)
     assert np.all(off[:, 0] == 0.0) and np.all(off[:, 2] == 0.0)  # x, z tanks never empty
     dy_set = off[np.searchsorted(t, T["y"] + 1.0), 1]
     dy_com, dy_cop = _row(e7, "CoM y shift 1 s"), _row(e7, "CoP y shift 1 s")  # cm
     assert abs(dy_set) > 5e-4
-    assert 0.05 < abs(dy_com) < 5.0 and 0.05 < abs(dy_cop) < 5.0
+    assert 0.05 < abs(dy_com) < 1.0 and 0.05 < abs(dy_cop) < 1.0  # cm (measured 0.11 / 0.15)
     assert np.sign(dy_com) == np.sign(dy_set) == np.sign(dy_cop)
 
 
@@ -436,13 +436,13 @@ def test_e6_numbers_are_finite_and_mcb_stands_still(e6):
         assert np.isfinite(d["tilt_max"])
     m = r["MCB"]
     _assert_stands_bounded(m)
-    assert np.max(m["com_ptp"]) < 0.5 and np.max(m["tilt_ptp"]) < 1.0  # cm, deg
+    assert np.max(m["com_ptp"]) < 0.2 and np.max(m["tilt_ptp"]) < 1.0  # cm, deg (measured 0.05 cm here)
 
 
 @pytest.mark.xfail(reason="E6 hardware: MCB oscillates with a growing amplitude (2.6 cm, 10 deg) and is "
                           "unstable; in simulation it stands still on the mats (CoM < 0.1 cm, tilt < 0.6 deg "
                           "peak-to-peak with the sensor noise, < 0.1 deg without; decaying): not reproduced, see "
-                          "docs/envs.md", strict=False)
+                          "docs/envs.md", strict=True)
 def test_e6_mcb_oscillation_grows(e6):
     m = e6.trace["results"]["MCB"]
     assert np.max(m["com_ptp_last"]) > 1.5 * np.max(m["com_ptp_first"])
@@ -456,7 +456,7 @@ def test_e6_mcb_pc_survives_the_first_seconds(e6):
     before the sliding-mode discretisation of (6.93), at 3.2 s)."""
     p = e6.trace["results"]["MCB-PC"]
     assert not p["fell"]
-    assert np.max(p["com_ptp"]) < 5.0  # cm
+    assert np.max(p["com_ptp"]) < 0.6  # cm (measured 0.18 cm in these 5 s)
 
 
 @pytest.mark.slow

@@ -42,6 +42,20 @@ def test_driven_board_follows_the_profile_and_lifts_the_foot():
     assert ref.max() == pytest.approx(math.radians(10.8), abs=1e-4)
     lift = np.array([i["foot_lift"] for i in log])
     assert lift.max() == pytest.approx(0.30 * math.sin(math.radians(10.8)), abs=0.005)
+    # the board's pose in info: the left sole (the only frame on the board) stays put in the
+    # board's frame while it rises 5.6 cm in the world (what the slip PI measures)
+    from wbc_bench.scoring.pis import to_surface_frame
+
+    names = gym.make("wbc_bench/Rocker-v0").unwrapped.contact_frame_names
+    on = log[0]["platform_contacts"]
+    assert [n for n, o in zip(names, on) if o] == ["left_foot"]
+    X = np.array([i["contact_pos"] for i in log])
+    Xs, _ = to_surface_frame(X, np.array([i["platform_pos"] for i in log]),
+                             np.array([i["platform_quat"] for i in log]), on_surface=on)
+    left = names.index("left_foot")
+    assert np.ptp(X[:, left, 2]) > 0.05
+    assert np.abs(Xs[:, left] - Xs[0, left]).max() < 1e-3
+    np.testing.assert_array_equal(Xs[:, ~on], X[:, ~on])  # the pedestal foot: world frame
 
 
 def test_passive_board_is_free():

@@ -229,6 +229,25 @@ def test_contact_slip_relative_to_a_moving_surface():
     assert pis.contact_slip(X2, A, o, q) == pytest.approx(0.004, abs=1e-9)
 
 
+def test_contact_slip_only_moves_the_frames_on_the_surface():
+    """A rocker under the left foot only: the left foot rides on the board (no slip), the
+    right foot on the fixed pedestal slides 3 mm — in the world frame, not the board's."""
+    T = 100
+    s = np.linspace(0, 1, T)
+    pitch = np.radians(10.0) * s
+    q = np.stack([np.cos(pitch / 2), 0 * s, np.sin(pitch / 2), 0 * s], 1)
+    o = np.broadcast_to([-0.3, 0.0, 0.0], (T, 3))  # the hinge 30 cm behind the feet
+    R = pis.quat_to_matrix(q)
+    left = o + R @ np.array([0.6, 0.1, 0.0])
+    right = np.stack([0.3 + 0.003 * s, -0.1 + 0 * s, 0 * s], 1)
+    X = np.stack([left, right], 1)
+    A = np.ones((T, 2), bool)
+    on = np.array([True, False])
+    assert pis.contact_slip(X, A, o, q, on_surface=on) == pytest.approx(0.003, abs=1e-9)
+    assert pis.contact_slip(X, A, o, q) > 0.005  # all in the board's frame: the right foot "moves" ~6 mm
+    assert pis.contact_slip(X, A) > 0.009  # all in the world: the left foot "moves" 0.6 (1 - cos 10 deg)
+
+
 def test_contact_wrench_margin_equals_the_model_margin():
     rng = np.random.default_rng(1)
     models = [RectangularContact(-0.08, 0.13, -0.045, 0.045, 0.5, 0.0), PointContact(0.0)]

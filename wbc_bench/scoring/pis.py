@@ -362,22 +362,24 @@ def quat_to_matrix(q: ArrayLike) -> Array:
 
 
 def to_surface_frame(pos: ArrayLike, surface_pos: ArrayLike | None = None, surface_quat: ArrayLike | None = None,
-                     wrench: ArrayLike | None = None) -> tuple[Array, Array | None]:
+                     wrench: ArrayLike | None = None, on_surface: ArrayLike | None = None) -> tuple[Array, Array | None]:
     """Frame positions (and world-aligned wrenches at them) in the frame of a moving
     support surface: ``p_rel = R_s^T (p - x_s)``, ``(f, tau)_rel = (R_s^T f, R_s^T tau)``
     (what a force plate fixed to the surface measures); unchanged where the surface pose
-    is not given.
+    is not given, and for the frames that do not stand on it (``on_surface``).
 
     Args:
         pos: (T, k, 3) frame positions (``info["contact_pos"]``).
         surface_pos: optional (T, 3) surface origin (``info["platform_pos"]``).
         surface_quat: optional (T, 4) surface orientation (w, x, y, z) (``info["platform_quat"]``).
         wrench: optional (T, k, 6) world-aligned wrenches at ``pos`` (``info["contact_wrench"]``).
+        on_surface: optional (k,) mask of the frames on the surface (``info["platform_contacts"]``;
+            default: all): e.g. the rocker under one foot, the other on a fixed pedestal.
     Returns:
         (positions, wrenches or None) in the surface frame.
     """
-    X = np.asarray(pos, dtype=float)
-    W = None if wrench is None else np.asarray(wrench, dtype=float)
+    X0 = X = np.asarray(pos, dtype=float)
+    W0 = W = None if wrench is None else np.asarray(wrench, dtype=float)
     if surface_pos is not None:
         X = X - np.asarray(surface_pos, dtype=float)[:, None, :]
     if surface_quat is not None:
@@ -386,11 +388,19 @@ def to_surface_frame(pos: ArrayLike, surface_pos: ArrayLike | None = None, surfa
         if W is not None:
             W = np.concatenate([np.einsum("tji,tkj->tki", R, W[..., :3]),
                                 np.einsum("tji,tkj->tki", R, W[..., 3:])], axis=-1)
+    if on_surface is not None and (surface_pos is not None or surface_quat is not None):
+        off = ~np.asarray(on_surface, dtype=bool)
+        if off.any():
+            X = X.copy()
+            X[:, off] = X0[:, off]
+            if W is not None:
+                W = W.copy()
+                W[:, off] = W0[:, off]
     return X, W
 
 
 def contact_slip(pos: ArrayLike, active: ArrayLike, surface_pos: ArrayLike | None = None,
-                 surface_quat: ArrayLike | None = None) -> float:
+                 surface_quat: ArrayLike | None = None, on_surface: ArrayLike | None = None) -> float:
     """Support-contact slip: max horizontal displacement of an active frame from its touchdown (m).
 
     For each frame and each interval in which it is active, the horizontal distance of the
@@ -405,9 +415,11 @@ def contact_slip(pos: ArrayLike, active: ArrayLike, surface_pos: ArrayLike | Non
         active: (T, k) ``info["contact_active"]``.
         surface_pos: optional (T, 3) surface origin (``info["platform_pos"]``).
         surface_quat: optional (T, 4) surface orientation (w, x, y, z) (``info["platform_quat"]``).
+        on_surface: optional (k,) mask of the frames on the surface (default: all; the
+            others' slip is measured in the world frame).
     Unit: m. Source: wbc-bench (issue [D]; feet must not slide, thesis 3.4).
     """
-    X, _ = to_surface_frame(pos, surface_pos, surface_quat)
+    X, _ = to_surface_frame(pos, surface_pos, surface_quat, on_surface=on_surface)
     A = np.asarray(active, dtype=bool)
     T = X.shape[0]
     if T == 0 or not A.any():
@@ -574,8 +586,9 @@ def episode_pis(tr: dict[str, np.ndarray], *, feet: Sequence[int], models: Seque
             ``contact_pos`` (T,k,3), ``contact_active`` (T,k), ``tau_ratio_max``,
             ``energy_abs``, ``energy_in`` (T,), ``clip_count`` (T,); optional
             ``platform_pos`` (T,3) / ``platform_quat`` (T,4) of a moving support surface
-            (the slip PI is then measured relative to it; the orientation is used only
-            together with the position).
+            and ``platform_contacts`` (T,k) (the frames on it; default all): the slip PI
+            is then measured relative to it, and the CoP PIs too when both feet stand on
+            it (the orientation is used only together with the position).
         feet: indices (into the k contact frames) of the left and right support feet.
         models: the measured contact model of each contact frame.
         cop_rate_hz: CoP sampling rate of the CoP PIs (every control mode is scored on
@@ -606,11 +619,14 @@ def episode_pis(tr: dict[str, np.ndarray], *, feet: Sequence[int], models: Seque
     q = slice(min(int(np.searchsorted(t, settle_s - 1e-9)), len(t) - 1), None)  # after the settle window
     act = tr["contact_active"][q]
     # relative to a moving surface only when its origin is known (a rotation about an
-    # unknown origin would add a spurious displacement): the CoP a force plate on the
-    # platform measures (BEAT), and the slip on it
+    # unknown origin would add a spurious displacement): the slip of each frame on the
+    # surface under it, and the CoP a force plate on the platform measures (BEAT) when
+    # both feet stand on it (else — one foot on a rocker, one on a pedestal — in the world)
     surface = (tr["platform_pos"][q], tr["platform_quat"][q] if "platform_quat" in tr else None) \
         if "platform_pos" in tr else (None, None)
-    pos_s, wrench_s = to_surface_frame(pos[q][:, fi], *surface, wrench=tr["contact_wrench"][q][:, fi])
+    on = np.asarray(tr["platform_contacts"][0], bool) if "platform_contacts" in tr else np.ones(pos.shape[1], bool)
+    cop_surface = surface if on[fi].all() else (None, None)
+    pos_s, wrench_s = to_surface_frame(pos[q][:, fi], *cop_surface, wrench=tr["contact_wrench"][q][:, fi])
     cop, _ = net_cop(wrench_s, pos_s, act[:, fi])
     cop = cop[decimate(t[q], cop_rate_hz)]
     pl, plap, plml = cop_path_length(cop, e_ap, e_ml)
@@ -632,7 +648,7 @@ def episode_pis(tr: dict[str, np.ndarray], *, feet: Sequence[int], models: Seque
         "cop_path_length_ap_m": plap,
         "cop_path_length_ml_m": plml,
         "cop_ellipse_area_m2": ea,
-        "contact_slip_max_m": contact_slip(pos[q], act, *surface),
+        "contact_slip_max_m": contact_slip(pos[q], act, *surface, on_surface=on),
         "contact_margin_min_N": margin,
         "contact_violation_frac": viol,
         "tau_ratio_max": max_torque_ratio(tr["tau_ratio_max"][steps]),

@@ -31,7 +31,9 @@ Quantities the env's ``info`` does not carry are taken as follows:
   number or an array with a non-zero entry); without one, the rest posture and the
   perturbation end are the reset sample;
 * the pose of a moving support surface (``info["platform_pos"]``/``["platform_quat"]``
-  when the env provides them): the slip PI is measured relative to that surface;
+  when the env provides them, with ``info["platform_contacts"]``, the (k,) mask of the
+  contact frames on it, if not all are): the slip and (both feet on it) CoP PIs are
+  measured relative to that surface;
 * with ``keep_trajectory=True`` also the encoder angles/velocities from the observation
   (``joint_pos``/``joint_vel``) for the EUROBENCH export; :attr:`last_trajectory` then
   holds the arrays of the last finished episode.
@@ -57,7 +59,7 @@ DEFAULT_PERTURBATION_KEYS: tuple[str, ...] = (
 )
 
 #: ``info`` keys with the pose of a moving support surface (the slip PI is measured relative to it).
-SURFACE_KEYS: tuple[str, ...] = ("platform_pos", "platform_quat")
+SURFACE_KEYS: tuple[str, ...] = ("platform_pos", "platform_quat", "platform_contacts")
 
 _STEP_KEYS = ("time", "com_pos", "com_vel", "base_pos", "base_quat", "contact_wrench", "contact_wrench_local",
               "contact_pos", "cop", "contact_active", "fallen", "tau", "tau_ratio_max", "energy_abs",
