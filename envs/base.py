@@ -83,7 +83,7 @@ from wbc_bench.envs.scene import build_scene, finalize_scene
 
 _DSBL_SENSOR = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
 
-__all__ = ["EnvConfig", "MultiContactBalanceEnv", "tolerance"]
+__all__ = ["EnvConfig", "MultiContactBalanceEnv", "tolerance", "check_range"]
 
 #: Sensor noise standard deviations at ``sensor_noise=1`` (realistic for TORO-class
 #: hardware: link-side encoders, torque sensors, a tactical-grade IMU, ankle F/T).
@@ -231,6 +231,15 @@ def _after_constraints(force, vel, F, V, full, cfrc_ext, frame_body, com, site_x
         contact_wrenches_kernel(cfrc_ext, frame_body, com, site_xpos, frame_site, W)
 
 
+def check_range(name: str, value: float, lo: float, hi: float, unit: str = "") -> None:
+    """Raise ``ValueError`` naming the kwarg, its value and the allowed range [lo, hi]
+    unless ``value`` is a finite number in it (NaN fails: checked positively)."""
+    u = f" {unit}" if unit else ""
+    if isinstance(value, bool) or not (isinstance(value, (int, float, np.integer, np.floating))
+                                       and math.isfinite(value) and lo <= value <= hi):
+        raise ValueError(f"{name}={value}{u} outside [{lo}, {hi}]{u}")
+
+
 @dataclass
 class EnvConfig:
     """Keyword arguments of :class:`MultiContactBalanceEnv` (all have defaults).
@@ -250,7 +259,8 @@ class EnvConfig:
             the nominal model): robustness against model errors.
         sensor_noise: multiplies :data:`SENSOR_NOISE_STD` (0 = ideal sensors).
         joint_friction_scale: scales the joints' dry friction.
-        fall_height: pelvis height below which the robot has fallen (m).
+        fall_height: pelvis height below which the robot has fallen (m; < 0.9, <= 0
+            turns the height criterion off).
         allowed_contacts: contact frames that may touch the ground without a fall.
         info_level: ``"full"`` (every info key, what scorers need) or ``"minimal"``
             (no contact wrenches/CoP/torques: faster steps for RL training).
@@ -286,8 +296,8 @@ class EnvConfig:
             self.frame_skip = 1 if self.control == "torque" else 20
         if int(self.frame_skip) != self.frame_skip or self.frame_skip < 1:
             raise ValueError(f"frame_skip={self.frame_skip} must be a positive integer")
-        if self.episode_seconds <= 0:
-            raise ValueError(f"episode_seconds={self.episode_seconds} must be > 0")
+        if not (math.isfinite(self.episode_seconds) and self.episode_seconds > 0):
+            raise ValueError(f"episode_seconds={self.episode_seconds} must be finite and > 0")
         if self.render_mode not in (None, "rgb_array", "human"):
             raise ValueError(f"render_mode={self.render_mode!r}; valid: None, 'rgb_array', 'human'")
         for name in ("width", "height"):  # the rendered image's size in pixels
@@ -295,8 +305,15 @@ class EnvConfig:
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
                 raise ValueError(f"{name}={v!r} must be a positive integer (the rendered image's pixels)")
         for name in ("init_noise", "sensor_noise", "joint_friction_scale", "pd_action_scale"):
-            if getattr(self, name) < 0:
-                raise ValueError(f"{name}={getattr(self, name)} must be >= 0")
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0):  # (NaN < 0 is False: checked positively)
+                raise ValueError(f"{name}={v} must be finite and >= 0")
+        # the pelvis stands ~0.95 m high in the stand keyframe: a threshold above 0.9 m
+        # would end every episode at once (<= 0: the height criterion is off, the
+        # forbidden-contact one stays)
+        if not (math.isfinite(self.fall_height) and self.fall_height < 0.9):
+            raise ValueError(f"fall_height={self.fall_height} m must be finite and < 0.9 (the pelvis height "
+                             "below which the robot has fallen; <= 0: height criterion off)")
         if not (0.5 <= self.mass_scale <= 2.0):
             raise ValueError(f"mass_scale={self.mass_scale} outside [0.5, 2.0]")
         if self.info_level not in ("full", "minimal"):

@@ -80,7 +80,8 @@ import mujoco
 import numpy as np
 
 from wbc_bench.envs.base import EnvConfig, MultiContactBalanceEnv
-from wbc_bench.envs.compliant_mat import TorsoKick, _check_range
+from wbc_bench.envs.base import check_range
+from wbc_bench.envs.compliant_mat import TorsoKick
 from wbc_bench.envs.stance import use_exact_friction
 from wbc_bench.envs.rocker import DRIVEN_ARMATURE, PrescribedJoint
 from wbc_bench.robot import ANKLE_HEIGHT, WORLD_CONAFFINITY, WORLD_CONTYPE
@@ -105,14 +106,16 @@ class BodySwayConfig(EnvConfig):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        _check_range("gain", self.gain, 0.0, 10.0, "")
-        _check_range("servo_time_constant", self.servo_time_constant, 0.005, 1.0, "s")
-        _check_range("max_angle", self.max_angle, 1.0, 30.0, "deg")
-        _check_range("platform_height", self.platform_height, 0.05, 0.5, "m")
-        _check_range("kick_impulse", self.kick_impulse, -100.0, 100.0, "N s")
-        _check_range("kick_duration", self.kick_duration, 0.02, 0.5, "s")
+        check_range("gain", self.gain, 0.0, 10.0, "")
+        check_range("servo_time_constant", self.servo_time_constant, 0.005, 1.0, "s")
+        check_range("max_angle", self.max_angle, 1.0, 30.0, "deg")
+        check_range("platform_height", self.platform_height, 0.05, 0.5, "m")
+        check_range("kick_impulse", self.kick_impulse, -100.0, 100.0, "N s")
+        check_range("kick_duration", self.kick_duration, 0.02, 0.5, "s")
         if not (math.isfinite(self.kick_time) and self.kick_time >= 0.0):
             raise ValueError(f"kick_time={self.kick_time} s must be finite and >= 0")
+        if self.kick_impulse != 0.0 and self.kick_time >= self.episode_seconds:
+            raise ValueError(f"kick_time={self.kick_time} s outside [0, episode_seconds={self.episode_seconds}) s")
 
 
 class BodySwayPlatformEnv(MultiContactBalanceEnv):
@@ -184,7 +187,7 @@ class BodySwayPlatformEnv(MultiContactBalanceEnv):
         th1 = min(self._lim, max(-self._lim, th1))
         self.hinge.apply(d, th0, th1)
         self._theta = th1
-        f = self.kick.force(d.time)
+        f = self.kick.force(d.time, self.dt_physics)
         d.xfrc_applied[self._torso, 0:3] = f
         self._kick_now = f
 

@@ -9,9 +9,12 @@ given. The trajectory starts at the CoM of the robot at reset.
 The env defines the motion and hands it to tracking controllers through the trajectory
 interface of Table 6.2 (:meth:`CoMTrackingEnv.trajectory`, a
 :class:`~wbc_bench.trajectory.TaskTrajectory` with the CoM's desired position, velocity
-and acceleration). Learned agents see the desired CoM position and velocity relative to
-the actual CoM in the observation key ``com_target`` (6,), so that the task is
-observable without privileged state.
+and acceleration). Learned agents see the command in the observation key ``com_target``
+(6,): the desired CoM position relative to the stance origin (the soles' midpoint of the
+``stand`` keyframe, world-aligned) and its desired velocity. Not its error: desired minus
+actual CoM would hand the agent the true CoM state, noise-free, without
+``privileged=True`` (until session 13 it did); its own CoM is for it to estimate from
+the sensors, as the reference controllers do.
 
 Arguments (besides :class:`~wbc_bench.envs.base.EnvConfig`)
     ============== ======= ========== ===========================================
@@ -38,7 +41,7 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
-from wbc_bench.envs.base import EnvConfig, MultiContactBalanceEnv
+from wbc_bench.envs.base import EnvConfig, MultiContactBalanceEnv, check_range
 from wbc_bench.trajectory import FrameTrajectory, TaskTrajectory
 
 __all__ = ["CoMTrackingConfig", "CoMTrackingEnv"]
@@ -62,8 +65,7 @@ class CoMTrackingConfig(EnvConfig):
         if not (0.0 < self.frequency <= 3.0):
             raise ValueError(f"frequency={self.frequency} outside (0, 3] Hz")
         for n in ("ramp_seconds", "hold_seconds", "start_seconds"):
-            if getattr(self, n) < 0:
-                raise ValueError(f"{n}={getattr(self, n)} must be >= 0")
+            check_range(n, getattr(self, n), 0.0, 600.0, "s")
 
 
 class CoMTrackingEnv(MultiContactBalanceEnv):
@@ -75,15 +77,15 @@ class CoMTrackingEnv(MultiContactBalanceEnv):
     def __init__(self, **kwargs: Any) -> None:
         self._com0 = np.zeros(3)
         super().__init__(**kwargs)
+        self._origin = np.asarray(self.stance_origin, float)
 
     def _extra_obs_spaces(self) -> dict[str, spaces.Box]:
         return {"com_target": spaces.Box(-np.inf, np.inf, (6,), np.float64)}
 
     def _extra_obs(self) -> dict[str, np.ndarray]:
-        """Desired minus actual CoM position and velocity (the task, made observable)."""
+        """The desired CoM position relative to the stance origin and its velocity (the command)."""
         x, v, _ = self._profile(self.data.time)
-        sd = self.data.sensordata
-        return {"com_target": np.concatenate([self._com0 + x - sd[self._com_sl], v - sd[self._comvel_sl]])}
+        return {"com_target": np.concatenate([self._com0 + x - self._origin, v])}
 
     def _profile(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Offset of the desired CoM from its start, its velocity and acceleration."""

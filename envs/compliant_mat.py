@@ -150,7 +150,8 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from wbc_bench.envs.base import EnvConfig, MultiContactBalanceEnv
+from wbc_bench.envs.base import EnvConfig, MultiContactBalanceEnv, check_range
+from wbc_bench.envs.push import push_force_step
 from wbc_bench.envs.scene import add_static_box
 from wbc_bench.envs.stance import stance_width_posture
 from wbc_bench.robot import FOOT_LENGTH, FOOT_WIDTH, HIP_Y, SOLE_PX, TORO_MASS
@@ -192,10 +193,15 @@ class TorsoKick:
     duration: float
     direction: tuple[float, float, float] = (0.0, -1.0, 0.0)
 
-    def force(self, t: float) -> np.ndarray:
-        if self.impulse > 0.0 and self.start <= t < self.start + self.duration:
-            return np.asarray(self.direction, float) * (self.impulse / self.duration)
-        return np.zeros(3)
+    def force(self, t: float, dt: float) -> np.ndarray:
+        """The pulse's mean force over the physics step [t, t + dt), with t taken on the
+        step grid (``data.time`` accumulates rounding): the steps deliver the impulse
+        exactly (Push-v0's :func:`~wbc_bench.envs.push.push_force_step`). Comparing the
+        raw ``data.time`` with the window counted 101 steps of a 0.1 s kick at t = 1 s."""
+        if self.impulse <= 0.0:
+            return np.zeros(3)
+        mag = push_force_step("rect", self.impulse, self.duration, self.start, round(t / dt) * dt, dt)
+        return np.asarray(self.direction, float) * mag
 
 
 class FoamBed:
@@ -469,28 +475,21 @@ class CompliantMatConfig(EnvConfig):
         super().__post_init__()
         if self.variant not in MAT_VARIANTS:
             raise ValueError(f"variant={self.variant!r}; valid: {list(MAT_VARIANTS)}")
-        _check_range("stiffness", self.stiffness, 20.0, 2000.0, "kPa")
-        _check_range("damping", self.damping, 0.0, 50.0, "kPa s")
-        _check_range("thickness", self.thickness, 0.04, 0.5, "m")
-        _check_range("tile_size", self.tile_size, 0.02, 0.03, "m")
-        _check_range("kick_impulse", self.kick_impulse, 0.0, 200.0, "N s")
-        _check_range("kick_duration", self.kick_duration, 0.02, 0.5, "s")
-        _check_range("max_foot_tilt", self.max_foot_tilt, 10.0, 90.0, "deg")
-        _check_range("stance_width", self.stance_width, 0.16, 0.40, "m")
-        _check_range("poisson_ratio", self.poisson_ratio, 0.0, 0.45, "")
+        check_range("stiffness", self.stiffness, 20.0, 2000.0, "kPa")
+        check_range("damping", self.damping, 0.0, 50.0, "kPa s")
+        check_range("thickness", self.thickness, 0.04, 0.5, "m")
+        check_range("tile_size", self.tile_size, 0.02, 0.03, "m")
+        check_range("kick_impulse", self.kick_impulse, 0.0, 200.0, "N s")
+        check_range("kick_duration", self.kick_duration, 0.02, 0.5, "s")
+        check_range("max_foot_tilt", self.max_foot_tilt, 10.0, 90.0, "deg")
+        check_range("stance_width", self.stance_width, 0.16, 0.40, "m")
+        check_range("poisson_ratio", self.poisson_ratio, 0.0, 0.45, "")
         if not isinstance(self.shear, bool):
             raise TypeError(f"shear={self.shear!r} must be a bool")
         if not (math.isfinite(self.kick_time) and self.kick_time >= 0.0):
             raise ValueError(f"kick_time={self.kick_time} s must be finite and >= 0")
         if self.kick_impulse > 0.0 and self.kick_time >= self.episode_seconds:
             raise ValueError(f"kick_time={self.kick_time} s outside [0, episode_seconds={self.episode_seconds}) s")
-
-
-def _check_range(name: str, value: float, lo: float, hi: float, unit: str) -> None:
-    """Raise ``ValueError`` naming the kwarg, its value and the allowed range."""
-    u = f" {unit}" if unit else ""
-    if not (isinstance(value, (int, float)) and math.isfinite(value) and lo <= value <= hi):
-        raise ValueError(f"{name}={value}{u} outside [{lo}, {hi}]{u}")
 
 
 def _foot_rect(side: str, half_width: float = HIP_Y) -> tuple[np.ndarray, tuple[float, float]]:
@@ -602,7 +601,7 @@ class CompliantMatEnv(MultiContactBalanceEnv):
 
     # ---------------------------------------------------------------- task
     def _before_substep(self) -> None:
-        f = self.kick.force(self.data.time)
+        f = self.kick.force(self.data.time, self.dt_physics)
         self.data.xfrc_applied[self._torso, 0:3] = f
         self._kick_now = f
 

@@ -71,6 +71,7 @@ import numpy as np
 import mujoco
 
 from wbc_bench.contact_sequence import min_jerk
+from wbc_bench.envs.base import check_range
 from wbc_bench.envs.push import BodyPush, check_single_push
 from wbc_bench.envs.scene import add_static_box
 from wbc_bench.envs.thesis_scenes import E1_RIGHT_ARM, HandWallConfig, HandWallScene, _site_pose
@@ -112,8 +113,9 @@ class HandSupportConfig(HandWallConfig):
         if not (0.0 <= self.switch_time < self.release_time < self.lift_time):
             raise ValueError("need 0 <= switch_time < release_time < lift_time "
                              f"(got {self.switch_time}, {self.release_time}, {self.lift_time})")
-        if not (0.0 <= self.lift_height <= 0.3) or self.lift_seconds <= 0:
+        if not (0.0 <= self.lift_height <= 0.3) or not self.lift_seconds > 0:
             raise ValueError(f"lift_height={self.lift_height} outside [0, 0.3] m or lift_seconds <= 0")
+        check_range("balance_seconds", self.balance_seconds, 0.0, 600.0, "s")
         if self.push_time is None:
             self.push_time = self.lift_time + self.lift_seconds + 1.0
         check_single_push(self.push_impulse, self.push_direction, self.push_time, self.push_duration,
@@ -194,5 +196,5 @@ class HandSupportEnv(HandWallScene):
         if self._full_info:
             info["hand_force"] = self._wrench[self._hand_idx, 0:3].copy()
         if self.push is not None:
-            info.update(self.push.info(self.dt))
+            info.update(self.push.info(self.dt, self.data))
         return info

@@ -264,9 +264,11 @@ class BodyPush:
         _apply_body_force(f, self.push_height, self._xpos, self._xmat, self._xipos, x, self._point,
                           self._impulse, self._step_impulse, dt)
 
-    def info(self, env_dt: float) -> dict[str, Any]:
-        """The ``push_*`` info keys of the env step that just ended (``env_dt`` long);
-        restarts the step's sums (call once per env step and at reset)."""
+    def info(self, env_dt: float, data: mujoco.MjData) -> dict[str, Any]:
+        """The ``push_*`` info keys of the env step that just ended (``env_dt`` long), the
+        application point at ``data``'s current kinematics; restarts the step's sums (call
+        once per env step and at reset, after the kinematics)."""
+        self._update_point(data)
         last = self._last_active
         self._last_active = -1
         buf = np.empty(9 + self._dirs.shape[0])  # one fresh buffer; the arrays are views
@@ -300,4 +302,4 @@ class PushEnv(MultiContactBalanceEnv):
 
     def _task_info(self) -> dict[str, Any]:
         # called once per env step (and at reset): report and restart the step's sums
-        return self.push.info(self.dt)
+        return self.push.info(self.dt, self.data)

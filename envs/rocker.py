@@ -99,7 +99,7 @@ import mujoco
 import numpy as np
 
 from wbc_bench.envs.base import EnvConfig, MultiContactBalanceEnv
-from wbc_bench.envs.compliant_mat import _check_range
+from wbc_bench.envs.base import check_range
 from wbc_bench.envs.stance import use_exact_friction
 from wbc_bench.envs.scene import add_static_box
 from wbc_bench.robot import FOOT_WIDTH, HIP_Y, SOLE_PX, WORLD_CONAFFINITY, WORLD_CONTYPE
@@ -205,17 +205,19 @@ class RockerConfig(EnvConfig):
             raise ValueError(f"axis={self.axis!r}; valid: 'pitch', 'roll'")
         if self.drive not in ("none", "flip"):
             raise ValueError(f"drive={self.drive!r}; valid: 'none', 'flip'")
-        _check_range("pivot_offset", self.pivot_offset, -0.5, 0.5, "m")
-        _check_range("pivot_depth", self.pivot_depth, 0.0, 0.1, "m")
-        _check_range("board_height", self.board_height, 0.05, 0.5, "m")
-        _check_range("board_mass", self.board_mass, 0.2, 50.0, "kg")
-        _check_range("hinge_damping", self.hinge_damping, 0.0, 500.0, "N m s/rad")
-        _check_range("max_angle", self.max_angle, 1.0, 30.0, "deg")
-        _check_range("flip_angle", self.flip_angle, 0.0, self.max_angle, "deg")
-        _check_range("flip_duration", self.flip_duration, 0.2, 10.0, "s")
-        _check_range("flip_pause", self.flip_pause, 0.0, 10.0, "s")
+        check_range("pivot_offset", self.pivot_offset, -0.5, 0.5, "m")
+        check_range("pivot_depth", self.pivot_depth, 0.0, 0.1, "m")
+        check_range("board_height", self.board_height, 0.05, 0.5, "m")
+        check_range("board_mass", self.board_mass, 0.2, 50.0, "kg")
+        check_range("hinge_damping", self.hinge_damping, 0.0, 500.0, "N m s/rad")
+        check_range("max_angle", self.max_angle, 1.0, 30.0, "deg")
+        check_range("flip_angle", self.flip_angle, 0.0, self.max_angle, "deg")
+        check_range("flip_duration", self.flip_duration, 0.2, 10.0, "s")
+        check_range("flip_pause", self.flip_pause, 0.0, 10.0, "s")
         if not (math.isfinite(self.flip_start) and self.flip_start >= 0.0):
             raise ValueError(f"flip_start={self.flip_start} s must be finite and >= 0")
+        if self.drive == "flip" and self.flip_start >= self.episode_seconds:
+            raise ValueError(f"flip_start={self.flip_start} s outside [0, episode_seconds={self.episode_seconds}) s")
         if int(self.flips) != self.flips or not (1 <= self.flips <= 10):
             raise ValueError(f"flips={self.flips} must be an integer in [1, 10]")
 

@@ -7,9 +7,12 @@ tread's nose line, following the slope). The env gives the reference contact seq
 :func:`wbc_bench.contact_sequence.stair_climb_sequence` (step-to gait: shift the CoM over
 the stance foot, unload and swing the other foot onto the next tread, place it, switch
 support, then the other foot) through the trajectory interface with its contact plan
-(Table 6.2 + ``TaskTrajectory.support``), which MCB follows; learned agents see their
-progress in the observation key ``stairs`` (3,: CoM x relative to the first riser,
-height of the lower foot, steps climbed).
+(Table 6.2 + ``TaskTrajectory.support``), which MCB follows; learned agents see the
+staircase in the observation key ``stairs`` (3,: the first riser's x relative to the
+stance origin, the step height, the step depth), a map of the terrain. (Until session 13
+it held the true CoM x, the lower foot's height and the steps climbed: ground truth
+without ``privileged=True``; the robot has to localise itself on the map from its
+sensors.)
 
 Arguments (besides :class:`~wbc_bench.envs.base.EnvConfig`)
     ================ ====== ======= =============================================
@@ -103,7 +106,7 @@ from wbc_bench.contact_sequence import ContactSequence, Rail, stair_climb_durati
 from wbc_bench.keyframes import Keyframe, stair_keyframes
 from wbc_bench.model import RobotModel
 from wbc_bench.contacts import RectangularContact
-from wbc_bench.envs.base import EnvConfig, MultiContactBalanceEnv, tolerance
+from wbc_bench.envs.base import EnvConfig, MultiContactBalanceEnv, check_range, tolerance
 from wbc_bench.envs.stance import NOSLIP_ITERATIONS, use_exact_friction
 from wbc_bench.envs.scene import add_static_box
 from wbc_bench.robot import JOINTS
@@ -155,6 +158,7 @@ class StairsConfig(EnvConfig):
             raise ValueError(f"n_steps={self.n_steps} outside [1, 10]")
         if self.ik_postures and not self.check_plan:
             raise ValueError("ik_postures needs check_plan=True (the postures come from the plan's keyframes)")
+        check_range("rail_height", self.rail_height, 0.5, 1.5, "m")
         if not (0.3 <= self.rail_offset <= 0.8):
             raise ValueError(f"rail_offset={self.rail_offset} outside [0.3, 0.8] m")
         if self.rail_side not in ("left", "right"):
@@ -219,7 +223,10 @@ class StairsEnv(MultiContactBalanceEnv):
         L = c.n_steps * c.step_depth
         slope = math.atan2(c.n_steps * c.step_height, L)
         x_mid = self.first_riser_x + L / 2 - 0.2
-        z_mid = c.rail_height + 0.5 * c.n_steps * c.step_height
+        # the nose line z = h (1 + (x - x_riser) / depth) at the bar's middle (until session
+        # 13 the bar sat 0.286 h lower than documented: its middle was moved back by 0.2 m
+        # without following the slope)
+        z_mid = c.rail_height + c.step_height * (1.0 + (x_mid - self.first_riser_x) / c.step_depth)
         half = 0.5 * math.hypot(L + 0.6, c.n_steps * c.step_height)
         q = np.zeros(4)
         mujoco.mju_axisAngle2Quat(q, np.array([0.0, 1.0, 0.0]), -slope)
@@ -362,9 +369,8 @@ class StairsEnv(MultiContactBalanceEnv):
         return {"stairs": spaces.Box(-np.inf, np.inf, (3,), np.float64)}
 
     def _extra_obs(self) -> dict[str, np.ndarray]:
-        d = self.data
-        low = min(d.site_xpos[s][2] for s in self._sole.values())
-        return {"stairs": np.array([d.sensordata[self._com_sl][0] - self.first_riser_x, low, float(self._climbed)])}
+        c = self.cfg
+        return {"stairs": np.array([self.first_riser_x - self.stance_origin[0], c.step_height, c.step_depth])}
 
     def _task_info(self) -> dict[str, Any]:
         d = self.data

@@ -14,8 +14,10 @@ measured. Balancing such a push needs the robot to lean against the table: the h
 forces' moment about the feet exceeds what the feet's CoP can take at a fixed CoM
 (thesis: the CoM moves 16.8 cm forward, beyond the support polygon).
 
-Learned agents see the hand targets relative to the hands in the observation key
-``hand_target`` (6,: left xyz, right xyz), world-aligned.
+Learned agents see the hand targets relative to the stance origin (the soles' midpoint,
+world-aligned) in the observation key ``hand_target`` (6,: left xyz, right xyz): the
+command. (Until session 13 relative to the hands: their true positions, noise-free,
+without ``privileged=True``.)
 
 Arguments (besides :class:`~wbc_bench.envs.base.EnvConfig`)
     ================ ====== ======= =============================================
@@ -46,7 +48,7 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from wbc_bench.envs.base import EnvConfig, MultiContactBalanceEnv
+from wbc_bench.envs.base import EnvConfig, MultiContactBalanceEnv, check_range
 from wbc_bench.envs.thesis_scenes import E2_ARMS, _site_pose
 from wbc_bench.contact_sequence import min_jerk
 from wbc_bench.trajectory import FrameTrajectory, TaskTrajectory
@@ -80,8 +82,8 @@ class TablePushConfig(EnvConfig):
             raise ValueError(f"table_friction={self.table_friction} outside (0, 2]")
         if not (0.0 <= self.push_distance <= 0.6):
             raise ValueError(f"push_distance={self.push_distance} outside [0, 0.6] m")
-        if self.push_seconds <= 0 or self.start_seconds < 0:
-            raise ValueError("push_seconds must be > 0 and start_seconds >= 0")
+        check_range("push_seconds", self.push_seconds, 0.05, 60.0, "s")
+        check_range("start_seconds", self.start_seconds, 0.0, 60.0, "s")
 
 
 class TablePushEnv(MultiContactBalanceEnv):
@@ -177,9 +179,11 @@ class TablePushEnv(MultiContactBalanceEnv):
         return {"hand_target": spaces.Box(-np.inf, np.inf, (6,), np.float64)}
 
     def _extra_obs(self) -> dict[str, np.ndarray]:
+        """The desired hand positions relative to the stance origin (the command; not minus
+        the actual hands, which would hand the agent their true positions noise-free)."""
         x, _, _ = self._offset(self.data.time)
         target = self._hand0 + np.array([x, 0.0, 0.0])
-        return {"hand_target": (target - self.data.site_xpos[self._hand_sites]).ravel()}
+        return {"hand_target": (target - np.asarray(self.stance_origin, float)).ravel()}
 
     def _on_reset(self, options: dict[str, Any] | None) -> None:
         m, d = self.model, self.data

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from wbc_bench.envs.base import EnvConfig, MultiContactBalanceEnv
+from wbc_bench.envs.base import EnvConfig, MultiContactBalanceEnv, check_range
 from wbc_bench.envs.scene import add_static_box
 from wbc_bench.robot import build_robot_spec, stand_qpos, STAND_POSTURE
 
@@ -47,6 +47,10 @@ class HandWallConfig(EnvConfig):
 
     allowed_contacts: tuple[str, ...] = ("left_foot", "right_foot", "right_hand")
     wall_friction: float = 0.8
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        check_range("wall_friction", self.wall_friction, 0.01, 5.0)
 
 
 class HandWallScene(MultiContactBalanceEnv):
@@ -96,6 +100,9 @@ class BoxLiftConfig(EnvConfig):
         super().__post_init__()
         if not (0.0 < self.box_mass <= 60.0):
             raise ValueError(f"box_mass={self.box_mass} outside (0, 60] kg")
+        check_range("box_height", self.box_height, 0.05, 0.6, "m")
+        check_range("table_friction", self.table_friction, 0.01, 5.0)
+        check_range("table_preload", self.table_preload, 0.0, 500.0, "N")
 
 
 class BoxLiftScene(MultiContactBalanceEnv):

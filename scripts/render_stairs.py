@@ -39,7 +39,7 @@ def main() -> None:
     a = ap.parse_args()
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
-    rail = dict(rail_support=True, rail_offset=0.45, rail_height=1.0) if a.rail else {}
+    rail = dict(rail_support=True, rail_offset=0.45, rail_height=0.95) if a.rail else {}
     env = gym.make("wbc_bench/Stairs-v0", step_height=a.step_height, n_steps=a.n_steps, toe_off=a.toe_off,
                    lean=a.lean, **rail)
     u = env.unwrapped

@@ -9,7 +9,7 @@
 #                   upper foot: knee at its limit)
 #   H20    20 cm    falls                                falls at 18.5 s
 # With the rear foot's toe-off (toe_off=0.35, E18) MCB+ climbs one step of 5-18 cm, and
-# 18 cm also with the left hand on the rail (rail_support, rail_offset 0.45, rail_height 1.0).
+# 18 cm also with the left hand on the rail (rail_support, rail_offset 0.45, rail_height 0.95).
 # (Re-measured after the feet's default distribution and noslip friction, session 5.)
 env: wbc_bench/Stairs-v0
 description: >-

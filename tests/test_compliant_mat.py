@@ -246,7 +246,21 @@ def test_kick_force_in_info():
         forces.append(info["kick_force"].copy())
     F = np.array(forces)
     assert F[:, 1].min() == pytest.approx(-120.0)  # 6 N s / 0.05 s, towards -y (from the left)
-    assert F[:, 1].sum() * 1e-3 == pytest.approx(-6.0, abs=0.13)
+    assert F[:, 1].sum() * 1e-3 == pytest.approx(-6.0, abs=1e-9)
+
+
+@pytest.mark.parametrize("start, duration", [(1.0, 0.1), (1.0, 0.05), (0.5, 0.1), (0.0105, 0.05)])
+def test_kick_delivers_its_impulse_exactly(start, duration):
+    """The kick's physics steps sum to the commanded impulse at any start (the ladders'
+    t = 1 s included: comparing the accumulated data.time counted a 101st step there)."""
+    from wbc_bench.envs.compliant_mat import TorsoKick
+
+    kick, dt = TorsoKick(10.0, start, duration), 1e-3
+    t, J = 0.0, 0.0
+    for _ in range(int((start + duration) / dt) + 5):
+        J += kick.force(t, dt)[1] * dt
+        t += dt  # accumulates rounding like MjData.time
+    assert J == pytest.approx(-10.0, abs=1e-9)
 
 
 def test_pd_hold_falls_where_mcb_survives_the_default_level():

@@ -281,3 +281,31 @@ def test_compiled_contact_quantities_match_their_definitions():
     assert e_in == pytest.approx(float((F * V).sum()), rel=1e-12)
     assert e_abs == pytest.approx(float((abs(F) * abs(V)).sum()), rel=1e-12)
     assert ratio == float((abs(F) * inv).max())
+
+
+_NAN = float("nan")
+
+
+@pytest.mark.parametrize("env_id, kwargs, match", [
+    ("Stand-v0", {"init_noise": _NAN}, "init_noise"),
+    ("Stand-v0", {"sensor_noise": _NAN}, "sensor_noise"),
+    ("Stand-v0", {"pd_action_scale": _NAN}, "pd_action_scale"),
+    ("Stand-v0", {"fall_height": _NAN}, "fall_height"),
+    ("Stand-v0", {"fall_height": 1.0}, "fall_height"),
+    ("Stand-v0", {"episode_seconds": _NAN}, "episode_seconds"),
+    ("CoMTracking-v0", {"ramp_seconds": _NAN, "episode_seconds": 10.0}, "ramp_seconds"),
+    ("TablePush-v0", {"push_seconds": _NAN, "episode_seconds": 10.0}, "push_seconds"),
+    ("BoxLift-v0", {"box_height": -0.1}, "box_height"),
+    ("BoxLift-v0", {"table_friction": -1.0}, "table_friction"),
+    ("HandSupport-v0", {"balance_seconds": -5.0}, "balance_seconds"),
+    ("HandSupport-v0", {"wall_friction": -1.0}, "wall_friction"),
+    ("BodySwayPlatform-v0", {"kick_time": 100.0}, "kick_time"),
+    ("Stairs-v0", {"rail_height": -2.0}, "rail_height"),
+    ("Stairs-v0", {"rail_height": _NAN}, "rail_height"),
+    ("Rocker-v0", {"drive": "flip", "flip_start": 100.0}, "flip_start"),
+])
+def test_bad_values_raise_naming_the_kwarg(env_id, kwargs, match):
+    """NaN and out-of-range values are refused (NaN fails every comparison, so ranges are
+    checked positively), naming the argument."""
+    with pytest.raises(ValueError, match=match):
+        gym.make(f"wbc_bench/{env_id}", **kwargs)

@@ -52,6 +52,10 @@ def test_com_tracking_env_reports_error_and_trajectory():
     assert tr.com.acc[1] == pytest.approx(-0.05 * w * w * np.sin(w * 1.75), abs=1e-12)
     obs, _, _, _, info = env.step(np.zeros(25))
     np.testing.assert_allclose(info["com_error"], info["com_desired"] - info["com_pos"], atol=1e-12)
-    assert obs["com_target"].shape == (6,)
+    # the observed command: desired CoM relative to the stance origin and its velocity, not
+    # its error (which would hand learned agents the true CoM); noise-free like any command
+    tr = u.trajectory(u.data.time)
+    np.testing.assert_allclose(obs["com_target"], np.r_[tr.com.pos - np.asarray(u.stance_origin), tr.com.vel[:3]],
+                               atol=1e-12)
     with pytest.raises(ValueError, match="amplitude"):
         gym.make("wbc_bench/CoMTracking-v0", amplitude=1.0)

@@ -71,6 +71,27 @@ def test_push_torque_is_that_of_the_force_at_the_application_point():
     np.testing.assert_allclose(x[3:], np.cross(p - c, x[:3]), atol=1e-9)
 
 
+def test_push_point_is_the_current_application_point():
+    """info["push_point"]: 0.3 m along the torso's z axis from its origin at the step's
+    (and the reset's) kinematics — before, during and after the push."""
+    env = gym.make(ENV, body="torso", push_height=0.3, push_time=0.05, impulse=10.0, episode_seconds=0.3)
+    u = env.unwrapped
+    _, info = env.reset(seed=0)
+    d, bid = u.data, u.model.body("torso").id
+
+    def point():
+        return d.xpos[bid] + 0.3 * d.xmat[bid].reshape(3, 3)[:, 2]
+
+    np.testing.assert_allclose(info["push_point"], point(), atol=1e-12)
+    assert info["push_point"][2] > 1.0
+    pts = []
+    for _ in range(300):
+        *_, info = env.step(np.zeros(25))  # zero torque: the robot sags and the point moves
+        np.testing.assert_allclose(info["push_point"], point(), atol=1e-12)
+        pts.append(info["push_point"])
+    assert np.ptp(np.array(pts)[:, 2]) > 0.01
+
+
 def test_short_push_changes_linear_momentum_by_its_impulse():
     """m dv_com over a 10 ms push = J to a few %; with the measured ground forces, exact."""
     J = 10.0

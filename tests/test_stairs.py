@@ -116,7 +116,7 @@ def test_feet_default_distribution():
     target, the shares sum to m g less the rail's vertical default load while the hand
     grips, a single stance foot takes it all; without it no foot default is listed."""
     env = gym.make("wbc_bench/Stairs-v0", n_steps=1, step_height=0.18, toe_off=0.35, rail_support=True,
-                   rail_offset=0.45, rail_height=1.0).unwrapped
+                   rail_offset=0.45, rail_height=0.95).unwrapped
     env.reset(seed=0)
     seq = env.sequence
     mg = seq.feet_weight
@@ -346,7 +346,7 @@ def test_mcb_plus_climbs_18cm_with_toe_off_and_the_rail():
     defaults, hips upright: climbed (seed 0: front knee at its limit for 35 ms, p99 0.985;
     the closed hand carries 37 N on average through the left foot's cycle)."""
     env, u, pol, obs, _ = _start("mcb_plus", n_steps=1, step_height=0.18, toe_off=0.35, rail_support=True,
-                                 rail_offset=0.45, rail_height=1.0)
+                                 rail_offset=0.45, rail_height=0.95)
     hi = u.contact_frame_names.index("left_hand")
     term = trunc = False
     front, fz, closed = [], [], []
@@ -371,5 +371,5 @@ def test_mcb_plus_climbs_three_18cm_steps_with_toe_off_and_the_rail():
     second step's left-foot re-grip on, the palm lands 2-7 cm outwards of the bar's centre
     line and rests on its edge (measured, not asserted)."""
     term, info, _ = _climb("mcb_plus", n_steps=3, step_height=0.18, toe_off=0.35, rail_support=True,
-                           rail_offset=0.45, rail_height=1.0)
+                           rail_offset=0.45, rail_height=0.95)
     assert not term and info["success"] and info["steps_climbed"] == 3

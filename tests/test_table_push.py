@@ -60,7 +60,16 @@ def test_hand_targets_follow_the_push_profile():
         np.testing.assert_allclose(tr_end.ee[h].pos - tr0.ee[h].pos, [0.25, 0, 0], atol=1e-12)
         assert tr_mid.ee[h].vel[0] == pytest.approx(0.25 * 1.875 / 2.0)  # peak of min-jerk: 15/8 D/T
     obs, *_ = env.step(np.zeros(25))
-    assert obs["hand_target"].shape == (6,)
+    # the observed command: the desired hands relative to the stance origin, whatever the
+    # robot does (no true hand positions in the observation)
+    o = np.asarray(u.stance_origin)
+    t = u.data.time
+    want = np.concatenate([u.trajectory(t).ee[h].pos - o for h in ("left_hand", "right_hand")])
+    np.testing.assert_allclose(obs["hand_target"], want, atol=1e-12)
+    for _ in range(300):  # zero torque: the robot sags, the command does not follow it
+        obs, *_ = env.step(np.zeros(25))
+    want = np.concatenate([u.trajectory(u.data.time).ee[h].pos - o for h in ("left_hand", "right_hand")])
+    np.testing.assert_allclose(obs["hand_target"], want, atol=1e-12)
 
 
 def test_mcb_pushes_a_light_table_but_not_the_heavy_one():

@@ -939,7 +939,7 @@ def run_e18(step_height: float = 0.18, compare_height: float = 0.10, toe_off: fl
     :data:`E18_STAIR_KWARGS` (swing foot tracked, 2 cm CoP margin; the single steps use
     MCB+'s defaults). Last, E18's setting with the hand rail: one step with toe-off, hips
     upright, the left hand on the rail (``rail_support``, ``rail_offset=0.45``,
-    ``rail_height=1.0``: where the arm reaches it), MCB+'s defaults."""
+    ``rail_height=0.95``: where the arm reaches it), MCB+'s defaults."""
     configs = [(compare_height, 0.0), (step_height, 0.0), (step_height, lean)]
     runs = {}
     for h, ln in configs:
@@ -965,7 +965,7 @@ def run_e18(step_height: float = 0.18, compare_height: float = 0.10, toe_off: fl
     rows.append((f"{tag}: time at the limit", "-", stair["at_limit_s"], "s"))
     rows.append((f"{tag}: steps climbed", f"{n_steps}", float(stair["climbed"] if not stair["fell"] else 0), ""))
     rail = _stairs_episode("mcb_plus", dict(n_steps=1, step_height=step_height, toe_off=toe_off, rail_support=True,
-                                            rail_offset=0.45, rail_height=1.0), seed, progress)
+                                            rail_offset=0.45, rail_height=0.95), seed, progress)
     tag = f"{100 * step_height:.0f} cm, upright, toe-off, hand rail"
     rows.append((f"{tag}: front knee / limit, planned keyframes", "76 %", 100 * rail["plan_front_knee_ratio"], "%"))
     rows.append((f"{tag}: front knee / limit (p99)", "-", 100 * rail["p99"], "%"))
