@@ -86,7 +86,10 @@ What it models
     Termination: besides the base env's fall rule, a sole tilted by more than
     ``max_foot_tilt`` (default 40 deg) has lost its footing and ends the episode as a
     fall (the soles may otherwise end up 10-20 cm deep in the foam, rolled over, with the
-    pelvis still high).
+    pelvis still high). So does a sole on the mats with a corner outside the simulated
+    patch (``info["foot_off_mat"]``): only the tiles within 8 cm (fore-aft) / 5 cm
+    (sideways) of the soles collide (the cost of the bed), beyond them the visual tiles
+    would let the foot drop 22 cm to the floor.
 
 Variants (``variant``)
     ``"both_feet"`` (default, E3/E7): both feet on the mats. ``"left_foot"`` (E6): the left
@@ -522,6 +525,12 @@ class CompliantMatEnv(MultiContactBalanceEnv):
         self.kick = TorsoKick(c.kick_impulse, c.kick_time, c.kick_duration)
         self._kick_now = np.zeros(3)
         self._cos_tilt_max = math.cos(math.radians(c.max_foot_tilt))
+        # the soles on the mats and their corners (sole-site frame): off the colliding patch = fall
+        self._mat_soles = self._soles if c.variant == "both_feet" else self._soles[:1]
+        fr = self.robot_spec.contact("left_foot")
+        self._sole_corners = np.array([[x, y] for x in fr.px for y in fr.py]).T  # (2, 4)
+        x0, x1, y0, y1 = self._contact_region
+        self._region_lo, self._region_hi = np.array([x0, y0]), np.array([x1, y1])
 
     # ---------------------------------------------------------------- scene
     def _add_scene_objects(self, spec: mujoco.MjSpec) -> None:
@@ -535,6 +544,7 @@ class CompliantMatEnv(MultiContactBalanceEnv):
         sy0 = min(r[0][1] - r[1][1] for r in rects)
         sy1 = max(r[0][1] + r[1][1] for r in rects)
         region = (sx0 - PATCH_MARGIN_X, sx1 + PATCH_MARGIN_X, sy0 - PATCH_MARGIN_Y, sy1 + PATCH_MARGIN_Y)
+        self._contact_region = region
         # the bed: a Pasternak bed reaches SHEAR_MARGIN spreading lengths further (the left-foot
         # variant's mats end between the feet: there the bed ends with the contact region)
         mx, my = bed_margins(h, c.poisson_ratio if c.shear else None)
@@ -611,9 +621,22 @@ class CompliantMatEnv(MultiContactBalanceEnv):
 
     def _info(self, with_energy: bool) -> dict[str, Any]:
         info = super()._info(with_energy)
-        if not info["fallen"] and self.data.site_xmat[self._soles, 8].min() < self._cos_tilt_max:
-            info["fallen"] = True  # a sole tilted beyond max_foot_tilt has lost its footing
+        d = self.data
+        off = self._foot_off_mat()
+        info["foot_off_mat"] = off
+        if not info["fallen"] and (off or d.site_xmat[self._soles, 8].min() < self._cos_tilt_max):
+            info["fallen"] = True  # a sole tilted beyond max_foot_tilt, or off the patch, has lost its footing
         return info
+
+    def _foot_off_mat(self) -> bool:
+        """Whether a sole on the mats has a corner outside the colliding tile patch (xy)."""
+        d = self.data
+        for s in self._mat_soles:
+            R = d.site_xmat[s].reshape(3, 3)
+            c = d.site_xpos[s, 0:2, None] + R[0:2, 0:2] @ self._sole_corners
+            if (c < self._region_lo[:, None]).any() or (c > self._region_hi[:, None]).any():
+                return True
+        return False
 
     def _task_info(self) -> dict[str, Any]:
         d = self.data

@@ -48,8 +48,16 @@ Info keys added
     (3,) the current application point (world);
     ``push_directions`` (n,) the episode's push directions (deg).
 
+Contacts: exact friction (elliptic cones, frictional impedance 100x the normal one;
+:func:`~wbc_bench.envs.stance.use_exact_friction`). With MuJoCo's default soft pyramidal
+friction the soles crept forward 3.5-4.8 mm under a 25 N s push (0.4-1.6 mm now; MCB,
+seeds 0-3), and that creep moved the support forward: MCB's critical impulse is ~0.25 N s
+(1 %) lower with exact friction (seeds 0-3: 30.75 / 29.75 / 29.5 / 28.75 N s, bisected;
+pd_hold 24.1-24.4 N s either way). Session 13.
+
 Version history
-    v0 — initial version.
+    v0 — initial version; session 13: exact friction, the J30 level replaced by J28 and
+    J32 (J30 lay on MCB's threshold for most seeds).
 """
 
 from __future__ import annotations
@@ -62,6 +70,7 @@ import mujoco
 import numpy as np
 
 from wbc_bench.envs.base import EnvConfig, MultiContactBalanceEnv
+from wbc_bench.envs.stance import use_exact_friction
 from wbc_bench.jit import kernel
 
 __all__ = ["BodyPush", "PushConfig", "PushEnv", "push_force_step", "check_single_push"]
@@ -291,6 +300,7 @@ class PushEnv(MultiContactBalanceEnv):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
+        use_exact_friction(self.model)  # a sole under a push must stick, not creep (module doc)
         cfg = self.cfg
         self.push = BodyPush(self.model, cfg.body, cfg._pushes, cfg.profile, cfg.push_height, self.dt_physics)
 

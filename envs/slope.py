@@ -173,5 +173,5 @@ class SlopeEnv(MultiContactBalanceEnv):
     def _task_info(self) -> dict[str, Any]:
         info = {"slope_angle": self._slope_angle, "slope_normal": self._normal.copy()}
         if self.push is not None:
-            info.update(self.push.info(self.dt))
+            info.update(self.push.info(self.dt, self.data))
         return info

@@ -49,6 +49,8 @@ Arguments (besides :class:`~wbc_bench.envs.base.EnvConfig`)
                                     between phases (needs check_plan)
     ================ ====== ======= =============================================
 
+    The treads and the rail have friction 1.0 (``ground_friction`` is the floor's).
+
 Info adds ``steps_climbed`` (both feet on tread k, k = 0 ... n_steps), ``max_step_height``
 (m, height of the highest tread both feet stood on), ``success`` (both feet on the top
 tread, standing), ``knee_torque_ratio`` (max |tau_knee| / tau_max of the step),

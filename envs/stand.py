@@ -7,12 +7,21 @@ quiet-stance quality (CoM error, CoP sway, energy) and is the base of the others
 
 Arguments: those of :class:`wbc_bench.envs.base.EnvConfig`.
 
-Version history: v0 — initial version.
+Contacts: exact friction (elliptic cones, frictional impedance 100x the normal one;
+:func:`~wbc_bench.envs.stance.use_exact_friction`), as Push-v0 and the other
+friction-critical scenes: MuJoCo's default soft pyramidal friction lets a loaded sole
+creep.
+
+Version history: v0 — initial version; session 13: exact friction (before: MuJoCo's
+default contact options).
 """
 
 from __future__ import annotations
 
+from typing import Any
+
 from wbc_bench.envs.base import EnvConfig, MultiContactBalanceEnv
+from wbc_bench.envs.stance import use_exact_friction
 
 __all__ = ["StandEnv"]
 
@@ -22,3 +31,7 @@ class StandEnv(MultiContactBalanceEnv):
 
     config_class = EnvConfig
     description = "quiet stance on rigid level ground (EUROBENCH static balance)"
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(**kwargs)
+        use_exact_friction(self.model)

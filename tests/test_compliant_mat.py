@@ -295,3 +295,28 @@ def test_e3_kick_from_the_left_is_survived_with_large_cop_excursions():
     assert cmd > 0.7 * 100 * FOOT_LENGTH
     meas = max(v["left foot: measured CoP range along the foot"], v["right foot: measured CoP range along the foot"])
     assert meas > 0.25 * 100 * FOOT_LENGTH
+
+
+@pytest.mark.parametrize("variant", ["both_feet", "left_foot"])
+def test_a_sole_off_the_colliding_patch_is_a_fall(variant):
+    """Only the tiles within 8 / 5 cm of the soles collide: a sole with a corner beyond
+    them has left the simulated mat (it would drop to the floor) and the step ends as a
+    fall; inside the margin it has not."""
+    import mujoco
+
+    env = CompliantMatEnv(variant=variant, episode_seconds=1.0)
+    _, info = env.reset(seed=0)
+    assert info["foot_off_mat"] is False
+    m, d = env.model, env.data
+    r = m.jnt_qposadr[m.joint("root").id]
+    q0 = d.qpos.copy()
+    for dx, off in ((0.05, False), (-0.05, False), (0.12, True), (-0.12, True)):
+        d.qpos[:] = q0
+        d.qpos[r] += dx  # the whole robot shifted fore/aft
+        mujoco.mj_forward(m, d)
+        assert env._foot_off_mat() is off, dx
+    d.qpos[:] = q0
+    d.qpos[r] += 0.12
+    mujoco.mj_forward(m, d)
+    *_, term, _, info = env.step(np.zeros(25))
+    assert term and info["fallen"] and info["foot_off_mat"]

@@ -1,5 +1,5 @@
 # The publication protocol: every level of every ladder (all 14 categories), 10 seeds,
-# the ladders' own episode lengths: 800 episodes, 5286 simulated seconds per policy
+# the ladders' own episode lengths: 810 episodes, 5326 simulated seconds per policy
 # (~1.5 h of MCB compute per core; the interaction and stairs ladders are the long ones).
 # Add an entry here when a new ladder (tasks/<category>.yaml) lands.
 name: full

@@ -12,7 +12,7 @@ entries:
     seeds: [0, 1]
     episode_seconds: 3.0
   - ladder: push
-    levels: [J20, J30, J35]
+    levels: [J20, J28, J35]
     seeds: [0, 1]
   - ladder: platform_tilt
     levels: [A2, A20, A25]
