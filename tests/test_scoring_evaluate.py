@@ -183,3 +183,40 @@ def test_export_eurobench_files(tiny, tmp_path):
         d = yaml.safe_load((r / "pi" / f"{alias}.yaml").read_text())  # the EUROBENCH file names too
         assert d["type"] == "scalar" and d["value"] == pytest.approx(res["episodes"][0]["pis"][name])
     assert (tmp_path / "eb" / "subject_pd-hold_info.yaml").is_file()
+    assert not (r / "pi" / "pi_bodysway.yaml").exists()  # no push: no BenchBalance vector
+
+
+PUSH = """name: tinypush
+description: the ladder's 10 N s push (at 1 s), 1.5 s episodes
+episode_seconds: 1.5
+bootstrap: {reps: 200, seed: 0}
+entries:
+  - ladder: push
+    levels: [J10]
+    seeds: [0]
+"""
+
+
+def test_export_writes_benchbalance_vectors_for_a_push(tmp_path):
+    """A push episode carries BenchBalance's description of the push (measured from the
+    force the env applied) and the export writes ``pi_bodysway`` / ``pi_recoverytime`` as
+    its labelled vectors (PIS.md 4)."""
+    proto = tmp_path / "p.yaml"
+    proto.write_text(PUSH)
+    out = tmp_path / "res.json"
+    evaluate("pd_hold", proto, out=out, progress=False)
+    e = read_results(out)["episodes"][0]
+    p = e["perturbation"]
+    assert p["perturbation_magnitude"] == pytest.approx(100.0)  # 10 N s over 0.1 s
+    assert p["perturbation_duration"] == pytest.approx(0.1)
+    assert p["perturbation_orientation_yaw"] == pytest.approx(0.0) and p["perturbation_orientation_pitch"] == 0.0
+    assert 0.9 < p["perturbation_location"] < 1.0  # the pelvis origin, ~0.95 m above the soles
+    assert main(["export-eurobench", str(out), "--out", str(tmp_path / "eb")]) == 0
+    (r,) = (tmp_path / "eb").glob("subject_pd-hold_cond_push-J10_run_0")
+    for name, key in (("pi_bodysway", "body_sway_deg"), ("pi_recoverytime", "recovery_time_s")):
+        d = yaml.safe_load((r / "pi" / f"{name}.yaml").read_text())
+        assert d["type"] == "vector" and d["label"][0] == "perturbation_magnitude" and len(d["value"]) == 7
+        assert d["label"][-1] == name[3:]
+        assert d["value"][:2] == pytest.approx([100.0, 0.1])
+        v = e["pis"][key]  # (None in the JSON: nan, e.g. not recovered within the run)
+        assert np.isnan(d["value"][-1]) if v is None else d["value"][-1] == pytest.approx(v)

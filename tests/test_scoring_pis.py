@@ -189,6 +189,25 @@ def test_cop_on_a_moving_platform_is_measured_in_its_frame():
     assert pis.cop_path_length(plate)[0] == pytest.approx(0.0, abs=1e-12)
 
 
+def test_perturbation_summary_describes_the_push():
+    """BenchBalance's push description from the applied force: a 0.1 s rectangular push of
+    60 N along +y and 80 N along +x sampled at 1 kHz, applied 1.2 m above the ground."""
+    t = np.arange(0, 501) * 1e-3
+    F = np.zeros((501, 3))
+    F[101:201] = [80.0, 60.0, 0.0]  # the steps ending at 0.101 ... 0.200 s
+    P = np.zeros((501, 3))
+    P[:, 2] = 1.25
+    s = pis.perturbation_summary(t, F, P, ground_height=0.05)
+    assert s["perturbation_magnitude"] == pytest.approx(100.0)
+    assert s["perturbation_duration"] == pytest.approx(0.1)
+    assert s["perturbation_orientation_yaw"] == pytest.approx(np.degrees(np.arctan2(60, 80)))
+    assert s["perturbation_orientation_pitch"] == 0.0 and s["perturbation_orientation_roll"] == 0.0
+    assert s["perturbation_location"] == pytest.approx(1.2)
+    assert tuple(s) == pis.PERTURBATION_LABELS
+    assert np.isnan(pis.perturbation_summary(t, F)["perturbation_location"])
+    assert pis.perturbation_summary(t, np.zeros_like(F)) is None
+
+
 def test_decimate_gives_the_same_grid_for_1khz_and_50hz():
     t1 = np.arange(0, 1001) * 0.001
     t2 = np.arange(0, 51) * 0.02

@@ -13,6 +13,9 @@ category and level, ``run`` = the seed)::
         ..._com.csv             time;x;y;z;vel_x;vel_y;vel_z               (m, m/s)
         condition_<category>-<level>.yaml     controlled variables (lowercase key: value)
         pi/<pi_name>.yaml                     one file per PI: type 'scalar' or 'vector'
+        pi/pi_bodysway.yaml, pi_recoverytime.yaml   (episodes with a push) BenchBalance's vectors
+            [perturbation_magnitude N, _duration s, _orientation_roll/_pitch/_yaw deg (world),
+             _location m (height of the application point), body_sway deg | recovery_time s]
 
 Names keep ``_`` as the field separator: ``_`` and other characters outside
 ``[A-Za-z0-9.-]`` in policy, category and level names become ``-`` (``pd_hold`` ->
@@ -36,7 +39,7 @@ from typing import Any
 
 import numpy as np
 
-from wbc_bench.scoring.pis import PI_KEYS, net_cop
+from wbc_bench.scoring.pis import PERTURBATION_LABELS, PI_KEYS, net_cop
 from wbc_bench.scoring.results import atomic_write_text, read_results
 
 __all__ = ["export_eurobench", "pi_yaml", "to_isb", "EUROBENCH_NAMES"]
@@ -47,6 +50,9 @@ VECTOR_PIS: dict[str, tuple[list[str], list[str]]] = {
     "cop_path_length": (["pl", "plap", "plml"], ["cop_path_length_m", "cop_path_length_ap_m", "cop_path_length_ml_m"]),
 }
 
+
+#: BenchBalance's output vectors (PIS.md 4): the push's description, then the PI.
+BENCHBALANCE_PIS: dict[str, str] = {"pi_bodysway": "body_sway_deg", "pi_recoverytime": "recovery_time_s"}
 
 #: PIs also written under their EUROBENCH file names (PIS.md 1: the file name is the PI
 #: name): BEAT's ``pl``, ``plap``, ``plml``, ``ea`` and DYSTURBANCE's ``Fall_check``.
@@ -140,6 +146,12 @@ def export_eurobench(results_path: str | Path, out_dir: str | Path, trajectories
         for alias, k in EUROBENCH_NAMES.items():
             if k in pis:
                 atomic_write_text(rd / "pi" / f"{alias}.yaml", pi_yaml(pis[k]))
+        pert = e.get("perturbation")
+        if pert:  # a push: BenchBalance's vectors [magnitude N, duration s, roll, pitch, yaw deg, location m, PI]
+            for name, k in BENCHBALANCE_PIS.items():
+                label = list(PERTURBATION_LABELS) + [name[3:]]
+                atomic_write_text(rd / "pi" / f"{name}.yaml",
+                                  pi_yaml([pert.get(x) for x in PERTURBATION_LABELS] + [pis.get(k)], label))
         runs.append(rd)
         f = e.get("trajectory")
         if not f or tdir is None or not (tdir / f).is_file():

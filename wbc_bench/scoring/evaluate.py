@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import importlib
 import io
+import math
 import os
 import random
 import re
@@ -128,6 +129,9 @@ def run_episode_task(task: dict[str, Any], policy: str, env_overrides: dict[str,
                 break
         rec = dict(task)
         rec["pis"] = {k: float(v) for k, v in info["pis"].items()}
+        pert = {k: float(v) for k, v in info["perturbation"].items()}
+        if not all(math.isnan(v) for v in pert.values()):
+            rec["perturbation"] = pert  # BenchBalance's description of the push (export-eurobench)
         rec["trajectory"] = None
         if traj_dir is not None:
             tr = dict(env.last_trajectory or {})

@@ -38,6 +38,8 @@ __all__ = [
     "butter2_lowpass",
     "filtfilt2",
     "recovery_time",
+    "perturbation_summary",
+    "PERTURBATION_LABELS",
     "net_cop",
     "decimate",
     "cop_path_length",
@@ -254,6 +256,52 @@ def recovery_time(time: ArrayLike, angles: ArrayLike, end_index: int = 0,
     if k >= v.shape[0]:
         return math.nan
     return float(t[end_index + k] - t[end_index])
+
+
+#: BenchBalance's description of a push (PIS.md 4: the first six entries of its output
+#: vectors ``[perturbation_magnitude, _duration, _orientation_roll/_pitch/_yaw, _location,
+#: body_sway | recovery_time]``), the keys of :func:`perturbation_summary`.
+PERTURBATION_LABELS: tuple[str, ...] = (
+    "perturbation_magnitude", "perturbation_duration", "perturbation_orientation_roll",
+    "perturbation_orientation_pitch", "perturbation_orientation_yaw", "perturbation_location",
+)
+
+
+def perturbation_summary(time: ArrayLike, force: ArrayLike, point: ArrayLike | None = None,
+                         ground_height: float = 0.0) -> dict[str, float] | None:
+    """BenchBalance's description of a push, measured from the force the env applied.
+
+    ``force[k]`` is the mean force over the step that ends at ``time[k]`` (``info
+    ["push_force"]`` / ``["kick_force"]``, world). Returns ``None`` if no force acted,
+    else (keys :data:`PERTURBATION_LABELS`): magnitude = the largest |F| (N), duration =
+    the time it acted (s), orientation = the direction of the delivered impulse J = sum F
+    dt: roll 0 (a force has none), pitch = its elevation atan2(J_z, |J_xy|) and yaw =
+    atan2(J_y, J_x) in the world (deg; yaw 0 = forward, 90 = to the left), location = the
+    height of the application point (``point``, e.g. ``info["push_point"]``, at the
+    force's first sample) above ``ground_height`` (m; ``nan`` without ``point``).
+
+    Source: BenchBalance (PIS.md 4: the perturbation's magnitude, duration, orientation
+    and location head its output vectors).
+    """
+    t = np.asarray(time, dtype=float)
+    F = np.asarray(force, dtype=float).reshape(-1, 3)
+    n = np.linalg.norm(F, axis=1)
+    on = n > 0.0
+    if t.shape[0] < 2 or not on[1:].any():
+        return None
+    dt = np.diff(t)
+    on[0] = False  # the reset sample: no step ended there
+    J = (F[1:] * dt[:, None])[on[1:]].sum(axis=0)
+    k = int(np.flatnonzero(on)[0])
+    loc = math.nan if point is None else float(np.asarray(point, dtype=float).reshape(-1, 3)[k, 2] - ground_height)
+    return {
+        "perturbation_magnitude": float(n.max()),
+        "perturbation_duration": float(dt[on[1:]].sum()),
+        "perturbation_orientation_roll": 0.0,
+        "perturbation_orientation_pitch": math.degrees(math.atan2(J[2], math.hypot(J[0], J[1]))),
+        "perturbation_orientation_yaw": math.degrees(math.atan2(J[1], J[0])),
+        "perturbation_location": loc,
+    }
 
 
 # --------------------------------------------------------------------------- CoP

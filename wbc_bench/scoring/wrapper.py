@@ -34,6 +34,10 @@ Quantities the env's ``info`` does not carry are taken as follows:
   when the env provides them, with ``info["platform_contacts"]``, the (k,) mask of the
   contact frames on it, if not all are): the slip and (both feet on it) CoP PIs are
   measured relative to that surface;
+* the force of a push (the first of :data:`FORCE_KEYS` the env provides, and
+  ``push_point``): the final step's ``info["perturbation"]`` describes it as BenchBalance
+  does (:func:`~wbc_bench.scoring.pis.perturbation_summary`: magnitude, duration,
+  orientation, location; ``nan`` without a push), for the EUROBENCH export;
 * with ``keep_trajectory=True`` also the encoder angles/velocities from the observation
   (``joint_pos``/``joint_vel``) for the EUROBENCH export; :attr:`last_trajectory` then
   holds the arrays of the last finished episode.
@@ -46,7 +50,7 @@ from typing import Any, Sequence
 import gymnasium as gym
 import numpy as np
 
-from wbc_bench.scoring.pis import episode_pis, measured_contact_model
+from wbc_bench.scoring.pis import PERTURBATION_LABELS, episode_pis, measured_contact_model, perturbation_summary
 
 __all__ = ["ScoreWrapper", "DEFAULT_PERTURBATION_KEYS", "ankle_joint_ids"]
 
@@ -57,6 +61,10 @@ DEFAULT_PERTURBATION_KEYS: tuple[str, ...] = (
     "board_drive_velocity",  # Rocker-v0's driven board (0 when passive)
     "platform_angvel", "platform_vel",  # commanded platform velocity: non-zero while it moves
 )
+
+#: ``info`` keys with the force of a push (N, world; the first present is described in
+#: ``info["perturbation"]``, BenchBalance's magnitude / duration / orientation / location).
+FORCE_KEYS: tuple[str, ...] = ("push_force", "kick_force", "perturbation_force", "external_force")
 
 #: ``info`` keys with the pose of a moving support surface (the slip PI is measured relative to it).
 SURFACE_KEYS: tuple[str, ...] = ("platform_pos", "platform_quat", "platform_contacts")
@@ -113,6 +121,8 @@ class ScoreWrapper(gym.Wrapper):
         self._buf: dict[str, list] = {}
         self._pert_key: str | None = None
         self._surface_keys: tuple[str, ...] = ()
+        self._force_key: str | None = None
+        self._has_point = False
         self._has_desired = False
         self._done = False
 
@@ -129,6 +139,10 @@ class ScoreWrapper(gym.Wrapper):
             b["perturbation"].append(bool(np.any(v)))
         for k in self._surface_keys:
             b[k].append(info[k])
+        if self._force_key is not None:
+            b["perturbation_force"].append(info[self._force_key])
+            if self._has_point:
+                b["push_point"].append(info["push_point"])
         if self.keep_trajectory:
             o = self._u.obs_as_dict(obs)
             b["joint_pos"].append(o["joint_pos"])
@@ -139,12 +153,16 @@ class ScoreWrapper(gym.Wrapper):
         self._has_desired = "com_desired" in info
         self._pert_key = next((k for k in self._pert_keys if k in info), None)
         self._surface_keys = tuple(k for k in SURFACE_KEYS if k in info)
+        self._force_key = next((k for k in FORCE_KEYS if k in info and np.shape(info[k]) == (3,)), None)
+        self._has_point = self._force_key == "push_force" and "push_point" in info
         keys = list(_STEP_KEYS) + ["ankle_pos"]
         if self._has_desired:
             keys.append("com_desired")
         if self._pert_key is not None:
             keys.append("perturbation")
         keys += list(self._surface_keys)
+        if self._force_key is not None:
+            keys += ["perturbation_force"] + (["push_point"] if self._has_point else [])
         if self.keep_trajectory:
             keys += ["joint_pos", "joint_vel"]
         self._buf = {k: [] for k in keys}
@@ -159,12 +177,23 @@ class ScoreWrapper(gym.Wrapper):
             if terminated or truncated:
                 self._done = True
                 info["pis"] = self._finish()
+                info["perturbation"] = self._perturbation()
         return obs, reward, terminated, truncated, info
 
     # ------------------------------------------------------------------ scoring
     def trajectory(self) -> dict[str, np.ndarray]:
         """The arrays recorded so far in this episode (row 0: the reset sample)."""
         return {k: np.asarray(v) for k, v in self._buf.items()}
+
+    def _perturbation(self) -> dict[str, float]:
+        """BenchBalance's description of the episode's push (:func:`perturbation_summary`;
+        the location above the feet's height at reset); all ``nan`` without one."""
+        b = self._buf
+        s = None
+        if self._force_key is not None:
+            ground = float(np.mean(b["contact_pos"][0][self._feet, 2]))
+            s = perturbation_summary(b["time"], b["perturbation_force"], b.get("push_point"), ground)
+        return s if s is not None else {k: float("nan") for k in PERTURBATION_LABELS}
 
     def _finish(self) -> dict[str, float]:
         tr = self.trajectory()
