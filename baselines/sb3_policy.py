@@ -42,7 +42,7 @@ import numpy as np
 
 __all__ = ["SB3Policy", "AgentFunction", "UntrustedCheckpointError", "CheckpointError", "resolve_checkpoint",
            "repository_root", "is_inside_repository", "checkpoints_dir", "load_metadata", "file_sha256",
-           "TRUST_ENV_VAR", "METADATA_FORMAT"]
+           "TRUST_ENV_VAR", "METADATA_FORMAT", "agent_provenance"]
 
 TRUST_ENV_VAR = "WBC_BENCH_TRUST_CHECKPOINTS"
 METADATA_FORMAT = "wbc-bench/sb3-checkpoint"
@@ -114,6 +114,26 @@ def load_metadata(run: str | Path) -> dict[str, Any]:
         if k not in meta:
             raise CheckpointError(f"{p}: field {k!r} missing")
     return meta
+
+
+def agent_provenance(path: str | Path) -> dict[str, Any]:
+    """What a results file records of an ``sb3:`` agent (metadata only, no unpickling):
+    the run, algorithm, training env and kwargs, seed, steps, library versions, the
+    sha256 of its files, and whether the simulation sources it was trained on
+    (``env_source``) are the ones installed now (``env_source_matches``)."""
+    from wbc_bench.baselines.train import env_source_digest
+
+    run = resolve_checkpoint(path)
+    meta = load_metadata(run)
+    trained = (meta.get("env_source") or {}).get("sha256")
+    now = env_source_digest(meta["env_id"], residual=meta.get("residual") is not None)["sha256"]
+    return {
+        "run": run.name, "algo": meta["algo"], "env_id": meta["env_id"], "env_kwargs": meta["env_kwargs"],
+        "seed": meta.get("seed"), "timesteps": meta.get("timesteps"), "versions": meta.get("versions"),
+        "files": {f: d.get("sha256") for f, d in (meta.get("files") or {}).items()},
+        "env_source": trained, "env_source_now": now, "env_source_matches": trained == now,
+        "trained_at_commit": (meta.get("env_source") or {}).get("git_commit"),
+    }
 
 
 def _trusted(trust: bool | None) -> bool:
@@ -202,6 +222,12 @@ class SB3Policy:
         residual = meta.get("residual")
         if check_env:
             self._check_env(u, meta, residual)
+        self.provenance = agent_provenance(run)
+        if not self.provenance["env_source_matches"]:
+            warnings.warn(f"sb3 checkpoint {run.name}: trained on other simulation sources than the installed ones "
+                          f"({', '.join((meta.get('env_source') or {}).get('files', []))} at commit "
+                          f"{str(self.provenance['trained_at_commit'])[:10]}): its scores measure it on physics it "
+                          "was not trained on", stacklevel=2)
         from stable_baselines3 import PPO, SAC
 
         algo = {"ppo": PPO, "sac": SAC}.get(meta["algo"])

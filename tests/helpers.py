@@ -23,3 +23,16 @@ def run_policy(env_id: str, policy: str, seed: int = 0, log: list | None = None,
             log.append(info)
         if term or trunc:
             return term, info
+
+
+class CrashingPolicy:
+    """A ``module:Class`` policy with a bug: raises on its first action (CI gate tests)."""
+
+    def __init__(self, env):
+        self.env = env
+
+    def reset(self):
+        pass
+
+    def __call__(self, obs):
+        raise RuntimeError("a bug in the policy")

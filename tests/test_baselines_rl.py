@@ -254,6 +254,54 @@ def test_cli_run_trust_flag_loads_an_outside_checkpoint(tiny_run, monkeypatch, c
     assert json.loads(capsys.readouterr().out)["time"] == pytest.approx(0.04)
 
 
+def test_a_checkpoint_trained_on_other_simulation_sources_warns_and_results_record_the_agent(tiny_run, tmp_path):
+    """The checkpoint's env_source digest is compared with the installed sources on load:
+    a fresh run matches (no warning), one from other sources warns; an evaluation records
+    the agent (files' sha256, training env, the match) under ``agent`` and refuses to resume
+    after the checkpoint's files changed."""
+    import shutil
+    import warnings
+
+    from wbc_bench.baselines.sb3_policy import agent_provenance
+    from wbc_bench.scoring.evaluate import evaluate
+    from wbc_bench.scoring.results import ResultsError
+
+    env = gym.make("wbc_bench/Stand-v0", control="pd")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a fresh checkpoint: no warning at all
+        assert SB3Policy(env, tiny_run, trust=True).provenance["env_source_matches"] is True
+    old = tmp_path / "old"
+    shutil.copytree(tiny_run, old)
+    meta = json.loads((old / "metadata.json").read_text())
+    meta["env_source"]["sha256"] = "0" * 64
+    (old / "metadata.json").write_text(json.dumps(meta))
+    with pytest.warns(UserWarning, match="other simulation sources"):
+        SB3Policy(env, old, trust=True)
+    proto = tmp_path / "p.yaml"
+    proto.write_text("name: p\ndescription: d\nepisode_seconds: 0.1\nbootstrap: {reps: 100, seed: 0}\n"
+                     "entries:\n  - ladder: stand\n    levels: [nominal]\n    seeds: [0]\n")
+    out = tmp_path / "res.json"
+    os.environ[TRUST_ENV_VAR] = "1"
+    try:
+        doc = evaluate(f"sb3:{tiny_run}", proto, out=out, env_overrides={"control": "pd"}, progress=False)
+        ag = doc["agent"]
+        assert ag == agent_provenance(tiny_run) and ag["env_source_matches"] is True
+        assert ag["files"]["model.zip"] == meta["files"]["model.zip"]["sha256"] and ag["algo"] == "sac"
+        meta2 = json.loads((tiny_run / "metadata.json").read_text())
+        meta2["files"]["model.zip"]["sha256"] = "f" * 64  # as if retrained at the same path
+        moved = tmp_path / "moved"
+        shutil.copytree(tiny_run, moved)
+        (moved / "metadata.json").write_text(json.dumps(meta2))
+        d = json.loads(out.read_text())
+        d["policy"] = f"sb3:{moved}"
+        out2 = tmp_path / "res2.json"
+        out2.write_text(json.dumps(d))
+        with pytest.raises(ResultsError, match="checkpoint's files changed"):
+            evaluate(f"sb3:{moved}", proto, out=out2, env_overrides={"control": "pd"}, progress=False)
+    finally:
+        del os.environ[TRUST_ENV_VAR]
+
+
 def test_checkpoints_inside_the_repository_load_without_trust_but_symlinks_out_do_not(tiny_run, monkeypatch):
     monkeypatch.delenv(TRUST_ENV_VAR, raising=False)
     env = gym.make("wbc_bench/Stand-v0", control="pd")

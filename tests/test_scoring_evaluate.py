@@ -80,6 +80,39 @@ def test_round_trip_leaderboard_and_score_gate(tiny, capsys):
     assert main(["score", "--policy", "pd_hold", "--out", str(res / "pd_hold.json")] + args[:3]
                 + ["--fail-under", "nope=0.5"]) == 2
     assert "unknown category" in capsys.readouterr().err
+    # out-of-range and repeated bars are usage errors (a bar of -1 would always pass)
+    for bad in (["stand=-1"], ["stand=1.5"], ["stand=0.5", "stand=0.9"]):
+        argv = ["score", "--policy", "pd_hold", "--out", str(res / "pd_hold.json")] + args[:3]
+        assert main(argv + [x for b in bad for x in ("--fail-under", b)]) == 2
+    assert "--fail-under" in capsys.readouterr().err
+
+
+def test_the_gate_recomputes_scores_and_refuses_stale_results(tiny, tmp_path, capsys):
+    """A complete results file is not taken on trust: its stored aggregates are ignored
+    (zero torque with forged 'score 1.0' aggregates still fails), and one computed by other
+    wbc-bench sources is refused (exit 2) instead of being passed without a run."""
+    doc = json.loads((tiny / "results" / "zero.json").read_text())
+    doc["aggregates"]["categories"]["stand"]["score"] = 1.0
+    doc["aggregates"]["overall"]["iqm"] = 1.0
+    forged = tmp_path / "zero.json"
+    forged.write_text(json.dumps(doc))
+    args = ["score", "--policy", "zero", "--protocol", str(tiny / "tiny.yaml"), "--quiet", "--fail-under", "stand=0.5"]
+    assert main(args + ["--out", str(forged)]) == 1
+    assert "**FAIL**" in capsys.readouterr().out
+    doc["provenance"]["source_hash"] = "sha256:older"
+    stale = tmp_path / "stale.json"
+    stale.write_text(json.dumps(doc))
+    assert main(args + ["--out", str(stale)]) == 2
+    assert "other wbc-bench sources" in capsys.readouterr().err
+
+
+def test_a_crashing_evaluation_is_exit_3_not_a_regression(tiny, capsys):
+    """CI must tell a broken policy from a score below its bar (exit 1)."""
+    assert main(["score", "--policy", "helpers:CrashingPolicy", "--protocol", str(tiny / "tiny.yaml"),
+                 "--quiet", "--fail-under", "stand=0.5"]) == 3
+    assert "the evaluation crashed: RuntimeError: a bug in the policy" in capsys.readouterr().err
+    assert main(["score", "--policy", "no_such_module:Policy", "--protocol", str(tiny / "tiny.yaml"),
+                 "--quiet", "--fail-under", "stand=0.5"]) == 2  # a bad argument
 
 
 def test_rerun_skips_finished_episodes(tiny):

@@ -58,6 +58,9 @@ def _guard(fn):
         except (FileNotFoundError, ValueError) as e:
             print(f"wbc-bench {a.cmd}: error: {e}", file=sys.stderr)
             return 2
+        except _EvaluationCrashed as e:
+            print(f"wbc-bench {a.cmd}: error: {e}", file=sys.stderr)
+            return 3
     return run
 
 
@@ -80,16 +83,41 @@ def cmd_score(a: argparse.Namespace) -> int:
 
     from wbc_bench.scoring.gate import check_bars, parse_bars, render_score
 
+    from wbc_bench.scoring.results import read_results, source_hash
+
     bars = parse_bars(a.fail_under)
     if a.out is None:  # a gate scores the code as it is now: a fresh evaluation, unless --out resumes one
         with tempfile.TemporaryDirectory(prefix="wbc-bench-score-") as d:
             a.out = str(Path(d) / "results.json")
-            doc = _evaluate(a)
+            doc = _run_for_gate(a)
     else:
-        doc = _evaluate(a)
+        if Path(a.out).is_file():
+            old = read_results(a.out).get("provenance", {}).get("source_hash")
+            if old != source_hash():
+                raise ValueError(f"--out {a.out}: computed by other wbc-bench sources (source_hash {str(old)[:12]}, "
+                                 f"now {source_hash()[:12]}); a gate scores the code as it is: delete it or drop --out")
+        doc = _run_for_gate(a)
     table = check_bars(doc, bars)
     print(render_score(table, a.format), end="" if a.format == "markdown" else "\n")
     return 0 if table["passed"] else 1
+
+
+def _run_for_gate(a: argparse.Namespace) -> dict:
+    """The evaluation of ``score``; a crash in it (not a bad argument) is exit 3, so that
+    CI tells a broken policy or env from a score below its bar (exit 1)."""
+    try:
+        return _evaluate(a)
+    except (FileNotFoundError, ValueError):
+        raise
+    except Exception as e:  # noqa: BLE001 - reported, not hidden
+        import traceback
+
+        traceback.print_exc()
+        raise _EvaluationCrashed(f"the evaluation crashed: {type(e).__name__}: {e}") from e
+
+
+class _EvaluationCrashed(Exception):
+    pass
 
 
 @_guard

@@ -84,6 +84,14 @@ def _check_policy(policy: str) -> None:
         raise ValueError(f"cannot load policy {policy!r}: {e}") from e
 
 
+def _check_agent(path: Path, data: dict[str, Any], agent: dict[str, Any] | None) -> None:
+    """Refuse to resume results of an sb3 agent whose checkpoint files changed since."""
+    old = (data.get("agent") or {}).get("files")
+    if agent is not None and old is not None and old != agent["files"]:
+        raise ResultsError(f"{path}: foreign results file: the checkpoint's files changed since it was written "
+                           "(retrained at the same path?); choose another --out or delete it")
+
+
 def _traj_name(task: dict[str, Any]) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "_", f"{task['category']}__{task['level']}__seed{task['seed']}") + ".npz"
 
@@ -246,7 +254,7 @@ def _ray_backend(tasks: list[dict], policy: str, overrides: dict, traj_dir: str 
 
 
 def _doc(policy: str, proto: Protocol, overrides: dict, episodes: list[dict], prov: dict[str, Any],
-         complete: bool, traj_dir: str | None) -> dict[str, Any]:
+         complete: bool, traj_dir: str | None, agent: dict[str, Any] | None = None) -> dict[str, Any]:
     doc = {
         "schema": SCHEMA,
         "schema_version": SCHEMA_VERSION,
@@ -258,6 +266,8 @@ def _doc(policy: str, proto: Protocol, overrides: dict, episodes: list[dict], pr
         "trajectories_dir": traj_dir,
         "episodes": episodes,
     }
+    if agent is not None:
+        doc["agent"] = agent
     if complete:
         doc["aggregates"] = aggregate(doc["protocol"], episodes)
     return doc
@@ -309,14 +319,23 @@ def evaluate(policy: str, protocol: str | Path | Protocol, *, workers: int = 1, 
         tdir.mkdir(parents=True, exist_ok=True)
         traj_dir = str(tdir.resolve())
     keys = [t.key for t in proto.episodes]
+    agent = None
+    if policy.startswith("sb3:"):  # what the results record of the agent (sb3_policy.agent_provenance)
+        from wbc_bench.baselines.sb3_policy import agent_provenance
+
+        agent = agent_provenance(policy[4:])
     if out.exists():
         data = read_results(out)
         check_header(out, data, policy, proto.hash, overrides)
+        _check_agent(out, data, agent)
         if sorted(e["key"] for e in data["episodes"]) != sorted(keys):
             raise ResultsError(f"{out}: corrupt results file (its episodes do not match protocol {proto.name!r})")
         if progress:
             print(f"evaluate: {out} is complete ({len(keys)} episodes of {proto.name!r}); nothing to run "
                   "(delete it to re-evaluate)", file=sys.stderr)
+        if data["provenance"].get("source_hash") != source_hash():
+            print(f"evaluate: warning: {out} was computed by other wbc-bench sources (source_hash differs); "
+                  "delete it to score the code as it is", file=sys.stderr)
         return data
     _clean_tmp(out)
     _clean_tmp(ckpt)
@@ -326,6 +345,7 @@ def evaluate(policy: str, protocol: str | Path | Protocol, *, workers: int = 1, 
     if ckpt.exists():
         data = read_results(ckpt, require_complete=False)
         check_header(ckpt, data, policy, proto.hash, overrides)
+        _check_agent(ckpt, data, agent)
         unknown = sorted({e["key"] for e in data["episodes"]} - set(keys))
         if unknown:
             raise ResultsError(f"{ckpt}: corrupt checkpoint (episodes {unknown[:3]} are not in protocol {proto.name!r})")
@@ -356,15 +376,15 @@ def evaluate(policy: str, protocol: str | Path | Protocol, *, workers: int = 1, 
         for rec in it:
             finished[rec["key"]] = rec
             eps = [finished[k] for k in keys if k in finished]
-            atomic_write_json(ckpt, _doc(policy, proto, overrides, eps, prov, False, traj_dir))
+            atomic_write_json(ckpt, _doc(policy, proto, overrides, eps, prov, False, traj_dir, agent))
             bar.update(1)
             bar.set_postfix_str(f"{rec['key']}: {'fell' if rec['pis']['fall_check'] else 'ok'}")
     if len(finished) < len(keys):
-        return _doc(policy, proto, overrides, [finished[k] for k in keys if k in finished], prov, False, traj_dir)
+        return _doc(policy, proto, overrides, [finished[k] for k in keys if k in finished], prov, False, traj_dir, agent)
     prov["finished"] = now_iso()
     prov["wall_s_last_run"] = time.perf_counter() - t0
     prov["episode_wall_s_total"] = float(sum(e.get("wall_s", 0.0) for e in finished.values()))
-    doc = _doc(policy, proto, overrides, [finished[k] for k in keys], prov, True, traj_dir)
+    doc = _doc(policy, proto, overrides, [finished[k] for k in keys], prov, True, traj_dir, agent)
     atomic_write_json(out, doc)
     try:
         ckpt.unlink()

@@ -2,7 +2,13 @@
 
 ``--fail-under CATEGORY=VALUE`` (repeatable; ``overall=VALUE`` for the IQM) makes the
 command exit 1 when that score is below the bar, 0 when every bar is met; bad arguments
-(an unknown category, a malformed bar) exit 2.
+(an unknown category, a malformed, out-of-range or repeated bar, a results file made by
+other sources) exit 2, an evaluation that crashed exits 3.
+
+The scores are recomputed from the results' episodes (:func:`check_bars` does not trust
+a file's stored ``aggregates``), and ``score --out FILE`` refuses a complete FILE that
+other wbc-bench sources produced (``provenance.source_hash``): a gate scores the code as
+it is now.
 """
 
 from __future__ import annotations
@@ -27,13 +33,22 @@ def parse_bars(items: Sequence[str] | None) -> dict[str, float]:
             val = math.nan
         if not sep or not k or not math.isfinite(val):
             raise ValueError(f"--fail-under {it!r}: expected CATEGORY=NUMBER, e.g. stand=0.9")
-        bars[k.strip()] = val
+        if not 0.0 <= val <= 1.0:
+            raise ValueError(f"--fail-under {it!r}: scores lie in [0, 1], a bar of {val:g} "
+                             f"{'always passes' if val < 0 else 'never passes'}")
+        k = k.strip()
+        if k in bars:
+            raise ValueError(f"--fail-under: {k!r} given twice ({bars[k]:g} and {val:g})")
+        bars[k] = val
     return bars
 
 
 def check_bars(results: dict[str, Any], bars: dict[str, float]) -> dict[str, Any]:
-    """Per category (and ``overall``): score, CI, bar and whether it passes."""
-    agg = results["aggregates"]
+    """Per category (and ``overall``): score, CI, bar and whether it passes; the scores
+    recomputed from ``results["episodes"]`` (not the file's stored aggregates)."""
+    from wbc_bench.scoring.aggregate import aggregate
+
+    agg = aggregate(results["protocol"], results["episodes"])
     unknown = sorted(set(bars) - set(agg["categories"]) - {OVERALL})
     if unknown:
         raise ValueError(f"--fail-under: unknown categor{'y' if len(unknown) == 1 else 'ies'} {unknown}; "
