@@ -87,6 +87,30 @@ def test_round_trip_leaderboard_and_score_gate(tiny, capsys):
     assert "--fail-under" in capsys.readouterr().err
 
 
+def test_the_gate_against_a_baseline_results_file(tiny, tmp_path, capsys):
+    """--baseline: a score below the baseline's fails (zero torque against pd_hold), one
+    at or above it passes; a baseline of another protocol is a usage error."""
+    res = tiny / "results"
+    common = ["--protocol", str(tiny / "tiny.yaml"), "--quiet"]
+    assert main(["score", "--policy", "zero", "--out", str(res / "zero.json"), "--baseline",
+                 str(res / "pd_hold.json")] + common) == 1
+    out = capsys.readouterr().out
+    assert "baseline `pd_hold`" in out and "| stand | 0.000 |" in out and "| 1.000 | **FAIL** |" in out
+    assert main(["score", "--policy", "pd_hold", "--out", str(res / "pd_hold.json"), "--baseline",
+                 str(res / "zero.json"), "--format", "json"] + common) == 0
+    t = json.loads(capsys.readouterr().out)
+    assert t["rows"]["stand"]["baseline"] == 0.0 and t["rows"]["stand"]["passed"] is True and t["passed"]
+    assert main(["score", "--policy", "zero", "--out", str(res / "zero.json"), "--baseline",
+                 str(res / "pd_hold.json"), "--tolerance", "1.0"] + common) == 0  # any drop allowed
+    doc = json.loads((res / "pd_hold.json").read_text())
+    doc["protocol"]["hash"] = "sha256:" + "0" * 64
+    other = tmp_path / "other.json"
+    other.write_text(json.dumps(doc))
+    assert main(["score", "--policy", "pd_hold", "--out", str(res / "pd_hold.json"), "--baseline", str(other)]
+                + common) == 2
+    assert "re-run the baseline" in capsys.readouterr().err
+
+
 def test_the_gate_recomputes_scores_and_refuses_stale_results(tiny, tmp_path, capsys):
     """A complete results file is not taken on trust: its stored aggregates are ignored
     (zero torque with forged 'score 1.0' aggregates still fails), and one computed by other

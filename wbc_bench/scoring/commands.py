@@ -86,6 +86,13 @@ def cmd_score(a: argparse.Namespace) -> int:
     from wbc_bench.scoring.results import read_results, source_hash
 
     bars = parse_bars(a.fail_under)
+    baseline = read_results(a.baseline) if a.baseline else None
+    if baseline is not None:  # fail fast, before the evaluation
+        from wbc_bench.scoring.protocol import load_protocol
+
+        if baseline["protocol"]["hash"] != load_protocol(a.protocol).hash:
+            raise ValueError(f"--baseline {a.baseline}: protocol {baseline['protocol']['name']!r} with another hash "
+                             f"than {a.protocol!r} now (the protocol or a ladder changed): re-run the baseline")
     if a.out is None:  # a gate scores the code as it is now: a fresh evaluation, unless --out resumes one
         with tempfile.TemporaryDirectory(prefix="wbc-bench-score-") as d:
             a.out = str(Path(d) / "results.json")
@@ -97,7 +104,7 @@ def cmd_score(a: argparse.Namespace) -> int:
                 raise ValueError(f"--out {a.out}: computed by other wbc-bench sources (source_hash {str(old)[:12]}, "
                                  f"now {source_hash()[:12]}); a gate scores the code as it is: delete it or drop --out")
         doc = _run_for_gate(a)
-    table = check_bars(doc, bars)
+    table = check_bars(doc, bars, baseline, a.tolerance)
     print(render_score(table, a.format), end="" if a.format == "markdown" else "\n")
     return 0 if table["passed"] else 1
 
@@ -154,6 +161,10 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
             act.help = "results JSON to write or resume (default: a fresh evaluation in a temporary file)"
     s.add_argument("--fail-under", action="append", default=[], metavar="CATEGORY=VALUE",
                    help="minimum category score (or overall=VALUE for the IQM); repeatable")
+    s.add_argument("--baseline", default=None, metavar="RESULTS",
+                   help="results JSON of the same protocol (e.g. main's): fail where a score drops below its score")
+    s.add_argument("--tolerance", type=float, default=0.0,
+                   help="with --baseline: allowed drop of each score (default 0: the scores are deterministic)")
     s.add_argument("--format", choices=("markdown", "json"), default="markdown")
     s.set_defaults(fn=cmd_score)
 
