@@ -8,7 +8,8 @@ Stand-v0, one core, through ``env.step`` with the default full info (and with
 solve <= 30 us for 4 end-effectors; the calls of MCB-ACT (issue [G], with the time to
 rebuild its polyhedron on a contact change), MCB+ and MCB-PC (issue [E]) within 1.5x of
 MCB's. Each number is the median over ticks of the best of
-``--repeats`` runs (the machines here are noisy). Usage:
+``--repeats`` runs, the real-time factors the best of ``max(3 repeats, 9)`` runs of
+``--seconds`` (default 1 s) each (the machines here are shared and noisy). Usage:
 ``python benchmarks/bench_controller.py [--ticks 2000] [--repeats 3]``.
 """
 
@@ -89,9 +90,10 @@ def variants_vs_mcb(ticks: int, repeats: int) -> dict[str, float]:
     from wbc_bench.feasibility import FeasibleWrenchPolyhedron
 
     out = {}
-    for name in ("mcb", "mcb_act", "mcb_plus", "mcb_pc"):
-        best = float("inf")
-        for _ in range(repeats):
+    names = ("mcb", "mcb_act", "mcb_plus", "mcb_pc")
+    best = dict.fromkeys(names, float("inf"))
+    for _ in range(repeats):  # the controllers interleaved, so that a neighbour's burst hits them alike
+        for name in names:
             env = gym.make("wbc_bench/Stand-v0", episode_seconds=1e3)
             pol = make_policy(name, env)
             obs, _ = env.reset(seed=0)
@@ -104,13 +106,14 @@ def variants_vs_mcb(ticks: int, repeats: int) -> dict[str, float]:
                 a = pol(obs)
                 dts.append(time.perf_counter() - t0)
                 obs, *_ = env.step(a)
-            best = min(best, float(np.median(dts)))
-        out[f"{name}_call_us"] = 1e6 * best
-        if name == "mcb_act":
-            t0 = time.perf_counter()
-            FeasibleWrenchPolyhedron(pol.poly.contacts)
-            out["polyhedron_rebuild_ms"] = 1e3 * (time.perf_counter() - t0)
-            out["polyhedron_facets"] = pol.poly.n_facets
+            best[name] = min(best[name], float(np.median(dts)))
+            if name == "mcb_act" and "polyhedron_rebuild_ms" not in out:
+                t0 = time.perf_counter()
+                FeasibleWrenchPolyhedron(pol.poly.contacts)
+                out["polyhedron_rebuild_ms"] = 1e3 * (time.perf_counter() - t0)
+                out["polyhedron_facets"] = pol.poly.n_facets
+    for name in names:
+        out[f"{name}_call_us"] = 1e6 * best[name]
     for name, key in (("mcb_act", "act"), ("mcb_plus", "plus"), ("mcb_pc", "pc")):
         out[f"{key}_over_mcb"] = out[f"{name}_call_us"] / out["mcb_call_us"]
     out["goal_over_mcb"] = 1.5
@@ -121,17 +124,22 @@ def main() -> None:
     p = argparse.ArgumentParser()
     p.add_argument("--ticks", type=int, default=2000)
     p.add_argument("--repeats", type=int, default=3)
-    p.add_argument("--seconds", type=float, default=3.0)
+    p.add_argument("--seconds", type=float, default=1.0)
     a = p.parse_args()
     runs = [stage_times(a.ticks) for _ in range(a.repeats)]
     stages = {k: min(r[k] for r in runs) for k in runs[0]}
-    rtf = max(realtime_factor(a.seconds) for _ in range(a.repeats))
-    rtf_min = max(realtime_factor(a.seconds, "minimal") for _ in range(a.repeats))
+    # the best of many short runs, full and minimal info interleaved: on a shared machine a
+    # neighbour's burst lasts seconds, and one long run rarely misses all of them
+    n_rtf = max(3 * a.repeats, 9)
+    rtf = rtf_min = 0.0
+    for _ in range(n_rtf):
+        rtf = max(rtf, realtime_factor(a.seconds))
+        rtf_min = max(rtf_min, realtime_factor(a.seconds, "minimal"))
     out = {
         "benchmark": "bench_controller", "controller": "mcb", "env": "wbc_bench/Stand-v0",
         "end_effectors": 4, "machine": {"python": platform.python_version(), "cpu": platform.machine()},
         "stage_median_us": stages, "realtime_factor": rtf, "realtime_factor_minimal_info": rtf_min,
-        "variants": variants_vs_mcb(min(a.ticks, 1000), a.repeats),
+        "variants": variants_vs_mcb(min(a.ticks, 1000), max(a.repeats, 5)),
         "goals": {"realtime_factor": 5.0, "realtime_factor_stretch": 10.0, "qp_solve_us": 30.0},
         "reference": reference_workload(),
     }

@@ -35,7 +35,7 @@ def _best_pair(fn_a, fn_b, repeats=9):
     return min(ta), min(tb)
 
 
-def bench_torque(n_resets: int = 8, horizon: int = 250, info_level: str = "full") -> dict:
+def bench_torque(n_resets: int = 2, horizon: int = 250, info_level: str = "full", repeats: int = 31) -> dict:
     env = gym.make("wbc_bench/Stand-v0", control="torque", info_level=info_level).unwrapped
     m, d = env.model, env.data
     a = np.zeros(env.n_act)
@@ -60,7 +60,7 @@ def bench_torque(n_resets: int = 8, horizon: int = 250, info_level: str = "full"
             t += time.perf_counter() - t0
         return t / (n_resets * horizon)
 
-    raw, stepped = _best_pair(raw_run, env_run)
+    raw, stepped = _best_pair(raw_run, env_run, repeats)  # many short blocks: the min dodges the neighbours' bursts
     return {"raw_mj_step_us": 1e6 * raw, "env_step_us": 1e6 * stepped, "overhead_us": 1e6 * (stepped - raw),
             "goal_overhead_us": 30.0}
 
