@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from typing import Any, Mapping, Sequence
+from typing import Any, ClassVar, Mapping, Sequence
 
 import numpy as np
 from wbc_bench.compliance import CartesianCompliance, _reference_diagonal_kernel
@@ -105,6 +105,34 @@ def _null_space_torque(M_qq, JT, tau_pose, damping, out):  # pragma: no cover - 
 
 
 @kernel
+def _null_space_torque_actuated(M_qq, JT, tau, damping, act, out):  # pragma: no cover - compiled
+    """:func:`_null_space_torque` on the torque-controlled joints ``act``: the
+    position-servoed neck is held rigid, so the dynamics of the others is that of M_qq's
+    ``act`` block; ``out`` gets the projected torque there and 0 on the other joints. (A
+    projector over all joints leaked the dropped neck components into the tasks: |J' M^-1
+    N tau| ~1 % of the unprojected, ~1e-13 over ``act``; session 13.)"""
+    m = JT.shape[1]
+    na = act.shape[0]
+    Ma = np.empty((na, na))
+    Ja = np.empty((na, m))
+    ta = np.empty(na)
+    for r in range(na):
+        j = act[r]
+        for c in range(na):
+            Ma[r, c] = M_qq[j, act[c]]
+        for c in range(m):
+            Ja[r, c] = JT[j, c]
+        ta[r] = tau[j]
+    t_out = np.empty(na)
+    if not _null_space_torque(Ma, Ja, ta, damping, t_out):
+        return False
+    out[:] = 0.0
+    for r in range(na):
+        out[act[r]] = t_out[r]
+    return True
+
+
+@kernel
 def _rotate_wrench(R, w, out):  # pragma: no cover - compiled
     """out = diag(R, R) w: a wrench from the contact frame to world-aligned coordinates."""
     for i in range(3):
@@ -113,18 +141,20 @@ def _rotate_wrench(R, w, out):  # pragma: no cover - compiled
 
 
 @kernel
-def _joint_torques(JT, F, M_qq, q, v, q_d, K_pose, D_pose, damping, null_space, out):  # pragma: no cover
+def _joint_torques(JT, F, M_qq, q, v, q_d, K_pose, D_pose, damping, null_space, act, out):  # pragma: no cover
     """tau = -J'^T F (6.17) + N_null tau_pose with the posture PD tau_pose = -K (q - q_d)
-    - D qdot (6.33) projected by :func:`_null_space_torque` (if ``null_space``)."""
+    - D qdot (6.33) projected by :func:`_null_space_torque` (if ``null_space``).
+
+    The projector acts on the torque-controlled joints ``act`` only
+    (:func:`_null_space_torque_actuated`)."""
     n, m = JT.shape
+    out[:] = 0.0
     if null_space:
         tp = np.empty(n)
         for j in range(n):
             tp[j] = -K_pose[j] * (q[7 + j] - q_d[j]) - D_pose[j] * v[6 + j]
-        if not _null_space_torque(M_qq, JT, tp, damping, out):
+        if not _null_space_torque_actuated(M_qq, JT, tp, damping, act, out):
             return False
-    else:
-        out[:] = 0.0
     for j in range(n):
         s = 0.0
         for c in range(m):
@@ -196,14 +226,14 @@ def _carried_twist(v, x, p, out):  # pragma: no cover - compiled
 
 @kernel
 def _steady_references(support, Rs, P, Vf, Xd, Rd, A_loc, lb_loc, ub_loc, row_off, F_def_sup, F_def_int,
-                       w_sup, w_int, p_sup, trK_sup, p_int, trK_int, sup_compliance, moving, v_cd, x_cd,
+                       w_sup, w_int, p_sup, trK_sup, p_int, trK_int, sup_compliance, carried, v_cd, x_cd,
                        rows_active, A, lb, ub, W, F_def, F_ref):  # pragma: no cover - compiled
     """The end-effector part of the MCB tick when no transition, toe-off, edge support,
     feedforward or tracked interaction is active (the steady state): per end-effector its
     cQP rows (the contact model rotated to the world, supports only, 6.111), weights,
     default wrench F_def (contact frame -> world, 6.108) and reference F_ref = F_def -
     F_cpl with the support (6.107) or interaction (6.12) compliance — the latter with the
-    setpoint twist carried by a moving CoM setpoint (MCB-PC, 6.4.2). Returns the
+    setpoint twist carried by a moving CoM setpoint if ``carried`` (MCB-PC, 6.4.2). Returns the
     interaction compliances' potential."""
     V_int = 0.0
     vd = np.zeros(6)
@@ -226,9 +256,9 @@ def _steady_references(support, Rs, P, Vf, Xd, Rd, A_loc, lb_loc, ub_loc, row_of
             else:
                 ref[:] = base
         else:
-            if moving:  # the setpoint rides with the CoM setpoint: its twist at x_d
+            if carried:  # the setpoint rides with the CoM setpoint: its twist at x_d
                 _carried_twist(v_cd, x_cd, Xd[i], vd)
-            V_int += _reference_diagonal_kernel(P[i], R, v, Xd[i], Rd[i], vd, moving, False, p_int, trK_int,
+            V_int += _reference_diagonal_kernel(P[i], R, v, Xd[i], Rd[i], vd, carried, False, p_int, trK_int,
                                                 base, ref)
     return V_int
 
@@ -312,6 +342,10 @@ class MCB:
         cop_margin: the cQP keeps each rectangular contact's CoP this far (m) inside the
             sole (a safety margin against tipping; the thesis uses the full rectangle, 0).
     """
+
+    #: whether the interaction setpoints ride with a moving CoM setpoint (MCB-PC's group
+    #: motion, 6.4.2); MCB+ tracks the CoM and regulates the interactions (v_int,d = 0, 6.3)
+    carries_setpoints: ClassVar[bool] = False
 
     def __init__(self, env: Any, end_effectors: Sequence[str] | None = None, support: Sequence[str] | None = None,
                  gains: MCBGains | None = None, solver: str = "daqp", privileged: bool = False,
@@ -674,6 +708,7 @@ class MCB:
         v_c = st.nu[0:6]
         moving = self.v_cd.dot(self.v_cd) != 0.0  # a moving CoM setpoint (MCB+, MCB-PC); NaN counts as moving
         v_cd = self.v_cd if moving else None  # None: the fixed-setpoint short path
+        carry = moving and self.carries_setpoints  # the interaction setpoints ride along (MCB-PC)
         F_c, V_c = self.com_cpl.wrench(st.x_c, st.R_b, v_c, self.x_cd, self.R_cd, v_cd)
         V_int = 0.0
         self._AdT = st.AdT_stack
@@ -687,7 +722,7 @@ class MCB:
                 self.support, st.frame_rot_stack, st.frame_pos_stack, st.frame_vel_stack, self._Xd, self._Rd,
                 self._A_loc, self._lb_loc, self._ub_loc, self._row_off_i, self._F_def_sup, self._F_def_local,
                 self._w_sup, self._w_int, self.sup_cpl._p_fast, self.sup_cpl._tr_K_co, self.int_cpl._p_fast,
-                self.int_cpl._tr_K_co, self.support_compliance, moving, self.v_cd, self.x_cd, rows_active,
+                self.int_cpl._tr_K_co, self.support_compliance, carry, self.v_cd, self.x_cd, rows_active,
                 self._A, self._lb, self._b, self._W, self._F_def, self._F_ref)
         for i, name in enumerate(() if steady else self.ee):
             s = slice(6 * i, 6 * i + 6)
@@ -749,7 +784,7 @@ class MCB:
                     self._F_ref[s] = self._F_def[s]
             else:  # interaction compliance, reference -F_cpl (6.12)
                 v_d = self._ee_vd.get(name)  # a tracked interaction trajectory (MCB+, 6.3: Delta v_int)
-                if v_d is None and moving:  # setpoints moving with the CoM setpoint (MCB-PC, 6.4.2)
+                if v_d is None and carry:  # setpoints moving with the CoM setpoint (MCB-PC, 6.4.2)
                     v_d = np.empty(6)
                     _carried_twist(self.v_cd, self.x_cd, x_d, v_d)
                 V_int += self.int_cpl.reference_wrench(F_def_i, st.frame_pos[name], R_i, st.frame_vel[name],
@@ -767,7 +802,7 @@ class MCB:
         F = sol.F
         tau = np.empty(self.n)  # -J'^T F (6.17) + N_null tau_pose (6.31), (6.33)
         if not _joint_torques(self._JT, F, st.M_qq, st.q, st.v, self.q_d, self.K_pose, self.D_pose,
-                              self.gains.null_damping, self.null_space, tau):
+                              self.gains.null_damping, self.null_space, self.act, tau):
             raise np.linalg.LinAlgError("M_qq is not positive definite")
         if tau_ff is not None:
             tau += tau_ff  # (6.50)
@@ -810,6 +845,12 @@ class MCB:
             self._track_com(tr.com)
         self._track_ee(tr.ee)
         for name, ft in tr.ee.items():
+            i = self.ee.index(name) if name in self.ee else -1
+            if i >= 0 and self._use_sup_cpl[i] and name not in self.toe_off and name not in self._edge_on:
+                # a support's setpoint is its contact pose at the switch (6.107: the support
+                # compliance counteracts slip from it), not the plan's (e.g. a landing foot's
+                # press target 1 cm inside the tread, which biased the support by ~10 N)
+                continue
             self.set_ee_target(name, ft.pos, ft.rot)
         for name, w in tr.F_def.items():  # Table 6.2: default wrench of an interaction task
             self.set_ee_feedforward(name, w)
@@ -835,16 +876,23 @@ class MCB:
         """MCB+ stores the desired twists of the listed end-effectors; MCB ignores them."""
 
     def _null_projected(self, st: RobotState, tau_pose: np.ndarray) -> np.ndarray:
-        """N_null tau_pose (6.31), (6.32) without forming N_null (:func:`_null_space_torque`)."""
+        """N_null tau_pose (6.31), (6.32) on the torque-controlled joints, without forming
+        N_null (:func:`_null_space_torque_actuated`; 0 on the position-servoed neck)."""
         out = np.empty(self.n)
-        if not _null_space_torque(st.M_qq, self._JT, tau_pose, self.gains.null_damping, out):
+        if not _null_space_torque_actuated(st.M_qq, self._JT, tau_pose, self.gains.null_damping, self.act, out):
             raise np.linalg.LinAlgError("M_qq is not positive definite")
         return out
 
     def null_projector(self, st: RobotState) -> np.ndarray:
-        """The full matrix N_null (6.31) (for tests and analysis; the tick uses
-        :meth:`_null_projected`)."""
-        Minv_JT = np.linalg.solve(st.M[6:, 6:], self._JT)
-        Lam = self._JT.T @ Minv_JT
+        """The full matrix N_null (6.31) over all joints, its actuated block that of the
+        torque-controlled joints with the neck held rigid, zero elsewhere (for tests and
+        analysis; the tick uses :meth:`_null_projected`)."""
+        a = self.act
+        Ma = st.M[6:, 6:][np.ix_(a, a)]
+        JT = self._JT[a]
+        Minv_JT = np.linalg.solve(Ma, JT)
+        Lam = JT.T @ Minv_JT
         Lam[np.diag_indices_from(Lam)] += self.gains.null_damping
-        return np.eye(self.n) - self._JT @ np.linalg.solve(Lam, Minv_JT.T)
+        N = np.zeros((self.n, self.n))
+        N[np.ix_(a, a)] = np.eye(len(a)) - JT @ np.linalg.solve(Lam, Minv_JT.T)
+        return N

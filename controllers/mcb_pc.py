@@ -215,6 +215,8 @@ class MCBPC(MCB):
             rotation of the weighted mean twist (6.75) that a tilting or rolling foot gives.
     """
 
+    carries_setpoints = True  # the CoM and interaction setpoints ride together (6.91)
+
     def __init__(self, env: Any, *args: Any, tank_init: Sequence[float] = (0.0,) * 6,
                  tank_max: Sequence[float] = (0.0,) * 6, gravity_switching: bool = False,
                  relative_compliance: bool = False, rel_K: tuple[float, float] = (200.0, 10.0),

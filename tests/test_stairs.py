@@ -63,13 +63,15 @@ def _start(policy, pol_kw=None, **kw):
     return env, env.unwrapped, pol, obs, [ph.name for ph in env.unwrapped.sequence.phases]
 
 
-def _climb(policy, pol_kw=None, **kw):
-    env, _, pol, obs, _ = _start(policy, pol_kw, **kw)
+def _climb(policy, pol_kw=None, probe=None, **kw):
+    env, u, pol, obs, _ = _start(policy, pol_kw, **kw)
     term = trunc = False
     knee = []
     while not (term or trunc):
         obs, _, term, trunc, info = env.step(pol(obs))
         knee.append(info["knee_torque_ratio"])
+        if probe is not None:
+            probe(u, pol)
     return term, info, np.asarray(knee)
 
 
@@ -77,11 +79,27 @@ def test_mcb_plus_climbs_one_5cm_step():
     """One 5 cm x 28 cm step, step-to gait, no toe-off: both feet end on the tread and the
     robot stands. The knee torque (ratio to its 176 Nm limit) has a 99th percentile of
     0.85 and touches the limit for 0.1 % of the ticks, while the hips rise onto the upper
-    foot (seed 0)."""
-    term, info, knee = _climb("mcb_plus", n_steps=1)
+    foot (seed 0). A supporting foot's compliance setpoint stays its contact pose."""
+    switched, drift, plan_off = {}, [0.0], [0.0]
+
+    def probe(u, pol):  # a placed foot's support setpoint: its pose at the switch (6.107)
+        for i, n in enumerate(pol.ee):
+            if n.endswith("_foot") and pol._use_sup_cpl[i] and n not in pol.toe_off:
+                x0 = switched.setdefault(n, pol.ee_target[n][0].copy())
+                drift[0] = max(drift[0], float(np.abs(pol.ee_target[n][0] - x0).max()))
+                plan = u.trajectory().ee.get(n)
+                if plan is not None:
+                    plan_off[0] = max(plan_off[0], float(np.abs(plan.pos - x0).max()))
+            elif n in switched:
+                del switched[n]
+
+    term, info, knee = _climb("mcb_plus", n_steps=1, probe=probe)
     assert not term and info["success"] and info["steps_climbed"] == 1
     assert info["max_step_height"] == pytest.approx(0.05)
     assert np.percentile(knee, 99) < 0.9 and (knee > 0.99).mean() < 0.01
+    # the plan keeps a landed foot's press target (~1 cm inside the tread), the support
+    # compliance keeps the contact pose (until session 13 the plan's target biased it ~10 N)
+    assert plan_off[0] > 5e-3 and drift[0] == 0.0
 
 
 @pytest.mark.slow
