@@ -71,7 +71,7 @@ def _climb(policy, pol_kw=None, probe=None, **kw):
         obs, _, term, trunc, info = env.step(pol(obs))
         knee.append(info["knee_torque_ratio"])
         if probe is not None:
-            probe(u, pol)
+            probe(u, pol, info)
     return term, info, np.asarray(knee)
 
 
@@ -79,10 +79,14 @@ def test_mcb_plus_climbs_one_5cm_step():
     """One 5 cm x 28 cm step, step-to gait, no toe-off: both feet end on the tread and the
     robot stands. The knee torque (ratio to its 176 Nm limit) has a 99th percentile of
     0.85 and touches the limit for 0.1 % of the ticks, while the hips rise onto the upper
-    foot (seed 0). A supporting foot's compliance setpoint stays its contact pose."""
-    switched, drift, plan_off = {}, [0.0], [0.0]
+    foot (seed 0). A supporting foot's compliance setpoint stays its contact pose, and the
+    applied torques change by less than 5 Nm per tick."""
+    switched, drift, plan_off, dtau, last = {}, [0.0], [0.0], [0.0], []
 
-    def probe(u, pol):  # a placed foot's support setpoint: its pose at the switch (6.107)
+    def probe(u, pol, info):  # a placed foot's support setpoint: its pose at the switch (6.107)
+        if last:
+            dtau[0] = max(dtau[0], float(np.abs(info["tau"] - last[0]).max()))
+        last[:] = [info["tau"].copy()]
         for i, n in enumerate(pol.ee):
             if n.endswith("_foot") and pol._use_sup_cpl[i] and n not in pol.toe_off:
                 x0 = switched.setdefault(n, pol.ee_target[n][0].copy())
@@ -100,6 +104,9 @@ def test_mcb_plus_climbs_one_5cm_step():
     # the plan keeps a landed foot's press target (~1 cm inside the tread), the support
     # compliance keeps the contact pose (until session 13 the plan's target biased it ~10 N)
     assert plan_off[0] > 5e-3 and drift[0] == 0.0
+    # no torque jumps: the stance foot's default load is faded in over a release (6.7.3;
+    # set at once it gave 11.4 Nm in one tick); measured max 2.1 Nm per tick
+    assert dtau[0] < 5.0
 
 
 @pytest.mark.slow
