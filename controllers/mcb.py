@@ -331,6 +331,13 @@ class MCB:
         support_compliance: add the support compliances (6.107).
         follow_trajectory: take setpoints from ``env.trajectory()`` (Table 6.2) when the
             env has a trajectory interface (e.g. CoMTracking-v0).
+        hold_support_pose: a supporting end-effector's compliance keeps its contact pose
+            at the switch (6.107: it counteracts slip from that pose) and ignores the
+            env plan's targets for it. Default False: the plan may move it — the stairs
+            reference keeps a landed foot's press target 1 cm inside the tread, a ~10 N
+            preload of its support compliance that the 18 cm E18 climbs with the rail
+            need (with True they fall; one and three 5 cm steps climb either way;
+            session 13).
         estimator_weights: alpha_i of the base estimation (Table 5.1) per contact frame;
             default: the supporting feet (else knees), equally weighted.
         imu_filter_tau: time constant (s) of the complementary filter on the IMU's
@@ -352,8 +359,9 @@ class MCB:
                  alpha_imu: float = 1.0, null_space: bool = True, support_compliance: bool = True,
                  follow_trajectory: bool = True, estimator_weights: dict[str, float] | None = None,
                  imu_filter_tau: float | None = 0.1, velocity_filter_hz: float | None = 100.0,
-                 cop_margin: float = 0.0) -> None:
+                 cop_margin: float = 0.0, hold_support_pose: bool = False) -> None:
         self.env = env.unwrapped
+        self.hold_support_pose = bool(hold_support_pose)
         if self.env.cfg.control != "torque":
             raise ValueError("MCB commands joint torques: create the env with control='torque'")
         self.spec = self.env.robot_spec
@@ -846,10 +854,10 @@ class MCB:
         self._track_ee(tr.ee)
         for name, ft in tr.ee.items():
             i = self.ee.index(name) if name in self.ee else -1
-            if i >= 0 and self._use_sup_cpl[i] and name not in self.toe_off and name not in self._edge_on:
-                # a support's setpoint is its contact pose at the switch (6.107: the support
-                # compliance counteracts slip from it), not the plan's (e.g. a landing foot's
-                # press target 1 cm inside the tread, which biased the support by ~10 N)
+            if (self.hold_support_pose and i >= 0 and self._use_sup_cpl[i] and name not in self.toe_off
+                    and name not in self._edge_on):
+                # a support's setpoint is its contact pose at the switch (6.107), not the
+                # plan's (e.g. a landed foot's press target 1 cm inside the tread: ~10 N bias)
                 continue
             self.set_ee_target(name, ft.pos, ft.rot)
         for name, w in tr.F_def.items():  # Table 6.2: default wrench of an interaction task

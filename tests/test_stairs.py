@@ -79,8 +79,8 @@ def test_mcb_plus_climbs_one_5cm_step():
     """One 5 cm x 28 cm step, step-to gait, no toe-off: both feet end on the tread and the
     robot stands. The knee torque (ratio to its 176 Nm limit) has a 99th percentile of
     0.85 and touches the limit for 0.1 % of the ticks, while the hips rise onto the upper
-    foot (seed 0). A supporting foot's compliance setpoint stays its contact pose, and the
-    applied torques change by less than 5 Nm per tick."""
+    foot (seed 0). With ``hold_support_pose`` a supporting foot's compliance setpoint stays
+    its contact pose; the applied torques change by less than 5 Nm per tick."""
     switched, drift, plan_off, dtau, last = {}, [0.0], [0.0], [0.0], []
 
     def probe(u, pol, info):  # a placed foot's support setpoint: its pose at the switch (6.107)
@@ -97,12 +97,13 @@ def test_mcb_plus_climbs_one_5cm_step():
             elif n in switched:
                 del switched[n]
 
-    term, info, knee = _climb("mcb_plus", n_steps=1, probe=probe)
+    term, info, knee = _climb("mcb_plus", {"hold_support_pose": True}, probe=probe, n_steps=1)
     assert not term and info["success"] and info["steps_climbed"] == 1
     assert info["max_step_height"] == pytest.approx(0.05)
     assert np.percentile(knee, 99) < 0.9 and (knee > 0.99).mean() < 0.01
-    # the plan keeps a landed foot's press target (~1 cm inside the tread), the support
-    # compliance keeps the contact pose (until session 13 the plan's target biased it ~10 N)
+    # the plan keeps a landed foot's press target (~1 cm inside the tread); with
+    # hold_support_pose the support compliance keeps the contact pose (6.107; by default the
+    # plan's target preloads it by ~10 N, which the 18 cm rail climbs need)
     assert plan_off[0] > 5e-3 and drift[0] == 0.0
     # no torque jumps: the stance foot's default load is faded in over a release (6.7.3;
     # set at once it gave 11.4 Nm in one tick); measured max 2.1 Nm per tick
