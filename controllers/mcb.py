@@ -350,9 +350,12 @@ class MCB:
             sole (a safety margin against tipping; the thesis uses the full rectangle, 0).
     """
 
-    #: whether the interaction setpoints ride with a moving CoM setpoint (MCB-PC's group
-    #: motion, 6.4.2); MCB+ tracks the CoM and regulates the interactions (v_int,d = 0, 6.3)
-    carries_setpoints: ClassVar[bool] = False
+    #: whether the interaction compliances damp towards the twist a moving CoM setpoint
+    #: carries to their setpoints (MCB-PC's group motion, 6.4.2). MCB+ inherits it: 6.3 has
+    #: v_int,d = 0, but the stairs reference's 18 cm climbs (with toe-off and the rail) and
+    #: the toe-off knee test need it (with False: falls / front-knee p99 0.91 > 0.85;
+    #: E4's MCB+ error 0.556 vs 0.577 cm; audit of session 13) — a deviation kept on purpose
+    carries_setpoints: ClassVar[bool] = True
 
     def __init__(self, env: Any, end_effectors: Sequence[str] | None = None, support: Sequence[str] | None = None,
                  gains: MCBGains | None = None, solver: str = "daqp", privileged: bool = False,
