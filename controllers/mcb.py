@@ -105,34 +105,6 @@ def _null_space_torque(M_qq, JT, tau_pose, damping, out):  # pragma: no cover - 
 
 
 @kernel
-def _null_space_torque_actuated(M_qq, JT, tau, damping, act, out):  # pragma: no cover - compiled
-    """:func:`_null_space_torque` on the torque-controlled joints ``act``: the
-    position-servoed neck is held rigid, so the dynamics of the others is that of M_qq's
-    ``act`` block; ``out`` gets the projected torque there and 0 on the other joints. (A
-    projector over all joints leaked the dropped neck components into the tasks: |J' M^-1
-    N tau| ~1 % of the unprojected, ~1e-13 over ``act``; session 13.)"""
-    m = JT.shape[1]
-    na = act.shape[0]
-    Ma = np.empty((na, na))
-    Ja = np.empty((na, m))
-    ta = np.empty(na)
-    for r in range(na):
-        j = act[r]
-        for c in range(na):
-            Ma[r, c] = M_qq[j, act[c]]
-        for c in range(m):
-            Ja[r, c] = JT[j, c]
-        ta[r] = tau[j]
-    t_out = np.empty(na)
-    if not _null_space_torque(Ma, Ja, ta, damping, t_out):
-        return False
-    out[:] = 0.0
-    for r in range(na):
-        out[act[r]] = t_out[r]
-    return True
-
-
-@kernel
 def _rotate_wrench(R, w, out):  # pragma: no cover - compiled
     """out = diag(R, R) w: a wrench from the contact frame to world-aligned coordinates."""
     for i in range(3):
@@ -141,20 +113,18 @@ def _rotate_wrench(R, w, out):  # pragma: no cover - compiled
 
 
 @kernel
-def _joint_torques(JT, F, M_qq, q, v, q_d, K_pose, D_pose, damping, null_space, act, out):  # pragma: no cover
+def _joint_torques(JT, F, M_qq, q, v, q_d, K_pose, D_pose, damping, null_space, out):  # pragma: no cover
     """tau = -J'^T F (6.17) + N_null tau_pose with the posture PD tau_pose = -K (q - q_d)
-    - D qdot (6.33) projected by :func:`_null_space_torque` (if ``null_space``).
-
-    The projector acts on the torque-controlled joints ``act`` only
-    (:func:`_null_space_torque_actuated`)."""
+    - D qdot (6.33) projected by :func:`_null_space_torque` (if ``null_space``)."""
     n, m = JT.shape
-    out[:] = 0.0
     if null_space:
         tp = np.empty(n)
         for j in range(n):
             tp[j] = -K_pose[j] * (q[7 + j] - q_d[j]) - D_pose[j] * v[6 + j]
-        if not _null_space_torque_actuated(M_qq, JT, tp, damping, act, out):
+        if not _null_space_torque(M_qq, JT, tp, damping, out):
             return False
+    else:
+        out[:] = 0.0
     for j in range(n):
         s = 0.0
         for c in range(m):
@@ -813,7 +783,7 @@ class MCB:
         F = sol.F
         tau = np.empty(self.n)  # -J'^T F (6.17) + N_null tau_pose (6.31), (6.33)
         if not _joint_torques(self._JT, F, st.M_qq, st.q, st.v, self.q_d, self.K_pose, self.D_pose,
-                              self.gains.null_damping, self.null_space, self.act, tau):
+                              self.gains.null_damping, self.null_space, tau):
             raise np.linalg.LinAlgError("M_qq is not positive definite")
         if tau_ff is not None:
             tau += tau_ff  # (6.50)
@@ -887,23 +857,16 @@ class MCB:
         """MCB+ stores the desired twists of the listed end-effectors; MCB ignores them."""
 
     def _null_projected(self, st: RobotState, tau_pose: np.ndarray) -> np.ndarray:
-        """N_null tau_pose (6.31), (6.32) on the torque-controlled joints, without forming
-        N_null (:func:`_null_space_torque_actuated`; 0 on the position-servoed neck)."""
+        """N_null tau_pose (6.31), (6.32) without forming N_null (:func:`_null_space_torque`)."""
         out = np.empty(self.n)
-        if not _null_space_torque_actuated(st.M_qq, self._JT, tau_pose, self.gains.null_damping, self.act, out):
+        if not _null_space_torque(st.M_qq, self._JT, tau_pose, self.gains.null_damping, out):
             raise np.linalg.LinAlgError("M_qq is not positive definite")
         return out
 
     def null_projector(self, st: RobotState) -> np.ndarray:
-        """The full matrix N_null (6.31) over all joints, its actuated block that of the
-        torque-controlled joints with the neck held rigid, zero elsewhere (for tests and
-        analysis; the tick uses :meth:`_null_projected`)."""
-        a = self.act
-        Ma = st.M[6:, 6:][np.ix_(a, a)]
-        JT = self._JT[a]
-        Minv_JT = np.linalg.solve(Ma, JT)
-        Lam = JT.T @ Minv_JT
+        """The full matrix N_null (6.31) (for tests and analysis; the tick uses
+        :meth:`_null_projected`)."""
+        Minv_JT = np.linalg.solve(st.M[6:, 6:], self._JT)
+        Lam = self._JT.T @ Minv_JT
         Lam[np.diag_indices_from(Lam)] += self.gains.null_damping
-        N = np.zeros((self.n, self.n))
-        N[np.ix_(a, a)] = np.eye(len(a)) - JT @ np.linalg.solve(Lam, Minv_JT.T)
-        return N
+        return np.eye(self.n) - self._JT @ np.linalg.solve(Lam, Minv_JT.T)

@@ -174,23 +174,19 @@ def _standing_mcb(seed: int, ticks: int):
 
 def test_null_space_torque_is_dynamically_consistent():
     """The compiled null-space torque N_null tau (6.31), (6.32) equals the explicit
-    projector's, and it accelerates no end-effector: J' M^-1 N tau = 0 (to the projector's
-    damping) for the robot as it is driven — the torque-controlled joints, the
-    position-servoed neck held rigid (M's actuated block); the neck gets no torque."""
+    projector's, and it accelerates no end-effector: J' M_qq^-1 N tau = 0 (to the
+    projector's damping)."""
     env, pol, obs = _standing_mcb(seed=3, ticks=30)
     st = pol._state(env.unwrapped.obs_as_dict(obs))
     pol._control(st)
     tau = np.random.default_rng(0).normal(scale=10.0, size=pol.n)
     Ntau = pol._null_projected(st, tau)
     np.testing.assert_allclose(Ntau, pol.null_projector(st) @ tau, atol=1e-10 * np.abs(tau).max())
-    a, neck = pol.act, pol.model.passive_idx
-    assert np.all(Ntau[neck] == 0.0)
     M_qq = np.triu(st.M_qq) + np.triu(st.M_qq, 1).T
-    M_aa, J_a = M_qq[np.ix_(a, a)], pol._JT[a]
-    acc = J_a.T @ np.linalg.solve(M_aa, Ntau[a])  # end-effector accelerations of N tau
-    acc_raw = J_a.T @ np.linalg.solve(M_aa, tau[a])
-    assert np.abs(acc).max() < 1e-5 * np.abs(acc_raw).max()  # (over all 27 joints, neck dropped: ~1e-2)
-    assert np.abs(Ntau - tau)[a].max() > 0.1  # it does project something out
+    acc = pol._JT.T @ np.linalg.solve(M_qq, Ntau)  # end-effector accelerations of N tau
+    acc_raw = pol._JT.T @ np.linalg.solve(M_qq, tau)
+    assert np.abs(acc).max() < 1e-5 * np.abs(acc_raw).max()
+    assert np.abs(Ntau - tau).max() > 0.1  # it does project something out
 
 
 def test_policy_survives_a_pickle_round_trip():

@@ -32,7 +32,7 @@ def test_task_transformation_maps_to_task_velocities():
 def test_e4_mcb_plus_tracks_better_than_mcb():
     """E4 at A = 6 cm (shortened ramp/hold): MCB+ has a much smaller CoM tracking error
     (thesis < 0.7 cm vs MCB overshoot) and a smaller CoP excitation than MCB (measured,
-    seed 0: error 0.56 vs 3.8 cm, CoP excitation 0.91 vs 1.23 mm)."""
+    seed 0: error 0.56 vs 3.8 cm, CoP excitation 0.90 vs 1.23 mm)."""
     r = run_e4(amplitude=0.06, ramp=2.0, hold=4.0)
     res = r.trace["results"]
     assert not res["mcb"]["fell"] and not res["mcb_plus"]["fell"]

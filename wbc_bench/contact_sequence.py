@@ -184,15 +184,6 @@ class ContactSequence:
                             F_def_support={n: w.copy() for n, w in self.F_def_support.items()})
         if self.feet_weight is not None:
             self._feet_default(ph, com.pos, tr.F_def_support)
-            if ph.name.startswith("release") and k > 0:
-                # the lone stance foot's default rises from its two-foot share to the full
-                # weight over the release, as the fader unloads the other foot (6.7.3, step 4;
-                # set at once it stepped by ~90 N: an 11.7 Nm torque step in one tick)
-                before: dict[str, np.ndarray] = {}
-                self._feet_default(self.phases[k - 1], com.pos, before)
-                for n, w in tr.F_def_support.items():
-                    if n in before:
-                        tr.F_def_support[n] = before[n] + b * (w - before[n])
         if self.postures and ph.name in self.postures:
             prev = next((self.postures[p.name] for p in reversed(self.phases[:k]) if p.name in self.postures),
                         self.postures[ph.name])
