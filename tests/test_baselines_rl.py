@@ -537,18 +537,22 @@ def test_rl_zoo3_trains_a_suite_env(tmp_path):
 
 def test_residual_checkpoint_rebuilds_its_base_mcb(tmp_path):
     """A residual checkpoint stores MCB's resolved constructor kwargs; loading it rebuilds
-    that MCB (the shipped agent was trained before MCB had input filters: its MCB has
-    none), and a config's ``residual.mcb_kwargs`` reach the training env's MCB."""
+    that MCB (the shipped agent, retrained in session 13, has MCB's default input filters:
+    100 Hz joint velocities, 0.1 s IMU filter), and a config's ``residual.mcb_kwargs``
+    reach the training env's MCB."""
     from wbc_bench.baselines.residual import resolved_mcb_kwargs
 
     run = checkpoints_dir() / "residual_ppo_Push-v0_s0"
     if not run.is_dir():
         pytest.skip("no shipped residual checkpoint")
     meta = json.loads((run / "metadata.json").read_text())
-    assert meta["residual"]["mcb_kwargs"]["velocity_filter_hz"] is None
+    mk = meta["residual"]["mcb_kwargs"]
+    assert mk["velocity_filter_hz"] == 100.0 and mk["imu_filter_tau"] == 0.1
     env = gym.make(meta["env_id"], control="torque")
     pol = make_policy(f"sb3:{run}", env)
-    assert pol._impl.mcb.vel_filter is None and pol._impl.mcb.imu_filter is None
+    assert pol._impl.mcb.vel_filter is not None and pol._impl.mcb.imu_filter is not None
+    f = pol._impl.mcb.imu_filter
+    assert f.k == pytest.approx(f.dt / (0.1 + f.dt))  # tau 0.1 s
     kw = resolved_mcb_kwargs({"velocity_filter_hz": 50.0})
     assert kw["velocity_filter_hz"] == 50.0 and kw["imu_filter_tau"] == 0.1 and kw["solver"] == "daqp"
     with pytest.raises(ValueError, match="unknown MCB"):
