@@ -116,15 +116,16 @@ def load_metadata(run: str | Path) -> dict[str, Any]:
     return meta
 
 
-def agent_provenance(path: str | Path) -> dict[str, Any]:
+def agent_provenance(path: str | Path, meta: dict[str, Any] | None = None) -> dict[str, Any]:
     """What a results file records of an ``sb3:`` agent (metadata only, no unpickling):
     the run, algorithm, training env and kwargs, seed, steps, library versions, the
     sha256 of its files, and whether the simulation sources it was trained on
-    (``env_source``) are the ones installed now (``env_source_matches``)."""
+    (``env_source``) are the ones installed now (``env_source_matches``). ``meta``: the
+    run's metadata if already loaded (``path`` is then the resolved run directory)."""
     from wbc_bench.baselines.train import env_source_digest
 
-    run = resolve_checkpoint(path)
-    meta = load_metadata(run)
+    run = resolve_checkpoint(path) if meta is None else Path(path)
+    meta = load_metadata(run) if meta is None else meta
     trained = (meta.get("env_source") or {}).get("sha256")
     now = env_source_digest(meta["env_id"], residual=meta.get("residual") is not None)["sha256"]
     return {
@@ -222,7 +223,7 @@ class SB3Policy:
         residual = meta.get("residual")
         if check_env:
             self._check_env(u, meta, residual)
-        self.provenance = agent_provenance(run)
+        self.provenance = agent_provenance(run, meta)
         if not self.provenance["env_source_matches"]:
             warnings.warn(f"sb3 checkpoint {run.name}: trained on other simulation sources than the installed ones "
                           f"({', '.join((meta.get('env_source') or {}).get('files', []))} at commit "

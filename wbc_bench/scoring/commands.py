@@ -99,10 +99,10 @@ def cmd_score(a: argparse.Namespace) -> int:
             doc = _run_for_gate(a)
     else:
         if Path(a.out).is_file():
-            old = read_results(a.out).get("provenance", {}).get("source_hash")
-            if old != source_hash():
+            old, now = read_results(a.out).get("provenance", {}).get("source_hash"), source_hash()
+            if old != now:
                 raise ValueError(f"--out {a.out}: computed by other wbc-bench sources (source_hash {str(old)[:12]}, "
-                                 f"now {source_hash()[:12]}); a gate scores the code as it is: delete it or drop --out")
+                                 f"now {now[:12]}); a gate scores the code as it is: delete it or drop --out")
         doc = _run_for_gate(a)
     table = check_bars(doc, bars, baseline, a.tolerance)
     print(render_score(table, a.format), end="" if a.format == "markdown" else "\n")
