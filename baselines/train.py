@@ -85,7 +85,7 @@ def _versions() -> dict[str, str]:
 
 #: Core modules a residual agent depends on (MCB and its parts), besides the env's.
 _MCB_SOURCES = ("model.py", "estimation.py", "wrench_qp.py", "contacts.py", "compliance.py", "spatial.py",
-                "transition.py")
+                "transition.py", "linalg_kernels.py")
 
 
 def env_source_digest(env_id: str, residual: bool = False) -> dict[str, Any]:

@@ -33,7 +33,7 @@ from wbc_bench.contacts import (ContactModel, PointContact, RectangularContact, 
                                 world_qp_rows_kernel)
 from wbc_bench.estimation import BaseEstimator, ImuFilter, LowPass, _lowpass_step
 from wbc_bench.jit import kernel
-from wbc_bench.linalg_kernels import cholesky_lower, solve_lower, solve_lower_transposed
+from wbc_bench.linalg_kernels import cholesky_lower, solve_lower, solve_lower_transposed, tree_ltl, tree_solve_lt
 from wbc_bench.model import RobotModel, RobotState
 from wbc_bench.robot import ContactFrame, JOINTS
 from wbc_bench.spatial import _rotation_error
@@ -58,42 +58,85 @@ def contact_model_for(frame: ContactFrame, f_min: float | None = None, cop_margi
 
 
 @kernel
-def _null_space_torque(M_qq, JT, tau_pose, damping, out):  # pragma: no cover - compiled
+def _null_space_torque(M, anc, depth, rows, nnz, Jc, mass, JT, tau_pose, damping, out):  # pragma: no cover
     """N_null tau_pose with N_null = I - J'^T (J'^{M+})^T (6.31), (6.32), written to ``out``.
 
-    (J'^{M+})^T = (J' M^-1 J'^T)^-1 J' M^-1 (the dynamically consistent inverse, Dietrich
-    2016; the thesis prints (6.32) with M_qq for M_qq^-1 inside the inverse, a typo: that
-    form leaves |N J'^T| ~ 1e4 on this robot instead of ~1e-15). With the Cholesky factor M_qq = L L^T and X = L^-1 J'^T:
-    N tau = tau - J'^T (X^T X + eps I)^-1 X^T L^-1 tau — triangular solves and
-    matrix-vector products only, no explicit projector. Returns False if M_qq is not
-    positive definite."""
+    (J'^{M+})^T = (J' M_qq^-1 J'^T)^-1 J' M_qq^-1 (the dynamically consistent inverse,
+    Dietrich 2016; the thesis prints (6.32) with M_qq for M_qq^-1 inside the inverse, a
+    typo: that form leaves |N J'^T| ~ 1e4 on this robot instead of ~1e-15). Neither the
+    projector nor a dense factorisation is formed; the kinematic tree does the work.
+
+    M_qq = A - m J_c^T J_c (3.20), A = M_pin,qq, is the Schur complement of the
+    translational block of H = [[m I, m J_c], [m J_c^T, A]], the inertia for (base
+    translation (world), joints) with the base orientation held: H^-1's joint block is
+    M_qq^-1. In these coordinates frame i moves with [B_i, J_i] (B_i = [I; 0], J_i its
+    Jacobian's joint block, nonzero on the joints that support it), in CoM coordinates
+    with [B_i, J'_i] (3.21) and inertia diag(m I, M_qq); so, coordinate invariant,
+
+        J' M_qq^-1 J'^T = [B, J] H^-1 [B, J]^T - B B^T / m,   J' M_qq^-1 tau = [B, J] H^-1 (0, tau).
+
+    H is the inertia of a tree (the three base coordinates ahead of the joints), so its
+    L^T L factor (:func:`~wbc_bench.linalg_kernels.tree_ltl`) has no fill-in and
+    X = L^-T [[B, J]^T, (0, tau)] keeps the Jacobians' sparsity: the Gram matrix X^T X is
+    accumulated per row k over its nonzero columns ``rows[k, :nnz[k]]`` (ascending) only.
+    Then N tau = tau - J'^T Lambda^-1 J' M_qq^-1 tau with Lambda = J' M_qq^-1 J'^T + eps I.
+
+    ``M``: Pinocchio's M (its joint block's upper triangle is read), ``anc``, ``depth``:
+    the tree of H's 3 + n coordinates (:func:`~wbc_bench.linalg_kernels.tree_ancestors`), ``JT`` = J'^T (n x 6 psi). Returns False if H or Lambda is
+    not positive definite."""
     n, m = JT.shape
-    L = np.empty((n, n))
-    if not cholesky_lower(M_qq, L):  # reads M_qq's upper triangle
+    N = n + 3
+    H = np.empty((N, N))  # the upper triangle of H (what tree_ltl reads)
+    for r in range(3):
+        for q in range(r, 3):
+            H[r, q] = mass if r == q else 0.0
+        for k in range(n):
+            H[r, 3 + k] = mass * Jc[r, k]
+    for i in range(n):
+        for k in range(i, n):
+            H[3 + i, 3 + k] = M[6 + i, 6 + k]
+    L = np.zeros((N, N))
+    if not tree_ltl(H, 0, anc, depth, L):
         return False
-    X = np.empty((n, m + 1))  # [L^-1 J'^T, L^-1 tau]
+    w = m + 1
+    X = np.zeros((N, w))  # [[B, J]^T, (0, tau)]
+    for f in range(0, m, 6):
+        for r in range(3):
+            X[r, f + r] = 1.0
     for i in range(n):
         for c in range(m):
-            X[i, c] = JT[i, c]
-        X[i, m] = tau_pose[i]
-    solve_lower(L, X)
-    # Lam = X^T X + eps I accumulated row by row, both triangles (the full-width inner loop
-    # vectorizes: 2.5x faster than the upper triangle's, whose values it leaves bitwise the
-    # same); z = X^T L^-1 tau, then Lambda^-1 of it
-    Lam = np.zeros((m, m))
-    z = np.zeros((m, 1))
-    for k in range(n):
-        yk = X[k, m]
-        for a in range(m):
+            X[3 + i, c] = JT[i, c]
+        for r in range(3):
+            for f in range(r, m, 6):
+                X[3 + i, f] += Jc[r, i]  # J = J' + [J_c; 0]: exact zeros stay zero
+        X[3 + i, m] = tau_pose[i]
+    tree_solve_lt(L, anc, depth, X)
+    G = np.zeros((w, w))  # upper triangle of X^T X
+    for k in range(3):  # the base rows: every column (dense, contiguous inner loop)
+        for a in range(w):
             xa = X[k, a]
-            z[a, 0] += xa * yk
-            for c in range(m):
-                Lam[a, c] += xa * X[k, c]
+            for b in range(a, w):
+                G[a, b] += xa * X[k, b]
+    for k in range(3, N):
+        nk = nnz[k]
+        for ia in range(nk):
+            a = rows[k, ia]
+            xa = X[k, a]
+            for ib in range(ia, nk):
+                b = rows[k, ib]
+                G[a, b] += xa * X[k, b]
+    inv_m = 1.0 / mass  # - B B^T / m: every pair of translational rows along the same axis
     for a in range(m):
-        Lam[a, a] += damping
+        if a % 6 < 3:
+            for b in range(a, m, 6):
+                G[a, b] -= inv_m
+        G[a, a] += damping
     C = np.empty((m, m))
-    if not cholesky_lower(Lam, C):
+    if not cholesky_lower(G[:m, :m], C):  # reads the upper triangle
         return False
+    z = np.empty((m, 1))
+    for a in range(m):
+        z[a, 0] = G[a, m]
     solve_lower(C, z)
     solve_lower_transposed(C, z)
     for i in range(n):
@@ -113,15 +156,17 @@ def _rotate_wrench(R, w, out):  # pragma: no cover - compiled
 
 
 @kernel
-def _joint_torques(JT, F, M_qq, q, v, q_d, K_pose, D_pose, damping, null_space, out):  # pragma: no cover
+def _joint_torques(JT, F, M, anc, depth, rows, nnz, Jc, mass, q, v, q_d, K_pose, D_pose, damping, null_space,
+                   out):  # pragma: no cover - compiled
     """tau = -J'^T F (6.17) + N_null tau_pose with the posture PD tau_pose = -K (q - q_d)
-    - D qdot (6.33) projected by :func:`_null_space_torque` (if ``null_space``)."""
+    - D qdot (6.33) projected by :func:`_null_space_torque` (if ``null_space``; its
+    arguments M ... mass are the state's tree terms, see there)."""
     n, m = JT.shape
     if null_space:
         tp = np.empty(n)
         for j in range(n):
             tp[j] = -K_pose[j] * (q[7 + j] - q_d[j]) - D_pose[j] * v[6 + j]
-        if not _null_space_torque(M_qq, JT, tp, damping, out):
+        if not _null_space_torque(M, anc, depth, rows, nnz, Jc, mass, JT, tp, damping, out):
             return False
     else:
         out[:] = 0.0
@@ -782,7 +827,8 @@ class MCB:
         sol = self.qp.solve()
         F = sol.F
         tau = np.empty(self.n)  # -J'^T F (6.17) + N_null tau_pose (6.31), (6.33)
-        if not _joint_torques(self._JT, F, st.M_qq, st.q, st.v, self.q_d, self.K_pose, self.D_pose,
+        if not _joint_torques(self._JT, F, st.M_pin_upper, st.tree_anc, st.tree_depth, st.tree_gram_rows, st.tree_gram_nnz,
+                              st.J_com_q, st.mass, st.q, st.v, self.q_d, self.K_pose, self.D_pose,
                               self.gains.null_damping, self.null_space, tau):
             raise np.linalg.LinAlgError("M_qq is not positive definite")
         if tau_ff is not None:
@@ -859,7 +905,8 @@ class MCB:
     def _null_projected(self, st: RobotState, tau_pose: np.ndarray) -> np.ndarray:
         """N_null tau_pose (6.31), (6.32) without forming N_null (:func:`_null_space_torque`)."""
         out = np.empty(self.n)
-        if not _null_space_torque(st.M_qq, self._JT, tau_pose, self.gains.null_damping, out):
+        if not _null_space_torque(st.M_pin_upper, st.tree_anc, st.tree_depth, st.tree_gram_rows, st.tree_gram_nnz, st.J_com_q,
+                                  st.mass, self._JT, tau_pose, self.gains.null_damping, out):
             raise np.linalg.LinAlgError("M_qq is not positive definite")
         return out
 

@@ -152,3 +152,44 @@ def test_frame_offset_moves_the_task_frame_consistently():
     model.set_frame_offset("left_foot")
     assert model.frame_offset("left_foot") is None
     assert np.allclose(model.update(q, v).frame_pos["left_foot"], p_sole)
+
+
+def test_tree_factorisation_of_the_joint_space_inertia(pair):
+    """The tree-sparse L^T L factor (Featherstone 2008, Table 6.3) of MCB's null-space
+    kernel: L^T L equals H = [[m I, m J_c], [m J_c^T, M_pin,qq]] (the inertia for base
+    translation + joints) to rounding, L has no fill-in beyond the tree, L^-T solves, and
+    the Schur complement of H's translational block is the state's M_qq (3.20)."""
+    import numba
+
+    from wbc_bench.linalg_kernels import tree_ancestors, tree_ltl, tree_solve_lt
+
+    _, _, rm = pair
+    q = rm.neutral_stand().copy()
+    q[7:] += np.random.default_rng(4).uniform(-0.3, 0.3, rm.n)
+    st = rm.update(q, np.zeros(rm.nv))
+    A = np.triu(st.M_pin_upper[6:, 6:]) + np.triu(st.M_pin_upper[6:, 6:], 1).T
+    Jc, mass = st.J_com_q, st.mass
+    H = np.block([[mass * np.eye(3), mass * Jc], [mass * Jc.T, A]])
+    anc, depth = tree_ancestors(rm.tree_parent)
+    assert depth[:3].tolist() == [0, 1, 2] and depth[3:].min() == 3  # the base chain ahead of every joint
+
+    @numba.njit
+    def factor_and_solve(H, anc, depth, L, X):
+        ok = tree_ltl(H, 0, anc, depth, L)
+        tree_solve_lt(L, anc, depth, X)
+        return ok
+
+    L = np.zeros_like(H)
+    B = np.random.default_rng(5).normal(size=(H.shape[0], 4))
+    X = B.copy()
+    assert factor_and_solve(np.triu(H), anc, depth, L, X)  # only the upper triangle is read
+    np.testing.assert_allclose(L.T @ L, H, atol=1e-12 * np.abs(H).max())
+    allowed = np.eye(H.shape[0], dtype=bool)
+    for k in range(H.shape[0]):
+        allowed[k, anc[k, : depth[k]]] = True
+    assert np.all(L[~allowed] == 0.0)  # no fill-in
+    np.testing.assert_allclose(L.T @ X, B, atol=1e-10)
+    M_qq = H[3:, 3:] - H[3:, :3] @ H[:3, 3:] / mass
+    np.testing.assert_allclose(M_qq, np.triu(st.M_qq) + np.triu(st.M_qq, 1).T, atol=1e-12)
+    with pytest.raises(ValueError):
+        tree_ancestors(np.array([-1, 2, 0]))  # a parent after its child

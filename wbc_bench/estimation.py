@@ -499,7 +499,7 @@ class BaseEstimator:
         self._v[6:] = qdot
         est = BaseEstimate(np.empty((3, 3)), np.empty(3), np.empty(3), np.empty(3))
         q, v = np.empty(self.pm.nq), np.empty(self.pm.nv)
-        _estimate_full_imu_pinocchio(m.relative_frame_placements, self._frame_idx, m.data.J, self._cols, self._v,
+        _estimate_full_imu_pinocchio(m.relative_frame_placements, self._frame_idx, m.pin_arrays[1], self._cols, self._v,
                                      self._Rc, self._X, self._w, self._H_imu_x[0], self._imu_cols,
                                      np.asarray(imu_quat_wxyz, float), np.asarray(imu_gyro, float),
                                      est.R_b, est.omega_b, est.x_b, est.xdot_b, q_joints, q, v)

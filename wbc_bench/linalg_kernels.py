@@ -4,6 +4,12 @@ triangular solves with many right-hand sides, shared by the null-space projectio
 
 Matrices here are at most ~40 x 40; plain loops ordered for contiguous inner loops beat
 LAPACK calls (whose per-call overhead dominates at this size) inside a kernel.
+
+The joint-space inertia of a kinematic tree has the tree's sparsity: H[i, j] != 0 only
+if joint i is an ancestor of joint j or vice versa. Its L^T L factorisation (Featherstone,
+Rigid Body Dynamics Algorithms, 2008, 6.5, Table 6.3) causes no fill-in, and so do the
+solves with it (:func:`tree_ltl`, :func:`tree_solve_lt`; the tree given by each
+coordinate's ancestor list, :func:`tree_ancestors`, so that no loop chases parent links).
 """
 
 from __future__ import annotations
@@ -12,7 +18,7 @@ import numpy as np
 
 from wbc_bench.jit import inline_kernel
 
-__all__ = ["cholesky_lower", "solve_lower", "solve_lower_transposed"]
+__all__ = ["cholesky_lower", "solve_lower", "solve_lower_transposed", "tree_ancestors", "tree_ltl", "tree_solve_lt"]
 
 
 @inline_kernel
@@ -64,3 +70,73 @@ def solve_lower_transposed(L, X):  # pragma: no cover - compiled
         d = L[i, i]
         for c in range(m):
             X[i, c] /= d
+
+
+@inline_kernel
+def tree_ltl(H, off, anc, depth, L):  # pragma: no cover - compiled
+    """L with L^T L = H[off:, off:] (Featherstone 2008, Table 6.3: the LTL factorisation of
+    a tree's joint-space inertia, no fill-in), into ``L``'s lower triangle (only the
+    entries L[k, i] with i an ancestor of k or i = k are written; the caller zeroes the
+    rest once). Reads the upper triangle of H (e.g. Pinocchio's crba). The tree:
+    ``anc[k, :depth[k]]`` are the ancestors of coordinate k, nearest first (all < k; see
+    :func:`tree_ancestors`). Returns False if H is not positive definite."""
+    n = L.shape[0]
+    for k in range(n):
+        L[k, k] = H[off + k, off + k]
+        for p in range(depth[k]):
+            i = anc[k, p]
+            L[k, i] = H[off + i, off + k]
+    for k in range(n - 1, -1, -1):
+        d = L[k, k]
+        if not d > 0.0:
+            return False
+        d = np.sqrt(d)
+        L[k, k] = d
+        dk = depth[k]
+        for p in range(dk):
+            L[k, anc[k, p]] /= d
+        for p in range(dk):  # the ancestors of anc[k, p] are anc[k, p + 1:]
+            i = anc[k, p]
+            lki = L[k, i]
+            L[i, i] -= lki * lki
+            for q in range(p + 1, dk):
+                j = anc[k, q]
+                L[i, j] -= lki * L[k, j]
+    return True
+
+
+@inline_kernel
+def tree_solve_lt(L, anc, depth, X):  # pragma: no cover - compiled
+    """X <- L^-T X in place for the factor of :func:`tree_ltl` (every column at once; a
+    column's nonzero rows stay within the ancestors of its nonzero rows)."""
+    n, m = X.shape
+    for i in range(n - 1, -1, -1):
+        d = L[i, i]
+        for c in range(m):
+            X[i, c] /= d
+        for p in range(depth[i]):
+            j = anc[i, p]
+            lij = L[i, j]
+            for c in range(m):
+                X[j, c] -= lij * X[i, c]
+
+
+def tree_ancestors(parent: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The tree of ``parent`` (parent[i] < i, -1: a root) as the ancestor lists of
+    :func:`tree_ltl`: ``anc[k, :depth[k]]`` nearest first, padded with -1."""
+    parent = np.asarray(parent, dtype=np.int64)
+    n = parent.shape[0]
+    if np.any(parent >= np.arange(n)) or np.any(parent < -1):
+        raise ValueError("parent[i] must be < i (depth-first order) and >= -1")
+    chains = []
+    for k in range(n):
+        c, i = [], parent[k]
+        while i != -1:
+            c.append(int(i))
+            i = parent[i]
+        chains.append(c)
+    depth = np.array([len(c) for c in chains], dtype=np.int64)
+    anc = np.full((n, max(1, int(depth.max(initial=0)))), -1, dtype=np.int64)
+    for k, c in enumerate(chains):
+        anc[k, : len(c)] = c
+    return anc, depth

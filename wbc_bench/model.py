@@ -31,6 +31,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike
 
 from wbc_bench.jit import kernel
+from wbc_bench.linalg_kernels import tree_ancestors
 from wbc_bench.robot import RobotParams, RobotSpec, robot_xml, toro_like_spec
 
 __all__ = ["RobotModel", "RobotState", "StaleState", "UnknownFrame"]
@@ -72,6 +73,12 @@ class RobotState:
             from Pinocchio's base velocities to ``v_bar``).
         T_bc: the transformation (3.19), ``v_bar = T_bc nu``.
         J_com_q: J_bc = d x_bc / dq (3 x n).
+        M_pin_upper: Pinocchio's inertia matrix, upper triangle only (crba's buffer, valid
+            until the model's next update); M_qq = its joint block - m J_com_q^T J_com_q.
+        tree_anc, tree_depth, tree_gram_rows, tree_gram_nnz: the tree of (base translation,
+            joints) (:func:`~wbc_bench.linalg_kernels.tree_ancestors` of
+            ``RobotModel.tree_parent``) and the sparsity of the task-frame Jacobians through it (constants of the
+            model, for the null-space kernel of MCB).
         frame_pos, frame_rot: per task frame (name -> (3,), (3, 3)).
         J_bar: per frame, the world-aligned Jacobian w.r.t. ``v_bar`` (6 x (6+n)).
         Ad: per frame, Ad_i = Ad(I, x_c - x_i) (6 x 6), the CoM block of (3.21).
@@ -276,6 +283,7 @@ class RobotModel:
             os.unlink(path)
         self.pin_model.gravity = pin.Motion(np.array([0, 0, -9.81, 0, 0, 0]))
         self.data = self.pin_model.createData()
+        self._pin_arrays_of = None  # see pin_arrays
         self.nq, self.nv = self.pin_model.nq, self.pin_model.nv
         self.n = self.nv - 6
         self.mass = float(sum(I.mass for I in self.pin_model.inertias))
@@ -307,6 +315,9 @@ class RobotModel:
         # per task frame: the velocity columns of the joints that move it (its Jacobian's
         # nonzero columns)
         self._support_cols = np.stack([self.support_columns(fid) for fid in self._fids])
+        self.tree_parent = self._tree_parents()
+        self._tree_anc, self._tree_depth = tree_ancestors(self.tree_parent)
+        self._tree_rows, self._tree_nnz = self._tree_gram_pattern()
         self._gen = 0  # update counter (stale-state check of the lazy quantities)
         self._buf = {
             "M_pin": np.zeros((nv, nv)), "tmp": np.zeros((nv, nv)), "M_bar": np.zeros((nv, nv)),
@@ -334,7 +345,8 @@ class RobotModel:
             frame_pos=self._views["pos"], frame_rot=self._views["rot"], Ad=self._views["Ad"],
             Jp=self._views["Jp"], frame_vel=self._views["vel"], frame_pos_stack=b["frame_pos"],
             frame_rot_stack=b["frame_rot"], Jp_stack=b["Jp_stack"], AdT_stack=b["AdT_stack"],
-            frame_vel_stack=b["frame_vel_stack"], mass=self.mass)
+            frame_vel_stack=b["frame_vel_stack"], mass=self.mass, tree_anc=self._tree_anc,
+            tree_depth=self._tree_depth, tree_gram_rows=self._tree_rows, tree_gram_nnz=self._tree_nnz)
         self._inv_mass = 1.0 / self.mass
         #: the tick kernel's arguments after the frame placements H: outputs and the
         #: frame offsets (all updated in place)
@@ -376,6 +388,41 @@ class RobotModel:
                 jm = self.pin_model.joints[j]
                 cols[jm.idx_v : jm.idx_v + jm.nv] = True
         return cols
+
+    def _tree_parents(self) -> np.ndarray:
+        """The tree of the inertia H for (base translation, joints) of MCB's null-space
+        kernel (6.31): parent of each of its 3 + n coordinates (-1: the root), the three
+        base coordinates a chain ahead of the joints in Pinocchio's depth-first order
+        (parent[i] < i; the coordinates of a multi-DoF joint form a chain) - the sparsity
+        that :func:`~wbc_bench.linalg_kernels.tree_ltl` exploits."""
+        pm = self.pin_model
+        parent = np.full(self.n + 3, -1, dtype=np.int64)
+        parent[1], parent[2] = 0, 1
+        for j in range(2, pm.njoints):
+            jm, jp = pm.joints[j], pm.parents[j]
+            i0 = jm.idx_v - 3  # (idx_v - 6) + 3
+            parent[i0] = pm.joints[jp].idx_v - 3 + pm.joints[jp].nv - 1 if jp >= 2 else 2
+            for t in range(1, jm.nv):
+                parent[i0 + t] = i0 + t - 1
+        return parent
+
+    def _tree_gram_pattern(self) -> tuple[np.ndarray, np.ndarray]:
+        """Per row k of the tree of :meth:`_tree_parents`: the columns of [[B, J]^T, tau]
+        (6 per task frame, then 1) that can be nonzero after L^-T - every column in the
+        three base rows; in joint row k those of the task frames that the joint moves,
+        and tau's - ascending, padded; and their count (MCB's null-space kernel, 6.31)."""
+        nf, n = len(self._fids), self.n
+        w = 6 * nf + 1
+        rows = np.zeros((n + 3, w), dtype=np.int64)
+        nnz = np.zeros(n + 3, dtype=np.int64)
+        for k in range(n + 3):
+            if k < 3:
+                cols = list(range(w))
+            else:
+                cols = [6 * f + r for f in range(nf) if self._support_cols[f, 3 + k] for r in range(6)] + [w - 1]
+            rows[k, : len(cols)] = cols
+            nnz[k] = len(cols)
+        return rows, nnz
 
     def frame_offset(self, name: str) -> tuple[np.ndarray, np.ndarray] | None:
         """The offset (d, R_off) of task frame ``name`` set by :meth:`set_frame_offset`."""
@@ -448,6 +495,23 @@ class RobotModel:
         return T
 
     # ------------------------------------------------------------ the tick
+    @property
+    def pin_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(data.M, data.J, data.Jcom, data.com[0]) as NumPy views of Pinocchio's buffers
+        (each attribute access builds a new view, ~0.4-1.2 us; these are made once per
+        ``data``). Not pickled: views would unpickle as copies."""
+        if self._pin_arrays_of is not self.data:
+            d = self.data
+            self._pin_arrays = (d.M, d.J, d.Jcom, d.com[0])
+            self._pin_arrays_of = d
+        return self._pin_arrays
+
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        state.pop("_pin_arrays", None)
+        state["_pin_arrays_of"] = None
+        return state
+
     def update(self, q: np.ndarray, v: np.ndarray) -> RobotState:
         """Run the Pinocchio computations for (q, v) once and return the tick's state.
 
@@ -464,7 +528,8 @@ class RobotModel:
         H = self._buf["frame_H"]
         self._kinematics(q, H)
         oMb = data.oMi[1]
-        return self._finish(q, v, oMb.rotation, oMb.translation, data.J, data.Jcom, data.com[0], H)
+        _, J, Jcom, com = self.pin_arrays
+        return self._finish(q, v, oMb.rotation, oMb.translation, J, Jcom, com, H)
 
     def _kinematics(self, q: np.ndarray, H: np.ndarray, extra_frames: Sequence[int] = (),
                     H_extra: np.ndarray | None = None) -> None:
@@ -503,16 +568,17 @@ class RobotModel:
     def update_from_relative(self, q: np.ndarray, v: np.ndarray, R_b: np.ndarray, x_b: np.ndarray) -> RobotState:
         """:meth:`update` for the state (q, v) whose joint angles were given to the last
         :meth:`relative_kinematics` and whose base pose is (R_b, x_b) (= q's base)."""
-        data, b = self.data, self._buf
+        b = self._buf
+        M, J, Jcom, com = self.pin_arrays
         Jcom_w = b["Jcom_w"]
-        kin = _tick_terms_from_relative(R_b, x_b, data.J, data.Jcom, data.com[0], b["frame_H_rel"], b["J_w"], Jcom_w,
-                                        b["com_w"], b["frame_H"], data.M, v, self._inv_mass, self._support_cols,
+        kin = _tick_terms_from_relative(R_b, x_b, J, Jcom, com, b["frame_H_rel"], b["J_w"], Jcom_w,
+                                        b["com_w"], b["frame_H"], M, v, self._inv_mass, self._support_cols,
                                         *self._tick_outputs)
         return self._state(q, v, R_b, x_b, Jcom_w, kin)
 
     def _finish(self, q, v, R_b, x_b, J, Jcom, com, H) -> RobotState:
         """The tick kernel and the RobotState of :meth:`update` from world kinematics."""
-        kin = _tick_terms(self.data.M, J, Jcom, com, R_b, v, self._inv_mass, self._support_cols, H,
+        kin = _tick_terms(self.pin_arrays[0], J, Jcom, com, R_b, v, self._inv_mass, self._support_cols, H,
                           *self._tick_outputs)
         return self._state(q, v, R_b, x_b, Jcom, kin)
 
@@ -524,6 +590,7 @@ class RobotModel:
         d["_model"], d["_gen"] = self, self._gen
         d["q"], d["v"], d["R_b"], d["x_b"], d["kinetic_energy"] = q, v, R_b, x_b, kin
         d["J_com_q"] = Jcom[:, 6:]  # the joint block is the same w.r.t. v_pin and v_bar
+        d["M_pin_upper"] = self._pin_arrays[0]  # crba's upper triangle (Pinocchio's buffer; the joint block is coordinate-free)
         return st
 
     def _fill_lazy(self, st: RobotState, name: str) -> None:
