@@ -161,7 +161,7 @@ def test_tree_factorisation_of_the_joint_space_inertia(pair):
     the Schur complement of H's translational block is the state's M_qq (3.20)."""
     import numba
 
-    from wbc_bench.linalg_kernels import tree_ancestors, tree_ltl, tree_solve_lt
+    from wbc_bench.linalg_kernels import tree_ancestors, tree_dense_factor, tree_ltl, tree_solve_lt
 
     _, _, rm = pair
     q = rm.neutral_stand().copy()
@@ -174,20 +174,17 @@ def test_tree_factorisation_of_the_joint_space_inertia(pair):
     assert depth[:3].tolist() == [0, 1, 2] and depth[3:].min() == 3  # the base chain ahead of every joint
 
     @numba.njit
-    def factor_and_solve(H, anc, depth, L, X):
-        ok = tree_ltl(H, 0, anc, depth, L)
-        tree_solve_lt(L, anc, depth, X)
+    def factor_and_solve(H, anc, depth, D, Lc, X):
+        ok = tree_ltl(H, 0, anc, depth, D, Lc)
+        tree_solve_lt(D, Lc, anc, depth, X)
         return ok
 
-    L = np.zeros_like(H)
+    D, Lc = np.empty(H.shape[0]), np.empty(anc.shape)
     B = np.random.default_rng(5).normal(size=(H.shape[0], 4))
     X = B.copy()
-    assert factor_and_solve(np.triu(H), anc, depth, L, X)  # only the upper triangle is read
+    assert factor_and_solve(np.triu(H), anc, depth, D, Lc, X)  # only the upper triangle is read
+    L = tree_dense_factor(D, Lc, anc, depth)  # lower triangular, nonzero only on the tree: no fill-in
     np.testing.assert_allclose(L.T @ L, H, atol=1e-12 * np.abs(H).max())
-    allowed = np.eye(H.shape[0], dtype=bool)
-    for k in range(H.shape[0]):
-        allowed[k, anc[k, : depth[k]]] = True
-    assert np.all(L[~allowed] == 0.0)  # no fill-in
     np.testing.assert_allclose(L.T @ X, B, atol=1e-10)
     M_qq = H[3:, 3:] - H[3:, :3] @ H[:3, 3:] / mass
     np.testing.assert_allclose(M_qq, np.triu(st.M_qq) + np.triu(st.M_qq, 1).T, atol=1e-12)

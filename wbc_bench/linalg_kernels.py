@@ -18,7 +18,7 @@ import numpy as np
 
 from wbc_bench.jit import inline_kernel
 
-__all__ = ["cholesky_lower", "solve_lower", "solve_lower_transposed", "tree_ancestors", "tree_ltl", "tree_solve_lt"]
+__all__ = ["cholesky_lower", "solve_lower", "solve_lower_transposed", "tree_ancestors", "tree_dense_factor", "tree_ltl", "tree_solve_lt"]
 
 
 @inline_kernel
@@ -73,52 +73,60 @@ def solve_lower_transposed(L, X):  # pragma: no cover - compiled
 
 
 @inline_kernel
-def tree_ltl(H, off, anc, depth, L):  # pragma: no cover - compiled
-    """L with L^T L = H[off:, off:] (Featherstone 2008, Table 6.3: the LTL factorisation of
-    a tree's joint-space inertia, no fill-in), into ``L``'s lower triangle (only the
-    entries L[k, i] with i an ancestor of k or i = k are written; the caller zeroes the
-    rest once). Reads the upper triangle of H (e.g. Pinocchio's crba). The tree:
-    ``anc[k, :depth[k]]`` are the ancestors of coordinate k, nearest first (all < k; see
-    :func:`tree_ancestors`). Returns False if H is not positive definite."""
-    n = L.shape[0]
+def tree_ltl(H, off, anc, depth, D, Lc):  # pragma: no cover - compiled
+    """The factor L of L^T L = H[off:, off:] (Featherstone 2008, Table 6.3: the LTL
+    factorisation of a tree's joint-space inertia, no fill-in) in the tree's compact form:
+    ``D[k]`` = L[k, k], ``Lc[k, p]`` = L[k, anc[k, p]]. Reads the upper triangle of H
+    (e.g. Pinocchio's crba). The tree: ``anc[k, :depth[k]]`` are the ancestors of
+    coordinate k, nearest first (all < k; :func:`tree_ancestors`), so that the ancestors
+    of anc[k, p] are anc[k, p + 1:] and every update is a contiguous row operation.
+    Returns False if H is not positive definite."""
+    n = D.shape[0]
     for k in range(n):
-        L[k, k] = H[off + k, off + k]
+        D[k] = H[off + k, off + k]
         for p in range(depth[k]):
-            i = anc[k, p]
-            L[k, i] = H[off + i, off + k]
+            Lc[k, p] = H[off + anc[k, p], off + k]
     for k in range(n - 1, -1, -1):
-        d = L[k, k]
+        d = D[k]
         if not d > 0.0:
             return False
         d = np.sqrt(d)
-        L[k, k] = d
+        D[k] = d
         dk = depth[k]
         for p in range(dk):
-            L[k, anc[k, p]] /= d
-        for p in range(dk):  # the ancestors of anc[k, p] are anc[k, p + 1:]
+            Lc[k, p] /= d
+        for p in range(dk):  # row i = anc[k, p] of L: L[i, anc[k, q]] = Lc[i, q - p - 1]
             i = anc[k, p]
-            lki = L[k, i]
-            L[i, i] -= lki * lki
+            lki = Lc[k, p]
+            D[i] -= lki * lki
             for q in range(p + 1, dk):
-                j = anc[k, q]
-                L[i, j] -= lki * L[k, j]
+                Lc[i, q - p - 1] -= lki * Lc[k, q]
     return True
 
 
 @inline_kernel
-def tree_solve_lt(L, anc, depth, X):  # pragma: no cover - compiled
-    """X <- L^-T X in place for the factor of :func:`tree_ltl` (every column at once; a
-    column's nonzero rows stay within the ancestors of its nonzero rows)."""
+def tree_solve_lt(D, Lc, anc, depth, X):  # pragma: no cover - compiled
+    """X <- L^-T X in place for the factor (D, Lc) of :func:`tree_ltl` (every column at
+    once; a column's nonzero rows stay within the ancestors of its nonzero rows)."""
     n, m = X.shape
     for i in range(n - 1, -1, -1):
-        d = L[i, i]
+        d = D[i]
         for c in range(m):
             X[i, c] /= d
         for p in range(depth[i]):
             j = anc[i, p]
-            lij = L[i, j]
+            lij = Lc[i, p]
             for c in range(m):
                 X[j, c] -= lij * X[i, c]
+
+
+def tree_dense_factor(D: np.ndarray, Lc: np.ndarray, anc: np.ndarray, depth: np.ndarray) -> np.ndarray:
+    """The dense lower-triangular L of the compact factor of :func:`tree_ltl` (tests)."""
+    n = D.shape[0]
+    L = np.diag(np.asarray(D, float))
+    for k in range(n):
+        L[k, anc[k, : depth[k]]] = Lc[k, : depth[k]]
+    return L
 
 
 def tree_ancestors(parent: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

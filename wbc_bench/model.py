@@ -75,7 +75,7 @@ class RobotState:
         J_com_q: J_bc = d x_bc / dq (3 x n).
         M_pin_upper: Pinocchio's inertia matrix, upper triangle only (crba's buffer, valid
             until the model's next update); M_qq = its joint block - m J_com_q^T J_com_q.
-        tree_anc, tree_depth, tree_gram_rows, tree_gram_nnz: the tree of (base translation,
+        tree_anc, tree_depth, tree_frames, tree_n_frames: the tree of (base translation,
             joints) (:func:`~wbc_bench.linalg_kernels.tree_ancestors` of
             ``RobotModel.tree_parent``) and the sparsity of the task-frame Jacobians through it (constants of the
             model, for the null-space kernel of MCB).
@@ -317,7 +317,7 @@ class RobotModel:
         self._support_cols = np.stack([self.support_columns(fid) for fid in self._fids])
         self.tree_parent = self._tree_parents()
         self._tree_anc, self._tree_depth = tree_ancestors(self.tree_parent)
-        self._tree_rows, self._tree_nnz = self._tree_gram_pattern()
+        self._tree_frames_of, self._tree_n_frames = self._tree_frames()
         self._gen = 0  # update counter (stale-state check of the lazy quantities)
         self._buf = {
             "M_pin": np.zeros((nv, nv)), "tmp": np.zeros((nv, nv)), "M_bar": np.zeros((nv, nv)),
@@ -346,7 +346,8 @@ class RobotModel:
             Jp=self._views["Jp"], frame_vel=self._views["vel"], frame_pos_stack=b["frame_pos"],
             frame_rot_stack=b["frame_rot"], Jp_stack=b["Jp_stack"], AdT_stack=b["AdT_stack"],
             frame_vel_stack=b["frame_vel_stack"], mass=self.mass, tree_anc=self._tree_anc,
-            tree_depth=self._tree_depth, tree_gram_rows=self._tree_rows, tree_gram_nnz=self._tree_nnz)
+            tree_depth=self._tree_depth, tree_frames=self._tree_frames_of,
+            tree_n_frames=self._tree_n_frames)
         self._inv_mass = 1.0 / self.mass
         #: the tick kernel's arguments after the frame placements H: outputs and the
         #: frame offsets (all updated in place)
@@ -406,23 +407,19 @@ class RobotModel:
                 parent[i0 + t] = i0 + t - 1
         return parent
 
-    def _tree_gram_pattern(self) -> tuple[np.ndarray, np.ndarray]:
-        """Per row k of the tree of :meth:`_tree_parents`: the columns of [[B, J]^T, tau]
-        (6 per task frame, then 1) that can be nonzero after L^-T - every column in the
-        three base rows; in joint row k those of the task frames that the joint moves,
-        and tau's - ascending, padded; and their count (MCB's null-space kernel, 6.31)."""
+    def _tree_frames(self) -> tuple[np.ndarray, np.ndarray]:
+        """Per coordinate k of the tree of :meth:`_tree_parents`: the task frames (indices,
+        ascending, padded) whose Jacobian columns can be nonzero in row k of L^-T [B, J]^T
+        - every frame in the three base rows, in joint row k those the joint moves - and
+        their count (the sparsity used by MCB's null-space kernel, 6.31)."""
         nf, n = len(self._fids), self.n
-        w = 6 * nf + 1
-        rows = np.zeros((n + 3, w), dtype=np.int64)
-        nnz = np.zeros(n + 3, dtype=np.int64)
+        frames = np.zeros((n + 3, max(1, nf)), dtype=np.int64)
+        count = np.zeros(n + 3, dtype=np.int64)
         for k in range(n + 3):
-            if k < 3:
-                cols = list(range(w))
-            else:
-                cols = [6 * f + r for f in range(nf) if self._support_cols[f, 3 + k] for r in range(6)] + [w - 1]
-            rows[k, : len(cols)] = cols
-            nnz[k] = len(cols)
-        return rows, nnz
+            fs = list(range(nf)) if k < 3 else [f for f in range(nf) if self._support_cols[f, 3 + k]]
+            frames[k, : len(fs)] = fs
+            count[k] = len(fs)
+        return frames, count
 
     def frame_offset(self, name: str) -> tuple[np.ndarray, np.ndarray] | None:
         """The offset (d, R_off) of task frame ``name`` set by :meth:`set_frame_offset`."""
