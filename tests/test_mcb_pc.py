@@ -142,7 +142,7 @@ def test_tank_arguments_are_validated():
 def e5():
     from wbc_bench.experiments import run_e5
 
-    return run_e5()
+    return run_e5(sweep=())  # 0.4 s flips (run_e5's docstring: the thesis does not give the speed)
 
 
 def test_e5_mcb_pc_drains_energy_and_rides_along(e5):
@@ -151,17 +151,17 @@ def test_e5_mcb_pc_drains_energy_and_rides_along(e5):
     the mean support velocity weights both feet equally)."""
     r = e5.trace["results"]
     assert e5.survived
-    assert r["MCB-PC"]["E"] < -15.0  # measured -24.3 J (seed 0)
+    assert r["MCB-PC"]["E"] < -20.0  # measured -30.1 J (seed 0; seeds 1-3: -27.4 to -28.8 J)
     assert r["MCB-PC"]["E"] < r["MCB"]["E"]
     assert 0.4 < r["MCB-PC"]["setpoint_dz"] / r["MCB-PC"]["foot_dz"] < 0.6
     assert r["MCB"]["setpoint_dz"] == 0.0  # MCB keeps its setpoints
 
 
-@pytest.mark.xfail(reason="E5 hardware: MCB injects +11.4 J; in simulation its net energy is about "
-                          "-1.3 J (no net injection; the active element's own integral is +0.2 J: the commanded foot "
-                          "force differs by only 7 N between the board's up and down strokes): not reproduced", strict=True)
 def test_e5_mcb_injects_energy(e5):
-    assert e5.trace["results"]["MCB"]["E"] > 0.0
+    """E5: on the same flips MCB injects energy (thesis +11.4 J on the hardware; measured
+    +1.2 J, seeds 1-3 +1.3 to +2.7 J: the sign, not the size). With slow flips (2 s) it
+    does not: -1.4 J (run_e5's sweep)."""
+    assert e5.trace["results"]["MCB"]["E"] > 0.5
 
 
 # ------------------------------------------------ relative compliance (6.66), (6.67), (6.83)

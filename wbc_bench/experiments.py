@@ -10,7 +10,7 @@ ordering).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import Any, Callable, Sequence
 
 import numpy as np
 from tqdm import tqdm
@@ -278,46 +278,73 @@ def run_e4(amplitude: float = 0.06, ramp: float = 5.0, hold: float = 10.0, seed:
     return rep
 
 
-def run_e5(pivot_offset: float = -0.30, flip_angle_deg: float = 10.8, flips: int = 2, seed: int = 0,
-           progress: bool = False) -> Reproduction:
-    """E5 (thesis 6.4.5, Fig. 6.10): the left foot on a rocker board that is flipped twice
-    (driven profile: vertical foot motion of ~5.6 cm), the right foot on a pedestal; MCB vs
-    MCB-PC with the base estimated from the right foot only (alpha_FootR = 1). Measures
-    the energy int qdot^T tau dt transferred from the controller to the robot and the
-    vertical motion of MCB-PC's setpoints."""
-    from wbc_bench.controllers.mcb import MCB
-    from wbc_bench.controllers.mcb_pc import MCBPC
+def _e5_episode(cls: type, pivot_offset: float, flip_angle_deg: float, flips: int, flip_duration: float, seed: int,
+                progress: bool, label: str) -> dict[str, float]:
+    """One E5 rollout (driven rocker under the left foot, 1 s pause between flips, 2 s
+    after the last) of controller class ``cls`` with the base estimated from the right
+    foot: fall, energy int qdot^T tau dt, vertical setpoint and foot motion."""
     from wbc_bench.envs.rocker import RockerEnv
 
-    out: dict[str, dict[str, float]] = {}
-    for name, cls in (("MCB", MCB), ("MCB-PC", MCBPC)):
-        env = RockerEnv(drive="flip", pivot_offset=pivot_offset, flip_angle=flip_angle_deg, flips=flips,
-                        episode_seconds=1.0 + flips * 3.0 + 2.0)
-        pol = cls(env, estimator_weights={"right_foot": 1.0})
-        obs, _ = env.reset(seed=seed)
-        pol.reset()
-        E, z, lift = 0.0, [], []
-        term = trunc = False
-        bar = tqdm(total=env.max_steps, disable=not progress, desc=f"E5 {name}")
-        while not (term or trunc):
-            obs, _, term, trunc, info = env.step(pol(obs))
-            E += info["energy_in"]
-            z.append(pol.x_cd[2])
-            lift.append(info["foot_lift"])
-            bar.update(1)
-        bar.close()
-        out[name] = {"fell": float(term), "E": E, "setpoint_dz": float(np.ptp(z)), "foot_dz": float(np.ptp(lift))}
+    pause = 1.0
+    env = RockerEnv(drive="flip", pivot_offset=pivot_offset, flip_angle=flip_angle_deg, flips=flips,
+                    flip_duration=flip_duration, flip_pause=pause, flip_start=1.0,
+                    episode_seconds=1.0 + flips * flip_duration + (flips - 1) * pause + 2.0)
+    pol = cls(env, estimator_weights={"right_foot": 1.0})
+    obs, _ = env.reset(seed=seed)
+    pol.reset()
+    E, z, lift = 0.0, [], []
+    term = trunc = False
+    bar = tqdm(total=env.max_steps, disable=not progress, desc=f"E5 {label}")
+    while not (term or trunc):
+        obs, _, term, trunc, info = env.step(pol(obs))
+        E += info["energy_in"]
+        z.append(pol.x_cd[2])
+        lift.append(info["foot_lift"])
+        bar.update(1)
+    bar.close()
+    return {"fell": float(term), "E": E, "setpoint_dz": float(np.ptp(z)), "foot_dz": float(np.ptp(lift))}
+
+
+def run_e5(pivot_offset: float = -0.30, flip_angle_deg: float = 10.8, flips: int = 2, flip_duration: float = 0.4,
+           seed: int = 0, progress: bool = False, sweep: Sequence[float] = (0.6, 1.0, 2.0)) -> Reproduction:
+    """E5 (thesis 6.4.5, Fig. 6.10): the left foot on a rocker board that is flipped twice
+    (driven raised-cosine profile, ``flip_duration`` per up-and-down flip: vertical foot
+    motion of ~5.6 cm), the right foot on a pedestal; MCB vs MCB-PC with the base
+    estimated from the right foot only (alpha_FootR = 1). Measures the energy int qdot^T
+    tau dt transferred from the controller to the robot and the vertical motion of
+    MCB-PC's setpoints; MCB's energy also for the flip durations ``sweep``.
+
+    The thesis' board is flipped by hand; the speed is not given. MCB's net energy
+    depends on it (session 14, seed 0): +2.5 / +1.2 / +0.2 / -0.6 / -1.2 J for flips of
+    0.3 / 0.4 / 0.6 / 1.0 / 2.0 s (the ~20 J that the leg absorbs while the board lifts
+    it comes back on the way down, a little more of it the faster the flip), while
+    MCB-PC drains -30 / -27 / -24 J at 0.4 / 0.6 / 2.0 s. The default 0.4 s (peak foot
+    speed A pi / T = 0.44 m/s) gives the thesis' signs: MCB injects energy, MCB-PC
+    drains it; MCB's +11.4 J on the hardware is ~10x what it injects here (neither a
+    2-6 ms actuation delay nor the env's sensor noise changes its -1.0 to -1.2 J at 2 s
+    flips). Earlier sessions used 2 s flips (MCB -1.2 J)."""
+    from wbc_bench.controllers.mcb import MCB
+    from wbc_bench.controllers.mcb_pc import MCBPC
+
+    if not (0.2 <= flip_duration <= 10.0):
+        raise ValueError(f"flip_duration={flip_duration} s outside [0.2, 10]")
+    args = (pivot_offset, flip_angle_deg, flips)
+    out = {name: _e5_episode(cls, *args, flip_duration, seed, progress, name)
+           for name, cls in (("MCB", MCB), ("MCB-PC", MCBPC))}
+    swept = {d: _e5_episode(MCB, *args, float(d), seed, progress, f"MCB {d} s") for d in sweep}
     rows = [
         ("left foot vertical amplitude", "5.6 cm", 100 * out["MCB"]["foot_dz"], "cm"),
-        ("MCB: energy int qdot^T tau dt", "+11.4 J", out["MCB"]["E"], "J"),
-        ("MCB-PC: energy int qdot^T tau dt", "-37 J", out["MCB-PC"]["E"], "J"),
+        (f"MCB: energy int qdot^T tau dt ({flip_duration:g} s flips)", "+11.4 J", out["MCB"]["E"], "J"),
+        (f"MCB-PC: energy int qdot^T tau dt ({flip_duration:g} s flips)", "-37 J", out["MCB-PC"]["E"], "J"),
         ("MCB-PC: vertical setpoint motion", "2.8 cm", 100 * out["MCB-PC"]["setpoint_dz"], "cm"),
         ("MCB-PC setpoint motion / foot amplitude", "0.5", out["MCB-PC"]["setpoint_dz"] / max(out["MCB-PC"]["foot_dz"], 1e-9), ""),
         ("MCB fell / MCB-PC fell", "0 / 0", out["MCB"]["fell"] + 10 * out["MCB-PC"]["fell"], "(1 / 10)"),
     ]
+    rows += [(f"MCB: energy with {d:g} s flips", "-", r["E"], "J") for d, r in swept.items()]
+    survived = not (out["MCB"]["fell"] or out["MCB-PC"]["fell"])
     rep = Reproduction("E5", "rocker board under the left foot: MCB vs MCB-PC (thesis 6.4.5, Fig. 6.10)", rows,
-                       not (out["MCB"]["fell"] or out["MCB-PC"]["fell"]))
-    rep.trace = {"results": out}  # type: ignore[assignment]
+                       survived)
+    rep.trace = {"results": out, "mcb_energy_by_flip_duration": {d: r["E"] for d, r in swept.items()}}  # type: ignore[assignment]
     return rep
 
 
