@@ -898,7 +898,11 @@ def run_e10(seed: int = 0, progress: bool = False) -> Reproduction:
     gives feet + hand -> +0.7 / -2.3 / -6.1 / -9.8 cm and left foot + hand -> +7.2 /
     +5.0 / +3.0 / +1.3 cm (thesis -6.6 / +1.5): a handle 60-75 cm out would match, but the
     thesis calls the left-foot + hand support polygon "similar" to the feet's, which
-    places the handle near the right foot."""
+    places the handle near the right foot. Session 14: such a handle is also out of this
+    robot's reach - damped least-squares IK of the right arm alone from the stand pose,
+    palm face down as on the handle (0.05 m forward, 0.90 m high): residual 0.7 mm at
+    y = -0.45 m, 2.0 cm at -0.50, 4.9 cm at -0.55, 14 cm at -0.60 (lower handles reach
+    less: 0.80 m high, 8 cm at -0.45); the handle at -0.38 m is 7 cm inside the reach."""
     r = {p: _e10_episode(p, {}, seed, progress) for p in ("mcb_act", "mcb")}
     nan = float("nan")
 
