@@ -843,7 +843,7 @@ class MCB:
         if not _joint_torques(self._JT, F, st.M_pin_upper, st.tree_anc, st.tree_depth, st.tree_frames,
                               st.tree_n_frames, st.J_com_q, st.mass, st.q, st.v, self.q_d, self.K_pose, self.D_pose,
                               self.gains.null_damping, self.null_space, tau):
-            raise np.linalg.LinAlgError("M_qq is not positive definite")
+            raise np.linalg.LinAlgError("the inertia (or Lambda of the null-space projection) is not positive definite")
         if tau_ff is not None:
             tau += tau_ff  # (6.50)
         # diagnostics: the tick's numbers in one fresh buffer (the arrays are views)
@@ -920,7 +920,7 @@ class MCB:
         out = np.empty(self.n)
         if not _null_space_torque(st.M_pin_upper, st.tree_anc, st.tree_depth, st.tree_frames, st.tree_n_frames,
                                   st.J_com_q, st.mass, self._JT, tau_pose, self.gains.null_damping, out):
-            raise np.linalg.LinAlgError("M_qq is not positive definite")
+            raise np.linalg.LinAlgError("the inertia (or Lambda of the null-space projection) is not positive definite")
         return out
 
     def null_projector(self, st: RobotState) -> np.ndarray:

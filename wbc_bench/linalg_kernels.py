@@ -1,6 +1,7 @@
-"""Small dense linear algebra for the tick kernels (numba): Cholesky factorisation and
-triangular solves with many right-hand sides, shared by the null-space projection
-(6.31)-(6.33) and the task transformation of MCB+ (6.35), (6.52).
+"""Small linear algebra for the tick kernels (numba): dense Cholesky factorisation and
+triangular solves with many right-hand sides (the task transformation of MCB+, 6.35,
+6.52; the 24 x 24 Lambda of the null-space projection, 6.31-6.33), and the tree-sparse
+factorisation of a joint-space inertia (the null-space projection).
 
 Matrices here are at most ~40 x 40; plain loops ordered for contiguous inner loops beat
 LAPACK calls (whose per-call overhead dominates at this size) inside a kernel.
