@@ -468,12 +468,28 @@ class MCB:
         self._ub_loc = np.concatenate([cm._qp_local()[2] for cm in self.contact_models])
         self._row_off_i = self._row_off.astype(np.int64)
         self._Xd, self._Rd = np.zeros((psi, 3)), np.tile(np.eye(3), (psi, 1, 1))  # ee_target, stacked
-        ro = [int(r) for r in self._row_off]
+        self._bind_views()
+        self.reset()
+
+    def _bind_views(self) -> None:
+        """Per end-effector views on the stacked QP data (its rows of A, lb, ub; its blocks
+        of F_def and F_ref). Pickling copies views apart from their base, so
+        :meth:`__setstate__` binds them again."""
+        ro, psi = [int(r) for r in self._row_off], len(self.ee)
         self._row_views = [(self._A[ro[i]:ro[i + 1]], self._lb[ro[i]:ro[i + 1]], self._b[ro[i]:ro[i + 1]])
-                           for i in range(psi)]  # per end-effector: its rows of A, lb, ub
+                           for i in range(psi)]
         self._F_def_v = [self._F_def[6 * i:6 * i + 6] for i in range(psi)]
         self._F_ref_v = [self._F_ref[6 * i:6 * i + 6] for i in range(psi)]
-        self.reset()
+
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        for k in ("_row_views", "_F_def_v", "_F_ref_v"):
+            state.pop(k, None)
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._bind_views()
 
     # ------------------------------------------------------------- interface
     def reset(self) -> None:

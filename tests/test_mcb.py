@@ -201,6 +201,35 @@ def test_policy_survives_a_pickle_round_trip():
     assert np.shares_memory(x_d, twin._Xd)  # the entries still view the kernel's arrays
 
 
+@pytest.mark.parametrize("policy", ["mcb", "mcb_act"])
+def test_pickled_policy_runs_in_lockstep_through_a_contact_switch(policy):
+    """A pickled running controller is the same controller: on HandSupport-v0 (right hand
+    to support at 1 s, the fader's 1.5 s) the copy, run on a second env in the same state,
+    gives bit-identical actions tick for tick through the switch. (Views on stacked
+    buffers - the model's per-frame dicts, the cQP's blocks, MCB's per end-effector rows
+    - unpickle as copies unless they are bound again: then the copy drifted from the first
+    transition on.)"""
+    import pickle
+
+    envs = [gym.make("wbc_bench/HandSupport-v0", episode_seconds=3.0) for _ in range(2)]
+    pol = make_policy(policy, envs[0])
+    obs = [e.reset(seed=0)[0] for e in envs]
+    pol.reset()
+    for _ in range(100):
+        a = pol(obs[0])
+        obs = [e.step(a)[0] for e in envs]
+    np.testing.assert_array_equal(envs[0].unwrapped.data.qpos, envs[1].unwrapped.data.qpos)
+    twin = pickle.loads(pickle.dumps(pol))
+    twin.env = envs[1].unwrapped
+    assert np.shares_memory(twin.model.pin_arrays[0], twin.model.data.M)
+    assert np.shares_memory(twin.model._views["pos"]["left_foot"], twin.model._buf["frame_pos"])
+    for k in range(2600):  # to 2.7 s: through the switch and the fader (1 + 1.5 s)
+        a, b = pol(obs[0]), twin(obs[1])
+        np.testing.assert_array_equal(a, b, err_msg=f"tick {100 + k}")
+        obs = [envs[0].step(a)[0], envs[1].step(b)[0]]
+    assert not twin.transitions and twin.support[twin.ee.index("right_hand")]  # the switch happened
+
+
 def test_tick_diagnostics_are_their_definitions():
     """The per-tick diagnostics (one compiled pass into one buffer) are what their names
     say: F_opt the cQP solution, com_error x_c - x_cd, hip_error the rotation vector of

@@ -159,8 +159,8 @@ def test_e5_mcb_pc_drains_energy_and_rides_along(e5):
 
 def test_e5_mcb_injects_energy(e5):
     """E5: on the same flips MCB injects energy (thesis +11.4 J on the hardware; measured
-    +1.2 J, seeds 1-3 +1.3 to +2.7 J: the sign, not the size). With slow flips (2 s) it
-    does not: -1.4 J (run_e5's sweep)."""
+    +1.2 J, seeds 1-5 +1.2 to +2.7 J: the sign, not the size). The 0.4 s flips are chosen
+    for it (run_e5's docstring): with slow flips (2 s) MCB is dissipative, -1.4 J."""
     assert e5.trace["results"]["MCB"]["E"] > 0.5
 
 

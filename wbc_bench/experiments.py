@@ -315,14 +315,16 @@ def run_e5(pivot_offset: float = -0.30, flip_angle_deg: float = 10.8, flips: int
     MCB-PC's setpoints; MCB's energy also for the flip durations ``sweep``.
 
     The thesis' board is flipped by hand; the speed is not given. MCB's net energy
-    depends on it (session 14, seed 0): +2.5 / +1.2 / +0.2 / -0.6 / -1.2 J for flips of
+    depends on it (session 14, seed 0): +2.5 / +1.2 / +0.2 / -0.6 / -1.4 J for flips of
     0.3 / 0.4 / 0.6 / 1.0 / 2.0 s (the ~20 J that the leg absorbs while the board lifts
-    it comes back on the way down, a little more of it the faster the flip), while
-    MCB-PC drains -30 / -27 / -24 J at 0.4 / 0.6 / 2.0 s. The default 0.4 s (peak foot
-    speed A pi / T = 0.44 m/s) gives the thesis' signs: MCB injects energy, MCB-PC
-    drains it; MCB's +11.4 J on the hardware is ~10x what it injects here (neither a
-    2-6 ms actuation delay nor the env's sensor noise changes its -1.0 to -1.2 J at 2 s
-    flips). Earlier sessions used 2 s flips (MCB -1.2 J)."""
+    it come back on the way down, a little more of them the faster the flip; the sign
+    changes between 0.6 and 1.0 s), while MCB-PC drains -30 / -27 / -24 J at 0.4 / 0.6 /
+    2.0 s. 0.4 s (peak foot speed A pi / T = 0.44 m/s, foot amplitude 6.1 cm) is chosen
+    because it gives the thesis' signs - MCB injects energy (seeds 0-5: +1.2 to +2.7 J),
+    MCB-PC drains it - with a margin: at 0.5 s MCB's gain is only +0.5 J, with a 9 deg flip
+    +0.4 J. MCB's +11.4 J on the hardware is ~5-10x what it injects here; neither a 2-6
+    ms actuation delay nor the env's sensor noise changes its -1.0 to -1.2 J at 2 s flips
+    (earlier sessions used 2 s flips)."""
     from wbc_bench.controllers.mcb import MCB
     from wbc_bench.controllers.mcb_pc import MCBPC
 

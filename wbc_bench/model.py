@@ -67,14 +67,17 @@ class RobotState:
         M: inertia matrix in CoM coordinates (3.20).
         M_qq: its joint block ``M[6:, 6:]``, computed as ``M_pin,qq - P^T P / m`` with
             ``P = M_pin[0:3, 6:]`` (the free-flyer's linear block of M_pin is m I); both
-            triangles are filled (the Cholesky kernels read the upper one).
+            triangles are filled (for analysis and tests: MCB's null-space kernel works on
+            ``M_pin_upper`` and the tree instead).
         kinetic_energy: 1/2 v^T M_pin v (= 1/2 nu^T M nu, coordinate invariant).
         h_bar: bias forces C v + g for ``v_bar`` (with the term of the time-varying map
             from Pinocchio's base velocities to ``v_bar``).
         T_bc: the transformation (3.19), ``v_bar = T_bc nu``.
         J_com_q: J_bc = d x_bc / dq (3 x n).
-        M_pin_upper: Pinocchio's inertia matrix, upper triangle only (crba's buffer, valid
-            until the model's next update); M_qq = its joint block - m J_com_q^T J_com_q.
+        M_pin_upper: Pinocchio's inertia matrix, upper triangle only (crba's buffer: it
+            changes with the model's next kinematics pass, ``update`` or
+            ``relative_kinematics``; no StaleState check); M_qq = its joint block -
+            m J_com_q^T J_com_q.
         tree_anc, tree_depth, tree_frames, tree_n_frames: the tree of (base translation,
             joints) (:func:`~wbc_bench.linalg_kernels.tree_ancestors` of
             ``RobotModel.tree_parent``) and the sparsity of the task-frame Jacobians through it (constants of the
@@ -330,6 +333,13 @@ class RobotModel:
             "frame_H": np.zeros((nf, 4, 4)), "frame_H_rel": np.zeros((nf, 4, 4)),
             "J_w": np.zeros((6, nv)), "Jcom_w": np.zeros((3, nv)), "com_w": np.zeros(3),
         }
+        self._inv_mass = 1.0 / self.mass
+        self._bind_views()
+
+    def _bind_views(self) -> None:
+        """The views on the buffers ``_buf`` (per-frame dicts of RobotState, the state's
+        fields, the tick kernel's outputs). Pickling copies views apart from their base,
+        so :meth:`__setstate__` binds them again."""
         b = self._buf
         # per-frame views on the stacked buffers (the dict interface of RobotState)
         self._views = {
@@ -339,7 +349,6 @@ class RobotModel:
             "Jp": {n: b["Jp_stack"][6 * k : 6 * k + 6] for k, n in enumerate(self.frames)},
             "vel": {n: b["frame_vel_stack"][6 * k : 6 * k + 6] for k, n in enumerate(self.frames)},
         }
-
         self._state_fields = dict(
             v_bar=b["v_bar"], x_c=b["x_c"], xdot_c=b["xdot_c"], nu=b["nu"], M_qq=b["M_qq"],
             frame_pos=self._views["pos"], frame_rot=self._views["rot"], Ad=self._views["Ad"],
@@ -348,7 +357,6 @@ class RobotModel:
             frame_vel_stack=b["frame_vel_stack"], mass=self.mass, tree_anc=self._tree_anc,
             tree_depth=self._tree_depth, tree_frames=self._tree_frames_of,
             tree_n_frames=self._tree_n_frames)
-        self._inv_mass = 1.0 / self.mass
         #: the tick kernel's arguments after the frame placements H: outputs and the
         #: frame offsets (all updated in place)
         self._tick_outputs = (b["frame_pos"], b["frame_rot"], self._has_off, self._off_d, self._off_R, b["v_bar"],
@@ -505,9 +513,14 @@ class RobotModel:
 
     def __getstate__(self) -> dict:
         state = self.__dict__.copy()
-        state.pop("_pin_arrays", None)
+        for k in ("_pin_arrays", "_views", "_state_fields", "_tick_outputs"):  # views: rebound on unpickling
+            state.pop(k, None)
         state["_pin_arrays_of"] = None
         return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._bind_views()
 
     def update(self, q: np.ndarray, v: np.ndarray) -> RobotState:
         """Run the Pinocchio computations for (q, v) once and return the tick's state.

@@ -773,32 +773,19 @@ class WrenchDistributionQP:
         self._qc_is_diag = True
         # Work buffers and views, so that update() does not allocate arrays.
         self._sqrt_qc = np.zeros(6)
-        self._sqrt_qc_col = self._sqrt_qc.reshape(6, 1)
         self._B = np.zeros((6, nv))
         self._Htmp = np.zeros((nv, nv))
         self._w6 = np.zeros(6)
         self._tv = np.zeros(nv)
-        self._tv3 = self._tv.reshape(psi, 6, 1)
-        self._Fref3 = self.F_ref.reshape(psi, 6, 1)
-        self._H_diag = self.H.reshape(-1)[:: nv + 1]
-        self._H_blocks = [self.H[6 * i:6 * i + 6, 6 * i:6 * i + 6] for i in range(psi)]
         starts = np.concatenate([[0], np.cumsum(rows)]).astype(int)
         self._row_slices = [slice(int(starts[i]), int(starts[i + 1])) for i in range(psi)]
-        self._A_blocks = [self.A[self._row_slices[i], 6 * i:6 * i + 6] for i in range(psi)]
-        self._ub_blocks = [self.ub[s] for s in self._row_slices]
         # flat indices of the block-diagonal contact rows inside A: stacked
         # (sum m_i, 6) rows are scattered with one np.put per tick
         self._A_contact_idx = np.concatenate(
             [(np.arange(int(starts[i]), int(starts[i + 1]))[:, None] * nv
               + 6 * i + np.arange(6)[None, :]).ravel() for i in range(psi)]
         ).astype(np.intp) if mc else np.zeros(0, dtype=np.intp)
-        self._ub_contact = self.ub[:mc]
-        self._lb_contact = self.lb[:mc]
         self._lb_contact_set = False
-        self._lb_blocks = [self.lb[s] for s in self._row_slices]
-        self._A_tau = self.A[mc:, :]
-        self._lb_tau = self.lb[mc:]
-        self._ub_tau = self.ub[mc:]
         self._Ax = np.zeros(nr)
         self._viol = np.zeros(nr)
         self._ee_of_row = np.repeat(np.arange(psi), rows).astype(np.int64)
@@ -807,6 +794,39 @@ class WrenchDistributionQP:
         self._updated = False
         self._valid = False
         self.n_fallbacks = 0
+        self._bind_views()
+
+    def _bind_views(self) -> None:
+        """Views on H, A, lb, ub, F_ref and the work buffers (blocks per end-effector, the
+        contact and torque-limit rows). Pickling copies views apart from their base, so
+        :meth:`__setstate__` binds them again."""
+        psi, nv, mc = self.n_ee, self.n_var, self.n_contact_rows
+        self._sqrt_qc_col = self._sqrt_qc.reshape(6, 1)
+        self._tv3 = self._tv.reshape(psi, 6, 1)
+        self._Fref3 = self.F_ref.reshape(psi, 6, 1)
+        self._H_diag = self.H.reshape(-1)[:: nv + 1]
+        self._H_blocks = [self.H[6 * i:6 * i + 6, 6 * i:6 * i + 6] for i in range(psi)]
+        self._A_blocks = [self.A[self._row_slices[i], 6 * i:6 * i + 6] for i in range(psi)]
+        self._ub_blocks = [self.ub[s] for s in self._row_slices]
+        self._lb_blocks = [self.lb[s] for s in self._row_slices]
+        self._ub_contact = self.ub[:mc]
+        self._lb_contact = self.lb[:mc]
+        self._A_tau = self.A[mc:, :]
+        self._lb_tau = self.lb[mc:]
+        self._ub_tau = self.ub[mc:]
+
+    _VIEWS = ("_sqrt_qc_col", "_tv3", "_Fref3", "_H_diag", "_H_blocks", "_A_blocks", "_ub_blocks", "_lb_blocks",
+              "_ub_contact", "_lb_contact", "_A_tau", "_lb_tau", "_ub_tau")
+
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        for k in self._VIEWS:
+            state.pop(k, None)
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._bind_views()
 
     # ------------------------------------------------------------------ update
     def update(self, AdT: np.ndarray, F_c_des: np.ndarray, F_ref: np.ndarray,
