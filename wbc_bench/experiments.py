@@ -316,10 +316,15 @@ def run_e5(pivot_offset: float = -0.30, flip_angle_deg: float = 10.8, flips: int
 
     The thesis' board is flipped by hand; the speed is not given. MCB's net energy
     depends on it (session 14, seed 0): +2.5 / +1.2 / +0.2 / -0.6 / -1.4 J for flips of
-    0.3 / 0.4 / 0.6 / 1.0 / 2.0 s (the ~20 J that the leg absorbs while the board lifts
-    it come back on the way down, a little more of them the faster the flip; the sign
-    changes between 0.6 and 1.0 s), while MCB-PC drains -30 / -27 / -24 J at 0.4 / 0.6 /
-    2.0 s. 0.4 s (peak foot speed A pi / T = 0.44 m/s, foot amplitude 6.1 cm) is chosen
+    0.3 / 0.4 / 0.6 / 1.0 / 2.0 s (the sign changes between 0.6 and 1.0 s), while MCB-PC
+    drains -30 / -27 / -24 J at 0.4 / 0.6 / 2.0 s. The injection is the active element
+    (6.76): the CoM compliance is referenced to the world, and the board moves the CoM
+    with the foot (0.4 s flips: +32 mm/s on the up-strokes, -46 mm/s on the down-strokes),
+    so its wrench lowers the commanded support force while the board lifts the foot and
+    raises it while the board drops (F_com,z -30 / +26 N; left-foot f_z 370 / 402 N; at
+    2 s flips 384 / 392 N): the commanded foot wrench does -int v_L^T F_L dt = +2.9 J on
+    the moving foot (+0.2 J at 2 s), the rest of the controller dissipates 1.7 J. The
+    CoM's excursion and speed grow with the flip speed, hence the dependence. 0.4 s (peak foot speed A pi / T = 0.44 m/s, foot amplitude 6.1 cm) is chosen
     because it gives the thesis' signs - MCB injects energy (seeds 0-5: +1.2 to +2.7 J),
     MCB-PC drains it - with a margin: at 0.5 s MCB's gain is only +0.5 J, with a 9 deg flip
     +0.4 J. MCB's +11.4 J on the hardware is ~5-10x what it injects here; neither a 2-6
