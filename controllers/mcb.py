@@ -58,7 +58,7 @@ def contact_model_for(frame: ContactFrame, f_min: float | None = None, cop_margi
 
 
 @kernel
-def _null_space_torque(M, anc, depth, frames, n_frames, Jc, mass, JT, tau_pose, damping, out):  # pragma: no cover
+def _null_space_torque(M, anc, depth, frames, n_frames, Jc, mass, JT, tau_pose, damping, na, out):  # pragma: no cover
     """N_null tau_pose with N_null = I - J'^T (J'^{M+})^T (6.31), (6.32), written to ``out``.
 
     (J'^{M+})^T = (J' M_qq^-1 J'^T)^-1 J' M_qq^-1 (the dynamically consistent inverse,
@@ -85,11 +85,17 @@ def _null_space_torque(M, anc, depth, frames, n_frames, Jc, mass, JT, tau_pose, 
     ``M``: Pinocchio's M (its joint block's upper triangle is read); ``anc``, ``depth``:
     the tree of H's 3 + n coordinates (:func:`~wbc_bench.linalg_kernels.tree_ancestors`);
     ``frames``, ``n_frames``, ``Jc``, ``mass``: the RobotState's ``tree_frames``,
-    ``tree_n_frames``, ``J_com_q``, ``mass``; ``JT`` = J'^T (n x 6 psi). Returns False if
+    ``tree_n_frames``, ``J_com_q``, ``mass``; ``JT`` = J'^T (n x 6 psi). ``na``: only the
+    first ``na`` joints take part (the torque-controlled ones: the position-servoed neck
+    is held rigid, so the dynamics is that of their block of M_qq, and a projection over
+    all joints leaks the dropped neck components into the tasks, ~0.3 %); ``out`` is 0 on
+    the others (a leaf chain of the tree: the first 3 + na coordinates are a tree too).
+    Returns False if
     H or Lambda is not positive definite. Measured (Stand-v0, 4 frames, interleaved in one
     process): 7.5-7.8 us vs 8.8-9.3 us for the dense Cholesky of M_qq and Gram of
     L^-1 J'^T it replaced."""
-    n, m = JT.shape
+    m = JT.shape[1]
+    n = na
     N = n + 3
     H = np.empty((N, N))  # the upper triangle of H (what tree_ltl reads)
     for r in range(3):
@@ -157,6 +163,8 @@ def _null_space_torque(M, anc, depth, frames, n_frames, Jc, mass, JT, tau_pose, 
         for c in range(m):
             s -= JT[i, c] * z[c]
         out[i] = s
+    for i in range(n, JT.shape[0]):
+        out[i] = 0.0
     return True
 
 
@@ -170,7 +178,7 @@ def _rotate_wrench(R, w, out):  # pragma: no cover - compiled
 
 @kernel
 def _joint_torques(JT, F, M, anc, depth, frames, n_frames, Jc, mass, q, v, q_d, K_pose, D_pose, damping, null_space,
-                   out):  # pragma: no cover - compiled
+                   na, out):  # pragma: no cover - compiled
     """tau = -J'^T F (6.17) + N_null tau_pose with the posture PD tau_pose = -K (q - q_d)
     - D qdot (6.33) projected by :func:`_null_space_torque` (if ``null_space``; its
     arguments M ... mass are the state's tree terms, see there)."""
@@ -179,7 +187,7 @@ def _joint_torques(JT, F, M, anc, depth, frames, n_frames, Jc, mass, q, v, q_d, 
         tp = np.empty(n)
         for j in range(n):
             tp[j] = -K_pose[j] * (q[7 + j] - q_d[j]) - D_pose[j] * v[6 + j]
-        if not _null_space_torque(M, anc, depth, frames, n_frames, Jc, mass, JT, tp, damping, out):
+        if not _null_space_torque(M, anc, depth, frames, n_frames, Jc, mass, JT, tp, damping, na, out):
             return False
     else:
         out[:] = 0.0
@@ -363,9 +371,10 @@ class MCB:
             at the switch (6.107: it counteracts slip from that pose) and ignores the
             env plan's targets for it. Default False: the plan may move it — the stairs
             reference keeps a landed foot's press target 1 cm inside the tread, a ~10 N
-            preload of its support compliance that the 18 cm E18 climbs with the rail
-            need (with True they fall; one and three 5 cm steps climb either way;
-            session 13).
+            preload of its support compliance that the three 18 cm steps with the rail
+            need (with True they fall in session 13 and again in session 14; E18's single
+            18 cm steps, with and without the rail, and one and three 5 cm steps climb
+            either way in session 14).
         estimator_weights: alpha_i of the base estimation (Table 5.1) per contact frame;
             default: the supporting feet (else knees), equally weighted.
         imu_filter_tau: time constant (s) of the complementary filter on the IMU's
@@ -376,6 +385,12 @@ class MCB:
             contact wrenches chatter (``benchmarks/bench_noise.py``).
         cop_margin: the cQP keeps each rectangular contact's CoP this far (m) inside the
             sole (a safety margin against tipping; the thesis uses the full rectangle, 0).
+        null_space_actuated: project the posture torque (6.31) with the dynamics of the
+            torque-controlled joints only - the position-servoed neck held rigid, their
+            block of M_qq - so that dropping the neck's torques leaks nothing into the
+            tasks (measured |J' M^-1 N tau| / |J' M^-1 tau| ~1e-7 instead of ~3e-3).
+            Default False (all 27 joints): with True the 18 cm stair climbs with the rail
+            fall (sessions 13 and 14; every other stairs test climbs).
     """
 
     #: whether the interaction compliances damp towards the twist a moving CoM setpoint
@@ -390,7 +405,8 @@ class MCB:
                  alpha_imu: float = 1.0, null_space: bool = True, support_compliance: bool = True,
                  follow_trajectory: bool = True, estimator_weights: dict[str, float] | None = None,
                  imu_filter_tau: float | None = 0.1, velocity_filter_hz: float | None = 100.0,
-                 cop_margin: float = 0.0, hold_support_pose: bool = False) -> None:
+                 cop_margin: float = 0.0, hold_support_pose: bool = False,
+                 null_space_actuated: bool = False) -> None:
         self.env = env.unwrapped
         self.hold_support_pose = bool(hold_support_pose)
         if self.env.cfg.control != "torque":
@@ -457,6 +473,12 @@ class MCB:
         self.D_pose = np.full(self.n, g.pose_D)
         # preallocated per-tick arrays
         self._act_is_prefix = bool(np.array_equal(self.act, np.arange(len(self.act))))
+        # the joints of the null space: all, or the torque-controlled ones (they lead
+        # Pinocchio's order on this robot; the neck is servoed, held rigid)
+        if null_space_actuated and not self._act_is_prefix:
+            raise ValueError("null_space_actuated needs the torque-controlled joints first in Pinocchio's order")
+        self.null_space_actuated = bool(null_space_actuated)
+        self._n_null = len(self.act) if null_space_actuated else self.n
         self._F_ref = np.zeros(6 * psi)
         self._F_def = np.zeros(6 * psi)
         self._W = np.zeros(6 * psi)
@@ -858,7 +880,7 @@ class MCB:
         tau = np.empty(self.n)  # -J'^T F (6.17) + N_null tau_pose (6.31), (6.33)
         if not _joint_torques(self._JT, F, st.M_pin_upper, st.tree_anc, st.tree_depth, st.tree_frames,
                               st.tree_n_frames, st.J_com_q, st.mass, st.q, st.v, self.q_d, self.K_pose, self.D_pose,
-                              self.gains.null_damping, self.null_space, tau):
+                              self.gains.null_damping, self.null_space, self._n_null, tau):
             raise np.linalg.LinAlgError("the inertia (or Lambda of the null-space projection) is not positive definite")
         if tau_ff is not None:
             tau += tau_ff  # (6.50)
@@ -935,14 +957,20 @@ class MCB:
         """N_null tau_pose (6.31), (6.32) without forming N_null (:func:`_null_space_torque`)."""
         out = np.empty(self.n)
         if not _null_space_torque(st.M_pin_upper, st.tree_anc, st.tree_depth, st.tree_frames, st.tree_n_frames,
-                                  st.J_com_q, st.mass, self._JT, tau_pose, self.gains.null_damping, out):
+                                  st.J_com_q, st.mass, self._JT, tau_pose, self.gains.null_damping, self._n_null,
+                                  out):
             raise np.linalg.LinAlgError("the inertia (or Lambda of the null-space projection) is not positive definite")
         return out
 
     def null_projector(self, st: RobotState) -> np.ndarray:
-        """The full matrix N_null (6.31) (for tests and analysis; the tick uses
-        :meth:`_null_projected`)."""
-        Minv_JT = np.linalg.solve(st.M[6:, 6:], self._JT)
-        Lam = self._JT.T @ Minv_JT
+        """The full matrix N_null (6.31) on the joints of the null space (all, or with
+        ``null_space_actuated`` the torque-controlled ones, the neck held rigid), zero
+        elsewhere (for tests and analysis; the tick uses :meth:`_null_projected`)."""
+        k = self._n_null
+        JT = self._JT[:k]
+        Minv_JT = np.linalg.solve(st.M[6:6 + k, 6:6 + k], JT)
+        Lam = JT.T @ Minv_JT
         Lam[np.diag_indices_from(Lam)] += self.gains.null_damping
-        return np.eye(self.n) - self._JT @ np.linalg.solve(Lam, Minv_JT.T)
+        N = np.zeros((self.n, self.n))
+        N[:k, :k] = np.eye(k) - JT @ np.linalg.solve(Lam, Minv_JT.T)
+        return N

@@ -172,20 +172,35 @@ def _standing_mcb(seed: int, ticks: int):
     return env, pol, obs
 
 
-def test_null_space_torque_is_dynamically_consistent():
+@pytest.mark.parametrize("actuated", [False, True])
+def test_null_space_torque_is_dynamically_consistent(actuated):
     """The compiled null-space torque N_null tau (6.31), (6.32) equals the explicit
     projector's, and it accelerates no end-effector: J' M_qq^-1 N tau = 0 (to the
-    projector's damping)."""
-    env, pol, obs = _standing_mcb(seed=3, ticks=30)
+    projector's damping) - over all joints, or (``null_space_actuated``) over the
+    torque-controlled ones with the position-servoed neck held rigid (their block of M_qq;
+    N tau is 0 on the neck). The env drops the neck's torques: over all joints that
+    leaks ~0.3 % into the tasks of the rigid-neck robot, with the actuated block ~1e-7."""
+    env = gym.make("wbc_bench/Stand-v0", episode_seconds=5.0)
+    pol = make_policy("mcb", env, null_space_actuated=actuated)
+    obs, _ = env.reset(seed=3)
+    pol.reset()
+    for _ in range(30):
+        obs, *_ = env.step(pol(obs))
     st = pol._state(env.unwrapped.obs_as_dict(obs))
     pol._control(st)
     tau = np.random.default_rng(0).normal(scale=10.0, size=pol.n)
     Ntau = pol._null_projected(st, tau)
     np.testing.assert_allclose(Ntau, pol.null_projector(st) @ tau, atol=1e-10 * np.abs(tau).max())
+    k = pol._n_null
+    assert k == (len(pol.act) if actuated else pol.n) and np.all(Ntau[k:] == 0.0)
     M_qq = np.triu(st.M_qq) + np.triu(st.M_qq, 1).T
-    acc = pol._JT.T @ np.linalg.solve(M_qq, Ntau)  # end-effector accelerations of N tau
-    acc_raw = pol._JT.T @ np.linalg.solve(M_qq, tau)
+    acc = pol._JT[:k].T @ np.linalg.solve(M_qq[:k, :k], Ntau[:k])  # end-effector accelerations of N tau
+    acc_raw = pol._JT[:k].T @ np.linalg.solve(M_qq[:k, :k], tau[:k])
     assert np.abs(acc).max() < 1e-5 * np.abs(acc_raw).max()
+    a = len(pol.act)  # the rigid-neck robot: what reaches the tasks of the torques the env applies
+    leak = pol._JT[:a].T @ np.linalg.solve(M_qq[:a, :a], Ntau[:a])
+    ratio = np.abs(leak).max() / np.abs(pol._JT[:a].T @ np.linalg.solve(M_qq[:a, :a], tau[:a])).max()
+    assert (ratio < 1e-5) if actuated else (1e-4 < ratio < 0.1)
     assert np.abs(Ntau - tau).max() > 0.1  # it does project something out
 
 
