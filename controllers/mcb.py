@@ -90,8 +90,7 @@ def _null_space_torque(M, anc, depth, frames, n_frames, Jc, mass, JT, tau_pose, 
     is held rigid, so the dynamics is that of their block of M_qq, and a projection over
     all joints leaks the dropped neck components into the tasks, ~0.3 %); ``out`` is 0 on
     the others (a leaf chain of the tree: the first 3 + na coordinates are a tree too).
-    Returns False if
-    H or Lambda is not positive definite. Measured (Stand-v0, 4 frames, interleaved in one
+    Returns False if H or Lambda is not positive definite. Measured (Stand-v0, 4 frames, interleaved in one
     process): 7.5-7.8 us vs 8.8-9.3 us for the dense Cholesky of M_qq and Gram of
     L^-1 J'^T it replaced."""
     m = JT.shape[1]
@@ -878,8 +877,7 @@ class MCB:
         sol = self.qp.solve()
         F = sol.F
         tau = np.empty(self.n)  # -J'^T F (6.17) + N_null tau_pose (6.31), (6.33)
-        if not _joint_torques(self._JT, F, st.M_pin_upper, st.tree_anc, st.tree_depth, st.tree_frames,
-                              st.tree_n_frames, st.J_com_q, st.mass, st.q, st.v, self.q_d, self.K_pose, self.D_pose,
+        if not _joint_torques(self._JT, F, *self._tree_terms(st), st.q, st.v, self.q_d, self.K_pose, self.D_pose,
                               self.gains.null_damping, self.null_space, self._n_null, tau):
             raise np.linalg.LinAlgError("the inertia (or Lambda of the null-space projection) is not positive definite")
         if tau_ff is not None:
@@ -953,11 +951,15 @@ class MCB:
     def _track_ee(self, ee: Mapping[str, Any]) -> None:
         """MCB+ stores the desired twists of the listed end-effectors; MCB ignores them."""
 
+    @staticmethod
+    def _tree_terms(st: RobotState) -> tuple:
+        """The state's arguments of :func:`_null_space_torque` (M ... mass)."""
+        return st.M_pin_upper, st.tree_anc, st.tree_depth, st.tree_frames, st.tree_n_frames, st.J_com_q, st.mass
+
     def _null_projected(self, st: RobotState, tau_pose: np.ndarray) -> np.ndarray:
         """N_null tau_pose (6.31), (6.32) without forming N_null (:func:`_null_space_torque`)."""
         out = np.empty(self.n)
-        if not _null_space_torque(st.M_pin_upper, st.tree_anc, st.tree_depth, st.tree_frames, st.tree_n_frames,
-                                  st.J_com_q, st.mass, self._JT, tau_pose, self.gains.null_damping, self._n_null,
+        if not _null_space_torque(*self._tree_terms(st), self._JT, tau_pose, self.gains.null_damping, self._n_null,
                                   out):
             raise np.linalg.LinAlgError("the inertia (or Lambda of the null-space projection) is not positive definite")
         return out

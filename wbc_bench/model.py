@@ -80,8 +80,8 @@ class RobotState:
             m J_com_q^T J_com_q.
         tree_anc, tree_depth, tree_frames, tree_n_frames: the tree of (base translation,
             joints) (:func:`~wbc_bench.linalg_kernels.tree_ancestors` of
-            ``RobotModel.tree_parent``) and the sparsity of the task-frame Jacobians through it (constants of the
-            model, for the null-space kernel of MCB).
+            ``RobotModel.tree_parent``) and the sparsity of the task-frame Jacobians
+            through it (constants of the model, for the null-space kernel of MCB).
         frame_pos, frame_rot: per task frame (name -> (3,), (3, 3)).
         J_bar: per frame, the world-aligned Jacobian w.r.t. ``v_bar`` (6 x (6+n)).
         Ad: per frame, Ad_i = Ad(I, x_c - x_i) (6 x 6), the CoM block of (3.21).
