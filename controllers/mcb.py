@@ -502,15 +502,9 @@ class MCB:
         self._F_def_v = [self._F_def[6 * i:6 * i + 6] for i in range(psi)]
         self._F_ref_v = [self._F_ref[6 * i:6 * i + 6] for i in range(psi)]
 
-    def __getstate__(self) -> dict:
-        state = self.__dict__.copy()
-        for k in ("_row_views", "_F_def_v", "_F_ref_v"):
-            state.pop(k, None)
-        return state
-
     def __setstate__(self, state: dict) -> None:
         self.__dict__.update(state)
-        self._bind_views()
+        self._bind_views()  # the unpickled views are copies: bind them to the buffers again
 
     # ------------------------------------------------------------- interface
     def reset(self) -> None:

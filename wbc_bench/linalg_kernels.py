@@ -19,7 +19,8 @@ import numpy as np
 
 from wbc_bench.jit import inline_kernel
 
-__all__ = ["cholesky_lower", "solve_lower", "solve_lower_transposed", "tree_ancestors", "tree_dense_factor", "tree_ltl", "tree_solve_lt"]
+__all__ = ["cholesky_lower", "solve_lower", "solve_lower_transposed", "tree_ancestors", "tree_dense_factor", "tree_ltl",
+           "tree_solve_lt"]
 
 
 @inline_kernel

@@ -286,7 +286,6 @@ class RobotModel:
             os.unlink(path)
         self.pin_model.gravity = pin.Motion(np.array([0, 0, -9.81, 0, 0, 0]))
         self.data = self.pin_model.createData()
-        self._pin_arrays_of = None  # see pin_arrays
         self.nq, self.nv = self.pin_model.nq, self.pin_model.nv
         self.n = self.nv - 6
         self.mass = float(sum(I.mass for I in self.pin_model.inertias))
@@ -339,7 +338,9 @@ class RobotModel:
     def _bind_views(self) -> None:
         """The views on the buffers ``_buf`` (per-frame dicts of RobotState, the state's
         fields, the tick kernel's outputs). Pickling copies views apart from their base,
-        so :meth:`__setstate__` binds them again."""
+        so :meth:`__setstate__` binds them again (and the views of Pinocchio's buffers,
+        :attr:`pin_arrays`, are made anew)."""
+        self._pin_arrays_of = None
         b = self._buf
         # per-frame views on the stacked buffers (the dict interface of RobotState)
         self._views = {
@@ -504,23 +505,16 @@ class RobotModel:
     def pin_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(data.M, data.J, data.Jcom, data.com[0]) as NumPy views of Pinocchio's buffers
         (each attribute access builds a new view, ~0.4-1.2 us; these are made once per
-        ``data``). Not pickled: views would unpickle as copies."""
+        ``data``; rebuilt after unpickling, whose copies are no views)."""
         if self._pin_arrays_of is not self.data:
             d = self.data
             self._pin_arrays = (d.M, d.J, d.Jcom, d.com[0])
             self._pin_arrays_of = d
         return self._pin_arrays
 
-    def __getstate__(self) -> dict:
-        state = self.__dict__.copy()
-        for k in ("_pin_arrays", "_views", "_state_fields", "_tick_outputs"):  # views: rebound on unpickling
-            state.pop(k, None)
-        state["_pin_arrays_of"] = None
-        return state
-
     def __setstate__(self, state: dict) -> None:
         self.__dict__.update(state)
-        self._bind_views()
+        self._bind_views()  # the unpickled views are copies: bind them to the buffers again
 
     def update(self, q: np.ndarray, v: np.ndarray) -> RobotState:
         """Run the Pinocchio computations for (q, v) once and return the tick's state.

@@ -815,18 +815,9 @@ class WrenchDistributionQP:
         self._lb_tau = self.lb[mc:]
         self._ub_tau = self.ub[mc:]
 
-    _VIEWS = ("_sqrt_qc_col", "_tv3", "_Fref3", "_H_diag", "_H_blocks", "_A_blocks", "_ub_blocks", "_lb_blocks",
-              "_ub_contact", "_lb_contact", "_A_tau", "_lb_tau", "_ub_tau")
-
-    def __getstate__(self) -> dict:
-        state = self.__dict__.copy()
-        for k in self._VIEWS:
-            state.pop(k, None)
-        return state
-
     def __setstate__(self, state: dict) -> None:
         self.__dict__.update(state)
-        self._bind_views()
+        self._bind_views()  # the unpickled views are copies: bind them to the buffers again
 
     # ------------------------------------------------------------------ update
     def update(self, AdT: np.ndarray, F_c_des: np.ndarray, F_ref: np.ndarray,
