@@ -31,6 +31,16 @@ Arguments (besides :class:`~wbc_bench.envs.base.EnvConfig`)
     ================ ====== ======= =============================================
     support          -      handle  ``handle`` (palm down on a post, E10) or
                                     ``wall`` (palm sideways on a wall, E1 scene)
+    handle_pos       m      None    the palm's point on the handle (x, y, z; the
+                                    feet's midpoint on the floor is the origin);
+                                    None: (0.05, -0.38, 0.90). The right arm's
+                                    posture comes from inverse kinematics (palm
+                                    face down, fingers as at the default);
+                                    ValueError if the palm cannot get there or
+                                    the post would touch the arm
+    handle_shift     m      0.0     the post's 12 x 12 cm top centred this far
+                                    ahead of the palm along the fingers (keeps a
+                                    far handle clear of the forearm), [-0.05, 0.05]
     switch_time      s      1.0     right hand -> support
     release_time     s      3.0     right foot -> interaction
     lift_time        s      7.0     right foot setpoint starts to rise
@@ -66,6 +76,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+import functools
+
 import numpy as np
 
 import mujoco
@@ -74,10 +86,10 @@ from wbc_bench.contact_sequence import min_jerk
 from wbc_bench.envs.base import check_range
 from wbc_bench.envs.push import BodyPush, check_single_push
 from wbc_bench.envs.scene import add_static_box
-from wbc_bench.envs.thesis_scenes import E1_RIGHT_ARM, HandWallConfig, HandWallScene, _site_pose
+from wbc_bench.envs.thesis_scenes import E1_RIGHT_ARM, HandWallConfig, HandWallScene, _site_pose, arm_ik
 from wbc_bench.trajectory import FrameTrajectory, TaskTrajectory
 
-__all__ = ["HandSupportConfig", "HandSupportEnv", "E10_RIGHT_ARM"]
+__all__ = ["HandSupportConfig", "HandSupportEnv", "E10_RIGHT_ARM", "DEFAULT_HANDLE", "handle_arm_posture"]
 
 #: Right arm with the palm face down on the handle (palm site at (0.05, -0.38, 0.90) m,
 #: site z = world up, fingers forward and outwards at 45 deg; found by inverse
@@ -87,6 +99,31 @@ E10_RIGHT_ARM: dict[str, float] = {
     "right_shoulder_pitch": 0.3136, "right_shoulder_roll": -0.0930, "right_shoulder_yaw": -0.4161,
     "right_elbow": 0.6956, "right_wrist_yaw": -0.4571, "right_wrist_pitch": -1.0865,
 }
+
+#: The palm's point on the default handle (m): E10_RIGHT_ARM's palm site
+DEFAULT_HANDLE: tuple[float, float, float] = (0.05, -0.38, 0.90)
+
+
+@functools.lru_cache(maxsize=32)
+def _handle_arm(handle: tuple[float, float, float]) -> tuple[tuple[str, float], ...]:
+    if np.allclose(handle, DEFAULT_HANDLE, atol=1e-9):
+        return tuple(E10_RIGHT_ARM.items())
+    _, R0 = _site_pose(E10_RIGHT_ARM, "right_palm_site")
+    q, e_pos, e_rot = arm_ik(E10_RIGHT_ARM, "right_palm_site", np.asarray(handle), R0)
+    if e_pos > 1e-3 or e_rot > 1e-2:
+        raise ValueError(f"handle_pos={handle}: out of the right arm's reach with the palm face down "
+                         f"(inverse kinematics ends {100 * e_pos:.1f} cm / {np.degrees(e_rot):.1f} deg away)")
+    return tuple(q.items())
+
+
+def handle_arm_posture(handle: tuple[float, float, float] | None = None) -> dict[str, float]:
+    """The right arm's joint angles (rad) with the palm face down on a handle at
+    ``handle`` (the palm site, m; default :data:`DEFAULT_HANDLE`: :data:`E10_RIGHT_ARM`),
+    the rest of the robot in its stand posture; inverse kinematics of the arm
+    (:func:`~wbc_bench.envs.thesis_scenes.arm_ik`, the palm's orientation as at the
+    default), cached. ValueError if the palm cannot reach it (>= 1 mm away)."""
+    h = DEFAULT_HANDLE if handle is None else tuple(float(v) for v in handle)
+    return dict(_handle_arm(h))
 
 
 @dataclass
@@ -98,6 +135,8 @@ class HandSupportConfig(HandWallConfig):
     lift_seconds: float = 1.0
     balance_seconds: float = 10.0
     support: str = "handle"
+    handle_pos: tuple[float, float, float] | None = None
+    handle_shift: float = 0.0
     push_impulse: float = 0.0
     push_direction: float = 180.0
     push_time: float | None = None  # default: 1 s after the lift
@@ -110,6 +149,18 @@ class HandSupportConfig(HandWallConfig):
         super().__post_init__()
         if self.support not in ("handle", "wall"):
             raise ValueError(f"support={self.support!r}: expected 'handle' or 'wall'")
+        if self.handle_pos is not None:
+            h = np.asarray(self.handle_pos, dtype=float)
+            if self.support != "handle":
+                raise ValueError(f"handle_pos is for support='handle' (got support={self.support!r})")
+            if h.shape != (3,) or not np.all(np.isfinite(h)):
+                raise ValueError(f"handle_pos={self.handle_pos!r}: expected three finite numbers (x, y, z) in m")
+            lo, hi = np.array([-0.3, -1.0, 0.5]), np.array([0.5, -0.15, 1.6])
+            if np.any(h < lo) or np.any(h > hi):
+                raise ValueError(f"handle_pos={self.handle_pos!r} outside x in [-0.3, 0.5], y in [-1, -0.15], "
+                                 "z in [0.5, 1.6] m (the right hand's side)")
+            self.handle_pos = (float(h[0]), float(h[1]), float(h[2]))
+        check_range("handle_shift", self.handle_shift, -0.05, 0.05, "m")
         if not (0.0 <= self.switch_time < self.release_time < self.lift_time):
             raise ValueError("need 0 <= switch_time < release_time < lift_time "
                              f"(got {self.switch_time}, {self.release_time}, {self.lift_time})")
@@ -141,20 +192,45 @@ class HandSupportEnv(HandWallScene):
             self.push = BodyPush(m, "pelvis", [(c.push_time, c.push_impulse, c.push_direction, c.push_duration)],
                                  "rect", 0.0, self.dt_physics)
         self._has_substep_hook = self.push is not None
+        if c.support == "handle":
+            self._check_post_clearance()
 
     def _posture_overrides(self) -> dict[str, float]:
-        return dict(E10_RIGHT_ARM if self.cfg.support == "handle" else E1_RIGHT_ARM)
+        return handle_arm_posture(self.cfg.handle_pos) if self.cfg.support == "handle" else dict(E1_RIGHT_ARM)
 
     def _add_scene_objects(self, spec: mujoco.MjSpec) -> None:
         if self.cfg.support == "wall":
             return super()._add_scene_objects(spec)
-        p, _ = _site_pose(E10_RIGHT_ARM, "right_palm_site")
+        p, R = _site_pose(handle_arm_posture(self.cfg.handle_pos), "right_palm_site")
         self.palm_contact = p
         # the handle: a post whose 12 x 12 cm top face is at the palm (Fig. 6.17's support
-        # structure); it stands 0.38 m to the side, clear of the right foot and leg
+        # structure); by default it stands 0.38 m to the side, clear of the right foot and
+        # leg. ``handle_shift`` moves it ahead along the fingers (horizontal).
+        f = np.array([R[0, 0], R[1, 0], 0.0])
+        c = p + self.cfg.handle_shift * f / max(float(np.linalg.norm(f)), 1e-9)
         half = np.array([0.06, 0.06, 0.5 * p[2]])
-        add_static_box(spec, "hand_support", half, (p[0], p[1], half[2]), friction=self.cfg.wall_friction,
+        add_static_box(spec, "hand_support", half, (c[0], c[1], half[2]), friction=self.cfg.wall_friction,
                        rgba=(0.6, 0.55, 0.5, 1))
+
+    def _check_post_clearance(self, clearance: float = 0.005) -> None:
+        """ValueError if the post comes closer than ``clearance`` (m) to the robot anywhere
+        but the right hand at the stand keyframe: a far handle's post can reach under the
+        forearm, which then rests on it once the robot leans."""
+        m = self.model
+        d = mujoco.MjData(m)
+        mujoco.mj_resetDataKeyframe(m, d, self._key_stand)
+        mujoco.mj_forward(m, d)
+        post = m.geom("hand_support").id
+        hand = set(self.robot_spec.contact("right_hand").geoms)
+        fromto = np.zeros(6)
+        for g in range(m.ngeom):
+            if m.geom_bodyid[g] == 0 or m.geom(g).name in hand or not (m.geom_contype[g] or m.geom_conaffinity[g]):
+                continue
+            dist = mujoco.mj_geomDistance(m, d, post, g, 2 * clearance, fromto)
+            if dist < clearance:
+                raise ValueError(f"the handle's post is {100 * dist:.1f} cm from {m.geom(g).name!r} at the stand pose "
+                                 f"(handle_pos={self.cfg.handle_pos}, needs >= {100 * clearance:.1f} cm); "
+                                 "move it ahead along the fingers with handle_shift")
 
     def phase(self, t: float) -> int:
         c = self.cfg

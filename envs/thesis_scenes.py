@@ -20,7 +20,7 @@ from wbc_bench.envs.base import EnvConfig, MultiContactBalanceEnv, check_range
 from wbc_bench.envs.scene import add_static_box
 from wbc_bench.robot import build_robot_spec, stand_qpos, STAND_POSTURE
 
-__all__ = ["HandWallScene", "HandWallConfig", "E1_RIGHT_ARM", "BoxLiftScene", "BoxLiftConfig", "E2_ARMS"]
+__all__ = ["HandWallScene", "HandWallConfig", "E1_RIGHT_ARM", "BoxLiftScene", "BoxLiftConfig", "E2_ARMS", "arm_ik"]
 
 #: Right arm abducted with the palm facing the wall on the right (palm site at about
 #: (0.10, -0.64, 1.38) m; found by inverse kinematics of the palm site, z axis = +y). The
@@ -39,6 +39,43 @@ def _site_pose(posture: dict[str, float], site: str) -> tuple[np.ndarray, np.nda
     mujoco.mj_kinematics(m, d)
     s = m.site(site).id
     return d.site_xpos[s].copy(), d.site_xmat[s].reshape(3, 3).copy()
+
+
+def arm_ik(start: dict[str, float], site: str, pos: np.ndarray, rot: np.ndarray, iters: int = 1500,
+           rot_weight: float = 0.3, margin: float = 0.05) -> tuple[dict[str, float], float, float]:
+    """Joint angles of the joints named in ``start`` (an arm) that put ``site`` at the pose
+    (``pos`` (3,) m, ``rot`` (3, 3)) with the rest of the robot in its stand posture:
+    damped least squares from ``start`` (rotation errors weighted ``rot_weight`` m/rad,
+    joints kept ``margin`` rad inside their ranges). Returns (angles, position residual
+    (m), rotation residual (rad)); an unreachable pose ends with a large residual."""
+    from scipy.spatial.transform import Rotation
+
+    m = build_robot_spec().compile()
+    d = mujoco.MjData(m)
+    d.qpos[:] = stand_qpos(m, posture={**STAND_POSTURE, **start})
+    names = list(start)
+    jid = [m.joint(n).id for n in names]
+    qadr, dadr = m.jnt_qposadr[jid], m.jnt_dofadr[jid]
+    lo, hi = m.jnt_range[jid, 0] + margin, m.jnt_range[jid, 1] - margin
+    s = m.site(site).id
+    pos, rot = np.asarray(pos, float), np.asarray(rot, float)
+    jp, jr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
+    ep = er = np.zeros(3)
+    for _ in range(iters):
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
+        ep = pos - d.site_xpos[s]
+        er = Rotation.from_matrix(rot @ d.site_xmat[s].reshape(3, 3).T).as_rotvec()
+        if np.linalg.norm(ep) < 1e-6 and np.linalg.norm(er) < 1e-5:
+            break
+        mujoco.mj_jacSite(m, d, jp, jr, s)
+        J = np.vstack([jp[:, dadr], rot_weight * jr[:, dadr]])
+        dq = J.T @ np.linalg.solve(J @ J.T + 1e-4 * np.eye(6), np.r_[ep, rot_weight * er])
+        d.qpos[qadr] = np.clip(d.qpos[qadr] + 0.5 * dq, lo, hi)
+    mujoco.mj_kinematics(m, d)
+    ep = pos - d.site_xpos[s]
+    er = Rotation.from_matrix(rot @ d.site_xmat[s].reshape(3, 3).T).as_rotvec()
+    return {n: float(d.qpos[a]) for n, a in zip(names, qadr)}, float(np.linalg.norm(ep)), float(np.linalg.norm(er))
 
 
 @dataclass

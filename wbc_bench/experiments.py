@@ -870,47 +870,97 @@ def run_e9(table_mass: float = 40.0, seed: int = 0, progress: bool = False) -> R
                         survived, {"mcb_" + k: v for k, v in m.items()} | {"act_" + k: v for k, v in a.items()})
 
 
-def _e10_episode(policy: str, env_kwargs: dict[str, Any], seed: int, progress: bool) -> dict[str, Any]:
+#: E10's timeline as in the thesis (Fig. 6.17): the hand switched to support at 2.35 s, the
+#: CoM shifted for the upcoming support (left foot + hand) from 8.4 s, the contact switch
+#: at 13 s (MCB-ACT's ``shift_seconds`` 4.6: its fader starts then), the foot lifted from
+#: 15 s (HandSupport-v0's own default timeline is compressed: 1 / 3 / 7 s)
+E10_TIMELINE: dict[str, Any] = {"switch_time": 2.35, "release_time": 8.4, "lift_time": 15.0}
+E10_SHIFT_SECONDS = 4.6
+#: A handle at the end of the stretched arm (thesis: "the right arm is slowly stretched
+#: until the hand touches the handle"): palm face down 0.65 m to the side, 1.20 m high
+#: (near the palm's reach there), the post's top 3 cm ahead along the fingers to clear
+#: the forearm
+E10_STRETCHED_HANDLE: dict[str, Any] = {"handle_pos": (0.05, -0.65, 1.20), "handle_shift": 0.03}
+
+
+def e10_optima(env_kwargs: dict[str, Any] | None = None, seed: int = 0) -> dict[str, float]:
+    """The minimisers of V_P (6.99, 6.102/6.103; no interaction wrenches) over the
+    horizontal CoM for HandSupport-v0's contacts at the reset pose: feet, feet + right
+    hand, left foot + right hand. Returns their y (m, the feet's midpoint is 0) and the
+    polyhedra's face counts."""
+    import gymnasium as gym
+
+    import wbc_bench  # noqa: F401
+    from wbc_bench.controllers import make_policy
+    from wbc_bench.feasibility import feasible_wrench_polyhedron
+
+    env = gym.make("wbc_bench/HandSupport-v0", **(env_kwargs or {}))
+    pol = make_policy("mcb_act", env)
+    obs, _ = env.reset(seed=seed)
+    pol.reset()
+    pol(obs)
+    st = pol._last_state
+    models = dict(zip(pol.ee, pol.contact_models))
+    none = (np.zeros((0, 6)), np.zeros((0, 3)))
+    out: dict[str, float] = {}
+    for key, names in (("feet", ("left_foot", "right_foot")), ("feet_hand", ("left_foot", "right_foot", "right_hand")),
+                       ("left_foot_hand", ("left_foot", "right_hand"))):
+        P = feasible_wrench_polyhedron([(models[n], st.frame_rot[n].copy(), st.frame_pos[n].copy()) for n in names])
+        out[key] = float(pol.optimal_com(st.mass, *none, polys=(P,))[1])
+        out[f"{key}_faces"] = float(P.n_facets)
+    env.close()
+    return out
+
+
+def _e10_episode(policy: str, env_kwargs: dict[str, Any], seed: int, progress: bool,
+                 policy_kwargs: dict[str, Any] | None = None) -> dict[str, Any]:
     def record(info, env):
         return {"t": info["time"], "com": info["com_pos"], "phase": info["phase"],
                 "foot": info["right_foot_height"], "hand_fz": info["hand_force"][2]}
 
-    r = _rollout("wbc_bench/HandSupport-v0", policy, env_kwargs, seed, progress, record)
+    r = _rollout("wbc_bench/HandSupport-v0", policy, env_kwargs, seed, progress, record, policy_kwargs,
+                 desc=f"HandSupport-v0 / {policy}")
     return {**r.rec, "fell": r.fell, "cfg": r.env.cfg}
 
 
 def run_e10(seed: int = 0, progress: bool = False) -> Reproduction:
-    """E10 (thesis 6.5.3, Fig. 6.17): the right hand on the handle is switched to support
-    (1 s), the right foot released (3 s) and lifted 5 cm (7-8 s), then 10 s on left foot +
-    hand (HandSupport-v0's default timeline). Thesis (MCB-ACT): the CoM moves 6.6 cm
-    towards the hand (-y) after the switch, back to y = 1.5 cm before the foot is lifted.
-    The shift is measured from the CoM at the switch, y before the lift from the feet's
-    midpoint (the stance origin, y = 0).
+    """E10 (thesis 6.5.3, Fig. 6.17) on the thesis' timeline (:data:`E10_TIMELINE`): the
+    right hand on the handle is switched to support (2.35 s), MCB-ACT shifts its CoM for
+    the upcoming left foot + hand support (8.4-13 s), the right foot is released (13 s)
+    and lifted 5 cm (15-16 s), then 10 s on left foot + hand. Thesis (MCB-ACT): the CoM
+    moves 6.6 cm towards the hand (-y) after the switch, back to y = 1.5 cm before the
+    foot is lifted. The shift is measured from the CoM at the switch to the CoM 6 s
+    later, y from the feet's midpoint (the stance origin, y = 0); the optima of V_P at the
+    reset pose (:func:`e10_optima`) are printed beside the measured CoM. Two handles: the
+    env's default (0.38 m to the side, 0.90 m high) and one at the end of the stretched
+    arm (:data:`E10_STRETCHED_HANDLE`, 0.65 m out, 1.20 m high).
 
-    Why the 6.6 cm shift is not reproduced (session 7, the polyhedra at the reset pose):
-    adding the hand widens the static support polygon from y in [-0.13, 0.13] m to
-    [-0.35, 0.115] m, but the optimum of V_P (6.99) moves only from y = +0.4 cm to -0.3
-    cm: the analytic centre of the 451-face polyhedron is set by its nearest faces, and
-    those (d = 50-52 N) are the feet's yaw-friction faces (|a_tau_z| ~ 0.94 mixed with
-    tau_y, whose distance depends on x_c), not the support polygon's edges; the hand's
-    faces are far and few. The thesis' contact models include the same rotational
-    friction (3.37 and Fig. 3.7), so the difference is the unknown geometry of its
-    handle and contact parameters, not a missing term. Session 9 (optimal_com on the
-    polyhedra of the stance just before the switch, seed 0): the feet's friction mu 0.5 /
-    0.7 / 1.0 / 1.5 moves the feet+hand optimum by -1.1 / -1.7 / -2.3 / -2.4 cm (left foot
-    + hand: +6.5 / +5.8 / +5.0 / +4.3 cm from the feet's midpoint); raising the wrench's
-    reference point W by 0.5 / 0.95 / 1.5 m (d_k of 6.96 is not invariant to it): -1.3 /
-    -1.7 / -2.1 cm. Neither reaches the 6.6 cm. Session 10 (feet mu 1.0, the hand moved
-    sideways at 0.9 m): handle 18.5 / 38.5 / 58.5 / 78.5 cm from the feet's midpoint
-    gives feet + hand -> +0.7 / -2.3 / -6.1 / -9.8 cm and left foot + hand -> +7.2 /
-    +5.0 / +3.0 / +1.3 cm (thesis -6.6 / +1.5): a handle 60-75 cm out would match, but the
-    thesis calls the left-foot + hand support polygon "similar" to the feet's, which
-    places the handle near the right foot. Session 14: such a handle is also out of this
-    robot's reach - damped least-squares IK of the right arm alone from the stand pose,
-    palm face down as on the handle (0.05 m forward, 0.90 m high): residual 0.7 mm at
-    y = -0.45 m, 2.0 cm at -0.50, 4.9 cm at -0.55, 14 cm at -0.60 (lower handles reach
-    less: 0.80 m high, 8 cm at -0.45); the handle at -0.38 m is 7 cm inside the reach."""
-    r = {p: _e10_episode(p, {}, seed, progress) for p in ("mcb_act", "mcb")}
+    Why the 6.6 cm shift is not reproduced: the thesis gives neither the handle's place
+    nor its contact parameters, and the optimum of V_P moves with the hand's lateral
+    distance only: at the reset pose (feet mu 0.5, hand a point contact 3.44), palm
+    0.38 / 0.45 / 0.50 / 0.55 / 0.60 / 0.65 / 0.70 / 0.75 m to the side gives feet + hand
+    -0.4 / -1.8 / -2.7 / -3.6 / -4.5 / -5.4 / -6.2 / -7.0 cm from the feet's optimum and
+    left foot + hand +6.7 / +6.2 / +5.8 / +5.4 / +5.0 / +4.6 / +4.3 / +3.9 cm (session 15).
+    The palm reaches (face down) 0.45-0.50 m at 0.90 m high, 0.60 m at 1.10 m, 0.65 m at
+    1.20 m (arm IK, :func:`~wbc_bench.envs.thesis_scenes.arm_ik`), so the thesis' 6.6 cm
+    would need a handle beyond this robot's reach; and the CoM stops short of the
+    optimum: with the hand the potential's lateral stiffness is ~4x below the CoM
+    compliance's (k_P is set on the feet alone, 6.100), so the few newtons of the free
+    left hand's commanded wrench and of model error hold it ~1 cm off (measured -3.3 cm
+    against an optimum of -4.7 cm with the stretched arm). Earlier sessions: adding the
+    hand barely moves the analytic centre of the 451-face polyhedron for the default handle
+    because its nearest faces (d = 50-52 N) are the feet's yaw-friction faces, not the
+    support polygon's edges; the feet's friction mu 0.5 / 0.7 / 1.0 / 1.5 moves the feet +
+    hand optimum by -1.1 / -1.7 / -2.3 / -2.4 cm; raising the reference point W of 6.96 by
+    0.5 / 0.95 / 1.5 m by -1.3 / -1.7 / -2.1 cm. The thesis also calls the left foot +
+    hand support polygon "similar" to the feet's, which for a point contact pushing up
+    places the hand near the right foot - where the shift would be ~0."""
+    pk = {"shift_seconds": E10_SHIFT_SECONDS}
+    far = {**E10_TIMELINE, **E10_STRETCHED_HANDLE}
+    r = {"mcb_act": _e10_episode("mcb_act", dict(E10_TIMELINE), seed, progress, pk),
+         "mcb": _e10_episode("mcb", dict(E10_TIMELINE), seed, progress),
+         "far": _e10_episode("mcb_act", far, seed, progress, pk)}
+    opt = {"mcb_act": e10_optima(dict(E10_TIMELINE), seed), "far": e10_optima(far, seed)}
     nan = float("nan")
 
     def stats(tr):
@@ -924,20 +974,30 @@ def run_e10(seed: int = 0, progress: bool = False) -> Reproduction:
                     hand=float(tr["hand_fz"][bal].mean()) if bal.any() else nan,
                     balanced=float(t[-1] - (c.lift_time + c.lift_seconds)) if not tr["fell"] else 0.0)
 
-    a, m = stats(r["mcb_act"]), stats(r["mcb"])
+    a, m, f = stats(r["mcb_act"]), stats(r["mcb"]), stats(r["far"])
+    oa, of = opt["mcb_act"], opt["far"]
     rows = [
         ("MCB-ACT: CoM y after the hand switch (from the switch)", "-6.6 cm", a["shift"], "cm"),
+        ("  optimum of V_P: feet + hand minus feet (6.103)", "-6.6 cm", 100 * (oa["feet_hand"] - oa["feet"]), "cm"),
         ("MCB-ACT: CoM y before the lift", "1.5 cm", a["before_lift"], "cm"),
+        ("  optimum of V_P: left foot + hand", "1.5 cm", 100 * oa["left_foot_hand"], "cm"),
         ("MCB-ACT: right foot lifted (mean, one-foot phase)", "(lifted)", a["foot"], "cm"),
         ("MCB-ACT: handle force (vertical, mean)", "-", a["hand"], "N"),
         ("MCB-ACT: balanced on left foot + hand", "10 s", a["balanced"], "s"),
         ("MCB: CoM y before the lift", "-", m["before_lift"], "cm"),
         ("MCB: handle force (vertical, mean)", "-", m["hand"], "N"),
         ("MCB: balanced on left foot + hand", "-", m["balanced"], "s"),
+        ("stretched arm (handle 0.65 m out): CoM y after the switch", "-6.6 cm", f["shift"], "cm"),
+        ("  optimum of V_P: feet + hand minus feet (6.103)", "-6.6 cm", 100 * (of["feet_hand"] - of["feet"]), "cm"),
+        ("stretched arm: CoM y before the lift", "1.5 cm", f["before_lift"], "cm"),
+        ("  optimum of V_P: left foot + hand", "1.5 cm", 100 * of["left_foot_hand"], "cm"),
+        ("stretched arm: balanced on left foot + hand", "10 s", f["balanced"], "s"),
     ]
     survived = not any(tr["fell"] for tr in r.values())
+    trace = {f"{p}_{k}": v for p, tr in r.items() for k, v in tr.items() if k != "cfg"}
+    trace.update({f"optimum_{p}_{k}": np.asarray(v) for p, o in opt.items() for k, v in o.items()})
     return Reproduction("E10", "right hand switched to support, right foot lifted (thesis 6.5.3, Fig. 6.17)", rows,
-                        survived, {f"{p}_{k}": v for p, tr in r.items() for k, v in tr.items() if k != "cfg"})
+                        survived, trace)
 
 
 def _stairs_episode(policy: str, env_kwargs: dict[str, Any], seed: int, progress: bool,
