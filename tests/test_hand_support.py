@@ -119,19 +119,19 @@ def test_handle_pos_places_post_and_palm_and_rejects_bad_handles():
     """``handle_pos``: the arm's inverse kinematics puts the palm (face down) on the
     handle in the stand keyframe and the post's top at the palm; handles out of reach, a post that
     would touch the forearm, the wall variant and handles on the wrong side are errors."""
-    from wbc_bench.experiments import E10_STRETCHED_HANDLE
+    from wbc_bench.experiments import E10_FAR_HANDLE
 
     import mujoco
 
-    env = gym.make("wbc_bench/HandSupport-v0", **E10_STRETCHED_HANDLE).unwrapped
+    env = gym.make("wbc_bench/HandSupport-v0", **E10_FAR_HANDLE).unwrapped
     mujoco.mj_resetDataKeyframe(env.model, env.data, env.model.key("stand").id)  # (reset adds noise)
     mujoco.mj_kinematics(env.model, env.data)
     s = env.model.site("right_palm_site").id
-    np.testing.assert_allclose(env.data.site_xpos[s], E10_STRETCHED_HANDLE["handle_pos"], atol=1e-3)
+    np.testing.assert_allclose(env.data.site_xpos[s], E10_FAR_HANDLE["handle_pos"], atol=1e-3)
     assert env.data.site_xmat[s].reshape(3, 3)[:, 2] @ np.array([0.0, 0.0, 1.0]) > 0.999  # face down
     g = env.model.geom("hand_support").id
     top = env.model.geom_pos[g, 2] + env.model.geom_size[g, 2]
-    assert top == pytest.approx(E10_STRETCHED_HANDLE["handle_pos"][2], abs=1e-3)
+    assert top == pytest.approx(E10_FAR_HANDLE["handle_pos"][2], abs=1e-3)
     with pytest.raises(ValueError, match="reach"):
         gym.make("wbc_bench/HandSupport-v0", handle_pos=(0.05, -0.90, 0.90))
     with pytest.raises(ValueError, match="handle_shift"):  # the post under the forearm
@@ -148,12 +148,12 @@ def test_optimum_of_v_p_moves_towards_a_farther_handle():
     """E10's static analysis (6.99, 6.103; reset pose, no interaction): a point contact
     pushing up adds support on the hand's side, so the feet + hand optimum moves towards
     the hand with its lateral distance (measured -0.7 cm for the default handle 0.38 m
-    out, -5.6 cm for the stretched arm's 0.65 m; thesis -6.6 cm) and the left foot + hand
+    out, -5.6 cm for the far handle 0.65 m out; thesis -6.6 cm) and the left foot + hand
     optimum lies between the left foot (y = 0.1 m) and the hand, nearer the foot
     (measured +6.6 / +4.5 cm; thesis +1.5 cm)."""
-    from wbc_bench.experiments import E10_STRETCHED_HANDLE, e10_optima
+    from wbc_bench.experiments import E10_FAR_HANDLE, e10_optima
 
-    near, far = e10_optima(), e10_optima(dict(E10_STRETCHED_HANDLE))
+    near, far = e10_optima(), e10_optima(dict(E10_FAR_HANDLE))
     assert near["feet"] == pytest.approx(far["feet"], abs=1e-9)  # the feet alone do not see the handle
     assert abs(near["feet"]) < 0.01  # between the feet (a slight asymmetry of the stance)
     shift_near, shift_far = near["feet_hand"] - near["feet"], far["feet_hand"] - far["feet"]
@@ -169,31 +169,31 @@ def test_e10_reproduction_full_timeline():
     moves its CoM towards the left foot before the release (measured +6.3 cm; thesis:
     back to y = 1.5 cm) and loads the hand less (113 N vs MCB's 201 N). The shift towards
     the hand after the switch: -0.35 cm with the default handle, -3.3 cm with the
-    stretched arm's handle 0.65 m out (thesis 6.6 cm; see the strict xfail below)."""
+    far handle 0.65 m out (thesis 6.6 cm; see the strict xfail below)."""
     from wbc_bench.experiments import run_e10
 
     r = run_e10()
     assert r.survived
     v = {q: x for q, _, x, _ in r.rows}
     assert v["MCB-ACT: balanced on left foot + hand"] == pytest.approx(10.0, abs=0.01)
-    assert v["stretched arm: balanced on left foot + hand"] == pytest.approx(10.0, abs=0.01)
+    assert v["far handle: balanced on left foot + hand"] == pytest.approx(10.0, abs=0.01)
     assert v["MCB-ACT: right foot lifted (mean, one-foot phase)"] > 3.5
     assert v["MCB-ACT: CoM y before the lift"] > 3.0
     assert v["MCB-ACT: handle force (vertical, mean)"] < 0.8 * v["MCB: handle force (vertical, mean)"]
-    far = v["stretched arm (handle 0.65 m out): CoM y after the switch"]
+    far = v["far handle (0.65 m out, 1.20 m high): CoM y after the switch"]
     assert far < -2.5 and far < 5 * v["MCB-ACT: CoM y after the hand switch (from the switch)"]
 
 
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason="E10's 6.6 cm CoM shift after the hand switch is not reproduced: "
-                   "-3.3 cm with the farthest handle this arm reaches (0.65 m out, optimum -5.6 cm; "
+                   "-3.3 cm with the farthest handle this palm reaches (0.65 m out, optimum -5.6 cm; "
                    "run_e10's docstring)")
 def test_e10_shift_after_the_hand_switch_matches_the_thesis():
     """Thesis Fig. 6.17: the CoM moves 6.6 cm towards the hand after the switch (within
-    20 %), with the stretched arm's handle."""
-    from wbc_bench.experiments import E10_SHIFT_SECONDS, E10_STRETCHED_HANDLE, E10_TIMELINE, _e10_episode
+    20 %), with the far handle."""
+    from wbc_bench.experiments import E10_SHIFT_SECONDS, E10_FAR_HANDLE, E10_TIMELINE, _e10_episode
 
-    tr = _e10_episode("mcb_act", {**E10_TIMELINE, **E10_STRETCHED_HANDLE, "lift_time": 9.0, "balance_seconds": 0.0},
+    tr = _e10_episode("mcb_act", {**E10_TIMELINE, **E10_FAR_HANDLE, "lift_time": 9.0, "balance_seconds": 0.0},
                       0, False, {"shift_seconds": E10_SHIFT_SECONDS})
     t, y = tr["t"], tr["com"][:, 1]
     shift = 100 * (y[np.searchsorted(t, E10_TIMELINE["release_time"])] - y[np.searchsorted(t, E10_TIMELINE["switch_time"])])
