@@ -35,9 +35,11 @@ Arguments (besides :class:`~wbc_bench.envs.base.EnvConfig`)
                                     feet's midpoint on the floor is the origin);
                                     None: (0.05, -0.38, 0.90). The right arm's
                                     posture comes from inverse kinematics (palm
-                                    face down, fingers as at the default);
-                                    ValueError if the palm cannot get there or
+                                    face down, fingers heading ``palm_heading``);
+                                    ValueError if the IK does not get there or
                                     the post would touch the arm
+    palm_heading     deg    -45.0   the fingers' heading about the vertical
+                                    (0: forward, -90: to the right), [-180, 180]
     handle_shift     m      0.0     the post's 12 x 12 cm top centred this far
                                     ahead of the palm along the fingers (keeps a
                                     far handle clear of the forearm), [-0.05, 0.05]
@@ -89,7 +91,7 @@ from wbc_bench.envs.scene import add_static_box
 from wbc_bench.envs.thesis_scenes import E1_RIGHT_ARM, HandWallConfig, HandWallScene, _site_pose, arm_ik
 from wbc_bench.trajectory import FrameTrajectory, TaskTrajectory
 
-__all__ = ["HandSupportConfig", "HandSupportEnv", "E10_RIGHT_ARM", "DEFAULT_HANDLE", "handle_arm_posture"]
+__all__ = ["HandSupportConfig", "HandSupportEnv", "E10_RIGHT_ARM", "DEFAULT_HANDLE", "DEFAULT_PALM_HEADING", "handle_arm_posture"]
 
 #: Right arm with the palm face down on the handle (palm site at (0.05, -0.38, 0.90) m,
 #: site z = world up, fingers forward and outwards at 45 deg; found by inverse
@@ -104,26 +106,37 @@ E10_RIGHT_ARM: dict[str, float] = {
 DEFAULT_HANDLE: tuple[float, float, float] = (0.05, -0.38, 0.90)
 
 
+#: The fingers' heading (deg about the vertical, 0 = forward) on the default handle
+DEFAULT_PALM_HEADING = -45.0
+
+
 @functools.lru_cache(maxsize=32)
-def _handle_arm(handle: tuple[float, float, float]) -> tuple[tuple[str, float], ...]:
-    if np.allclose(handle, DEFAULT_HANDLE, atol=1e-9):
+def _handle_arm(handle: tuple[float, float, float], heading: float) -> tuple[tuple[str, float], ...]:
+    if np.allclose(handle, DEFAULT_HANDLE, rtol=0.0, atol=1e-9) and heading == DEFAULT_PALM_HEADING:
         return tuple(E10_RIGHT_ARM.items())
+    from scipy.spatial.transform import Rotation
+
     _, R0 = _site_pose(E10_RIGHT_ARM, "right_palm_site")
-    q, e_pos, e_rot = arm_ik(E10_RIGHT_ARM, "right_palm_site", np.asarray(handle), R0)
+    R = Rotation.from_euler("z", heading - DEFAULT_PALM_HEADING, degrees=True).as_matrix() @ R0
+    q, e_pos, e_rot = arm_ik(E10_RIGHT_ARM, "right_palm_site", np.asarray(handle), R)
     if e_pos > 1e-3 or e_rot > 1e-2:
-        raise ValueError(f"handle_pos={handle}: out of the right arm's reach with the palm face down "
-                         f"(inverse kinematics ends {100 * e_pos:.1f} cm / {np.degrees(e_rot):.1f} deg away)")
+        raise ValueError(f"handle_pos={handle}, palm_heading={heading}: the right arm's inverse kinematics "
+                         f"(palm face down, from E10_RIGHT_ARM) ends {100 * e_pos:.1f} cm / {np.degrees(e_rot):.1f} deg "
+                         "away (needs 1 mm / 0.6 deg): out of reach, or try another palm_heading")
     return tuple(q.items())
 
 
-def handle_arm_posture(handle: tuple[float, float, float] | None = None) -> dict[str, float]:
+def handle_arm_posture(handle: tuple[float, float, float] | None = None,
+                       heading: float = DEFAULT_PALM_HEADING) -> dict[str, float]:
     """The right arm's joint angles (rad) with the palm face down on a handle at
-    ``handle`` (the palm site, m; default :data:`DEFAULT_HANDLE`: :data:`E10_RIGHT_ARM`),
-    the rest of the robot in its stand posture; inverse kinematics of the arm
-    (:func:`~wbc_bench.envs.thesis_scenes.arm_ik`, the palm's orientation as at the
-    default), cached. ValueError if the palm cannot reach it (>= 1 mm away)."""
+    ``handle`` (the palm site, m; default :data:`DEFAULT_HANDLE`), the fingers heading
+    ``heading`` (deg about the vertical; the default's -45 and the default handle give
+    :data:`E10_RIGHT_ARM`), the rest of the robot in its stand posture: inverse
+    kinematics of the arm (:func:`~wbc_bench.envs.thesis_scenes.arm_ik` from
+    E10_RIGHT_ARM), cached. ValueError if it ends >= 1 mm / 0.6 deg away (a local
+    solver: that is "out of reach" only for this start and heading)."""
     h = DEFAULT_HANDLE if handle is None else tuple(float(v) for v in handle)
-    return dict(_handle_arm(h))
+    return dict(_handle_arm(h, float(heading)))
 
 
 @dataclass
@@ -136,6 +149,7 @@ class HandSupportConfig(HandWallConfig):
     balance_seconds: float = 10.0
     support: str = "handle"
     handle_pos: tuple[float, float, float] | None = None
+    palm_heading: float = DEFAULT_PALM_HEADING
     handle_shift: float = 0.0
     push_impulse: float = 0.0
     push_direction: float = 180.0
@@ -161,6 +175,9 @@ class HandSupportConfig(HandWallConfig):
                                  "z in [0.5, 1.6] m (the right hand's side)")
             self.handle_pos = (float(h[0]), float(h[1]), float(h[2]))
         check_range("handle_shift", self.handle_shift, -0.05, 0.05, "m")
+        check_range("palm_heading", self.palm_heading, -180.0, 180.0, "deg")
+        if self.support != "handle" and (self.handle_shift != 0.0 or self.palm_heading != DEFAULT_PALM_HEADING):
+            raise ValueError(f"handle_shift / palm_heading are for support='handle' (got support={self.support!r})")
         if not (0.0 <= self.switch_time < self.release_time < self.lift_time):
             raise ValueError("need 0 <= switch_time < release_time < lift_time "
                              f"(got {self.switch_time}, {self.release_time}, {self.lift_time})")
@@ -196,12 +213,12 @@ class HandSupportEnv(HandWallScene):
             self._check_post_clearance()
 
     def _posture_overrides(self) -> dict[str, float]:
-        return handle_arm_posture(self.cfg.handle_pos) if self.cfg.support == "handle" else dict(E1_RIGHT_ARM)
+        return handle_arm_posture(self.cfg.handle_pos, self.cfg.palm_heading) if self.cfg.support == "handle" else dict(E1_RIGHT_ARM)
 
     def _add_scene_objects(self, spec: mujoco.MjSpec) -> None:
         if self.cfg.support == "wall":
             return super()._add_scene_objects(spec)
-        p, R = _site_pose(handle_arm_posture(self.cfg.handle_pos), "right_palm_site")
+        p, R = _site_pose(handle_arm_posture(self.cfg.handle_pos, self.cfg.palm_heading), "right_palm_site")
         self.palm_contact = p
         # the handle: a post whose 12 x 12 cm top face is at the palm (Fig. 6.17's support
         # structure); by default it stands 0.38 m to the side, clear of the right foot and
@@ -215,7 +232,8 @@ class HandSupportEnv(HandWallScene):
     def _check_post_clearance(self, clearance: float = 0.005) -> None:
         """ValueError if the post comes closer than ``clearance`` (m) to the robot anywhere
         but the right hand at the stand keyframe: a far handle's post can reach under the
-        forearm, which then rests on it once the robot leans."""
+        forearm, which then rests on it once the robot leans. (The default handle's post
+        is 7.4 mm from the forearm; the check sees the stand pose only.)"""
         m = self.model
         d = mujoco.MjData(m)
         mujoco.mj_resetDataKeyframe(m, d, self._key_stand)
@@ -229,7 +247,8 @@ class HandSupportEnv(HandWallScene):
             dist = mujoco.mj_geomDistance(m, d, post, g, 2 * clearance, fromto)
             if dist < clearance:
                 raise ValueError(f"the handle's post is {100 * dist:.1f} cm from {m.geom(g).name!r} at the stand pose "
-                                 f"(handle_pos={self.cfg.handle_pos}, needs >= {100 * clearance:.1f} cm); "
+                                 f"(handle_pos={self.cfg.handle_pos}, palm_heading={self.cfg.palm_heading}, needs >= "
+                                 f"{100 * clearance:.1f} cm); "
                                  "move it ahead along the fingers with handle_shift")
 
     def phase(self, t: float) -> int:

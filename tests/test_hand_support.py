@@ -116,28 +116,41 @@ def test_wall_variant_keeps_the_e1_scene():
 
 
 def test_handle_pos_places_post_and_palm_and_rejects_bad_handles():
-    """``handle_pos``: the arm's inverse kinematics puts the palm (face down) on the
-    handle in the stand keyframe and the post's top at the palm; handles out of reach, a post that
-    would touch the forearm, the wall variant and handles on the wrong side are errors."""
-    from wbc_bench.experiments import E10_FAR_HANDLE
-
+    """``handle_pos`` / ``palm_heading`` / ``handle_shift``: the arm's inverse kinematics
+    puts the palm (face down, fingers at the heading) on the handle in the stand keyframe
+    and the post's top under it, shifted along the fingers; the default given explicitly
+    (as a YAML list) builds the default scene; handles out of reach, a post that would
+    touch the forearm, the options with the wall and handles on the wrong side are errors."""
     import mujoco
 
-    env = gym.make("wbc_bench/HandSupport-v0", **E10_FAR_HANDLE).unwrapped
-    mujoco.mj_resetDataKeyframe(env.model, env.data, env.model.key("stand").id)  # (reset adds noise)
-    mujoco.mj_kinematics(env.model, env.data)
-    s = env.model.site("right_palm_site").id
-    np.testing.assert_allclose(env.data.site_xpos[s], E10_FAR_HANDLE["handle_pos"], atol=1e-3)
-    assert env.data.site_xmat[s].reshape(3, 3)[:, 2] @ np.array([0.0, 0.0, 1.0]) > 0.999  # face down
-    g = env.model.geom("hand_support").id
-    top = env.model.geom_pos[g, 2] + env.model.geom_size[g, 2]
-    assert top == pytest.approx(E10_FAR_HANDLE["handle_pos"][2], abs=1e-3)
-    with pytest.raises(ValueError, match="reach"):
+    from wbc_bench.experiments import E10_FAR_HANDLE
+
+    def stand(env):
+        mujoco.mj_resetDataKeyframe(env.model, env.data, env.model.key("stand").id)  # (reset adds noise)
+        mujoco.mj_kinematics(env.model, env.data)
+        s = env.model.site("right_palm_site").id
+        g = env.model.geom("hand_support").id
+        return env.data.site_xpos[s].copy(), env.data.site_xmat[s].reshape(3, 3).copy(), env.model.geom_pos[g].copy(), \
+            env.model.geom_size[g].copy()
+
+    shift = 0.03
+    p, R, post, size = stand(gym.make("wbc_bench/HandSupport-v0", **E10_FAR_HANDLE, handle_shift=shift).unwrapped)
+    np.testing.assert_allclose(p, E10_FAR_HANDLE["handle_pos"], atol=1e-3)
+    assert R[:, 2] @ np.array([0.0, 0.0, 1.0]) > 0.999  # face down
+    assert np.degrees(np.arctan2(R[1, 0], R[0, 0])) == pytest.approx(E10_FAR_HANDLE["palm_heading"], abs=0.6)
+    assert post[2] + size[2] == pytest.approx(p[2], abs=1e-3)  # the top at the palm
+    f = R[0:2, 0] / np.linalg.norm(R[0:2, 0])
+    np.testing.assert_allclose(post[0:2], p[0:2] + shift * f, atol=1e-6)  # ahead along the fingers
+    default = stand(gym.make("wbc_bench/HandSupport-v0").unwrapped)
+    for x, y in zip(default, stand(gym.make("wbc_bench/HandSupport-v0", handle_pos=[0.05, -0.38, 0.90]).unwrapped)):
+        np.testing.assert_allclose(x, y, atol=1e-12)
+    with pytest.raises(ValueError, match="out of reach"):
         gym.make("wbc_bench/HandSupport-v0", handle_pos=(0.05, -0.90, 0.90))
     with pytest.raises(ValueError, match="handle_shift"):  # the post under the forearm
         gym.make("wbc_bench/HandSupport-v0", handle_pos=(0.05, -0.60, 1.10))
-    with pytest.raises(ValueError, match="support='handle'"):
-        gym.make("wbc_bench/HandSupport-v0", support="wall", handle_pos=(0.05, -0.38, 0.90))
+    for kw in (dict(handle_pos=(0.05, -0.38, 0.90)), dict(handle_shift=0.01), dict(palm_heading=-90.0)):
+        with pytest.raises(ValueError, match="support='handle'"):
+            gym.make("wbc_bench/HandSupport-v0", support="wall", **kw)
     with pytest.raises(ValueError, match="outside"):
         gym.make("wbc_bench/HandSupport-v0", handle_pos=(0.05, 0.38, 0.90))
     with pytest.raises(ValueError, match="handle_shift"):
@@ -148,9 +161,9 @@ def test_optimum_of_v_p_moves_towards_a_farther_handle():
     """E10's static analysis (6.99, 6.103; reset pose, no interaction): a point contact
     pushing up adds support on the hand's side, so the feet + hand optimum moves towards
     the hand with its lateral distance (measured -0.7 cm for the default handle 0.38 m
-    out, -5.6 cm for the far handle 0.65 m out; thesis -6.6 cm) and the left foot + hand
+    out, -6.7 cm for the far handle 0.72 m out; thesis -6.6 cm) and the left foot + hand
     optimum lies between the left foot (y = 0.1 m) and the hand, nearer the foot
-    (measured +6.6 / +4.5 cm; thesis +1.5 cm)."""
+    (measured +6.6 / +4.0 cm; thesis +1.5 cm)."""
     from wbc_bench.experiments import E10_FAR_HANDLE, e10_optima
 
     near, far = e10_optima(), e10_optima(dict(E10_FAR_HANDLE))
@@ -158,8 +171,8 @@ def test_optimum_of_v_p_moves_towards_a_farther_handle():
     assert abs(near["feet"]) < 0.01  # between the feet (a slight asymmetry of the stance)
     shift_near, shift_far = near["feet_hand"] - near["feet"], far["feet_hand"] - far["feet"]
     assert -0.02 < shift_near < 0.0
-    assert shift_far < -0.045 and shift_far < 4 * shift_near
-    assert 0.0 < far["left_foot_hand"] < near["left_foot_hand"] < 0.1
+    assert shift_far == pytest.approx(-0.066, abs=0.01)  # the thesis' 6.6 cm
+    assert 0.0 < far["left_foot_hand"] < near["left_foot_hand"] - 0.02 < 0.1
 
 
 @pytest.mark.slow
@@ -168,8 +181,10 @@ def test_e10_reproduction_full_timeline():
     runs balance the full 10 s on left foot + hand with the foot lifted ~4.4 cm; MCB-ACT
     moves its CoM towards the left foot before the release (measured +6.3 cm; thesis:
     back to y = 1.5 cm) and loads the hand less (113 N vs MCB's 201 N). The shift towards
-    the hand after the switch: -0.35 cm with the default handle, -3.3 cm with the
-    far handle 0.65 m out (thesis 6.6 cm; see the strict xfail below)."""
+    the hand after the switch: -0.35 cm with the default handle, -4.0 cm with the far
+    handle 0.72 m out (seeds 0-3: -3.6 to -4.8 cm; thesis 6.6 cm, its optimum of V_P
+    6.7 cm: see the strict xfail below); with it the CoM is at +3.0 cm before the lift
+    (thesis +1.5 cm)."""
     from wbc_bench.experiments import run_e10
 
     r = run_e10()
@@ -180,21 +195,21 @@ def test_e10_reproduction_full_timeline():
     assert v["MCB-ACT: right foot lifted (mean, one-foot phase)"] > 3.5
     assert v["MCB-ACT: CoM y before the lift"] > 3.0
     assert v["MCB-ACT: handle force (vertical, mean)"] < 0.8 * v["MCB: handle force (vertical, mean)"]
-    far = v["far handle (0.65 m out, 1.20 m high): CoM y after the switch"]
-    assert far < -2.5 and far < 5 * v["MCB-ACT: CoM y after the hand switch (from the switch)"]
+    assert -1.0 < v["MCB-ACT: CoM y after the hand switch (from the switch)"] < 0.0
+    assert v["far handle (0.72 m out): CoM y after the switch"] < -3.0  # towards the hand, >= 45 % of 6.6 cm
+    assert 1.0 < v["far handle: CoM y before the lift"] < 4.5  # back over the left foot + hand support
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="E10's 6.6 cm CoM shift after the hand switch is not reproduced: "
-                   "-3.3 cm with the farthest handle this palm reaches (0.65 m out, optimum -5.6 cm; "
-                   "run_e10's docstring)")
+@pytest.mark.xfail(strict=True, reason="E10's 6.6 cm CoM shift after the hand switch is not reproduced in size: "
+                   "-4.0 cm with the far handle whose optimum of V_P is the thesis' 6.6 cm (run_e10's docstring)")
 def test_e10_shift_after_the_hand_switch_matches_the_thesis():
     """Thesis Fig. 6.17: the CoM moves 6.6 cm towards the hand after the switch (within
-    20 %), with the far handle."""
-    from wbc_bench.experiments import E10_SHIFT_SECONDS, E10_FAR_HANDLE, E10_TIMELINE, _e10_episode
+    20 %), with the far handle (its optimum of V_P: 6.7 cm)."""
+    from wbc_bench.experiments import E10_FAR_HANDLE, E10_SHIFT_SECONDS, E10_TIMELINE, _e10_episode
 
-    tr = _e10_episode("mcb_act", {**E10_TIMELINE, **E10_FAR_HANDLE, "lift_time": 9.0, "balance_seconds": 0.0},
-                      0, False, {"shift_seconds": E10_SHIFT_SECONDS})
+    tr = _e10_episode("mcb_act", {**E10_TIMELINE, **E10_FAR_HANDLE, "episode_seconds": 8.5}, 0, False,
+                      {"shift_seconds": E10_SHIFT_SECONDS})
     t, y = tr["t"], tr["com"][:, 1]
     shift = 100 * (y[np.searchsorted(t, E10_TIMELINE["release_time"])] - y[np.searchsorted(t, E10_TIMELINE["switch_time"])])
     assert shift == pytest.approx(-6.6, rel=0.2)

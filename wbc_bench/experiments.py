@@ -876,11 +876,11 @@ def run_e9(table_mass: float = 40.0, seed: int = 0, progress: bool = False) -> R
 #: 15 s (HandSupport-v0's own default timeline is compressed: 1 / 3 / 7 s)
 E10_TIMELINE: dict[str, Any] = {"switch_time": 2.35, "release_time": 8.4, "lift_time": 15.0}
 E10_SHIFT_SECONDS = 4.6
-#: A handle at the edge of the palm's reach (thesis: "the right arm is slowly stretched
-#: until the hand touches the handle"): palm face down 0.65 m to the side, 1.20 m high
-#: (0.70 m is 1 cm out of reach there), the post's top 3 cm ahead along the fingers to
-#: clear the forearm
-E10_FAR_HANDLE: dict[str, Any] = {"handle_pos": (0.05, -0.65, 1.20), "handle_shift": 0.03}
+#: A handle at the end of the stretched arm (thesis: "the right arm is slowly stretched
+#: until the hand touches the handle"): palm face down 0.72 m to the side, 1.10 m high,
+#: the fingers pointing outwards (heading -90 deg), the elbow bent only 0.6 rad (0.75 m
+#: is out of reach there). Its optimum of V_P (6.103) is the thesis' 6.6 cm.
+E10_FAR_HANDLE: dict[str, Any] = {"handle_pos": (0.05, -0.72, 1.10), "palm_heading": -90.0}
 
 
 def e10_optima(env_kwargs: dict[str, Any] | None = None, seed: int = 0) -> dict[str, float]:
@@ -932,34 +932,35 @@ def run_e10(seed: int = 0, progress: bool = False) -> Reproduction:
     foot is lifted. The shift is measured from the CoM at the switch to the CoM 6 s
     later, y from the feet's midpoint (the stance origin, y = 0); the optima of V_P at the
     reset pose (:func:`e10_optima`) are printed beside the measured CoM. Two handles: the
-    env's default (0.38 m to the side, 0.90 m high) and one at the edge of the palm's
-    reach (:data:`E10_FAR_HANDLE`, 0.65 m out, 1.20 m high).
+    env's default (0.38 m to the side, 0.90 m high) and one at the end of the stretched
+    arm (:data:`E10_FAR_HANDLE`, 0.72 m out, 1.10 m high, fingers pointing outwards).
 
-    Why the 6.6 cm shift is not reproduced: the thesis gives neither the handle's place
-    nor its contact parameters, and the optimum of V_P moves with the hand's lateral
-    distance: at the reset pose (feet mu 0.5, the hand a point contact 3.44 pushing up),
-    a palm 0.38 / 0.45 / 0.50 / 0.55 / 0.60 / 0.65 / 0.70 / 0.75 m to the side puts the
-    feet + hand optimum -0.4 / -1.8 / -2.7 / -3.6 / -4.5 / -5.4 / -6.2 / -7.0 cm from the
-    feet's and the left foot + hand optimum at +6.7 / +6.2 / +5.8 / +5.4 / +5.0 / +4.6 /
-    +4.3 / +3.9 cm (session 15, 1.10 m high). The palm reaches (face down) 0.45-0.50 m
-    at 0.90 m high, 0.60 m at 1.10 m, 0.65 m at 1.20 m (arm IK,
-    :func:`~wbc_bench.envs.thesis_scenes.arm_ik`): the thesis' 6.6 cm needs a handle ~0.72
-    m out, beyond this robot's reach. With the far handle the CoM then gets less than the
-    optimum (measured, seed 0; y from the feet's optimum at +0.4 cm): -5.6 cm at the reset
-    pose; -5.0 for the polyhedron the controller builds at the switch (its frames from
-    the state estimate, the feet's tilted 0.2 deg: d_k of 6.96 is that sensitive); -4.7
-    with the free left hand's commanded wrench in V_P (6.97); the CoM stops at -3.9 (-3.3
-    from where it was at the switch), held by the joints' dry friction (MuJoCo
-    ``frictionloss`` 0.05-0.3 N m: the commanded 4 N lateral force is not realised)
-    against a potential that is soft sideways (k_P d2V/dy2 = 570 N/m, 6x below its x
-    stiffness; k_P is set so that the mean matches the CoM compliance, 2000 N/m). Earlier
-    sessions: for the default handle the analytic centre of the 451-face polyhedron
-    barely moves because its nearest faces (d = 50-52 N) are the feet's yaw-friction
-    faces, not the support polygon's edges; the feet's friction mu 0.5 / 0.7 / 1.0 / 1.5
-    moves the feet + hand optimum by -1.1 / -1.7 / -2.3 / -2.4 cm, raising the reference
-    point W of 6.96 by 0.5 / 0.95 / 1.5 m by -1.3 / -1.7 / -2.1 cm. The thesis also calls
-    the left foot + hand support polygon "similar" to the feet's, which for a point
-    contact pushing up places the hand near the right foot - where the shift is ~0."""
+    The handle: the thesis gives neither its place nor its contact parameters, and the
+    optimum of V_P moves with the hand's lateral distance (the hand is a point contact,
+    3.44, pushing up: its height does not matter): at the reset pose (feet mu 0.5), a
+    palm 0.38 / 0.45 / 0.50 / 0.55 / 0.60 / 0.65 / 0.70 / 0.75 m to the side puts the feet
+    + hand optimum -0.4 / -1.8 / -2.7 / -3.6 / -4.5 / -5.4 / -6.2 / -7.0 cm from the feet's
+    and the left foot + hand optimum at +6.7 / +6.2 / +5.8 / +5.4 / +5.0 / +4.6 / +4.3 /
+    +3.9 cm (session 15). The default handle (0.38 m, chosen in session 7 because the
+    thesis calls the left foot + hand support polygon "similar" to the feet's) gives
+    almost no shift; the far handle, where the stretched arm reaches (the palm face down
+    with the fingers outwards; 0.75 m is out of reach at 1.10 m), gives an optimum of
+    -6.7 cm - the thesis' 6.6 cm - and +4.0 cm for left foot + hand (thesis +1.5).
+
+    What is not reproduced: with the far handle the CoM gets 60 % of the way (-4.0 cm;
+    seeds 0-3: -4.0 / -4.8 / -4.2 / -3.6 cm). Measured, seed 0, y absolute: optimum
+    -6.3 cm at the reset pose; -5.7 for the polyhedron the controller builds at the
+    switch (frames from the state estimate; a 0.3-0.5 deg tilt of the feet's frames moves
+    the optimum by ~0.7 cm: d_k of 6.96 mixes forces and moments); -5.3 with the free left
+    hand's commanded wrench in V_P (6.97); the CoM stops at -4.2, held by the joints' dry
+    friction (MuJoCo ``frictionloss`` 0.05-0.3 N m: the commanded 5 N lateral force is not
+    realised) against a potential that is soft sideways (k_P d2V/dy2 = 540 N/m, 6x below
+    its x stiffness; k_P is set so that their mean matches the CoM compliance's 2000 N/m).
+    Earlier sessions, for the default handle: the analytic centre of the 451-face
+    polyhedron barely moves because its nearest faces (d = 50-52 N) are the feet's
+    yaw-friction faces, not the support polygon's edges; the feet's friction mu 0.5 /
+    0.7 / 1.0 / 1.5 moves the feet + hand optimum by -1.1 / -1.7 / -2.3 / -2.4 cm, raising
+    the reference point W of 6.96 by 0.5 / 0.95 / 1.5 m by -1.3 / -1.7 / -2.1 cm."""
     pk = {"shift_seconds": E10_SHIFT_SECONDS}
     far = {**E10_TIMELINE, **E10_FAR_HANDLE}
     r = {"mcb_act": _e10_episode("mcb_act", dict(E10_TIMELINE), seed, progress, pk),
@@ -992,7 +993,7 @@ def run_e10(seed: int = 0, progress: bool = False) -> Reproduction:
         ("MCB: CoM y before the lift", "-", m["before_lift"], "cm"),
         ("MCB: handle force (vertical, mean)", "-", m["hand"], "N"),
         ("MCB: balanced on left foot + hand", "-", m["balanced"], "s"),
-        ("far handle (0.65 m out, 1.20 m high): CoM y after the switch", "-6.6 cm", f["shift"], "cm"),
+        ("far handle (0.72 m out): CoM y after the switch", "-6.6 cm", f["shift"], "cm"),
         ("  optimum of V_P: feet + hand minus feet (6.103)", "-6.6 cm", 100 * (of["feet_hand"] - of["feet"]), "cm"),
         ("far handle: CoM y before the lift", "1.5 cm", f["before_lift"], "cm"),
         ("  optimum of V_P: left foot + hand", "1.5 cm", 100 * of["left_foot_hand"], "cm"),
