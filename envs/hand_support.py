@@ -7,7 +7,11 @@ TORO stands next to a support structure and rests its right hand on the *handle*
 face down, so the support pushes the hand *up* (contact normal world z): the hand is
 a point contact (3.44) whose normal force carries part of the weight, and left foot +
 right hand span a support polygon similar to that of both feet — which is why the
-thesis can replace the right foot by the hand. ``support="wall"`` keeps the first
+thesis can replace the right foot by the hand. ``handle_pos`` / ``palm_heading`` place
+the handle elsewhere (the arm's posture by inverse kinematics): E10's reproduction also
+uses one at the end of the stretched arm, ``handle_pos=(0.05, -0.72, 1.10),
+palm_heading=-90``, where the optimum of MCB-ACT's potential moves the thesis' 6.6 cm
+towards the hand (:func:`wbc_bench.experiments.run_e10`). ``support="wall"`` keeps the first
 version of this env: the hand pressed sideways against a vertical wall at shoulder
 height (the scene of E1, :class:`~wbc_bench.envs.thesis_scenes.HandWallScene`); a
 sideways normal force is bounded only by the feet's friction, so a controller that

@@ -198,11 +198,15 @@ def test_e10_reproduction_full_timeline():
     assert -1.0 < v["MCB-ACT: CoM y after the hand switch (from the switch)"] < 0.0
     assert v["far handle (0.72 m out): CoM y after the switch"] < -3.0  # towards the hand, >= 45 % of 6.6 cm
     assert 1.0 < v["far handle: CoM y before the lift"] < 4.5  # back over the left foot + hand support
+    # without the joints' dry friction the CoM reaches the optimum: the thesis' shift within 20 %
+    assert v["far handle, frictionless joints: CoM y after the switch"] == pytest.approx(-6.6, rel=0.2)
+    assert v["far handle, frictionless joints: balanced on left foot + hand"] == pytest.approx(10.0, abs=0.01)
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="E10's 6.6 cm CoM shift after the hand switch is not reproduced in size: "
-                   "-4.0 cm with the far handle whose optimum of V_P is the thesis' 6.6 cm (run_e10's docstring)")
+@pytest.mark.xfail(strict=True, reason="E10's 6.6 cm CoM shift after the hand switch is not reproduced in size with "
+                   "the joints' dry friction: -4.0 cm with the far handle whose optimum of V_P is the "
+                   "thesis' 6.6 cm (-5.8 cm with frictionless joints; run_e10's docstring)")
 def test_e10_shift_after_the_hand_switch_matches_the_thesis():
     """Thesis Fig. 6.17: the CoM moves 6.6 cm towards the hand after the switch (within
     20 %), with the far handle (its optimum of V_P: 6.7 cm)."""

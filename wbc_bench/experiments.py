@@ -933,7 +933,8 @@ def run_e10(seed: int = 0, progress: bool = False) -> Reproduction:
     later, y from the feet's midpoint (the stance origin, y = 0); the optima of V_P at the
     reset pose (:func:`e10_optima`) are printed beside the measured CoM. Two handles: the
     env's default (0.38 m to the side, 0.90 m high) and one at the end of the stretched
-    arm (:data:`E10_FAR_HANDLE`, 0.72 m out, 1.10 m high, fingers pointing outwards).
+    arm (:data:`E10_FAR_HANDLE`, 0.72 m out, 1.10 m high, fingers pointing outwards),
+    also with frictionless joints.
 
     The handle: the thesis gives neither its place nor its contact parameters, and the
     optimum of V_P moves with the hand's lateral distance (the hand is a point contact,
@@ -956,6 +957,9 @@ def run_e10(seed: int = 0, progress: bool = False) -> Reproduction:
     friction (MuJoCo ``frictionloss`` 0.05-0.3 N m: the commanded 5 N lateral force is not
     realised) against a potential that is soft sideways (k_P d2V/dy2 = 540 N/m, 6x below
     its x stiffness; k_P is set so that their mean matches the CoM compliance's 2000 N/m).
+    Without the joints' dry friction (``joint_friction_scale=0``; TORO's joint torque
+    control leaves some, thesis 3.4 and 7.2) the CoM gets to -5.8 cm, 87 % of the thesis'
+    shift (seeds 0-3: -5.8 / -7.1 / -5.3 / -5.3 cm), +2.8 cm before the lift.
     Earlier sessions, for the default handle: the analytic centre of the 451-face
     polyhedron barely moves because its nearest faces (d = 50-52 N) are the feet's
     yaw-friction faces, not the support polygon's edges; the feet's friction mu 0.5 /
@@ -965,7 +969,8 @@ def run_e10(seed: int = 0, progress: bool = False) -> Reproduction:
     far = {**E10_TIMELINE, **E10_FAR_HANDLE}
     r = {"mcb_act": _e10_episode("mcb_act", dict(E10_TIMELINE), seed, progress, pk),
          "mcb": _e10_episode("mcb", dict(E10_TIMELINE), seed, progress),
-         "far": _e10_episode("mcb_act", far, seed, progress, pk)}
+         "far": _e10_episode("mcb_act", far, seed, progress, pk),
+         "far_frictionless": _e10_episode("mcb_act", {**far, "joint_friction_scale": 0.0}, seed, progress, pk)}
     opt = {"mcb_act": e10_optima(dict(E10_TIMELINE), seed), "far": e10_optima(far, seed)}
     nan = float("nan")
 
@@ -980,7 +985,7 @@ def run_e10(seed: int = 0, progress: bool = False) -> Reproduction:
                     hand=float(tr["hand_fz"][bal].mean()) if bal.any() else nan,
                     balanced=float(t[-1] - (c.lift_time + c.lift_seconds)) if not tr["fell"] else 0.0)
 
-    a, m, f = stats(r["mcb_act"]), stats(r["mcb"]), stats(r["far"])
+    a, m, f, f0 = stats(r["mcb_act"]), stats(r["mcb"]), stats(r["far"]), stats(r["far_frictionless"])
     oa, of = opt["mcb_act"], opt["far"]
     rows = [
         ("MCB-ACT: CoM y after the hand switch (from the switch)", "-6.6 cm", a["shift"], "cm"),
@@ -998,6 +1003,9 @@ def run_e10(seed: int = 0, progress: bool = False) -> Reproduction:
         ("far handle: CoM y before the lift", "1.5 cm", f["before_lift"], "cm"),
         ("  optimum of V_P: left foot + hand", "1.5 cm", 100 * of["left_foot_hand"], "cm"),
         ("far handle: balanced on left foot + hand", "10 s", f["balanced"], "s"),
+        ("far handle, frictionless joints: CoM y after the switch", "-6.6 cm", f0["shift"], "cm"),
+        ("far handle, frictionless joints: CoM y before the lift", "1.5 cm", f0["before_lift"], "cm"),
+        ("far handle, frictionless joints: balanced on left foot + hand", "10 s", f0["balanced"], "s"),
     ]
     survived = not any(tr["fell"] for tr in r.values())
     trace = {f"{p}_{k}": v for p, tr in r.items() for k, v in tr.items() if k != "cfg"}
