@@ -176,7 +176,7 @@ def test_optimum_of_v_p_moves_towards_a_farther_handle():
 
 
 @pytest.mark.slow
-def test_e10_reproduction_full_timeline():
+def test_e10_reproduction_full_timeline(tmp_path):
     """``python scripts/reproduce.py E10`` (seed 0, ~30 s; the thesis' timeline): all three
     runs balance the full 10 s on left foot + hand with the foot lifted ~4.4 cm; MCB-ACT
     moves its CoM towards the left foot before the release (measured +6.3 cm; thesis:
@@ -184,8 +184,10 @@ def test_e10_reproduction_full_timeline():
     the hand after the switch: -0.35 cm with the default handle, -4.0 cm with the far
     handle 0.72 m out (seeds 0-3: -3.6 to -4.8 cm; thesis 6.6 cm, its optimum of V_P
     6.7 cm: see the strict xfail below); with it the CoM is at +3.0 cm before the lift
-    (thesis +1.5 cm)."""
-    from wbc_bench.experiments import run_e10
+    (thesis +1.5 cm). With frictionless joints (``joint_friction_scale=0``) the far
+    handle's shift is -5.8 cm (seeds 0-3: -5.3 to -7.1 cm), the thesis' within 20 %.
+    ``--plot``: the figure (like Fig. 6.17) is a PNG."""
+    from wbc_bench.experiments import PLOTS, run_e10
 
     r = run_e10()
     assert r.survived
@@ -201,6 +203,9 @@ def test_e10_reproduction_full_timeline():
     # without the joints' dry friction the CoM reaches the optimum: the thesis' shift within 20 %
     assert v["far handle, frictionless joints: CoM y after the switch"] == pytest.approx(-6.6, rel=0.2)
     assert v["far handle, frictionless joints: balanced on left foot + hand"] == pytest.approx(10.0, abs=0.01)
+    path = tmp_path / "E10.png"
+    PLOTS["E10"](r, str(path))
+    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and path.stat().st_size > 10_000
 
 
 @pytest.mark.slow

@@ -883,16 +883,13 @@ E10_SHIFT_SECONDS = 4.6
 E10_FAR_HANDLE: dict[str, Any] = {"handle_pos": (0.05, -0.72, 1.10), "palm_heading": -90.0}
 
 
-def e10_optima(env_kwargs: dict[str, Any] | None = None, seed: int = 0) -> dict[str, float]:
-    """The minimisers of V_P (6.99, 6.102/6.103; no interaction wrenches) over the
-    horizontal CoM for HandSupport-v0's contacts at the reset pose: feet, feet + right
-    hand, left foot + right hand. Returns their y (m, the feet's midpoint is 0) and the
-    polyhedra's face counts."""
+def _e10_contacts(env_kwargs: dict[str, Any] | None, seed: int) -> tuple[Any, Any, dict[str, list]]:
+    """MCB-ACT on HandSupport-v0 one tick after ``reset(seed)``: (policy, its state, the
+    contacts ``[(model, R, x), ...]`` of feet, feet + right hand, left foot + right hand)."""
     import gymnasium as gym
 
     import wbc_bench  # noqa: F401
     from wbc_bench.controllers import make_policy
-    from wbc_bench.feasibility import feasible_wrench_polyhedron
 
     env = gym.make("wbc_bench/HandSupport-v0", **(env_kwargs or {}))
     pol = make_policy("mcb_act", env)
@@ -901,14 +898,28 @@ def e10_optima(env_kwargs: dict[str, Any] | None = None, seed: int = 0) -> dict[
     pol(obs)
     st = pol._last_state
     models = dict(zip(pol.ee, pol.contact_models))
+    sets = {"feet": ("left_foot", "right_foot"), "feet_hand": ("left_foot", "right_foot", "right_hand"),
+            "left_foot_hand": ("left_foot", "right_hand")}
+    contacts = {k: [(models[n], st.frame_rot[n].copy(), st.frame_pos[n].copy()) for n in names]
+                for k, names in sets.items()}
+    env.close()
+    return pol, st, contacts
+
+
+def e10_optima(env_kwargs: dict[str, Any] | None = None, seed: int = 0) -> dict[str, float]:
+    """The minimisers of V_P (6.99, 6.102/6.103; no interaction wrenches) over the
+    horizontal CoM for HandSupport-v0's contacts at the reset pose: feet, feet + right
+    hand, left foot + right hand. Returns their y (m, the feet's midpoint is 0) and the
+    polyhedra's face counts."""
+    from wbc_bench.feasibility import feasible_wrench_polyhedron
+
+    pol, st, contacts = _e10_contacts(env_kwargs, seed)
     none = (np.zeros((0, 6)), np.zeros((0, 3)))
     out: dict[str, float] = {}
-    for key, names in (("feet", ("left_foot", "right_foot")), ("feet_hand", ("left_foot", "right_foot", "right_hand")),
-                       ("left_foot_hand", ("left_foot", "right_hand"))):
-        P = feasible_wrench_polyhedron([(models[n], st.frame_rot[n].copy(), st.frame_pos[n].copy()) for n in names])
+    for key, c in contacts.items():
+        P = feasible_wrench_polyhedron(c)
         out[key] = float(pol.optimal_com(st.mass, *none, polys=(P,))[1])
         out[f"{key}_faces"] = float(P.n_facets)
-    env.close()
     return out
 
 
@@ -1130,8 +1141,58 @@ def plot_e7(rep: Reproduction, path: str) -> None:
     plt.close(fig)
 
 
+def plot_e10(rep: Reproduction, path: str) -> None:
+    """Thesis Fig. 6.17 from an E10 reproduction (PNG): the CoM's y over time for MCB-ACT
+    with the default handle, the far handle and the far handle with frictionless joints,
+    with the optima of V_P (6.103) of the far handle and the thesis' values; below, the
+    far handle's static support polygons (3.56) of feet, feet + hand and left foot + hand
+    with that run's CoM path."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from wbc_bench.feasibility import plot_support_polygon, static_support_polygon
+
+    tr = rep.trace
+    fig = plt.figure(figsize=(9, 8))
+    ax = fig.add_subplot(2, 1, 1)
+    for run, label in (("mcb_act", "default handle (0.38 m out)"), ("far", "far handle (0.72 m out)"),
+                       ("far_frictionless", "far handle, frictionless joints")):
+        ax.plot(tr[f"{run}_t"], 100 * tr[f"{run}_com"][:, 1], label=label)
+    o = {k: 100 * float(tr[f"optimum_far_{k}"]) for k in ("feet", "feet_hand", "left_foot_hand")}
+    ax.axhline(o["feet_hand"], color="tab:orange", ls="--", lw=0.8, label="far: optimum feet + hand (6.103)")
+    ax.axhline(o["left_foot_hand"], color="tab:orange", ls=":", lw=0.8, label="far: optimum left foot + hand")
+    y0 = 100 * float(tr["far_com"][np.searchsorted(tr["far_t"], E10_TIMELINE["switch_time"]), 1])
+    ax.plot([E10_TIMELINE["release_time"]], [y0 - 6.6], "k*", ms=9, label="thesis: 6.6 cm after the switch")
+    ax.plot([E10_TIMELINE["lift_time"]], [1.5], "kP", ms=8, label="thesis: y = 1.5 cm before the lift")
+    for name, te in (("switch", E10_TIMELINE["switch_time"]), ("shift", E10_TIMELINE["release_time"]),
+                     ("lift", E10_TIMELINE["lift_time"])):
+        ax.axvline(te, color="0.5", lw=0.8, ls=":")
+        ax.annotate(name, (te, ax.get_ylim()[1]), xytext=(2, -10), textcoords="offset points", fontsize=8)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("CoM y (cm)")
+    ax.set_title(rep.title, fontsize=9)
+    ax.legend(fontsize=7, loc="lower right")
+    ax.grid(alpha=0.3)
+    pol, st, contacts = _e10_contacts({**E10_TIMELINE, **E10_FAR_HANDLE}, 0)
+    com = tr["far_com"][:, 0:2]
+    for k, (key, label) in enumerate((("feet", "feet"), ("feet_hand", "feet + right hand"),
+                                      ("left_foot_hand", "left foot + right hand"))):
+        a = fig.add_subplot(2, 3, 4 + k)
+        poly = static_support_polygon(contacts[key], st.mass)
+        plot_support_polygon(a, poly, com_xy=com, contacts=contacts[key], label=label, clip=0.1)
+        a.set_title(f"far handle: {label}", fontsize=8)
+        a.set_aspect("equal", adjustable="box")
+        a.set_xlabel("x (m)")
+        a.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 #: plotters of the experiments with a figure (``scripts/reproduce.py --plot DIR``)
-PLOTS: dict[str, Callable[[Reproduction, str], None]] = {"E7": plot_e7}
+PLOTS: dict[str, Callable[[Reproduction, str], None]] = {"E7": plot_e7, "E10": plot_e10}
 
 EXPERIMENTS: dict[str, Callable[..., Reproduction]] = {"E1": run_e1, "E2": run_e2, "E3": run_e3, "E4": run_e4, "E5": run_e5,
                                                        "E6": run_e6, "E7": run_e7, "E8": run_e8, "E9": run_e9, "E10": run_e10,
