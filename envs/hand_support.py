@@ -20,7 +20,10 @@ optimises the support wrench (MCB-ACT) leans far into the wall.
 The env gives the scripted sequence of E10 through the trajectory interface (Table 6.2
 and its contact plan, ``TaskTrajectory.support``):
 
-1. ``t < switch_time``: quiet stance, the hand touches the support (interaction task);
+1. ``t < switch_time``: quiet stance; the hand touches the support (interaction task:
+   in the first half of the phase its setpoint moves from the reset pose onto the
+   support's surface and it presses with ``touch_force``, Table 6.2's F_def, ramped in
+   by minimum jerk; the press stays on afterwards as the support's default wrench);
 2. ``switch_time``: the plan makes the right hand a support (the controller fades it in,
    6.7.3);
 3. ``release_time``: the plan makes the right foot an interaction task (a controller
@@ -54,6 +57,8 @@ Arguments (besides :class:`~wbc_bench.envs.base.EnvConfig`)
     lift_seconds     s      1.0     duration of the lift
     balance_seconds  s      10.0    one-foot + hand balance after the lift
     wall_friction    -      0.8     friction of the hand support (handle or wall)
+    touch_force      N      20.0    the hand's press on the support before the switch
+                                    (the hand support's f_min), [0, 100]
     push_impulse     N s    0.0     an optional push on the pelvis while the robot
                                     balances on left foot + hand (the mechanics of
                                     Push-v0, :class:`~wbc_bench.envs.push.BodyPush`),
@@ -75,6 +80,10 @@ foot may touch the ground again (it is an allowed contact) — success is measur
 
 Version history: v0 — first released with the wall (now ``support="wall"``); the
 handle of Fig. 6.17 became the default before any leaderboard result used this env.
+Session 15 (still v0, no committed results use it): phase 1's touch (the hand's setpoint
+moves onto the support and presses 5 N before the switch; before, the palm hovered
+2.5 mm above the handle and met it only after the switch); ``handle_pos``,
+``palm_heading``, ``handle_shift`` added with defaults that keep the scene.
 """
 
 from __future__ import annotations
@@ -155,6 +164,7 @@ class HandSupportConfig(HandWallConfig):
     handle_pos: tuple[float, float, float] | None = None
     palm_heading: float = DEFAULT_PALM_HEADING
     handle_shift: float = 0.0
+    touch_force: float = 5.0
     push_impulse: float = 0.0
     push_direction: float = 180.0
     push_time: float | None = None  # default: 1 s after the lift
@@ -180,6 +190,7 @@ class HandSupportConfig(HandWallConfig):
             self.handle_pos = (float(h[0]), float(h[1]), float(h[2]))
         check_range("handle_shift", self.handle_shift, -0.05, 0.05, "m")
         check_range("palm_heading", self.palm_heading, -180.0, 180.0, "deg")
+        check_range("touch_force", self.touch_force, 0.0, 100.0, "N")
         if self.support != "handle" and (self.handle_shift != 0.0 or self.palm_heading != DEFAULT_PALM_HEADING):
             raise ValueError(f"handle_shift / palm_heading are for support='handle' (got support={self.support!r})")
         if not (0.0 <= self.switch_time < self.release_time < self.lift_time):
@@ -206,6 +217,10 @@ class HandSupportEnv(HandWallScene):
         self._rf_site = m.site(self.robot_spec.contact("right_foot").site).id
         self._hand_idx = self.contact_frame_names.index("right_hand")
         self._rf0 = np.zeros(3)
+        self._palm_site = m.site(self.robot_spec.contact("right_hand").site).id
+        self._hand0 = np.zeros(3)  # the palm at reset, the touch's start
+        self._handR0 = np.eye(3)
+        self._touch = np.zeros(3)  # the palm's setpoint on the support's surface
         self._rfR0 = np.eye(3)
         c = self.cfg
         self.push: BodyPush | None = None
@@ -263,9 +278,20 @@ class HandSupportEnv(HandWallScene):
         """Table 6.2 with the contact plan of E10 at time ``t`` (default: now)."""
         t = self.data.time if t is None else t
         ph = self.phase(t)
+        c = self.cfg
         tr = TaskTrajectory(support={"right_hand": ph >= 1, "right_foot": ph < 2})
+        # the touch (phase 0): the palm's setpoint onto the support's surface and the press,
+        # min jerk over the first half of the phase; the press stays as the default wrench
+        T = 0.5 * c.switch_time
+        s, ds, dds = min_jerk(t / T) if T > 0.0 else (1.0, 0.0, 0.0)
+        n = self._handR0[:, 2]  # the support's normal (into the hand)
+        if ph == 0:
+            d = self._touch - self._hand0
+            tr.ee["right_hand"] = FrameTrajectory(pos=self._hand0 + s * d, rot=self._handR0.copy(),
+                                                  vel=np.r_[d * ds / T, 0, 0, 0], acc=np.r_[d * dds / T ** 2, 0, 0, 0])
+        if c.touch_force > 0.0:
+            tr.F_def["right_hand"] = np.r_[-s * c.touch_force * n, 0.0, 0.0, 0.0]
         if ph >= 3:
-            c = self.cfg
             s, ds, dds = min_jerk((t - c.lift_time) / c.lift_seconds)
             T = c.lift_seconds
             tr.ee["right_foot"] = FrameTrajectory(
@@ -279,6 +305,10 @@ class HandSupportEnv(HandWallScene):
         super()._on_reset(options)
         mujoco.mj_kinematics(self.model, self.data)
         self._rf0 = self.data.site_xpos[self._rf_site].copy()
+        self._hand0 = self.data.site_xpos[self._palm_site].copy()
+        self._handR0 = self.data.site_xmat[self._palm_site].reshape(3, 3).copy()
+        n = self._handR0[:, 2]
+        self._touch = self._hand0 - float((self._hand0 - self.palm_contact) @ n) * n  # onto the surface
         self._rfR0 = self.data.site_xmat[self._rf_site].reshape(3, 3).copy()
         if self.push is not None:
             self.push.reset(self.data, self.np_random)

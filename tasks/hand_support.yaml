@@ -7,9 +7,9 @@
 #   P00     0 N s   survives         survives
 #   P10    10 N s   survives         survives
 #   P15    15 N s   survives         survives
-#   P20    20 N s   falls at 10.7 s  survives
+#   P20    20 N s   falls at 10.5 s  survives
 #   P25    25 N s   falls at  9.9 s  survives
-#   P30    30 N s   falls at  9.8 s  falls at 11.1 s
+#   P30    30 N s   falls at  9.8 s  falls at 11.0 s
 # Forward (0 deg) and sideways (90 / 270 deg) pushes of 20 N s leave MCB standing.
 # History: the first ladder grew the lift height (5-30 cm) and was saturated: MCB and
 # MCB-ACT survived every level (the lift height is not what makes E10 hard).
