@@ -57,8 +57,9 @@ Arguments (besides :class:`~wbc_bench.envs.base.EnvConfig`)
     lift_seconds     s      1.0     duration of the lift
     balance_seconds  s      10.0    one-foot + hand balance after the lift
     wall_friction    -      0.8     friction of the hand support (handle or wall)
-    touch_force      N      20.0    the hand's press on the support before the switch
-                                    (the hand support's f_min), [0, 100]
+    touch_force      N      5.0     the hand's press on the support before the switch
+                                    (a light touch; the support's f_min is 20 N),
+                                    [0, 100]
     push_impulse     N s    0.0     an optional push on the pelvis while the robot
                                     balances on left foot + hand (the mechanics of
                                     Push-v0, :class:`~wbc_bench.envs.push.BodyPush`),
@@ -88,10 +89,9 @@ moves onto the support and presses 5 N before the switch; before, the palm hover
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import Any
-
-import functools
 
 import numpy as np
 
@@ -104,7 +104,8 @@ from wbc_bench.envs.scene import add_static_box
 from wbc_bench.envs.thesis_scenes import E1_RIGHT_ARM, HandWallConfig, HandWallScene, _site_pose, arm_ik
 from wbc_bench.trajectory import FrameTrajectory, TaskTrajectory
 
-__all__ = ["HandSupportConfig", "HandSupportEnv", "E10_RIGHT_ARM", "DEFAULT_HANDLE", "DEFAULT_PALM_HEADING", "handle_arm_posture"]
+__all__ = ["HandSupportConfig", "HandSupportEnv", "E10_RIGHT_ARM", "DEFAULT_HANDLE", "DEFAULT_PALM_HEADING",
+           "handle_arm_posture"]
 
 #: Right arm with the palm face down on the handle (palm site at (0.05, -0.38, 0.90) m,
 #: site z = world up, fingers forward and outwards at 45 deg; found by inverse
@@ -232,7 +233,8 @@ class HandSupportEnv(HandWallScene):
             self._check_post_clearance()
 
     def _posture_overrides(self) -> dict[str, float]:
-        return handle_arm_posture(self.cfg.handle_pos, self.cfg.palm_heading) if self.cfg.support == "handle" else dict(E1_RIGHT_ARM)
+        c = self.cfg
+        return handle_arm_posture(c.handle_pos, c.palm_heading) if c.support == "handle" else dict(E1_RIGHT_ARM)
 
     def _add_scene_objects(self, spec: mujoco.MjSpec) -> None:
         if self.cfg.support == "wall":
