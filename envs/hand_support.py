@@ -222,6 +222,7 @@ class HandSupportEnv(HandWallScene):
         self._hand0 = np.zeros(3)  # the palm at reset, the touch's start
         self._handR0 = np.eye(3)
         self._touch = np.zeros(3)  # the palm's setpoint on the support's surface
+        self._press = np.zeros(6)
         self._rfR0 = np.eye(3)
         c = self.cfg
         self.push: BodyPush | None = None
@@ -286,13 +287,12 @@ class HandSupportEnv(HandWallScene):
         # min jerk over the first half of the phase; the press stays as the default wrench
         T = 0.5 * c.switch_time
         s, ds, dds = min_jerk(t / T) if T > 0.0 else (1.0, 0.0, 0.0)
-        n = self._handR0[:, 2]  # the support's normal (into the hand)
         if ph == 0:
             d = self._touch - self._hand0
             tr.ee["right_hand"] = FrameTrajectory(pos=self._hand0 + s * d, rot=self._handR0.copy(),
                                                   vel=np.r_[d * ds / T, 0, 0, 0], acc=np.r_[d * dds / T ** 2, 0, 0, 0])
         if c.touch_force > 0.0:
-            tr.F_def["right_hand"] = np.r_[-s * c.touch_force * n, 0.0, 0.0, 0.0]
+            tr.F_def["right_hand"] = self._press if s >= 1.0 else s * self._press
         if ph >= 3:
             s, ds, dds = min_jerk((t - c.lift_time) / c.lift_seconds)
             T = c.lift_seconds
@@ -309,8 +309,9 @@ class HandSupportEnv(HandWallScene):
         self._rf0 = self.data.site_xpos[self._rf_site].copy()
         self._hand0 = self.data.site_xpos[self._palm_site].copy()
         self._handR0 = self.data.site_xmat[self._palm_site].reshape(3, 3).copy()
-        n = self._handR0[:, 2]
+        n = self._handR0[:, 2]  # the support's normal (into the hand)
         self._touch = self._hand0 - float((self._hand0 - self.palm_contact) @ n) * n  # onto the surface
+        self._press = np.r_[-self.cfg.touch_force * n, 0.0, 0.0, 0.0]  # the wrench the hand applies (F_def)
         self._rfR0 = self.data.site_xmat[self._rf_site].reshape(3, 3).copy()
         if self.push is not None:
             self.push.reset(self.data, self.np_random)
