@@ -178,10 +178,12 @@ class HandSupportConfig(HandWallConfig):
         super().__post_init__()
         if self.support not in ("handle", "wall"):
             raise ValueError(f"support={self.support!r}: expected 'handle' or 'wall'")
+        if self.support != "handle" and (self.handle_pos is not None or self.handle_shift != 0.0
+                                         or self.palm_heading != DEFAULT_PALM_HEADING):
+            raise ValueError("handle_pos / handle_shift / palm_heading are for support='handle' "
+                             f"(got support={self.support!r})")
         if self.handle_pos is not None:
             h = np.asarray(self.handle_pos, dtype=float)
-            if self.support != "handle":
-                raise ValueError(f"handle_pos is for support='handle' (got support={self.support!r})")
             if h.shape != (3,) or not np.all(np.isfinite(h)):
                 raise ValueError(f"handle_pos={self.handle_pos!r}: expected three finite numbers (x, y, z) in m")
             lo, hi = np.array([-0.3, -1.0, 0.5]), np.array([0.5, -0.15, 1.6])
@@ -192,8 +194,6 @@ class HandSupportConfig(HandWallConfig):
         check_range("handle_shift", self.handle_shift, -0.05, 0.05, "m")
         check_range("palm_heading", self.palm_heading, -180.0, 180.0, "deg")
         check_range("touch_force", self.touch_force, 0.0, 100.0, "N")
-        if self.support != "handle" and (self.handle_shift != 0.0 or self.palm_heading != DEFAULT_PALM_HEADING):
-            raise ValueError(f"handle_shift / palm_heading are for support='handle' (got support={self.support!r})")
         if not (0.0 <= self.switch_time < self.release_time < self.lift_time):
             raise ValueError("need 0 <= switch_time < release_time < lift_time "
                              f"(got {self.switch_time}, {self.release_time}, {self.lift_time})")
