@@ -8,14 +8,15 @@ PIP     = $(PY) -m pip -q --disable-pip-version-check
 
 .PHONY: demo test test-all bench clean
 
-$(VENV)/.core: pyproject.toml
+# constraints.txt: the exact versions of the committed results (pyproject.toml has ranges)
+$(VENV)/.core: pyproject.toml constraints.txt
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PIP) install --upgrade pip
-	$(PIP) install -e .
+	$(PIP) install -c constraints.txt -e .
 	touch $@
 
 $(VENV)/.dev: $(VENV)/.core
-	$(PIP) install -e ".[dev,rl]"
+	$(PIP) install -c constraints.txt -e ".[dev,rl,dm]"
 	touch $@
 
 demo: $(VENV)/.core

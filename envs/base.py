@@ -39,14 +39,22 @@ Action (``Box(-1, 1, (25,))``, joint order of :data:`wbc_bench.robot.JOINTS`)
     ``torque``: tau = a * tau_max. ``pd``: joint targets q_nom + a * ``pd_action_scale``
     tracked by a fixed-gain PD (``pd_kp``/``pd_kd``, clamped at tau_max) at 1 kHz; the PD
     runs as MuJoCo actuator gains/biases. Out-of-range values are clipped and counted
-    (``info["n_clipped"]``); NaN/inf or a wrong shape raises ``ValueError``.
+    (``info["n_clipped"]``); NaN/inf or a wrong shape raises ``ValueError``, a dtype that
+    is not real (bool, complex) ``TypeError``.
 
 Termination and truncation
     terminated when the robot falls: the pelvis drops below ``fall_height`` (m) or a robot
-    geom that is not an allowed contact touches the ground. truncated after
-    ``episode_seconds`` of simulated time. The env truncates itself (instead of
-    Gymnasium's ``TimeLimit``) because its steps last 1 ms or 20 ms depending on
-    ``control``.
+    geom that is not an allowed contact touches the ground; and when the physics
+    diverges: MuJoCo's instability checks (NaN, inf or huge joint positions, velocities or
+    accelerations) reset its state to the model's default and carry on, which the env
+    detects from the clock (``info["diverged"]``, ``info["divergence"]`` names the
+    offending DoF; ``fallen`` is False then: the state is no longer the robot's).
+    truncated after ``episode_seconds`` of simulated time. The final step's
+    ``info["termination_reason"]`` is ``"fallen"``, ``"diverged"`` or ``"time_limit"``.
+    The env truncates itself (instead of Gymnasium's ``TimeLimit``) because its steps
+    last 1 ms or 20 ms depending on ``control``. ``step()`` before ``reset()`` raises
+    ``gymnasium.error.ResetNeeded``; a pickled or deep-copied env is rebuilt from its
+    kwargs (``EzPickle``) and must be reset.
 
 Info (every step; ``info_level="minimal"`` keeps only the scalars and CoM/base keys)
     ``time`` (s), ``com_pos``/``com_vel`` (3,), ``base_pos`` (3,), ``base_quat`` (4,),
@@ -58,7 +66,7 @@ Info (every step; ``info_level="minimal"`` keeps only the scalars and CoM/base k
     torques, ``tau_ratio_max`` (max |tau|/tau_max over the step's physics steps),
     ``energy_abs`` (int |tau . qdot| dt over the step, J), ``energy_in`` (int qdot^T tau dt
     over the step, J: the energy the controller injects), ``n_clipped``, ``clip_count``
-    (cumulative), and ``reward_<term>`` for each reward term.
+    (cumulative), ``diverged``, and ``reward_<term>`` for each reward term.
 """
 
 from __future__ import annotations
@@ -240,6 +248,79 @@ def check_range(name: str, value: float, lo: float, hi: float, unit: str = "") -
         raise ValueError(f"{name}={value}{u} outside [{lo}, {hi}]{u}")
 
 
+#: PD gain groups of the joints (:data:`wbc_bench.robot.JOINTS` ``group``).
+PD_GROUPS: tuple[str, ...] = ("leg", "torso", "arm", "wrist")
+_PD_KP_DEFAULT = {"leg": 400.0, "torso": 400.0, "arm": 100.0, "wrist": 20.0}
+_PD_KD_DEFAULT = {"leg": 12.0, "torso": 12.0, "arm": 3.0, "wrist": 0.5}
+
+
+def _is_real(v: Any) -> bool:
+    return isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, (bool, np.bool_))
+
+
+def _coerce(name: str, value: Any, tp: Any) -> Any:
+    """``value`` of the kwarg ``name`` checked against its annotation ``tp`` (and
+    normalised: numbers to ``float``/``int``, sequences to tuples); a ``TypeError``
+    names the kwarg, the value and the expected type. Annotations it does not know
+    (nested sequences, dicts) pass through to the config's own checks."""
+    import typing
+
+    origin, args = typing.get_origin(tp), typing.get_args(tp)
+    if origin in (typing.Union, getattr(__import__("types"), "UnionType", None)):
+        if value is None and type(None) in args:
+            return None
+        rest = [a for a in args if a is not type(None)]
+        if len(rest) == 1:
+            return _coerce(name, value, rest[0])
+        return value
+    if origin is Literal:
+        if value not in args:
+            raise ValueError(f"{name}={value!r}; valid: {', '.join(repr(a) for a in args)}")
+        return value
+    if tp is float:
+        if not _is_real(value):
+            raise TypeError(f"{name}={value!r} must be a number, not {type(value).__name__}")
+        return float(value)
+    if tp is int:
+        if _is_real(value) and float(value).is_integer():
+            return int(value)
+        raise TypeError(f"{name}={value!r} must be an integer")
+    if tp is bool:
+        if isinstance(value, (bool, np.bool_)):
+            return bool(value)
+        raise TypeError(f"{name}={value!r} must be True or False, not {type(value).__name__}")
+    if tp is str:
+        if not isinstance(value, str):
+            raise TypeError(f"{name}={value!r} must be a string, not {type(value).__name__}")
+        return value
+    if origin is tuple:
+        if isinstance(value, (str, bytes)) or not isinstance(value, (list, tuple, np.ndarray)):
+            raise TypeError(f"{name}={value!r} must be a list or tuple"
+                            + (f", e.g. [{value!r}]" if isinstance(value, str) else ""))
+        if len(args) == 2 and args[1] is Ellipsis:
+            return tuple(_coerce(f"{name}[{i}]", v, args[0]) for i, v in enumerate(value))
+        if len(value) != len(args):
+            raise ValueError(f"{name}={value!r} must have {len(args)} entries")
+        return tuple(_coerce(f"{name}[{i}]", v, a) for i, (v, a) in enumerate(zip(value, args)))
+    return value
+
+
+def _pd_gains(name: str, value: Any, default: dict[str, float]) -> dict[str, float]:
+    """The PD gains per joint group: ``value`` overrides ``default`` group by group."""
+    if not isinstance(value, dict):
+        raise TypeError(f"{name}={value!r} must be a dict of gains per joint group {list(PD_GROUPS)}")
+    bad = sorted(set(value) - set(PD_GROUPS))
+    if bad:
+        raise ValueError(f"{name}: unknown joint group(s) {bad}; valid: {list(PD_GROUPS)}")
+    out = dict(default)
+    for g, v in value.items():
+        if not _is_real(v):
+            raise TypeError(f"{name}[{g!r}]={v!r} must be a number")
+        check_range(f"{name}[{g!r}]", v, 0.0, 1e5)
+        out[g] = float(v)
+    return out
+
+
 @dataclass
 class EnvConfig:
     """Keyword arguments of :class:`MultiContactBalanceEnv` (all have defaults).
@@ -286,18 +367,28 @@ class EnvConfig:
     allowed_contacts: tuple[str, ...] = ("left_foot", "right_foot")
     info_level: Literal["full", "minimal"] = "full"
     pd_action_scale: float = 0.5
-    pd_kp: dict[str, float] = field(default_factory=lambda: {"leg": 400.0, "torso": 400.0, "arm": 100.0, "wrist": 20.0})
-    pd_kd: dict[str, float] = field(default_factory=lambda: {"leg": 12.0, "torso": 12.0, "arm": 3.0, "wrist": 0.5})
+    pd_kp: dict[str, float] = field(default_factory=lambda: dict(_PD_KP_DEFAULT))
+    pd_kd: dict[str, float] = field(default_factory=lambda: dict(_PD_KD_DEFAULT))
 
     def __post_init__(self) -> None:
+        import typing
+
+        hints = typing.get_type_hints(type(self))
+        for f in dataclasses.fields(self):  # types first: every later check compares numbers
+            setattr(self, f.name, _coerce(f.name, getattr(self, f.name), hints.get(f.name, Any)))
+        if self.episode_seconds is None:  # a category whose episode length follows its schedule
+            self.episode_seconds = self._default_episode_seconds()
+        self.pd_kp = _pd_gains("pd_kp", self.pd_kp, _PD_KP_DEFAULT)
+        self.pd_kd = _pd_gains("pd_kd", self.pd_kd, _PD_KD_DEFAULT)
         if self.control not in ("torque", "pd"):
             raise ValueError(f"control={self.control!r}; valid: 'torque', 'pd'")
         if self.frame_skip is None:
             self.frame_skip = 1 if self.control == "torque" else 20
-        if int(self.frame_skip) != self.frame_skip or self.frame_skip < 1:
-            raise ValueError(f"frame_skip={self.frame_skip} must be a positive integer")
-        if not (math.isfinite(self.episode_seconds) and self.episode_seconds > 0):
-            raise ValueError(f"episode_seconds={self.episode_seconds} must be finite and > 0")
+        if not 1 <= self.frame_skip <= 1000:
+            raise ValueError(f"frame_skip={self.frame_skip} outside [1, 1000] (physics steps of 1 ms per action)")
+        if not (math.isfinite(self.episode_seconds) and self.frame_skip * 1e-3 <= self.episode_seconds <= 1e5):
+            raise ValueError(f"episode_seconds={self.episode_seconds} outside [{self.frame_skip * 1e-3:g}, 1e5] s "
+                             "(at least one step of frame_skip ms)")
         if self.render_mode not in (None, "rgb_array", "human"):
             raise ValueError(f"render_mode={self.render_mode!r}; valid: None, 'rgb_array', 'human'")
         for name in ("width", "height"):  # the rendered image's size in pixels
@@ -314,13 +405,18 @@ class EnvConfig:
         if not (math.isfinite(self.fall_height) and self.fall_height < 0.9):
             raise ValueError(f"fall_height={self.fall_height} m must be finite and < 0.9 (the pelvis height "
                              "below which the robot has fallen; <= 0: height criterion off)")
-        if not (0.5 <= self.mass_scale <= 2.0):
-            raise ValueError(f"mass_scale={self.mass_scale} outside [0.5, 2.0]")
+        check_range("mass_scale", self.mass_scale, 0.5, 2.0)
         if self.info_level not in ("full", "minimal"):
             raise ValueError(f"info_level={self.info_level!r}; valid: 'full', 'minimal'")
-        if not (0.0 < self.ground_friction <= 5.0):
+        if not (math.isfinite(self.ground_friction) and 0.0 < self.ground_friction <= 5.0):
             raise ValueError(f"ground_friction={self.ground_friction} outside (0, 5]")
-        self.allowed_contacts = tuple(self.allowed_contacts)
+        if not isinstance(self.camera, str):
+            raise TypeError(f"camera={self.camera!r} must be a camera name")
+
+    def _default_episode_seconds(self) -> float:
+        """Category hook: the episode length when ``episode_seconds`` is None (called
+        after the kwargs' types are checked)."""
+        raise ValueError("episode_seconds=None: this environment has no default episode length")
 
     @classmethod
     def from_kwargs(cls, kwargs: dict[str, Any]) -> "EnvConfig":
@@ -429,6 +525,10 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
 
         # physical quantities for info / scoring
         self.contact_frame_names: tuple[str, ...] = tuple(self.robot_spec.contact_frames)
+        unknown = [n for n in cfg.allowed_contacts if n not in self.robot_spec.contact_frames]
+        if unknown:
+            raise ValueError(f"allowed_contacts: unknown contact frame(s) {unknown}; "
+                             f"valid: {sorted(self.robot_spec.contact_frames)}")
         allowed_geoms = [g for name in cfg.allowed_contacts for g in self.robot_spec.contact(name).geoms]
         self.quantities = PhysicsQuantities(
             m, self.data, [self.robot_spec.contact(n) for n in self.contact_frame_names],
@@ -441,7 +541,11 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
         self._renderer: mujoco.Renderer | None = None
         self._viewer = None
         self._steps = 0
+        self._time0 = 0.0
+        self._wrench: np.ndarray | None = None  # the contact wrenches of the last instant; set by reset()
         self.clip_count = 0
+        #: episodes of this env that ended because the physics diverged
+        self.divergence_count = 0
         self._noise_std = self._build_noise_std()
         # hot-path views on MjData (they alias its buffers for the data's lifetime)
         d = self.data
@@ -585,13 +689,22 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
     def _apply_action(self, action: Any) -> None:
         """Validate ``action``, clip it to [-1, 1] (counted) and write the actuator
         controls: torques a tau_max, or PD targets q_nominal + a pd_action_scale."""
-        a = np.asarray(action, dtype=np.float64)
+        a = np.asarray(action)
+        if a.dtype.kind not in "fiu":  # bool, complex, strings, objects: not a torque or a target
+            raise TypeError(f"action has dtype {a.dtype}, expected real numbers (float)")
+        if a.dtype != np.float64:
+            a = a.astype(np.float64)
         if a.shape != (self.n_act,):
             raise ValueError(f"action has shape {a.shape}, expected ({self.n_act},)")
         sq, n_out = _apply_action(a, self._ctrl_scale, self._ctrl_offset, self._ctrl_act)
         if not math.isfinite(sq):
             bad = np.flatnonzero(~np.isfinite(a))
-            raise ValueError(f"action contains NaN/inf at indices {bad.tolist()}")
+            if bad.size:
+                raise ValueError(f"action contains NaN/inf at indices {bad.tolist()}")
+            # finite entries whose squares overflow (|a| > 1e154): clip first, then apply
+            n_huge = int(np.count_nonzero(np.abs(a) > 1.0))
+            sq, _ = _apply_action(np.clip(a, -1.0, 1.0), self._ctrl_scale, self._ctrl_offset, self._ctrl_act)
+            n_out = n_huge
         self._action_sq = sq
         self._n_clipped = n_out
         self.clip_count += n_out
@@ -613,9 +726,13 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
         self._on_reset(options)
         mujoco.mj_forward(m, d)
         self._wrench = self.quantities.contact_wrenches().copy()
+        self._time0 = float(d.time)
         return self._get_obs(), self._info(with_energy=False)
 
     def step(self, action):
+        if self._wrench is None:
+            raise gym.error.ResetNeeded(f"{type(self).__name__}.step() before reset(): call env.reset() first "
+                                        "(a pickled or copied env is rebuilt from its kwargs and starts unreset)")
         self._apply_action(action)
         m, d = self.model, self.data
         force, vel = self._force_act, self._vel_act
@@ -639,6 +756,10 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
                 q.contact_wrenches(self._wrench)  # instant t of the last step
         mujoco.mj_step1(m, d)
         self._steps += 1
+        # MuJoCo resets MjData (time 0, qpos0) when the state or acceleration blows up
+        # (mjWARN_BADQACC/QVEL/QPOS) and carries on: a clock that did not advance by the
+        # step's physics steps is the cheap sign of it.
+        diverged = abs(d.time - (self._time0 + self._steps * self.dt)) > 0.5 * self.dt_physics
         info = self._info(with_energy=True)  # (with the energy flow over the step's physics steps)
         terms = self._reward_terms(info)
         reward = 0.0
@@ -649,11 +770,34 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
                 key = keys[k] = "reward_" + k
             info[key] = v
             reward += v
-        terminated = info["fallen"]
+        if diverged:
+            info["fallen"] = False  # the state is MuJoCo's reset, not the robot's: no fall to judge
+            info["diverged"] = True
+            info["divergence"] = self._divergence_message()
+            self.divergence_count += 1
+        terminated = info["fallen"] or diverged
         truncated = (not terminated) and self._steps >= self.max_steps
+        if terminated or truncated:
+            info["termination_reason"] = "diverged" if diverged else ("fallen" if terminated else "time_limit")
         if self.render_mode == "human":
             self.render()
         return self._get_obs(), reward, terminated, truncated, info
+
+    def _divergence_message(self) -> str:
+        """Which of MuJoCo's instability checks reset the simulation, and when."""
+        d = self.data
+        parts = []
+        for w, what in ((mujoco.mjtWarning.mjWARN_BADQACC, "acceleration"), (mujoco.mjtWarning.mjWARN_BADQVEL, "velocity"),
+                        (mujoco.mjtWarning.mjWARN_BADQPOS, "position")):
+            stat = d.warning[int(w)]
+            if stat.number:
+                dof = self.model.dof_jntid[stat.lastinfo] if what != "position" and 0 <= stat.lastinfo < self.model.nv else None
+                where = f" (joint {self.model.joint(int(dof)).name!r})" if dof is not None else ""
+                parts.append(f"NaN/inf/huge {what} at DoF {stat.lastinfo}{where}")
+        cause = "; ".join(parts) or "the simulation clock did not advance"
+        t = self._time0 + (self._steps - 1) * self.dt
+        return (f"physics diverged in the step from t = {t:.3f} s: {cause}; MuJoCo reset the state "
+                f"(check the env's parameters and the actions' size)")
 
     def _step_physics(self, n: int, F: np.ndarray, V: np.ndarray) -> None:
         """The n physics steps of one action up to the constraint forces of the last one
@@ -719,6 +863,7 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
             "energy_in": e_in,
             "n_clipped": self._n_clipped,
             "clip_count": self.clip_count,
+            "diverged": False,
         }
         if self._full_info:
             k = self._n_frames

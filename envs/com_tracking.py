@@ -56,9 +56,10 @@ class CoMTrackingConfig(EnvConfig):
     start_seconds: float = 1.0
     episode_seconds: float | None = None  # default: start + 2 ramp + hold + 1 s
 
+    def _default_episode_seconds(self) -> float:
+        return self.start_seconds + 2 * self.ramp_seconds + self.hold_seconds + 1.0
+
     def __post_init__(self) -> None:
-        if self.episode_seconds is None:
-            self.episode_seconds = self.start_seconds + 2 * self.ramp_seconds + self.hold_seconds + 1.0
         super().__post_init__()
         if not (0.0 <= self.amplitude <= 0.3):
             raise ValueError(f"amplitude={self.amplitude} outside [0, 0.3] m")

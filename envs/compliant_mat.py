@@ -40,8 +40,8 @@ What it models
     modulus E = 70 kPa lies in the range of real 20 kg/m^3 foam (30-100 kPa), where the
     Winkler bed needed 250 kPa to sink the thesis' 1-4 cm.
 
-    Numerics: a tile moves max(10 g, 0.7 c dt) (27 g at the default; the 2.5 cm x 2.5 cm
-    x 24 cm foam column itself weighs 3 g). MuJoCo integrates the joint damping
+    Numerics: a tile moves max(10 g, 0.7 c dt, (k + 8 G_p) dt^2) (:func:`tile_mass`; 27 g
+    at the default; the 2.5 cm x 2.5 cm x 24 cm foam column itself weighs 3 g). MuJoCo integrates the joint damping
     implicitly but solves the contacts with the undamped inertia, so a light, strongly
     damped tile (c dt / m >> 1) makes the tile-sole contacts oscillate (measured: a
     20 kg block on 10 g tiles at eta = 15 kPa s vibrates by 1.1 mm peak-to-peak forever,
@@ -186,6 +186,18 @@ FOAM_RGBA = (0.25, 0.45, 0.75, 1.0)
 TILE_RGBA = (0.45, 0.66, 0.95, 1.0)
 
 
+def tile_mass(k: float, c: float, shear: float) -> float:
+    """Moving mass of one tile (kg): the largest of :data:`TILE_MASS`, the damping bound
+    ``TILE_DAMPING_STEP c dt`` (c dt / m <= 1.4 against the contact chatter of light,
+    strongly damped tiles) and the spring bound ``(k + 8 G_p) dt^2``: MuJoCo integrates
+    the column and shear springs explicitly, and the bed's stiffest mode (the grid
+    Laplacian's largest eigenvalue is 8, a checkerboard) then has omega dt <= 1, inside
+    the explicit scheme's stability limit of 2. The spring bound matters only for stiff
+    beds (0.54 kg at E = 2000 kPa, h = 0.24 m, nu = 0.2); at the default (k = 182 N/m,
+    G_p = 2333 N/m: 19 g) the damping bound's 27 g holds."""
+    return max(TILE_MASS, TILE_DAMPING_STEP * c * TIMESTEP, (k + 8.0 * shear) * TIMESTEP ** 2)
+
+
 @dataclass(frozen=True)
 class TorsoKick:
     """A rectangular force pulse on the torso: ``impulse`` N s over ``duration`` s from
@@ -229,7 +241,7 @@ class FoamBed:
         self.k = stiffness_pa * a * a / thickness  # N/m per tile
         self.c = damping_pas * a * a / thickness  # N s/m per tile
         self.shear = float(shear)
-        self.mass = max(TILE_MASS, TILE_DAMPING_STEP * self.c * TIMESTEP)
+        self.mass = tile_mass(self.k, self.c, self.shear)
         self.r = 0.5 * a
         ix, iy = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
         self.xy = np.stack([center[0] + (ix.ravel() - 0.5 * (nx - 1)) * a,

@@ -172,9 +172,10 @@ class HandSupportConfig(HandWallConfig):
     push_duration: float = 0.1
     episode_seconds: float | None = None  # default: lift_time + lift_seconds + balance_seconds
 
+    def _default_episode_seconds(self) -> float:
+        return self.lift_time + self.lift_seconds + self.balance_seconds
+
     def __post_init__(self) -> None:
-        if self.episode_seconds is None:
-            self.episode_seconds = self.lift_time + self.lift_seconds + self.balance_seconds
         super().__post_init__()
         if self.support not in ("handle", "wall"):
             raise ValueError(f"support={self.support!r}: expected 'handle' or 'wall'")

@@ -147,10 +147,12 @@ class StairsConfig(EnvConfig):
     ik_postures: bool = False
     episode_seconds: float | None = None  # default: the reference sequence + 3 s
 
+    def _default_episode_seconds(self) -> float:  # provisional; the env sets it from its reference sequence
+        check_range("n_steps", self.n_steps, 1, 10)
+        return stair_climb_duration(int(self.n_steps)) + 2.0
+
     def __post_init__(self) -> None:
         self._auto_length = self.episode_seconds is None
-        if self._auto_length:  # provisional; the env sets it from its reference sequence
-            self.episode_seconds = stair_climb_duration(int(self.n_steps)) + 2.0
         super().__post_init__()
         if not (0.0 < self.step_height <= 0.3):
             raise ValueError(f"step_height={self.step_height} outside (0, 0.3] m")

@@ -98,7 +98,7 @@ def test_unknown_kwarg_lists_valid_ones():
     with pytest.raises(ValueError, match="control"):
         gym.make("wbc_bench/Stand-v0", control="velocity")
     # the render size is in pixels (Rocker-v0's board is `board_height`, not `height`)
-    with pytest.raises(ValueError, match="height=0.15 must be a positive integer"):
+    with pytest.raises(TypeError, match="height=0.15 must be an integer"):
         gym.make("wbc_bench/Rocker-v0", height=0.15)
 
 

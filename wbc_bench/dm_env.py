@@ -9,7 +9,8 @@
         ts = env.step(policy(ts.observation))
 
 ``load(env_id, seed=None, **kwargs)`` builds ``gymnasium.make(env_id, **kwargs)`` (any
-registered id, including ``wbc_bench/ResidualPush-v0``) and wraps it:
+registered id, including ``wbc_bench/ResidualPush-v0``) and wraps it (needs the ``dm``
+extra, ``pip install 'wbc-bench[dm]'``):
 
 * ``observation_spec()``: an ``OrderedDict`` of ``specs.Array`` per observation key (the
   env's ``obs_keys`` order, dm_control style), or one ``specs.Array`` named
@@ -31,9 +32,13 @@ from __future__ import annotations
 from collections import OrderedDict
 from typing import Any
 
-import dm_env
 import numpy as np
-from dm_env import specs
+
+try:
+    import dm_env
+    from dm_env import specs
+except ImportError as e:  # an optional extra
+    raise ImportError("wbc_bench.dm_env needs the dm-env package: pip install 'wbc-bench[dm]'") from e
 
 __all__ = ["DmEnvAdapter", "load"]
 

@@ -4,7 +4,8 @@ Normalization (documented in ``docs/pis.md``)
     The **category score** is the fraction of the protocol's levels of that category's
     ladder that are *not failed* under the DYSTURBANCE rule: a level (condition) with the
     fall rate ``p = mean(fall_check)`` over its seeds is failed if ``p >= 0.30``
-    (:func:`~wbc_bench.scoring.pis.dysturbance_rule`)::
+    (:func:`~wbc_bench.scoring.pis.dysturbance_rule`); a run whose physics diverged
+    counts as fallen (:func:`failed`) and is also counted (``n_diverged``)::
 
         S_c = (1 / L_c) * sum_levels [p_l < 0.30]           in [0, 1]
 
@@ -38,7 +39,7 @@ import numpy as np
 
 from wbc_bench.scoring.pis import FAIL_THRESHOLD, PI_KEYS, dysturbance_rule
 
-__all__ = ["iqm", "trimmed_mean", "category_score", "stratified_bootstrap", "aggregate", "summarize"]
+__all__ = ["iqm", "trimmed_mean", "category_score", "stratified_bootstrap", "aggregate", "summarize", "failed"]
 
 
 def trimmed_mean(x: Sequence[float] | np.ndarray, proportion: float = 0.25, axis: int = -1) -> np.ndarray | float:
@@ -103,6 +104,12 @@ def summarize(vals: list[Any]) -> dict[str, Any]:
             "min": float(a.min()), "max": float(a.max())}
 
 
+def failed(pis: dict[str, Any]) -> float:
+    """1.0 for a run that fell (``fall_check``) or whose physics diverged (``diverged``:
+    no valid run, counted as a failure), else 0.0."""
+    return float(bool(pis["fall_check"]) or bool(pis.get("diverged")))
+
+
 def _ci(x: np.ndarray) -> list[float]:
     return [float(np.percentile(x, 2.5)), float(np.percentile(x, 97.5))]
 
@@ -127,7 +134,7 @@ def aggregate(protocol: dict[str, Any], episodes: list[dict[str, Any]]) -> dict[
         falls = []
         for n in names:
             eps = sorted(by_cond.get((c, n), []), key=lambda e: e["seed"])
-            falls.append(np.array([float(e["pis"]["fall_check"]) for e in eps]))
+            falls.append(np.array([failed(e["pis"]) for e in eps]))
         outcomes, margin, max_surv = dysturbance_rule(names, values, falls)
         present = [i for i, f in enumerate(falls) if f.size]
         layout.append((c, len(strata), len(present)))
@@ -142,7 +149,8 @@ def aggregate(protocol: dict[str, Any], episodes: list[dict[str, Any]]) -> dict[
             "parameter": spec["parameter"],
             "unit": spec["unit"],
             "n_episodes": len(c_eps),
-            "fall_rate": summarize([e["pis"]["fall_check"] for e in c_eps])["mean"],
+            "fall_rate": summarize([failed(e["pis"]) for e in c_eps])["mean"],
+            "n_diverged": int(sum(bool(e["pis"].get("diverged")) for e in c_eps)),
             "levels": [{"name": o.name, "value": o.value, "n_runs": o.n_runs,
                         "fall_rate": None if math.isnan(o.fall_rate) else o.fall_rate, "status": o.status}
                        for o in outcomes],
@@ -158,7 +166,8 @@ def aggregate(protocol: dict[str, Any], episodes: list[dict[str, Any]]) -> dict[
         S = np.stack(cols, axis=1)  # (reps, C)
         return np.concatenate([S, np.asarray(iqm(S, axis=1))[:, None]], axis=1)
 
-    overall: dict[str, Any] = {"iqm": None, "ci95": None, "n_categories": len(scored)}
+    overall: dict[str, Any] = {"iqm": None, "ci95": None, "n_categories": len(scored),
+                               "n_diverged": int(sum(c["n_diverged"] for c in out_cats.values()))}
     if scored:
         rep = stratified_bootstrap(strata, stat, reps=reps, seed=seed)
         for j, (c, _, _) in enumerate(scored):

@@ -618,13 +618,13 @@ PI_KEYS: tuple[str, ...] = (
     "cop_path_length_m", "cop_path_length_ap_m", "cop_path_length_ml_m", "cop_ellipse_area_m2",
     "contact_slip_max_m", "contact_margin_min_N", "contact_violation_frac",
     "tau_ratio_max", "energy_mech_J", "energy_injected_J",
-    "n_steps", "clipped_actions",
+    "n_steps", "clipped_actions", "diverged",
 )
 
 
 def episode_pis(tr: dict[str, np.ndarray], *, feet: Sequence[int], models: Sequence[ContactModel],
                 cop_rate_hz: float = 50.0, settle_s: float = 0.0, rest_index: int = 0,
-                perturbation_end_index: int = 0) -> dict[str, float]:
+                perturbation_end_index: int = 0, diverged: bool = False) -> dict[str, float]:
     """All per-episode PIs of one recorded run (row 0: the reset sample, then one row per step).
 
     Args:
@@ -646,6 +646,9 @@ def episode_pis(tr: dict[str, np.ndarray], *, feet: Sequence[int], models: Seque
             policy); all other PIs use the whole run.
         rest_index, perturbation_end_index: sample of the rest posture before the
             perturbation and of the end of the perturbation (0: the reset sample).
+        diverged: the run ended because the physics diverged (``tr`` holds the samples
+            before it): ``diverged`` = 1 and ``success`` = 0, the other PIs describe
+            the run up to the divergence.
     Returns:
         a dict with the keys :data:`PI_KEYS` (floats; ``nan`` where undefined).
     """
@@ -683,7 +686,7 @@ def episode_pis(tr: dict[str, np.ndarray], *, feet: Sequence[int], models: Seque
     ttf = time_to_fall(t[steps], fallen)
     return {
         "fall_check": fc,
-        "success": 1.0 - fc,
+        "success": 0.0 if diverged else 1.0 - fc,
         "time_to_fall_s": ttf,
         "survival_time_s": float(ttf if fc else t[-1]),
         "com_error_rms_m": rms,
@@ -704,4 +707,5 @@ def episode_pis(tr: dict[str, np.ndarray], *, feet: Sequence[int], models: Seque
         "energy_injected_J": injected_energy(tr["energy_in"]),
         "n_steps": float(len(t) - 1),
         "clipped_actions": float(tr["clip_count"][-1]) if len(tr["clip_count"]) else 0.0,
+        "diverged": float(bool(diverged)),
     }

@@ -38,6 +38,8 @@ Quantities the env's ``info`` does not carry are taken as follows:
   ``push_point``): the final step's ``info["perturbation"]`` describes it as BenchBalance
   does (:func:`~wbc_bench.scoring.pis.perturbation_summary`: magnitude, duration,
   orientation, location; ``nan`` without a push), for the EUROBENCH export;
+* a step whose physics diverged (``info["diverged"]``: MuJoCo reset the state) is not
+  recorded: the PIs describe the run up to it, with ``diverged`` = 1 and ``success`` = 0;
 * with ``keep_trajectory=True`` also the encoder angles/velocities from the observation
   (``joint_pos``/``joint_vel``) for the EUROBENCH export; :attr:`last_trajectory` then
   holds the arrays of the last finished episode.
@@ -125,6 +127,7 @@ class ScoreWrapper(gym.Wrapper):
         self._has_point = False
         self._has_desired = False
         self._done = False
+        self._diverged = False
 
     # ------------------------------------------------------------------ recording
     def _record(self, obs: Any, info: dict[str, Any]) -> None:
@@ -167,13 +170,18 @@ class ScoreWrapper(gym.Wrapper):
             keys += ["joint_pos", "joint_vel"]
         self._buf = {k: [] for k in keys}
         self._done = False
+        self._diverged = False
         self._record(obs, info)
         return obs, info
 
     def step(self, action):
         obs, reward, terminated, truncated, info = self.env.step(action)
         if self._buf and not self._done:
-            self._record(obs, info)
+            diverged = bool(info.get("diverged", False))
+            if diverged:  # MuJoCo's reset state, not the robot's: the PIs end before it
+                self._diverged = True
+            else:
+                self._record(obs, info)
             if terminated or truncated:
                 self._done = True
                 info["pis"] = self._finish()
@@ -206,7 +214,8 @@ class ScoreWrapper(gym.Wrapper):
             # ended, so the recovery time is undefined (an end index past the run: nan)
             end = int(on[-1]) if on[-1] < n - 1 else n
         pis = episode_pis(tr, feet=self._feet, models=self._models, cop_rate_hz=self.cop_rate_hz,
-                          settle_s=self.settle_s, rest_index=rest, perturbation_end_index=end)
+                          settle_s=self.settle_s, rest_index=rest, perturbation_end_index=end,
+                          diverged=self._diverged)
         if self.keep_trajectory:
             tr["contact_frame_names"] = np.array(self._names)
             self.last_trajectory = tr
