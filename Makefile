@@ -20,7 +20,7 @@ $(VENV)/.dev: $(VENV)/.core
 	touch $@
 
 demo: $(VENV)/.core
-	$(VENV)/bin/wbc-bench run wbc_bench/Stand-v0 --policy pd_hold --seconds 10 \
+	$(VENV)/bin/wbc-bench run wbc_bench/Stand-v0 --policy pd_hold --seconds 10 --force \
 	    --video out/stand_pd_hold.mp4 --plot out/stand_pd_hold_com.png
 
 test: $(VENV)/.dev

@@ -12,12 +12,23 @@ that does not exist is also looked up under the shipped ``baselines/checkpoints/
 (``sb3:ppo_Stand-v0``).
 
 Trust. ``model.zip`` holds cloudpickled objects and ``vecnormalize.pkl`` is a pickle:
-loading them can run arbitrary code. Checkpoints inside this repository (the directory
-that holds the ``baselines`` package and ``pyproject.toml``; symlinks are resolved) load
-as they are; any other location needs an explicit ``trust=True`` (``make_policy("sb3:..",
-env, trust=True)``, CLI ``--trust``) or the environment variable
-``WBC_BENCH_TRUST_CHECKPOINTS=1`` (for runners that build policies in worker processes);
-otherwise :class:`UntrustedCheckpointError` is raised before anything is unpickled.
+loading them can run arbitrary code. Without an explicit ``trust=True``
+(``make_policy("sb3:..", env, trust=True)``, CLI ``--trust``) or the environment variable
+``WBC_BENCH_TRUST_CHECKPOINTS=1`` (for runners that build policies in worker processes)
+a checkpoint loads only if (:func:`verify_checkpoint`, before anything is unpickled):
+
+* both pickles are trusted files (:func:`is_trusted_file`): in a git checkout of the
+  repository (the directory that holds the ``baselines`` package and ``pyproject.toml``)
+  the files tracked by git (``git ls-files``, run once per process) — not untracked or
+  ignored ones such as ``out/`` or ``.venv/``; without git (an installed package, no
+  ``git`` executable, or ``git`` failing) the files under the package's own
+  ``checkpoints/`` directory. Paths are resolved first, so a symlink to a file elsewhere
+  is judged by its target;
+* its ``metadata.json`` records the sha256 of both (``files: {name: {sha256, bytes}}``,
+  as :mod:`wbc_bench.baselines.train` writes it), so that they can be verified.
+
+Otherwise :class:`UntrustedCheckpointError` is raised. Recorded sha256 digests are
+always checked, with or without trust (:class:`CheckpointError` when a file differs).
 
 The policy maps the env's observation (dict or flat) to an action exactly as in training:
 it picks the checkpoint's observation keys (so a ``privileged=True`` env still works),
@@ -30,10 +41,13 @@ in the torque-mode env.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import os
 import pickle
+import shutil
+import subprocess
 import warnings
 from pathlib import Path
 from typing import Any
@@ -41,8 +55,9 @@ from typing import Any
 import numpy as np
 
 __all__ = ["SB3Policy", "AgentFunction", "UntrustedCheckpointError", "CheckpointError", "resolve_checkpoint",
-           "repository_root", "is_inside_repository", "checkpoints_dir", "load_metadata", "file_sha256",
-           "TRUST_ENV_VAR", "METADATA_FORMAT", "agent_provenance"]
+           "repository_root", "is_trusted_file", "checkpoints_dir", "load_metadata", "file_sha256",
+           "TRUST_ENV_VAR", "METADATA_FORMAT", "agent_provenance", "verify_checkpoint", "check_trust",
+           "check_file_digests"]
 
 TRUST_ENV_VAR = "WBC_BENCH_TRUST_CHECKPOINTS"
 METADATA_FORMAT = "wbc-bench/sb3-checkpoint"
@@ -69,12 +84,45 @@ def checkpoints_dir() -> Path:
     return Path(__file__).resolve().parent / "checkpoints"
 
 
-def is_inside_repository(path: str | Path) -> bool:
+def _git_tracked(root: Path) -> frozenset[str] | None:
+    """The paths (relative, POSIX) that git tracks in the checkout ``root``, or ``None``
+    when ``root`` is not the top of a git checkout or git is missing or fails."""
+    if not (root / ".git").exists() or shutil.which("git") is None:
+        return None
+    env = {k: v for k, v in os.environ.items() if not k.startswith("GIT_")}
     try:
-        Path(path).resolve().relative_to(repository_root())
-        return True
+        top = subprocess.run(["git", "-C", str(root), "rev-parse", "--show-toplevel"], capture_output=True,
+                             text=True, timeout=30, env=env)
+        if top.returncode != 0 or Path(top.stdout.strip()).resolve() != root:
+            return None
+        r = subprocess.run(["git", "-C", str(root), "ls-files", "-z"], capture_output=True, timeout=60, env=env)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    if r.returncode != 0:
+        return None
+    return frozenset(x for x in r.stdout.decode("utf-8", "surrogateescape").split("\0") if x)
+
+
+@functools.lru_cache(maxsize=None)
+def _trust_rule() -> tuple[Path, frozenset[str] | None, Path]:
+    """(repository root, its git-tracked files or None, the package's checkpoints
+    directory), resolved; computed once per process."""
+    root = repository_root().resolve()
+    return root, _git_tracked(root), checkpoints_dir().resolve()
+
+
+def is_trusted_file(path: str | Path) -> bool:
+    """Whether ``path`` (symlinks resolved) loads without trust: a file tracked by git in
+    the repository checkout, or, without git, a file under the package's checkpoints
+    directory."""
+    rp = Path(path).resolve()
+    root, tracked, ckpts = _trust_rule()
+    base = root if tracked is not None else ckpts
+    try:
+        rel = rp.relative_to(base)
     except ValueError:
         return False
+    return rel.as_posix() in tracked if tracked is not None else rp.is_file()
 
 
 def resolve_checkpoint(path: str | Path) -> Path:
@@ -99,6 +147,17 @@ def file_sha256(path: str | Path) -> str:
         for chunk in iter(lambda: f.read(1 << 20), b""):
             h.update(chunk)
     return h.hexdigest()
+
+
+@functools.lru_cache(maxsize=64)
+def _sha256_of(path: str, size: int, mtime_ns: int, ino: int) -> str:
+    return file_sha256(path)
+
+
+def _cached_sha256(path: Path) -> str:
+    """:func:`file_sha256`, cached per (path, size, mtime, inode)."""
+    st = path.stat()
+    return _sha256_of(str(path.resolve()), st.st_size, st.st_mtime_ns, st.st_ino)
 
 
 def load_metadata(run: str | Path) -> dict[str, Any]:
@@ -143,15 +202,52 @@ def _trusted(trust: bool | None) -> bool:
     return os.environ.get(TRUST_ENV_VAR, "").strip().lower() in ("1", "true", "yes")
 
 
+_TRUST_HINT = ("loading them unpickles Python objects, which can run arbitrary code. Load it only if you trust "
+               f"its source: trust=True (CLI: --trust) or {TRUST_ENV_VAR}=1")
+
+
 def check_trust(run: Path, trust: bool | None) -> None:
+    """Raise :class:`UntrustedCheckpointError` unless trusted or both pickles of ``run``
+    are trusted files (:func:`is_trusted_file`)."""
     if _trusted(trust):
         return
-    outside = [f for f in (MODEL_FILE, VECNORM_FILE) if not is_inside_repository(run / f)]
-    if outside:
-        raise UntrustedCheckpointError(
-            f"sb3 checkpoint {run}: {', '.join(outside)} lie(s) outside the repository {repository_root()}; "
-            "loading them unpickles Python objects, which can run arbitrary code. Load it only if you trust "
-            f"its source: trust=True (CLI: --trust) or {TRUST_ENV_VAR}=1")
+    untrusted = [f for f in (MODEL_FILE, VECNORM_FILE) if not is_trusted_file(run / f)]
+    if untrusted:
+        root, tracked, ckpts = _trust_rule()
+        where = (f"files tracked by git in the repository {root}" if tracked is not None
+                 else f"the shipped checkpoints under {ckpts}")
+        verb = "is" if len(untrusted) == 1 else "are"
+        raise UntrustedCheckpointError(f"sb3 checkpoint {run}: {', '.join(untrusted)} {verb} not among {where}; "
+                                       f"{_TRUST_HINT}")
+
+
+def check_file_digests(run: Path, meta: dict[str, Any], trust: bool | None) -> None:
+    """Compare the pickles' sha256 with the ones ``metadata.json`` records
+    (:class:`CheckpointError` on a difference). A digest that is not recorded cannot be
+    verified: :class:`UntrustedCheckpointError` unless trusted (then that file is not checked)."""
+    files = meta.get("files")
+    recorded = {f: files[f]["sha256"] for f in (MODEL_FILE, VECNORM_FILE)
+                if isinstance(files, dict) and isinstance(files.get(f), dict)
+                and isinstance(files[f].get("sha256"), str)}
+    unverifiable = [f for f in (MODEL_FILE, VECNORM_FILE) if f not in recorded]
+    if unverifiable and not _trusted(trust):
+        what = ("has no field 'files'" if files is None else
+                f"field 'files' records no sha256 of {', '.join(unverifiable)}")
+        raise UntrustedCheckpointError(f"{run / META_FILE}: {what}, so the checkpoint's files cannot be verified; "
+                                       f"{_TRUST_HINT}")
+    for f, want in recorded.items():
+        if _cached_sha256(run / f) != want:
+            raise CheckpointError(f"{run / f}: sha256 differs from {META_FILE} (the file was replaced or corrupted)")
+
+
+def verify_checkpoint(path: str | Path, trust: bool | None = None) -> tuple[Path, dict[str, Any]]:
+    """Every check before unpickling a checkpoint: resolve it, read its metadata, the
+    trust rule and the files' sha256. Returns (run directory, metadata)."""
+    run = resolve_checkpoint(path)
+    meta = load_metadata(run)
+    check_trust(run, trust)
+    check_file_digests(run, meta, trust)
+    return run, meta
 
 
 class AgentFunction:
@@ -200,22 +296,15 @@ class SB3Policy:
     Args:
         env: the wbc_bench env to act in (wrapped or not).
         path: the checkpoint (see the module docstring).
-        trust: allow loading a checkpoint from outside the repository (it can run code).
+        trust: allow loading a checkpoint that is not a trusted file or whose files'
+            sha256 are not recorded (it can run code; see the module docstring).
         deterministic: deterministic actions (the mean of the Gaussian for PPO/SAC).
         check_env: refuse an env whose control mode or observation does not match.
     """
 
     def __init__(self, env: Any, path: str | Path, trust: bool = False, deterministic: bool = True,
                  check_env: bool = True) -> None:
-        run = resolve_checkpoint(path)
-        meta = load_metadata(run)
-        check_trust(run, trust)
-        files = meta.get("files", {})
-        for f in (MODEL_FILE, VECNORM_FILE):
-            want = files.get(f, {}).get("sha256")
-            if want is not None and file_sha256(run / f) != want:
-                raise CheckpointError(f"{run / f}: sha256 differs from {META_FILE} (the file was replaced or "
-                                      "corrupted)")
+        run, meta = verify_checkpoint(path, trust)
         self.path = run
         self.metadata = meta
         self.env = env

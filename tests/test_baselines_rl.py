@@ -302,13 +302,16 @@ def test_a_checkpoint_trained_on_other_simulation_sources_warns_and_results_reco
         del os.environ[TRUST_ENV_VAR]
 
 
-def test_checkpoints_inside_the_repository_load_without_trust_but_symlinks_out_do_not(tiny_run, monkeypatch):
+def test_untracked_checkpoints_inside_the_repository_and_symlinks_out_need_trust(tiny_run, monkeypatch):
+    """out/ is inside the repository but not tracked by git: not trusted (tests/test_sb3_trust.py)."""
     monkeypatch.delenv(TRUST_ENV_VAR, raising=False)
     env = gym.make("wbc_bench/Stand-v0", control="pd")
     inside = repository_root() / "out" / f"test_trust_{uuid.uuid4().hex[:8]}"
     try:
         shutil.copytree(tiny_run, inside / "copy")
-        assert SB3Policy(env, inside / "copy") is not None
+        with pytest.raises(UntrustedCheckpointError, match="not among files tracked by git"):
+            SB3Policy(env, inside / "copy")
+        assert SB3Policy(env, inside / "copy", trust=True) is not None
         (inside / "link").mkdir()
         for f in ("model.zip", "vecnormalize.pkl", "metadata.json"):
             os.symlink(tiny_run / f, inside / "link" / f)

@@ -5,12 +5,21 @@ implemented in :mod:`wbc_bench.scoring.commands`; ``train`` (stable-baselines3 a
 :mod:`wbc_bench.baselines.train`.
 
 ``wbc-bench run ENV [--policy NAME] [--seconds S] [--seed N] [--video FILE] [--plot FILE]
-[--env-kwarg KEY=VALUE ...] [--json] [--quiet] [--trust]`` runs one episode (defaults:
-``pd_hold``, 10 s, seed 0) with a progress bar and prints a summary (survived, CoM error,
-max torque ratio, energy). ``--video`` writes an MP4 and a PNG of its middle frame beside
-it (or only a PNG of the last frame when the name ends in ``.png``); ``--plot`` writes a
-PNG of CoM and CoP over time; ``--trust`` allows an ``sb3:PATH`` checkpoint from outside
-the repository (a pickle can run code).
+[--env-kwarg KEY=VALUE ...] [--json] [--quiet] [--trust] [--force]`` runs one episode
+(defaults: ``pd_hold``, 10 s, seed 0) with a progress bar and prints a summary (survived,
+CoM error, max torque ratio, energy). ``--video`` writes an MP4 and a PNG of its middle
+frame beside it (``FILE`` with the suffix ``.png``), or only a PNG of the last frame when
+the name ends in ``.png``; ``--plot`` writes a PNG of CoM and CoP over time. Before the
+episode runs, ``run`` refuses (exit 2) an output path that already exists unless
+``--force`` (alias ``--overwrite``), and two outputs that would write the same file
+(``--video x.mp4 --plot x.png``); ``--trust`` allows an ``sb3:PATH`` checkpoint that is not
+tracked in this repository (a pickle can run code).
+
+Exit codes (every subcommand; :mod:`wbc_bench.scoring.errors`): 0 success, 1 ``score``
+below a bar, 2 bad input found before an episode ran, 3 a crash while episodes ran
+(``run``: an exception in the episode loop), 130 interrupted — see
+:data:`wbc_bench.scoring.commands.EXIT_CODES_HELP` and
+:func:`wbc_bench.scoring.commands.report_exception`.
 """
 
 from __future__ import annotations
@@ -23,7 +32,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-__all__ = ["main", "run_episode"]
+__all__ = ["main", "run_episode", "check_run_outputs", "video_outputs"]
 
 
 def _cmd_list(_: argparse.Namespace) -> int:
@@ -51,78 +60,117 @@ def _cmd_list(_: argparse.Namespace) -> int:
     return 0
 
 
+def video_outputs(video: str | None) -> list[Path]:
+    """The files ``--video FILE`` writes: FILE, and for a movie its frame ``FILE.png``."""
+    if not video:
+        return []
+    path = Path(video)
+    return [path] if path.suffix.lower() == ".png" else [path, path.with_suffix(".png")]
+
+
+def check_run_outputs(video: str | None, plot: str | None, force: bool = False) -> None:
+    """``ValueError`` if two outputs of ``run`` would write the same file, an output is a
+    directory or lies below a file, or (unless ``force``) an output already exists."""
+    from wbc_bench.scoring.commands import check_output_file
+
+    vids = video_outputs(video)
+    outs = [(f"--video {p}" if i == 0 else f"--video's frame PNG {p}", p) for i, p in enumerate(vids)]
+    outs += [(f"--plot {plot}", Path(plot))] if plot else []
+    seen: dict[Path, str] = {}
+    for what, p in outs:
+        check_output_file(p, what.rsplit(" ", 1)[0])
+        key = p.resolve()
+        if key in seen:
+            raise ValueError(f"{what} and {seen[key]} are the same file; choose other names")
+        seen[key] = what
+        if p.exists() and not force:
+            raise ValueError(f"{what}: the file exists; pass --force to overwrite it")
+
+
 def run_episode(env_id: str, policy: str, seconds: float, seed: int = 0, video: str | None = None,
                 fps: int = 30, progress: bool = True, env_kwargs: dict[str, Any] | None = None) -> dict[str, Any]:
-    """Run one episode and return its summary (and the recorded trajectory under ``"trace"``)."""
+    """Run one episode and return its summary (and the recorded trajectory under ``"trace"``).
+
+    Building the env and the policy raises as they do; an exception in the episode loop
+    (the policy, ``env.step``, rendering) is re-raised as
+    :class:`~wbc_bench.scoring.errors.EvaluationError` (``__cause__`` the original)."""
     import gymnasium as gym
     from tqdm import tqdm
 
     import wbc_bench  # noqa: F401  (registers the envs)
     from wbc_bench.controllers import make_policy
+    from wbc_bench.scoring.errors import EvaluationError
 
     kwargs = dict(env_kwargs or {})
     kwargs["episode_seconds"] = seconds
     if video:
         kwargs.setdefault("render_mode", "rgb_array")
     env = gym.make(env_id, **kwargs)
-    u = env.unwrapped
-    pol = make_policy(policy, env)
-    obs, info = env.reset(seed=seed)
-    pol.reset()
-    com0 = info["com_pos"].copy()
-    frames: list[np.ndarray] = []
-    frame_every = max(1, int(round(1.0 / (fps * u.dt))))
-    trace = {"time": [], "com": [], "cop": []}
-    feet = [u.contact_frame_names.index(n) for n in u.robot_spec.default_support]
-    ratio = e_abs = e_in = 0.0
-    term = trunc = False
-    steps = 0
-    with tqdm(total=u.max_steps, desc=f"{env_id} / {policy}", unit="step", disable=not progress,
-              mininterval=0.5) as bar:
-        while not (term or trunc):
-            obs, _, term, trunc, info = env.step(pol(obs))
-            steps += 1
-            ratio = max(ratio, info["tau_ratio_max"])
-            e_abs += info["energy_abs"]
-            e_in += info["energy_in"]
-            trace["time"].append(info["time"])
-            trace["com"].append(info["com_pos"])
-            fp = u.quantities.frame_pos()[feet]
-            fz = info["contact_wrench"][feet, 2]
-            cop = (fz[:, None] * (fp[:, :2] + info["cop"][feet])).sum(0) / max(fz.sum(), 1e-9)
-            trace["cop"].append(cop)
-            if video and steps % frame_every == 0:
+    try:
+        u = env.unwrapped
+        pol = make_policy(policy, env)
+        obs, info = env.reset(seed=seed)
+        pol.reset()
+        com0 = info["com_pos"].copy()
+        frames: list[np.ndarray] = []
+        frame_every = max(1, int(round(1.0 / (fps * u.dt))))
+        trace = {"time": [], "com": [], "cop": []}
+        feet = [u.contact_frame_names.index(n) for n in u.robot_spec.default_support]
+        ratio = e_abs = e_in = 0.0
+        term = trunc = False
+        steps = 0
+        with tqdm(total=u.max_steps, desc=f"{env_id} / {policy}", unit="step", disable=not progress,
+                  mininterval=0.5) as bar:
+            try:
+                while not (term or trunc):
+                    obs, _, term, trunc, info = env.step(pol(obs))
+                    steps += 1
+                    ratio = max(ratio, info["tau_ratio_max"])
+                    e_abs += info["energy_abs"]
+                    e_in += info["energy_in"]
+                    trace["time"].append(info["time"])
+                    trace["com"].append(info["com_pos"])
+                    fp = u.quantities.frame_pos()[feet]
+                    fz = info["contact_wrench"][feet, 2]
+                    cop = (fz[:, None] * (fp[:, :2] + info["cop"][feet])).sum(0) / max(fz.sum(), 1e-9)
+                    trace["cop"].append(cop)
+                    if video and steps % frame_every == 0:
+                        frames.append(env.render())
+                    bar.update(1)
+            except Exception as e:  # noqa: BLE001 - a crash of the episode, not a bad argument
+                key = f"{env_id}/seed{seed}"
+                raise EvaluationError(f"episode {key} crashed at step {steps + 1}: {type(e).__name__}: {e}",
+                                      key=key, cause_type=type(e).__name__) from e
+        com = np.array(trace["com"])
+        err = np.linalg.norm(com - com0, axis=1)
+        summary = {
+            "env": env_id, "policy": policy, "seed": seed, "env_kwargs": dict(env_kwargs or {}),
+            "survived": not term, "time": float(info["time"]),
+            "com_error_rms_m": float(np.sqrt(np.mean(err**2))), "com_error_max_m": float(err.max()),
+            "tau_ratio_max": float(ratio), "energy_abs_J": float(e_abs), "energy_in_J": float(e_in),
+            "clipped_actions": int(info["clip_count"]),
+        }
+        if video:
+            path = Path(video)
+            path.parent.mkdir(parents=True, exist_ok=True)
+            if not frames:
                 frames.append(env.render())
-            bar.update(1)
-    com = np.array(trace["com"])
-    err = np.linalg.norm(com - com0, axis=1)
-    summary = {
-        "env": env_id, "policy": policy, "seed": seed, "env_kwargs": dict(env_kwargs or {}),
-        "survived": not term, "time": float(info["time"]),
-        "com_error_rms_m": float(np.sqrt(np.mean(err**2))), "com_error_max_m": float(err.max()),
-        "tau_ratio_max": float(ratio), "energy_abs_J": float(e_abs), "energy_in_J": float(e_in),
-        "clipped_actions": int(info["clip_count"]),
-    }
-    if video:
-        path = Path(video)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        if not frames:
-            frames.append(env.render())
-        if path.suffix.lower() == ".png":
-            import imageio.v3 as iio
+            if path.suffix.lower() == ".png":
+                import imageio.v3 as iio
 
-            iio.imwrite(path, frames[-1])
-        else:
-            import imageio.v2 as imageio
+                iio.imwrite(path, frames[-1])
+            else:
+                import imageio.v2 as imageio
 
-            with imageio.get_writer(path, fps=fps, macro_block_size=8) as w:
-                for f in frames:
-                    w.append_data(f)
-            import imageio.v3 as iio
+                with imageio.get_writer(path, fps=fps, macro_block_size=8) as w:
+                    for f in frames:
+                        w.append_data(f)
+                import imageio.v3 as iio
 
-            iio.imwrite(path.with_suffix(".png"), frames[len(frames) // 2])
-        summary["video"] = str(path)
-    env.close()
+                iio.imwrite(path.with_suffix(".png"), frames[len(frames) // 2])
+            summary["video"] = str(path)
+    finally:
+        env.close()
     summary["trace"] = {k: np.asarray(v) for k, v in trace.items()}
     return summary
 
@@ -159,21 +207,27 @@ def _parse_env_kwargs(items: Sequence[str] | None) -> dict[str, Any]:
     for item in items or ():
         key, sep, value = item.partition("=")
         if not sep or not key.strip():
-            raise SystemExit(f"--env-kwarg {item!r}: expected KEY=VALUE")
+            raise ValueError(f"--env-kwarg {item!r}: expected KEY=VALUE")
         out[key.strip()] = yaml.safe_load(value)
     return out
 
 
 def _cmd_run(a: argparse.Namespace) -> int:
+    import gymnasium as gym
     from rich.console import Console
     from rich.table import Table
 
-    from wbc_bench.scoring.commands import apply_trust
+    import wbc_bench  # noqa: F401  (registers the envs)
+    from wbc_bench.scoring.commands import apply_trust, check_policy
 
     apply_trust(a)
+    env_kwargs = _parse_env_kwargs(a.env_kwarg)  # pre-flight: everything that needs no episode
+    gym.spec(a.env)
+    check_policy(a.policy)
+    check_run_outputs(a.video, a.plot, a.force)
 
     s = run_episode(a.env, a.policy, a.seconds, seed=a.seed, video=a.video, progress=not a.quiet,
-                    env_kwargs=_parse_env_kwargs(a.env_kwarg))
+                    env_kwargs=env_kwargs)
     if a.plot:
         plot_trace(s, a.plot)
     trace = s.pop("trace")
@@ -199,17 +253,25 @@ def _cmd_run(a: argparse.Namespace) -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="wbc-bench", description=__doc__.splitlines()[0].replace("``", "'"))
+    from wbc_bench.scoring.commands import EXIT_CODES_HELP, report_exception
+
+    p = argparse.ArgumentParser(prog="wbc-bench", description=__doc__.splitlines()[0].replace("``", "'"),
+                                epilog=EXIT_CODES_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = p.add_subparsers(dest="cmd", required=True)
     sub.add_parser("list", help="list the environments and reference policies").set_defaults(fn=_cmd_list)
-    r = sub.add_parser("run", help="run one episode of ENV with a policy")
+    r = sub.add_parser("run", help="run one episode of ENV with a policy",
+                       description="run one episode of ENV with a policy", epilog=EXIT_CODES_HELP,
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
     r.add_argument("env", help="environment id, e.g. wbc_bench/Stand-v0")
     r.add_argument("--policy", default="pd_hold",
                    help="registered policy name, module:Class or sb3:PATH (default: %(default)s)")
     r.add_argument("--seconds", type=float, default=10.0, help="episode length (simulated s)")
     r.add_argument("--seed", type=int, default=0)
-    r.add_argument("--video", default=None, help="write an MP4 (or .png) of the episode")
+    r.add_argument("--video", default=None, help="write an MP4 (or .png) of the episode; an MP4 also writes "
+                   "its middle frame as FILE with the suffix .png")
     r.add_argument("--plot", default=None, help="write a PNG plot of CoM and CoP")
+    r.add_argument("--force", "--overwrite", action="store_true", dest="force",
+                   help="overwrite existing --video/--plot files (default: refuse, exit 2)")
     r.add_argument("--json", action="store_true", help="print the summary as JSON")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     r.add_argument("--env-kwarg", action="append", default=[], metavar="KEY=VALUE",
@@ -225,13 +287,10 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     add_train_parser(sub)  # train (wbc_bench/baselines/; needs the rl extra)
     a = p.parse_args(argv)
-    import gymnasium as gym
-
     try:
         return a.fn(a)
-    except (ValueError, TypeError, KeyError, gym.error.Error) as e:
-        print(f"wbc-bench: error: {e}", file=sys.stderr)
-        return 2
+    except (Exception, KeyboardInterrupt) as e:  # noqa: BLE001 - every exception has its exit code
+        return report_exception(a.cmd, e)
 
 
 if __name__ == "__main__":

@@ -27,6 +27,12 @@ at the frame origin; ``grf`` is the resultant over the support feet with ``p`` i
 (:func:`~wbc_bench.scoring.pis.net_cop`) and ``t`` the free moment about the CoP. The
 input files need per-step trajectories: ``wbc-bench evaluate --save-trajectories DIR``.
 Joint angles are the robot's encoder readings (hinge angles, not Cardan angles).
+
+``DIR`` must be a new or empty directory; an existing non-empty one is refused
+(:class:`ExportError`) unless ``force=True`` (CLI ``--force``), which overwrites the
+files of the same names and leaves any other file in ``DIR`` as it is. A ``DIR`` that is
+an existing file (or lies below one) is always refused. Nothing is written before these
+checks and the reading of the results file pass.
 """
 
 from __future__ import annotations
@@ -42,7 +48,29 @@ import numpy as np
 from wbc_bench.scoring.pis import PERTURBATION_LABELS, PI_KEYS, net_cop
 from wbc_bench.scoring.results import atomic_write_text, read_results
 
-__all__ = ["export_eurobench", "pi_yaml", "to_isb", "EUROBENCH_NAMES"]
+__all__ = ["export_eurobench", "pi_yaml", "to_isb", "EUROBENCH_NAMES", "ExportError", "check_output_dir"]
+
+
+class ExportError(ValueError):
+    """An output directory that cannot or must not be written (names the path)."""
+
+
+def check_output_dir(out: str | Path, force: bool = False) -> Path:
+    """``out`` as a :class:`Path` if it can be the export directory: not an existing file,
+    no existing file among its parents, and (unless ``force``) not a non-empty directory."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise ExportError(f"--out {out}: is an existing file, not a directory")
+    for parent in out.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise ExportError(f"--out {out}: {parent} is an existing file, not a directory")
+            break
+    if out.is_dir() and not force and any(out.iterdir()):
+        raise ExportError(f"--out {out}: directory is not empty; choose a new directory or pass --force to "
+                          "overwrite the files of the same names")
+    return out
+
 
 #: PIs exported as one vector file each: name -> (label, source PI keys).
 VECTOR_PIS: dict[str, tuple[list[str], list[str]]] = {
@@ -109,12 +137,14 @@ def _yaml_value(v: Any) -> str:
     return json.dumps(v)
 
 
-def export_eurobench(results_path: str | Path, out_dir: str | Path, trajectories: str | Path | None = None) -> list[Path]:
-    """Write the EUROBENCH files of every episode of a results file; returns the run directories."""
+def export_eurobench(results_path: str | Path, out_dir: str | Path, trajectories: str | Path | None = None,
+                     force: bool = False) -> list[Path]:
+    """Write the EUROBENCH files of every episode of a results file; returns the run
+    directories. ``out_dir`` must be new or empty unless ``force`` (:func:`check_output_dir`)."""
     from wbc_bench.robot import TORO_HEIGHT, toro_like_spec
 
     res = read_results(results_path)
-    out = Path(out_dir)
+    out = check_output_dir(out_dir, force)
     subj = _slug(res["policy"])
     tdir = Path(trajectories) if trajectories else (Path(res["trajectories_dir"]) if res.get("trajectories_dir") else None)
     spec = toro_like_spec()

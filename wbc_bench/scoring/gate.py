@@ -1,9 +1,11 @@
 """``wbc-bench score``: the scoring table of a policy on a protocol, and a CI gate.
 
 ``--fail-under CATEGORY=VALUE`` (repeatable; ``overall=VALUE`` for the IQM) makes the
-command exit 1 when that score is below the bar, 0 when every bar is met; bad arguments
-(an unknown category, a malformed, out-of-range or repeated bar, a results file made by
-other sources) exit 2, an evaluation that crashed exits 3.
+command exit 1 when that score is below the bar, 0 when every bar is met; bad input (an
+unknown category, a malformed, out-of-range or repeated bar, a results file made by
+other sources, a baseline of another protocol or whose protocol hash does not match its
+content) exits 2 before any episode runs, an evaluation that crashed exits 3, an
+interrupted one 130 (:mod:`wbc_bench.scoring.errors`, :mod:`wbc_bench.scoring.commands`).
 
 ``--baseline FILE`` (a results file of the same protocol, e.g. the main branch's or
 another policy's) adds a relative gate: every category and the overall IQM must score at

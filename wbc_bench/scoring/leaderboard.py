@@ -12,6 +12,16 @@ Generated files (never edited by hand):
   distributions (strip plots).
 
 Only results of the same protocol (name and content hash) are compared in one table.
+
+Nothing in a results file is taken on trust: :func:`collect` recomputes every aggregate
+from the per-episode records (:func:`~wbc_bench.scoring.aggregate.aggregate`) and
+refuses a file whose stored ``aggregates`` differ from the recomputation (numbers within
+:data:`REL_TOL`/:data:`ABS_TOL`, NaN/None equal to NaN/None; :func:`first_difference`),
+or whose stored protocol hash
+differs from the hash of its stored protocol content
+(:func:`~wbc_bench.scoring.protocol.check_results_protocol`); the error names the file
+and the first differing field. :func:`write_leaderboard` refuses a missing results
+directory or one without any ``*.json`` file, and then writes nothing.
 """
 
 from __future__ import annotations
@@ -25,7 +35,11 @@ from typing import Any
 from wbc_bench.scoring.pis import PI_KEYS
 from wbc_bench.scoring.results import ResultsError, atomic_write_text, read_results, sanitize
 
-__all__ = ["collect", "render_markdown", "render_html", "write_leaderboard", "PI_COLUMNS", "policy_label"]
+__all__ = ["collect", "render_markdown", "render_html", "write_leaderboard", "PI_COLUMNS", "policy_label",
+           "verify_aggregates", "first_difference", "REL_TOL", "ABS_TOL"]
+
+#: Tolerance of the comparison of stored and recomputed aggregates (``math.isclose``).
+REL_TOL, ABS_TOL = 1e-9, 1e-12
 
 #: PIs shown in the tables: key -> (header, scale, format). Means over the category's episodes.
 PI_COLUMNS: dict[str, tuple[str, float, str]] = {
@@ -60,13 +74,83 @@ def policy_label(data: dict[str, Any]) -> str:
     return data["policy"] + (f" ({', '.join(f'{k}={v}' for k, v in sorted(ov.items()))})" if ov else "")
 
 
+def _is_number(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _missing(v: Any) -> bool:
+    """None or NaN (a results file stores NaN as null)."""
+    return v is None or (isinstance(v, float) and math.isnan(v))
+
+
+def _short(v: Any) -> str:
+    r = repr(v)
+    return r if len(r) <= 80 else r[:77] + "..."
+
+
+def first_difference(stored: Any, recomputed: Any, where: str = "aggregates") -> str | None:
+    """The first field where ``stored`` differs from ``recomputed`` (dotted path, both
+    values), or ``None``. Numbers compare within :data:`REL_TOL`/:data:`ABS_TOL`; None
+    and NaN equal each other; lists must have the same length. A mapping key present on
+    one side only is no difference (a field that another wbc-bench version adds or
+    drops): the pages show the recomputed values, so such a key cannot change them."""
+    if isinstance(recomputed, dict):
+        if not isinstance(stored, dict):
+            return f"{where}: stored {_short(stored)}, recomputed a mapping"
+        for k, v in recomputed.items():
+            if k in stored:
+                d = first_difference(stored[k], v, f"{where}.{k}")
+                if d:
+                    return d
+        return None
+    if isinstance(recomputed, list):
+        if not isinstance(stored, list) or len(stored) != len(recomputed):
+            return (f"{where}: stored {len(stored)} items, recomputed {len(recomputed)}" if isinstance(stored, list)
+                    else f"{where}: stored {_short(stored)}, recomputed a list")
+        for i, (a, b) in enumerate(zip(stored, recomputed)):
+            d = first_difference(a, b, f"{where}[{i}]")
+            if d:
+                return d
+        return None
+    if _missing(stored) and _missing(recomputed):
+        return None
+    if _is_number(stored) and _is_number(recomputed) and not _missing(stored) and not _missing(recomputed):
+        if math.isclose(float(stored), float(recomputed), rel_tol=REL_TOL, abs_tol=ABS_TOL):
+            return None
+    elif type(stored) is type(recomputed) and stored == recomputed:
+        return None
+    return f"{where}: stored {_short(stored)}, recomputed {_short(recomputed)}"
+
+
+def verify_aggregates(path: str | Path, data: dict[str, Any]) -> dict[str, Any]:
+    """The aggregates of a results document recomputed from its episodes; raises
+    :class:`ResultsError` naming ``path`` and the first differing field if the stored
+    ``aggregates`` disagree, or if the stored protocol hash does not match its content."""
+    from wbc_bench.scoring.aggregate import aggregate
+    from wbc_bench.scoring.protocol import check_results_protocol
+
+    if "aggregates" not in data:
+        raise ResultsError(f"{path}: corrupt results file (field 'aggregates' missing)")
+    check_results_protocol(path, data)
+    try:
+        agg = sanitize(aggregate(data["protocol"], data["episodes"]))
+    except (KeyError, TypeError, ValueError, IndexError, AttributeError) as e:
+        raise ResultsError(f"{path}: corrupt results file (its aggregates cannot be recomputed from its episodes: "
+                           f"{type(e).__name__}: {e})") from e
+    diff = first_difference(data["aggregates"], agg)
+    if diff:
+        raise ResultsError(f"{path}: stored aggregates differ from the ones recomputed from its episodes, first at "
+                           f"{diff} (edited, or written by another wbc-bench version: re-run wbc-bench evaluate)")
+    return agg
+
+
 def collect(results_dir: str | Path) -> list[dict[str, Any]]:
-    """All complete results files of a directory (``*.json``), validated; errors name the file."""
+    """All complete results files of a directory (``*.json``), validated, with their
+    aggregates recomputed from the episodes (:func:`verify_aggregates`); errors name the file."""
     out = []
     for p in sorted(Path(results_dir).glob("*.json")):
         data = read_results(p)
-        if "aggregates" not in data:
-            raise ResultsError(f"{p}: corrupt results file (field 'aggregates' missing)")
+        data["aggregates"] = verify_aggregates(p, data)
         data["_file"] = p.name
         data["_label"] = policy_label(data)
         out.append(data)
@@ -262,8 +346,15 @@ def render_html(results: list[dict[str, Any]]) -> str:
 
 def write_leaderboard(results_dir: str | Path = "leaderboard/results", md: str | Path = "leaderboard/LEADERBOARD.md",
                       html_path: str | Path = "leaderboard/index.html") -> list[dict[str, Any]]:
-    """Read every results file of ``results_dir`` and (atomically) write the Markdown and HTML pages."""
-    results = collect(results_dir)
+    """Read every results file of ``results_dir`` and (atomically) write the Markdown and
+    HTML pages. A missing directory, one without any ``*.json`` file or an invalid file
+    (:func:`collect`) is a :class:`ResultsError`, and nothing is written."""
+    d = Path(results_dir)
+    if not d.is_dir():
+        raise ResultsError(f"--results {d}: no such directory" if not d.exists() else f"--results {d}: not a directory")
+    if not any(d.glob("*.json")):
+        raise ResultsError(f"--results {d}: no results files (*.json) in it; nothing written")
+    results = collect(d)
     atomic_write_text(md, render_markdown(results, f"{Path(results_dir).as_posix()}/*.json"))
     atomic_write_text(html_path, render_html(results))
     return results

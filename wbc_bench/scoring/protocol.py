@@ -18,15 +18,24 @@ see :mod:`wbc_bench.ladders`), a subset of its levels and explicit seeds. Every
 A category may appear in at most one entry (its seeds are the runs of each of its
 levels). Errors name the file and the field (:class:`ProtocolError`).
 
+A protocol name (the ``name`` field, else the file stem, and a ``NAME`` given to
+:func:`load_protocol`) matches :data:`PROTOCOL_NAME_PATTERN` — letters, digits, ``_``,
+``.`` and ``-``, starting with a letter or digit, without ``..`` — because it names
+files (``tasks/protocols/<name>.yaml``, ``out/eval/<policy>_<name>.json``).
+
 The protocol's content hash (:attr:`Protocol.hash`) covers everything that determines
 the episodes (env ids, full env kwargs, seeds, level values, ``settle_s``), not file
-paths, so a changed ladder file changes the hash and a moved one does not.
+paths, so a changed ladder file changes the hash and a moved one does not. A results
+file stores everything the hash covers (its ``protocol`` header and the task fields of
+its episodes), so :func:`results_protocol_hash` recomputes it from the file alone and
+:func:`check_results_protocol` refuses a file whose stored hash does not match.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -34,9 +43,18 @@ from typing import Any
 import yaml
 
 from wbc_bench.ladders import Ladder, LadderError, load_ladder, tasks_dir
+from wbc_bench.scoring.results import ResultsError
 
 __all__ = ["ProtocolError", "EpisodeTask", "CategorySpec", "Protocol", "load_protocol", "available_protocols",
-           "protocols_dir"]
+           "protocols_dir", "PROTOCOL_NAME_PATTERN", "check_protocol_name", "protocol_hash", "results_protocol_hash",
+           "check_results_protocol", "TASK_FIELDS"]
+
+#: A protocol name: it names files, so no path separators and no ``..``.
+PROTOCOL_NAME_PATTERN = r"[A-Za-z0-9][A-Za-z0-9_.-]*"
+_NAME_RE = re.compile(PROTOCOL_NAME_PATTERN + r"\Z")
+
+#: The fields of an episode record that come from its :class:`EpisodeTask` (and enter the hash).
+TASK_FIELDS = ("key", "category", "env", "level", "level_value", "seed", "env_kwargs", "settle_s")
 
 
 class ProtocolError(ValueError):
@@ -148,15 +166,71 @@ def _seeds(path: str, fld: str, v: Any) -> tuple[int, ...]:
     return tuple(v)
 
 
+def check_protocol_name(name: Any, where: str | None = None) -> str:
+    """``name`` if it is a safe protocol name (:data:`PROTOCOL_NAME_PATTERN`, no ``..``),
+    else :class:`ProtocolError` (prefixed with ``where``, e.g. the file and field)."""
+    if not isinstance(name, str) or not _NAME_RE.match(name) or ".." in name:
+        raise ProtocolError(f"{where + ': ' if where else ''}invalid protocol name {name!r}: a protocol name names "
+                            f"files, so it must match {PROTOCOL_NAME_PATTERN} without '..' "
+                            "(letters, digits, '_', '.', '-')")
+    return name
+
+
 def _canonical_hash(obj: Any) -> str:
     text = json.dumps(obj, sort_keys=True, separators=(",", ":"), default=str)
     return "sha256:" + hashlib.sha256(text.encode()).hexdigest()
+
+
+def protocol_hash(name: str, settle_s: float, bootstrap_reps: int, bootstrap_seed: int,
+                  categories: dict[str, dict[str, Any]], episodes: list[dict[str, Any]]) -> str:
+    """The content hash of a protocol.
+
+    Args:
+        categories: per category its :meth:`CategorySpec.to_dict` (``description`` is ignored).
+        episodes: the :meth:`EpisodeTask.to_dict` of every episode, in protocol order
+            (only :data:`TASK_FIELDS` are used).
+    """
+    content = {"name": name, "settle_s": settle_s, "bootstrap": [bootstrap_reps, bootstrap_seed],
+               "categories": {c: {k: v for k, v in s.items() if k != "description"} for c, s in categories.items()},
+               "episodes": [{k: e[k] for k in TASK_FIELDS} for e in episodes]}
+    return _canonical_hash(content)
+
+
+def results_protocol_hash(header: dict[str, Any], episodes: list[dict[str, Any]]) -> str | None:
+    """The protocol hash recomputed from a results file's ``protocol`` header and episode
+    records (stored in protocol order), or ``None`` when a field it needs is missing."""
+    try:
+        boot = header["bootstrap"]
+        cats = header["categories"]
+        if not isinstance(cats, dict) or not all(isinstance(s, dict) for s in cats.values()):
+            return None
+        if not all(isinstance(e, dict) and all(k in e for k in TASK_FIELDS) for e in episodes):
+            return None
+        return protocol_hash(header["name"], header["settle_s"], boot["reps"], boot["seed"], cats, episodes)
+    except (KeyError, TypeError):
+        return None
+
+
+def check_results_protocol(path: str | Path, data: dict[str, Any]) -> None:
+    """Refuse (:class:`~wbc_bench.scoring.results.ResultsError` naming ``path``) a results
+    document whose stored protocol hash differs from the one recomputed from its stored
+    protocol content and episode tasks (when computable), or whose ``n_episodes`` is not
+    its episode count."""
+    header, episodes = data["protocol"], data["episodes"]
+    n = header.get("n_episodes")
+    if n is not None and n != len(episodes):
+        raise ResultsError(f"{path}: field 'protocol.n_episodes': {n!r}, but the file has {len(episodes)} episodes")
+    h = results_protocol_hash(header, episodes)
+    if h is not None and h != header["hash"]:
+        raise ResultsError(f"{path}: field 'protocol.hash': stored {header['hash']}, but its stored protocol and "
+                           f"episode tasks hash to {h} (the file was edited)")
 
 
 def load_protocol(name_or_path: str | Path) -> Protocol:
     """Load and validate a protocol by name (``tasks/protocols/<name>.yaml``) or path."""
     p = Path(name_or_path)
     if p.suffix not in (".yaml", ".yml"):
+        check_protocol_name(str(name_or_path))  # (or a path to a .yaml file)
         p = protocols_dir() / f"{name_or_path}.yaml"
         if not p.exists():
             raise FileNotFoundError(f"no protocol {name_or_path!r}; available: {available_protocols()}")
@@ -176,6 +250,7 @@ def load_protocol(name_or_path: str | Path) -> Protocol:
     name = data.get("name", p.stem)
     if not isinstance(name, str) or not name:
         raise _fail(path, "name", "must be a non-empty string")
+    check_protocol_name(name, f"{path}: field 'name'" + ("" if "name" in data else " (default: the file stem)"))
     desc = data.get("description")
     if not isinstance(desc, str) or not desc:
         raise _fail(path, "description", "required non-empty string")
@@ -251,9 +326,7 @@ def load_protocol(name_or_path: str | Path) -> Protocol:
                 episodes.append(EpisodeTask(cat, ladder.env, n, ladder.level(n).value, s, kw, settle))
         categories[cat] = CategorySpec(cat, ladder.env, ladder.description, ladder.parameter, ladder.unit,
                                        tuple((n, ladder.level(n).value) for n in chosen), seeds)
-    content = {"name": name, "settle_s": settle, "bootstrap": [reps, bseed],
-               "categories": {c: {k: v for k, v in s.to_dict().items() if k != "description"}
-                              for c, s in categories.items()},
-               "episodes": [t.to_dict() for t in episodes]}
+    h = protocol_hash(name, settle, reps, bseed, {c: s.to_dict() for c, s in categories.items()},
+                      [t.to_dict() for t in episodes])
     return Protocol(name=name, description=desc, categories=categories, episodes=tuple(episodes), settle_s=settle,
-                    bootstrap_reps=reps, bootstrap_seed=bseed, path=path, hash=_canonical_hash(content))
+                    bootstrap_reps=reps, bootstrap_seed=bseed, path=path, hash=h)
