@@ -36,3 +36,79 @@ class CrashingPolicy:
 
     def __call__(self, obs):
         raise RuntimeError("a bug in the policy")
+
+
+# -- policies for the worker-failure tests (tests/test_scoring_workers.py) ---------------------------
+# They behave like ``pd_hold`` in the test process (pid ``$WBC_TEST_MAIN_PID``) and misbehave on
+# their first action in any other process (a spawned local worker or a Ray worker).
+
+
+def in_worker() -> bool:
+    """True in a process other than the test process (``$WBC_TEST_MAIN_PID``)."""
+    import os
+
+    main_pid = os.environ.get("WBC_TEST_MAIN_PID")
+    return main_pid is not None and os.getpid() != int(main_pid)
+
+
+class _PDHold:
+    def __init__(self, env):
+        self.env = env
+        self.inner = make_policy("pd_hold", env)
+        self.first = True
+
+    def reset(self):
+        self.inner.reset()
+
+    def misbehave(self, obs):
+        """Called on the first action in a worker; returns an action or None."""
+
+    def __call__(self, obs):
+        if self.first:
+            self.first = False
+            if in_worker():
+                act = self.misbehave(obs)
+                if act is not None:
+                    return act
+        return self.inner(obs)
+
+
+class KilledAlwaysPolicy(_PDHold):
+    """pd_hold whose first action in a worker process SIGKILLs that process."""
+
+    def misbehave(self, obs):
+        import os
+        import signal
+
+        os.kill(os.getpid(), signal.SIGKILL)
+
+
+class KilledOncePolicy(_PDHold):
+    """pd_hold that SIGKILLs its worker process once: on its first action in a worker, if
+    the file ``$WBC_TEST_KILL_MARKER`` does not exist yet (it creates it, atomically)."""
+
+    def misbehave(self, obs):
+        import os
+        import signal
+
+        try:
+            os.close(os.open(os.environ["WBC_TEST_KILL_MARKER"], os.O_CREAT | os.O_EXCL | os.O_WRONLY))
+        except (KeyError, FileExistsError):
+            return None
+        os.kill(os.getpid(), signal.SIGKILL)
+
+
+class RaisesInWorkerPolicy(_PDHold):
+    """pd_hold that raises RuntimeError on its first action in a worker process."""
+
+    def misbehave(self, obs):
+        raise RuntimeError("a bug in the policy, in a worker")
+
+
+class NaNInWorkerPolicy(_PDHold):
+    """pd_hold whose first action in a worker process is NaN (env.step raises ValueError)."""
+
+    def misbehave(self, obs):
+        import numpy as np
+
+        return np.full(self.env.action_space.shape, np.nan)
