@@ -58,7 +58,8 @@ PI_COLUMNS: dict[str, tuple[str, float, str]] = {
 CAVEATS = [
     "Simulation only (MuJoCo 1 kHz, TORO-like model, not DLR's TORO); numbers are not hardware numbers.",
     "Category score = fraction of the protocol's ladder levels *not failed* under the DYSTURBANCE rule "
-    "(a level fails when >= 30 % of its seeds fall). Overall = interquartile mean (IQM) of the category "
+    "(a level fails when >= 30 % of its seeds fall; a run whose physics diverged counts as a fall and is "
+    "counted in the 'diverged' column). Overall = interquartile mean (IQM) of the category "
     "scores; with < 4 categories the IQM is the plain mean.",
     "95 % CIs: stratified bootstrap over seeds within each (category, level), percentile method, seeded "
     "(see each results file). Few seeds give wide or degenerate ([x, x]) intervals.",
@@ -217,13 +218,13 @@ def render_markdown(results: list[dict[str, Any]], source: str = "leaderboard/re
             L += ["", f"### Category `{c}`", "",
                   f"{spec.get('description', '')} — env `{spec['env']}`, ladder parameter `{spec['parameter']}` "
                   f"({spec['unit']}).", ""]
-            hdr = ["policy", "score", "95 % CI", f"max survived ({spec['unit']})", "fall rate"]
+            hdr = ["policy", "score", "95 % CI", f"max survived ({spec['unit']})", "fall rate", "diverged"]
             hdr += [h for h, _, _ in PI_COLUMNS.values()]
             rows = []
             for r in sorted(rs, key=lambda r: (-(r["aggregates"]["categories"][c]["score"] or 0.0), r["_label"])):
                 a = r["aggregates"]["categories"][c]
                 row = [f"`{r['_label']}`", _f(a["score"], ".3f"), _ci(a["ci95"]), _f(a["max_survived"], "g"),
-                       _f(a["fall_rate"], ".2f")]
+                       _f(a["fall_rate"], ".2f"), str(a["n_diverged"])]
                 row += [_f(a["pis"][k]["mean"], fmt, sc) for k, (_, sc, fmt) in PI_COLUMNS.items()]
                 rows.append(row)
             L += _md_table(hdr, rows)
@@ -317,8 +318,8 @@ D.groups.forEach((g,gi)=>{
     const spec=P.categories[c];
     sec.appendChild(el('h3',{},'Category '+c));
     sec.appendChild(el('p',{'class':'note'},(spec.description||'')+' \u2014 env '+spec.env+', parameter '+spec.parameter+' ('+spec.unit+').'));
-    const hdr=['policy','score','95 % CI','max survived ('+spec.unit+')','fall rate'].concat(Object.values(D.pi_columns).map(x=>x[0]));
-    sec.appendChild(table(hdr, pols.map(p=>{ const a=p.categories[c]; return {policy:p.label, cells:[p.label, fmt(a.score,'.3f'), ci(a.ci95), fmt(a.max_survived,'g'), fmt(a.fall_rate,'.2f')].concat(Object.entries(D.pi_columns).map(([k,v])=>fmt(a.pi_means[k], v[2], v[1])))}; }), 'category'));
+    const hdr=['policy','score','95 % CI','max survived ('+spec.unit+')','fall rate','diverged'].concat(Object.values(D.pi_columns).map(x=>x[0]));
+    sec.appendChild(table(hdr, pols.map(p=>{ const a=p.categories[c]; return {policy:p.label, cells:[p.label, fmt(a.score,'.3f'), ci(a.ci95), fmt(a.max_survived,'g'), fmt(a.fall_rate,'.2f'), String(a.n_diverged)].concat(Object.entries(D.pi_columns).map(([k,v])=>fmt(a.pi_means[k], v[2], v[1])))}; }), 'category'));
     const lvh=['policy'].concat(spec.levels.map(l=>l.name+' ('+fmt(l.value,'g')+')'));
     sec.appendChild(table(lvh, pols.map(p=>{ const m={}; p.categories[c].levels.forEach(l=>m[l.name]=l); return {policy:p.label, cells:[p.label].concat(spec.levels.map(l=>fmt(m[l.name].fall_rate,'.2f')+' '+m[l.name].status))}; }), 'levels'));
     const dist=el('div',{'class':'plots'}); sec.appendChild(dist);
