@@ -13,8 +13,8 @@ and acceleration). Learned agents see the command in the observation key ``com_t
 (6,): the desired CoM position relative to the stance origin (the soles' midpoint of the
 ``stand`` keyframe, world-aligned) and its desired velocity. Not its error: desired minus
 actual CoM would hand the agent the true CoM state, noise-free, without
-``privileged=True`` (until session 13 it did); its own CoM is for it to estimate from
-the sensors, as the reference controllers do.
+``privileged=True``; its own CoM is for it to estimate from the sensors, as the
+reference controllers do.
 
 Arguments (besides :class:`~wbc_bench.envs.base.EnvConfig`)
     ============== ======= ========== ===========================================

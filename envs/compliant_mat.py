@@ -17,7 +17,8 @@ What it models
     touch it (one sphere per tile, radius a/2, top at the tile top; ~36 under a sole).
     A foot therefore *sinks* in proportion to its load and *tilts locally*, and the heel,
     toe or an edge lifts off once the CoP leaves the middle of the sole. ``shear=False``
-    gives the Winkler bed of independent columns of the earlier versions. Below the
+    gives a Winkler bed of independent columns (with ``stiffness=250`` it sinks about as
+    far as the default bed, see below). Below the
     tiles lies a rigid bottom (the densified foam, below the tiles' lowest reach at 80 %
     compression); the rest of the mats is rigid (static boxes with the mats' top
     surface) and only matters for falls. Tiles never collide with each other; only the
@@ -26,19 +27,19 @@ What it models
     us); a knee or hand falling into the patch reaches its rigid bottom. Tiles, bottom
     and mats count as ground for the fall check.
 
-    Why the shear layer (session 8, measured): a Winkler bed underestimates how hard it
+    Why the shear layer (measured): a Winkler bed underestimates how hard it
     is to roll a narrow sole on a thick layer. Its roll-to-vertical stiffness ratio is
     b^2/12 (7.5e-4 m^2 for the 9.5 cm wide sole); an elastic half-space's is ~5e-3 m^2
     (rocking vs vertical stiffness of a 2.2:1 rectangular footing). On the Winkler bed
-    at E = 250 kPa (16 Nm/rad of roll per sole) MCB's feet had a 2.4 Hz in-phase roll
+    at E = 250 kPa (16 Nm/rad of roll per sole) MCB's feet have a 2.4 Hz in-phase roll
     mode, unstable without joint friction (+-20 deg) and a ~2.5 deg stick-slip limit
     cycle with the 0.3 Nm ankle friction, which MCB-PC's group-motion estimate (6.75)
-    read as CoM motion (~0.9 cm per deg): E6's MCB-PC fell at 13 s and E7's 0.2 J y tank
-    emptied within 1.5 s. The Pasternak bed at the same static sink has 4.4x the roll and
+    reads as CoM motion (~0.9 cm per deg): E6's MCB-PC falls at 13 s and E7's 0.2 J y
+    tank empties within 1.5 s. The Pasternak bed at the same static sink has 4.4x the roll and
     2x the pitch stiffness of a sole (static model, ``tests/test_compliant_mat.py``); MCB's
     feet on it stay within 0.55 deg (1.2 deg without joint friction), and the calibrated
     modulus E = 70 kPa lies in the range of real 20 kg/m^3 foam (30-100 kPa), where the
-    Winkler bed needed 250 kPa to sink the thesis' 1-4 cm.
+    Winkler bed needs 250 kPa to sink the thesis' 1-4 cm.
 
     Numerics: a tile moves max(10 g, 0.7 c dt, (k + 8 G_p) dt^2) (:func:`tile_mass`; 27 g
     at the default; the 2.5 cm x 2.5 cm x 24 cm foam column itself weighs 3 g). MuJoCo integrates the joint damping
@@ -75,8 +76,8 @@ What it models
     for 375 N per foot, both feet: 1.59 cm), a rigid foot-sized block of 38.2 kg sinks
     1.44 cm (the bed's static model: 1.39 cm), one of 20 kg 0.77 cm (:func:`static_sink`,
     tested) — in the 1-4 cm of the thesis' photographs. The damping acts on the columns
-    only (eta as for the Winkler bed, whose vertical mode under the robot had a damping
-    ratio of ~0.7: "dead" landing mats).
+    only (the Winkler bed's eta, whose vertical mode under the robot has a damping ratio
+    of ~0.7: "dead" landing mats).
 
     Initial state: the tiles under the soles start pre-compressed to the static sink of
     an even load (half the simulated robot's weight per foot on the mats) and the robot
@@ -102,8 +103,8 @@ Reference
     Thesis 6.1.3 Fig. 6.5 (E3: both feet on mats, kick from the left; MCB survives),
     6.4.5 Fig. 6.11 (E6: left foot on mats, right on a pedestal; MCB oscillates with a
     growing amplitude on the hardware — not reproduced here: with the right foot on the
-    rigid pedestal MCB stands still on the mats, as it did on the Winkler bed of earlier
-    versions down to E = 120 kPa and eta = 5 kPa s),
+    rigid pedestal MCB stands still on the mats, as it does on the Winkler bed
+    (``shear=False``) down to E = 120 kPa and eta = 5 kPa s),
     Fig. 6.12 (E7); EUROBENCH / Torricelli et al. (2015) "compliant terrain" (static
     environment, thesis Fig. 10.1).
 
@@ -139,9 +140,7 @@ Info keys added
     now (N, world frame), ``mat_stiffness`` (kPa), ``mat_thickness`` (m).
 
 Version history
-    v0 — initial version. Session 8 (same id, the physics changed): the Pasternak shear
-    layer is on by default and E recalibrated from 250 to 70 kPa (``shear=False,
-    stiffness=250`` gives the earlier bed).
+    v0 — initial version.
 """
 
 from __future__ import annotations

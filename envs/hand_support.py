@@ -11,8 +11,8 @@ thesis can replace the right foot by the hand. ``handle_pos`` / ``palm_heading``
 the handle elsewhere (the arm's posture by inverse kinematics): E10's reproduction also
 uses one at the end of the stretched arm, ``handle_pos=(0.05, -0.72, 1.10),
 palm_heading=-90``, where the optimum of MCB-ACT's potential moves the thesis' 6.6 cm
-towards the hand (:func:`wbc_bench.experiments.run_e10`). ``support="wall"`` keeps the first
-version of this env: the hand pressed sideways against a vertical wall at shoulder
+towards the hand (:func:`wbc_bench.experiments.run_e10`). ``support="wall"`` gives the
+other support: the hand pressed sideways against a vertical wall at shoulder
 height (the scene of E1, :class:`~wbc_bench.envs.thesis_scenes.HandWallScene`); a
 sideways normal force is bounded only by the feet's friction, so a controller that
 optimises the support wrench (MCB-ACT) leans far into the wall.
@@ -79,12 +79,7 @@ Termination: the common fall check with the right hand an allowed contact; the r
 foot may touch the ground again (it is an allowed contact) — success is measured by
 ``right_foot_height`` and survival.
 
-Version history: v0 — first released with the wall (now ``support="wall"``); the
-handle of Fig. 6.17 became the default before any leaderboard result used this env.
-Session 15 (still v0, no committed results use it): phase 1's touch (the hand's setpoint
-moves onto the support and presses 5 N before the switch; before, the palm hovered
-2.5 mm above the handle and met it only after the switch); ``handle_pos``,
-``palm_heading``, ``handle_shift`` added with defaults that keep the scene.
+Version history: v0 — initial version.
 """
 
 from __future__ import annotations

@@ -50,14 +50,13 @@ Info keys added
 
 Contacts: exact friction (elliptic cones, frictional impedance 100x the normal one;
 :func:`~wbc_bench.envs.stance.use_exact_friction`). With MuJoCo's default soft pyramidal
-friction the soles crept forward 3.5-4.8 mm under a 25 N s push (0.4-1.6 mm now; MCB,
-seeds 0-3), and that creep moved the support forward: MCB's critical impulse is ~0.25 N s
-(1 %) lower with exact friction (seeds 0-3: 30.75 / 29.75 / 29.5 / 28.75 N s, bisected;
-pd_hold 24.1-24.4 N s either way). Session 13.
+friction the soles creep forward 3.5-4.8 mm under a 25 N s push (0.4-1.6 mm with exact
+friction; MCB, seeds 0-3), and that creep moves the support forward: MCB's critical impulse
+is ~0.25 N s (1 %) lower with exact friction (seeds 0-3: 30.75 / 29.75 / 29.5 / 28.75 N s,
+bisected; pd_hold 24.1-24.4 N s either way).
 
 Version history
-    v0 — initial version; session 13: exact friction, the J30 level replaced by J28 and
-    J32 (J30 lay on MCB's threshold for most seeds).
+    v0 — initial version.
 """
 
 from __future__ import annotations

@@ -58,8 +58,7 @@ Info keys added
     push also the ``push_*`` keys of Push-v0.
 
 Version history
-    v0 — initial version; the optional push (default off) added later, quiet stance
-    unchanged.
+    v0 — initial version.
 """
 
 from __future__ import annotations

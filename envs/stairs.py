@@ -9,10 +9,9 @@ the stance foot, unload and swing the other foot onto the next tread, place it, 
 support, then the other foot) through the trajectory interface with its contact plan
 (Table 6.2 + ``TaskTrajectory.support``), which MCB follows; learned agents see the
 staircase in the observation key ``stairs`` (3,: the first riser's x relative to the
-stance origin, the step height, the step depth), a map of the terrain. (Until session 13
-it held the true CoM x, the lower foot's height and the steps climbed: ground truth
-without ``privileged=True``; the robot has to localise itself on the map from its
-sensors.)
+stance origin, the step height, the step depth), a map of the terrain. It holds no
+ground truth (no true CoM position, foot height or count of the steps climbed): the
+robot has to localise itself on the map from its sensors.
 
 Arguments (besides :class:`~wbc_bench.envs.base.EnvConfig`)
     ================ ====== ======= =============================================
@@ -227,9 +226,9 @@ class StairsEnv(MultiContactBalanceEnv):
         L = c.n_steps * c.step_depth
         slope = math.atan2(c.n_steps * c.step_height, L)
         x_mid = self.first_riser_x + L / 2 - 0.2
-        # the nose line z = h (1 + (x - x_riser) / depth) at the bar's middle (until session
-        # 13 the bar sat 0.286 h lower than documented: its middle was moved back by 0.2 m
-        # without following the slope)
+        # the nose line z = h (1 + (x - x_riser) / depth) at the bar's middle, which sits 0.2 m
+        # behind the flight's middle: its height follows the slope there, so the bar is
+        # rail_height above the nose line along its whole length
         z_mid = c.rail_height + c.step_height * (1.0 + (x_mid - self.first_riser_x) / c.step_depth)
         half = 0.5 * math.hypot(L + 0.6, c.n_steps * c.step_height)
         q = np.zeros(4)

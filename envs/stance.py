@@ -159,8 +159,8 @@ def set_root_in_key(model: mujoco.MjModel, key: int, root_pos) -> None:
 
 def use_exact_friction(model: mujoco.MjModel, noslip_iterations: int = 0, impratio: float | None = None) -> None:
     """Contact options of the scenes whose task is a sustained tangential contact load
-    (the one place that sets them: slopes, the ridge, the platforms, the rocker, the
-    body-sway plate, the stairs).
+    (the one place that sets them: quiet stance, pushes, slopes, the ridge, the platforms,
+    the rocker, the body-sway plate, the stairs).
 
     * elliptic friction cones: MuJoCo's default pyramidal cone of condim 3 bounds
       |f_t1| + |f_t2| <= mu f_n in the contact's (arbitrarily oriented) tangent axes, so
@@ -176,7 +176,7 @@ def use_exact_friction(model: mujoco.MjModel, noslip_iterations: int = 0, imprat
       its 15 deg stop under MCB: 0.04 mm/s). The alternative, noslip iterations
       (``noslip_iterations=2``: 0.01-0.03 mm/s), costs ~25 us more per physics step
       (1.54-1.65 x Stand-v0's raw step against 0.96-1.02 x with impratio 100, measured on
-      Slope, Ridge and Rocker); the stairs keep them (see ``envs/stairs.py``).
+      Slope, Ridge and Rocker); the stairs use them (see ``envs/stairs.py``).
     """
     model.opt.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
     model.opt.noslip_iterations = int(noslip_iterations)

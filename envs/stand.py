@@ -12,8 +12,7 @@ Contacts: exact friction (elliptic cones, frictional impedance 100x the normal o
 friction-critical scenes: MuJoCo's default soft pyramidal friction lets a loaded sole
 creep.
 
-Version history: v0 — initial version; session 13: exact friction (before: MuJoCo's
-default contact options).
+Version history: v0 — initial version.
 """
 
 from __future__ import annotations

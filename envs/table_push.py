@@ -16,8 +16,8 @@ forces' moment about the feet exceeds what the feet's CoP can take at a fixed Co
 
 Learned agents see the hand targets relative to the stance origin (the soles' midpoint,
 world-aligned) in the observation key ``hand_target`` (6,: left xyz, right xyz): the
-command. (Until session 13 relative to the hands: their true positions, noise-free,
-without ``privileged=True``.)
+command. Not relative to the hands: that would hand the agent their true positions,
+noise-free, without ``privileged=True``.
 
 Arguments (besides :class:`~wbc_bench.envs.base.EnvConfig`)
     ================ ====== ======= =============================================

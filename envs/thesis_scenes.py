@@ -170,8 +170,8 @@ class BoxLiftScene(MultiContactBalanceEnv):
                            friction=self.cfg.table_friction, rgba=(0.45, 0.35, 0.25, 1))
         for side in ("left", "right"):
             # the grasp is the weld below; the forearm capsules (radius 4 cm) reach 2.4-3.9 cm
-            # into the box's sides in the E2 posture, and their contacts shoved the arms (the
-            # hands sat 4-6 cm off their setpoints while the human still held the box)
+            # into the box's sides in the E2 posture, and their contacts would shove the arms
+            # (the hands 4-6 cm off their setpoints while the human still holds the box)
             for body in (f"{side}_forearm", f"{side}_hand"):
                 ex = spec.add_exclude()
                 ex.bodyname1, ex.bodyname2 = "box", body

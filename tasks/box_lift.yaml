@@ -13,8 +13,8 @@
 # the env ends the episode as a failure once the box is 10 cm low (``drop_height``).
 # MCB-ACT leans back instead (its CoP stays within 6 cm); from 55 kg its arms are at
 # their limit too (elbows at 40 Nm), so the top levels test the arms as much as the
-# balance. Measured after session 7's fix of the box colliding with the forearms (their
-# penetration contacts had carried part of the load: MCB then "held" 57.5 kg).
+# balance. The box does not collide with the forearms (envs/thesis_scenes.py): their
+# penetration contacts would carry part of the load (MCB would "hold" 57.5 kg).
 env: wbc_bench/BoxLift-v0
 description: >-
   a box of growing mass handed into both hands (thesis E8: 25 kg; EUROBENCH bearing

@@ -3,7 +3,7 @@ description: >-
   both feet on the default gym mats (Pasternak tile bed: foam columns with a shear layer,
   E = 70 kPa, eta = 15 kPa s, 24 cm; static sink 1.8 cm) and a kick from the left (a
   lateral force on the torso towards -y, 0.1 s at t = 1 s) of growing impulse; thesis E3
-  (Fig. 6.5), EUROBENCH compliant terrain. Measured (session 8), seed 0, 4 s episodes:
+  (Fig. 6.5), EUROBENCH compliant terrain. Measured, seed 0, 4 s episodes:
   pd_hold falls already without a kick (K0, at 2.05 s: its feet tilt over on the foam);
   MCB (estimated state) survives K0-K5 (E3 = 6 N s: the left foot's commanded f_z at f_min
   = 50 N, measured down to 21 N), falls at K7 (3.1 s, a sole tilted beyond max_foot_tilt

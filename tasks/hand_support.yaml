@@ -11,8 +11,8 @@
 #   P25    25 N s   falls at  9.9 s  survives
 #   P30    30 N s   falls at  9.8 s  falls at 11.0 s
 # Forward (0 deg) and sideways (90 / 270 deg) pushes of 20 N s leave MCB standing.
-# History: the first ladder grew the lift height (5-30 cm) and was saturated: MCB and
-# MCB-ACT survived every level (the lift height is not what makes E10 hard).
+# Why a push and not the lift height: MCB and MCB-ACT survive lifts of 5-30 cm, so a
+# lift-height ladder would be saturated (the lift height is not what makes E10 hard).
 env: wbc_bench/HandSupport-v0
 description: >-
   switch the right hand (palm down on a handle) to support, lift the right foot 5 cm,

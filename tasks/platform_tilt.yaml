@@ -1,5 +1,5 @@
-# PlatformTilt-v0 ladder. Outcomes measured with seed 0, 4 s episodes (times re-measured
-# in session 7 with the impratio-100 friction, the outcomes unchanged):
+# PlatformTilt-v0 ladder. Outcomes measured with seed 0, 4 s episodes (exact friction:
+# elliptic cones, impratio 100; see envs/stance.py):
 #   level  amplitude  MCB                  pd_hold
 #   A2      2 deg     survives             survives
 #   A4      4 deg     survives (default)   falls at 3.43 s

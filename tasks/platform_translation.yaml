@@ -1,5 +1,5 @@
-# PlatformTranslation-v0 ladder. Outcomes measured with seed 0, 4 s episodes (times
-# re-measured in session 7 with the impratio-100 friction, the outcomes unchanged):
+# PlatformTranslation-v0 ladder. Outcomes measured with seed 0, 4 s episodes (exact
+# friction: elliptic cones, impratio 100; see envs/stance.py):
 #   level  displacement  peak accel.   MCB                  pd_hold
 #   D10    0.10 m        0.58 m/s^2    survives             survives
 #   D20    0.20 m        1.15 m/s^2    survives             survives

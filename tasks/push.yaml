@@ -1,6 +1,6 @@
 # Push-v0 ladder. Outcomes measured with seeds 0-3, 4 s episodes (torque mode, MCB with
 # the estimated base state; pd_hold = joint PD + gravity compensation; exact friction,
-# session 13; see envs/push.py):
+# see envs/push.py):
 #   level  impulse   MCB (seeds 0-3)                 pd_hold (seeds 0-3)
 #   J10    10 N s    survives                         survives
 #   J20    20 N s    survives                         survives
@@ -9,8 +9,8 @@
 #   J32    32 N s    falls at 2.57-2.92 s             falls at 2.61-2.63 s
 #   J35    35 N s    falls at 2.37-2.53 s             falls at 2.49-2.51 s
 #   J45    45 N s    falls at 2.07-2.20 s             falls at 2.23-2.24 s
-# MCB's threshold (bisected): 30.75 / 29.75 / 29.5 / 28.75 N s for seeds 0-3 (until session
-# 13 the ladder had J30 there, where the outcome depended on the seed); pd_hold's 24.1-24.4.
+# MCB's threshold (bisected): 30.75 / 29.75 / 29.5 / 28.75 N s for seeds 0-3 (J28 and J32
+# bracket it: a level at 30 N s would depend on the seed); pd_hold's 24.1-24.4.
 env: wbc_bench/Push-v0
 description: >-
   one forward push (+x) on the pelvis origin, rectangular force profile of 0.1 s at

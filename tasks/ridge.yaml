@@ -1,5 +1,5 @@
 # Ridge-v0 ladder. Outcomes measured with seed 0, 4 s episodes (plates inclined 30 deg;
-# times re-measured in session 7 with the impratio-100 friction, the outcomes unchanged):
+# exact friction: elliptic cones, impratio 100; see envs/stance.py):
 #   level  friction  MCB                  pd_hold
 #   MU080  0.8       survives             survives
 #   MU060  0.6       survives             survives

@@ -1,7 +1,7 @@
 # Slope-v0 ladder: facing uphill on a rigid inclined plane (ground_friction 1.0), pushed
 # downhill (backwards) on the pelvis with 20 N s (0.1 s) at t = 1 s, 4 s episodes.
-# Outcomes measured with seed 0 (torque mode, MCB with the estimated base state; times
-# re-measured in session 7 with the impratio-100 friction, the outcomes unchanged):
+# Outcomes measured with seed 0 (torque mode, MCB with the estimated base state; exact
+# friction: elliptic cones, impratio 100; see envs/stance.py):
 #   level  angle     MCB                  pd_hold
 #   S00     0 deg    survives             survives
 #   S05     5 deg    survives             falls at 3.17 s

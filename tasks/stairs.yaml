@@ -10,7 +10,8 @@
 #   H20    20 cm    falls                                falls at 18.5 s
 # With the rear foot's toe-off (toe_off=0.35, E18) MCB+ climbs one step of 5-18 cm, and
 # 18 cm also with the left hand on the rail (rail_support, rail_offset 0.45, rail_height 0.95).
-# (Re-measured after the feet's default distribution and noslip friction, session 5.)
+# (All with the env's defaults: the feet's default weight distribution, feet_default, and
+# elliptic friction cones with 2 noslip iterations.)
 env: wbc_bench/Stairs-v0
 description: >-
   one step of growing height (28 cm deep), quasi-static step-to climb without toe-off

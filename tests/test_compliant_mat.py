@@ -214,8 +214,8 @@ def test_mcb_feet_stay_level_on_the_default_foam_even_without_joint_friction():
 
 @pytest.mark.slow
 def test_mcb_foot_roll_mode_of_the_winkler_bed():
-    """Why the shear layer: on the Winkler bed of earlier versions (``shear=False``, 250 kPa,
-    the same static sink) MCB's feet have a 2.4 Hz roll mode that is unstable without
+    """Why the shear layer: on a Winkler bed (``shear=False``, 250 kPa, the same static
+    sink) MCB's feet have a 2.4 Hz roll mode that is unstable without
     joint friction (measured +-20 deg) and damped by a stiffer eta = 50 kPa s (0.02 deg);
     with the default 0.3 Nm ankle friction it is a 2.8 deg stick-slip limit cycle."""
     winkler = dict(shear=False, stiffness=250.0)

@@ -573,7 +573,7 @@ def test_plot_support_polygon_draws_polygon_trajectories_and_contacts(config_han
 
 def test_nearly_degenerate_sum_with_a_point_contact_hand_builds():
     """Regression (E10, HandSupport-v0 seed 0 at the hand switch): feet + a point-contact
-    hand whose Minkowski sum made Qhull stop with a "wide merge" topology error and
+    hand whose Minkowski sum makes Qhull stop with a "wide merge" topology error and
     cdd fail (or crash); Qhull's fallback options give the polyhedron, verified against
     its generators, with the same feasible set as a 0.1 um shifted input."""
     from wbc_bench.contacts import PointContact, RectangularContact
@@ -664,11 +664,11 @@ print(P.n_facets, int(P.contains(np.array([0.0, 0.0, mg, 0.0, 0.0, 0.0]))),
 
 
 def test_sideways_pushing_hand_does_not_abort_the_conversion():
-    """Regression (session 10): feet + a point-contact hand whose normal is horizontal (the
-    handle pushes it sideways, 1.2 m up): cdd's double description gave a wrong 13-row
-    H-representation on which its LP-based canonicalisation corrupted the heap and aborted
-    the process (free(): invalid next size). Full-dimensional results are now reduced to
-    their facets by incidence with the generators; the polyhedron builds (in a
+    """Regression: feet + a point-contact hand whose normal is horizontal (the handle
+    pushes it sideways, 1.2 m up): cdd's double description gives a wrong 13-row
+    H-representation on which its LP-based canonicalisation corrupts the heap and aborts
+    the process (free(): invalid next size). Full-dimensional results are therefore
+    reduced to their facets by incidence with the generators; the polyhedron builds (in a
     subprocess, so that a regression fails this test instead of killing the run), holds
     the standing wrench, and the hand's push lets the CoM lean towards the handle (25 cm
     to that side, beyond the right sole's edge at 14 cm, is supported) but not beyond

@@ -293,7 +293,7 @@ def test_fused_velocity_filter_equals_the_low_pass():
 def test_feet_in_toe_off_or_release_stay_out_of_the_base_estimation():
     """5.2: a foot in toe-off or being released has no weight in the base estimate until
     it is anchored again — also when another contact's transition ends and the weights
-    are rebuilt (regression: the rebuild gave such a foot its weight back)."""
+    are rebuilt (the rebuild must not give such a foot its weight back)."""
     env = gym.make("wbc_bench/Stand-v0")
     pol = make_policy("mcb", env)
     obs, _ = env.reset(seed=0)

@@ -145,10 +145,10 @@ def test_e9_short_mcb_act_leans_forward_when_pushing():
 def test_e8_mcb_act_keeps_the_cop_nearer_the_centre_than_mcb():
     """E8 (25 kg handover): measured (seed 0) feet-CoP shift MCB 6.8 cm, MCB-ACT 0.9 cm
     with the CoM -7.5 cm (thesis: -10 cm, CoP centred); with the hands carried along, CoM
-    -6.5 cm, CoP 0.3 cm, lateral drift 0.3 cm. (Before session 7 removed the collisions of
-    the box with the forearms — their penetration contacts pushed the arms and carried
-    part of the load — MCB-ACT moved its CoM -3.9 cm with the CoP 2.8 cm off, and the
-    carried variant drifted 7.9 cm sideways.)"""
+    -6.5 cm, CoP 0.3 cm, lateral drift 0.3 cm. (The box does not collide with the forearms:
+    their penetration contacts would push the arms and carry part of the load, and with
+    them MCB-ACT moves its CoM -3.9 cm with the CoP 2.8 cm off, the carried variant
+    drifting 7.9 cm sideways.)"""
     from wbc_bench.experiments import run_e8
 
     r = run_e8()
@@ -165,8 +165,8 @@ def test_e8_mcb_act_keeps_the_cop_nearer_the_centre_than_mcb():
 
 def test_optimal_com_is_found_wherever_the_robot_stands(act_on_stand):
     """The optimum's search is bounded around the contacts, not the world origin: the
-    same foot 5 m away gives the same sole centre, 5 m away (regression: the LP's box was
-    |x|, |y| <= 2 m about the origin, so it returned (2.0, 0.74) with a warning)."""
+    same foot 5 m away gives the same sole centre, 5 m away (an LP box of |x|, |y| <= 2 m
+    about the origin would return (2.0, 0.74) with a warning)."""
     from wbc_bench.feasibility import feasible_wrench_polyhedron
 
     _, pol = act_on_stand
@@ -195,8 +195,8 @@ def test_control_potential_restores_the_com_on_one_foot(act_on_stand):
     xy = pol.optimal_com(st.mass, *none, polys=(P,))
     _, _, H = pol.potential(st.mass, xy, *none, poly=P)
     _, _, H2 = pol.potential(st.mass, pol.optimal_com(st.mass, *none), *none)  # both feet
-    # measured: one foot 0.40x the two feet's trace (eigenvalues 28 / 59 vs 68 / 146); with the
-    # fixed d_min = 50 N of sessions 6-12 ~1e-30 (linear: no restoring stiffness on one foot)
+    # measured: one foot 0.40x the two feet's trace (eigenvalues 28 / 59 vs 68 / 146); with a
+    # fixed d_min = 50 N ~1e-30 (linear: no restoring stiffness on one foot)
     assert np.trace(H) > 0.1 * np.trace(H2)
     assert np.all(np.linalg.eigvalsh(H) > 0.0)  # restoring in every horizontal direction
     # each polyhedron has its own d_min: half its nearest face's distance at the optimum

@@ -69,8 +69,8 @@ def test_group_motion_step_gravity_switching_uses_the_previous_sigma(f_cpl_z, ri
     """(6.81), (6.82): the decision uses P_GM^cpl = -vbar^T F_cpl with F_cpl = F_res -
     sigma_g m g0 and the sigma_g the previous cQP ran with (its wrench is F_res). Support
     sinking at 1 cm/s, sigma_prev = 1: P_z = 0.01 F_cpl,z = +-0.1 W, so the z setpoint
-    rides only for F_cpl,z > 0 — (regression: with this tick's sigma_g = 0 it was 0.01
-    (m g + F_cpl,z) = 7.6 W and rode either way); this tick's sigma_g is 0 (P_GM^g > 0)."""
+    rides only for F_cpl,z > 0 — (with this tick's sigma_g = 0 it would be 0.01
+    (m g + F_cpl,z) = 7.6 W and ride either way); this tick's sigma_g is 0 (P_GM^g > 0)."""
     from wbc_bench.controllers.mcb_pc import _group_motion_step
 
     m = 76.4
@@ -129,7 +129,7 @@ def test_tank_arguments_are_validated():
         make_policy("mcb_pc", env, tank_init=(1.0, 2.0))
     with pytest.raises(ValueError, match=">= 0"):
         make_policy("mcb_pc", env, tank_init=(-1.0,) * 6)
-    with pytest.raises(ValueError, match="must not exceed the capacities"):  # was clipped silently on tick 1
+    with pytest.raises(ValueError, match="must not exceed the capacities"):  # not clipped silently
         make_policy("mcb_pc", env, tank_init=(5.0,) * 6, tank_max=(1.0,) * 6)
     with pytest.raises(ValueError, match="passivity_law"):
         make_policy("mcb_pc", env, passivity_law="total")
@@ -379,7 +379,8 @@ def test_e7_sideways_shift_stays_small_and_the_robot_stands(e7):
     """Thesis: after the y tank empties "the CoM and the CoP move 1.1 cm to the side.
     However, the stance of the robot is wide enough": the robot stands. Measured: the
     CoM's largest sideways shift 0.17 cm in the 12 s (1.4 cm over 40 s); on the Winkler
-    foam of earlier versions it grew to 3.6 cm and the robot fell at 5.8 s."""
+    foam (``shear=False``, 250 kPa, ideal sensors) it grows to 3.6 cm and the robot falls
+    at 5.8 s."""
     assert e7.survived
     assert _row(e7, "max |CoM y shift|") < 2.2  # cm, 2x the thesis' 1.1 cm
 
@@ -452,8 +453,8 @@ def test_e6_mcb_oscillation_grows(e6):
 def test_e6_mcb_pc_survives_the_first_seconds(e6):
     """E6, 5 s: MCB-PC (tanks empty) stands (measured over 20 s: it stands, CoM peak-to-
     peak 0.36 / 0.15 cm x / y with the sensor noise, 3.1 / 2.0 cm with ideal sensors; on
-    the Winkler foam of earlier versions it fell at 13.1 s, and with the per-tick switch,
-    before the sliding-mode discretisation of (6.93), at 3.2 s)."""
+    the Winkler foam with ideal sensors it falls at 13.1 s, and with a per-tick switch
+    instead of the sliding-mode discretisation of (6.93) at 3.2 s)."""
     p = e6.trace["results"]["MCB-PC"]
     assert not p["fell"]
     assert np.max(p["com_ptp"]) < 0.6  # cm (measured 0.18 cm in these 5 s)
@@ -500,9 +501,9 @@ def test_e6_mcb_pc_scalar_law_stands_on_the_mats():
 
 @pytest.mark.slow
 def test_e6_mcb_pc_falls_on_the_winkler_bed():
-    """The cause of the earlier E6 failure (``run_e6`` docstring): on the Winkler foam of
-    earlier versions (``shear=False``, 250 kPa: a sole's roll stiffness 4.4x below the
-    Pasternak bed's at the same sink) MCB-PC with empty tanks rides the rolling mat foot,
+    """Why E6 needs the shear layer (``run_e6`` docstring): on the Winkler foam
+    (``shear=False``, 250 kPa: a sole's roll stiffness 4.4x below the Pasternak bed's at
+    the same sink) MCB-PC with empty tanks rides the rolling mat foot,
     drifts and falls (measured 13.1 s); on the default foam it stands (test above)."""
     from wbc_bench.experiments import run_e6
 

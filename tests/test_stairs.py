@@ -107,7 +107,7 @@ def test_mcb_plus_climbs_one_5cm_step():
     assert plan_off[0] > 5e-3 and drift[0] == 0.0
     # torque steps: the stance foot's default load (lever rule, 6.108) steps to the full
     # weight at the start of a release (6.7.3 fades it): 11.4 Nm in one tick, measured;
-    # fading it flips the marginal 18 cm rail climbs (session 13), so it stays for now
+    # fading it flips the marginal 18 cm rail climbs, so it steps
     assert dtau[0] < 15.0
 
 

@@ -572,8 +572,8 @@ def _multi_contact_problems(n, seed=0):
 
 @pytest.mark.parametrize("backend", EXACT_BACKENDS)
 def test_point_contact_problems_never_fall_back(backend):
-    """Regression: with the equalities of (3.44) as pairs of opposite inequalities, daqp
-    (primal_tol 1e-9) failed on 18 % and quadprog on 98 % of these problems. As two-sided
+    """Why two-sided rows: with the equalities of (3.44) as pairs of opposite inequalities,
+    daqp (primal_tol 1e-9) fails on 18 % and quadprog on 98 % of these problems. As two-sided
     rows (equalities) every one is solved and satisfies the one-sided model rows."""
     qp = None
     W = np.tile(np.r_[np.full(3, 1e-3), np.full(3, 1e-2)], 4)
@@ -595,7 +595,7 @@ def test_point_contact_problems_never_fall_back(backend):
 def test_list_form_update_drops_the_lower_bounds_of_a_stacked_one():
     """A stacked update with two-sided rows (lb_contact), then a list-form update (one-sided
     A_i F_i <= b_i, 6.111) with the hands switched to interaction (b_i -> inf, 6.7.2): no
-    lower bound of the first update survives (regression: the list branch kept them)."""
+    lower bound of the first update survives (the list branch must drop them too)."""
     p = next(_multi_contact_problems(1))
     qp = WrenchDistributionQP(4, p["rows"], 25)
     W = np.tile(np.r_[np.full(3, 1e-3), np.full(3, 1e-2)], 4)

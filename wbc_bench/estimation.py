@@ -252,8 +252,8 @@ class ImuFilter:
     towards the measured quaternion with time constant ``tau`` (s). An IMU's orientation
     output is such a fused estimate; white noise on each 1 kHz sample (the env's
     ``sensor_noise``) otherwise reaches the base orientation, and through it the CoM
-    compliance, unfiltered (measured on Stand-v0: it was most of MCB's contact-wrench
-    chatter, see ``benchmarks/bench_noise.py``).
+    compliance, unfiltered (measured on Stand-v0: unfiltered, it is most of MCB's
+    contact-wrench chatter, see ``benchmarks/bench_noise.py``).
 
     Args:
         dt: sample time (s).

@@ -250,7 +250,7 @@ def run_e4(amplitude: float = 0.06, ramp: float = 5.0, hold: float = 10.0, seed:
     the hold and the CoP excitation (RMS of the combined CoP of the feet beyond the
     commanded 1/3 Hz component).
 
-    Amplitude sweep (session 7, seed 0, ramp 5 s, hold 10 s; ``run_e4(amplitude=A)``):
+    Amplitude sweep (seed 0, ramp 5 s, hold 10 s; ``run_e4(amplitude=A)``):
     at 8 cm MCB does *not* fall (thesis: falls at ~5.1 s) — max CoM error 5.2 cm, CoP
     excitation 1.49 mm — and MCB+ tracks with 0.69 cm (thesis 0.9 cm), excitation 1.00
     mm (-33 %); at 10 cm both stand (MCB error 6.4 cm: it lags and never reaches the
@@ -315,7 +315,7 @@ def run_e5(pivot_offset: float = -0.30, flip_angle_deg: float = 10.8, flips: int
     MCB-PC's setpoints; MCB's energy also for the flip durations ``sweep``.
 
     The thesis' board is flipped by hand; the speed is not given. MCB's net energy
-    depends on it (session 14, seed 0): +2.5 / +1.2 / +0.2 / -0.6 / -1.4 J for flips of
+    depends on it (seed 0): +2.5 / +1.2 / +0.2 / -0.6 / -1.4 J for flips of
     0.3 / 0.4 / 0.6 / 1.0 / 2.0 s (the sign changes between 0.6 and 1.0 s), while MCB-PC
     drains -30 / -27 / -24 J at 0.4 / 0.6 / 2.0 s. The injection is the active element
     (6.76): the CoM compliance is referenced to the world, and the board moves the CoM
@@ -328,8 +328,8 @@ def run_e5(pivot_offset: float = -0.30, flip_angle_deg: float = 10.8, flips: int
     because it gives the thesis' signs - MCB injects energy (seeds 0-5: +1.2 to +2.7 J),
     MCB-PC drains it - with a margin: at 0.5 s MCB's gain is only +0.5 J, with a 9 deg flip
     +0.4 J. MCB's +11.4 J on the hardware is ~5-10x what it injects here; neither a 2-6
-    ms actuation delay nor the env's sensor noise changes its -1.0 to -1.2 J at 2 s flips
-    (earlier sessions used 2 s flips)."""
+    ms actuation delay nor the env's sensor noise changes its -1.0 to -1.2 J at 2 s
+    flips."""
     from wbc_bench.controllers.mcb import MCB
     from wbc_bench.controllers.mcb_pc import MCBPC
 
@@ -402,84 +402,74 @@ def run_e6(seconds: float = 20.0, seed: int = 0, progress: bool = False, settle:
     MCB-PC (``make_policy`` defaults: tanks empty) standing quietly for ``seconds``, with
     the env's realistic sensor noise ``sensor_noise`` (default 1, as in :func:`run_e7`:
     the hardware's sensors are noisy; 0 = ideal sensors, the setting of the paragraphs
-    before session 12 below).
+    below that say so).
     Measured per controller after ``settle`` s: whether it stands, the peak-to-peak of the
     CoM position x / y (cm) and of the left sole's roll / pitch (deg, its normal vs the
     vertical), the same in the first and the last window of ``min(5 s, half the run)``
     (growth = last / first) and the CoM's drift between the two windows. Thesis: MCB
     oscillates with a growing amplitude (2.6 cm, 10 deg) and is unstable; MCB-PC stays
-    bounded.
+    bounded. ``mat_kwargs`` go to ``CompliantMat-v0`` (e.g. ``stiffness`` in kPa).
 
-    Measured (seed 0, 20 s, default mats): MCB stands still (CoM peak-to-peak 1.0 / 0.25
-    mm, left foot roll / pitch 0.03 / 0.01 deg, decaying: last / first window 0.6): the
-    thesis' growing oscillation is *not* reproduced. MCB-PC (tanks empty) does not
-    oscillate either but drifts monotonically towards the pedestal (-y) while the left
-    foot rolls over, and falls at 3.2 s (left sole tilt > 40 deg), also with the base
-    estimated from the right foot only (and with the true base state). With the
-    sliding-mode discretisation of (6.93) (session 7, ``MCBPC._passivity_control``)
-    MCB-PC survives longer but still drifts (x -3.6 cm, y +3.0 cm between the first and
-    last 5 s) and falls at 13.1 s: the thesis' bounded MCB-PC is not reproduced. ``mat_kwargs`` go to ``CompliantMat-v0`` (e.g.
-    ``stiffness`` in kPa).
+    Measured with the defaults (Pasternak foam, sensor noise 1): MCB-PC stands and stays
+    bounded — seed 0 over 20 s: CoM peak-to-peak 0.36 / 0.15 cm, growth 0.13 (tilt 0.23),
+    drift 0.2 cm; seed 0 over 40 s: CoM peak-to-peak 0.38 / 0.15 cm, first / last 5 s
+    0.31 / 0.03 cm (x), mat-foot tilt 0.44 -> 0.13 deg, offset 0.34 cm at 30 s; seed 1
+    over 30 s: 0.86 / 1.12 cm (a ~1 cm wander in the first 10 s), last 5 s 0.06 / 0.05
+    cm, tilt 1.9 -> 0.08 deg — the thesis' outcome. The noise makes the per-DoF
+    group-motion power change sign, so the setpoints ride back and forth instead of one
+    way (slow test ``test_e6_mcb_pc_with_sensor_noise_stays_bounded``).
 
-    Why MCB-PC falls (diagnosed in session 7, seed 0, default mats): the left sole rolls
-    on the foam (the bed's roll stiffness under one sole is only ~16 Nm/rad, and the cQP
-    puts a good part of the CoM's moment on the ankle torques), and the weighted mean
-    support twist of (6.75) reads half of that roll as a rotation of the whole support
-    group about the soles: at 1.25 s the sole rolls at 0.25 rad/s, the mean twist has
-    omega_x = 0.12 rad/s and, at the CoM 0.95 m above, v_y = -0.12 m/s. (6.93) lets the
-    y setpoint ride along with it (P_GM,y > 0), the CoM follows towards the pedestal,
-    the ankle moment on the mat foot grows, the sole rolls further: a positive feedback
-    whose loop gain (CoM height / 2) x d(roll)/d(CoM shift) is far above 1 on soft
-    foam. With the per-tick switch (before the sliding-mode discretisation) the scalar
-    reading of (6.91) (one test on the summed P_GM, all six DoFs ride) fell as well (3.6
-    s, towards the mats), as did a 100x heavier torque weight in Q_sup (5.0 s,
-    forwards). Mat stiffness sweep (MCB-PC, 14-20 s or until the fall): 250 / 350 kPa
-    fall at 13.1 / 15.0 s; 500 kPa stands 20 s but wanders (CoM y range 3.6 cm), 700 kPa
-    2.1 cm, 1000 kPa 0.3 mm (slow test ``test_e6_mcb_pc_stands_on_stiffer_mats``); with
-    the per-tick switch 100-1000 kPa fell within 2.5-4.7 s and 1500 kPa stood. MCB
-    stands from 30 kPa up (at 30 / 60 kPa with the left sole sunk at 8 / 28 deg, CoM y
-    range 1.8 cm, 10 s). (All of this paragraph: the Winkler bed of earlier versions,
-    now ``shear=False``.)
-
-    Session 8, the Pasternak foam (the default: shear layer, 70 kPa; roll stiffness of a
-    sole 4.4x the Winkler bed's at the same sink), 20 s, seed 0: MCB stands still (CoM
-    peak-to-peak 0.9 / 0.1 mm, decaying); **MCB-PC stands the 20 s** (thesis: bounded),
+    Pasternak foam, ideal sensors (``sensor_noise=0``), seed 0: MCB stands still (CoM
+    peak-to-peak 0.9 / 0.1 mm, decaying): the thesis' growing oscillation is *not*
+    reproduced; **MCB-PC stands the 20 s** (thesis: bounded),
     CoM peak-to-peak 3.1 / 2.0 cm, drift -2.0 / +1.5 cm between the first and last 5 s,
     but its sideways motion grows (y 0.28 -> 0.85 cm, the mat foot's roll 0.35 -> 2.5
-    deg: strict slow xfail ``test_e6_mcb_pc_stays_bounded_for_20_s``). With the env's
-    sensor noise (``sensor_noise=1.0``) MCB-PC stays bounded and calm: CoM 0.36 / 0.15
-    cm, growth 0.13 (tilt 0.23), drift 0.2 cm. On the Winkler bed MCB-PC still falls
-    (slow test ``test_e6_mcb_pc_falls_on_the_winkler_bed``).
+    deg: strict slow xfail ``test_e6_mcb_pc_stays_bounded_for_20_s``). Run on beyond the
+    20 s (default estimation) MCB-PC falls at 29.1 s. From 2 s on, the x, y, rx and ry
+    setpoint DoFs ride in every tick (their own P_GM,k > 0 throughout): setpoint offset x
+    / y -1.8 / +0.4 cm at 10 s, -3.4 / +1.6 cm at 20 s, -6.5 / +3.6 cm at 27 s, ry -1.0 /
+    -1.9 / -3.6 deg, the mat sole's roll from +2.5 deg (mean, 2-7 s) to -9 deg (22-27 s)
+    — a slow drift, like the thesis' own E7 x drift to the front and fall once the x tank
+    is empty, not an oscillation. With the base estimated from the right foot only (the
+    thesis' E6 setting) it falls at 27.3 s. (6.91) read literally
+    (``passivity_law="scalar"``: one decision on the total P_GM, all six DoFs ride) falls
+    at 3.0 s (right-foot estimation: 6.0 s): the weight's P_GM,z = -vbar_z m g dominates
+    the total, so every downward stroke of the mat foot makes all DoFs ride, and the
+    sole's roll in the mean twist (6.75) carries the CoM sideways (slow xfail
+    ``test_e6_mcb_pc_scalar_law_stands_on_the_mats``).
 
-    Session 11, run on beyond the 20 s (seed 0, default mats and estimation): MCB-PC falls
-    at 29.1 s. From 2 s on, the x, y, rx and ry setpoint DoFs ride in every tick (their
-    own P_GM,k > 0 throughout): setpoint offset x / y -1.8 / +0.4 cm at 10 s, -3.4 / +1.6
-    cm at 20 s, -6.5 / +3.6 cm at 27 s, ry -1.0 / -1.9 / -3.6 deg, the mat sole's roll from
-    +2.5 deg (mean, 2-7 s) to -9 deg (22-27 s) — a slow drift, like the thesis' own E7
-    x drift to the front and fall once the x tank is empty, not an oscillation. With the
-    base estimated from the right foot only (the thesis' E6 setting) it falls at 27.3 s.
-    (6.91) read literally (``passivity_law="scalar"``: one decision on the total P_GM,
-    all six DoFs ride) falls at 3.0 s (right-foot estimation: 6.0 s): the weight's
-    P_GM,z = -vbar_z m g dominates the total, so every downward stroke of the mat foot
-    makes all DoFs ride, and the sole's roll in the mean twist (6.75) carries the CoM
-    sideways (slow xfail ``test_e6_mcb_pc_scalar_law_stands_on_the_mats``). All of this
-    paragraph: ideal sensors (``sensor_noise=0``).
+    Winkler bed (``shear=False``, 250 kPa; a sole's roll stiffness 4.4x below the
+    Pasternak bed's at the same sink), ideal sensors, seed 0, 20 s: MCB stands still (CoM
+    peak-to-peak 1.0 / 0.25 mm, left foot roll / pitch 0.03 / 0.01 deg, decaying: last /
+    first window 0.6). MCB-PC does not oscillate either but drifts (x -3.6 cm, y +3.0 cm
+    between the first and last 5 s) and falls at 13.1 s (slow test
+    ``test_e6_mcb_pc_falls_on_the_winkler_bed``). Why: the left sole rolls on the foam
+    (the bed's roll stiffness under one sole is only ~16 Nm/rad, and the cQP puts a good
+    part of the CoM's moment on the ankle torques), and the weighted mean support twist
+    of (6.75) reads half of that roll as a rotation of the whole support group about the
+    soles: at 1.25 s the sole rolls at 0.25 rad/s, the mean twist has omega_x = 0.12
+    rad/s and, at the CoM 0.95 m above, v_y = -0.12 m/s. (6.93) lets the y setpoint ride
+    along with it (P_GM,y > 0), the CoM follows towards the pedestal, the ankle moment on
+    the mat foot grows, the sole rolls further: a positive feedback whose loop gain (CoM
+    height / 2) x d(roll)/d(CoM shift) is far above 1 on soft foam. Mat stiffness sweep
+    (MCB-PC, 14-20 s or until the fall): 250 / 350 kPa fall at 13.1 / 15.0 s; 500 kPa
+    stands 20 s but wanders (CoM y range 3.6 cm), 700 kPa 2.1 cm, 1000 kPa 0.3 mm (slow
+    test ``test_e6_mcb_pc_stands_on_stiffer_mats``). MCB stands from 30 kPa up (at 30 /
+    60 kPa with the left sole sunk at 8 / 28 deg, CoM y range 1.8 cm, 10 s).
 
-    Session 12, the default since: with the env's sensor noise (``sensor_noise=1``)
-    MCB-PC stands and stays bounded — seed 0 over 40 s: CoM peak-to-peak 0.38 / 0.15 cm,
-    first / last 5 s 0.31 / 0.03 cm (x), mat-foot tilt 0.44 -> 0.13 deg, offset 0.34 cm
-    at 30 s; seed 1 over 30 s: 0.86 / 1.12 cm (a ~1 cm wander in the first 10 s), last 5
-    s 0.06 / 0.05 cm, tilt 1.9 -> 0.08 deg — the thesis' outcome. The noise makes the
-    per-DoF group-motion power change sign, so the setpoints ride back and forth instead
-    of one way (slow test ``test_e6_mcb_pc_with_sensor_noise_stays_bounded``).
-
-    The per-tick switch: tested on the previous tick's wrench as it stands, the
-    unit-delayed switching of (6.93) toggled every tick while the y setpoint rode
-    (ride fraction 0.50, 1999 toggles in 2 s): riding adds the damping D_c v_cd (549
-    Ns/m x 0.06 m/s) to the commanded wrench, which flipped the sign of the P_GM,y that
-    the next tick saw, and the commanded horizontal support force jumped by 52-66 N per
-    tick. ``tests/test_mcb_pc.py::test_mcb_pc_support_wrench_does_not_chatter`` checks
-    that it no longer does (now 5e-6 N per tick)."""
+    Why (6.93) is discretised as a sliding mode (``MCBPC._passivity_control``): a
+    per-tick switch, tested on the previous tick's wrench as it stands, toggles every
+    tick while the y setpoint rides (ride fraction 0.50, 1999 toggles in 2 s): riding
+    adds the damping D_c v_cd (549 Ns/m x 0.06 m/s) to the commanded wrench, which flips
+    the sign of the P_GM,y that the next tick sees, and the commanded horizontal support
+    force jumps by 52-66 N per tick. On the Winkler bed (ideal sensors, seed 0) MCB-PC
+    with that switch drifts monotonically towards the pedestal (-y) while the left foot
+    rolls over and falls at 3.2 s (left sole tilt > 40 deg), also with the base estimated
+    from the right foot only (and with the true base state); the scalar reading of
+    (6.91) falls as well (3.6 s, towards the mats), as does a 100x heavier torque weight
+    in Q_sup (5.0 s, forwards); at 100-1000 kPa it falls within 2.5-4.7 s and stands at
+    1500 kPa. ``tests/test_mcb_pc.py::test_mcb_pc_support_wrench_does_not_chatter``
+    checks that the sliding mode does not chatter (5e-6 N per tick)."""
     env_kwargs = {"sensor_noise": sensor_noise, **mat_kwargs}
     r = {name: _e6_episode(pol, seconds, settle, seed, progress, env_kwargs)
          for name, pol in (("MCB", "mcb"), ("MCB-PC", "mcb_pc"))}
@@ -538,19 +528,19 @@ def run_e7(seconds: float = 40.0, tanks: tuple[float, float, float] = (3.0, 0.2,
     most before the x tank empties, the CoM's drift once the x tank is empty, and when
     the robot falls (if it does, within ``seconds``).
 
-    Measured on the Winkler foam of earlier versions (``shear=False``, 250 kPa, no sensor
-    noise; seed 0, the sliding-mode discretisation of (6.93) of session 7): MCB-PC = MCB bit for bit until the y tank empties at 1.5 s (thesis 5 s); 1 s later
-    CoM and CoP have moved 0.6 cm sideways (thesis 1.1 cm), but the ride along keeps
-    growing (3.6 cm before the x tank empties at 4.2 s; thesis 25 s) and the robot falls
-    at 5.8 s, sideways (CoM y -10.7 cm, x -2.5 cm; the thesis' robot stood until the x
-    tank emptied and fell to the front). Seeds 1, 2: the y tank empties within 0.05 s,
-    2.9-3.0 cm after 1 s, the x tank at 1.2-1.3 s, then the CoM drifts 7-8 cm to the
-    front and the robot falls. (Before session 7, with the per-tick toggling switch: 1.1
-    cm after 1 s, 4.6 cm, x tank 3.7 s, fell sideways at 4.8 s.) MCB itself keeps a small
-    roll oscillation of the feet going on these mats that injects ~0.1-0.3 W into the y
-    group motion.
+    Measured on the Winkler foam (``shear=False``, 250 kPa, no sensor noise; seed 0, the
+    sliding-mode discretisation of (6.93)): MCB-PC = MCB bit for bit until the y tank
+    empties at 1.5 s (thesis 5 s); 1 s later CoM and CoP have moved 0.6 cm sideways
+    (thesis 1.1 cm), but the ride along keeps growing (3.6 cm before the x tank empties
+    at 4.2 s; thesis 25 s) and the robot falls at 5.8 s, sideways (CoM y -10.7 cm, x -2.5
+    cm; the thesis' robot stood until the x tank emptied and fell to the front). Seeds 1,
+    2: the y tank empties within 0.05 s, 2.9-3.0 cm after 1 s, the x tank at 1.2-1.3 s,
+    then the CoM drifts 7-8 cm to the front and the robot falls. (With a per-tick
+    toggling switch instead, see :func:`run_e6`: 1.1 cm after 1 s, 4.6 cm, x tank 3.7 s,
+    falls sideways at 4.8 s.) MCB itself keeps a small roll oscillation of the feet going
+    on these mats that injects ~0.1-0.3 W into the y group motion.
 
-    Session 8: that roll is a stick-slip limit cycle of MCB's feet on the bed (~2.5 deg
+    That roll is a stick-slip limit cycle of MCB's feet on the bed (~2.5 deg
     peak-to-peak at ~0.8 Hz with the CoM still to 0.5 mm; without joint friction a 2.4 Hz
     mode, unstable at the default damping: ``CompliantMat-v0``'s "Known limitation"), and
     the group-motion estimate (6.75) maps a sole's roll to ~0.9 cm of CoM motion per deg.
@@ -567,18 +557,18 @@ def run_e7(seconds: float = 40.0, tanks: tuple[float, float, float] = (3.0, 0.2,
       at 1.8 / 1.5 / 0.9 s, 3.9-4.4 cm, falls at 10.4 / 8.3 / 11.0 s.
 
     So the mats set *when* the y tank empties (the thesis' 5 s lies between 250 and 1000
-    kPa), but in every case the sideways ride-along then grew (smoothly, accelerating:
+    kPa), but in every case the sideways ride-along then grows (smoothly, accelerating:
     0.2 cm/s at first, ~2 cm/s after 3 s) instead of stopping at ~1 cm. The loop: the
     ride-along moves the CoM, the cQP shifts the feet's CoPs mostly with sole torques
     (Q_sup's torque weight is 10x its force weight), a sole on the Winkler bed rolls by
     ~13 deg per cm of CoP shift (16 Nm/rad), and (6.75) reads the roll as group motion:
-    a loop gain far above 1 (with the y tank forced empty it stayed bounded only on 2000
+    a loop gain far above 1 (with the y tank forced empty it stays bounded only on 2000
     kPa foam, or with a torque weight 100x the force weight).
 
-    The Pasternak foam (session 8 default: the shear layer, 70 kPa) ends that loop: MCB's
+    The Pasternak foam (the default: the shear layer, 70 kPa) ends that loop: MCB's
     feet stay level (0.55 deg), and noise-free MCB-PC is then so quiet that no tank
     empties in 40 s. The hardware's tanks drain through the activity that sensor noise
-    causes, so the experiment now runs with the env's realistic sensor noise
+    causes, so the experiment runs with the env's realistic sensor noise
     (``sensor_noise=1.0``, :data:`~wbc_bench.envs.base.SENSOR_NOISE_STD`; the shadow MCB
     gets the same noisy observations). Measured (seed 0, 40 s): MCB-PC = MCB bit for bit
     until the **y tank empties at 9.4 s** (thesis 5 s), 1 s later CoM / CoP have moved
@@ -695,13 +685,13 @@ def run_e3(kick_impulse: float = 6.0, kick_time: float = 1.0, kick_duration: flo
     not state the kick's strength, only that it brought the robot "to the limit of
     feasible balancing", the left foot's f_z nearly reaching f_min = 50 N and the CoP
     using the full foot length; the default 6 N s is the impulse at which both happen
-    here (Pasternak foam, session 8: commanded f_z exactly f_min, commanded CoP 21.0 /
+    here (Pasternak foam: commanded f_z exactly f_min, commanded CoP 21.0 /
     15.3 cm of the 21 cm soles, measured 18.1 / 17.5 cm, measured f_z down to 21 N, feet
     tilted up to 23 deg; at 5 N s measured f_z 55 N, commanded CoP 14.5 / 8.3 cm; 3 N s
     345 N; MCB falls at 7 and 9 N s but not at 8, 10, 12 N s (seed 0; seeds 1, 2 survive
-    7 and 10), and at 15 / 20 N s, ``tasks/compliant_mat.yaml``. On the Winkler foam of
-    earlier versions the calibrated kick was 7 N s). Measures, from the kick to ``t_after`` s after
-    it: the minimum measured and commanded f_z of the left foot, the range of each
+    7 and 10), and at 15 / 20 N s, ``tasks/compliant_mat.yaml``; on the Winkler foam,
+    ``shear=False`` at 250 kPa, both happen at 7 N s). Measures, from the kick to
+    ``t_after`` s after it: the minimum measured and commanded f_z of the left foot, the range of each
     foot's commanded and measured CoP along the foot (p_x; the sole is 21 cm long), the
     largest deviation between commanded and measured f_z per foot, the peak lateral CoM
     motion, the largest foot tilt, and the static sink before the kick."""
@@ -798,12 +788,12 @@ def run_e8(box_mass: float = 25.0, seed: int = 0, progress: bool = False) -> Rep
     does not give). The rows report the lever arm measured here and the lean static
     balance predicts from it and the measured CoP shift.
 
-    Measured (seed 0, session 7, after the box stopped colliding with the forearms —
-    their penetration contacts had pushed the arms 4-6 cm off their setpoints and carried
-    part of the load): MCB-ACT's CoM moves 7.5 cm back with the feet CoP within 0.9 cm
-    (thesis 10 cm, centred; before the fix 3.9 cm / 2.8 cm); with the carried hand
-    setpoints 6.5 cm back, CoP 0.3 cm, lateral drift 0.3 cm (before: 7.9 cm, and the box
-    swung 10 cm while the human still held it); MCB shifts its CoP 6.8 cm."""
+    Measured (seed 0): MCB-ACT's CoM moves 7.5 cm back with the feet CoP within 0.9 cm
+    (thesis 10 cm, centred); with the carried hand setpoints 6.5 cm back, CoP 0.3 cm,
+    lateral drift 0.3 cm; MCB shifts its CoP 6.8 cm. The box does not collide with the
+    forearms: their penetration contacts would push the arms 4-6 cm off their setpoints
+    and carry part of the load (MCB-ACT's CoM then 3.9 cm back, CoP 2.8 cm; with the
+    carried setpoints 7.9 cm, and the box swings 10 cm while the human still holds it)."""
     kw = dict(mode="handover", box_mass=box_mass)
     r = {p: _interaction_episode("wbc_bench/BoxLift-v0", p, kw, {}, seed, progress) for p in ("mcb", "mcb_act")}
     r["carry"] = _interaction_episode("wbc_bench/BoxLift-v0", "mcb_act", kw, {"carry_interaction": True}, seed, progress)
@@ -953,7 +943,7 @@ def run_e10(seed: int = 0, progress: bool = False) -> Reproduction:
     palm 0.38 / 0.45 / 0.50 / 0.55 / 0.60 / 0.65 / 0.70 / 0.75 m to the side puts the feet
     + hand optimum -0.4 / -1.8 / -2.7 / -3.6 / -4.5 / -5.4 / -6.2 / -7.0 cm from the feet's
     and the left foot + hand optimum at +6.7 / +6.2 / +5.8 / +5.4 / +5.0 / +4.6 / +4.3 /
-    +3.9 cm (session 15). The default handle (0.38 m, chosen in session 7 because the
+    +3.9 cm. The default handle (0.38 m, chosen because the
     thesis calls the left foot + hand support polygon "similar" to the feet's) gives
     almost no shift; the far handle, where the stretched arm reaches (the palm face down
     with the fingers outwards; 0.75 m is out of reach at 1.10 m), gives an optimum of
@@ -974,7 +964,7 @@ def run_e10(seed: int = 0, progress: bool = False) -> Reproduction:
     -5.0 / -4.8 cm), +2.8 cm before the lift. (The touch's 5 N press before the switch
     is an interaction wrench in V_P: it moves the CoM ~0.5 cm towards the hand before the
     switch, which the shift, measured from the switch, does not count.)
-    Earlier sessions, for the default handle: the analytic centre of the 451-face
+    For the default handle: the analytic centre of the 451-face
     polyhedron barely moves because its nearest faces (d = 50-52 N) are the feet's
     yaw-friction faces, not the support polygon's edges; the feet's friction mu 0.5 /
     0.7 / 1.0 / 1.5 moves the feet + hand optimum by -1.1 / -1.7 / -2.3 / -2.4 cm, raising

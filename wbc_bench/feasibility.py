@@ -428,8 +428,8 @@ def _cdd_v_to_h(v: VRepresentation, variant: tuple[str | None, bool, float]) -> 
     hmat = cdd.copy_inequalities(cdd.polyhedron_from_matrix(mat, row_order=row_order))
     if v.lines.shape[0] == 0 and _homogeneous_rank(v) == v.dim + 1:
         # full-dimensional and pointed: the facets by incidence with the generators. cdd's
-        # LP-based matrix_canonicalize corrupted the heap (abort) on some nearly degenerate
-        # double-description outputs (feet + a hand pushed sideways, session 10)
+        # LP-based matrix_canonicalize corrupts the heap (abort) on some nearly degenerate
+        # double-description outputs (feet + a hand pushed sideways)
         return _facets_by_incidence(_hrep_from_cdd(hmat, v.dim, scale), v)
     cdd.matrix_canonicalize(hmat)  # redundancy removal, implicit equalities
     return _hrep_from_cdd(hmat, v.dim, scale)

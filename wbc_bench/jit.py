@@ -1,7 +1,7 @@
 """Compiled kernels of the 1 kHz control tick.
 
 A control tick is a few hundred operations on 3- to 33-element arrays; in NumPy each
-costs a call (about 1 us on the machines here), which made the Python tick ~560 us.
+costs a call (about 1 us on the machines here): a tick in NumPy takes ~560 us.
 The arithmetic of the hot paths (model terms, base estimation, compliances, the cQP's
 assembly, the null-space projection) is therefore written as numba kernels that live
 next to the concept they implement — each is the single implementation of it, the

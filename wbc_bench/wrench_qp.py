@@ -347,7 +347,7 @@ class DaqpBackend:
     """
 
     name = "daqp"
-    DEFAULT_SETTINGS: dict[str, Any] = {}  # primal_tol 1e-9 made 22 % of point-contact problems "infeasible"
+    DEFAULT_SETTINGS: dict[str, Any] = {}  # primal_tol 1e-9 makes 22 % of point-contact problems "infeasible"
     default_feasibility_tol = 1e-6
     INF = 1e30  # DAQP_INF
 
@@ -541,9 +541,9 @@ class QuadprogBackend:
 
     def update(self, H, f, A, lb, ub) -> None:
         m = A.shape[0]
-        # Scale the cost to unit diagonal magnitude: quadprog 0.1.14 was
-        # observed to stop at a suboptimal point (same active set, cost 0.5 too
-        # high) for |H| ~ 5e4; the scaling leaves the argmin unchanged.
+        # Scale the cost to unit diagonal magnitude: quadprog 0.1.14 stops at a
+        # suboptimal point (same active set, cost 0.5 too high) for |H| ~ 5e4
+        # (measured); the scaling leaves the argmin unchanged.
         scale = 1.0 / max(float(np.abs(np.diagonal(H)).max()), 1e-300)
         np.multiply(H, scale, out=self._G)
         np.multiply(f, -scale, out=self._a)
