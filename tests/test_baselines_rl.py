@@ -540,7 +540,7 @@ def test_rl_zoo3_trains_a_suite_env(tmp_path):
 
 def test_residual_checkpoint_rebuilds_its_base_mcb(tmp_path):
     """A residual checkpoint stores MCB's resolved constructor kwargs; loading it rebuilds
-    that MCB (the shipped agent, retrained in session 13, has MCB's default input filters:
+    that MCB (the shipped agent has MCB's default input filters:
     100 Hz joint velocities, 0.1 s IMU filter), and a config's ``residual.mcb_kwargs``
     reach the training env's MCB."""
     from wbc_bench.baselines.residual import resolved_mcb_kwargs

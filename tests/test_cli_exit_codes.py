@@ -45,7 +45,7 @@ def _score(policy, proto, *extra):
 
 # --------------------------------------------------------------------------- 3: crashes
 def test_a_policy_returning_nan_is_a_crash_not_bad_input(proto, tmp_path, capsys):
-    """env.step raises ValueError on a NaN action: a crash of the episode (was exit 2)."""
+    """env.step raises ValueError on a NaN action: a crash of the episode (exit 3), not bad input."""
     assert _score("exit_code_policies:NaNPolicy", proto, "--fail-under", "stand=0.5") == 3
     err = capsys.readouterr().err
     assert "the evaluation crashed" in err and "NaN" in err and "Traceback" in err
@@ -60,7 +60,7 @@ def test_a_nan_action_in_a_worker_process_is_exit_3(proto, capsys):
 
 
 def test_a_keyerror_inside_the_policy_is_a_crash(proto, tmp_path, capsys):
-    """KeyError raised by the policy's __call__ (was exit 2, 'bad arguments')."""
+    """KeyError raised by the policy's __call__ is a crash (exit 3), not bad input."""
     assert _evaluate("exit_code_policies:KeyErrorPolicy", proto, tmp_path / "r.json") == 3
     err = capsys.readouterr().err
     assert "the evaluation crashed: KeyError" in err and "no_such_sensor" in err
@@ -68,7 +68,7 @@ def test_a_keyerror_inside_the_policy_is_a_crash(proto, tmp_path, capsys):
 
 
 def test_a_runtimeerror_in_the_controller_is_exit_3_with_its_traceback(proto, tmp_path, capsys):
-    """A RuntimeError inside MCB's control tick (was an uncaught traceback, exit 1)."""
+    """A RuntimeError inside MCB's control tick : exit 3 with its traceback."""
     assert _evaluate("exit_code_policies:BrokenQPController", proto, tmp_path / "r.json") == 3
     err = capsys.readouterr().err
     assert "Traceback" in err and "_control" in err
