@@ -7,29 +7,56 @@ static equilibrium, with ``J_c`` the sole-frame Jacobians): the base rows give t
 minimum-norm contact wrenches ``F_c`` that carry the weight, the joint rows the torques.
 The base orientation comes from the chest IMU and the encoders (its yaw does not matter
 for gravity), so the policy uses only the robot's own sensors.
+
+``pd_hold`` screens the observation entries it reads before using them
+(:mod:`~wbc_bench.controllers.observation_guard`: a NaN/inf entry is held at its last
+valid value or raises ``ValueError`` naming the key); ``zero`` reads no observation.
 """
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
+from wbc_bench.controllers.observation_guard import ObservationGuard
+from wbc_bench.jit import kernel
 from wbc_bench.model import RobotModel
 
 __all__ = ["ZeroPolicy", "PDHoldPolicy"]
 
 
-class ZeroPolicy:
-    """Zero action: no torque in torque mode, the nominal posture in pd mode."""
+@kernel
+def _clipped_action(x, scale, out):  # pragma: no cover - compiled
+    """out = clip(x / scale, -1, 1); returns whether every x is finite (an inf would pass
+    the clip as +-1)."""
+    ok = True
+    for k in range(x.shape[0]):
+        ok &= math.isfinite(x[k])
+        a = x[k] / scale[k]
+        out[k] = 1.0 if a > 1.0 else (-1.0 if a < -1.0 else a)
+    return ok
 
-    def __init__(self, env: Any) -> None:
+
+class ZeroPolicy:
+    """Zero action: no torque in torque mode, the nominal posture in pd mode.
+
+    It reads no observation, so none can be bad: ``on_bad_obs`` and ``max_hold_ticks``
+    (the other policies' options, accepted for a uniform interface) are only validated,
+    and ``diagnostics["bad_obs_ticks"]`` stays 0."""
+
+    def __init__(self, env: Any, on_bad_obs: str = "hold", max_hold_ticks: int = 10) -> None:
         self.n = env.unwrapped.action_space.shape[0]
         self._a = np.zeros(self.n)
+        self.obs_guard = ObservationGuard("zero", (), on_bad_obs, max_hold_ticks, env.unwrapped)
+        self.diagnostics: dict[str, Any] = {}
+        self.reset()
 
     def reset(self) -> None:
-        pass
+        self.diagnostics = {}
+        self.obs_guard.reset(self.diagnostics)
 
     def __call__(self, obs: Any) -> np.ndarray:
         return self._a.copy()
@@ -46,10 +73,20 @@ class PDHoldPolicy:
         env: a wbc_bench env.
         kp, kd: gains per joint group (Nm/rad, Nm s/rad); default the env's pd gains.
         gravity_compensation: add the two-feet gravity torques.
+        on_bad_obs, max_hold_ticks: the handling of a non-finite entry (or a zero-norm
+            quaternion) among the entries it reads — ``joint_pos`` (all with the gravity
+            compensation, else the torque joints'), the torque joints' ``joint_vel``
+            (torque mode), ``imu_quat`` (gravity compensation): as in
+            :class:`~wbc_bench.controllers.mcb.MCB` (default ``"hold"``: the last valid
+            value, counted in ``diagnostics["bad_obs_ticks"]``; ``"raise"``:
+            ``ValueError`` naming the key and indices).
+
+    Torques that come out non-finite from a valid observation raise
+    :class:`FloatingPointError` instead of returning an action.
     """
 
     def __init__(self, env: Any, kp: dict[str, float] | None = None, kd: dict[str, float] | None = None,
-                 gravity_compensation: bool = True) -> None:
+                 gravity_compensation: bool = True, on_bad_obs: str = "hold", max_hold_ticks: int = 10) -> None:
         from wbc_bench.robot import JOINTS
 
         self.env = env.unwrapped
@@ -58,6 +95,8 @@ class PDHoldPolicy:
         kp = kp or self.env.cfg.pd_kp
         kd = kd or self.env.cfg.pd_kd
         self._groups = [j.group for j in JOINTS]
+        self._env_kp = np.array([self.env.cfg.pd_kp[g] for g in self._groups])  # the env's PD (pd mode)
+        self._pd_scale = np.full(len(JOINTS), float(self.env.cfg.pd_action_scale))
         self.kp = np.array([kp[j.group] for j in JOINTS])
         self.kd = np.array([kd[j.group] for j in JOINTS])
         self.tau_max = self.spec.tau_max
@@ -73,9 +112,21 @@ class PDHoldPolicy:
         self._q = pin.neutral(pm)
         self._J = np.zeros((6 * len(self._sole_ids), pm.nv))
         self.tau_g = np.zeros(len(JOINTS))
+        na = len(self._act)
+        reads: list[tuple[str, int | None]] = []
+        if gravity_compensation:
+            reads += [("joint_pos", None), ("imu_quat", None)]
+        elif self.torque_mode:
+            reads += [("joint_pos", na)]
+        if self.torque_mode:
+            reads += [("joint_vel", na)]
+        self.obs_guard = ObservationGuard("pd_hold", reads, on_bad_obs, max_hold_ticks, self.env)
+        self.diagnostics: dict[str, Any] = {}
+        self.reset()
 
     def reset(self) -> None:
-        pass
+        self.diagnostics = {}
+        self.obs_guard.reset(self.diagnostics)
 
     def gravity_torques(self, q_joints: np.ndarray, imu_quat_wxyz: np.ndarray) -> np.ndarray:
         """Joint torques that hold the robot's weight on both soles (Nm, action order)."""
@@ -100,16 +151,20 @@ class PDHoldPolicy:
 
     def __call__(self, obs: Any) -> np.ndarray:
         o = self.env.obs_as_dict(obs)
-        n_all = self.model.n
-        qj = np.empty(n_all)
-        qj[self._act] = o["joint_pos"][: len(self._act)]
-        qj[self._pas] = o["joint_pos"][len(self._act):]
+        o = self.obs_guard(o, o is not obs)  # held entries, or ValueError (before the lstsq)
         if self.gravity_compensation:
+            qj = np.empty(self.model.n)
+            qj[self._act] = o["joint_pos"][: len(self._act)]
+            qj[self._pas] = o["joint_pos"][len(self._act):]
             self.tau_g = self.gravity_torques(qj, o["imu_quat"])
-        if not self.torque_mode:
-            env_kp = np.array([self.env.cfg.pd_kp[j] for j in self._groups])
-            return np.clip(self.tau_g / env_kp / self.env.cfg.pd_action_scale, -1.0, 1.0)
-        q = o["joint_pos"][: len(self._act)]
-        dq = o["joint_vel"][: len(self._act)]
-        tau = self.kp * (self.q_nom - q) - self.kd * dq + self.tau_g
-        return np.clip(tau / self.tau_max, -1.0, 1.0)
+        if not self.torque_mode:  # target offsets tau_g / Kp, in units of pd_action_scale
+            x, scale = self.tau_g / self._env_kp, self._pd_scale
+        else:
+            q = o["joint_pos"][: len(self._act)]
+            dq = o["joint_vel"][: len(self._act)]
+            x, scale = self.kp * (self.q_nom - q) - self.kd * dq + self.tau_g, self.tau_max
+        action = np.empty(x.shape[0])
+        if not _clipped_action(x, scale, action):
+            raise FloatingPointError(f"pd_hold: non-finite torques at action indices "
+                                     f"{np.flatnonzero(~np.isfinite(x)).tolist()} from a valid observation")
+        return action

@@ -23,12 +23,14 @@ so its reference as a QP variable is -F_cpl.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 from typing import Any, ClassVar, Mapping, Sequence
 
 import numpy as np
 from wbc_bench.compliance import CartesianCompliance, _reference_diagonal_kernel
+from wbc_bench.controllers.observation_guard import ObservationGuard
 from wbc_bench.contacts import (ContactModel, PointContact, RectangularContact, ToeOffContact, toe_off_frame,
                                 world_qp_rows_kernel)
 from wbc_bench.estimation import BaseEstimator, ImuFilter, LowPass, _lowpass_step
@@ -200,10 +202,15 @@ def _joint_torques(JT, F, M, anc, depth, frames, n_frames, Jc, mass, q, v, q_d, 
 
 @kernel
 def _normalized_action(tau, act, tau_max, out):  # pragma: no cover - compiled
-    """The env's action: tau[act] / tau_max clipped to [-1, 1]."""
+    """The env's action: tau[act] / tau_max clipped to [-1, 1]. Returns whether every
+    tau[act] is finite (an inf would pass the clip as +-1)."""
+    ok = True
     for k in range(act.shape[0]):
-        a = tau[act[k]] / tau_max[k]
+        t = tau[act[k]]
+        ok &= math.isfinite(t)
+        a = t / tau_max[k]
         out[k] = 1.0 if a > 1.0 else (-1.0 if a < -1.0 else a)
+    return ok
 
 
 @kernel
@@ -390,6 +397,20 @@ class MCB:
             tasks (measured |J' M^-1 N tau| / |J' M^-1 tau| ~1e-7 instead of ~3e-3).
             Default False (all 27 joints): with True the 18 cm stair climbs with the rail
             fall (sessions 13 and 14; every other stairs test climbs).
+        on_bad_obs: what a non-finite entry (or a zero-norm quaternion) of the
+            observation keys MCB reads does (``joint_pos``, ``joint_vel``, ``imu_quat``,
+            ``imu_gyro``, and with ``privileged`` the ``base_*`` keys;
+            :mod:`~wbc_bench.controllers.observation_guard`): ``"hold"`` (default) uses
+            each bad entry's last valid value for the tick (a sensor dropout, counted in
+            ``diagnostics["bad_obs_ticks"]`` and ``["bad_obs_keys"]``), ``"raise"``
+            raises :class:`ValueError` naming the key(s) and indices. Either way no bad
+            value reaches the filters, the estimator or the cQP, and a raising call
+            changes none of them.
+        max_hold_ticks: with ``"hold"``, the most consecutive ticks held; the next
+            raises (also the first tick after ``reset``, with nothing to hold).
+
+    A tick whose joint torques come out non-finite from a valid observation raises
+    :class:`FloatingPointError` instead of returning an action.
     """
 
     #: whether the interaction compliances damp towards the twist a moving CoM setpoint
@@ -405,7 +426,7 @@ class MCB:
                  follow_trajectory: bool = True, estimator_weights: dict[str, float] | None = None,
                  imu_filter_tau: float | None = 0.1, velocity_filter_hz: float | None = 100.0,
                  cop_margin: float = 0.0, hold_support_pose: bool = False,
-                 null_space_actuated: bool = False) -> None:
+                 null_space_actuated: bool = False, on_bad_obs: str = "hold", max_hold_ticks: int = 10) -> None:
         self.env = env.unwrapped
         self.hold_support_pose = bool(hold_support_pose)
         if self.env.cfg.control != "torque":
@@ -489,6 +510,11 @@ class MCB:
         self._ub_loc = np.concatenate([cm._qp_local()[2] for cm in self.contact_models])
         self._row_off_i = self._row_off.astype(np.int64)
         self._Xd, self._Rd = np.zeros((psi, 3)), np.tile(np.eye(3), (psi, 1, 1))  # ee_target, stacked
+        reads = ["joint_pos", "joint_vel", "imu_quat", "imu_gyro"]
+        if privileged:
+            reads += ["base_pos", "base_quat", "base_linvel", "base_angvel"]
+        self.obs_guard = ObservationGuard(type(self).__name__, [(k, None) for k in reads], on_bad_obs,
+                                          max_hold_ticks, self.env)
         self._bind_views()
         self.reset()
 
@@ -535,6 +561,7 @@ class MCB:
             if self.model.frame_offset(name) is not None:
                 self.model.set_frame_offset(name)
         self.diagnostics: dict[str, Any] = {}
+        self.obs_guard.reset(self.diagnostics)
         self.qp.reset()
         for f in (self.imu_filter, self.vel_filter):
             if f is not None:
@@ -751,6 +778,7 @@ class MCB:
     def __call__(self, obs: Any) -> np.ndarray:
         t0 = time.perf_counter()
         o = self.env.obs_as_dict(obs)
+        o = self.obs_guard(o, o is not obs)  # before anything reads it (held entries, or ValueError)
         if self._initialized:  # setpoints and contact plan first: a toe-off moves a task frame
             self._follow_env_trajectory()
         st = self._state(o)
@@ -769,7 +797,10 @@ class MCB:
         self.diagnostics["tick_time_s"] = t1 - t0
         self.diagnostics["state_time_s"] = t_state - t0
         action = np.empty(len(self.act))
-        _normalized_action(tau, self.act, self.tau_max, action)
+        if not _normalized_action(tau, self.act, self.tau_max, action):
+            bad = np.flatnonzero(~np.isfinite(tau[self.act]))
+            raise FloatingPointError(f"{type(self).__name__}: non-finite joint torques at action indices "
+                                     f"{bad.tolist()} from a valid observation")
         return action
 
     def _control(self, st: RobotState) -> tuple[np.ndarray, np.ndarray]:
