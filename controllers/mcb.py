@@ -378,9 +378,8 @@ class MCB:
             env plan's targets for it. Default False: the plan may move it — the stairs
             reference keeps a landed foot's press target 1 cm inside the tread, a ~10 N
             preload of its support compliance that the three 18 cm steps with the rail
-            need (with True they fall in session 13 and again in session 14; E18's single
-            18 cm steps, with and without the rail, and one and three 5 cm steps climb
-            either way in session 14).
+            need (with True they fall; E18's single 18 cm steps, with and without the
+            rail, and one and three 5 cm steps climb either way).
         estimator_weights: alpha_i of the base estimation (Table 5.1) per contact frame;
             default: the supporting feet (else knees), equally weighted.
         imu_filter_tau: time constant (s) of the complementary filter on the IMU's
@@ -396,7 +395,7 @@ class MCB:
             block of M_qq - so that dropping the neck's torques leaks nothing into the
             tasks (measured |J' M^-1 N tau| / |J' M^-1 tau| ~1e-7 instead of ~3e-3).
             Default False (all 27 joints): with True the 18 cm stair climbs with the rail
-            fall (sessions 13 and 14; every other stairs test climbs).
+            fall (every other stairs test climbs).
         on_bad_obs: what a non-finite entry (or a zero-norm quaternion) of the
             observation keys MCB reads does (``joint_pos``, ``joint_vel``, ``imu_quat``,
             ``imu_gyro``, and with ``privileged`` the ``base_*`` keys;
@@ -417,7 +416,7 @@ class MCB:
     #: carries to their setpoints (MCB-PC's group motion, 6.4.2). MCB+ inherits it: 6.3 has
     #: v_int,d = 0, but the stairs reference's 18 cm climbs (with toe-off and the rail) and
     #: the toe-off knee test need it (with False: falls / front-knee p99 0.91 > 0.85;
-    #: E4's MCB+ error 0.556 vs 0.577 cm; audit of session 13) — a deviation kept on purpose
+    #: E4's MCB+ error 0.556 vs 0.577 cm) — a deviation kept on purpose
     carries_setpoints: ClassVar[bool] = True
 
     def __init__(self, env: Any, end_effectors: Sequence[str] | None = None, support: Sequence[str] | None = None,

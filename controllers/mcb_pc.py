@@ -329,8 +329,8 @@ class MCBPC(MCB):
         continuous-time law (6.93) has on the surface P_GM,k = 0 (s_k = 1 when even full
         riding leaves P_GM,k > 0, where (6.90) holds with equality). Passivity (6.90) holds
         exactly for the one-tick-predicted wrench; with the unit delay it holds up to what
-        the wrench changes within a tick (audit, session 12: on 20 000 ticks of independent
-        random inputs with empty tanks the budget was exceeded by 0.0015 J per-DoF, 0.05 J
+        the wrench changes within a tick (measured on 20 000 ticks of independent random
+        inputs with empty tanks: the budget is exceeded by at most 0.0015 J per DoF, 0.05 J
         scalar; with smooth inputs never). The damping of the interaction setpoints that move along (30 Ns/m
         against the CoM's ~550 Ns/m) is not part of d."""
         dt = self.env.dt
