@@ -277,3 +277,33 @@ def test_export_writes_benchbalance_vectors_for_a_push(tmp_path):
         assert d["value"][:2] == pytest.approx([100.0, 0.1])
         v = e["pis"][key]  # (None in the JSON: nan, e.g. not recovered within the run)
         assert np.isnan(d["value"][-1]) if v is None else d["value"][-1] == pytest.approx(v)
+
+
+def test_episodes_record_the_controller_health_and_torque_saturation(tiny):
+    """Every episode carries the controller-health PIs from the policy's diagnostics (no
+    QP in pd_hold: qp_fallback_ticks nan; no bad observation: 0) and the fraction of
+    steps at a torque limit (zero torque: never at the limit)."""
+    pd = read_results(tiny / "results" / "pd_hold.json")
+    zero = read_results(tiny / "results" / "zero.json")
+    for e in pd["episodes"] + zero["episodes"]:
+        assert e["pis"]["bad_obs_ticks"] == 0.0 and e["pis"]["qp_fallback_ticks"] is None
+    assert all(e["pis"]["torque_saturation_frac"] == 0.0 for e in zero["episodes"])
+    assert pd["aggregates"]["categories"]["stand"]["pis"]["bad_obs_ticks"]["mean"] == 0.0
+
+
+def test_mcb_reports_its_qp_fallbacks():
+    import gymnasium as gym
+
+    from wbc_bench.controllers import make_policy
+    from wbc_bench.scoring.evaluate import controller_pis
+
+    env = gym.make("wbc_bench/Stand-v0")
+    pol = make_policy("mcb", env)
+    obs, _ = env.reset(seed=0)
+    pol.reset()
+    for _ in range(20):
+        obs, *_ = env.step(pol(obs))
+    assert controller_pis(pol) == {"qp_fallback_ticks": 0.0, "bad_obs_ticks": 0.0}
+    pol.qp.n_fallbacks = 3  # what a failed solve does (wrench_qp: the last optimal solution is used)
+    obs, *_ = env.step(pol(obs))
+    assert controller_pis(pol)["qp_fallback_ticks"] == 3.0

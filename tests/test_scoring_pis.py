@@ -394,3 +394,11 @@ def test_aggregate_scores_margins_and_cis():
     assert 0.0 <= lo <= 0.5 <= hi <= 1.0
     assert a["categories"]["tilt"]["ci95"] == [1.0, 1.0]
     assert a == aggregate(proto, eps)  # seeded: reproducible
+
+
+def test_torque_saturation_fraction():
+    from wbc_bench.scoring.pis import torque_saturation_fraction
+
+    assert torque_saturation_fraction([0.2, 1.0, 0.999, 1.0]) == 0.5
+    assert torque_saturation_fraction([1.0 - 1e-12]) == 1.0  # rounding of tau / tau_max
+    assert np.isnan(torque_saturation_fraction([]))

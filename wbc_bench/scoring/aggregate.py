@@ -37,7 +37,7 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from wbc_bench.scoring.pis import FAIL_THRESHOLD, PI_KEYS, dysturbance_rule
+from wbc_bench.scoring.pis import CONTROLLER_PI_KEYS, FAIL_THRESHOLD, PI_KEYS, dysturbance_rule
 
 __all__ = ["iqm", "trimmed_mean", "category_score", "stratified_bootstrap", "aggregate", "summarize", "failed"]
 
@@ -154,7 +154,7 @@ def aggregate(protocol: dict[str, Any], episodes: list[dict[str, Any]]) -> dict[
             "levels": [{"name": o.name, "value": o.value, "n_runs": o.n_runs,
                         "fall_rate": None if math.isnan(o.fall_rate) else o.fall_rate, "status": o.status}
                        for o in outcomes],
-            "pis": {k: summarize([e["pis"].get(k) for e in c_eps]) for k in PI_KEYS},
+            "pis": {k: summarize([e["pis"].get(k) for e in c_eps]) for k in PI_KEYS + CONTROLLER_PI_KEYS},
         }
     scored = [(c, a, n) for c, a, n in layout if n]
 

@@ -143,6 +143,19 @@ class _Cancelled(Exception):
     """Raised by :func:`run_episode_task` when its ``cancel`` event is set."""
 
 
+def controller_pis(policy: Any) -> dict[str, float]:
+    """The episode's controller-health PIs (:data:`~wbc_bench.scoring.pis.CONTROLLER_PI_KEYS`)
+    from a policy's ``diagnostics`` (the reference controllers'): ``qp_fallback_ticks``
+    (ticks whose wrench-distribution cQP failed and the last optimal or, at the first
+    tick, the least-squares solution was used), ``bad_obs_ticks`` (ticks with a held
+    non-finite observation entry). ``nan`` for a policy that does not report them."""
+    from wbc_bench.scoring.pis import CONTROLLER_PI_KEYS
+
+    d = getattr(policy, "diagnostics", None) or {}
+    src = {"qp_fallback_ticks": d.get("n_fallbacks"), "bad_obs_ticks": d.get("bad_obs_ticks")}
+    return {k: float(src[k]) if src.get(k) is not None else math.nan for k in CONTROLLER_PI_KEYS}
+
+
 def run_episode_task(task: dict[str, Any], policy: str, env_overrides: dict[str, Any] | None = None,
                      traj_dir: str | None = None, cancel: threading.Event | None = None) -> dict[str, Any]:
     """Run one episode (a :meth:`EpisodeTask.to_dict`) and return its record with ``pis``.
@@ -178,6 +191,7 @@ def run_episode_task(task: dict[str, Any], policy: str, env_overrides: dict[str,
                 break
         rec = dict(task)
         rec["pis"] = {k: float(v) for k, v in info["pis"].items()}
+        rec["pis"].update(controller_pis(pol))
         pert = {k: float(v) for k, v in info["perturbation"].items()}
         if not all(math.isnan(v) for v in pert.values()):
             rec["perturbation"] = pert  # BenchBalance's description of the push (export-eurobench)

@@ -51,6 +51,8 @@ PI_COLUMNS: dict[str, tuple[str, float, str]] = {
     "contact_slip_max_m": ("slip (mm)", 1e3, ".2f"),
     "contact_margin_min_N": ("contact margin (N)", 1.0, ".1f"),
     "tau_ratio_max": ("max τ/τmax", 1.0, ".2f"),
+    "torque_saturation_frac": ("at τ limit (%)", 100.0, ".1f"),
+    "qp_fallback_ticks": ("QP fallbacks", 1.0, ".1f"),
     "energy_mech_J": ("E mech (J)", 1.0, ".2f"),
     "energy_injected_J": ("E in (J)", 1.0, ".2f"),
 }

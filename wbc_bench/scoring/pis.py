@@ -56,6 +56,8 @@ __all__ = [
     "to_surface_frame",
     "episode_pis",
     "PI_KEYS",
+    "CONTROLLER_PI_KEYS",
+    "torque_saturation_fraction",
 ]
 
 Array = NDArray[np.float64]
@@ -539,6 +541,17 @@ def max_torque_ratio(tau_ratio_max: ArrayLike) -> float:
     return float(r.max()) if r.size else math.nan
 
 
+def torque_saturation_fraction(tau_ratio_max: ArrayLike, tol: float = 1e-9) -> float:
+    """Fraction of the steps in which some joint torque reached its limit:
+    ``max_j |tau_j| / tau_max,j >= 1 - tol`` (``info["tau_ratio_max"]``; an action of
+    +-1 in torque mode, or the PD clamped at tau_max in pd mode). ``nan`` without steps.
+
+    Unit: 1. Source: wbc-bench (the torque limits (6.112) the cQP is meant to respect).
+    """
+    r = np.asarray(tau_ratio_max, dtype=float)
+    return float(np.mean(r >= 1.0 - tol)) if r.size else math.nan
+
+
 def mechanical_energy(energy_abs: ArrayLike) -> float:
     """Mechanical energy of the joints ``int sum_j |tau_j qdot_j| dt`` (J), sum of ``info["energy_abs"]``.
 
@@ -618,8 +631,12 @@ PI_KEYS: tuple[str, ...] = (
     "cop_path_length_m", "cop_path_length_ap_m", "cop_path_length_ml_m", "cop_ellipse_area_m2",
     "contact_slip_max_m", "contact_margin_min_N", "contact_violation_frac",
     "tau_ratio_max", "energy_mech_J", "energy_injected_J",
-    "n_steps", "clipped_actions", "diverged",
+    "n_steps", "clipped_actions", "diverged", "torque_saturation_frac",
 )
+
+#: PIs of the controller's own health, from the policy's ``diagnostics`` (the evaluation
+#: runner adds them to each episode's PIs; ``nan`` for a policy that does not report them).
+CONTROLLER_PI_KEYS: tuple[str, ...] = ("qp_fallback_ticks", "bad_obs_ticks")
 
 
 def episode_pis(tr: dict[str, np.ndarray], *, feet: Sequence[int], models: Sequence[ContactModel],
@@ -708,4 +725,5 @@ def episode_pis(tr: dict[str, np.ndarray], *, feet: Sequence[int], models: Seque
         "n_steps": float(len(t) - 1),
         "clipped_actions": float(tr["clip_count"][-1]) if len(tr["clip_count"]) else 0.0,
         "diverged": float(bool(diverged)),
+        "torque_saturation_frac": torque_saturation_fraction(tr["tau_ratio_max"][steps]),
     }
