@@ -84,16 +84,14 @@ def _versions() -> dict[str, str]:
 
 
 #: Core modules a residual agent depends on (MCB and its parts), besides the env's.
-_MCB_SOURCES = ("model.py", "estimation.py", "wrench_qp.py", "contacts.py", "compliance.py", "spatial.py",
-                "transition.py", "linalg_kernels.py")
-
-
 def env_source_digest(env_id: str, residual: bool = False) -> dict[str, Any]:
     """sha256 over the source files that define the task an agent trains on: the env's
-    module, ``envs/base.py``, ``envs/scene.py``, ``robot.py``, ``physics.py`` (and MCB with
-    its parts for a residual agent). Equal digests: the checkpoint was trained on the
-    simulation code now installed; the working tree may hold uncommitted changes, hence a
-    content digest rather than only the git commit."""
+    module, ``envs/base.py``, ``envs/scene.py``, ``envs/physics.py``, the robot builder
+    ``robots/toro_like.py`` and the library's ``wbc/robot_spec.py`` (and, for a residual
+    agent, MCB: ``controllers/__init__.py``, ``mcb.py``, ``observation_guard.py`` and the
+    whole ``wbc/`` library). Equal digests: the checkpoint was trained on the simulation
+    code now installed; the working tree may hold uncommitted changes, hence a content
+    digest rather than only the git commit. A listed file that is missing raises."""
     import hashlib
     import importlib
 
@@ -106,21 +104,25 @@ def env_source_digest(env_id: str, residual: bool = False) -> dict[str, Any]:
     mod = importlib.import_module(entry.split(":")[0]) if isinstance(entry, str) else None
     envs_dir = Path(wbc_bench.envs.__file__).resolve().parent
     core = Path(wbc_bench.__file__).resolve().parent
-    files = [envs_dir / "base.py", envs_dir / "scene.py", core / "robot.py", core / "physics.py"]
+    files = [envs_dir / "base.py", envs_dir / "scene.py", envs_dir / "physics.py", core / "robots" / "toro_like.py",
+             core / "wbc" / "robot_spec.py"]
     if mod is not None and getattr(mod, "__file__", None):
         files.insert(0, Path(mod.__file__).resolve())
     if residual:
         import wbc_bench.controllers
 
         ctl = Path(wbc_bench.controllers.__file__).resolve().parent
-        files += [ctl / "__init__.py", ctl / "mcb.py"] + [core / f for f in _MCB_SOURCES]
+        files += [ctl / "__init__.py", ctl / "mcb.py", ctl / "observation_guard.py"]
+        files += sorted((core / "wbc").rglob("*.py"))
     h = hashlib.sha256()
     names = []
-    for f in files:
-        if f.is_file():
-            h.update(f.name.encode())
-            h.update(f.read_bytes())
-            names.append(str(f.relative_to(f.parents[1])))
+    for f in dict.fromkeys(files):
+        if not f.is_file():
+            raise RuntimeError(f"env_source_digest: source file {f} is missing (the list above is out of date)")
+        rel = f.relative_to(core if f.is_relative_to(core) else f.parents[1])
+        h.update(rel.as_posix().encode())
+        h.update(f.read_bytes())
+        names.append(rel.as_posix())
     commit = None
     try:
         from wbc_bench.scoring.results import git_commit

@@ -87,7 +87,7 @@ def variants_vs_mcb(ticks: int, repeats: int) -> dict[str, float]:
     """Median policy-call time of MCB-ACT, MCB+ and MCB-PC vs MCB on Stand-v0 (goals:
     each ratio <= 1.5, issues [G] and [E]), and the time to rebuild the feet's
     feasible-wrench polyhedron (uncached), as on a contact change."""
-    from wbc_bench.feasibility import FeasibleWrenchPolyhedron
+    from wbc_bench.wbc.feasibility import FeasibleWrenchPolyhedron
 
     out = {}
     names = ("mcb", "mcb_act", "mcb_plus", "mcb_pc")

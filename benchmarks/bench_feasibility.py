@@ -27,14 +27,14 @@ from importlib import metadata
 
 import numpy as np
 
-from wbc_bench.contacts import PointContact, RectangularContact
-from wbc_bench.feasibility import (
+from wbc_bench.wbc.contacts import PointContact, RectangularContact
+from wbc_bench.wbc.feasibility import (
     FeasibleWrenchPolyhedron,
     clear_cache,
     feasible_wrench_polyhedron,
 )
-from wbc_bench.robot import KNEE_PAD, SOLE_PX, SOLE_PY, TORO_MASS
-from wbc_bench.spatial import exp_so3
+from wbc_bench.robots.toro_like import KNEE_PAD, SOLE_PX, SOLE_PY, TORO_MASS
+from wbc_bench.wbc.spatial import exp_so3
 
 I3 = np.eye(3)
 R_WALL = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])  # normal -y

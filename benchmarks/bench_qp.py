@@ -22,7 +22,7 @@ from importlib import metadata
 
 import numpy as np
 
-from wbc_bench.wrench_qp import (
+from wbc_bench.wbc.qp import (
     G0,
     QPStatus,
     WrenchDistributionQP,

@@ -52,9 +52,13 @@ def _load(path: str) -> Callable[..., Policy]:
 
 
 #: Prefix of trained stable-baselines3 checkpoints: ``sb3:PATH`` (see
-#: :mod:`wbc_bench.baselines.sb3_policy`; pass ``trust=True`` for a checkpoint from outside
-#: the repository).
+#: :mod:`wbc_bench.baselines.sb3_policy`; pass ``trust=True`` for a checkpoint git does not
+#: track).
 SB3_PREFIX = "sb3:"
+
+#: Policy names with a prefix -> the ``module:Class`` that loads them (``Class(env, rest,
+#: **kwargs)``), imported like any ``module:Class`` policy only when such a name is built.
+PREFIX_LOADERS: dict[str, str] = {SB3_PREFIX: "wbc_bench.baselines.sb3_policy:SB3Policy"}
 
 
 def _is_residual_env(env: Any) -> bool:
@@ -83,10 +87,9 @@ def make_policy(name: str, env: Any, **kwargs: Any) -> Policy:
             f"policy {name!r} gives absolute torque commands, but this env is a residual env: its actions are "
             "added to MCB's (baselines/residual.py). Build the policy for the inner torque-mode env (env.env), "
             "or use 'zero' (a zero residual = plain MCB)")
-    if name.startswith(SB3_PREFIX):
-        from wbc_bench.baselines.sb3_policy import SB3Policy
-
-        return SB3Policy(env, name[len(SB3_PREFIX):], **kwargs)
+    for prefix, loader in PREFIX_LOADERS.items():
+        if name.startswith(prefix):
+            return _load(loader)(env, name[len(prefix):], **kwargs)
     if name in POLICIES:
         factory = _load(POLICIES[name][0])
     elif ":" in name:

@@ -23,7 +23,7 @@ import pinocchio as pin
 
 from wbc_bench.controllers.observation_guard import ObservationGuard
 from wbc_bench.jit import kernel
-from wbc_bench.model import RobotModel
+from wbc_bench.wbc.model import RobotModel
 
 __all__ = ["ZeroPolicy", "PDHoldPolicy"]
 
@@ -87,7 +87,7 @@ class PDHoldPolicy:
 
     def __init__(self, env: Any, kp: dict[str, float] | None = None, kd: dict[str, float] | None = None,
                  gravity_compensation: bool = True, on_bad_obs: str = "hold", max_hold_ticks: int = 10) -> None:
-        from wbc_bench.robot import JOINTS
+        from wbc_bench.robots.toro_like import JOINTS
 
         self.env = env.unwrapped
         self.spec = self.env.robot_spec
@@ -102,7 +102,7 @@ class PDHoldPolicy:
         self.tau_max = self.spec.tau_max
         self.q_nom = self.spec.nominal_joint_vector()
         self.gravity_compensation = gravity_compensation
-        self.model = RobotModel(frames=self.spec.default_support)
+        self.model = RobotModel(self.spec, frames=self.spec.default_support)
         pm = self.model.pin_model
         self._pm, self._pd = pm, self.model.data
         self._imu = pm.getFrameId(self.spec.imu_site)

@@ -3,9 +3,9 @@ posture controller of 6.2 and the support compliances of 6.7.1.
 
 Per control tick (1 kHz):
 
-1. state: base estimation (5.2, :class:`~wbc_bench.estimation.BaseEstimator`) from the
+1. state: base estimation (5.2, :class:`~wbc_bench.wbc.estimation.BaseEstimator`) from the
    encoders and the IMU, or the privileged base state as an ablation;
-2. model terms: one :meth:`~wbc_bench.model.RobotModel.update` (M, CoM frame C, Ad_i, J'_i);
+2. model terms: one :meth:`~wbc_bench.wbc.model.RobotModel.update` (M, CoM frame C, Ad_i, J'_i);
 3. compliances (ch. 4): the CoM compliance at C — CoM position x_c and hip orientation
    R_c = R_b — (6.1), interaction compliances (6.3, 6.4) and support compliances (6.107);
 4. the wrench distribution cQP (6.108)-(6.112): residuum of the underactuation condition
@@ -29,34 +29,20 @@ from dataclasses import dataclass, field
 from typing import Any, ClassVar, Mapping, Sequence
 
 import numpy as np
-from wbc_bench.compliance import CartesianCompliance, _reference_diagonal_kernel
+
 from wbc_bench.controllers.observation_guard import ObservationGuard
-from wbc_bench.contacts import (ContactModel, PointContact, RectangularContact, ToeOffContact, toe_off_frame,
-                                world_qp_rows_kernel)
-from wbc_bench.estimation import BaseEstimator, ImuFilter, LowPass, _lowpass_step
 from wbc_bench.jit import kernel
-from wbc_bench.linalg_kernels import cholesky_lower, tree_ltl, tree_solve_lt
-from wbc_bench.model import RobotModel, RobotState
-from wbc_bench.robot import ContactFrame, JOINTS
-from wbc_bench.spatial import _rotation_error
-from wbc_bench.transition import ContactTransition
-from wbc_bench.wrench_qp import QPStatus, WrenchDistributionQP
+from wbc_bench.wbc.compliance import CartesianCompliance, _reference_diagonal_kernel
+from wbc_bench.wbc.contacts import (PointContact, RectangularContact, ToeOffContact, contact_model_for,
+                                    toe_off_frame, world_qp_rows_kernel)
+from wbc_bench.wbc.estimation import BaseEstimator, ImuFilter, LowPass, _lowpass_step
+from wbc_bench.wbc.linalg import cholesky_lower, tree_ltl, tree_solve_lt
+from wbc_bench.wbc.model import RobotModel, RobotState
+from wbc_bench.wbc.qp import G0, QP_WEIGHTS, QPStatus, WrenchDistributionQP
+from wbc_bench.wbc.spatial import _rotation_error
+from wbc_bench.wbc.transition import ContactTransition
 
-__all__ = ["MCBGains", "MCB", "contact_model_for"]
-
-G0 = np.array([0.0, 0.0, 9.81, 0.0, 0.0, 0.0])
-
-
-def contact_model_for(frame: ContactFrame, f_min: float | None = None, cop_margin: float = 0.0) -> ContactModel:
-    """The thesis contact model (3.42 rectangular, 3.44 point) of a contact frame; a
-    rectangle's CoP bounds shrink by ``cop_margin`` (m) on each side."""
-    fm = frame.f_min if f_min is None else f_min
-    if frame.kind == "rectangular":
-        m = float(cop_margin)
-        return RectangularContact(frame.px[0] + m, frame.px[1] - m, frame.py[0] + m, frame.py[1] - m, frame.mu, fm)
-    if frame.kind == "point":
-        return PointContact(fm)
-    raise ValueError(f"contact frame {frame.name!r}: unknown kind {frame.kind!r}")
+__all__ = ["MCBGains", "MCB"]
 
 
 @kernel
@@ -78,14 +64,14 @@ def _null_space_torque(M, anc, depth, frames, n_frames, Jc, mass, JT, tau_pose, 
         J' M_qq^-1 J'^T = [B, J] H^-1 [B, J]^T - B B^T / m,   J' M_qq^-1 tau = [B, J] H^-1 (0, tau).
 
     H is the inertia of a tree (the three base coordinates ahead of the joints), so its
-    L^T L factor (:func:`~wbc_bench.linalg_kernels.tree_ltl`) has no fill-in and
+    L^T L factor (:func:`~wbc_bench.wbc.linalg.tree_ltl`) has no fill-in and
     X = L^-T [[B, J]^T, (0, tau)] keeps the Jacobians' sparsity: the Gram matrix X^T X is
     accumulated per row k over the column blocks of the task frames ``frames[k,
     :n_frames[k]]`` (ascending) that can be nonzero there, and tau's column.
     Then N tau = tau - J'^T Lambda^-1 J' M_qq^-1 tau with Lambda = J' M_qq^-1 J'^T + eps I.
 
     ``M``: Pinocchio's M (its joint block's upper triangle is read); ``anc``, ``depth``:
-    the tree of H's 3 + n coordinates (:func:`~wbc_bench.linalg_kernels.tree_ancestors`);
+    the tree of H's 3 + n coordinates (:func:`~wbc_bench.wbc.linalg.tree_ancestors`);
     ``frames``, ``n_frames``, ``Jc``, ``mass``: the RobotState's ``tree_frames``,
     ``tree_n_frames``, ``J_com_q``, ``mass``; ``JT`` = J'^T (n x 6 psi). ``na``: only the
     first ``na`` joints take part (the torque-controlled ones: the position-servoed neck
@@ -229,7 +215,7 @@ def _joint_vectors(joint_pos, joint_vel, act, passive, qj, dqj):  # pragma: no c
 @kernel
 def _joint_vectors_lowpass(joint_pos, joint_vel, act, passive, qj, y, beta):  # pragma: no cover - compiled
     """:func:`_joint_vectors` with the joint velocities low-passed into ``y``
-    (:class:`~wbc_bench.estimation.LowPass`'s step ``y += beta (qdot - y)``)."""
+    (:class:`~wbc_bench.wbc.estimation.LowPass`'s step ``y += beta (qdot - y)``)."""
     dqj = np.empty(y.shape[0])
     _joint_vectors(joint_pos, joint_vel, act, passive, qj, dqj)
     _lowpass_step(y, dqj, beta)
@@ -350,9 +336,9 @@ class MCBGains:
     toe_D: tuple[float, float] = (30.0, 4.0)
     pose_K: float = 30.0  # Nm/rad, null space (6.33)
     pose_D: float = 3.0  # Nms/rad
-    Q_c: tuple[float, float] = (1e3, 1e3)
-    Q_int: tuple[float, float] = (1e1, 1e1)
-    Q_sup: tuple[float, float] = (1e-3, 1e-2)
+    Q_c: tuple[float, float] = QP_WEIGHTS["Q_c"]
+    Q_int: tuple[float, float] = QP_WEIGHTS["Q_int"]
+    Q_sup: tuple[float, float] = QP_WEIGHTS["Q_sup"]
     null_damping: float = 1e-6  # damping of the projector's inverse
 
 
@@ -383,7 +369,7 @@ class MCB:
         estimator_weights: alpha_i of the base estimation (Table 5.1) per contact frame;
             default: the supporting feet (else knees), equally weighted.
         imu_filter_tau: time constant (s) of the complementary filter on the IMU's
-            orientation (:class:`~wbc_bench.estimation.ImuFilter`, gyro low-passed at
+            orientation (:class:`~wbc_bench.wbc.estimation.ImuFilter`, gyro low-passed at
             ``velocity_filter_hz``); None feeds the raw IMU to the estimator.
         velocity_filter_hz: first-order low-pass cut-off of the joint velocities; None:
             unfiltered. With sensor noise, unfiltered velocities and IMU samples make the
@@ -755,8 +741,8 @@ class MCB:
         if self.imu_filter is not None:
             imu_q, imu_w = self.imu_filter(imu_q, imu_w)
         if self.privileged:
-            from wbc_bench.spatial import quat_to_rotation
-            from wbc_bench.estimation import BaseEstimate
+            from wbc_bench.wbc.spatial import quat_to_rotation
+            from wbc_bench.wbc.estimation import BaseEstimate
 
             R = quat_to_rotation(o["base_quat"])
             est = BaseEstimate(R, o["base_angvel"].copy(), o["base_pos"].copy(), o["base_linvel"].copy())

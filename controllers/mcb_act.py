@@ -2,7 +2,7 @@
 
 The horizontal CoM position is no longer held by the CoM compliance but driven by the
 gradient of a potential on the polyhedron P(A, b) of feasible overall support wrenches
-(Sec. 3.6, :mod:`wbc_bench.feasibility`), so that the robot leans against the
+(Sec. 3.6, :mod:`wbc_bench.wbc.feasibility`), so that the robot leans against the
 interaction wrenches instead of pushing its CoP to the edge of the feet:
 
 * (6.96) distance of the overall support wrench to face k (rows of unit norm):
@@ -53,10 +53,10 @@ from typing import Any
 import numpy as np
 
 from wbc_bench.controllers.mcb import MCB
-from wbc_bench.estimation import LowPass
-from wbc_bench.feasibility import FeasibleWrenchPolyhedron, feasible_wrench_polyhedron
+from wbc_bench.wbc.estimation import LowPass
+from wbc_bench.wbc.feasibility import FeasibleWrenchPolyhedron, feasible_wrench_polyhedron
 from wbc_bench.jit import kernel
-from wbc_bench.model import RobotState
+from wbc_bench.wbc.model import RobotState
 
 __all__ = ["MCBACT", "support_wrench_at_origin"]
 

@@ -49,11 +49,11 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from wbc_bench.compliance import CartesianCompliance
+from wbc_bench.wbc.compliance import CartesianCompliance
 from wbc_bench.controllers.mcb import MCB
 from wbc_bench.jit import kernel
-from wbc_bench.model import RobotState
-from wbc_bench.spatial import _rotation_error, exp_so3_kernel
+from wbc_bench.wbc.model import RobotState
+from wbc_bench.wbc.spatial import _rotation_error, exp_so3_kernel
 
 __all__ = ["MCBPC"]
 
@@ -210,7 +210,7 @@ class MCBPC(MCB):
             the thesis reports only the 2.8 cm vertical motion that the per-DoF law gives:
             3.06 cm, -24 J) and on E6's mats (3.0 s; 6.0 s with the base estimated from the
             right foot only); the per-DoF law stands E5 and E6 for 27-29 s (see
-            :func:`~wbc_bench.experiments.run_e6`). The total is dominated by the weight's
+            :func:`~wbc_bench.experiments.thesis.run_e6`). The total is dominated by the weight's
             P_GM,z = -vbar_z m g, so a sinking support makes every DoF ride, including the
             rotation of the weighted mean twist (6.75) that a tilting or rolling foot gives.
     """

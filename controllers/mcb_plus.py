@@ -30,8 +30,8 @@ import pinocchio as pin
 
 from wbc_bench.controllers.mcb import MCB
 from wbc_bench.jit import kernel
-from wbc_bench.linalg_kernels import cholesky_lower, solve_lower, solve_lower_transposed
-from wbc_bench.model import RobotState
+from wbc_bench.wbc.linalg import cholesky_lower, solve_lower, solve_lower_transposed
+from wbc_bench.wbc.model import RobotState
 
 __all__ = ["MCBPlus"]
 

@@ -35,7 +35,7 @@ Observation (``Dict``; ``flat_obs=True`` gives one ``Box`` in this key order)
                                    (3,) in the world frame
     ======================  =====  ==============================================
 
-Action (``Box(-1, 1, (25,))``, joint order of :data:`wbc_bench.robot.JOINTS`)
+Action (``Box(-1, 1, (25,))``, joint order of :data:`wbc_bench.robots.toro_like.JOINTS`)
     ``torque``: tau = a * tau_max. ``pd``: joint targets q_nom + a * ``pd_action_scale``
     tracked by a fixed-gain PD (``pd_kp``/``pd_kd``, clamped at tau_max) at 1 kHz; the PD
     runs as MuJoCo actuator gains/biases. Out-of-range values are clipped and counted
@@ -84,9 +84,10 @@ from gymnasium import spaces
 from gymnasium.utils import EzPickle
 
 from wbc_bench.jit import kernel
-from wbc_bench.physics import (PhysicsQuantities, any_bad_contact_pair, contact_wrenches_kernel,
+from wbc_bench.envs.physics import (PhysicsQuantities, any_bad_contact_pair, contact_wrenches_kernel,
                                local_wrenches_and_cop_kernel)
-from wbc_bench.robot import JOINTS, NECK_JOINTS, RobotParams, RobotSpec, toro_like_spec
+from wbc_bench.robots.toro_like import JOINTS, NECK_JOINTS, RobotParams, toro_like_spec
+from wbc_bench.wbc.robot_spec import RobotSpec
 from wbc_bench.envs.scene import build_scene, finalize_scene
 
 _DSBL_SENSOR = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
@@ -231,7 +232,7 @@ def _step_numbers(sd, src, W, site_xmat, site_xpos, frame_site, tau, f_threshold
 def _after_constraints(force, vel, F, V, full, cfrc_ext, frame_body, com, site_xpos, frame_site, W):  # pragma: no cover
     """Right after a one-physics-step action's constraint forces: its actuator forces and
     velocities into F[0], V[0] and (``full``) the contact wrenches of that instant
-    (:func:`wbc_bench.physics.contact_wrenches_kernel`)."""
+    (:func:`wbc_bench.envs.physics.contact_wrenches_kernel`)."""
     for j in range(force.shape[0]):
         F[0, j] = force[j]
         V[0, j] = vel[j]
@@ -248,7 +249,7 @@ def check_range(name: str, value: float, lo: float, hi: float, unit: str = "") -
         raise ValueError(f"{name}={value}{u} outside [{lo}, {hi}]{u}")
 
 
-#: PD gain groups of the joints (:data:`wbc_bench.robot.JOINTS` ``group``).
+#: PD gain groups of the joints (:data:`wbc_bench.robots.toro_like.JOINTS` ``group``).
 PD_GROUPS: tuple[str, ...] = ("leg", "torso", "arm", "wrist")
 _PD_KP_DEFAULT = {"leg": 400.0, "torso": 400.0, "arm": 100.0, "wrist": 20.0}
 _PD_KD_DEFAULT = {"leg": 12.0, "torso": 12.0, "arm": 3.0, "wrist": 0.5}

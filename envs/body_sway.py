@@ -84,7 +84,7 @@ from wbc_bench.envs.base import check_range
 from wbc_bench.envs.compliant_mat import TorsoKick
 from wbc_bench.envs.stance import use_exact_friction
 from wbc_bench.envs.rocker import DRIVEN_ARMATURE, PrescribedJoint
-from wbc_bench.robot import ANKLE_HEIGHT, WORLD_CONAFFINITY, WORLD_CONTYPE
+from wbc_bench.robots.toro_like import ANKLE_HEIGHT, WORLD_CONAFFINITY, WORLD_CONTYPE
 
 __all__ = ["BodySwayConfig", "BodySwayPlatformEnv", "PLATE_HALF"]
 

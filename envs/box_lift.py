@@ -46,7 +46,7 @@ from typing import Any
 import numpy as np
 
 from wbc_bench.envs.thesis_scenes import BoxLiftConfig, BoxLiftScene
-from wbc_bench.trajectory import TaskTrajectory
+from wbc_bench.plans.trajectory import TaskTrajectory
 
 __all__ = ["BoxLiftEnvConfig", "BoxLiftEnv"]
 

@@ -8,7 +8,7 @@ given. The trajectory starts at the CoM of the robot at reset.
 
 The env defines the motion and hands it to tracking controllers through the trajectory
 interface of Table 6.2 (:meth:`CoMTrackingEnv.trajectory`, a
-:class:`~wbc_bench.trajectory.TaskTrajectory` with the CoM's desired position, velocity
+:class:`~wbc_bench.plans.trajectory.TaskTrajectory` with the CoM's desired position, velocity
 and acceleration). Learned agents see the command in the observation key ``com_target``
 (6,): the desired CoM position relative to the stance origin (the soles' midpoint of the
 ``stand`` keyframe, world-aligned) and its desired velocity. Not its error: desired minus
@@ -42,7 +42,7 @@ import numpy as np
 from gymnasium import spaces
 
 from wbc_bench.envs.base import EnvConfig, MultiContactBalanceEnv, check_range
-from wbc_bench.trajectory import FrameTrajectory, TaskTrajectory
+from wbc_bench.plans.trajectory import FrameTrajectory, TaskTrajectory
 
 __all__ = ["CoMTrackingConfig", "CoMTrackingEnv"]
 

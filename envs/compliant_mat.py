@@ -156,7 +156,7 @@ from wbc_bench.envs.base import EnvConfig, MultiContactBalanceEnv, check_range
 from wbc_bench.envs.push import push_force_step
 from wbc_bench.envs.scene import add_static_box
 from wbc_bench.envs.stance import stance_width_posture
-from wbc_bench.robot import FOOT_LENGTH, FOOT_WIDTH, HIP_Y, SOLE_PX, TORO_MASS
+from wbc_bench.robots.toro_like import FOOT_LENGTH, FOOT_WIDTH, HIP_Y, SOLE_PX, TORO_MASS
 
 __all__ = ["CompliantMatConfig", "CompliantMatEnv", "FoamBed", "TorsoKick", "static_sink", "shear_parameter",
            "spreading_length", "bed_margins", "MAT_VARIANTS"]

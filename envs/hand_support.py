@@ -11,7 +11,7 @@ thesis can replace the right foot by the hand. ``handle_pos`` / ``palm_heading``
 the handle elsewhere (the arm's posture by inverse kinematics): E10's reproduction also
 uses one at the end of the stretched arm, ``handle_pos=(0.05, -0.72, 1.10),
 palm_heading=-90``, where the optimum of MCB-ACT's potential moves the thesis' 6.6 cm
-towards the hand (:func:`wbc_bench.experiments.run_e10`). ``support="wall"`` gives the
+towards the hand (:func:`wbc_bench.experiments.thesis.run_e10`). ``support="wall"`` gives the
 other support: the hand pressed sideways against a vertical wall at shoulder
 height (the scene of E1, :class:`~wbc_bench.envs.thesis_scenes.HandWallScene`); a
 sideways normal force is bounded only by the feet's friction, so a controller that
@@ -92,12 +92,12 @@ import numpy as np
 
 import mujoco
 
-from wbc_bench.contact_sequence import min_jerk
+from wbc_bench.plans.contact_sequence import min_jerk
 from wbc_bench.envs.base import check_range
 from wbc_bench.envs.push import BodyPush, check_single_push
 from wbc_bench.envs.scene import add_static_box
 from wbc_bench.envs.thesis_scenes import E1_RIGHT_ARM, HandWallConfig, HandWallScene, _site_pose, arm_ik
-from wbc_bench.trajectory import FrameTrajectory, TaskTrajectory
+from wbc_bench.plans.trajectory import FrameTrajectory, TaskTrajectory
 
 __all__ = ["HandSupportConfig", "HandSupportEnv", "E10_RIGHT_ARM", "DEFAULT_HANDLE", "DEFAULT_PALM_HEADING",
            "handle_arm_posture"]

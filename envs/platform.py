@@ -45,7 +45,7 @@ import numpy as np
 
 from wbc_bench.envs.base import EnvConfig, MultiContactBalanceEnv
 from wbc_bench.envs.stance import use_exact_friction
-from wbc_bench.robot import WORLD_CONAFFINITY, WORLD_CONTYPE
+from wbc_bench.robots.toro_like import WORLD_CONAFFINITY, WORLD_CONTYPE
 
 __all__ = ["MotionProfile", "PlatformConfig", "MovingPlatformEnv", "PROFILES"]
 

@@ -28,7 +28,7 @@ What it models
     while its force is inside the Coulomb cone.
 
     MCB's contact model assumes mu = 0.5 with an inscribed pyramid (mu/sqrt 2 = 0.354
-    per axis, :class:`~wbc_bench.contacts.RectangularContact`), so it produces internal
+    per axis, :class:`~wbc_bench.wbc.contacts.RectangularContact`), so it produces internal
     stress once tan(angle) > 0.354 (angle > 19.5 deg) and keeps |f_t|/f_n <= 0.354: a
     plate friction above 0.354 is needed for it. ``pd_hold`` (gravity compensation with
     minimum-norm, i.e. vertical, foot forces and a joint PD) does not squeeze on purpose
@@ -70,7 +70,7 @@ import numpy as np
 
 from wbc_bench.envs.base import EnvConfig, MultiContactBalanceEnv
 from wbc_bench.envs.scene import add_static_box
-from wbc_bench.robot import FOOT_WIDTH
+from wbc_bench.robots.toro_like import FOOT_WIDTH
 from wbc_bench.envs.stance import (
     LegPose,
     check_joint_limits,

@@ -102,7 +102,7 @@ from wbc_bench.envs.base import EnvConfig, MultiContactBalanceEnv
 from wbc_bench.envs.base import check_range
 from wbc_bench.envs.stance import use_exact_friction
 from wbc_bench.envs.scene import add_static_box
-from wbc_bench.robot import FOOT_WIDTH, HIP_Y, SOLE_PX, WORLD_CONAFFINITY, WORLD_CONTYPE
+from wbc_bench.robots.toro_like import FOOT_WIDTH, HIP_Y, SOLE_PX, WORLD_CONAFFINITY, WORLD_CONTYPE
 
 __all__ = ["RockerConfig", "RockerEnv", "FlipProfile", "PrescribedJoint", "DRIVEN_ARMATURE"]
 

@@ -59,7 +59,7 @@ import numpy as np
 
 from wbc_bench.envs.base import EnvConfig, MultiContactBalanceEnv
 from wbc_bench.envs.stance import NOMINAL_LEG_LENGTH, LegPose, sole_poses, stand_posture
-from wbc_bench.robot import SOLE_PX, SOLE_PY, WORLD_CONAFFINITY, WORLD_CONTYPE
+from wbc_bench.robots.toro_like import SOLE_PX, SOLE_PY, WORLD_CONAFFINITY, WORLD_CONTYPE
 
 __all__ = ["RoughTerrainConfig", "RoughTerrainEnv"]
 

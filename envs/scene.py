@@ -3,7 +3,7 @@
 Category envs call :func:`build_scene` and add their objects (platforms, mats, boxes)
 to the returned spec before :func:`finalize_scene` compiles it and adds the keyframe.
 Scene objects that should collide with everything use ``contype = conaffinity = 3``;
-static ground-like objects use the world's collision bits (see :mod:`wbc_bench.robot`).
+static ground-like objects use the world's collision bits (see :mod:`wbc_bench.robots.toro_like`).
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ from typing import Mapping, Sequence
 import mujoco
 import numpy as np
 
-from wbc_bench.robot import (
+from wbc_bench.robots.toro_like import (
     WORLD_CONAFFINITY,
     WORLD_CONTYPE,
     RobotParams,

@@ -16,7 +16,7 @@ What it models
     Static balance needs tangential contact forces |f_t| / f_n = tan(angle) at both feet
     (the normals are parallel, so internal stress cannot help): the robot slides when
     tan(angle) exceeds the floor friction ``ground_friction``, and a controller whose
-    contact model assumes mu (MCB: 0.5, :class:`~wbc_bench.robot.ContactFrame`) cannot
+    contact model assumes mu (MCB: 0.5, :class:`~wbc_bench.wbc.robot_spec.ContactFrame`) cannot
     satisfy its own friction constraints beyond atan(mu / sqrt 2) = 19.5 deg (its
     inscribed friction pyramid). MuJoCo runs with elliptic friction cones and impratio 100
     here (:func:`wbc_bench.envs.stance.use_exact_friction`), so that a foot sticks

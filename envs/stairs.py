@@ -4,7 +4,7 @@ A straight staircase in front of the robot: ``n_steps`` steps of ``step_height``
 ``step_depth`` (0.9 m wide), the first riser ``start_gap`` in front of the toes, a top
 landing, and a hand rail on the left (a horizontal bar at ``rail_height`` above each
 tread's nose line, following the slope). The env gives the reference contact sequence of
-:func:`wbc_bench.contact_sequence.stair_climb_sequence` (step-to gait: shift the CoM over
+:func:`wbc_bench.plans.contact_sequence.stair_climb_sequence` (step-to gait: shift the CoM over
 the stance foot, unload and swing the other foot onto the next tread, place it, switch
 support, then the other foot) through the trajectory interface with its contact plan
 (Table 6.2 + ``TaskTrajectory.support``), which MCB follows; learned agents see the
@@ -64,14 +64,14 @@ foot (9.1.2, Fig. 9.6b; MCB's :meth:`~wbc_bench.controllers.mcb.MCB.set_toe_off`
 Before execution (``check_plan``), :meth:`StairsEnv.plan_keyframes` solves the posture
 at the end of every phase by whole-body IK on the Pinocchio model (pink; feet as hard
 constraints, CoM target, joint ranges) and checks it for static balance and joint
-torques with MCB's wrench distribution (:mod:`wbc_bench.keyframes`); the reset ``info``
+torques with MCB's wrench distribution (:mod:`wbc_bench.plans.keyframes`); the reset ``info``
 carries the summary (:meth:`StairsEnv.plan_summary`: ``plan_feasible``,
 ``plan_first_infeasible``, ``plan_max_tau_ratio``, ``plan_worst``,
 ``plan_front_knee_ratio``). An infeasible plan is still executed (the ladder needs levels
 where the reference fails); the summary says why it is expected to.
 
 With ``rail_support`` the rail-side hand grips the rail as an extra support (phases
-``hmove``/``hgrasp``/``hrelease``, :class:`~wbc_bench.contact_sequence.Rail`; MCB's edge
+``hmove``/``hgrasp``/``hrelease``, :class:`~wbc_bench.plans.contact_sequence.Rail`; MCB's edge
 support and support default wrench), palm level (contact normal up: the default load is
 vertical) with the fingers forward and outwards. TORO's hands close their fingers around
 a hand rail (thesis 2.2: "holding onto a handrail") while its controller still treats the
@@ -103,15 +103,15 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from wbc_bench.contact_sequence import ContactSequence, Rail, stair_climb_duration, stair_climb_sequence
-from wbc_bench.keyframes import Keyframe, stair_keyframes
-from wbc_bench.model import RobotModel
-from wbc_bench.contacts import RectangularContact
+from wbc_bench.plans.contact_sequence import ContactSequence, Rail, stair_climb_duration, stair_climb_sequence
+from wbc_bench.plans.keyframes import Keyframe, stair_keyframes
+from wbc_bench.wbc.model import RobotModel
+from wbc_bench.wbc.contacts import RectangularContact
 from wbc_bench.envs.base import EnvConfig, MultiContactBalanceEnv, check_range, tolerance
 from wbc_bench.envs.stance import NOSLIP_ITERATIONS, use_exact_friction
 from wbc_bench.envs.scene import add_static_box
-from wbc_bench.robot import JOINTS
-from wbc_bench.trajectory import TaskTrajectory
+from wbc_bench.robots.toro_like import JOINTS
+from wbc_bench.plans.trajectory import TaskTrajectory
 
 __all__ = ["StairsConfig", "StairsEnv"]
 
@@ -286,7 +286,7 @@ class StairsEnv(MultiContactBalanceEnv):
     def plan_keyframes(self) -> list[Keyframe]:
         """Keyframes of the reference climb planned at reset: the whole-body IK posture at
         the end of every phase and its static check (balance, joint torques), see
-        :func:`wbc_bench.keyframes.stair_keyframes` (9.1.2: the planner checks static
+        :func:`wbc_bench.plans.keyframes.stair_keyframes` (9.1.2: the planner checks static
         balance and joint limits before MCB executes the motion). Computed once per reset."""
         if self._keyframes is None:
             if self._kf_model is None:

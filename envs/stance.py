@@ -1,6 +1,6 @@
 """Stand postures on non-level support (shared by ``Slope-v0``, ``Ridge-v0``, ``RoughTerrain-v0``).
 
-The default ``stand`` keyframe (:func:`wbc_bench.robot.stand_qpos`) puts both soles flat
+The default ``stand`` keyframe (:func:`wbc_bench.robots.toro_like.stand_qpos`) puts both soles flat
 on level ground at the same height. On inclined or uneven support the legs must be
 re-posed so that each sole lies *flat on its surface* at t = 0 (no initial penetration
 or gap, no initial tilt transient). The posture used here keeps the pelvis upright and
@@ -35,7 +35,7 @@ from typing import Mapping
 import mujoco
 import numpy as np
 
-from wbc_bench.robot import JOINTS, SHANK, STAND_POSTURE, THIGH, build_robot_spec
+from wbc_bench.robots.toro_like import JOINTS, SHANK, STAND_POSTURE, THIGH, build_robot_spec
 
 __all__ = ["LegPose", "NOMINAL_LEG_LENGTH", "leg_joint_angles", "stand_posture", "sole_poses",
            "check_joint_limits", "stance_width_posture", "set_root_in_key", "foot_angles_for_normal", "use_exact_friction",

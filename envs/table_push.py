@@ -50,8 +50,8 @@ from gymnasium import spaces
 
 from wbc_bench.envs.base import EnvConfig, MultiContactBalanceEnv, check_range
 from wbc_bench.envs.thesis_scenes import E2_ARMS, _site_pose
-from wbc_bench.contact_sequence import min_jerk
-from wbc_bench.trajectory import FrameTrajectory, TaskTrajectory
+from wbc_bench.plans.contact_sequence import min_jerk
+from wbc_bench.plans.trajectory import FrameTrajectory, TaskTrajectory
 
 __all__ = ["TablePushConfig", "TablePushEnv"]
 
@@ -144,7 +144,7 @@ class TablePushEnv(MultiContactBalanceEnv):
     @staticmethod
     def _hand_box_front_offset(side: str) -> float:
         """World-x distance from the palm site to the front of the hand box at reset."""
-        from wbc_bench.robot import STAND_POSTURE, build_robot_spec, stand_qpos
+        from wbc_bench.robots.toro_like import STAND_POSTURE, build_robot_spec, stand_qpos
 
         m = build_robot_spec().compile()
         d = mujoco.MjData(m)

@@ -18,7 +18,7 @@ import numpy as np
 
 from wbc_bench.envs.base import EnvConfig, MultiContactBalanceEnv, check_range
 from wbc_bench.envs.scene import add_static_box
-from wbc_bench.robot import build_robot_spec, stand_qpos, STAND_POSTURE
+from wbc_bench.robots.toro_like import build_robot_spec, stand_qpos, STAND_POSTURE
 
 __all__ = ["HandWallScene", "HandWallConfig", "E1_RIGHT_ARM", "BoxLiftScene", "BoxLiftConfig", "E2_ARMS", "arm_ik"]
 

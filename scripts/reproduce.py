@@ -2,14 +2,14 @@
 
 Usage: python scripts/reproduce.py [--plot DIR] [E1 ...]  (default: all implemented
 experiments). ``--plot DIR`` also writes the figure of each experiment that has one
-(``wbc_bench.experiments.PLOTS``, e.g. E7 like thesis Fig. 6.12) as ``DIR/<id>.png``.
+(``wbc_bench.experiments.thesis.PLOTS``, e.g. E7 like thesis Fig. 6.12) as ``DIR/<id>.png``.
 """
 
 import argparse
 import os
 import sys
 
-from wbc_bench.experiments import EXPERIMENTS, PLOTS
+from wbc_bench.experiments.thesis import EXPERIMENTS, PLOTS
 
 
 def main(argv):

@@ -1,10 +1,10 @@
-"""Tests of wbc_bench.compliance (thesis Chapter 4)."""
+"""Tests of wbc_bench.wbc.compliance (thesis Chapter 4)."""
 
 import numpy as np
 import pytest
 
-from wbc_bench.compliance import CartesianCompliance
-from wbc_bench.spatial import (
+from wbc_bench.wbc.compliance import CartesianCompliance
+from wbc_bench.wbc.spatial import (
     adjoint_world,
     blockdiag_rotation,
     exp_so3,

@@ -11,7 +11,7 @@ import wbc_bench  # noqa: F401
 from wbc_bench.controllers import make_policy
 from wbc_bench.envs.compliant_mat import CompliantMatEnv, FoamBed, bed_margins, shear_parameter, static_sink
 from wbc_bench.ladders import load_ladder
-from wbc_bench.robot import FOOT_LENGTH, FOOT_WIDTH
+from wbc_bench.robots.toro_like import FOOT_LENGTH, FOOT_WIDTH
 from helpers import run_policy
 
 G = 9.81
@@ -284,7 +284,7 @@ def test_e3_kick_from_the_left_is_survived_with_large_cop_excursions():
     """E3: MCB survives the kick from the left; the left foot unloads to about f_min
     (commanded: exactly f_min = 50 N); the commanded CoPs sweep most of the 21 cm sole,
     the measured ones (dynamic, on the foam) a quarter to a half of it."""
-    from wbc_bench.experiments import run_e3
+    from wbc_bench.experiments.thesis import run_e3
 
     r = run_e3()
     assert r.survived

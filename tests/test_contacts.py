@@ -1,10 +1,10 @@
-"""Tests of wbc_bench.contacts (thesis Section 3.4, Caron et al. 2015)."""
+"""Tests of wbc_bench.wbc.contacts (thesis Section 3.4, Caron et al. 2015)."""
 
 import numpy as np
 import pytest
 from scipy.optimize import nnls
 
-from wbc_bench.contacts import (
+from wbc_bench.wbc.contacts import (
     CaronCWC,
     ContactModel,
     PointContact,
@@ -12,7 +12,7 @@ from wbc_bench.contacts import (
     caron_cwc_rows,
     make_contact_model,
 )
-from wbc_bench.spatial import blockdiag_rotation, quat_to_rotation
+from wbc_bench.wbc.spatial import blockdiag_rotation, quat_to_rotation
 
 # off-centre foot of the benchmark robot: frame at the ankle projection
 FOOT = dict(px_min=-0.08, px_max=0.13, py_min=-0.05, py_max=0.05)
@@ -359,7 +359,7 @@ def test_invalid_parameters_raise():
 def test_toe_off_contact_bounds_only_the_edge_forces():
     """Toe-off edge (9.1.2, 3.44): f_z >= f_min and the friction pyramid; torques are free
     (they belong to the interaction compliance)."""
-    from wbc_bench.contacts import ToeOffContact, make_contact_model
+    from wbc_bench.wbc.contacts import ToeOffContact, make_contact_model
 
     c = make_contact_model("toe_off", mu=0.5, f_min=10.0)
     assert isinstance(c, ToeOffContact) and c.n_rows == 5

@@ -4,19 +4,20 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from wbc_bench.estimation import BaseEstimator, average_rotations, split_vertical_horizontal
-from wbc_bench.model import RobotModel
-from wbc_bench.spatial import exp_so3, rotation_to_quat
+from wbc_bench.wbc.estimation import BaseEstimator, average_rotations, split_vertical_horizontal
+from wbc_bench.robots.toro_like import stand_configuration, toro_like_spec
+from wbc_bench.wbc.model import RobotModel
+from wbc_bench.wbc.spatial import exp_so3, rotation_to_quat
 
 
 @pytest.fixture(scope="module")
 def model():
-    return RobotModel()
+    return RobotModel(toro_like_spec())
 
 
 def _true_state(model, rng):
     """A random configuration and a velocity that keeps both feet still (J_c v = 0)."""
-    q = model.neutral_stand()
+    q = stand_configuration(model)
     q[7:] += rng.normal(0, 0.15, model.n)
     R = exp_so3(rng.normal(0, 0.3, 3))
     q[0:3] = rng.normal(0, 0.5, 3)
@@ -119,7 +120,7 @@ def test_full_imu_fast_path_equals_the_general_steps(model, seed):
 
 
 def test_low_pass_discretisations():
-    from wbc_bench.estimation import LowPass
+    from wbc_bench.wbc.estimation import LowPass
 
     lp = LowPass.from_cutoff(100.0, 1e-3)
     assert lp.beta == pytest.approx(1.0 - np.exp(-2 * np.pi * 0.1))
@@ -138,7 +139,7 @@ def test_imu_filter_tracks_rotation_and_rejects_orientation_noise():
     more than 5x (gain dt / (tau + dt) = 0.01: noise x sqrt(0.01 / 2) ~ 0.07)."""
     import mujoco
 
-    from wbc_bench.estimation import ImuFilter
+    from wbc_bench.wbc.estimation import ImuFilter
 
     dt, w = 1e-3, np.array([0.3, -0.2, 0.5])
     f = ImuFilter(dt, tau=0.1, gyro_cutoff_hz=None)
@@ -164,7 +165,7 @@ def test_imu_filter_tracks_rotation_and_rejects_orientation_noise():
 def test_imu_filter_with_gyro_low_pass_is_the_two_filters_in_sequence():
     """ImuFilter's one-call path (orientation and gyro low-pass in one kernel) gives
     bitwise what the complementary filter and a separate LowPass on the gyro give."""
-    from wbc_bench.estimation import ImuFilter, LowPass
+    from wbc_bench.wbc.estimation import ImuFilter, LowPass
 
     dt = 1e-3
     f = ImuFilter(dt, tau=0.1, gyro_cutoff_hz=100.0)
@@ -186,7 +187,7 @@ def test_one_pinocchio_pass_for_estimator_and_model(seed):
     """The tick's fused path (estimator on the model's base-at-origin kinematics, then the
     model moved to the estimate) gives the same estimate as the estimator's own pass and
     the same RobotState as RobotModel.update at the estimated state."""
-    model = RobotModel(frames=("left_foot", "right_foot", "left_hand", "right_hand"))
+    model = RobotModel(toro_like_spec(), frames=("left_foot", "right_foot", "left_hand", "right_hand"))
     rng = np.random.default_rng(200 + seed)
     q, v, R_imu, gyro, poses = _true_state(model, rng)
     R_noisy = exp_so3(rng.normal(0, 0.05, 3)) @ R_imu

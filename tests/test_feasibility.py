@@ -1,4 +1,4 @@
-"""Tests of wbc_bench.feasibility (thesis Sec. 3.6: Fig. 3.11, (3.46)-(3.56)).
+"""Tests of wbc_bench.wbc.feasibility (thesis Sec. 3.6: Fig. 3.11, (3.46)-(3.56)).
 
 Independent references: closed-form statics of flat feet, the convex hull of
 the contact areas (Fig. 3.10), and a linear program over the individual
@@ -15,8 +15,8 @@ from scipy.spatial import ConvexHull
 
 cdd = pytest.importorskip("cdd")
 
-from wbc_bench.contacts import CaronCWC, PointContact, RectangularContact  # noqa: E402
-from wbc_bench.feasibility import (  # noqa: E402
+from wbc_bench.wbc.contacts import CaronCWC, PointContact, RectangularContact  # noqa: E402
+from wbc_bench.wbc.feasibility import (  # noqa: E402
     EmptyPolyhedron,
     FeasibleWrenchPolyhedron,
     cache_info,
@@ -31,9 +31,9 @@ from wbc_bench.feasibility import (  # noqa: E402
     v_to_h,
     wrench_map_to,
 )
-from wbc_bench.robot import SOLE_PX, SOLE_PY, TORO_MASS  # noqa: E402
-from wbc_bench.spatial import exp_so3, shift_wrench  # noqa: E402
-from wbc_bench.wrench_qp import QPStatus, WrenchDistributionQP, stacked_contact_map  # noqa: E402
+from wbc_bench.robots.toro_like import SOLE_PX, SOLE_PY, TORO_MASS  # noqa: E402
+from wbc_bench.wbc.spatial import exp_so3, shift_wrench  # noqa: E402
+from wbc_bench.wbc.qp import QPStatus, WrenchDistributionQP, stacked_contact_map  # noqa: E402
 
 G = 9.81
 MASS = TORO_MASS
@@ -203,7 +203,7 @@ def test_h_to_v_raises_on_empty_set():
 def test_v_to_h_roundtrip_of_a_cube_with_redundant_points():
     pts = np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)], float)
     pts = np.vstack([pts, [[0.5, 0.5, 0.5], [0.2, 0.3, 0.9]]])  # interior points
-    from wbc_bench.feasibility import VRepresentation
+    from wbc_bench.wbc.feasibility import VRepresentation
     h = v_to_h(VRepresentation(pts, np.zeros((0, 3)), np.zeros((0, 3))))
     assert h.A.shape == (6, 3) and h.A_eq.shape[0] == 0
     s = minkowski_sum([VRepresentation(pts, np.zeros((0, 3)), np.zeros((0, 3)))] * 2)
@@ -576,8 +576,8 @@ def test_nearly_degenerate_sum_with_a_point_contact_hand_builds():
     hand whose Minkowski sum makes Qhull stop with a "wide merge" topology error and
     cdd fail (or crash); Qhull's fallback options give the polyhedron, verified against
     its generators, with the same feasible set as a 0.1 um shifted input."""
-    from wbc_bench.contacts import PointContact, RectangularContact
-    from wbc_bench.feasibility import feasible_wrench_polyhedron
+    from wbc_bench.wbc.contacts import PointContact, RectangularContact
+    from wbc_bench.wbc.feasibility import feasible_wrench_polyhedron
 
     foot = RectangularContact(-0.08, 0.13, -0.045, 0.045, 0.5, 50.0)
     c = [
@@ -612,8 +612,8 @@ def test_knife_edge_configuration_is_built_by_a_perturbed_retry():
     poses expressed 0.5 m below the origin): on the exact poses Qhull's merged facets miss
     generators and cdd cycles (NumericalFailure here); feasible_wrench_polyhedron retries
     with 1e-9 perturbed poses and builds the polyhedron."""
-    from wbc_bench.contacts import PointContact, RectangularContact
-    from wbc_bench.feasibility import feasible_wrench_polyhedron
+    from wbc_bench.wbc.contacts import PointContact, RectangularContact
+    from wbc_bench.wbc.feasibility import feasible_wrench_polyhedron
 
     foot = RectangularContact(-0.08, 0.13, -0.045, 0.045, 0.5, 50.0)
     c = [
@@ -639,8 +639,8 @@ def test_knife_edge_configuration_is_built_by_a_perturbed_retry():
 
 _SIDEWAYS_HAND = """
 import numpy as np
-from wbc_bench.contacts import PointContact, RectangularContact
-from wbc_bench.feasibility import feasible_wrench_polyhedron
+from wbc_bench.wbc.contacts import PointContact, RectangularContact
+from wbc_bench.wbc.feasibility import feasible_wrench_polyhedron
 
 foot = RectangularContact(-0.08, 0.13, -0.045, 0.045, 0.5, 50.0)
 c = [

@@ -123,7 +123,7 @@ def test_handle_pos_places_post_and_palm_and_rejects_bad_handles():
     touch the forearm, the options with the wall and handles on the wrong side are errors."""
     import mujoco
 
-    from wbc_bench.experiments import E10_FAR_HANDLE
+    from wbc_bench.experiments.thesis import E10_FAR_HANDLE
 
     def stand(env):
         mujoco.mj_resetDataKeyframe(env.model, env.data, env.model.key("stand").id)  # (reset adds noise)
@@ -164,7 +164,7 @@ def test_optimum_of_v_p_moves_towards_a_farther_handle():
     out, -6.7 cm for the far handle 0.72 m out; thesis -6.6 cm) and the left foot + hand
     optimum lies between the left foot (y = 0.1 m) and the hand, nearer the foot
     (measured +6.6 / +4.0 cm; thesis +1.5 cm)."""
-    from wbc_bench.experiments import E10_FAR_HANDLE, e10_optima
+    from wbc_bench.experiments.thesis import E10_FAR_HANDLE, e10_optima
 
     near, far = e10_optima(), e10_optima(dict(E10_FAR_HANDLE))
     assert near["feet"] == pytest.approx(far["feet"], abs=1e-9)  # the feet alone do not see the handle
@@ -187,7 +187,7 @@ def test_e10_reproduction_full_timeline(tmp_path):
     (thesis +1.5 cm). With frictionless joints (``joint_friction_scale=0``) the far
     handle's shift is -5.3 cm (seeds 0-3: -4.8 to -6.7 cm), 80 % of the thesis'.
     ``--plot``: the figure (like Fig. 6.17) is a PNG."""
-    from wbc_bench.experiments import PLOTS, run_e10
+    from wbc_bench.experiments.thesis import PLOTS, run_e10
 
     r = run_e10()
     assert r.survived
@@ -215,7 +215,7 @@ def test_e10_reproduction_full_timeline(tmp_path):
 def test_e10_shift_after_the_hand_switch_matches_the_thesis():
     """Thesis Fig. 6.17: the CoM moves 6.6 cm towards the hand after the switch (within
     20 %), with the far handle (its optimum of V_P: 6.7 cm)."""
-    from wbc_bench.experiments import E10_FAR_HANDLE, E10_SHIFT_SECONDS, E10_TIMELINE, _e10_episode
+    from wbc_bench.experiments.thesis import E10_FAR_HANDLE, E10_SHIFT_SECONDS, E10_TIMELINE, _e10_episode
 
     tr = _e10_episode("mcb_act", {**E10_TIMELINE, **E10_FAR_HANDLE, "episode_seconds": 8.5}, 0, False,
                       {"shift_seconds": E10_SHIFT_SECONDS})

@@ -1,4 +1,4 @@
-"""Whole-body keyframes (wbc_bench.keyframes): IK with pink, static balance and torques."""
+"""Whole-body keyframes (wbc_bench.plans.keyframes): IK with pink, static balance and torques."""
 
 from __future__ import annotations
 
@@ -8,9 +8,9 @@ import pinocchio as pin
 import pytest
 
 import wbc_bench  # noqa: F401
-from wbc_bench.contacts import toe_off_sole_pose
-from wbc_bench.keyframes import WholeBodyIK, static_check
-from wbc_bench.model import RobotModel
+from wbc_bench.wbc.contacts import toe_off_sole_pose
+from wbc_bench.plans.keyframes import WholeBodyIK, static_check
+from wbc_bench.wbc.model import RobotModel
 
 FEET = ("left_foot", "right_foot")
 

@@ -250,8 +250,8 @@ def test_tick_diagnostics_are_their_definitions():
     say: F_opt the cQP solution, com_error x_c - x_cd, hip_error the rotation vector of
     R_b R_cd^T, com_residual Ad^T F_opt - (m g0 + F_com) (6.6), (6.9) — and fresh arrays
     each tick (a later tick does not overwrite a kept one)."""
-    from wbc_bench.controllers.mcb import G0
-    from wbc_bench.spatial import rotation_error
+    from wbc_bench.wbc.qp import G0
+    from wbc_bench.wbc.spatial import rotation_error
 
     env, pol, obs = _standing_mcb(seed=1, ticks=30)
     st = pol._state(env.unwrapped.obs_as_dict(obs))
@@ -274,7 +274,7 @@ def test_fused_velocity_filter_equals_the_low_pass():
     """The joint-vector kernel with the velocity low-pass (the tick's one call) gives
     bitwise the joint vectors and then LowPass on them."""
     from wbc_bench.controllers.mcb import _joint_vectors, _joint_vectors_lowpass
-    from wbc_bench.estimation import LowPass
+    from wbc_bench.wbc.estimation import LowPass
 
     rng = np.random.default_rng(0)
     act, passive = np.array([0, 2, 3, 5]), np.array([1, 4])

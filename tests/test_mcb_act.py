@@ -8,7 +8,7 @@ import pytest
 import wbc_bench  # noqa: F401
 from wbc_bench.controllers import make_policy
 from wbc_bench.controllers.mcb_act import support_wrench_at_origin
-from wbc_bench.feasibility import static_support_polygon
+from wbc_bench.wbc.feasibility import static_support_polygon
 
 
 @pytest.fixture(scope="module")
@@ -75,7 +75,7 @@ def test_optimal_com_of_one_foot_is_the_sole_centre(act_on_stand):
     linear continuation below ``d_min``): the centre of the sole's CoP rectangle, p_x in [-0.08, 0.13] m
     about the sole site -> 2.5 cm ahead of it, p_y = 0 (to 1 mm), and the support wrench
     strictly inside P. (The continued potential's Newton steps diverged to ~1e4 m.)"""
-    from wbc_bench.feasibility import feasible_wrench_polyhedron
+    from wbc_bench.wbc.feasibility import feasible_wrench_polyhedron
 
     _, pol = act_on_stand
     st = pol._last_state
@@ -115,7 +115,7 @@ def test_mcb_act_stands_like_mcb():
 def test_e9_mcb_act_leans_and_pushes_the_heavy_table():
     """E9 (thesis: CoM +16.8 cm, hand forces 80 / 61 N): measured (seed 0) CoM +15.6 cm,
     hand forces 72 / 71 N, table 5.7 cm; MCB 0.3 cm with no lean."""
-    from wbc_bench.experiments import run_e9
+    from wbc_bench.experiments.thesis import run_e9
 
     r = run_e9()
     assert r.survived
@@ -129,7 +129,7 @@ def test_e9_mcb_act_leans_and_pushes_the_heavy_table():
 def test_e9_short_mcb_act_leans_forward_when_pushing():
     """A shorter E9 for the quick set: during a 2 s push of the 40 kg table MCB-ACT moves
     its CoM forward by > 5 cm (MCB: < 1 cm)."""
-    from wbc_bench.experiments import _interaction_episode
+    from wbc_bench.experiments.thesis import _interaction_episode
 
     kw = dict(table_mass=40.0, push_seconds=2.0, start_seconds=0.5, episode_seconds=3.0)
     lean = {}
@@ -149,7 +149,7 @@ def test_e8_mcb_act_keeps_the_cop_nearer_the_centre_than_mcb():
     their penetration contacts would push the arms and carry part of the load, and with
     them MCB-ACT moves its CoM -3.9 cm with the CoP 2.8 cm off, the carried variant
     drifting 7.9 cm sideways.)"""
-    from wbc_bench.experiments import run_e8
+    from wbc_bench.experiments.thesis import run_e8
 
     r = run_e8()
     assert r.survived
@@ -167,7 +167,7 @@ def test_optimal_com_is_found_wherever_the_robot_stands(act_on_stand):
     """The optimum's search is bounded around the contacts, not the world origin: the
     same foot 5 m away gives the same sole centre, 5 m away (an LP box of |x|, |y| <= 2 m
     about the origin would return (2.0, 0.74) with a warning)."""
-    from wbc_bench.feasibility import feasible_wrench_polyhedron
+    from wbc_bench.wbc.feasibility import feasible_wrench_polyhedron
 
     _, pol = act_on_stand
     st = pol._last_state
@@ -184,7 +184,7 @@ def test_control_potential_restores_the_com_on_one_foot(act_on_stand):
     """The control law's V_P (6.99) with its continuation below ``d_min`` has a positive
     definite Hessian at the one-foot optimum (6.103): the gradient law (6.100) restores
     the CoM on one foot, as on two."""
-    from wbc_bench.feasibility import feasible_wrench_polyhedron
+    from wbc_bench.wbc.feasibility import feasible_wrench_polyhedron
 
     _, pol = act_on_stand
     st = pol._last_state
@@ -213,7 +213,7 @@ def test_d_min_arguments_are_validated(kwargs):
 
 
 def test_a_fixed_d_min_is_used_for_every_polyhedron():
-    from wbc_bench.feasibility import feasible_wrench_polyhedron
+    from wbc_bench.wbc.feasibility import feasible_wrench_polyhedron
 
     env = gym.make("wbc_bench/Stand-v0", episode_seconds=1.0)
     pol = make_policy("mcb_act", env, d_min=50.0)

@@ -140,7 +140,7 @@ def test_tank_arguments_are_validated():
 
 @pytest.fixture(scope="module")
 def e5():
-    from wbc_bench.experiments import run_e5
+    from wbc_bench.experiments.thesis import run_e5
 
     return run_e5(sweep=())  # 0.4 s flips (run_e5's docstring: the thesis does not give the speed)
 
@@ -201,8 +201,8 @@ def test_relative_compliance_short_path_equals_the_moving_setpoint_compliance():
     """The relative compliance feeds the isotropic Cartesian compliance the relative twist
     v_RM = v_j - X^T v_r with a fixed setpoint; that must equal (4.10) with the rest pose
     moving rigidly with the root, v_d = (v_r + w_r x (x_d - x_r), w_r) (4.34)."""
-    from wbc_bench.compliance import CartesianCompliance
-    from wbc_bench.spatial import exp_so3
+    from wbc_bench.wbc.compliance import CartesianCompliance
+    from wbc_bench.wbc.spatial import exp_so3
 
     rng = np.random.default_rng(0)
     cpl = CartesianCompliance(200.0, 10.0, 20.0, 0.5, frame="D")
@@ -334,7 +334,7 @@ def test_relative_motion_tanks_drain_only_the_dofs_whose_tank_is_empty():
 @pytest.fixture(scope="module")
 def e7():
     """E7 over its first 12 s (with the env's realistic sensor noise, run_e7's default)."""
-    from wbc_bench.experiments import run_e7
+    from wbc_bench.experiments.thesis import run_e7
 
     return run_e7(seconds=12.0)
 
@@ -387,7 +387,7 @@ def test_e7_sideways_shift_stays_small_and_the_robot_stands(e7):
 
 def test_e7_figure_is_written(e7, tmp_path):
     """``scripts/reproduce.py --plot``: E7's figure (thesis Fig. 6.12) is a PNG."""
-    from wbc_bench.experiments import PLOTS
+    from wbc_bench.experiments.thesis import PLOTS
 
     path = tmp_path / "E7.png"
     PLOTS["E7"](e7, str(path))
@@ -399,7 +399,7 @@ def test_e7_figure_is_written(e7, tmp_path):
                           "until the robot falls; in simulation (sensor noise 1) the x tank still holds energy "
                           "after 40 s and the robot stands: not reproduced", strict=True)
 def test_e7_x_tank_empties_and_the_com_drifts_forward():
-    from wbc_bench.experiments import run_e7
+    from wbc_bench.experiments.thesis import run_e7
 
     rep = run_e7(seconds=40.0)
     assert rep.trace["times"]["x"] < 40.0
@@ -411,7 +411,7 @@ def e6():
     """E6 over 5 s (the thesis runs 20 s; ``scripts/reproduce.py E6``): left foot on the
     mats, right foot on the rigid pedestal, MCB vs MCB-PC (tanks empty), with the env's
     sensor noise (run_e6's default)."""
-    from wbc_bench.experiments import run_e6
+    from wbc_bench.experiments.thesis import run_e6
 
     return run_e6(seconds=5.0)
 
@@ -467,7 +467,7 @@ def test_e6_mcb_pc_survives_the_first_seconds(e6):
                           "/ y +1.6 cm at 20 s) and falls at 29.1 s. With the env's sensor noise (the default of "
                           "run_e6, as on the hardware) it stays bounded: test below", strict=True)
 def test_e6_mcb_pc_stays_bounded_for_20_s_with_ideal_sensors():
-    from wbc_bench.experiments import run_e6
+    from wbc_bench.experiments.thesis import run_e6
 
     p = run_e6(seconds=20.0, sensor_noise=0.0).trace["results"]["MCB-PC"]
     _assert_stands_bounded(p)
@@ -480,7 +480,7 @@ def test_e6_mcb_pc_with_sensor_noise_stays_bounded(seed):
     hardware and as in E7: MCB-PC with empty tanks stands 20 s on the mats and its motion
     does not grow from the first to the last 5 s (measured: seed 0 CoM x 0.31 -> 0.03 cm,
     stands 40 s; seed 1 0.58 -> 0.05 cm (y) after a ~1 cm wander, stands 30 s)."""
-    from wbc_bench.experiments import _e6_episode
+    from wbc_bench.experiments.thesis import _e6_episode
 
     p = _e6_episode("mcb_pc", 20.0, 2.0, seed, False, {"sensor_noise": 1.0})
     _assert_stands_bounded(p)
@@ -494,7 +494,7 @@ def test_e6_mcb_pc_with_sensor_noise_stays_bounded(seed):
                           "and the robot falls at 3.0 s (6.0 s with the base from the right foot): not reproduced "
                           "(the default per-DoF law stands 27-29 s)", strict=True)
 def test_e6_mcb_pc_scalar_law_stands_on_the_mats():
-    from wbc_bench.experiments import _e6_episode
+    from wbc_bench.experiments.thesis import _e6_episode
 
     assert not _e6_episode("mcb_pc", 5.0, 2.0, 0, False, None, {"passivity_law": "scalar"})["fell"]
 
@@ -505,7 +505,7 @@ def test_e6_mcb_pc_falls_on_the_winkler_bed():
     (``shear=False``, 250 kPa: a sole's roll stiffness 4.4x below the Pasternak bed's at
     the same sink) MCB-PC with empty tanks rides the rolling mat foot,
     drifts and falls (measured 13.1 s); on the default foam it stands (test above)."""
-    from wbc_bench.experiments import run_e6
+    from wbc_bench.experiments.thesis import run_e6
 
     p = run_e6(seconds=14.0, sensor_noise=0.0, shear=False, stiffness=250.0).trace["results"]["MCB-PC"]
     assert p["fell"]

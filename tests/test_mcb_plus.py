@@ -6,7 +6,7 @@ import pytest
 
 import wbc_bench  # noqa: F401
 from wbc_bench.controllers import make_policy
-from wbc_bench.experiments import run_e4
+from wbc_bench.experiments.thesis import run_e4
 
 
 def test_task_transformation_maps_to_task_velocities():

@@ -5,15 +5,15 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from wbc_bench.model import RobotModel
-from wbc_bench.robot import build_robot_spec, stand_qpos
-from wbc_bench.spatial import adjoint_world
+from wbc_bench.wbc.model import RobotModel
+from wbc_bench.robots.toro_like import build_robot_spec, stand_configuration, stand_qpos, toro_like_spec
+from wbc_bench.wbc.spatial import adjoint_world
 
 
 @pytest.fixture(scope="module")
 def pair():
     mj = build_robot_spec().compile()
-    model = RobotModel()
+    model = RobotModel(toro_like_spec())
     model.bind_mujoco(mj)
     return mj, mujoco.MjData(mj), model
 
@@ -131,7 +131,7 @@ def test_gravity_in_com_coordinates(pair):
 def test_frame_offset_moves_the_task_frame_consistently():
     """Toe-off frame (9.1.2, Fig. 9.6b): a task frame moved by d and rotated by R_off has
     the moved position/orientation, and its Jacobian gives the finite-difference twist."""
-    model = RobotModel(frames=("left_foot", "right_foot"))
+    model = RobotModel(toro_like_spec(), frames=("left_foot", "right_foot"))
     rng = np.random.default_rng(3)
     q = pin.neutral(model.pin_model)
     q[7:] += rng.normal(scale=0.3, size=model.nv - 6)
@@ -161,10 +161,10 @@ def test_tree_factorisation_of_the_joint_space_inertia(pair):
     the Schur complement of H's translational block is the state's M_qq (3.20)."""
     import numba
 
-    from wbc_bench.linalg_kernels import tree_ancestors, tree_dense_factor, tree_ltl, tree_solve_lt
+    from wbc_bench.wbc.linalg import tree_ancestors, tree_dense_factor, tree_ltl, tree_solve_lt
 
     _, _, rm = pair
-    q = rm.neutral_stand().copy()
+    q = stand_configuration(rm).copy()
     q[7:] += np.random.default_rng(4).uniform(-0.3, 0.3, rm.n)
     st = rm.update(q, np.zeros(rm.nv))
     A = np.triu(st.M_pin_upper[6:, 6:]) + np.triu(st.M_pin_upper[6:, 6:], 1).T

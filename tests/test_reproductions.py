@@ -5,7 +5,7 @@ import pytest
 
 from wbc_bench.controllers.mcb import MCB
 from wbc_bench.envs.thesis_scenes import HandWallScene
-from wbc_bench.experiments import run_e1
+from wbc_bench.experiments.thesis import run_e1
 
 
 def test_e1_hand_force_follows_the_com():
@@ -70,7 +70,7 @@ def test_transition_rejects_bad_requests():
 
 def test_e2_box_lift_keeps_the_com_and_shifts_the_cop_forward():
     """E2: lifting 12.2 kg raises the CoM error by < 1.5 cm; the feet CoP moves 2-8 cm forward."""
-    from wbc_bench.experiments import run_e2
+    from wbc_bench.experiments.thesis import run_e2
 
     r = run_e2(t_ramp=2.0, t_hold=1.0)
     assert r.survived

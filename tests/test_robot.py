@@ -4,7 +4,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from wbc_bench.robot import JOINTS, RobotParams, build_robot_spec, stand_qpos, toro_like_spec
+from wbc_bench.robots.toro_like import JOINTS, RobotParams, build_robot_spec, stand_qpos, toro_like_spec
 
 
 @pytest.fixture(scope="module")

@@ -221,10 +221,10 @@ def test_export_eurobench_files(tiny, tmp_path):
         f = r / f"{r.name}_{typ}.csv"
         lines = f.read_text().splitlines()
         header = lines[0].split(";")
-        assert header[0] == "time" and len(lines) == 402  # header + reset sample + 400 steps
+        assert header[0] == "time [s]" and len(lines) == 402  # header + reset sample + 400 steps
         assert all(len(x.split(";")) == len(header) for x in lines[1:])
     ja = (r / f"{r.name}_jointAngles.csv").read_text().splitlines()
-    assert ja[0].split(";")[1:4] == ["left_hip_yaw", "left_hip_roll", "left_hip_pitch"]
+    assert ja[0].split(";")[1:4] == ["left_hip_yaw [deg]", "left_hip_roll [deg]", "left_hip_pitch [deg]"]
     assert float(ja[1].split(";")[3]) == pytest.approx(np.degrees(-0.3), abs=1.0)  # deg
     grf = np.array([[float(v) for v in x.split(";")] for x in (r / f"{r.name}_grf.csv").read_text().splitlines()[1:]])
     assert grf[-1, 2] == pytest.approx(76.4 * 9.81, rel=0.05)  # ISB: y up carries the weight
@@ -236,10 +236,10 @@ def test_export_eurobench_files(tiny, tmp_path):
         assert d["type"] == "scalar" and d["value"] == pytest.approx(res["episodes"][0]["pis"][name])
     d = yaml.safe_load((r / "pi" / "cop_path_length.yaml").read_text())
     assert d["type"] == "vector" and d["label"] == ["pl", "plap", "plml"] and len(d["value"]) == 3
-    for alias, name in (("pl", "cop_path_length_m"), ("ea", "cop_ellipse_area_m2"), ("Fall_check", "fall_check")):
+    for alias, name in (("pi_pl", "cop_path_length_m"), ("pi_ea", "cop_ellipse_area_m2"), ("Fall_check", "fall_check")):
         d = yaml.safe_load((r / "pi" / f"{alias}.yaml").read_text())  # the EUROBENCH file names too
         assert d["type"] == "scalar" and d["value"] == pytest.approx(res["episodes"][0]["pis"][name])
-    assert (tmp_path / "eb" / "subject_pd-hold_info.yaml").is_file()
+    assert (tmp_path / "eb" / "subject_pd-hold_info.yaml").is_file() and (r / f"{r.name}_info.yaml").is_file()
     assert not (r / "pi" / "pi_bodysway.yaml").exists()  # no push: no BenchBalance vector
 
 

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 import scipy.stats
 
-from wbc_bench.contacts import PointContact, RectangularContact
-from wbc_bench.robot import toro_like_spec
+from wbc_bench.wbc.contacts import PointContact, RectangularContact
+from wbc_bench.robots.toro_like import toro_like_spec
 from wbc_bench.scoring import pis
 from wbc_bench.scoring.aggregate import aggregate, category_score, iqm, stratified_bootstrap, trimmed_mean
 

@@ -1,9 +1,9 @@
-"""Tests of wbc_bench.spatial (thesis Section 3.1)."""
+"""Tests of wbc_bench.wbc.spatial (thesis Section 3.1)."""
 
 import numpy as np
 import pytest
 
-from wbc_bench.spatial import (
+from wbc_bench.wbc.spatial import (
     adjoint,
     adjoint_inv,
     adjoint_world,
@@ -160,7 +160,7 @@ def test_quaternion_conventions(rng):
 
 
 def test_quaternion_round_trip_fast_path():
-    from wbc_bench.spatial import exp_so3, quat_to_rotation, rotation_to_quat
+    from wbc_bench.wbc.spatial import exp_so3, quat_to_rotation, rotation_to_quat
 
     rng = np.random.default_rng(5)
     for _ in range(50):
@@ -176,7 +176,7 @@ def test_compiled_quaternion_conversions_match_mujoco():
     import mujoco
     from scipy.spatial.transform import Rotation
 
-    from wbc_bench.spatial import mat2quat_kernel, quat2mat_kernel
+    from wbc_bench.wbc.spatial import mat2quat_kernel, quat2mat_kernel
 
     rots = list(Rotation.random(200, random_state=0).as_matrix())
     rots += [np.diag([1.0, -1.0, -1.0]), np.diag([-1.0, 1.0, -1.0]), np.diag([-1.0, -1.0, 1.0])]

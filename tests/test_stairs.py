@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 
 import wbc_bench  # noqa: F401
-from wbc_bench.contact_sequence import stair_climb_sequence
-from wbc_bench.contacts import RectangularContact
+from wbc_bench.plans.contact_sequence import stair_climb_sequence
+from wbc_bench.wbc.contacts import RectangularContact
 from wbc_bench.controllers import make_policy
-from wbc_bench.feasibility import static_support_polygon
+from wbc_bench.wbc.feasibility import static_support_polygon
 
 
 def test_scene_treads_and_rail():
@@ -231,7 +231,7 @@ def test_toe_off_lowers_the_front_knee_torque():
     """Fig. 9.5: the toe-off lengthens the rear leg, the hip rises, the front knee bends less.
     On a 10 cm step (both variants climb it) the front knee's 99th-percentile torque ratio
     drops from the limit (1.0) to ~0.79 (thesis at 18 cm: 0.96 -> 0.76)."""
-    from wbc_bench.experiments import _stairs_episode
+    from wbc_bench.experiments.thesis import _stairs_episode
 
     flat = _stairs_episode("mcb_plus", dict(n_steps=1, step_height=0.10), 0, False)
     toe = _stairs_episode("mcb_plus", dict(n_steps=1, step_height=0.10, toe_off=0.35), 0, False)
@@ -246,7 +246,7 @@ def test_mcb_plus_climbs_three_18cm_steps_with_toe_off_and_lean():
     2 cm CoP margin (``E18_STAIR_KWARGS``): all three climbed, the front knee's
     99th-percentile torque ratio below 0.9 (measured 0.83, never at the limit; seed 0).
     Without the tracking it falls in step 2, without the margin in step 1."""
-    from wbc_bench.experiments import E18_STAIR_KWARGS, _stairs_episode
+    from wbc_bench.experiments.thesis import E18_STAIR_KWARGS, _stairs_episode
 
     r = _stairs_episode("mcb_plus", dict(n_steps=3, step_height=0.18, toe_off=0.35, lean=0.3), 0, False,
                         policy_kwargs=E18_STAIR_KWARGS)

@@ -6,7 +6,7 @@ import pytest
 
 import wbc_bench  # noqa: F401
 from wbc_bench.controllers import make_policy
-from wbc_bench.contact_sequence import min_jerk
+from wbc_bench.plans.contact_sequence import min_jerk
 
 G = 9.81
 

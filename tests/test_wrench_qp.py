@@ -7,7 +7,7 @@ import tracemalloc
 import numpy as np
 import pytest
 
-from wbc_bench.wrench_qp import (
+from wbc_bench.wbc.qp import (
     G0,
     InvalidQPInput,
     DaqpBackend,
@@ -549,8 +549,8 @@ def test_update_does_not_allocate_arrays():
 # --------------------------------------------------------------------------
 def _multi_contact_problems(n, seed=0):
     """Two feet (3.42) and two hands (3.44) pressing on a wall, random geometry/targets."""
-    from wbc_bench.contacts import PointContact, RectangularContact
-    from wbc_bench.spatial import exp_so3
+    from wbc_bench.wbc.contacts import PointContact, RectangularContact
+    from wbc_bench.wbc.spatial import exp_so3
 
     rng = np.random.default_rng(seed)
     cms = [RectangularContact(*FOOT_PX, *FOOT_PY, MU, 20.0)] * 2 + [PointContact(10.0)] * 2
@@ -613,8 +613,8 @@ def test_list_form_update_drops_the_lower_bounds_of_a_stacked_one():
 
 def test_two_sided_rows_are_the_same_polyhedron():
     """world_qp_rows (lb <= A F <= ub) and world_rows (A F <= b) accept the same wrenches."""
-    from wbc_bench.contacts import PointContact, RectangularContact
-    from wbc_bench.spatial import exp_so3
+    from wbc_bench.wbc.contacts import PointContact, RectangularContact
+    from wbc_bench.wbc.spatial import exp_so3
 
     rng = np.random.default_rng(5)
     for c in (PointContact(10.0), RectangularContact(*FOOT_PX, *FOOT_PY, MU, 20.0)):

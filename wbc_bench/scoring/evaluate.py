@@ -167,7 +167,7 @@ def run_episode_task(task: dict[str, Any], policy: str, env_overrides: dict[str,
 
     import wbc_bench  # noqa: F401  (registers the envs)
     from wbc_bench.controllers import make_policy
-    from wbc_bench.robot import JOINTS, NECK_JOINTS
+    from wbc_bench.robots.toro_like import JOINTS, NECK_JOINTS
     from wbc_bench.scoring.wrapper import ScoreWrapper
 
     t0 = time.perf_counter()

@@ -17,12 +17,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Sequence
+from typing import Any, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from wbc_bench.contacts import ContactModel, PointContact, RectangularContact
+from wbc_bench.wbc.contacts import ContactModel, PointContact, RectangularContact
 
 __all__ = [
     "CHI2_95_2DOF",
@@ -42,7 +42,13 @@ __all__ = [
     "PERTURBATION_LABELS",
     "net_cop",
     "decimate",
+    "COP_FILTER_HZ",
+    "COP_RATE_HZ",
+    "lowpass_segments",
+    "cop_pi_samples",
+    "posturography_cop",
     "cop_path_length",
+    "cop_mean_velocity",
     "confidence_ellipse_area",
     "contact_slip",
     "quat_to_matrix",
@@ -68,6 +74,12 @@ CHI2_95_2DOF: float = -2.0 * math.log(0.05)
 RECOVERY_VELOCITY_THRESHOLD: float = 0.015
 #: Cut-off of the 2nd-order Butterworth low-pass on the sway velocity (BenchBalance), Hz.
 RECOVERY_FILTER_HZ: float = 10.0
+#: Cut-off of the zero-phase 2nd-order Butterworth low-pass applied to the CoP before the
+#: posturography PIs (path lengths, mean velocity, ellipse area), Hz.
+COP_FILTER_HZ: float = 10.0
+#: Rate of the grid the posturography PIs sample the filtered CoP on (Hz): the pd-mode
+#: control rate, so that every control mode is scored on the same samples.
+COP_RATE_HZ: float = 50.0
 #: DYSTURBANCE failure rule: a condition with a fall rate >= this is failed.
 FAIL_THRESHOLD: float = 0.30
 
@@ -195,18 +207,58 @@ def _biquad(b: Array, a: Array, x: list[float], y0: float) -> list[float]:
     return out
 
 
-def filtfilt2(b: Array, a: Array, x: ArrayLike) -> Array:
+def filtfilt2(b: Array, a: Array, x: ArrayLike, padlen: int = 9) -> Array:
     """Zero-phase forward-backward filtering of a biquad, as ``scipy.signal.filtfilt`` (tested).
 
-    Odd extension of ``3 * 3 = 9`` samples at both ends (scipy's default ``padlen``) and
-    the ``lfilter_zi`` steady-state initial conditions; ``x`` (T,) with T > 9.
+    Odd extension of ``padlen`` samples at both ends (default ``3 * 3 = 9``, scipy's
+    default) and the ``lfilter_zi`` steady-state initial conditions; ``x`` (T,) with
+    T > ``padlen``.
     """
     x = np.asarray(x, dtype=float)
-    n = 9
-    ext = np.concatenate([2 * x[0] - x[n:0:-1], x, 2 * x[-1] - x[-2:-(n + 2):-1]]).tolist()
+    n = int(padlen)
+    T = x.shape[0]
+    if n >= T:
+        raise ValueError(f"filtfilt2: padlen={n} needs more than {n} samples, got {T}")
+    head = 2 * x[0] - x[n:0:-1] if n else x[:0]
+    tail = 2 * x[-1] - x[-2:-(n + 2):-1] if n else x[:0]
+    ext = np.concatenate([head, x, tail]).tolist()
     fwd = _biquad(b, a, ext, ext[0])
     bwd = _biquad(b, a, fwd[::-1], fwd[-1])
-    return np.asarray(bwd[::-1][n:-n])
+    return np.asarray(bwd[::-1][n:n + T])
+
+
+def lowpass_segments(time: ArrayLike, x: ArrayLike, cutoff_hz: float = COP_FILTER_HZ) -> Array:
+    """(T, m) ``x`` low-passed zero-phase, each run of finite rows on its own (rows with a
+    ``nan`` stay ``nan``).
+
+    The filter is :func:`butter2_lowpass` at ``cutoff_hz`` for the sampling rate
+    ``fs = 1 / mean(diff(time))``, run forward and backward (:func:`filtfilt2`, zero
+    phase: the PIs are computed offline). Each maximal run of consecutive finite rows
+    (a sample without support splits the signal) is filtered separately with an odd
+    extension of ``min(9, n - 1)`` samples (scipy's ``filtfilt`` with that ``padlen``);
+    a single-sample run is kept as it is. ``x`` is returned unfiltered when
+    ``cutoff_hz`` is not positive or ``fs <= 2 cutoff_hz`` (the filter would be above
+    the Nyquist frequency).
+    """
+    t = np.asarray(time, dtype=float)
+    y = np.array(x, dtype=float)
+    if y.ndim == 1:
+        y = y[:, None]
+    if t.shape[0] < 2 or not cutoff_hz or cutoff_hz <= 0:
+        return y
+    fs = 1.0 / float(np.mean(np.diff(t)))
+    if fs <= 2.0 * cutoff_hz:
+        return y
+    b, a = butter2_lowpass(cutoff_hz, fs)
+    ok = np.isfinite(y).all(axis=1)
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], ok.astype(np.int8), [0]])))
+    for i0, i1 in zip(edges[::2], edges[1::2]):
+        n = int(i1 - i0)
+        if n < 2:
+            continue
+        for j in range(y.shape[1]):
+            y[i0:i1, j] = filtfilt2(b, a, y[i0:i1, j], padlen=min(9, n - 1))
+    return y
 
 
 def sway_velocity(time: ArrayLike, angles: ArrayLike, cutoff_hz: float = RECOVERY_FILTER_HZ) -> Array:
@@ -355,6 +407,59 @@ def decimate(time: ArrayLike, rate_hz: float) -> NDArray[np.intp]:
     return np.flatnonzero(keep)
 
 
+def cop_pi_samples(time: ArrayLike, cop_xy: ArrayLike, rate_hz: float = COP_RATE_HZ,
+                   cutoff_hz: float = COP_FILTER_HZ) -> tuple[Array, Array]:
+    """The CoP samples the posturography PIs use: ``(time, cop)`` on the ``rate_hz`` grid.
+
+    The CoP ``cop_xy`` (N, 2), sampled at the control rate (every env step), is first
+    low-passed by :func:`lowpass_segments` (zero-phase 2nd-order Butterworth,
+    ``cutoff_hz``) and then decimated to the ``rate_hz`` grid (:func:`decimate`). The
+    filter removes what lies above the cut-off before decimation (no aliasing): the PIs
+    of a 1 kHz CoP on a 1 kHz and on a 100 Hz grid agree (tested within 5 % on noisy
+    quiet stance), while unfiltered the path length of a noisy CoP grows with the rate.
+    A CoP recorded at a low rate (a pd-mode run's instantaneous 50 Hz samples) is
+    aliased when it is recorded; filtering it afterwards cannot undo that.
+    """
+    t = np.asarray(time, dtype=float)
+    p = lowpass_segments(t, cop_xy, cutoff_hz)
+    idx = decimate(t, rate_hz)
+    return t[idx], p[idx]
+
+
+def posturography_cop(tr: dict[str, np.ndarray], feet: Sequence[int], *, settle_s: float = 0.0,
+                      cop_rate_hz: float = COP_RATE_HZ, cop_filter_hz: float = COP_FILTER_HZ,
+                      ) -> dict[str, Any]:
+    """The CoP of a recorded run as the posturography PIs use it (see :func:`episode_pis`).
+
+    The net CoP of the two ``feet`` (:func:`net_cop`) at every sample with
+    ``time >= settle_s``, in the frame of the moving support surface when the run
+    records one (``platform_pos``, optionally ``platform_quat``) and both feet stand on
+    it (``platform_contacts``; otherwise in the world frame), filtered and decimated by
+    :func:`cop_pi_samples`.
+
+    Returns a dict: ``time`` (N,) and ``cop`` (N, 2) the PI samples (m; ``nan`` rows:
+    no support), ``e_ap``/``e_ml`` the stance axes (:func:`stance_axes`, from the feet at
+    reset), ``surface_frame`` (bool: the CoP is in the surface's frame), ``start_index``
+    (the first recorded sample after the settle window), ``raw_time`` / ``raw_cop`` the
+    unfiltered CoP at every sample from ``start_index`` on.
+    """
+    t = np.asarray(tr["time"], dtype=float)
+    pos = tr["contact_pos"]
+    fi = list(feet)
+    e_ap, e_ml = stance_axes(pos[0, fi[0]], pos[0, fi[1]])
+    i0 = min(int(np.searchsorted(t, settle_s - 1e-9)), len(t) - 1)
+    q = slice(i0, None)
+    on = np.asarray(tr["platform_contacts"][0], bool) if "platform_contacts" in tr else np.ones(pos.shape[1], bool)
+    surface = "platform_pos" in tr and bool(on[fi].all())
+    sp = tr["platform_pos"][q] if surface else None
+    sq = tr["platform_quat"][q] if surface and "platform_quat" in tr else None
+    pos_s, wrench_s = to_surface_frame(pos[q][:, fi], sp, sq, wrench=tr["contact_wrench"][q][:, fi])
+    raw, _ = net_cop(wrench_s, pos_s, tr["contact_active"][q][:, fi])
+    tg, cop = cop_pi_samples(t[q], raw, cop_rate_hz, cop_filter_hz)
+    return {"time": tg, "cop": cop, "e_ap": e_ap, "e_ml": e_ml, "surface_frame": surface,
+            "start_index": i0, "raw_time": t[q], "raw_cop": raw}
+
+
 def cop_path_length(cop_xy: ArrayLike, e_ap: ArrayLike = (1.0, 0.0),
                     e_ml: ArrayLike = (0.0, 1.0)) -> tuple[float, float, float]:
     """BEAT ``pl``, ``plap``, ``plml``: CoP path length (m).
@@ -378,6 +483,28 @@ def cop_path_length(cop_xy: ArrayLike, e_ap: ArrayLike = (1.0, 0.0),
     dap = d @ np.asarray(e_ap, float)
     dml = d @ np.asarray(e_ml, float)
     return float(np.hypot(dap, dml).sum()), float(np.abs(dap).sum()), float(np.abs(dml).sum())
+
+
+def cop_mean_velocity(time: ArrayLike, cop_xy: ArrayLike) -> float:
+    """Mean CoP velocity (sway velocity): path length over the time it took (m/s).
+
+    ``v = sum_k ||p_{k+1} - p_k|| / sum_k (t_{k+1} - t_k)`` over the increments between
+    two finite samples (as in :func:`cop_path_length`, the time across a gap without
+    support is not counted); ``nan`` without such an increment.
+
+    Unit: m/s. Source: posturography's mean sway velocity (path length / duration);
+    BEAT has no velocity PI.
+    """
+    t = np.asarray(time, dtype=float)
+    p = np.asarray(cop_xy, dtype=float)
+    if p.shape[0] < 2:
+        return math.nan
+    d = np.diff(p, axis=0)
+    ok = np.isfinite(d).all(axis=1)
+    dt = float(np.diff(t)[ok].sum())
+    if not ok.any() or dt <= 0.0:
+        return math.nan
+    return float(np.hypot(d[ok, 0], d[ok, 1]).sum() / dt)
 
 
 def confidence_ellipse_area(cop_xy: ArrayLike, chi2: float = CHI2_95_2DOF) -> float:
@@ -486,7 +613,7 @@ def contact_slip(pos: ArrayLike, active: ArrayLike, surface_pos: ArrayLike | Non
 
 
 def measured_contact_model(frame) -> ContactModel:
-    """The thesis contact model of a :class:`~wbc_bench.robot.ContactFrame` for the measured check.
+    """The thesis contact model of a :class:`~wbc_bench.wbc.robot_spec.ContactFrame` for the measured check.
 
     Rectangular frames (feet, knee pads): :class:`RectangularContact` (3.42) with the
     frame's ``px``/``py`` rectangle and ``mu``; point frames (hands): :class:`PointContact`
@@ -509,7 +636,7 @@ def contact_wrench_margin(local_wrench: ArrayLike, active: ArrayLike,
     (``info["contact_wrench_local"]``), positive inside the model's polyhedron. Returns
     ``(min_{i,t active} m_it, fraction of active (i, t) with m_it < 0)``; ``(nan, nan)``
     if no frame is ever active. Vectorized over samples, identical to calling
-    :meth:`~wbc_bench.contacts.ContactModel.margin` per sample (tested).
+    :meth:`~wbc_bench.wbc.contacts.ContactModel.margin` per sample (tested).
 
     Unit: N (rows normalized; N m counted like N), 1. Source: thesis 3.4 (3.42, 3.44);
     wbc-bench.
@@ -628,7 +755,8 @@ PI_KEYS: tuple[str, ...] = (
     "fall_check", "success", "time_to_fall_s", "survival_time_s",
     "com_error_rms_m", "com_error_max_m",
     "body_sway_deg", "body_sway_ap_deg", "body_sway_ml_deg", "recovery_time_s",
-    "cop_path_length_m", "cop_path_length_ap_m", "cop_path_length_ml_m", "cop_ellipse_area_m2",
+    "cop_path_length_m", "cop_path_length_ap_m", "cop_path_length_ml_m", "cop_mean_velocity_m_s",
+    "cop_ellipse_area_m2",
     "contact_slip_max_m", "contact_margin_min_N", "contact_violation_frac",
     "tau_ratio_max", "energy_mech_J", "energy_injected_J",
     "n_steps", "clipped_actions", "diverged", "torque_saturation_frac",
@@ -640,8 +768,8 @@ CONTROLLER_PI_KEYS: tuple[str, ...] = ("qp_fallback_ticks", "bad_obs_ticks")
 
 
 def episode_pis(tr: dict[str, np.ndarray], *, feet: Sequence[int], models: Sequence[ContactModel],
-                cop_rate_hz: float = 50.0, settle_s: float = 0.0, rest_index: int = 0,
-                perturbation_end_index: int = 0, diverged: bool = False) -> dict[str, float]:
+                cop_rate_hz: float = COP_RATE_HZ, cop_filter_hz: float = COP_FILTER_HZ, settle_s: float = 0.0,
+                rest_index: int = 0, perturbation_end_index: int = 0, diverged: bool = False) -> dict[str, float]:
     """All per-episode PIs of one recorded run (row 0: the reset sample, then one row per step).
 
     Args:
@@ -656,8 +784,11 @@ def episode_pis(tr: dict[str, np.ndarray], *, feet: Sequence[int], models: Seque
             it (the orientation is used only together with the position).
         feet: indices (into the k contact frames) of the left and right support feet.
         models: the measured contact model of each contact frame.
-        cop_rate_hz: CoP sampling rate of the CoP PIs (every control mode is scored on
-            the same grid; default 50 Hz, the pd-mode rate).
+        cop_rate_hz: rate of the grid the CoP PIs sample the filtered CoP on (every
+            control mode is scored on the same grid; default 50 Hz, the pd-mode rate).
+        cop_filter_hz: cut-off of the zero-phase 2nd-order Butterworth low-pass applied
+            to the CoP at the recorded rate before the grid (default 10 Hz;
+            :func:`posturography_cop`).
         settle_s: the CoP, contact-slip and contact-margin PIs ignore the samples with
             ``time < settle_s`` (the spawn transient after reset, identical for every
             policy); all other PIs use the whole run.
@@ -688,16 +819,15 @@ def episode_pis(tr: dict[str, np.ndarray], *, feet: Sequence[int], models: Seque
     act = tr["contact_active"][q]
     # relative to a moving surface only when its origin is known (a rotation about an
     # unknown origin would add a spurious displacement): the slip of each frame on the
-    # surface under it, and the CoP a force plate on the platform measures (BEAT) when
-    # both feet stand on it (else — one foot on a rocker, one on a pedestal — in the world)
+    # surface under it; the CoP likewise (posturography_cop: a force plate on the
+    # platform, as in BEAT, when both feet stand on it)
     surface = (tr["platform_pos"][q], tr["platform_quat"][q] if "platform_quat" in tr else None) \
         if "platform_pos" in tr else (None, None)
     on = np.asarray(tr["platform_contacts"][0], bool) if "platform_contacts" in tr else np.ones(pos.shape[1], bool)
-    cop_surface = surface if on[fi].all() else (None, None)
-    pos_s, wrench_s = to_surface_frame(pos[q][:, fi], *cop_surface, wrench=tr["contact_wrench"][q][:, fi])
-    cop, _ = net_cop(wrench_s, pos_s, act[:, fi])
-    cop = cop[decimate(t[q], cop_rate_hz)]
+    pc = posturography_cop(tr, fi, settle_s=settle_s, cop_rate_hz=cop_rate_hz, cop_filter_hz=cop_filter_hz)
+    cop = pc["cop"]
     pl, plap, plml = cop_path_length(cop, e_ap, e_ml)
+    vel = cop_mean_velocity(pc["time"], cop)
     ea = confidence_ellipse_area(cop)
     margin, viol = contact_wrench_margin(tr["contact_wrench_local"][q], act, models)
     ttf = time_to_fall(t[steps], fallen)
@@ -715,6 +845,7 @@ def episode_pis(tr: dict[str, np.ndarray], *, feet: Sequence[int], models: Seque
         "cop_path_length_m": pl,
         "cop_path_length_ap_m": plap,
         "cop_path_length_ml_m": plml,
+        "cop_mean_velocity_m_s": vel,
         "cop_ellipse_area_m2": ea,
         "contact_slip_max_m": contact_slip(pos[q], act, *surface, on_surface=on),
         "contact_margin_min_N": margin,

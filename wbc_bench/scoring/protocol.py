@@ -47,6 +47,7 @@ from wbc_bench.scoring.results import ResultsError
 
 __all__ = ["ProtocolError", "EpisodeTask", "CategorySpec", "Protocol", "load_protocol", "available_protocols",
            "protocols_dir", "PROTOCOL_NAME_PATTERN", "check_protocol_name", "protocol_hash", "results_protocol_hash",
+           "missing_hash_field",
            "check_results_protocol", "TASK_FIELDS"]
 
 #: A protocol name: it names files, so no path separators and no ``..``.
@@ -211,17 +212,45 @@ def results_protocol_hash(header: dict[str, Any], episodes: list[dict[str, Any]]
         return None
 
 
+def missing_hash_field(data: dict[str, Any]) -> str | None:
+    """The first field (dotted path) that the protocol hash covers and ``data`` lacks
+    (:func:`results_protocol_hash`), or ``None``."""
+    header = data["protocol"]
+    for k in ("settle_s", "bootstrap", "categories"):
+        if k not in header:
+            return f"protocol.{k}"
+    boot = header["bootstrap"]
+    for k in ("reps", "seed"):
+        if not isinstance(boot, dict) or k not in boot:
+            return f"protocol.bootstrap.{k}"
+    cats = header["categories"]
+    if not isinstance(cats, dict):
+        return "protocol.categories"
+    for c, spec in cats.items():
+        if not isinstance(spec, dict):
+            return f"protocol.categories.{c}"
+    for i, e in enumerate(data["episodes"]):
+        for k in TASK_FIELDS:
+            if k not in e:
+                return f"episodes[{i}].{k}"
+    return None
+
+
 def check_results_protocol(path: str | Path, data: dict[str, Any]) -> None:
     """Refuse (:class:`~wbc_bench.scoring.results.ResultsError` naming ``path``) a results
-    document whose stored protocol hash differs from the one recomputed from its stored
-    protocol content and episode tasks (when computable), or whose ``n_episodes`` is not
-    its episode count."""
+    document that lacks a field the protocol hash covers (:func:`missing_hash_field`),
+    whose stored protocol hash differs from the one recomputed from its stored protocol
+    content and episode tasks, or whose ``n_episodes`` is not its episode count."""
     header, episodes = data["protocol"], data["episodes"]
+    missing = missing_hash_field(data)
+    if missing:
+        raise ResultsError(f"{path}: field {missing!r} missing: the protocol hash covers it, so the file's protocol "
+                           "hash cannot be checked (edited, or not written by wbc-bench evaluate)")
     n = header.get("n_episodes")
     if n is not None and n != len(episodes):
         raise ResultsError(f"{path}: field 'protocol.n_episodes': {n!r}, but the file has {len(episodes)} episodes")
     h = results_protocol_hash(header, episodes)
-    if h is not None and h != header["hash"]:
+    if h is None or h != header["hash"]:
         raise ResultsError(f"{path}: field 'protocol.hash': stored {header['hash']}, but its stored protocol and "
                            f"episode tasks hash to {h} (the file was edited)")
 

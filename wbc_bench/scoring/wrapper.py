@@ -52,7 +52,14 @@ from typing import Any, Sequence
 import gymnasium as gym
 import numpy as np
 
-from wbc_bench.scoring.pis import PERTURBATION_LABELS, episode_pis, measured_contact_model, perturbation_summary
+from wbc_bench.scoring.pis import (
+    COP_FILTER_HZ,
+    COP_RATE_HZ,
+    PERTURBATION_LABELS,
+    episode_pis,
+    measured_contact_model,
+    perturbation_summary,
+)
 
 __all__ = ["ScoreWrapper", "DEFAULT_PERTURBATION_KEYS", "ankle_joint_ids"]
 
@@ -95,7 +102,11 @@ class ScoreWrapper(gym.Wrapper):
     Args:
         env: a wbc_bench env (wrapped or not).
         perturbation_keys: ``info`` keys that mark an active perturbation (see module doc).
-        cop_rate_hz: sampling rate of the CoP PIs (Hz; every control mode on one grid).
+        cop_rate_hz: rate of the grid the CoP PIs sample the filtered CoP on (Hz; every
+            control mode on one grid).
+        cop_filter_hz: cut-off of the zero-phase 2nd-order Butterworth low-pass applied to
+            the CoP at the control rate before that grid (Hz; see
+            :func:`~wbc_bench.scoring.pis.posturography_cop`).
         settle_s: the CoP, slip and contact-margin PIs skip the first ``settle_s`` seconds
             after reset (the spawn transient; see :func:`~wbc_bench.scoring.pis.episode_pis`).
         keep_trajectory: also record the encoder joint angles/velocities and keep the
@@ -103,7 +114,8 @@ class ScoreWrapper(gym.Wrapper):
     """
 
     def __init__(self, env: gym.Env, *, perturbation_keys: Sequence[str] = DEFAULT_PERTURBATION_KEYS,
-                 cop_rate_hz: float = 50.0, settle_s: float = 0.2, keep_trajectory: bool = False) -> None:
+                 cop_rate_hz: float = COP_RATE_HZ, cop_filter_hz: float = COP_FILTER_HZ, settle_s: float = 0.2,
+                 keep_trajectory: bool = False) -> None:
         super().__init__(env)
         u = env.unwrapped
         spec = u.robot_spec
@@ -116,6 +128,7 @@ class ScoreWrapper(gym.Wrapper):
         self._ankle_ids = np.array(ankle_joint_ids(u.model, [spec.contact(self._names[i]).body for i in self._feet]))
         self._pert_keys = tuple(perturbation_keys)
         self.cop_rate_hz = float(cop_rate_hz)
+        self.cop_filter_hz = float(cop_filter_hz)
         self.settle_s = float(settle_s)
         self._u = u
         self.keep_trajectory = bool(keep_trajectory)
@@ -214,8 +227,8 @@ class ScoreWrapper(gym.Wrapper):
             # ended, so the recovery time is undefined (an end index past the run: nan)
             end = int(on[-1]) if on[-1] < n - 1 else n
         pis = episode_pis(tr, feet=self._feet, models=self._models, cop_rate_hz=self.cop_rate_hz,
-                          settle_s=self.settle_s, rest_index=rest, perturbation_end_index=end,
-                          diverged=self._diverged)
+                          cop_filter_hz=self.cop_filter_hz, settle_s=self.settle_s, rest_index=rest,
+                          perturbation_end_index=end, diverged=self._diverged)
         if self.keep_trajectory:
             tr["contact_frame_names"] = np.array(self._names)
             self.last_trajectory = tr

@@ -32,8 +32,8 @@ import numpy as np
 import pinocchio as pin
 
 from wbc_bench.jit import kernel
-from wbc_bench.model import RobotModel
-from wbc_bench.spatial import mat2quat_kernel as _mat2quat, quat2mat_kernel as _quat2mat, quat_to_rotation, rotation_to_quat
+from wbc_bench.wbc.model import RobotModel
+from wbc_bench.wbc.spatial import mat2quat_kernel as _mat2quat, quat2mat_kernel as _quat2mat, quat_to_rotation, rotation_to_quat
 
 __all__ = ["BaseEstimate", "BaseEstimator", "ImuFilter", "LowPass", "split_vertical_horizontal", "average_rotations"]
 
@@ -300,7 +300,7 @@ class BaseEstimate:
 
 
 class BaseEstimator:
-    """The estimator of thesis 5.2 for a :class:`~wbc_bench.model.RobotModel`.
+    """The estimator of thesis 5.2 for a :class:`~wbc_bench.wbc.model.RobotModel`.
 
     Args:
         model: the robot model (its frames must include every contact that is weighted).
@@ -480,9 +480,9 @@ class BaseEstimator:
     def update_from_model(self, q_joints: np.ndarray, qdot: np.ndarray, imu_quat_wxyz: np.ndarray,
                           imu_gyro: np.ndarray) -> BaseEstimate:
         """:meth:`update` (alpha_IMU = 1) on the kinematics of the model's own
-        :meth:`~wbc_bench.model.RobotModel.relative_kinematics` for these joint angles
+        :meth:`~wbc_bench.wbc.model.RobotModel.relative_kinematics` for these joint angles
         (run here), so that the model then only moves them to the estimate
-        (:meth:`~wbc_bench.model.RobotModel.update_from_relative`): one Pinocchio pass per
+        (:meth:`~wbc_bench.wbc.model.RobotModel.update_from_relative`): one Pinocchio pass per
         tick. Same estimate as :meth:`update`."""
         return self.update_from_model_pinocchio(q_joints, qdot, imu_quat_wxyz, imu_gyro)[0]
 

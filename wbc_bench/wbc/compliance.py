@@ -38,7 +38,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from wbc_bench.jit import kernel
-from wbc_bench.spatial import adjoint_world, skew
+from wbc_bench.wbc.spatial import adjoint_world, skew
 
 __all__ = ["CartesianCompliance", "ReferenceFrame"]
 
@@ -272,7 +272,7 @@ class CartesianCompliance:
                          v_d: Array | None, out: Array) -> float:
         """``out = base - F_A`` with the compliance wrench F_A of :meth:`wrench` — the cQP
         reference of an end-effector under this compliance (6.12, 6.107: F_def - F_cpl, with
-        F_cpl the wrench the robot applies; see the sign note in :mod:`wbc_bench.wrench_qp`) —
+        F_cpl the wrench the robot applies; see the sign note in :mod:`wbc_bench.wbc.qp`) —
         for float64 arrays (no conversions: the control tick). Returns V."""
         if self._p_fast is None:
             F, V = self.wrench(x, R, v, x_d, R_d, v_d)

@@ -901,7 +901,7 @@ def e10_optima(env_kwargs: dict[str, Any] | None = None, seed: int = 0) -> dict[
     horizontal CoM for HandSupport-v0's contacts at the reset pose: feet, feet + right
     hand, left foot + right hand. Returns their y (m, the feet's midpoint is 0) and the
     polyhedra's face counts."""
-    from wbc_bench.feasibility import feasible_wrench_polyhedron
+    from wbc_bench.wbc.feasibility import feasible_wrench_polyhedron
 
     pol, st, contacts = _e10_contacts(env_kwargs, seed)
     none = (np.zeros((0, 6)), np.zeros((0, 3)))
@@ -1045,7 +1045,7 @@ def run_e18(step_height: float = 0.18, compare_height: float = 0.10, toe_off: fl
     The thesis' numbers come from a simulation of the *planned* quasi-static motion; the
     closest quantity here is the static front-knee ratio of the reference plan's
     whole-body IK keyframes (``plan_front_knee_ratio`` of Stairs-v0,
-    :mod:`wbc_bench.keyframes`), reported first. The executed climb's front-knee ratio is
+    :mod:`wbc_bench.plans.keyframes`), reported first. The executed climb's front-knee ratio is
     the 99th percentile while the upper foot supports (``info["front_knee_torque_ratio"]``);
     MCB's torque-limit constraint (6.14) caps it at 1, so the time at the limit is reported
     too. Variants: hips upright (MCB holds the stand orientation), and with the trunk's
@@ -1145,7 +1145,7 @@ def plot_e10(rep: Reproduction, path: str) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from wbc_bench.feasibility import plot_support_polygon, static_support_polygon
+    from wbc_bench.wbc.feasibility import plot_support_polygon, static_support_polygon
 
     tr = rep.trace
     fig = plt.figure(figsize=(9, 8))

@@ -20,7 +20,7 @@ import mujoco
 import numpy as np
 
 from wbc_bench.jit import kernel
-from wbc_bench.robot import ContactFrame
+from wbc_bench.wbc.robot_spec import ContactFrame
 
 __all__ = ["PhysicsQuantities", "any_bad_contact_pair", "contact_wrenches_kernel", "local_wrenches_and_cop_kernel"]
 
@@ -167,7 +167,7 @@ class PhysicsQuantities:
 
         From the definition (3.29)-(3.30) (tau_x = int y sigma, tau_y = -int x sigma):
         p_x = -tau_y / f_z, p_y = tau_x / f_z. (The printed eq. 3.31 has the opposite
-        sign, which contradicts 3.29 and 3.38; see ``wbc_bench.contacts``.)
+        sign, which contradicts 3.29 and 3.38; see ``wbc_bench.wbc.contacts``.)
         """
         k = W.shape[0]
         local, cop = np.empty((k, 6)), np.empty((k, 2))

@@ -1,6 +1,6 @@
 """Rigid-body model of the robot in Pinocchio, in the thesis' coordinates (3.2).
 
-:class:`RobotModel` loads the robot-only MJCF (:func:`wbc_bench.robot.robot_xml`) with
+:class:`RobotModel` loads the robot-only MJCF of a :class:`~wbc_bench.wbc.robot_spec.RobotSpec` (``spec.mjcf``) with
 ``pinocchio.buildModelFromMJCF`` and converts states between MuJoCo and Pinocchio:
 
 * configuration: MuJoCo free joint ``(x, y, z, qw, qx, qy, qz)``, Pinocchio
@@ -31,8 +31,8 @@ import pinocchio as pin
 from numpy.typing import ArrayLike
 
 from wbc_bench.jit import kernel
-from wbc_bench.linalg_kernels import tree_ancestors
-from wbc_bench.robot import RobotParams, RobotSpec, robot_xml, toro_like_spec
+from wbc_bench.wbc.linalg import tree_ancestors
+from wbc_bench.wbc.robot_spec import RobotSpec
 
 __all__ = ["RobotModel", "RobotState", "StaleState", "UnknownFrame"]
 
@@ -79,7 +79,7 @@ class RobotState:
             ``relative_kinematics``; no StaleState check); M_qq = its joint block -
             m J_com_q^T J_com_q.
         tree_anc, tree_depth, tree_frames, tree_n_frames: the tree of (base translation,
-            joints) (:func:`~wbc_bench.linalg_kernels.tree_ancestors` of
+            joints) (:func:`~wbc_bench.wbc.linalg.tree_ancestors` of
             ``RobotModel.tree_parent``) and the sparsity of the task-frame Jacobians
             through it (constants of the model, for the null-space kernel of MCB).
         frame_pos, frame_rot: per task frame (name -> (3,), (3, 3)).
@@ -258,25 +258,21 @@ def _tick_terms_from_relative(R_b, x_b, J, Jcom, com, H_rel, J_w, Jcom_w, com_w,
 
 
 class RobotModel:
-    """Pinocchio model of the TORO-like robot with MuJoCo <-> Pinocchio conversions.
+    """Pinocchio model of a robot with MuJoCo <-> Pinocchio conversions.
 
     Args:
-        params: physical parameters the *model* believes in (default: nominal robot).
-            A robustness study gives the env a different ``mass_scale`` and keeps the
-            model nominal.
-        frames: task frames (names of :class:`~wbc_bench.robot.ContactFrame`) whose
+        spec: the controller-facing robot description; the model is built from its
+            robot-only MJCF (``spec.mjcf``: the nominal robot the controllers believe in —
+            a robustness study gives the env another ``mass_scale`` and keeps this one).
+        frames: task frames (names of :class:`~wbc_bench.wbc.robot_spec.ContactFrame`) whose
             kinematics :meth:`update` computes; default: all contact frames of the spec.
-        spec: the controller-facing robot description (default: TORO-like).
     """
 
-    def __init__(
-        self,
-        params: RobotParams | None = None,
-        frames: Sequence[str] | None = None,
-        spec: RobotSpec | None = None,
-    ) -> None:
-        self.spec = spec or toro_like_spec()
-        xml = robot_xml(params)
+    def __init__(self, spec: RobotSpec, frames: Sequence[str] | None = None) -> None:
+        if not spec.mjcf:
+            raise ValueError(f"RobotModel: robot spec {spec.name!r} has no MJCF (spec.mjcf) to build the model from")
+        self.spec = spec
+        xml = spec.mjcf
         fd, path = tempfile.mkstemp(suffix=".xml", prefix="wbc_bench_robot_")
         try:
             with os.fdopen(fd, "w") as f:
@@ -404,7 +400,7 @@ class RobotModel:
         kernel (6.31): parent of each of its 3 + n coordinates (-1: the root), the three
         base coordinates a chain ahead of the joints in Pinocchio's depth-first order
         (parent[i] < i; the coordinates of a multi-DoF joint form a chain) - the sparsity
-        that :func:`~wbc_bench.linalg_kernels.tree_ltl` exploits."""
+        that :func:`~wbc_bench.wbc.linalg.tree_ltl` exploits."""
         pm = self.pin_model
         parent = np.full(self.n + 3, -1, dtype=np.int64)
         parent[1], parent[2] = 0, 1
@@ -637,10 +633,3 @@ class RobotModel:
             d["J_bar_stack"] = J
             d["J_bar"] = {n: J[6 * k : 6 * k + 6] for k, n in enumerate(self.frames)}
 
-    def neutral_stand(self) -> np.ndarray:
-        """Pinocchio configuration of the ``stand`` posture (base at its stand height)."""
-        from wbc_bench.robot import stand_qpos, build_robot_spec
-
-        mj = build_robot_spec().compile()
-        self.bind_mujoco(mj)
-        return self.q_from_mujoco(stand_qpos(mj))

@@ -12,17 +12,17 @@ maximum torque, with toe-off 76 %). This module provides the two parts of that c
   posture task (the nominal ``stand`` posture) resolves the redundancy, and pink's
   configuration limits keep every joint inside its range.
 * :func:`static_check`: the static wrench distribution of MCB at that posture — the
-  cQP (6.108)-(6.112) of :class:`~wbc_bench.wrench_qp.WrenchDistributionQP` with the
+  cQP (6.108)-(6.112) of :class:`~wbc_bench.wbc.qp.WrenchDistributionQP` with the
   CoM wrench ``m g0`` (6.6 with v = 0 and no compliance error), the contact models of
-  the supporting frames (3.42, 3.44; the toe-off edge of 9.1.2) and the weights of
-  :class:`~wbc_bench.controllers.mcb.MCBGains` — and the joint torques it needs,
+  the supporting frames (3.42, 3.44; the toe-off edge of 9.1.2) and
+  MCB's weights (:data:`~wbc_bench.wbc.qp.QP_WEIGHTS`, Table 6.1) — and the joint torques it needs,
   ``tau = -J'^T F`` (6.17; in the CoM coordinates of (3.20) gravity acts on the CoM
   only, so these are the full static torques). The torque ratio is reported without the
   torque-limit rows (6.14), what the posture *requires*; a second solve with the rows
   tells whether some distribution stays within the limits.
 
 :func:`stair_keyframes` applies both to every phase of a
-:func:`~wbc_bench.contact_sequence.stair_climb_sequence`.
+:func:`~wbc_bench.plans.contact_sequence.stair_climb_sequence`.
 """
 
 from __future__ import annotations
@@ -33,12 +33,12 @@ from typing import TYPE_CHECKING, Mapping, Sequence
 import numpy as np
 import pinocchio as pin
 
-from wbc_bench.contacts import ContactModel, ToeOffContact, toe_off_frame, toe_off_sole_pose
-from wbc_bench.model import RobotModel
-from wbc_bench.wrench_qp import WrenchDistributionQP
+from wbc_bench.wbc.contacts import ContactModel, ToeOffContact, contact_model_for, toe_off_frame, toe_off_sole_pose
+from wbc_bench.wbc.model import RobotModel
+from wbc_bench.wbc.qp import QP_WEIGHTS, WrenchDistributionQP
 
 if TYPE_CHECKING:
-    from wbc_bench.contact_sequence import ContactSequence
+    from wbc_bench.plans.contact_sequence import ContactSequence
 
 __all__ = ["IKResult", "StaticCheck", "Keyframe", "WholeBodyIK", "static_check", "stair_keyframes"]
 
@@ -240,14 +240,12 @@ def static_check(model: RobotModel, q: np.ndarray, support: Sequence[str],
     ``support``: the supporting contact frames (of ``model.frames``); ``toe_off``: feet in
     toe-off with their inclination (rad): their task frame is the front edge of the sole
     (:meth:`RobotModel.set_frame_offset`, 9.1.2) with the edge contact
-    :class:`~wbc_bench.contacts.ToeOffContact`, weighted as in MCB (f_z supports, the other
+    :class:`~wbc_bench.wbc.contacts.ToeOffContact`, weighted as in MCB (f_z supports, the other
     five DoFs are interaction DoFs at their setpoint). ``edge_support``: supports with the
     same model at their own frame (e.g. a hand on a rail: normal force and friction, the
     other DoFs under compliance). ``F_def``: support default wrenches (contact frame) that
     the cQP's reference holds (6.108; default zero). See the module docstring.
     """
-    from wbc_bench.controllers.mcb import MCBGains, contact_model_for
-
     toe_off = dict(toe_off or {})
     support = tuple(support)
     unknown = (set(support) | set(toe_off)) - set(model.frames)
@@ -255,12 +253,12 @@ def static_check(model: RobotModel, q: np.ndarray, support: Sequence[str],
         raise KeyError(f"static_check: frames {sorted(unknown)} not in the model's frames {model.frames}")
     if not support:
         raise ValueError("static_check: no supporting contact")
-    g = MCBGains()
+    g = QP_WEIGHTS
     names = [n for n in model.frames if n in support]
     models: list[ContactModel] = []
     W, F_ref = [], np.zeros(6 * len(names))
-    w_sup = np.r_[np.full(3, g.Q_sup[0]), np.full(3, g.Q_sup[1])]
-    w_int = np.r_[np.full(3, g.Q_int[0]), np.full(3, g.Q_int[1])]
+    w_sup = np.r_[np.full(3, g["Q_sup"][0]), np.full(3, g["Q_sup"][1])]
+    w_int = np.r_[np.full(3, g["Q_int"][0]), np.full(3, g["Q_int"][1])]
     saved = {n: model.frame_offset(n) for n in toe_off}
     try:
         for n in names:
@@ -299,7 +297,7 @@ def static_check(model: RobotModel, q: np.ndarray, support: Sequence[str],
     for k, m in enumerate(models):
         m.world_qp_rows(R[k], A[off[k]:off[k + 1]], lb[off[k]:off[k + 1]], b[off[k]:off[k + 1]])
     Wv = np.concatenate(W)
-    Q_c = np.r_[np.full(3, g.Q_c[0]), np.full(3, g.Q_c[1])]
+    Q_c = np.r_[np.full(3, g["Q_c"][0]), np.full(3, g["Q_c"][1])]
     F_des = model.mass * G0
     act = model.actuated_idx
     tau_max = np.asarray(model.spec.tau_max, float)
@@ -335,7 +333,7 @@ def stair_keyframes(seq: "ContactSequence", model: RobotModel, q0: np.ndarray, f
 
     Feet: the planned sole positions of each phase (``Phase.feet``; a swinging foot at
     its last waypoint, a foot in toe-off rolled about its front edge by
-    :func:`~wbc_bench.contacts.toe_off_sole_pose`) with the orientations ``feet_rot``, as hard constraints;
+    :func:`~wbc_bench.wbc.contacts.toe_off_sole_pose`) with the orientations ``feet_rot``, as hard constraints;
     CoM: the phase's target; a hand on the rail (``Phase.hands``) at its grip, palm on the
     rail, as a hard constraint and an edge support (``ContactSequence.edge_support``); free
     hands: the carried setpoints of :meth:`ContactSequence.trajectory`. ``phases``: names

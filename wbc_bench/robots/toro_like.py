@@ -25,27 +25,33 @@ The module exposes
 
 * :func:`add_robot` / :func:`build_robot_spec`: the MuJoCo model (robot only, or into a
   scene spec), with sensors, actuators and the ``stand`` keyframe;
-* :class:`RobotSpec` (:func:`toro_like_spec`): what controllers need to know (contact
+* the :class:`~wbc_bench.wbc.robot_spec.RobotSpec` (:func:`toro_like_spec`): what controllers need to know (contact
   frames with their contact geometry, interaction frames, torque limits, nominal
   posture), so that no controller hard-codes body names.
 """
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass, field
 from typing import Literal, Mapping
+
+import functools
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
 
+from wbc_bench.wbc.robot_spec import ContactFrame, RobotSpec
+
+if TYPE_CHECKING:
+    from wbc_bench.wbc.model import RobotModel
+
 __all__ = [
+    "stand_configuration",
     "JointDef",
     "JOINTS",
     "NECK_JOINTS",
     "RobotParams",
-    "ContactFrame",
-    "RobotSpec",
     "add_robot",
     "build_robot_spec",
     "robot_xml",
@@ -504,74 +510,22 @@ def _raw_robot_spec(params: RobotParams | None = None) -> mujoco.MjSpec:
 
 def robot_xml(params: RobotParams | None = None) -> str:
     """MJCF text of the robot alone (no floor) — the input of the Pinocchio model."""
+    if params is None or params == RobotParams():
+        return _nominal_robot_xml()
     return _raw_robot_spec(params).to_xml()
 
 
-# ----------------------------------------------------------------------- RobotSpec
-@dataclass(frozen=True)
-class ContactFrame:
-    """A frame at which the robot may touch the environment.
-
-    ``kind`` is ``"rectangular"`` (thesis 3.4.2; ``px``/``py`` is the CoP rectangle in
-    the frame, x along the longer side) or ``"point"`` (thesis 3.4.3). ``f_min`` is the
-    thesis' default minimum normal force (N): 50 N for feet, 20 N for hands.
-    The frame's z axis points from the surface into the robot, so that a support
-    wrench (the one the environment exerts on the robot) has f_z >= f_min > 0.
-    """
-
-    name: str
-    site: str
-    body: str
-    kind: Literal["rectangular", "point"]
-    px: tuple[float, float] = (0.0, 0.0)
-    py: tuple[float, float] = (0.0, 0.0)
-    f_min: float = 0.0
-    mu: float = 0.5
-    geoms: tuple[str, ...] = ()
+@functools.lru_cache(maxsize=1)
+def _nominal_robot_xml() -> str:
+    return _raw_robot_spec(RobotParams()).to_xml()
 
 
-@dataclass(frozen=True)
-class RobotSpec:
-    """Controller-facing description of a robot (no controller hard-codes body names).
-
-    Attributes:
-        name: robot name.
-        base_body: body of the floating base (the thesis' hip frame B).
-        joint_names: the torque-controlled joints, in action order.
-        passive_joint_names: joints not in the action (position-servoed neck).
-        tau_max: torque limit per torque-controlled joint (Nm), thesis 6.14.
-        nominal_posture: the ``stand`` joint angles (rad), per name in ``joint_names``
-            and ``passive_joint_names``.
-        contact_frames: candidate support frames, by name.
-        interaction_frames: names (of ``contact_frames``) usable as interaction frames.
-        default_support: the support frames of the ``stand`` configuration.
-        imu_site: site of the chest IMU.
-        ft_sites: F/T sensor site per foot contact frame.
-        mass: nominal total mass (kg).
-    """
-
-    name: str
-    base_body: str
-    joint_names: tuple[str, ...]
-    passive_joint_names: tuple[str, ...]
-    tau_max: np.ndarray
-    nominal_posture: Mapping[str, float]
-    contact_frames: Mapping[str, ContactFrame]
-    interaction_frames: tuple[str, ...]
-    default_support: tuple[str, ...]
-    imu_site: str
-    ft_sites: Mapping[str, str]
-    mass: float
-
-    def contact(self, name: str) -> ContactFrame:
-        try:
-            return self.contact_frames[name]
-        except KeyError:
-            raise KeyError(f"unknown contact frame {name!r}; known: {sorted(self.contact_frames)}") from None
-
-    def nominal_joint_vector(self, names: tuple[str, ...] | None = None) -> np.ndarray:
-        names = self.joint_names if names is None else names
-        return np.array([self.nominal_posture.get(n, 0.0) for n in names])
+def stand_configuration(model: "RobotModel") -> np.ndarray:
+    """Pinocchio configuration of the ``stand`` posture (base at its stand height) for a
+    :class:`~wbc_bench.wbc.model.RobotModel` of the TORO-like robot."""
+    mj = build_robot_spec().compile()
+    model.bind_mujoco(mj)
+    return model.q_from_mujoco(stand_qpos(mj))
 
 
 def toro_like_spec(params: RobotParams | None = None) -> RobotSpec:
@@ -604,4 +558,5 @@ def toro_like_spec(params: RobotParams | None = None) -> RobotSpec:
         imu_site="imu_site",
         ft_sites={"left_foot": "left_ft_site", "right_foot": "right_ft_site"},
         mass=TORO_MASS,
+        mjcf=robot_xml(),
     )

@@ -19,13 +19,16 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from wbc_bench.jit import kernel
-from wbc_bench.spatial import adjoint_world, exp_so3
+from wbc_bench.wbc.spatial import adjoint_world, exp_so3
+
+if TYPE_CHECKING:
+    from wbc_bench.wbc.robot_spec import ContactFrame
 
 __all__ = [
     "ContactModel",
@@ -38,6 +41,7 @@ __all__ = [
     "CONTACT_MODELS",
     "make_contact_model",
     "world_qp_rows_kernel",
+    "contact_model_for",
 ]
 
 Array = NDArray[np.float64]
@@ -480,3 +484,15 @@ def make_contact_model(kind: str, **params: Any) -> ContactModel:
             f"unknown contact model kind {kind!r}; choose one of {sorted(CONTACT_MODELS)}"
         ) from None
     return cls(**params)
+
+
+def contact_model_for(frame: "ContactFrame", f_min: float | None = None, cop_margin: float = 0.0) -> ContactModel:
+    """The thesis contact model (3.42 rectangular, 3.44 point) of a contact frame; a
+    rectangle's CoP bounds shrink by ``cop_margin`` (m) on each side."""
+    fm = frame.f_min if f_min is None else f_min
+    if frame.kind == "rectangular":
+        m = float(cop_margin)
+        return RectangularContact(frame.px[0] + m, frame.px[1] - m, frame.py[0] + m, frame.py[1] - m, frame.mu, fm)
+    if frame.kind == "point":
+        return PointContact(fm)
+    raise ValueError(f"contact frame {frame.name!r}: unknown kind {frame.kind!r}")

@@ -11,7 +11,7 @@ changes, and tracks the swing foot with its interaction compliance.
 climb from the stair geometry: for every step, each foot in turn (right first)
 
 1. ``shift``: CoM over the stance foot (checked against its static support polygon,
-   Sec. 3.6, :func:`wbc_bench.feasibility.static_support_polygon`),
+   Sec. 3.6, :func:`wbc_bench.wbc.feasibility.static_support_polygon`),
 2. ``release``: the swing foot becomes an interaction task (the fader unloads it),
 3. ``swing``: the swing foot rises to the step height + clearance, moves over the next
    tread and lowers onto it (three minimum-jerk segments); ``land``: the target holds
@@ -26,7 +26,7 @@ shifts over the front foot (9.1.2, Fig. 9.6b; ``TaskTrajectory.toe_off``, follow
 
 Each CoM target is checked against the stance foot's static support polygon here; the
 whole-body posture at the end of each phase (IK keyframes) and its joint torques are
-checked by :func:`wbc_bench.keyframes.stair_keyframes` (``Phase.feet`` are its targets).
+checked by :func:`wbc_bench.plans.keyframes.stair_keyframes` (``Phase.feet`` are its targets).
 
 With a :class:`Rail`, the rail hand grips the rail as an extra support (9.1.2, Fig. 9.4):
 it reaches the rail after ``stand``, and before a foot's cycle re-grips ahead when its
@@ -38,9 +38,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 import numpy as np
 
-from wbc_bench.contacts import ContactModel, toe_off_sole_pose
-from wbc_bench.feasibility import static_support_polygon
-from wbc_bench.trajectory import FrameTrajectory, TaskTrajectory
+from wbc_bench.wbc.contacts import ContactModel, toe_off_sole_pose
+from wbc_bench.wbc.feasibility import static_support_polygon
+from wbc_bench.plans.trajectory import FrameTrajectory, TaskTrajectory
 
 __all__ = ["Phase", "Rail", "ContactSequence", "stair_climb_sequence", "stair_climb_duration", "STAIR_TIMING", "min_jerk"]
 
@@ -137,7 +137,7 @@ class ContactSequence:
     #: support default wrenches (contact frame) of end-effectors (``TaskTrajectory.F_def_support``)
     F_def_support: dict[str, np.ndarray] = field(default_factory=dict)
     #: keyframe postures (joint angles in the order of ``posture_joints``) at the end of
-    #: phases, by phase name (whole-body IK, :func:`wbc_bench.keyframes.stair_keyframes`):
+    #: phases, by phase name (whole-body IK, :func:`wbc_bench.plans.keyframes.stair_keyframes`):
     #: ``TaskTrajectory.q_d`` blends from one to the next over each phase (minimum jerk)
     postures: dict[str, np.ndarray] = field(default_factory=dict)
     posture_joints: tuple[str, ...] = ()
@@ -315,7 +315,7 @@ def stair_climb_sequence(feet0: dict[str, np.ndarray], feet_rot: dict[str, np.nd
             ``release``/``swing``/``land``/``place``, back to upright in ``centre``): the
             trunk's forward lean of human stair ascent, which moves the load from the
             front knee to the hip (static front-knee torque on 18 cm with toe-off, hips
-            upright: 1.00 of its limit; lean 0.3 rad: 0.82, :mod:`wbc_bench.keyframes`).
+            upright: 1.00 of its limit; lean 0.3 rad: 0.82, :mod:`wbc_bench.plans.keyframes`).
             Needs ``hip_rot0``, the hip orientation at the start (R_cd follows
             ``TaskTrajectory.com.rot``).
         feet_default: give the supporting feet a static default distribution of the
