@@ -39,6 +39,7 @@ from wbc_bench.wbc.estimation import BaseEstimator, ImuFilter, LowPass, _lowpass
 from wbc_bench.wbc.linalg import cholesky_lower, tree_ltl, tree_solve_lt
 from wbc_bench.wbc.model import RobotModel, RobotState
 from wbc_bench.wbc.qp import G0, QP_WEIGHTS, QPStatus, WrenchDistributionQP
+from wbc_bench.wbc.robot_spec import RobotSpec
 from wbc_bench.wbc.spatial import _rotation_error
 from wbc_bench.wbc.transition import ContactTransition
 
@@ -347,7 +348,8 @@ class MCB:
 
     Args:
         env: a wbc_bench env (torque mode).
-        end_effectors: the psi task frames of the fixed-size cQP (default: feet, hands).
+        end_effectors: the psi task frames of the fixed-size cQP (default: the robot
+            spec's ``end_effectors``; TORO-like: feet, hands).
         support: those used for support (default: the robot's ``default_support``).
         gains: :class:`MCBGains`.
         solver: cQP backend ("daqp", "quadprog", "osqp").
@@ -393,6 +395,10 @@ class MCB:
             changes none of them.
         max_hold_ticks: with ``"hold"``, the most consecutive ticks held; the next
             raises (also the first tick after ``reset``, with nothing to hold).
+        spec: the robot description MCB controls with (default: the env's
+            ``robot_spec``): its frames, joints, limits and the MJCF of its dynamics model.
+            MCB uses names only through it (e.g. a spec of the same robot with other body
+            and frame names gives the same torques).
 
     A tick whose joint torques come out non-finite from a valid observation raises
     :class:`FloatingPointError` instead of returning an action.
@@ -411,14 +417,17 @@ class MCB:
                  follow_trajectory: bool = True, estimator_weights: dict[str, float] | None = None,
                  imu_filter_tau: float | None = 0.1, velocity_filter_hz: float | None = 100.0,
                  cop_margin: float = 0.0, hold_support_pose: bool = False,
-                 null_space_actuated: bool = False, on_bad_obs: str = "hold", max_hold_ticks: int = 10) -> None:
+                 null_space_actuated: bool = False, on_bad_obs: str = "hold", max_hold_ticks: int = 10,
+                 spec: RobotSpec | None = None) -> None:
         self.env = env.unwrapped
         self.hold_support_pose = bool(hold_support_pose)
         if self.env.cfg.control != "torque":
             raise ValueError("MCB commands joint torques: create the env with control='torque'")
-        self.spec = self.env.robot_spec
+        self.spec = spec if spec is not None else self.env.robot_spec
         self.gains = gains or MCBGains()
-        self.ee: tuple[str, ...] = tuple(end_effectors or ("left_foot", "right_foot", "left_hand", "right_hand"))
+        self.ee: tuple[str, ...] = tuple(end_effectors or self.spec.end_effectors)
+        if not self.ee:
+            raise ValueError(f"MCB: no end-effectors (robot spec {self.spec.name!r} lists none; pass end_effectors=)")
         sup = tuple(support or self.spec.default_support)
         unknown = set(sup) - set(self.ee)
         if unknown:
@@ -707,8 +716,8 @@ class MCB:
         if self._est_weights is not None:
             return {n: w for n, w in self._est_weights.items() if n not in skip}
         sup = [n for n, s in zip(self.ee, self.support) if s and n not in skip]
-        feet = [n for n in sup if self.spec.contact(n).kind == "rectangular" and "foot" in n]
-        knees = [n for n in sup if self.spec.contact(n).kind == "rectangular" and "knee" in n]
+        feet = [n for n in sup if self.spec.contact(n).role == "sole"]
+        knees = [n for n in sup if self.spec.contact(n).role == "knee_pad"]
         use = feet or knees
         if not use:
             raise ValueError("MCB: the base estimator needs a supporting foot or knee")

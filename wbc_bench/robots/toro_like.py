@@ -535,14 +535,14 @@ def toro_like_spec(params: RobotParams | None = None) -> RobotSpec:
     for side in ("left", "right"):
         frames[f"{side}_foot"] = ContactFrame(
             f"{side}_foot", f"{side}_sole_site", f"{side}_foot", "rectangular",
-            SOLE_PX, SOLE_PY, f_min=50.0, mu=0.5, geoms=(f"{side}_foot_geom",))
+            SOLE_PX, SOLE_PY, f_min=50.0, mu=0.5, geoms=(f"{side}_foot_geom",), role="sole")
         frames[f"{side}_knee"] = ContactFrame(
             f"{side}_knee", f"{side}_knee_site", f"{side}_shank", "rectangular",
             (-KNEE_PAD[1] / 2, KNEE_PAD[1] / 2), (-KNEE_PAD[0] / 2, KNEE_PAD[0] / 2),
-            f_min=20.0, mu=0.5, geoms=(f"{side}_knee_pad",))
+            f_min=20.0, mu=0.5, geoms=(f"{side}_knee_pad",), role="knee_pad")
         frames[f"{side}_hand"] = ContactFrame(
             f"{side}_hand", f"{side}_palm_site", f"{side}_hand", "point", f_min=20.0, mu=0.5,
-            geoms=(f"{side}_hand_geom",))
+            geoms=(f"{side}_hand_geom",), role="palm")
     names = tuple(j.name for j in JOINTS)
     passive = tuple(n for n, _, _ in NECK_JOINTS)
     return RobotSpec(
@@ -558,5 +558,6 @@ def toro_like_spec(params: RobotParams | None = None) -> RobotSpec:
         imu_site="imu_site",
         ft_sites={"left_foot": "left_ft_site", "right_foot": "right_ft_site"},
         mass=TORO_MASS,
+        end_effectors=("left_foot", "right_foot", "left_hand", "right_hand"),
         mjcf=robot_xml(),
     )

@@ -24,6 +24,9 @@ class ContactFrame:
     thesis' default minimum normal force (N): 50 N for feet, 20 N for hands.
     The frame's z axis points from the surface into the robot, so that a support
     wrench (the one the environment exerts on the robot) has f_z >= f_min > 0.
+    ``role`` says what the frame is on the body: ``"sole"`` (a foot's sole: the base
+    estimation (5.2, Table 5.1) anchors on soles first), ``"knee_pad"`` (anchored when no
+    sole supports), ``"palm"`` (a hand: never anchored).
     """
 
     name: str
@@ -35,6 +38,7 @@ class ContactFrame:
     f_min: float = 0.0
     mu: float = 0.5
     geoms: tuple[str, ...] = ()
+    role: Literal["sole", "knee_pad", "palm", ""] = ""
 
 
 @dataclass(frozen=True)
@@ -55,6 +59,8 @@ class RobotSpec:
         imu_site: site of the chest IMU.
         ft_sites: F/T sensor site per foot contact frame.
         mass: nominal total mass (kg).
+        end_effectors: the default task frames of the whole-body controllers (names of
+            ``contact_frames``, in the order of their stacked wrenches).
         mjcf: the robot-only MJCF (no floor) of the nominal robot, from which the
             controllers' dynamics model (:class:`~wbc_bench.wbc.model.RobotModel`) is built.
     """
@@ -71,6 +77,7 @@ class RobotSpec:
     imu_site: str
     ft_sites: Mapping[str, str]
     mass: float
+    end_effectors: tuple[str, ...] = ()
     mjcf: str = field(default="", repr=False)
 
     def contact(self, name: str) -> ContactFrame:
