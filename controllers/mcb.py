@@ -39,6 +39,7 @@ from wbc_bench.wbc.estimation import BaseEstimator, ImuFilter, LowPass, _lowpass
 from wbc_bench.wbc.linalg import cholesky_lower, tree_ltl, tree_solve_lt
 from wbc_bench.wbc.model import RobotModel, RobotState
 from wbc_bench.wbc.qp import G0, QP_WEIGHTS, QPStatus, WrenchDistributionQP
+from wbc_bench.plans.trajectory import PlanSource
 from wbc_bench.wbc.robot_spec import RobotSpec
 from wbc_bench.wbc.spatial import _rotation_error
 from wbc_bench.wbc.transition import ContactTransition
@@ -359,7 +360,7 @@ class MCB:
         alpha_imu: estimator trust in the IMU (thesis experiments: 1).
         null_space: add the null-space posture controller (6.31).
         support_compliance: add the support compliances (6.107).
-        follow_trajectory: take setpoints from ``env.trajectory()`` (Table 6.2) when the
+        follow_trajectory: take setpoints from the plan's ``trajectory()`` (Table 6.2) when the
             env has a trajectory interface (e.g. CoMTracking-v0).
         hold_support_pose: a supporting end-effector's compliance keeps its contact pose
             at the switch (6.107: it counteracts slip from that pose) and ignores the
@@ -395,6 +396,9 @@ class MCB:
             changes none of them.
         max_hold_ticks: with ``"hold"``, the most consecutive ticks held; the next
             raises (also the first tick after ``reset``, with nothing to hold).
+        plan: the :class:`~wbc_bench.plans.trajectory.PlanSource` MCB follows (setpoints
+            of Table 6.2, the contact plan, the world anchor of the base estimation;
+            default: the env's ``plan_source()``).
         spec: the robot description MCB controls with (default: the env's
             ``robot_spec``): its frames, joints, limits and the MJCF of its dynamics model.
             MCB uses names only through it (e.g. a spec of the same robot with other body
@@ -418,12 +422,13 @@ class MCB:
                  imu_filter_tau: float | None = 0.1, velocity_filter_hz: float | None = 100.0,
                  cop_margin: float = 0.0, hold_support_pose: bool = False,
                  null_space_actuated: bool = False, on_bad_obs: str = "hold", max_hold_ticks: int = 10,
-                 spec: RobotSpec | None = None) -> None:
+                 spec: RobotSpec | None = None, plan: PlanSource | None = None) -> None:
         self.env = env.unwrapped
         self.hold_support_pose = bool(hold_support_pose)
         if self.env.cfg.control != "torque":
             raise ValueError("MCB commands joint torques: create the env with control='torque'")
         self.spec = spec if spec is not None else self.env.robot_spec
+        self.plan: PlanSource = plan if plan is not None else self.env.plan_source()
         self.gains = gains or MCBGains()
         self.ee: tuple[str, ...] = tuple(end_effectors or self.spec.end_effectors)
         if not self.ee:
@@ -756,7 +761,7 @@ class MCB:
             R = quat_to_rotation(o["base_quat"])
             est = BaseEstimate(R, o["base_angvel"].copy(), o["base_pos"].copy(), o["base_linvel"].copy())
         elif not self._initialized:
-            stance = getattr(self.env, "stance_origin", (0.0, 0.0, 0.0))
+            stance = self.plan.world_origin
             est = self.estimator.reset(qj, imu_q, self._estimator_weights(), stance)
         elif self.estimator.fast_path and self.estimator.alpha_imu >= 1.0:  # one Pinocchio pass, both
             est, q, v = self.estimator.update_from_model_pinocchio(qj, dqj, imu_q, imu_w)
@@ -774,7 +779,7 @@ class MCB:
         o = self.env.obs_as_dict(obs)
         o = self.obs_guard(o, o is not obs)  # before anything reads it (held entries, or ValueError)
         if self._initialized:  # setpoints and contact plan first: a toe-off moves a task frame
-            self._follow_env_trajectory()
+            self._follow_plan()
         st = self._state(o)
         t_state = time.perf_counter()
         if not self._initialized:
@@ -784,7 +789,7 @@ class MCB:
             for n in self.ee:
                 self.ee_target[n] = (st.frame_pos[n], st.frame_rot[n])  # copied into the arrays
             self._initialized = True
-            self._follow_env_trajectory()
+            self._follow_plan()
         tau, F = self._control(st)
         self.time += self.env.dt
         t1 = time.perf_counter()
@@ -924,15 +929,16 @@ class MCB:
         """Tracking terms (F_ff, tau_ff) of MCB+ (6.43), (6.51); none in MCB (regulation)."""
         return None, None
 
-    def _follow_env_trajectory(self) -> None:
-        """Take the setpoints of the env's trajectory interface (Table 6.2), if it has one.
+    def _follow_plan(self) -> None:
+        """Take the setpoints of the plan (Table 6.2), if it prescribes any.
 
         MCB is a regulation controller: it uses the desired poses only (v_d = 0, 6.1.1).
         """
-        traj_fn = getattr(self.env, "trajectory", None)
-        if traj_fn is None or not self.follow_trajectory:
+        if not self.follow_trajectory:
             return
-        tr = traj_fn()
+        tr = self.plan.trajectory()
+        if tr is None:
+            return
         if tr.com is not None:
             self.x_cd = np.asarray(tr.com.pos, float).copy()
             if tr.com.rot is not None:

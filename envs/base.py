@@ -428,6 +428,31 @@ class EnvConfig:
         return cls(**kwargs)
 
 
+def _no_plan() -> None:
+    return None
+
+
+class EnvPlanSource:
+    """The :class:`~wbc_bench.plans.trajectory.PlanSource` of an env
+    (:meth:`MultiContactBalanceEnv.plan_source`)."""
+
+    __slots__ = ("_env", "trajectory")
+
+    def __init__(self, env: "MultiContactBalanceEnv") -> None:
+        self._env = env
+        self.trajectory = getattr(env, "trajectory", None) or _no_plan
+
+    @property
+    def world_origin(self) -> tuple[float, float, float]:
+        return self._env.stance_origin
+
+    def __getstate__(self) -> dict[str, Any]:
+        return {"_env": self._env}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__init__(state["_env"])
+
+
 class MultiContactBalanceEnv(gym.Env, EzPickle):
     """Base env: the TORO-like robot in a scene, balancing under a category's challenge.
 
@@ -927,6 +952,12 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
         Controllers that estimate their base state anchor their world frame here.
         """
         return self._stand_offset()
+
+    def plan_source(self) -> "EnvPlanSource":
+        """The env's plan for controllers (:class:`~wbc_bench.plans.trajectory.PlanSource`):
+        ``trajectory()`` — the category's ``trajectory()`` if it prescribes a motion or a
+        contact sequence, else ``None`` — and ``world_origin`` (:attr:`stance_origin`)."""
+        return EnvPlanSource(self)
 
     @property
     def sim_time(self) -> float:

@@ -236,6 +236,7 @@ def test_pickled_policy_runs_in_lockstep_through_a_contact_switch(policy):
     np.testing.assert_array_equal(envs[0].unwrapped.data.qpos, envs[1].unwrapped.data.qpos)
     twin = pickle.loads(pickle.dumps(pol))
     twin.env = envs[1].unwrapped
+    twin.plan = twin.env.plan_source()  # the copy follows the second env's plan
     assert np.shares_memory(twin.model.pin_arrays[0], twin.model.data.M)
     assert np.shares_memory(twin.model._views["pos"]["left_foot"], twin.model._buf["frame_pos"])
     for k in range(2600):  # to 2.7 s: through the switch and the fader (1 + 1.5 s)

@@ -1,8 +1,13 @@
-"""The trajectory interface of thesis Table 6.2, shared by every controller that tracks.
+"""The plan interface: the trajectories of thesis Table 6.2 and the contact plan.
 
-An env that prescribes a motion (e.g. ``CoMTracking-v0``) exposes
-``env.trajectory(t) -> TaskTrajectory``; a regulation controller (MCB) uses only the
-setpoints, a tracking controller (MCB+) also the velocities and accelerations. All
+A controller follows a :class:`PlanSource`: ``trajectory()`` gives the current
+:class:`TaskTrajectory` (or ``None``: nothing prescribed, keep regulating) and
+``world_origin`` the world point the controller anchors its estimated world frame at.
+Every env publishes one (``env.unwrapped.plan_source()``; an env that prescribes a motion,
+e.g. ``CoMTracking-v0``, through its ``trajectory(t)``), and any other planner can
+implement the protocol and be handed to a controller (``make_policy(..., plan=...)``;
+:class:`StaticPlan` holds one fixed trajectory). A regulation controller (MCB) uses only
+the setpoints, a tracking controller (MCB+) also the velocities and accelerations. All
 quantities are in the world frame (positions m, velocities m/s, accelerations m/s^2,
 angular quantities rad, rad/s, rad/s^2); ``None`` means "keep the current setpoint".
 """
@@ -10,10 +15,11 @@ angular quantities rad, rad/s, rad/s^2); ``None`` means "keep the current setpoi
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-__all__ = ["TaskTrajectory", "FrameTrajectory"]
+__all__ = ["TaskTrajectory", "FrameTrajectory", "PlanSource", "StaticPlan"]
 
 
 @dataclass
@@ -51,3 +57,33 @@ class TaskTrajectory:
     #: supports (F_def_i of 6.108; the fader of 6.7.3 ramps it in and out), e.g. the load
     #: a hand on a rail should carry; unlisted: zero (the cQP distributes freely)
     F_def_support: dict[str, np.ndarray] = field(default_factory=dict)
+
+
+@runtime_checkable
+class PlanSource(Protocol):
+    """What a controller follows (see the module docstring)."""
+
+    @property
+    def world_origin(self) -> tuple[float, float, float]:
+        """World position (m) at which the controller anchors its estimated world frame:
+        the midpoint between the soles in the scene's ``stand`` keyframe."""
+        ...
+
+    def trajectory(self) -> TaskTrajectory | None:
+        """The plan now (Table 6.2 and the contact plan), or ``None``: keep regulating."""
+        ...
+
+
+@dataclass
+class StaticPlan:
+    """A :class:`PlanSource` with one fixed trajectory (``None``: none) and origin."""
+
+    plan: TaskTrajectory | None = None
+    origin: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    @property
+    def world_origin(self) -> tuple[float, float, float]:
+        return self.origin
+
+    def trajectory(self) -> TaskTrajectory | None:
+        return self.plan
