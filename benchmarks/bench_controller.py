@@ -7,7 +7,8 @@ Stand-v0, one core, through ``env.step`` with the default full info (and with
 ``info_level="minimal"``). Goals: >= 5x real time (stretch 10x), QP
 solve <= 30 us for 4 end-effectors; the calls of MCB-ACT (issue [G], with the time to
 rebuild its polyhedron on a contact change), MCB+ and MCB-PC (issue [E]) within 1.5x of
-MCB's. Each number is the median over ticks of the best of
+MCB's; each call time with its 99th percentile and maximum over the ticks of that run,
+and MCB's call over the same run's raw ``mj_step`` (``tick_over_mj_step``). Each number is the median over ticks of the best of
 ``--repeats`` runs, the real-time factors the best of ``max(3 repeats, 9)`` runs of
 ``--seconds`` (default 1 s) each (the machines here are shared and noisy). Usage:
 ``python benchmarks/bench_controller.py [--ticks 2000] [--repeats 3]``.
@@ -92,6 +93,7 @@ def variants_vs_mcb(ticks: int, repeats: int) -> dict[str, float]:
     out = {}
     names = ("mcb", "mcb_act", "mcb_plus", "mcb_pc")
     best = dict.fromkeys(names, float("inf"))
+    tails: dict[str, tuple[float, float]] = {}
     for _ in range(repeats):  # the controllers interleaved, so that a neighbour's burst hits them alike
         for name in names:
             env = gym.make("wbc_bench/Stand-v0", episode_seconds=1e3)
@@ -106,7 +108,10 @@ def variants_vs_mcb(ticks: int, repeats: int) -> dict[str, float]:
                 a = pol(obs)
                 dts.append(time.perf_counter() - t0)
                 obs, *_ = env.step(a)
-            best[name] = min(best[name], float(np.median(dts)))
+            med = float(np.median(dts))
+            if med < best[name]:  # the tail of the run with the best median (a 1 kHz loop lives by its worst tick)
+                best[name] = med
+                tails[name] = (float(np.percentile(dts, 99)), float(np.max(dts)))
             if name == "mcb_act" and "polyhedron_rebuild_ms" not in out:
                 t0 = time.perf_counter()
                 FeasibleWrenchPolyhedron(pol.poly.contacts)
@@ -114,6 +119,8 @@ def variants_vs_mcb(ticks: int, repeats: int) -> dict[str, float]:
                 out["polyhedron_facets"] = pol.poly.n_facets
     for name in names:
         out[f"{name}_call_us"] = 1e6 * best[name]
+        out[f"{name}_call_p99_us"] = 1e6 * tails[name][0]
+        out[f"{name}_call_max_us"] = 1e6 * tails[name][1]
     for name, key in (("mcb_act", "act"), ("mcb_plus", "plus"), ("mcb_pc", "pc")):
         out[f"{key}_over_mcb"] = out[f"{name}_call_us"] / out["mcb_call_us"]
     out["goal_over_mcb"] = 1.5
@@ -143,6 +150,7 @@ def main() -> None:
         "goals": {"realtime_factor": 5.0, "realtime_factor_stretch": 10.0, "qp_solve_us": 30.0},
         "reference": reference_workload(),
     }
+    out["tick_over_mj_step"] = out["variants"]["mcb_call_us"] / out["reference"]["mj_step_us"]
     print(json.dumps(out, indent=2))
 
 

@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import json
+import shutil
+from pathlib import Path
+
 import gymnasium as gym
 
 import wbc_bench  # noqa: F401  (registers the envs)
@@ -112,3 +116,33 @@ class NaNInWorkerPolicy(_PDHold):
         import numpy as np
 
         return np.full(self.env.action_space.shape, np.nan)
+
+
+# -- scoring fixtures shared by the evaluation, CLI and leaderboard tests ---------------------------
+#: A two-episode protocol: Stand-v0 for 0.4 s (zero torque falls at ~0.3 s).
+TINY_PROTOCOL = """name: tiny
+description: Stand-v0 for 0.4 s (zero torque falls at ~0.3 s)
+episode_seconds: 0.4
+bootstrap: {reps: 200, seed: 0}
+entries:
+  - ladder: stand
+    levels: [nominal]
+    seeds: [0, 1]
+"""
+
+#: The committed leaderboard results.
+COMMITTED_RESULTS = Path(__file__).resolve().parents[1] / "leaderboard" / "results"
+
+
+def copy_committed_results(tmp_path: Path) -> Path:
+    """A copy of the committed results directory under ``tmp_path`` (to edit)."""
+    d = tmp_path / "results"
+    shutil.copytree(COMMITTED_RESULTS, d)
+    return d
+
+
+def edit_json(path: Path, fn) -> None:
+    """Apply ``fn`` to the JSON document in ``path`` and write it back."""
+    doc = json.loads(path.read_text())
+    fn(doc)
+    path.write_text(json.dumps(doc))

@@ -15,16 +15,8 @@ import pytest
 
 from wbc_bench.cli import main
 from wbc_bench.scoring.errors import EvaluationError, WorkerLost
+from helpers import TINY_PROTOCOL as TINY
 
-TINY = """name: tiny
-description: Stand-v0 for 0.4 s (zero torque falls at ~0.3 s)
-episode_seconds: 0.4
-bootstrap: {reps: 200, seed: 0}
-entries:
-  - ladder: stand
-    levels: [nominal]
-    seeds: [0, 1]
-"""
 TESTS = Path(__file__).resolve().parent
 
 

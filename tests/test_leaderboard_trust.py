@@ -1,9 +1,7 @@
 """Leaderboard trust and output paths: recomputed aggregates, protocol hashes, missing
 results directories, protocol names, export-eurobench and run output files."""
 
-import json
 import math
-import shutil
 from pathlib import Path
 
 import pytest
@@ -12,6 +10,7 @@ from wbc_bench.cli import main
 from wbc_bench.scoring.leaderboard import collect, first_difference
 from wbc_bench.scoring.protocol import ProtocolError, load_protocol
 from wbc_bench.scoring.results import ResultsError
+from helpers import copy_committed_results, edit_json
 
 REPO = Path(__file__).resolve().parents[1]
 COMMITTED = REPO / "leaderboard" / "results"
@@ -19,15 +18,7 @@ COMMITTED = REPO / "leaderboard" / "results"
 
 @pytest.fixture
 def results(tmp_path):
-    d = tmp_path / "results"
-    shutil.copytree(COMMITTED, d)
-    return d
-
-
-def _edit(path, fn):
-    doc = json.loads(path.read_text())
-    fn(doc)
-    path.write_text(json.dumps(doc))
+    return copy_committed_results(tmp_path)
 
 
 def _lb(results, tmp_path):
@@ -47,7 +38,7 @@ def test_an_edited_aggregate_is_refused_naming_the_file_and_field(results, tmp_p
     """zero torque with a forged overall IQM of 1 would rank first: refused, nothing written."""
     def forge(d):
         d["aggregates"]["overall"]["iqm"] = 1.0
-    _edit(results / "zero_quick.json", forge)
+    edit_json(results / "zero_quick.json", forge)
     with pytest.raises(ResultsError, match=r"zero_quick\.json: stored aggregates differ.*aggregates\.overall\.iqm: "
                                            r"stored 1\.0, recomputed 0\.0"):
         collect(results)
@@ -59,7 +50,7 @@ def test_an_edited_aggregate_is_refused_naming_the_file_and_field(results, tmp_p
 def test_edited_category_scores_and_level_statuses_are_refused(results):
     def forge(d):
         d["aggregates"]["categories"]["push"]["levels"][2]["status"] = "stable"
-    _edit(results / "pd_hold_quick.json", forge)
+    edit_json(results / "pd_hold_quick.json", forge)
     with pytest.raises(ResultsError, match=r"aggregates\.categories\.push\.levels\[2\]\.status"):
         collect(results)
 
@@ -86,7 +77,7 @@ def test_a_protocol_whose_hash_does_not_match_its_content_is_refused(results, tm
         for e in d["episodes"]:
             if e["level"] == "J35":
                 e["level_value"] = 50.0
-    _edit(results / "mcb_quick.json", forge)
+    edit_json(results / "mcb_quick.json", forge)
     with pytest.raises(ResultsError, match=r"mcb_quick\.json: field 'protocol\.hash'"):
         collect(results)
     assert _lb(results, tmp_path) == 2
@@ -97,7 +88,7 @@ def test_a_dropped_episode_is_refused(results):
     def forge(d):
         d["episodes"] = [e for e in d["episodes"] if e["key"] != "push/J35/seed0"]
         d["protocol"]["n_episodes"] -= 1
-    _edit(results / "mcb_quick.json", forge)
+    edit_json(results / "mcb_quick.json", forge)
     with pytest.raises(ResultsError, match="protocol.hash"):
         collect(results)
 
@@ -201,6 +192,6 @@ def test_score_refuses_a_baseline_whose_protocol_content_was_edited(tmp_path, ca
     argv = ["score", "--policy", "pd_hold", "--protocol", str(proto), "--baseline", str(base), "--quiet"]
     assert main(argv) == 0
     capsys.readouterr()
-    _edit(base, lambda d: d["episodes"][0]["env_kwargs"].update(episode_seconds=9.0))  # hash kept
+    edit_json(base, lambda d: d["episodes"][0]["env_kwargs"].update(episode_seconds=9.0))  # hash kept
     assert main(argv) == 2
     assert "base.json: field 'protocol.hash'" in capsys.readouterr().err

@@ -14,16 +14,8 @@ import yaml
 from wbc_bench.cli import main
 from wbc_bench.scoring.evaluate import checkpoint_path, evaluate
 from wbc_bench.scoring.results import ResultsError, read_results
+from helpers import TINY_PROTOCOL as TINY
 
-TINY = """name: tiny
-description: Stand-v0 for 0.4 s (zero torque falls at ~0.3 s)
-episode_seconds: 0.4
-bootstrap: {reps: 200, seed: 0}
-entries:
-  - ladder: stand
-    levels: [nominal]
-    seeds: [0, 1]
-"""
 
 
 @pytest.fixture(scope="module")

@@ -19,6 +19,7 @@ from wbc_bench.scoring.evaluate import evaluate
 from wbc_bench.scoring.leaderboard import FIGURE_PIS, collect, render_markdown, write_leaderboard
 from wbc_bench.scoring.protocol import results_protocol_hash
 from wbc_bench.scoring.results import ResultsError, sanitize
+from helpers import copy_committed_results, edit_json
 
 REPO = Path(__file__).resolve().parents[1]
 COMMITTED = REPO / "leaderboard" / "results"
@@ -113,15 +114,7 @@ def test_with_javascript_the_tables_become_sortable_and_the_content_is_the_same(
 # --------------------------------------------------------------------------- docs/submitting.md
 @pytest.fixture
 def results(tmp_path):
-    d = tmp_path / "results"
-    shutil.copytree(COMMITTED, d)
-    return d
-
-
-def _edit(path, fn):
-    doc = json.loads(path.read_text())
-    fn(doc)
-    path.write_text(json.dumps(doc))
+    return copy_committed_results(tmp_path)
 
 
 def test_the_documented_cli_path_for_an_outside_policy(tmp_path, capsys):
@@ -154,7 +147,7 @@ def test_a_file_without_a_field_that_the_protocol_hash_covers_is_refused(results
             del d["episodes"][3][field.split(".")[1]]
         else:
             del d["protocol"][field]
-    _edit(results / "mcb_quick.json", forge)
+    edit_json(results / "mcb_quick.json", forge)
     want = f"episodes[3].{field.split('.')[1]}" if field.startswith("episode.") else f"protocol.{field}"
     with pytest.raises(ResultsError, match=rf"mcb_quick\.json: field '{re.escape(want)}' missing"):
         collect(results)
@@ -164,7 +157,7 @@ def test_a_file_without_a_field_that_the_protocol_hash_covers_is_refused(results
 
 
 def test_an_incomplete_results_file_is_refused(results):
-    _edit(results / "pd_hold_quick.json", lambda d: d.update(complete=False))
+    edit_json(results / "pd_hold_quick.json", lambda d: d.update(complete=False))
     with pytest.raises(ResultsError, match=r"pd_hold_quick\.json: incomplete results file"):
         collect(results)
 
@@ -179,7 +172,7 @@ def test_results_of_another_version_of_a_shipped_protocol_get_their_own_marked_s
                 e["level_value"] = 5.0
         d["protocol"]["hash"] = results_protocol_hash(d["protocol"], d["episodes"])
         d["aggregates"] = sanitize(aggregate(d["protocol"], d["episodes"]))
-    _edit(results / "mcb_quick.json", other_version)
+    edit_json(results / "mcb_quick.json", other_version)
     md = render_markdown(collect(results))
     assert md.count("## Protocol `quick`") == 2
     assert md.count("shipped protocol: yes, the content hash of `tasks/protocols/quick.yaml`") == 1
