@@ -119,6 +119,7 @@ class ResidualMCBWrapper(gym.Wrapper):
         self.observation_space = spaces.Box(-np.inf, np.inf, (n,), np.float64)
         self.action_space = spaces.Box(-1.0, 1.0, (u.n_act,), np.float64)
         self.dt = u.dt * self.agent_every
+        self.metadata = {**env.metadata, "render_fps": 1.0 / self.dt}  # one frame per agent step
         self._obs: Any = None
         self._res = np.zeros(u.n_act)
         #: entries of the agent's actions clipped to [-1, 1] since the last reset

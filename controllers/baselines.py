@@ -62,6 +62,12 @@ class ZeroPolicy:
         return self._a.copy()
 
 
+#: pd_hold's joint PD in torque mode (Nm/rad, Nm s/rad per joint group): soft enough
+#: to stay off the torque limits with the gravity compensation carrying the load.
+HOLD_KP: dict[str, float] = {"leg": 400.0, "torso": 400.0, "arm": 100.0, "wrist": 20.0}
+HOLD_KD: dict[str, float] = {"leg": 12.0, "torso": 12.0, "arm": 3.0, "wrist": 0.5}
+
+
 class PDHoldPolicy:
     """Gravity compensation + joint PD hold of the nominal posture.
 
@@ -71,7 +77,8 @@ class PDHoldPolicy:
 
     Args:
         env: a wbc_bench env.
-        kp, kd: gains per joint group (Nm/rad, Nm s/rad); default the env's pd gains.
+        kp, kd: gains per joint group (Nm/rad, Nm s/rad); default: in torque mode
+            :data:`HOLD_KP` / :data:`HOLD_KD`, in pd mode the env's pd gains.
         gravity_compensation: add the two-feet gravity torques.
         on_bad_obs, max_hold_ticks: the handling of a non-finite entry (or a zero-norm
             quaternion) among the entries it reads — ``joint_pos`` (all with the gravity
@@ -92,8 +99,8 @@ class PDHoldPolicy:
         self.env = env.unwrapped
         self.spec = self.env.robot_spec
         self.torque_mode = self.env.cfg.control == "torque"
-        kp = kp or self.env.cfg.pd_kp
-        kd = kd or self.env.cfg.pd_kd
+        kp = kp or (HOLD_KP if self.torque_mode else self.env.cfg.pd_kp)
+        kd = kd or (HOLD_KD if self.torque_mode else self.env.cfg.pd_kd)
         self._groups = [j.group for j in JOINTS]
         self._env_kp = np.array([self.env.cfg.pd_kp[g] for g in self._groups])  # the env's PD (pd mode)
         self._pd_scale = np.full(len(JOINTS), float(self.env.cfg.pd_action_scale))

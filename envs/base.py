@@ -9,7 +9,8 @@ need, seeding and rendering (like Gymnasium's ``MujocoEnv``). A category env ove
 Physics and time
     dt_physics = 1 ms (MuJoCo ``implicitfast``). ``control="torque"``: one physics step
     per action (1 kHz); ``control="pd"``: ``frame_skip`` (default 20, i.e. 50 Hz)
-    physics steps per action.
+    physics steps per action. ``metadata["render_fps"]`` is 1 / dt (1000 or 50), one
+    rendered frame per step.
 
 Each physics step is ``mj_step2`` (actuation, constraint forces, acceleration sensors,
 integration) followed by ``mj_step1`` (kinematics, position/velocity sensors of the new
@@ -38,7 +39,9 @@ Observation (``Dict``; ``flat_obs=True`` gives one ``Box`` in this key order)
 Action (``Box(-1, 1, (25,))``, joint order of :data:`wbc_bench.robots.toro_like.JOINTS`)
     ``torque``: tau = a * tau_max. ``pd``: joint targets q_nom + a * ``pd_action_scale``
     tracked by a fixed-gain PD (``pd_kp``/``pd_kd``, clamped at tau_max) at 1 kHz; the PD
-    runs as MuJoCo actuator gains/biases. Out-of-range values are clipped and counted
+    runs as MuJoCo actuator gains/biases. Its default gains follow from the robot's
+    gravity loads in the stand posture (:func:`default_pd_gains`): a zero action holds the
+    nominal posture. Out-of-range values are clipped and counted
     (``info["n_clipped"]``); NaN/inf or a wrong shape raises ``ValueError``, a dtype that
     is not real (bool, complex) ``TypeError``.
 
@@ -72,6 +75,7 @@ Info (every step; ``info_level="minimal"`` keeps only the scalars and CoM/base k
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import os
 from dataclasses import dataclass, field
@@ -86,13 +90,14 @@ from gymnasium.utils import EzPickle
 from wbc_bench.jit import kernel
 from wbc_bench.envs.physics import (PhysicsQuantities, any_bad_contact_pair, contact_wrenches_kernel,
                                local_wrenches_and_cop_kernel)
-from wbc_bench.robots.toro_like import JOINTS, NECK_JOINTS, RobotParams, toro_like_spec
+from wbc_bench.robots.toro_like import JOINTS, NECK_JOINTS, RobotParams, build_robot_spec, stand_qpos, toro_like_spec
 from wbc_bench.wbc.robot_spec import RobotSpec
 from wbc_bench.envs.scene import build_scene, finalize_scene
 
 _DSBL_SENSOR = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
 
-__all__ = ["EnvConfig", "MultiContactBalanceEnv", "tolerance", "check_range"]
+__all__ = ["EnvConfig", "MultiContactBalanceEnv", "tolerance", "check_range", "default_pd_gains",
+           "pd_gains_from_loads", "pd_joint_loads", "PDJointLoad"]
 
 #: Sensor noise standard deviations at ``sensor_noise=1`` (realistic for TORO-class
 #: hardware: link-side encoders, torque sensors, a tactical-grade IMU, ankle F/T).
@@ -251,8 +256,136 @@ def check_range(name: str, value: float, lo: float, hi: float, unit: str = "") -
 
 #: PD gain groups of the joints (:data:`wbc_bench.robots.toro_like.JOINTS` ``group``).
 PD_GROUPS: tuple[str, ...] = ("leg", "torso", "arm", "wrist")
-_PD_KP_DEFAULT = {"leg": 400.0, "torso": 400.0, "arm": 100.0, "wrist": 20.0}
-_PD_KD_DEFAULT = {"leg": 12.0, "torso": 12.0, "arm": 3.0, "wrist": 0.5}
+#: Sag angle (rad) at which the default pd-mode PD reaches a joint's gravity load
+#: (:func:`pd_gains_from_loads`).
+PD_SAG = 0.05
+#: Damping ratio of the default pd-mode gains at each group's largest reflected inertia.
+PD_DAMPING_RATIO = 1.0
+_G = 9.81
+
+
+@dataclass(frozen=True)
+class PDJointLoad:
+    """The gravity load of one joint in the stand posture (:func:`pd_gains_from_loads`).
+
+    ``mass`` (kg) is what the joint carries, ``lever`` (m) the distance of that mass's
+    CoM from the joint axis, ``inertia`` (kg m^2) its inertia about the axis plus the
+    joint's armature, ``torque`` = min(mass g lever, tau_max) (Nm)."""
+
+    group: str
+    mass: float
+    lever: float
+    inertia: float
+    torque: float
+
+
+def pd_joint_loads(model: mujoco.MjModel, data: mujoco.MjData, joints: Any, base_body: str,
+                   support_bodies: tuple[str, ...]) -> dict[str, PDJointLoad]:
+    """Per joint, the load it carries in the posture of ``data`` (after ``mj_forward``).
+
+    ``joints``: objects with ``name``, ``group`` and ``tau_max`` (e.g.
+    :data:`~wbc_bench.robots.toro_like.JOINTS`); ``support_bodies``: the bodies that stand
+    on the ground (the soles' bodies), each carrying an equal share of the weight.
+
+    A joint whose distal subtree holds no support body (an arm) carries that subtree:
+    its mass ``body_subtreemass`` at its CoM ``subtree_com``. A joint between the ground
+    and the base (a leg) carries the weight that enters through its k support bodies,
+    k/n of the whole robot (n support bodies), less its own distal subtree: mass
+    k/n M - m_sub at CoM (k/n M c - m_sub c_sub) / (k/n M - m_sub), inertia
+    k/n I_robot - I_sub about the axis. ``lever`` is the distance of that CoM from the
+    joint axis (``xanchor``, ``xaxis``), ``inertia`` adds the joint's armature.
+    """
+    m, d = model, data
+    root = m.body(base_body).id
+    parent = m.body_parentid
+
+    def subtree(b: int) -> list[int]:
+        out = []
+        for k in range(1, m.nbody):
+            x = k
+            while x > 0 and x != b:
+                x = parent[x]
+            if x == b:
+                out.append(k)
+        return out
+
+    def axis_inertia(bodies: list[int], a: np.ndarray, p: np.ndarray) -> float:
+        tot = 0.0
+        for b in bodies:
+            R = d.ximat[b].reshape(3, 3)
+            r = d.xipos[b] - p
+            rp = r - a * (r @ a)
+            tot += float(m.body_inertia[b] @ (R.T @ a) ** 2 + m.body_mass[b] * (rp @ rp))
+        return tot
+
+    robot = subtree(root)
+    supports = [m.body(n).id for n in support_bodies]
+    M_all, c_all = float(m.body_subtreemass[root]), d.subtree_com[root]
+    out = {}
+    for j in joints:
+        jid = m.joint(j.name).id
+        b = int(m.jnt_bodyid[jid])
+        a, p = d.xaxis[jid], d.xanchor[jid]
+        sub = subtree(b)
+        m_sub, c_sub = float(m.body_subtreemass[b]), d.subtree_com[b]
+        k = sum(s in sub for s in supports)
+        if k:
+            w = k / len(supports)
+            mass = w * M_all - m_sub
+            com = (w * M_all * c_all - m_sub * c_sub) / mass
+            inertia = w * axis_inertia(robot, a, p) - axis_inertia(sub, a, p)
+        else:
+            mass, com, inertia = m_sub, c_sub, axis_inertia(sub, a, p)
+        r = com - p
+        lever = float(np.linalg.norm(r - a * (r @ a)))
+        inertia += float(m.dof_armature[m.jnt_dofadr[jid]])
+        out[j.name] = PDJointLoad(j.group, mass, lever, inertia, min(mass * _G * lever, float(j.tau_max)))
+    return out
+
+
+def pd_gains_from_loads(loads: dict[str, PDJointLoad], sag: float = PD_SAG,
+                        damping_ratio: float = PD_DAMPING_RATIO) -> tuple[dict[str, float], dict[str, float]]:
+    """PD gains per joint group from the joints' gravity loads (:func:`pd_joint_loads`).
+
+    Per joint kp_j = min(m g l, tau_max) / ``sag``: the PD reaches the largest gravity
+    torque m g l of the load it carries (whatever the load's direction), or the joint's
+    torque limit if that is smaller, at the angle ``sag``. For a load at distance l from
+    the axis the static sag is then at most sag / (1 - sag), and kp is 1/sag times the
+    load's toppling stiffness m g l. A group takes the largest kp_j of its joints (no
+    joint sags more) and kd = 2 zeta sqrt(kp I) with I the largest reflected inertia
+    among its joints (each joint damped at least ``damping_ratio``).
+    """
+    kp: dict[str, float] = {}
+    kd: dict[str, float] = {}
+    for g in dict.fromkeys(v.group for v in loads.values()):
+        rows = [v for v in loads.values() if v.group == g]
+        kp[g] = max(v.torque for v in rows) / sag
+        kd[g] = 2.0 * damping_ratio * math.sqrt(kp[g] * max(v.inertia for v in rows))
+    return kp, kd
+
+
+@functools.lru_cache(maxsize=1)
+def _default_pd_gains() -> tuple[dict[str, float], dict[str, float]]:
+    base = toro_like_spec()
+    model = build_robot_spec().compile()  # the nominal robot alone
+    data = mujoco.MjData(model)
+    data.qpos[:] = stand_qpos(model)
+    mujoco.mj_forward(model, data)
+    support = tuple(base.contact(n).body for n in base.default_support)
+    loads = pd_joint_loads(model, data, JOINTS, base.base_body, support)
+    kp, kd = pd_gains_from_loads(loads)
+    return {g: kp[g] for g in PD_GROUPS}, {g: kd[g] for g in PD_GROUPS}
+
+
+def default_pd_gains() -> tuple[dict[str, float], dict[str, float]]:
+    """The default pd-mode gains (kp, kd) per joint group, Nm/rad and Nm s/rad:
+    :func:`pd_gains_from_loads` of the nominal TORO-like robot standing on both soles in
+    its ``stand`` posture (:data:`~wbc_bench.robots.toro_like.STAND_POSTURE`), with
+    ``sag`` = :data:`PD_SAG` and ``damping_ratio`` = :data:`PD_DAMPING_RATIO` (fresh dicts).
+    The same for every scene and robustness kwarg (``mass_scale``): the PD is the robot's
+    low-level controller, tuned on its nominal model."""
+    kp, kd = _default_pd_gains()
+    return dict(kp), dict(kd)
 
 
 def _is_real(v: Any) -> bool:
@@ -347,7 +480,15 @@ class EnvConfig:
         info_level: ``"full"`` (every info key, what scorers need) or ``"minimal"``
             (no contact wrenches/CoP/torques: faster steps for RL training).
         pd_action_scale: joint-target range of a = +-1 in pd mode (rad).
-        pd_kp, pd_kd: PD gains per joint group (Nm/rad, Nm s/rad).
+        pd_kp, pd_kd: PD gains per joint group (Nm/rad, Nm s/rad); a group given here
+            replaces that group's default, the others keep theirs. The defaults
+            (:func:`default_pd_gains`) follow from the robot's masses and geometry: per
+            joint kp = min(m g l, tau_max) / :data:`PD_SAG` with m the mass the joint
+            carries standing on both soles in the stand posture and l the distance of
+            its CoM from the joint axis (a load sags at most ~0.05 rad), the group's largest;
+            kd = 2 zeta sqrt(kp I) with zeta = :data:`PD_DAMPING_RATIO` and I the
+            group's largest reflected inertia (:func:`pd_gains_from_loads`): leg 3520,
+            torso 42.7, arm 196, wrist 7.4 Nm/rad; kd 706, 13.0, 19.6, 0.64 Nm s/rad.
     """
 
     control: Literal["torque", "pd"] = "torque"
@@ -368,8 +509,8 @@ class EnvConfig:
     allowed_contacts: tuple[str, ...] = ("left_foot", "right_foot")
     info_level: Literal["full", "minimal"] = "full"
     pd_action_scale: float = 0.5
-    pd_kp: dict[str, float] = field(default_factory=lambda: dict(_PD_KP_DEFAULT))
-    pd_kd: dict[str, float] = field(default_factory=lambda: dict(_PD_KD_DEFAULT))
+    pd_kp: dict[str, float] = field(default_factory=lambda: default_pd_gains()[0])
+    pd_kd: dict[str, float] = field(default_factory=lambda: default_pd_gains()[1])
 
     def __post_init__(self) -> None:
         import typing
@@ -379,8 +520,9 @@ class EnvConfig:
             setattr(self, f.name, _coerce(f.name, getattr(self, f.name), hints.get(f.name, Any)))
         if self.episode_seconds is None:  # a category whose episode length follows its schedule
             self.episode_seconds = self._default_episode_seconds()
-        self.pd_kp = _pd_gains("pd_kp", self.pd_kp, _PD_KP_DEFAULT)
-        self.pd_kd = _pd_gains("pd_kd", self.pd_kd, _PD_KD_DEFAULT)
+        kp0, kd0 = default_pd_gains()
+        self.pd_kp = _pd_gains("pd_kp", self.pd_kp, kp0)
+        self.pd_kd = _pd_gains("pd_kd", self.pd_kd, kd0)
         if self.control not in ("torque", "pd"):
             raise ValueError(f"control={self.control!r}; valid: 'torque', 'pd'")
         if self.frame_skip is None:
@@ -460,7 +602,10 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
     arguments are those of :attr:`config_class` (:class:`EnvConfig` here).
     """
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array", "human"], "render_fps": 50}
+    #: ``render_fps`` is one frame per env step, 1 / dt: the class's is that of the default
+    #: torque mode (1000); each instance sets its own (50 in pd mode), so that
+    #: ``gymnasium.wrappers.RecordVideo`` of one frame per step plays in real time.
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array", "human"], "render_fps": 1000}
     config_class: ClassVar[type[EnvConfig]] = EnvConfig
     #: One-line description (``wbc-bench list``).
     description: ClassVar[str] = "base balance environment"
@@ -490,6 +635,9 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
         self.dt_physics = float(m.opt.timestep)
         self.frame_skip = int(cfg.frame_skip)
         self.dt = self.dt_physics * self.frame_skip
+        fps = 1.0 / self.dt  # one rendered frame per env step
+        self.metadata = {**type(self).metadata,
+                         "render_fps": int(round(fps)) if abs(fps - round(fps)) < 1e-6 else fps}
         self.max_steps = int(round(cfg.episode_seconds / self.dt))
 
         # actuators: the 25 torque joints, then the 2 neck servos

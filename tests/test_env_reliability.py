@@ -15,6 +15,7 @@ import pytest
 
 import wbc_bench  # noqa: F401
 from wbc_bench.controllers import make_policy
+from wbc_bench.envs.base import default_pd_gains
 from wbc_bench.scoring.aggregate import aggregate
 from wbc_bench.scoring.wrapper import ScoreWrapper
 
@@ -140,11 +141,14 @@ def test_bad_category_kwargs_name_the_parameter():
 def test_partial_pd_gains_override_their_groups_only():
     env = gym.make("wbc_bench/Stand-v0", control="pd", pd_kp={"leg": 1000.0}, pd_kd={"leg": 20}, flat_obs=np.True_)
     cfg = env.unwrapped.cfg
-    assert cfg.pd_kp == {"leg": 1000.0, "torso": 400.0, "arm": 100.0, "wrist": 20.0}
+    kp0, kd0 = default_pd_gains()  # derived from the robot's gravity loads (tests/test_pd_mode.py)
+    assert cfg.pd_kp == {"leg": 1000.0, "torso": kp0["torso"], "arm": kp0["arm"], "wrist": kp0["wrist"]}
+    assert cfg.pd_kp["torso"] == pytest.approx(42.73, rel=1e-3) and cfg.pd_kp["arm"] == pytest.approx(195.85, rel=1e-3)
     assert cfg.pd_kd["leg"] == 20.0 and isinstance(cfg.pd_kd["leg"], float) and cfg.flat_obs is True
+    assert cfg.pd_kd == {"leg": 20.0, "torso": kd0["torso"], "arm": kd0["arm"], "wrist": kd0["wrist"]}
     m = env.unwrapped.model
     assert m.actuator_gainprm[m.actuator("left_knee").id, 0] == 1000.0
-    assert m.actuator_gainprm[m.actuator("torso_yaw").id, 0] == 400.0
+    assert m.actuator_gainprm[m.actuator("torso_yaw").id, 0] == kp0["torso"]
 
 
 # --------------------------------------------------------------------------- actions
