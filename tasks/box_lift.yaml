@@ -15,6 +15,7 @@
 # their limit too (elbows at 40 Nm), so the top levels test the arms as much as the
 # balance. The box does not collide with the forearms (envs/thesis_scenes.py): their
 # penetration contacts would carry part of the load (MCB would "hold" 57.5 kg).
+# pd_hold falls at M25 (6.2 s), M50 (4.8 s) and M55 (4.7 s; seed 0).
 env: wbc_bench/BoxLift-v0
 description: >-
   a box of growing mass handed into both hands (thesis E8: 25 kg; EUROBENCH bearing

@@ -13,6 +13,8 @@
 # Forward (0 deg) and sideways (90 / 270 deg) pushes of 20 N s leave MCB standing.
 # Why a push and not the lift height: MCB and MCB-ACT survive lifts of 5-30 cm, so a
 # lift-height ladder would be saturated (the lift height is not what makes E10 hard).
+# pd_hold keeps both feet down (it does not follow the sequence): with seed 0 it survives
+# P15 and P20 and falls at P25 (10.8 s) and P30 (10.5 s).
 env: wbc_bench/HandSupport-v0
 description: >-
   switch the right hand (palm down on a handle) to support, lift the right foot 5 cm,

@@ -12,6 +12,8 @@
 # 18 cm also with the left hand on the rail (rail_support, rail_offset 0.45, rail_height 0.95).
 # (All with the env's defaults: the feet's default weight distribution, feet_default, and
 # elliptic friction cones with 2 noslip iterations.)
+# pd_hold stands at the foot of the step without climbing at every level (seed 0): the
+# category score counts falls only, so it scores 1.
 env: wbc_bench/Stairs-v0
 description: >-
   one step of growing height (28 cm deep), quasi-static step-to climb without toe-off

@@ -8,6 +8,9 @@
 # MCB's hand compliance (300 N/m) and its fixed CoM setpoint limit the push; the thesis'
 # MCB-ACT leans 16.8 cm forward instead (not implemented yet, issue [G]). Score by
 # info["table_displacement"] (and survival).
+# Survival alone does not separate policies here: at M60 (60 kg) MCB stands too, and
+# pd_hold, which holds its posture and does not push, stands at M10, M40 and M60 (seed 0;
+# the category score counts falls only).
 env: wbc_bench/TablePush-v0
 description: >-
   push a table (mass ladder, friction 0.35) 25 cm forward with both hands (thesis E9,

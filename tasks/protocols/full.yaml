@@ -1,4 +1,5 @@
-# The publication protocol: every level of every ladder (all 14 categories), 10 seeds,
+# The publication protocol: every level of every ladder (all 14 categories; stand: its
+# nominal and noisy levels, its model-error levels are in standard.yaml), 10 seeds,
 # the ladders' own episode lengths: 810 episodes, 5326 simulated seconds per policy
 # (~1.5 h of MCB compute per core; the interaction and stairs ladders are the long ones).
 # Add an entry here when a new ladder (tasks/<category>.yaml) lands.
@@ -8,7 +9,7 @@ settle_s: 0.2
 bootstrap: {reps: 10000, seed: 0}
 entries:
   - ladder: stand
-    levels: all
+    levels: [nominal, noisy, noisy_heavy]  # the model-error levels: standard.yaml
     seeds: {start: 0, count: 10}
   - ladder: push
     levels: all

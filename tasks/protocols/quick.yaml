@@ -8,7 +8,7 @@ settle_s: 0.2
 bootstrap: {reps: 2000, seed: 0}
 entries:
   - ladder: stand
-    levels: all
+    levels: [nominal, noisy, noisy_heavy]
     seeds: [0, 1]
     episode_seconds: 3.0
   - ladder: push
