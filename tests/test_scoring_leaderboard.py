@@ -189,10 +189,12 @@ def test_two_results_of_one_policy_are_told_apart_by_their_file_names(results):
 
 def test_the_pages_show_every_files_provenance(results):
     md = render_markdown(collect(results))
-    prov = md.split("### Provenance")[1]
+    # one provenance table per protocol section: a file's row is in its protocol's table
+    sections = {s.split("`", 2)[1]: s for s in md.split("## Protocol ")[1:]}
     for f in results.glob("*.json"):
         d = json.loads(f.read_text())
         pv = d["provenance"]
+        prov = sections[d["protocol"]["name"]].split("### Provenance")[1]
         row = next(line for line in prov.splitlines() if line.startswith("| `" + d["policy"]))
         assert pv["git_commit"][:10] in row and pv["source_hash"][7:19] in row
         assert f"mujoco {pv['versions']['mujoco']}" in row and f"{pv['cpu_count']} CPUs" in row
