@@ -88,7 +88,8 @@ def env_source_digest(env_id: str, residual: bool = False) -> dict[str, Any]:
     """sha256 over the source files that define the task an agent trains on: the env's
     module, ``envs/base.py``, ``envs/scene.py``, ``envs/physics.py``, the robot builder
     ``robots/toro_like.py`` and the library's ``wbc/robot_spec.py`` (and, for a residual
-    agent, MCB: ``controllers/__init__.py``, ``mcb.py``, ``observation_guard.py`` and the
+    agent, MCB: ``controllers/__init__.py``, ``mcb.py``, ``end_effectors.py``, ``gains.py``,
+    ``state_observer.py``, ``observation_guard.py`` and the
     whole ``wbc/`` library). Equal digests: the checkpoint was trained on the simulation
     code now installed; the working tree may hold uncommitted changes, hence a content
     digest rather than only the git commit. A listed file that is missing raises."""
@@ -112,7 +113,8 @@ def env_source_digest(env_id: str, residual: bool = False) -> dict[str, Any]:
         import wbc_bench.controllers
 
         ctl = Path(wbc_bench.controllers.__file__).resolve().parent
-        files += [ctl / "__init__.py", ctl / "mcb.py", ctl / "observation_guard.py"]
+        files += [ctl / "__init__.py", ctl / "mcb.py", ctl / "end_effectors.py", ctl / "gains.py", ctl / "state_observer.py",
+                  ctl / "observation_guard.py"]
         files += sorted((core / "wbc").rglob("*.py"))
     h = hashlib.sha256()
     names = []

@@ -15,29 +15,16 @@ valid value or raises ``ValueError`` naming the key); ``zero`` reads no observat
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
+from wbc_bench.controllers.actuation import normalized_action
 from wbc_bench.controllers.observation_guard import ObservationGuard
-from wbc_bench.jit import kernel
 from wbc_bench.wbc.model import RobotModel
 
 __all__ = ["ZeroPolicy", "PDHoldPolicy"]
-
-
-@kernel
-def _clipped_action(x, scale, out):  # pragma: no cover - compiled
-    """out = clip(x / scale, -1, 1); returns whether every x is finite (an inf would pass
-    the clip as +-1)."""
-    ok = True
-    for k in range(x.shape[0]):
-        ok &= math.isfinite(x[k])
-        a = x[k] / scale[k]
-        out[k] = 1.0 if a > 1.0 else (-1.0 if a < -1.0 else a)
-    return ok
 
 
 class ZeroPolicy:
@@ -107,6 +94,7 @@ class PDHoldPolicy:
         self.kp = np.array([kp[j.group] for j in JOINTS])
         self.kd = np.array([kd[j.group] for j in JOINTS])
         self.tau_max = self.spec.tau_max
+        self._all_idx = np.arange(len(JOINTS))  # the action indices (normalized_action)
         self.q_nom = self.spec.nominal_joint_vector()
         self.gravity_compensation = gravity_compensation
         self.model = RobotModel(self.spec, frames=self.spec.default_support)
@@ -171,7 +159,7 @@ class PDHoldPolicy:
             dq = o["joint_vel"][: len(self._act)]
             x, scale = self.kp * (self.q_nom - q) - self.kd * dq + self.tau_g, self.tau_max
         action = np.empty(x.shape[0])
-        if not _clipped_action(x, scale, action):
+        if not normalized_action(x, self._all_idx, scale, action):
             raise FloatingPointError(f"pd_hold: non-finite torques at action indices "
                                      f"{np.flatnonzero(~np.isfinite(x)).tolist()} from a valid observation")
         return action

@@ -57,6 +57,7 @@ from wbc_bench.wbc.estimation import LowPass
 from wbc_bench.wbc.feasibility import FeasibleWrenchPolyhedron, feasible_wrench_polyhedron
 from wbc_bench.jit import kernel
 from wbc_bench.wbc.model import RobotState
+from wbc_bench.wbc.spatial import shift_wrench_kernel
 
 __all__ = ["MCBACT", "support_wrench_at_origin"]
 
@@ -68,15 +69,11 @@ def _support_wrench_at_origin(mass, com_xy, F_int, x_int, F):  # pragma: no cove
     mg = mass * 9.81
     F[0], F[1], F[2] = 0.0, 0.0, mg
     F[3], F[4], F[5] = mg * com_xy[1], -mg * com_xy[0], 0.0
-    for k in range(F_int.shape[0]):
-        fx, fy, fz = F_int[k, 0], F_int[k, 1], F_int[k, 2]
-        x, y, z = x_int[k, 0], x_int[k, 1], x_int[k, 2]
-        F[0] -= fx
-        F[1] -= fy
-        F[2] -= fz
-        F[3] -= F_int[k, 3] + y * fz - z * fy
-        F[4] -= F_int[k, 4] + z * fx - x * fz
-        F[5] -= F_int[k, 5] + x * fy - y * fx
+    origin, Fo = np.zeros(3), np.empty(6)
+    for k in range(F_int.shape[0]):  # minus each interaction wrench moved to the origin (3.8)
+        shift_wrench_kernel(F_int[k], x_int[k], origin, Fo)
+        for j in range(6):
+            F[j] -= Fo[j]
 
 
 def support_wrench_at_origin(mass: float, com_xy: np.ndarray, F_int: np.ndarray, x_int: np.ndarray) -> np.ndarray:
@@ -337,14 +334,14 @@ class MCBACT(MCB):
         if to == "interaction" and i is not None and self.support[i] and self._last_state is not None \
                 and self.poly is not None:
             st = self._last_state
-            sup_after = np.array(self._rows_active, dtype=bool)
+            sup_after = np.array(self.ees.stack.rows_on, dtype=bool)
             sup_after[i] = False
             contacts = [(self.contact_models[k], st.frame_rot[n].copy(), st.frame_pos[n].copy())
                         for k, n in enumerate(self.ee) if sup_after[k]]
             t0 = time.perf_counter()
             after = feasible_wrench_polyhedron(contacts)
             self.polyhedron_builds.append(time.perf_counter() - t0)
-            F_int, x_int = self._interaction(st, self._rows_active)
+            F_int, x_int = self._interaction(st, self.ees.stack.rows_on)
             m = st.mass
             x0 = st.x_c[0:2].copy()
             x_via = self.optimal_com(m, F_int, x_int, xy0=x0, polys=(self.poly, after))
@@ -385,15 +382,15 @@ class MCBACT(MCB):
             xy0, targets0 = self._carry_ref
             shift = st.x_c[0:2] - xy0
             for i, n in enumerate(self.ee):
-                if not self._use_sup_cpl[i] and n not in self.transitions:
+                if not self.ees.use_sup[i] and n not in self.transitions:
                     x0 = targets0[n]
                     self.ee_target[n] = (np.r_[x0[0:2] + shift, x0[2]], self.ee_target[n][1])
         return super()._control(st)
 
     def _com_wrench(self, st: RobotState, F_c: np.ndarray, v_c: np.ndarray) -> np.ndarray:
-        support = self._rows_active
+        support = self.ees.stack.rows_on
         poly = self._polyhedron(st, support)
-        F_raw = self._F_ref.reshape(-1, 6)
+        F_raw = self.ees.stack.F_ref.reshape(-1, 6)
         if self._int_lp is not None:  # first-order low-pass of the commanded interaction wrenches
             self._int_lp(F_raw)  # updates self._F_int_f (its state array) in place
         else:

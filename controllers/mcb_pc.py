@@ -53,7 +53,7 @@ from wbc_bench.wbc.compliance import CartesianCompliance
 from wbc_bench.controllers.mcb import MCB
 from wbc_bench.jit import kernel
 from wbc_bench.wbc.model import RobotState
-from wbc_bench.wbc.spatial import _rotation_error, exp_so3_kernel
+from wbc_bench.wbc.spatial import _rotation_error, exp_so3_kernel, shift_twist, shift_wrench
 
 __all__ = ["MCBPC"]
 
@@ -308,7 +308,7 @@ class MCBPC(MCB):
         AdT_s = st.AdT_stack[:, cols]  # (6, 6 psi_sup)
         if self._F_prev is None:  # first tick: no weights and wrenches yet
             return sup, cols, AdT_s, None, None, st.frame_vel_stack[cols]
-        Qinv = 1.0 / self._W[cols]
+        Qinv = 1.0 / self.ees.stack.W[cols]
         A = (AdT_s * Qinv) @ AdT_s.T  # Ad^T Q^-1 Ad
         return sup, cols, AdT_s, Qinv, A, st.frame_vel_stack[cols]
 
@@ -341,7 +341,7 @@ class MCBPC(MCB):
         # (6.75), W = Q_sup: vbar = (Ad^T Q^-1 Ad)^-1 Ad^T Q^-1 v_sup; F_res = Ad^T F_sup;
         # the power per DoF and the tanks (6.76), (6.81), (6.82), (6.91)-(6.93) in one call
         vbar, P, v_cd = np.empty(6), np.empty(6), np.empty(6)
-        sigma, riding = _group_motion_step(st.AdT_stack, self._W, self.support, st.frame_vel_stack, self._F_prev,
+        sigma, riding = _group_motion_step(st.AdT_stack, self.ees.stack.W, self.support, st.frame_vel_stack, self._F_prev,
                                            v_prev, self._d_setpoint, self.gravity_switching, self.sigma_g,
                                            self._per_dof, float(st.mass),
                                            self.tanks, self._tank_max, self.setpoint_offset, dt, vbar, P, v_cd)
@@ -354,7 +354,7 @@ class MCBPC(MCB):
         # integrate the CoM setpoint; interaction setpoints move with it as one rigid body
         # (in place in the stacked targets that ee_target's entries view)
         x_new, R_new = np.empty(3), np.empty((3, 3))
-        _ride_setpoints(v_cd, dt, self.x_cd, self.R_cd, self.support, self._Xd, self._Rd, x_new, R_new)
+        _ride_setpoints(v_cd, dt, self.x_cd, self.R_cd, self.support, self.ees.stack.Xd, self.ees.stack.Rd, x_new, R_new)
         self.x_cd, self.R_cd = x_new, R_new
         off = np.empty(6)
         np.subtract(self.x_cd, self._x_cd0, out=off[0:3])
@@ -420,24 +420,17 @@ class MCBPC(MCB):
             Fi = self._F_int
             Fi[cols] = F_int
             w_on = P_RM > 0.0 if tanks is None else True
-        wx, wy, wz = v_r[3:6].tolist()
         tau_j = self._rm_tau
-        links = []  # (j, v_RM,j, x_j - x_r)
+        links = []  # (j, v_RM,j)
         for j in sup[1:]:
-            # v_RM,j = E_j^T v_sup = v_j - X_rj^T v_r (the root's motion rigidly carried to x_j)
-            a = pos[j] - x_r
-            ax, ay, az = a.tolist()
-            v_rm = vel[6 * j : 6 * j + 6] - v_r
-            v_rm[0] -= wy * az - wz * ay
-            v_rm[1] -= wz * ax - wx * az
-            v_rm[2] -= wx * ay - wy * ax
-            links.append((j, v_rm, a))
+            # v_RM,j = E_j^T v_sup = v_j - X_rj^T v_r (the root's motion rigidly carried to x_j, 3.7)
+            links.append((j, vel[6 * j : 6 * j + 6] - shift_twist(v_r, x_r, pos[j])))
         damp = None  # the DoFs whose variable damper is on (tanks) or all (6.83)
         if tanks is not None and w_on:
             # (6.94), (6.95): per DoF k, P_k = -sum_j (v_RM,j)_k (F_int,j)_k (the link blocks
             # of F_int are the links' generalized forces: v_sup^T F_int = v_RM^T tau)
             P = np.zeros(6)
-            for j, v_rm, _ in links:
+            for j, v_rm in links:
                 P -= v_rm * self._F_int[6 * j : 6 * j + 6]
             self.P_RM_dof = P
             dt_ = self.env.dt
@@ -456,8 +449,7 @@ class MCBPC(MCB):
             tanks[:] = Tl
             w_on = bool(damp.any())
         P_cpl = 0.0
-        for n, (j, v_rm, a) in enumerate(links):
-            ax, ay, az = a.tolist()
+        for n, (j, v_rm) in enumerate(links):
             p_rel, R_rel = self._rm_rest[n]
             x_d = x_r + R_r @ p_rel
             R_d = R_r @ R_rel
@@ -478,11 +470,7 @@ class MCBPC(MCB):
             P_cpl += float(v_rm @ tau_j)
             # E tau: +tau_j on support j, the transported opposite on the root
             F_RM[6 * j : 6 * j + 6] = tau_j
-            fx, fy, fz = tau_j[0:3].tolist()
-            F_RM[6 * r : 6 * r + 6] -= tau_j
-            F_RM[6 * r + 3] -= ay * fz - az * fy  # (x_j - x_r) x f
-            F_RM[6 * r + 4] -= az * fx - ax * fz
-            F_RM[6 * r + 5] -= ax * fy - ay * fx
+            F_RM[6 * r : 6 * r + 6] -= shift_wrench(tau_j, x_j, x_r)  # (3.8): moment + (x_j - x_r) x f
         if w_on:
             self.rm_active = True
             # tr(w w^T / (v_RM^T w)), v_RM^T w = the drained power > 0

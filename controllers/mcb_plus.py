@@ -130,17 +130,17 @@ class MCBPlus(MCB):
         unlisted end-effectors are regulated."""
         self._wd[6:] = 0.0
         self._wd_dot[6:] = 0.0
-        self._ee_vd = {}
-        if not self.track_interaction:
-            return
-        for name, ft in ee.items():
-            i = self.ee.index(name)
-            if self.support[i] or name in self.transitions:
-                continue
-            s = slice(6 + 6 * i, 12 + 6 * i)
-            self._wd[s] = ft.vel
-            self._wd_dot[s] = ft.acc
-            self._ee_vd[name] = np.asarray(ft.vel, float)
+        tracked = {}
+        if self.track_interaction:
+            for name, ft in ee.items():
+                i = self.ees.index[name]
+                if self.support[i] or name in self.transitions:
+                    continue
+                s = slice(6 + 6 * i, 12 + 6 * i)
+                self._wd[s] = ft.vel
+                self._wd_dot[s] = ft.acc
+                tracked[name] = ft.vel
+        self.ees.set_tracked_twists(tracked)
 
     def task_transformation(self, st: RobotState) -> np.ndarray:
         """T = T_w^-1 T_bc T_TS^-1: Pinocchio velocity from (v_c, v) (6.35), (3.19)."""

@@ -21,21 +21,21 @@ import numpy as np
 
 from wbc_bench.jit import kernel
 from wbc_bench.wbc.robot_spec import ContactFrame
+from wbc_bench.wbc.spatial import shift_wrench_kernel
 
 __all__ = ["PhysicsQuantities", "any_bad_contact_pair", "contact_wrenches_kernel", "local_wrenches_and_cop_kernel"]
 
 
 @kernel
 def contact_wrenches_kernel(cfrc_ext, frame_body, com, site_xpos, frame_site, out):  # pragma: no cover
-    """out[i] = (f, tau_c + (c - x_i) x f) from cfrc_ext = (tau_c, f) of each frame's body."""
+    """out[i] = (f, tau_c + (c - x_i) x f) from cfrc_ext = (tau_c, f) of each frame's body
+    (the wrench at the body's subtree CoM c shifted to the frame's site x_i, 3.8)."""
+    F = np.empty(6)
     for i in range(frame_body.shape[0]):
-        b, s = frame_body[i], frame_site[i]
-        fx, fy, fz = cfrc_ext[b, 3], cfrc_ext[b, 4], cfrc_ext[b, 5]
-        rx, ry, rz = com[0] - site_xpos[s, 0], com[1] - site_xpos[s, 1], com[2] - site_xpos[s, 2]
-        out[i, 0], out[i, 1], out[i, 2] = fx, fy, fz
-        out[i, 3] = cfrc_ext[b, 0] + ry * fz - rz * fy
-        out[i, 4] = cfrc_ext[b, 1] + rz * fx - rx * fz
-        out[i, 5] = cfrc_ext[b, 2] + rx * fy - ry * fx
+        b = frame_body[i]
+        F[0], F[1], F[2] = cfrc_ext[b, 3], cfrc_ext[b, 4], cfrc_ext[b, 5]
+        F[3], F[4], F[5] = cfrc_ext[b, 0], cfrc_ext[b, 1], cfrc_ext[b, 2]
+        shift_wrench_kernel(F, com, site_xpos[frame_site[i]], out[i])
 
 
 @kernel

@@ -213,7 +213,7 @@ def test_policy_survives_a_pickle_round_trip():
     twin = pickle.loads(pickle.dumps(pol))
     np.testing.assert_array_equal(twin(obs), pol(obs))
     x_d, _ = twin.ee_target["left_foot"]
-    assert np.shares_memory(x_d, twin._Xd)  # the entries still view the kernel's arrays
+    assert np.shares_memory(x_d, twin.ees.stack.Xd)  # the entries still view the kernel's arrays
 
 
 @pytest.mark.parametrize("policy", ["mcb", "mcb_act"])
@@ -274,7 +274,7 @@ def test_tick_diagnostics_are_their_definitions():
 def test_fused_velocity_filter_equals_the_low_pass():
     """The joint-vector kernel with the velocity low-pass (the tick's one call) gives
     bitwise the joint vectors and then LowPass on them."""
-    from wbc_bench.controllers.mcb import _joint_vectors, _joint_vectors_lowpass
+    from wbc_bench.controllers.state_observer import _joint_vectors, _joint_vectors_lowpass
     from wbc_bench.wbc.estimation import LowPass
 
     rng = np.random.default_rng(0)

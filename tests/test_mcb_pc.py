@@ -232,7 +232,7 @@ def _rocker_flip(relative_compliance: bool) -> dict:
             tau, F = super()._control(st)
             cols = np.r_[0:12]  # both feet support
             AdT = st.AdT_stack[:, cols]
-            Qi = 1.0 / self._W[cols]
+            Qi = 1.0 / self.ees.stack.W[cols]
             Fs = F[cols]
             F_int = Fs - (Qi[:, None] * AdT.T) @ np.linalg.solve((AdT * Qi) @ AdT.T, AdT @ Fs)
             self.diagnostics["P_RM_now"] = -float(st.frame_vel_stack[cols] @ F_int)

@@ -29,15 +29,13 @@ def _switch_hand(fade: bool):
     pol = MCB(env, support=("left_foot", "right_foot"))
     obs, _ = env.reset(seed=0)
     pol.reset()
-    i = pol.ee.index("right_hand")
     taus = []
     for k in range(2800):
         if k == 1000:
             if fade:
                 pol.start_transition("right_hand", "support", durations=(0.5, 0.5, 0.5))
             else:  # switch all cQP parameters at once
-                pol.support[i] = True
-                pol._F_def_local[i] = [0.0, 0.0, 20.0, 0.0, 0.0, 0.0]
+                pol.ees.switch("right_hand", "support")
         a = pol(obs)
         obs, _, term, _, info = env.step(a)
         assert not term

@@ -93,7 +93,7 @@ def test_the_estimator_anchors_by_role_not_by_name():
     spec = renamed_spec(toro_like_spec())
     env = gym.make("wbc_bench/Stand-v0")
     pol = make_policy("mcb", env, spec=spec)
-    assert pol._estimator_weights() == {"sole_L": 0.5, "sole_R": 0.5}
+    assert pol.ees.estimator_weights() == {"sole_L": 0.5, "sole_R": 0.5}
     pol.support[:] = [False, False, False, False]  # nothing supports: no sole, no knee pad
-    with pytest.raises(ValueError, match="supporting foot or knee"):
-        pol._estimator_weights()
+    with pytest.raises(ValueError, match="supporting sole or knee pad"):
+        pol.ees.estimator_weights()

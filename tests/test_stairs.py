@@ -88,7 +88,7 @@ def test_mcb_plus_climbs_one_5cm_step():
             dtau[0] = max(dtau[0], float(np.abs(info["tau"] - last[0]).max()))
         last[:] = [info["tau"].copy()]
         for i, n in enumerate(pol.ee):
-            if n.endswith("_foot") and pol._use_sup_cpl[i] and n not in pol.toe_off:
+            if n.endswith("_foot") and pol.ees.use_sup[i] and n not in pol.toe_off:
                 x0 = switched.setdefault(n, pol.ee_target[n][0].copy())
                 drift[0] = max(drift[0], float(np.abs(pol.ee_target[n][0] - x0).max()))
                 plan = u.trajectory().ee.get(n)

@@ -98,6 +98,7 @@ from wbc_bench.scoring.pis import (
     quat_to_matrix,
 )
 from wbc_bench.scoring.results import atomic_write_text, read_results
+from wbc_bench.wbc.spatial import shift_wrenches
 
 __all__ = ["export_eurobench", "pi_yaml", "to_isb", "EUROBENCH_NAMES", "PI_UNITS", "CATEGORY_TESTBEDS",
            "BEAT_PLATFORM_COLUMNS", "beat_protocol", "platform_angles", "ExportError", "check_output_dir"]
@@ -372,7 +373,8 @@ def _trajectory_files(rd: Path, prefix: str, tr: dict[str, np.ndarray], e: dict[
     p, valid = net_cop(Wf, Xf, act)
     fa = np.where(act[..., None], Wf[..., :3], 0.0)
     f_ = fa.sum(axis=1)
-    tau_o = (np.where(act[..., None], Wf[..., 3:], 0.0) + np.cross(Xf, fa)).sum(axis=1)
+    tau_o = shift_wrenches(np.concatenate([fa, np.where(act[..., None], Wf[..., 3:], 0.0)], axis=-1), Xf,
+                           0.0)[..., 3:].sum(axis=1)  # the feet's moments about the origin
     fz = np.where(valid, f_[:, 2], 1.0)
     z0 = (np.where(act, Wf[..., 2], 0.0) * Xf[..., 2]).sum(axis=1) / fz
     P = np.column_stack([p, z0])

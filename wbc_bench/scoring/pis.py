@@ -23,6 +23,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from wbc_bench.wbc.contacts import ContactModel, PointContact, RectangularContact
+from wbc_bench.wbc.spatial import shift_wrenches
 
 __all__ = [
     "CHI2_95_2DOF",
@@ -379,7 +380,7 @@ def net_cop(wrench: ArrayLike, pos: ArrayLike, active: ArrayLike) -> tuple[Array
     X = np.asarray(pos, dtype=float)
     m = np.asarray(active, dtype=bool)[..., None]
     f = np.where(m, W[..., :3], 0.0)
-    tau = np.where(m, W[..., 3:], 0.0) + np.cross(X, f)
+    tau = shift_wrenches(np.concatenate([f, np.where(m, W[..., 3:], 0.0)], axis=-1), X, 0.0)[..., 3:]  # at the origin
     F = f.sum(axis=1)
     T = tau.sum(axis=1)
     fz_i = f[..., 2]

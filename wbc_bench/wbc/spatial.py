@@ -20,7 +20,7 @@ import mujoco
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from wbc_bench.jit import kernel
+from wbc_bench.jit import inline_kernel, kernel
 
 __all__ = [
     "skew",
@@ -41,6 +41,10 @@ __all__ = [
     "mat2quat_kernel",
     "quat2mat_kernel",
     "exp_so3_kernel",
+    "shift_wrench_kernel",
+    "shift_twist_kernel",
+    "rotate_wrench_kernel",
+    "shift_wrenches",
 ]
 
 Array = NDArray[np.float64]
@@ -133,6 +137,40 @@ def adjoint_world(x_ab: ArrayLike, out: Array | None = None) -> Array:
     return out
 
 
+@inline_kernel
+def shift_wrench_kernel(F, x_from, x_to, out):  # pragma: no cover - compiled
+    """(3.8): ``out = Ad(I, x_to - x_from)^T F``: f unchanged, tau + (x_from - x_to) x f
+    (``out`` must not alias ``F``)."""
+    d0 = x_from[0] - x_to[0]
+    d1 = x_from[1] - x_to[1]
+    d2 = x_from[2] - x_to[2]
+    out[0], out[1], out[2] = F[0], F[1], F[2]
+    out[3] = F[3] + d1 * F[2] - d2 * F[1]
+    out[4] = F[4] + d2 * F[0] - d0 * F[2]
+    out[5] = F[5] + d0 * F[1] - d1 * F[0]
+
+
+@inline_kernel
+def shift_twist_kernel(v, x_from, x_to, out):  # pragma: no cover - compiled
+    """(3.7): ``out = Ad(I, x_from - x_to) v``: v_lin + omega x (x_to - x_from), omega
+    (``out`` must not alias ``v``)."""
+    d0 = x_to[0] - x_from[0]
+    d1 = x_to[1] - x_from[1]
+    d2 = x_to[2] - x_from[2]
+    out[0] = v[0] + v[4] * d2 - v[5] * d1
+    out[1] = v[1] + v[5] * d0 - v[3] * d2
+    out[2] = v[2] + v[3] * d1 - v[4] * d0
+    out[3], out[4], out[5] = v[3], v[4], v[5]
+
+
+@inline_kernel
+def rotate_wrench_kernel(R, F, out):  # pragma: no cover - compiled
+    """``out = diag(R, R) F``: a wrench (or twist) from frame to world-aligned coordinates."""
+    for i in range(3):
+        out[i] = R[i, 0] * F[0] + R[i, 1] * F[1] + R[i, 2] * F[2]
+        out[3 + i] = R[i, 0] * F[3] + R[i, 1] * F[4] + R[i, 2] * F[5]
+
+
 def shift_wrench(
     F: ArrayLike, x_from: ArrayLike, x_to: ArrayLike, out: Array | None = None
 ) -> Array:
@@ -152,17 +190,19 @@ def shift_wrench(
         x_from, x_to: points [m] in world coordinates (3,).
         out: optional (6,) array (must not alias ``F``).
     """
-    F = np.asarray(F)
     if out is None:
         out = np.empty(6)
-    f = F[:3]
-    d0 = x_from[0] - x_to[0]
-    d1 = x_from[1] - x_to[1]
-    d2 = x_from[2] - x_to[2]
-    out[:3] = f
-    out[3] = F[3] + d1 * f[2] - d2 * f[1]
-    out[4] = F[4] + d2 * f[0] - d0 * f[2]
-    out[5] = F[5] + d0 * f[1] - d1 * f[0]
+    shift_wrench_kernel(np.asarray(F, float), np.asarray(x_from, float), np.asarray(x_to, float), out)
+    return out
+
+
+def shift_wrenches(F: ArrayLike, x_from: ArrayLike, x_to: ArrayLike) -> Array:
+    """:func:`shift_wrench` batched: wrenches ``F`` (..., 6) at ``x_from`` moved to
+    ``x_to`` (each (3,) or broadcastable to (..., 3)); returns a new array."""
+    F = np.asarray(F, dtype=float)
+    d = np.asarray(x_from, dtype=float) - np.asarray(x_to, dtype=float)
+    out = np.array(F, dtype=float, copy=True)
+    out[..., 3:] += np.cross(np.broadcast_to(d, F[..., :3].shape), F[..., :3])
     return out
 
 
@@ -174,17 +214,9 @@ def shift_twist(
     Thesis (3.7) with A = to, B = from: ``v_to = Ad(I, x_from - x_to) v_from``,
     i.e. ``v_lin_to = v_lin + omega x (x_to - x_from)``, ``omega_to = omega``.
     """
-    v = np.asarray(v)
     if out is None:
         out = np.empty(6)
-    w = v[3:]
-    d0 = x_to[0] - x_from[0]
-    d1 = x_to[1] - x_from[1]
-    d2 = x_to[2] - x_from[2]
-    out[0] = v[0] + w[1] * d2 - w[2] * d1
-    out[1] = v[1] + w[2] * d0 - w[0] * d2
-    out[2] = v[2] + w[0] * d1 - w[1] * d0
-    out[3:] = w
+    shift_twist_kernel(np.asarray(v, float), np.asarray(x_from, float), np.asarray(x_to, float), out)
     return out
 
 
@@ -209,12 +241,9 @@ def rotate_wrench(R: ArrayLike, F: ArrayLike, out: Array | None = None) -> Array
 
     Use ``R.T`` for the opposite direction (world -> frame).  Same point.
     """
-    R = np.asarray(R)
-    F = np.asarray(F)
     if out is None:
         out = np.empty(6)
-    np.matmul(R, F[:3], out=out[:3])
-    np.matmul(R, F[3:], out=out[3:])
+    rotate_wrench_kernel(np.asarray(R, float), np.asarray(F, float), out)
     return out
 
 

@@ -13,7 +13,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from wbc_bench.wbc.contacts import ContactModel
-from wbc_bench.wbc.spatial import adjoint_world, blockdiag_rotation, exp_so3
+from wbc_bench.wbc.spatial import adjoint_world, blockdiag_rotation, exp_so3, shift_wrenches
 from wbc_bench.wbc.feasibility.polytopes import (GRAVITY, Array, Contact, EmptyPolyhedron, NumericalFailure,
                                                  VRepresentation, _convert, _minkowski, h_to_v)
 
@@ -208,10 +208,7 @@ class FeasibleWrenchPolyhedron:
         """``F_ref = Ad(I, x_ref - x_c)^T F`` (batched: F (N, 6), x_c (3,) or (N, 3))."""
         if x_c is None:
             return F
-        d = np.asarray(x_c, dtype=float) - self.x_ref  # tau_ref = tau + (x_c - x_ref) x f
-        out = np.array(F, dtype=float, copy=True)
-        out[..., 3:] += np.cross(np.broadcast_to(d, F[..., :3].shape), F[..., :3])
-        return out
+        return shift_wrenches(F, x_c, self.x_ref)  # tau_ref = tau + (x_c - x_ref) x f
 
     def rows_at(self, x_c: ArrayLike) -> tuple[Array, Array]:
         """Rows ``(A Ad(I, x_ref - x_c)^T, b)`` acting on a wrench given at ``x_c``, (3.51).
