@@ -215,7 +215,8 @@ class MCB:
         self.R_cd: np.ndarray | None = None
         self.v_cd = np.zeros(6)
         self.q_d[:] = self._q_d0  # the nominal posture until a trajectory gives q_d (Table 6.2)
-        self.diagnostics: dict[str, Any] = {}
+        self.diagnostics: dict[str, Any] = {"n_fallbacks": 0, "n_ls_fallbacks": 0, "null_space_fallbacks": 0,
+                                            "estimator_faults": 0}
         self.obs_guard.reset(self.diagnostics)
         self.qp.reset()
         self.observer.reset()
@@ -267,8 +268,15 @@ class MCB:
         self._update_estimator_weights()
 
     def _update_estimator_weights(self, exclude: str | None = None) -> None:
+        """New weights of the base estimation (Table 5.1) after a contact change; with no
+        sole or knee pad left to anchor on, the previous ones stay (counted:
+        ``diagnostics["estimator_faults"]``, the message in ``["estimator_fault"]``)."""
         if not self.privileged and self._initialized:
-            self.estimator.set_weights(self.ees.estimator_weights(exclude))
+            try:
+                self.estimator.set_weights(self.ees.estimator_weights(exclude))
+            except ValueError as exc:
+                self.diagnostics["estimator_faults"] += 1
+                self.diagnostics["estimator_fault"] = str(exc)
 
     # ------------------------------------------------------------------ tick
     def _state(self, o: Mapping[str, np.ndarray]) -> RobotState:
@@ -324,9 +332,12 @@ class MCB:
         sol = self.qp.solve()
         F = sol.F
         tau = np.empty(self.n)  # -J'^T F (6.17) + N_null tau_pose (6.31), (6.33)
-        if not joint_torques(self._JT, F, *tree_terms(st), st.q, st.v, self.q_d, self.K_pose, self.D_pose,
-                             self.gains.null_damping, self.null_space, self._n_null, tau):
-            raise np.linalg.LinAlgError("the inertia (or Lambda of the null-space projection) is not positive definite")
+        args = (self._JT, F, *tree_terms(st), st.q, st.v, self.q_d, self.K_pose, self.D_pose, self.gains.null_damping)
+        if not joint_torques(*args, self.null_space, self._n_null, tau):
+            # the inertia or Lambda of the projection is not positive definite: this tick
+            # goes without the posture torque (counted: null_space_fallback_ticks)
+            self.diagnostics["null_space_fallbacks"] += 1
+            joint_torques(*args, False, self._n_null, tau)
         if tau_ff is not None:
             tau += tau_ff  # (6.50)
         # diagnostics: the tick's numbers in one fresh buffer (the arrays are views)
@@ -337,7 +348,7 @@ class MCB:
         self.diagnostics.update(
             F_opt=buf[:o].reshape(psi, 6), F_com=buf[o:o + 6], com_error=buf[o + 6:o + 9],
             hip_error=buf[o + 9:o + 12], qp_status=sol.status, qp_ok=sol.status is QPStatus.OPTIMAL,
-            solve_time_s=sol.solve_time_s, n_fallbacks=sol.n_fallbacks, V=float(V),
+            solve_time_s=sol.solve_time_s, n_fallbacks=sol.n_fallbacks, n_ls_fallbacks=sol.n_ls_fallbacks, V=float(V),
             com_residual=buf[o + 12:],
         )
         return tau, F

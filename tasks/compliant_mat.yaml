@@ -9,7 +9,12 @@ description: >-
   = 50 N, measured down to 21 N), falls at K7 (3.1 s, a sole tilted beyond max_foot_tilt
   = 40 deg), survives K10 and falls at K15 (1.9 s) and K20 (1.4 s): between 7 and 15 N s
   the outcome depends on the seed (seeds 1, 2 survive 7 and 10 N s; seed 0 survives 8 and
-  12 but not 9 N s).
+  12 but not 9 N s). MCB-PC, the thesis controller for soft ground, scores below MCB here:
+  with both feet on the mats the supports' mean twist (6.75) is the mats' own motion, so
+  its group-motion law (6.93, empty tanks) lets the CoM setpoint ride with the kick
+  (K5, seed 0: 1.8 / 3.9 / 5.4 cm towards -y at 0.15 / 0.4 / 0.65 s after it) instead of
+  pushing back, and it falls at 2.1 s; in E6 the other foot stands on rigid ground and
+  anchors that twist.
 parameter: kick_impulse
 unit: N s
 default_level: K0

@@ -295,7 +295,8 @@ def test_mcb_reports_its_qp_fallbacks():
     pol.reset()
     for _ in range(20):
         obs, *_ = env.step(pol(obs))
-    assert controller_pis(pol) == {"qp_fallback_ticks": 0.0, "bad_obs_ticks": 0.0}
+    assert controller_pis(pol) == {"qp_fallback_ticks": 0.0, "qp_ls_fallback_ticks": 0.0,
+                                   "null_space_fallback_ticks": 0.0, "estimator_faults": 0.0, "bad_obs_ticks": 0.0}
     pol.qp.n_fallbacks = 3  # what a failed solve does (wrench_qp: the last optimal solution is used)
     obs, *_ = env.step(pol(obs))
     assert controller_pis(pol)["qp_fallback_ticks"] == 3.0

@@ -135,7 +135,8 @@ PI_UNITS: dict[str, str] = {
     "contact_slip_max_m": "m", "contact_margin_min_N": "N", "contact_violation_frac": "-",
     "tau_ratio_max": "-", "energy_mech_J": "J", "energy_injected_J": "J",
     "n_steps": "-", "clipped_actions": "-", "diverged": "-", "torque_saturation_frac": "-",
-    "qp_fallback_ticks": "-", "bad_obs_ticks": "-",
+    "qp_fallback_ticks": "-", "qp_ls_fallback_ticks": "-", "null_space_fallback_ticks": "-",
+    "estimator_faults": "-", "bad_obs_ticks": "-",
 }
 
 #: PIs exported as one vector file each: name -> (label, source PI keys).

@@ -146,13 +146,19 @@ class _Cancelled(Exception):
 def controller_pis(policy: Any) -> dict[str, float]:
     """The episode's controller-health PIs (:data:`~wbc_bench.scoring.pis.CONTROLLER_PI_KEYS`)
     from a policy's ``diagnostics`` (the reference controllers'): ``qp_fallback_ticks``
-    (ticks whose wrench-distribution cQP failed and the last optimal or, at the first
-    tick, the least-squares solution was used), ``bad_obs_ticks`` (ticks with a held
-    non-finite observation entry). ``nan`` for a policy that does not report them."""
+    (ticks whose wrench-distribution cQP failed and the last optimal or, before any, the
+    least-squares solution was used), ``qp_ls_fallback_ticks`` (those of them with the
+    least-squares solution), ``null_space_fallback_ticks`` (ticks without the posture
+    torque: its projection's inertia was not positive definite), ``estimator_faults``
+    (contact changes after which no sole or knee pad was left to anchor the base
+    estimation on), ``bad_obs_ticks`` (ticks with a held non-finite observation entry).
+    ``nan`` for a policy that does not report them."""
     from wbc_bench.scoring.pis import CONTROLLER_PI_KEYS
 
     d = getattr(policy, "diagnostics", None) or {}
-    src = {"qp_fallback_ticks": d.get("n_fallbacks"), "bad_obs_ticks": d.get("bad_obs_ticks")}
+    src = {"qp_fallback_ticks": d.get("n_fallbacks"), "qp_ls_fallback_ticks": d.get("n_ls_fallbacks"),
+           "null_space_fallback_ticks": d.get("null_space_fallbacks"), "estimator_faults": d.get("estimator_faults"),
+           "bad_obs_ticks": d.get("bad_obs_ticks")}
     return {k: float(src[k]) if src.get(k) is not None else math.nan for k in CONTROLLER_PI_KEYS}
 
 

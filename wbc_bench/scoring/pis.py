@@ -765,7 +765,8 @@ PI_KEYS: tuple[str, ...] = (
 
 #: PIs of the controller's own health, from the policy's ``diagnostics`` (the evaluation
 #: runner adds them to each episode's PIs; ``nan`` for a policy that does not report them).
-CONTROLLER_PI_KEYS: tuple[str, ...] = ("qp_fallback_ticks", "bad_obs_ticks")
+CONTROLLER_PI_KEYS: tuple[str, ...] = ("qp_fallback_ticks", "qp_ls_fallback_ticks", "null_space_fallback_ticks",
+                                       "estimator_faults", "bad_obs_ticks")
 
 
 def episode_pis(tr: dict[str, np.ndarray], *, feet: Sequence[int], models: Sequence[ContactModel],

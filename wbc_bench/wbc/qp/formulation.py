@@ -205,6 +205,7 @@ class WrenchDistributionQP:
         self._updated = False
         self._valid = False
         self.n_fallbacks = 0
+        self.n_ls_fallbacks = 0
         self._bind_views()
 
     def _bind_views(self) -> None:
@@ -468,11 +469,11 @@ class WrenchDistributionQP:
             raise QPNotReady("call update() before solve()")
         t0 = time.perf_counter()
         if not self._valid:  # the last update() raised: do not solve stale data
-            self.n_fallbacks += 1
-            F = self._last_F.copy() if self._has_last else self.unconstrained_solution()
+            F = self._fallback()
             return QPSolution(F=F, status=QPStatus.FALLBACK,
                               solve_time_s=time.perf_counter() - t0, iterations=None,
-                              n_fallbacks=self.n_fallbacks, backend_status="invalid update")
+                              n_fallbacks=self.n_fallbacks, backend_status="invalid update",
+                              n_ls_fallbacks=self.n_ls_fallbacks)
         x = None
         ok = False
         backend = self._backend
@@ -500,15 +501,23 @@ class WrenchDistributionQP:
             status = QPStatus.OPTIMAL
             F = x
         else:
-            self.n_fallbacks += 1
             status = QPStatus.FALLBACK
-            F = self._last_F.copy() if self._has_last else self.unconstrained_solution()
+            F = self._fallback()
         dt = time.perf_counter() - t0
         return QPSolution(F=F, status=status, solve_time_s=dt,
                           iterations=getattr(backend, "iterations", None),
                           n_fallbacks=self.n_fallbacks,
                           backend_status=getattr(backend, "status", None),
-                          max_violation=max_viol)
+                          max_violation=max_viol, n_ls_fallbacks=self.n_ls_fallbacks)
+
+    def _fallback(self) -> np.ndarray:
+        """The wrenches of a failed solve, counted: the last optimal solution, or (none
+        yet) the unconstrained weighted least-squares one (counted apart as well)."""
+        self.n_fallbacks += 1
+        if self._has_last:
+            return self._last_F.copy()
+        self.n_ls_fallbacks += 1
+        return self.unconstrained_solution()
 
     # --------------------------------------------------------------- utilities
     def max_violation(self, F: np.ndarray) -> float:
@@ -544,8 +553,9 @@ class WrenchDistributionQP:
         return self._backend
 
     def reset(self) -> None:
-        """Forget the warm start, the last solution and the fallback counter."""
+        """Forget the warm start, the last solution and the fallback counters."""
         self._backend = make_backend(self.solver_name, **self._solver_options)
         self._backend_ready = False
         self._has_last = False
         self.n_fallbacks = 0
+        self.n_ls_fallbacks = 0

@@ -58,6 +58,9 @@ class QPSolution(NamedTuple):
             backend, the solve and the feasibility check.
         iterations: backend iterations, where the backend reports them.
         n_fallbacks: cumulative number of FALLBACK results of this QP object.
+        n_ls_fallbacks: how many of them had no optimal solution yet and used the
+            unconstrained weighted least-squares solution (which ignores the contact
+            models and the torque limits).
         backend_status: the backend's own status (exit flag / text), for logs.
         max_violation: max over all rows of (row value - bound) of the solver's
             returned point [N or Nm]; <= 0 when strictly inside.
@@ -70,6 +73,7 @@ class QPSolution(NamedTuple):
     n_fallbacks: int
     backend_status: Any = None
     max_violation: float = float("nan")
+    n_ls_fallbacks: int = 0
 
     @property
     def ok(self) -> bool:

@@ -1,0 +1,38 @@
+"""The ``reference`` entry runs, per category, the thesis controller meant for it."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import wbc_bench  # noqa: F401
+from wbc_bench.controllers import make_policy
+from wbc_bench.controllers.mcb_act import MCBACT
+from wbc_bench.controllers.mcb_pc import MCBPC
+from wbc_bench.controllers.mcb_plus import MCBPlus
+from wbc_bench.controllers.mcb import MCB
+
+
+@pytest.mark.parametrize("env_id, cls", [
+    ("wbc_bench/CompliantMat-v0", MCBPC), ("wbc_bench/Rocker-v0", MCBPC), ("wbc_bench/TablePush-v0", MCBACT),
+    ("wbc_bench/BoxLift-v0", MCBACT), ("wbc_bench/HandSupport-v0", MCBACT), ("wbc_bench/Stairs-v0", MCBPlus),
+    ("wbc_bench/Stand-v0", MCB), ("wbc_bench/Push-v0", MCB), ("wbc_bench/Slope-v0", MCB)])
+def test_each_category_gets_its_thesis_controller(env_id, cls):
+    env = gym.make(env_id)
+    pol = make_policy("reference", env)
+    assert type(pol.controller) is cls
+
+
+def test_the_reference_acts_as_its_controller():
+    """Lock-step with the controller it wraps: the same actions, its diagnostics."""
+    env_a, env_b = gym.make("wbc_bench/Rocker-v0"), gym.make("wbc_bench/Rocker-v0")
+    ref, pc = make_policy("reference", env_a), make_policy("mcb_pc", env_b)
+    (oa, _), (ob, _) = env_a.reset(seed=0), env_b.reset(seed=0)
+    ref.reset()
+    pc.reset()
+    for _ in range(300):
+        a = ref(oa)
+        np.testing.assert_array_equal(a, pc(ob))
+        oa, *_ = env_a.step(a)
+        ob, *_ = env_b.step(a)
+    assert ref.diagnostics is ref.controller.diagnostics and ref.diagnostics["n_fallbacks"] == 0
+    assert ref.controller_name == "mcb_pc" and ref.tanks.shape == (6,)
