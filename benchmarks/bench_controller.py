@@ -91,7 +91,7 @@ def variants_vs_mcb(ticks: int, repeats: int) -> dict[str, float]:
     from wbc_bench.wbc.feasibility import FeasibleWrenchPolyhedron
 
     out = {}
-    names = ("mcb", "mcb_act", "mcb_plus", "mcb_pc")
+    names = ("mcb", "mcb_act", "mcb_plus", "mcb_pc", "hmcb")
     best = dict.fromkeys(names, float("inf"))
     tails: dict[str, tuple[float, float]] = {}
     for _ in range(repeats):  # the controllers interleaved, so that a neighbour's burst hits them alike
@@ -121,7 +121,7 @@ def variants_vs_mcb(ticks: int, repeats: int) -> dict[str, float]:
         out[f"{name}_call_us"] = 1e6 * best[name]
         out[f"{name}_call_p99_us"] = 1e6 * tails[name][0]
         out[f"{name}_call_max_us"] = 1e6 * tails[name][1]
-    for name, key in (("mcb_act", "act"), ("mcb_plus", "plus"), ("mcb_pc", "pc")):
+    for name, key in (("mcb_act", "act"), ("mcb_plus", "plus"), ("mcb_pc", "pc"), ("hmcb", "hmcb")):
         out[f"{key}_over_mcb"] = out[f"{name}_call_us"] / out["mcb_call_us"]
     out["goal_over_mcb"] = 1.5
     return out

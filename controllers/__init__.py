@@ -34,6 +34,9 @@ POLICIES: dict[str, tuple[str, str]] = {
     "mcb_pc": ("wbc_bench.controllers.mcb_pc:MCBPC", "MCB-PC (thesis 6.4): passivity control on movable/deformable ground"),
     "mcb_act": ("wbc_bench.controllers.mcb_act:MCBACT",
                 "MCB-ACT (thesis 6.5): MCB with the automatic CoM task for high-force interaction"),
+    "hmcb": ("wbc_bench.controllers.hmcb:HMCB",
+             "HMCB (thesis 7.2): strict task hierarchy by null-space projection (hierarchy='com_over_int', "
+             "'int_over_com', 'confined', 'flat')"),
     "reference": ("wbc_bench.controllers.reference:ReferencePolicy",
                   "per category the thesis controller meant for it (MCB-PC on mats and rocker, MCB-ACT on "
                   "table push, box lift and hand support, MCB+ on stairs, MCB elsewhere)"),

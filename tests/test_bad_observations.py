@@ -42,6 +42,7 @@ READS = {
     "mcb_plus": {"joint_pos", "joint_vel", "imu_quat", "imu_gyro"},
     "mcb_pc": {"joint_pos", "joint_vel", "imu_quat", "imu_gyro"},
     "mcb_act": {"joint_pos", "joint_vel", "imu_quat", "imu_gyro"},
+    "hmcb": {"joint_pos", "joint_vel", "imu_quat", "imu_gyro"},
     "reference": {"joint_pos", "joint_vel", "imu_quat", "imu_gyro"},  # MCB on Stand-v0
 }
 BALANCERS = [n for n in POLICIES if n != "zero"]

@@ -1,0 +1,148 @@
+"""HMCB: the hierarchical multi-contact balancer of thesis 7.2 (Henze et al. 2016a).
+
+MCB's parts (state observer, end-effector tasks, compliances) with a strict hierarchy of
+the tasks by null-space projection (7.10), (7.11) instead of MCB's weighted one: the
+support task (the supporting end-effectors' wrenches) at the highest level, then the
+levels of :data:`HIERARCHIES` (Table 7.2) of the CoM task (J_c = [I, 0], the CoM
+compliance wrench 6.1), the interaction task (the interaction end-effectors, their
+compliances) and the posture task (J_pose = [0, I], the joint compliance 6.33). The
+control law (7.14) u = g + Xi F_task with the task wrenches from the cQP (7.17)-(7.21)
+(:class:`~wbc_bench.wbc.qp.hierarchical.HierarchicalWrenchQP`) and the torques (7.22)
+tau = Xi_l F_opt. Task Jacobians in the CoM coordinates of (3.20): J_i = [Ad_i, J'_i]
+(3.21), M the inertia (3.20).
+
+Not implemented: tau_mu (7.10: the Coriolis coupling terms; the thesis omits it for slow
+motions) and contact transitions, toe-off and edge supports (the hierarchy's levels change
+size with the contact set; :meth:`start_transition` raises).
+"""
+
+from __future__ import annotations
+
+from typing import Any, Sequence
+
+import numpy as np
+
+from wbc_bench.controllers.mcb import MCB
+from wbc_bench.wbc.hierarchy import hierarchy_columns
+from wbc_bench.wbc.model import RobotState
+from wbc_bench.wbc.qp import G0, QPStatus
+from wbc_bench.wbc.qp.hierarchical import HierarchicalWrenchQP
+
+__all__ = ["HMCB", "HIERARCHIES"]
+
+#: Table 7.2: the priority levels below the support task (level 1). "flat" puts the CoM
+#: and interaction tasks at the support's level, the posture below them (7.25: MCB's
+#: hierarchy, with the posture projected as in 7.28).
+HIERARCHIES: dict[str, tuple[tuple[str, ...], ...]] = {
+    "com_over_int": (("com",), ("interaction",), ("posture",)),
+    "int_over_com": (("interaction",), ("com",), ("posture",)),
+    "confined": (("com", "interaction"), ("posture",)),
+    "flat": ((), ("posture",)),
+}
+
+
+class HMCB(MCB):
+    """Hierarchical multi-contact balancer (thesis 7.2). Args as :class:`MCB`, plus
+
+    Args:
+        hierarchy: a key of :data:`HIERARCHIES` ("com_over_int", "int_over_com",
+            "confined", "flat").
+        Q_pose: weight of the posture task's residuum (7.19) per joint (Nm^-2): the task
+            weights must be far above the supports' (Q_sup, Table 6.1).
+        projection_damping: eps of (J M^-1 J^T + eps I)^-1 in the projectors (7.11).
+    """
+
+    def __init__(self, env: Any, *args: Any, hierarchy: str = "com_over_int", Q_pose: float = 1e1,
+                 projection_damping: float = 1e-9, **kwargs: Any) -> None:
+        if hierarchy not in HIERARCHIES:
+            raise ValueError(f"hierarchy={hierarchy!r}; known: {sorted(HIERARCHIES)}")
+        self.hierarchy = hierarchy
+        self.Q_pose = float(Q_pose)
+        self.projection_damping = float(projection_damping)
+        super().__init__(env, *args, **kwargs)
+        psi = len(self.ee)
+        self.hqp = HierarchicalWrenchQP(psi, [cm.n_qp_rows for cm in self.contact_models], self.n, self.act,
+                                        solver=self.qp.solver_name)
+        self._nv = 6 * psi + 6 + self.n
+
+    def reset(self) -> None:
+        super().reset()
+        if hasattr(self, "hqp"):
+            self.hqp.reset()
+
+    def start_transition(self, name: str, to: str, durations: tuple[float, float, float] = (0.5, 0.5, 0.5),
+                         delay: float = 0.0):
+        raise NotImplementedError("HMCB: contact transitions (6.7.3) change the hierarchy's levels and are not "
+                                  "implemented; use MCB for contact sequences")
+
+    def set_toe_off(self, name: str, angle: float) -> None:
+        if angle > 0.0:
+            raise NotImplementedError("HMCB: toe-off (9.1.2) is not implemented; use MCB or MCB+")
+
+    def set_edge_support(self, names: Sequence[str]) -> None:
+        if names:
+            raise NotImplementedError("HMCB: edge supports (9.1.2) are not implemented; use MCB or MCB+")
+
+    def task_jacobians(self, st: RobotState) -> dict[str, np.ndarray]:
+        """Table 7.3 in the CoM coordinates of (3.20): per end-effector J_i = [Ad_i, J'_i]
+        (3.21), the CoM task's [I, 0] and the posture task's [0, I]."""
+        n = self.n
+        J = {name: np.hstack([st.AdT_stack[:, 6 * i:6 * i + 6].T, st.Jp_stack[6 * i:6 * i + 6]])
+             for i, name in enumerate(self.ee)}
+        J["com"] = np.hstack([np.eye(6), np.zeros((6, n))])
+        J["posture"] = np.hstack([np.zeros((n, 6)), np.eye(n)])
+        return J
+
+    def projected_columns(self, st: RobotState) -> tuple[np.ndarray, dict[str, int]]:
+        """Xi of (7.14) ((6+n) x nv, the columns of x = (F_1..F_psi, F_c, tau_pose)) and
+        each task's priority level (0: the support's)."""
+        J = self.task_jacobians(st)
+        sup = [n for n, s in zip(self.ee, self.support) if s]
+        inter = [n for n, s in zip(self.ee, self.support) if not s]
+        groups = {"com": ["com"], "interaction": inter, "posture": ["posture"]}
+        levels: list[list[str]] = [list(sup)]
+        below = HIERARCHIES[self.hierarchy]
+        if self.hierarchy == "flat":
+            levels[0] += ["com"] + inter
+        for lev in below:
+            levels.append([t for g in lev for t in groups[g]])
+        cols = hierarchy_columns(st.M, [[J[t] for t in lev] for lev in levels], self.projection_damping)
+        psi = len(self.ee)
+        Xi = np.empty((6 + self.n, self._nv))
+        level_of = {}
+        for k, (lev, cs) in enumerate(zip(levels, cols)):
+            for t, c in zip(lev, cs):
+                level_of[t] = k
+                if t == "com":
+                    Xi[:, 6 * psi:6 * psi + 6] = c
+                elif t == "posture":
+                    Xi[:, 6 * psi + 6:] = c
+                else:  # an end-effector: F_i is the environment's wrench on the robot (-J^T F_i)
+                    i = self.ee.index(t)
+                    Xi[:, 6 * i:6 * i + 6] = -c
+        return Xi, level_of
+
+    def _control(self, st: RobotState) -> tuple[np.ndarray, np.ndarray]:
+        psi, n = len(self.ee), self.n
+        v_c = st.nu[0:6]
+        moving = self.v_cd.dot(self.v_cd) != 0.0
+        F_c, V_c = self.com_cpl.wrench(st.x_c, st.R_b, v_c, self.x_cd, self.R_cd, self.v_cd if moving else None)
+        self._AdT, self._JT = st.AdT_stack, st.Jp_stack.T
+        V_int = self.ees.update(st, self.time, moving and self.carries_setpoints, self.v_cd, self.x_cd)
+        ts = self.ees.stack
+        tau_pose = -self.K_pose * (st.q[7:] - self.q_d) - self.D_pose * st.v[6:]  # (6.33)
+        x_ref = np.concatenate([ts.F_ref, F_c, tau_pose])
+        w = np.concatenate([ts.W, self.Q_c, np.full(n, self.Q_pose)])
+        Xi, _ = self.projected_columns(st)
+        mg0 = (self.sigma_g * st.mass) * G0
+        self.hqp.update(Xi, mg0, x_ref, w, ts.A, ts.lb, ts.ub, ts.rows_on, self.tau_max)
+        sol = self.hqp.solve()
+        x = sol.F
+        tau = Xi[6:] @ x  # (7.22), tau_mu omitted
+        F = x[:6 * psi]
+        self.diagnostics.update(
+            F_opt=F.reshape(psi, 6).copy(), F_com=x[6 * psi:6 * psi + 6].copy(), com_error=st.x_c - self.x_cd,
+            tau_pose=x[6 * psi + 6:].copy(), qp_status=sol.status, qp_ok=sol.status is QPStatus.OPTIMAL,
+            solve_time_s=sol.solve_time_s, n_fallbacks=sol.n_fallbacks, n_ls_fallbacks=sol.n_ls_fallbacks,
+            V=float(st.kinetic_energy + V_c + V_int), underactuation_residual=Xi[0:6] @ x + mg0)
+        return tau, F
