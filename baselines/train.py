@@ -49,7 +49,7 @@ from wbc_bench.baselines.config import TrainConfig, load_config
 from wbc_bench.scoring.results import sanitize
 from wbc_bench.baselines.sb3_policy import META_FILE, METADATA_FORMAT, MODEL_FILE, VECNORM_FILE, file_sha256
 
-__all__ = ["train", "make_env", "env_source_digest", "default_run_dir", "json_ready", "hardware_info", "add_train_parser", "main"]
+__all__ = ["train", "make_env", "env_source_digest", "source_closure", "default_run_dir", "json_ready", "hardware_info", "add_train_parser", "main"]
 
 
 #: JSON-ready copy of metadata (numpy -> Python, nan/inf -> None): the scoring results' sanitizer.
@@ -83,44 +83,74 @@ def _versions() -> dict[str, str]:
     return out
 
 
-#: Core modules a residual agent depends on (MCB and its parts), besides the env's.
+def source_closure(modules: Sequence[str]) -> list[Path]:
+    """The source files of the ``wbc_bench`` modules that importing ``modules`` runs: each
+    module's run-time imports (read with ``ast`` anywhere in the file, those under ``if
+    TYPE_CHECKING:`` excepted) and its packages' ``__init__``, transitively; in a fixed
+    order (deterministic: read from the files, not from what a process imported)."""
+    import ast
+    import importlib.util
+
+    def origin(name: str) -> Path | None:
+        try:
+            spec = importlib.util.find_spec(name)
+        except (ImportError, ValueError):
+            return None
+        return Path(spec.origin).resolve() if spec is not None and spec.origin and spec.origin.endswith(".py") else None
+
+    seen: dict[str, Path] = {}
+    todo = list(modules)
+    while todo:
+        name = todo.pop()
+        if name in seen or not name.startswith("wbc_bench"):
+            continue
+        f = origin(name)
+        if f is None:
+            continue
+        seen[name] = f
+        parts = name.split(".")
+        todo += [".".join(parts[:k]) for k in range(1, len(parts))]  # the packages' __init__
+        tree = ast.parse(f.read_text())
+        skip = {id(n) for node in ast.walk(tree) if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test)
+                for b in node.body for n in ast.walk(b)}
+        pkg = name if f.name == "__init__.py" else name.rpartition(".")[0]
+        for node in ast.walk(tree):
+            if id(node) in skip:
+                continue
+            if isinstance(node, ast.Import):
+                todo += [al.name for al in node.names]
+            elif isinstance(node, ast.ImportFrom):
+                base = node.module or ""
+                if node.level:
+                    up = pkg.split(".")[: len(pkg.split(".")) - node.level + 1]
+                    base = ".".join(up + ([node.module] if node.module else []))
+                todo.append(base)
+                todo += [f"{base}.{al.name}" for al in node.names]  # submodules imported by name
+    return [seen[k] for k in sorted(seen)]
+
+
 def env_source_digest(env_id: str, residual: bool = False) -> dict[str, Any]:
     """sha256 over the source files that define the task an agent trains on: the env's
-    module, ``envs/base.py``, ``envs/scene.py``, ``envs/physics.py``, the robot builder
-    ``robots/toro_like.py`` and the library's ``wbc/robot_spec.py`` (and, for a residual
-    agent, MCB: ``controllers/__init__.py``, ``mcb.py``, ``end_effectors.py``, ``gains.py``,
-    ``state_observer.py``, ``observation_guard.py`` and the
-    whole ``wbc/`` library). Equal digests: the checkpoint was trained on the simulation
-    code now installed; the working tree may hold uncommitted changes, hence a content
-    digest rather than only the git commit. A listed file that is missing raises."""
+    module and every ``wbc_bench`` module it runs (:func:`source_closure`: the env base
+    class, scene, physics, robot builder and the library parts they import); for a
+    residual agent also those of the residual wrapper and of MCB (``baselines.residual``,
+    ``controllers.mcb``). Equal digests: the checkpoint was trained on the simulation code
+    now installed; the working tree may hold uncommitted changes, hence a content digest
+    rather than only the git commit."""
     import hashlib
-    import importlib
 
     import gymnasium as gym
 
     import wbc_bench
-    import wbc_bench.envs
 
     entry = gym.spec(env_id).entry_point
-    mod = importlib.import_module(entry.split(":")[0]) if isinstance(entry, str) else None
-    envs_dir = Path(wbc_bench.envs.__file__).resolve().parent
+    if not isinstance(entry, str):
+        raise RuntimeError(f"env_source_digest: {env_id} has no module entry point ({entry!r})")
+    roots = [entry.split(":")[0]] + (["wbc_bench.controllers.mcb", "wbc_bench.baselines.residual"] if residual else [])
     core = Path(wbc_bench.__file__).resolve().parent
-    files = [envs_dir / "base.py", envs_dir / "scene.py", envs_dir / "physics.py", core / "robots" / "toro_like.py",
-             core / "wbc" / "robot_spec.py"]
-    if mod is not None and getattr(mod, "__file__", None):
-        files.insert(0, Path(mod.__file__).resolve())
-    if residual:
-        import wbc_bench.controllers
-
-        ctl = Path(wbc_bench.controllers.__file__).resolve().parent
-        files += [ctl / "__init__.py", ctl / "mcb.py", ctl / "end_effectors.py", ctl / "gains.py", ctl / "state_observer.py",
-                  ctl / "observation_guard.py"]
-        files += sorted((core / "wbc").rglob("*.py"))
     h = hashlib.sha256()
     names = []
-    for f in dict.fromkeys(files):
-        if not f.is_file():
-            raise RuntimeError(f"env_source_digest: source file {f} is missing (the list above is out of date)")
+    for f in source_closure(roots):
         rel = f.relative_to(core if f.is_relative_to(core) else f.parents[1])
         h.update(rel.as_posix().encode())
         h.update(f.read_bytes())
