@@ -11,9 +11,14 @@ control law (7.14) u = g + Xi F_task with the task wrenches from the cQP (7.17)-
 tau = Xi_l F_opt. Task Jacobians in the CoM coordinates of (3.20): J_i = [Ad_i, J'_i]
 (3.21), M the inertia (3.20).
 
+Contact transitions use MCB's fader (6.7.3) on the wrenches' references, weights and
+rows; an end-effector belongs to the support level while its contact rows are on (from
+the fader's second phase when it is placed, until its third phase ends when it is
+released), else to the interaction task's level: the projections of the levels below
+change at that instant, when the fader holds its wrench at F_press.
+
 Not implemented: tau_mu (7.10: the Coriolis coupling terms; the thesis omits it for slow
-motions) and contact transitions, toe-off and edge supports (the hierarchy's levels change
-size with the contact set; :meth:`start_transition` raises).
+motions), toe-off and edge supports (9.1.2; they raise).
 """
 
 from __future__ import annotations
@@ -70,11 +75,6 @@ class HMCB(MCB):
         if hasattr(self, "hqp"):
             self.hqp.reset()
 
-    def start_transition(self, name: str, to: str, durations: tuple[float, float, float] = (0.5, 0.5, 0.5),
-                         delay: float = 0.0):
-        raise NotImplementedError("HMCB: contact transitions (6.7.3) change the hierarchy's levels and are not "
-                                  "implemented; use MCB for contact sequences")
-
     def set_toe_off(self, name: str, angle: float) -> None:
         if angle > 0.0:
             raise NotImplementedError("HMCB: toe-off (9.1.2) is not implemented; use MCB or MCB+")
@@ -97,8 +97,9 @@ class HMCB(MCB):
         """Xi of (7.14) ((6+n) x nv, the columns of x = (F_1..F_psi, F_c, tau_pose)) and
         each task's priority level (0: the support's)."""
         J = self.task_jacobians(st)
-        sup = [n for n, s in zip(self.ee, self.support) if s]
-        inter = [n for n, s in zip(self.ee, self.support) if not s]
+        rows_on = self.ees.stack.rows_on  # supports, and a fading contact while its rows are on (6.7.3)
+        sup = [n for n, s in zip(self.ee, rows_on) if s]
+        inter = [n for n, s in zip(self.ee, rows_on) if not s]
         groups = {"com": ["com"], "interaction": inter, "posture": ["posture"]}
         levels: list[list[str]] = [list(sup)]
         below = HIERARCHIES[self.hierarchy]

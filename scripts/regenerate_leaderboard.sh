@@ -3,7 +3,7 @@
 #   1. retrain the five shipped agents (wbc-bench train, the configs' budgets, seed 0) and copy
 #      them into baselines/checkpoints/ (only when --retrain is given: ~10 min on 2 cores);
 #   2. evaluate the quick and standard protocols for the reference policies (MCB, its variants,
-#      the per-category `reference`, pd_hold, zero) and the agents (--workers 2; standard: ~3 min
+#      HMCB, the per-category `reference`, pd_hold, zero) and the agents (--workers 2; standard: ~3 min
 #      per reference controller);
 #   3. write leaderboard/LEADERBOARD.md and index.html.
 # Usage: bash scripts/regenerate_leaderboard.sh [--retrain] [--quick-only]
@@ -23,7 +23,7 @@ protocols="quick standard"
 [[ " $* " == *" --quick-only "* ]] && protocols="quick"
 R=leaderboard/results
 for proto in $protocols; do
-  pols="mcb mcb_plus mcb_pc mcb_act reference pd_hold zero"
+  pols="mcb mcb_plus mcb_pc mcb_act hmcb reference pd_hold zero"
   for p in $pols; do
     rm -f "$R/${p}_$proto.json"
     $WB evaluate --policy "$p" --protocol "$proto" --workers 2 --out "$R/${p}_$proto.json" --quiet

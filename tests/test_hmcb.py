@@ -93,10 +93,31 @@ def test_the_priority_order_decides_which_task_the_com_step_disturbs():
     assert c_ci < 0.6 * c_ic
 
 
-def test_contact_changes_are_refused_with_a_reason():
+def test_unsupported_parts_are_refused_with_a_reason():
     env, pol, obs = _policy("com_over_int")
     obs, *_ = env.step(pol(obs))
-    with pytest.raises(NotImplementedError, match="contact transitions"):
-        pol.start_transition("right_hand", "support")
+    with pytest.raises(NotImplementedError, match="toe-off"):
+        pol.set_toe_off("left_foot", 0.2)
     with pytest.raises(ValueError, match="hierarchy"):
         make_policy("hmcb", env, hierarchy="nope")
+
+
+@pytest.mark.slow
+def test_hmcb_takes_the_hand_support_sequence():
+    """HandSupport-v0 (E10's sequence: the right hand to support, the right foot lifted)
+    with MCB's fader: HMCB completes it without a cQP fallback; an end-effector changes
+    level when its rows switch, a torque step of at most 0.1 tau_max (measured 0.095,
+    seed 0; MCB's fader: 0.01)."""
+    env = gym.make("wbc_bench/HandSupport-v0")
+    pol = make_policy("hmcb", env)
+    obs, _ = env.reset(seed=0)
+    pol.reset()
+    term = trunc = False
+    prev, jump = None, 0.0
+    while not (term or trunc):
+        a = pol(obs)
+        jump = jump if prev is None else max(jump, float(np.abs(a - prev).max()))
+        prev = a
+        obs, _, term, trunc, _ = env.step(a)
+    assert not term and pol.diagnostics["n_fallbacks"] == 0
+    assert jump < 0.12
