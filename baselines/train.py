@@ -83,11 +83,12 @@ def _versions() -> dict[str, str]:
     return out
 
 
-def source_closure(modules: Sequence[str]) -> list[Path]:
+def source_closure(modules: Sequence[str], exclude: Sequence[str] = ()) -> list[Path]:
     """The source files of the ``wbc_bench`` modules that importing ``modules`` runs: each
     module's run-time imports (read with ``ast`` anywhere in the file, those under ``if
-    TYPE_CHECKING:`` excepted) and its packages' ``__init__``, transitively; in a fixed
-    order (deterministic: read from the files, not from what a process imported)."""
+    TYPE_CHECKING:`` excepted) and its packages' ``__init__``, transitively, less the
+    modules ``exclude`` (not followed either); in a fixed order (deterministic: read from
+    the files, not from what a process imported)."""
     import ast
     import importlib.util
 
@@ -102,7 +103,7 @@ def source_closure(modules: Sequence[str]) -> list[Path]:
     todo = list(modules)
     while todo:
         name = todo.pop()
-        if name in seen or not name.startswith("wbc_bench"):
+        if name in seen or not name.startswith("wbc_bench") or name in exclude:
             continue
         f = origin(name)
         if f is None:
@@ -130,9 +131,10 @@ def source_closure(modules: Sequence[str]) -> list[Path]:
 
 
 def env_source_digest(env_id: str, residual: bool = False) -> dict[str, Any]:
-    """sha256 over the source files that define the task an agent trains on: the env's
-    module and every ``wbc_bench`` module it runs (:func:`source_closure`: the env base
-    class, scene, physics, robot builder and the library parts they import); for a
+    """sha256 over what defines the task an agent trains on: the env's registration (entry
+    point and kwargs), its module and every ``wbc_bench`` module that runs
+    (:func:`source_closure`: the env base class, scene, physics, robot builder and the
+    library parts they import; not the package's registry of the other envs); for a
     residual agent also those of the residual wrapper and of MCB (``baselines.residual``,
     ``controllers.mcb``). Equal digests: the checkpoint was trained on the simulation code
     now installed; the working tree may hold uncommitted changes, hence a content digest
@@ -148,9 +150,11 @@ def env_source_digest(env_id: str, residual: bool = False) -> dict[str, Any]:
         raise RuntimeError(f"env_source_digest: {env_id} has no module entry point ({entry!r})")
     roots = [entry.split(":")[0]] + (["wbc_bench.controllers.mcb", "wbc_bench.baselines.residual"] if residual else [])
     core = Path(wbc_bench.__file__).resolve().parent
-    h = hashlib.sha256()
+    spec = gym.spec(env_id)
+    h = hashlib.sha256(json.dumps({"id": env_id, "entry_point": entry, "kwargs": json_ready(spec.kwargs)},
+                                  sort_keys=True).encode())
     names = []
-    for f in source_closure(roots):
+    for f in source_closure(roots, exclude=("wbc_bench", "wbc_bench.registration")):
         rel = f.relative_to(core if f.is_relative_to(core) else f.parents[1])
         h.update(rel.as_posix().encode())
         h.update(f.read_bytes())
