@@ -31,9 +31,10 @@ test-all: $(VENV)/.dev
 
 bench: $(VENV)/.dev
 	@mkdir -p benchmarks/results
-	@for b in bench_env bench_envs bench_controller bench_qp bench_feasibility bench_noise bench_eval bench_rl; do \
+	@for b in bench_env bench_envs bench_controller bench_physics bench_qp bench_feasibility bench_noise bench_eval bench_rl; do \
 	    echo "== benchmarks/$$b.py"; $(PY) benchmarks/$$b.py > benchmarks/results/$$b.json.part || exit 1; \
 	    mv benchmarks/results/$$b.json.part benchmarks/results/$$b.json; cat benchmarks/results/$$b.json; done
+	$(PY) scripts/performance_table.py
 
 clean:
 	rm -rf $(VENV) out .pytest_cache

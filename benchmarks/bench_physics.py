@@ -7,9 +7,11 @@ each setting of :data:`VARIANTS`, timed (the minimum over interleaved repeats) a
 compared with a reference step of tight settings (Newton, elliptic cones, tolerance 1e-12,
 1000 iterations, 10 noslip iterations): the error of each foot's contact wrench (its f_z,
 relative; its CoP, mm) and of the next state's velocities. ``stages_us``: the env's step
-stage by stage (mj_forward's parts and the integrator). ``humanoid_v5_step_us``:
-Gymnasium's Humanoid-v5 ``mj_step`` (its first 400 steps after a reset: the model falls
-and lies on the floor) on the same machine, in the same process. Usage:
+stage by stage (mj_forward's parts and the integrator). ``humanoid_v5``:
+Gymnasium's Humanoid-v5 ``mj_step`` on the same machine, in the same process (its first 30
+steps after a reset, upright without contact, and its first 400, falling onto the floor),
+with its settings (3 ms timestep, PGS, pyramidal cones, RK4) and the cost ratio per
+simulated second. Usage:
 ``python benchmarks/bench_physics.py [--seconds 2] [--repeats 5]``.
 """
 
@@ -195,15 +197,20 @@ def main() -> None:
                      "qvel_err_max": float(np.max(v_err))}
     stages = stage_times(models["env"], datas["env"], sub, a.repeats)
     hum = gym.make("Humanoid-v5")
-    hum.reset(seed=0)
     hm, hd = hum.unwrapped.model, hum.unwrapped.data
-    h_best = float("inf")
-    for _ in range(a.repeats):
-        mujoco.mj_resetData(hm, hd)
-        t0 = time.perf_counter()
-        for _ in range(400):
-            mujoco.mj_step(hm, hd)
-        h_best = min(h_best, (time.perf_counter() - t0) / 400)
+    h_best = {30: float("inf"), 400: float("inf")}  # upright without contacts / falling onto the floor
+    for n in h_best:
+        for _ in range(a.repeats):
+            hum.reset(seed=0)
+            t0 = time.perf_counter()
+            for _ in range(n):
+                mujoco.mj_step(hm, hd)
+            h_best[n] = min(h_best[n], (time.perf_counter() - t0) / n)
+    ho = hm.opt
+    humanoid = {"step_us_first_30": 1e6 * h_best[30], "step_us_first_400": 1e6 * h_best[400],
+                "timestep_s": float(ho.timestep), "solver": int(ho.solver), "cone": int(ho.cone),
+                "iterations": int(ho.iterations), "integrator": int(ho.integrator), "nv": int(hm.nv)}
+    h_best = h_best[400]
     o = base.opt
     print(json.dumps({
         "benchmark": "bench_physics", "env": "wbc_bench/Push-v0 (J25) under MCB, seed 0",
@@ -213,8 +220,10 @@ def main() -> None:
                          "tolerance": float(o.tolerance), "noslip_iterations": int(o.noslip_iterations),
                          "impratio": float(o.impratio), "integrator": int(o.integrator), "nv": int(base.nv),
                          "nsensor": int(base.nsensor)},
-        "stages_us": stages, "variants": out, "humanoid_v5_step_us": 1e6 * h_best,
+        "stages_us": stages, "variants": out, "humanoid_v5_step_us": 1e6 * h_best, "humanoid_v5": humanoid,
         "env_over_humanoid_v5": out["env"]["step_us"] / (1e6 * h_best),
+        "env_over_humanoid_v5_per_simulated_s": (out["env"]["step_us"] / float(o.timestep))
+        / (1e6 * h_best / humanoid["timestep_s"]),
         "reference": ref_work,
     }, indent=2))
 

@@ -1,0 +1,119 @@
+"""Write docs/performance.md from the committed benchmark JSONs (benchmarks/results/).
+
+    python scripts/performance_table.py
+
+Each table is one benchmark run; its numbers are compared with the references measured in
+the same process (``reference.mj_step_us``: one raw ``mj_step`` of the Stand scene;
+``humanoid_v5_step_us``: Gymnasium's Humanoid-v5), since the machines are shared and
+absolute microseconds move by 5-60 % between runs.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+RES = ROOT / "benchmarks" / "results"
+STAGE_POS = "position: kinematics, inertia, collision, constraint rows"
+
+
+def _load(name: str) -> dict:
+    return json.loads((RES / f"{name}.json").read_text())
+
+
+def _f(x: float, fmt: str = ".1f") -> str:
+    return format(x, fmt)
+
+
+def controller_section(c: dict) -> list[str]:
+    v, s, ref = c["variants"], c["stage_median_us"], c["reference"]
+    mj = ref["mj_step_us"]
+    rows = ["| controller | median (µs) | p99 (µs) | max (µs) | / MCB | / mj_step |", "|---|---|---|---|---|---|"]
+    for name in ("mcb", "mcb_plus", "mcb_pc", "mcb_act", "hmcb"):
+        if f"{name}_call_us" not in v:
+            continue
+        med = v[f"{name}_call_us"]
+        rows.append(f"| `{name}` | {_f(med)} | {_f(v[f'{name}_call_p99_us'])} | {_f(v[f'{name}_call_max_us'])} | "
+                    f"{_f(med / v['mcb_call_us'], '.2f')} | {_f(med / mj, '.2f')} |")
+    stages = ["| MCB stage | median (µs) |", "|---|---|"] + [f"| {k} | {_f(x)} |" for k, x in s.items()]
+    return ["## The control tick (`benchmarks/bench_controller.py`)", "",
+            f"Stand-v0, one call of the policy (estimation, model, tasks, cQP, torques), best of interleaved "
+            f"repeats; the same run's raw `mj_step`: {_f(mj)} µs. Closed loop (env step + MCB): real-time "
+            f"factor {_f(c['realtime_factor'], '.1f')} (minimal info {_f(c['realtime_factor_minimal_info'], '.1f')}); "
+            f"MCB tick / mj_step {_f(c['tick_over_mj_step'], '.2f')}. MCB-ACT's feasibility polyhedron "
+            f"({v.get('polyhedron_facets', '?')} facets) takes {_f(v.get('polyhedron_rebuild_ms', float('nan')))} ms "
+            "to rebuild (uncached), inside the tick of a contact change.", "", *rows, "", *stages, ""]
+
+
+def physics_section(p: dict) -> list[str]:
+    st = p["stages_us"]
+    rows = ["| stage | µs per step |", "|---|---|"] + [f"| {k} | {_f(x)} |" for k, x in st.items()]
+    var = ["| setting | µs per step | f_z error (p99, relative) | CoP error (p99, mm) | max qvel error |",
+           "|---|---|---|---|---|"]
+    for k, x in p["variants"].items():
+        var.append(f"| `{k}` | {_f(x['step_us'])} | {x['fz_rel_err_p99']:.1e} | {x['cop_err_mm_p99']:.4f} | "
+                   f"{x['qvel_err_max']:.1e} |")
+    e, h = p["env_settings"], p["humanoid_v5"]
+    return ["## The physics step (`benchmarks/bench_physics.py`)", "",
+            f"{p['env']}: {p['states']} recorded states, one `mj_step` from each ({p['timed_states']} timed). "
+            f"The envs' settings: Newton solver, elliptic cones, impratio {e['impratio']:g}, tolerance "
+            f"{e['tolerance']:g}, {e['iterations']} iterations, no noslip, implicitfast, nv {e['nv']}, "
+            f"{e['nsensor']} sensors, 1 ms timestep (the 1 kHz control rate). Gymnasium's Humanoid-v5 in the "
+            f"same process (nv {h['nv']}, {h['timestep_s'] * 1e3:g} ms timestep, PGS solver, pyramidal cones, "
+            f"{h['iterations']} iterations, RK4): {_f(h['step_us_first_30'])} µs per `mj_step` upright without "
+            f"contacts, {_f(h['step_us_first_400'])} µs over its first 400 steps (falling onto the floor). Ours "
+            f"/ theirs: {_f(p['env_over_humanoid_v5'], '.2f')} per `mj_step`, "
+            f"{_f(p['env_over_humanoid_v5_per_simulated_s'], '.2f')} per simulated second.", "",
+            "Where the step's time goes (mj_forward stage by stage, then the integrator; the stages' sum "
+            "exceeds one `mj_step` by the Python calls):", "", *rows, "",
+            "What each setting costs and buys, against a reference step of tight settings (Newton, elliptic, "
+            "tolerance 1e-12, 1000 iterations, 10 noslip iterations) from the same state: the error of each "
+            "loaded foot's f_z and CoP, and of the next velocities.", "", *var, "",
+            _physics_reading(p), ""]
+
+
+def _physics_reading(p: dict) -> str:
+    v = p["variants"]
+    env = v["env"]["step_us"]
+
+    def pct(k: str) -> str:
+        return f"{100.0 * (v[k]['step_us'] / env - 1.0):+.0f} %"
+
+    return (f"Reading: the constraint solver and the position stage (collision, constraint rows) are "
+            f"{100.0 * (p['stages_us']['constraint solver'] + p['stages_us'][STAGE_POS]) / sum(p['stages_us'].values()):.0f} % "
+            f"of the step. The envs' settings are at the accurate end of what costs the same: tolerance 1e-6 "
+            f"({pct('tolerance_1e-6')}) or Euler ({pct('euler')}) save little; pyramidal cones cost "
+            f"{pct('pyramidal')} and give a {100 * v['pyramidal']['fz_rel_err_p99']:.0f} % f_z error; impratio 1 "
+            f"(soft friction) a {v['impratio_1']['cop_err_mm_p99']:.1f} mm CoP error; the CG solver costs "
+            f"{pct('solver_cg')}; 10 Newton iterations cost the same (Newton converges in a few) but leave "
+            f"velocity errors of {v['iterations_10']['qvel_err_max']:.2f} m/s or rad/s on some states; noslip "
+            f"costs {pct('noslip_2')}. Skipping the sensors saves {pct('no_sensors')}.")
+
+
+def rl_section(r: dict, e: dict) -> list[str]:
+    res = r["residual_push_mcb"]
+    return ["## RL stepping (`benchmarks/bench_rl.py`, `benchmarks/bench_env.py`)", "",
+            "| what | steps/s per core |", "|---|---|",
+            f"| pd mode, full info | {_f(r['pd_full']['steps_per_cpu_s'], '.0f')} |",
+            f"| pd mode, minimal info | {_f(r['pd_minimal']['steps_per_cpu_s'], '.0f')} |",
+            f"| raw physics ceiling (20 x mj_step) | {_f(r['raw_ceiling_mj_step_x20']['steps_per_cpu_s'], '.0f')} |",
+            f"| residual RL on MCB (agent steps) | {_f(res['agent_steps_per_cpu_s'], '.0f')} |", "",
+            f"Torque-mode env step over one raw `mj_step`: {_f(e['torque_mode']['overhead_us'])} µs "
+            f"(python-only step {_f(e['torque_mode_python_only']['python_only_step_us'])} µs).", ""]
+
+
+def main() -> None:
+    out = ["# Performance", "",
+           "Measured on this project's machines (2 shared x86_64 cores); regenerate with the benchmark "
+           "scripts, then `python scripts/performance_table.py`. Compare runs as ratios to the same run's "
+           "references, not in absolute microseconds.", ""]
+    out += controller_section(_load("bench_controller"))
+    if (RES / "bench_physics.json").is_file():
+        out += physics_section(_load("bench_physics"))
+    out += rl_section(_load("bench_rl"), _load("bench_env"))
+    (ROOT / "docs" / "performance.md").write_text("\n".join(out) + "\n")
+
+
+if __name__ == "__main__":
+    main()
