@@ -12,10 +12,13 @@ tau = Xi_l F_opt. Task Jacobians in the CoM coordinates of (3.20): J_i = [Ad_i, 
 (3.21), M the inertia (3.20).
 
 Contact transitions use MCB's fader (6.7.3) on the wrenches' references, weights and
-rows; an end-effector belongs to the support level while its contact rows are on (from
-the fader's second phase when it is placed, until its third phase ends when it is
-released), else to the interaction task's level: the projections of the levels below
-change at that instant, when the fader holds its wrench at F_press.
+rows; the hierarchy follows it: while the fader moves an end-effector's weight from Q_int
+to Q_sup (or back), Xi is the blend of the columns with it at the interaction level and
+at the support level, in the proportion the weight has moved (the hierarchy of 7.2 holds
+outside transitions; during one, the task map changes as continuously as the fader;
+HandSupport-v0: the largest torque step per tick 0.015 tau_max, MCB's 0.010). The rows of
+a placed contact switching on (the fader's phase 2) still step the torque: 0.45 tau_max on
+the Stairs-v0 H05 climb (seed 0; MCB 0.07).
 
 Not implemented: tau_mu (7.10: the Coriolis coupling terms; the thesis omits it for slow
 motions), toe-off and edge supports (9.1.2; they raise).
@@ -93,13 +96,15 @@ class HMCB(MCB):
         J["posture"] = np.hstack([np.zeros((n, 6)), np.eye(n)])
         return J
 
-    def projected_columns(self, st: RobotState) -> tuple[np.ndarray, dict[str, int]]:
+    def projected_columns(self, st: RobotState, support: np.ndarray | None = None) -> tuple[np.ndarray, dict[str, int]]:
         """Xi of (7.14) ((6+n) x nv, the columns of x = (F_1..F_psi, F_c, tau_pose)) and
-        each task's priority level (0: the support's)."""
+        each task's priority level (0: the support's), with the end-effectors of
+        ``support`` (default: those whose contact rows are on) at the support level."""
         J = self.task_jacobians(st)
-        rows_on = self.ees.stack.rows_on  # supports, and a fading contact while its rows are on (6.7.3)
-        sup = [n for n, s in zip(self.ee, rows_on) if s]
-        inter = [n for n, s in zip(self.ee, rows_on) if not s]
+        if support is None:
+            support = self.ees.stack.rows_on
+        sup = [n for n, s in zip(self.ee, support) if s]
+        inter = [n for n, s in zip(self.ee, support) if not s]
         groups = {"com": ["com"], "interaction": inter, "posture": ["posture"]}
         levels: list[list[str]] = [list(sup)]
         below = HIERARCHIES[self.hierarchy]
@@ -123,6 +128,32 @@ class HMCB(MCB):
                     Xi[:, 6 * i:6 * i + 6] = -c
         return Xi, level_of
 
+    def _fade_progress(self) -> dict[int, float]:
+        """Per end-effector in a contact transition, how far its weight has moved from
+        Q_int towards Q_sup (0 to 1; the fader's weight phase, 6.7.3)."""
+        ees, out = self.ees, {}
+        lw = np.log(ees.w_sup[0] / ees.w_int[0])
+        for name in ees.transitions:
+            i = ees.index[name]
+            w = ees.stack.W[6 * i] if ees.stack.rows_on[i] else ees.w_int[0]
+            out[i] = float(np.clip(np.log(w / ees.w_int[0]) / lw, 0.0, 1.0))
+        return out
+
+    def blended_columns(self, st: RobotState) -> np.ndarray:
+        """Xi for this tick: with a contact in transition, the columns with it at the
+        interaction level and at the support level blended by the fader's weight
+        progress (so that the hierarchy's change is as continuous as the fader; with
+        several at once, by the least progress), else :meth:`projected_columns`."""
+        prog = self._fade_progress()
+        if not prog:
+            return self.projected_columns(st)[0]
+        at_sup = np.array(self.support, dtype=bool) & ~np.isin(np.arange(len(self.ee)), list(prog))
+        low = self.projected_columns(st, at_sup)[0]
+        at_sup[list(prog)] = True
+        high = self.projected_columns(st, at_sup)[0]
+        b = min(prog.values())
+        return (1.0 - b) * low + b * high
+
     def _control(self, st: RobotState) -> tuple[np.ndarray, np.ndarray]:
         psi, n = len(self.ee), self.n
         v_c = st.nu[0:6]
@@ -134,7 +165,7 @@ class HMCB(MCB):
         tau_pose = -self.K_pose * (st.q[7:] - self.q_d) - self.D_pose * st.v[6:]  # (6.33)
         x_ref = np.concatenate([ts.F_ref, F_c, tau_pose])
         w = np.concatenate([ts.W, self.Q_c, np.full(n, self.Q_pose)])
-        Xi, _ = self.projected_columns(st)
+        Xi = self.blended_columns(st)
         mg0 = (self.sigma_g * st.mass) * G0
         self.hqp.update(Xi, mg0, x_ref, w, ts.A, ts.lb, ts.ub, ts.rows_on, self.tau_max)
         sol = self.hqp.solve()

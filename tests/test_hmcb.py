@@ -105,9 +105,9 @@ def test_unsupported_parts_are_refused_with_a_reason():
 @pytest.mark.slow
 def test_hmcb_takes_the_hand_support_sequence():
     """HandSupport-v0 (E10's sequence: the right hand to support, the right foot lifted)
-    with MCB's fader: HMCB completes it without a cQP fallback; an end-effector changes
-    level when its rows switch, a torque step of at most 0.1 tau_max (measured 0.095,
-    seed 0; MCB's fader: 0.01)."""
+    with MCB's fader: HMCB completes it without a cQP fallback, the hierarchy blended
+    across the level change: the largest torque step per tick 0.015 tau_max (seed 0;
+    MCB's: 0.010; switching the level when the rows switch: 0.095)."""
     env = gym.make("wbc_bench/HandSupport-v0")
     pol = make_policy("hmcb", env)
     obs, _ = env.reset(seed=0)
@@ -120,4 +120,4 @@ def test_hmcb_takes_the_hand_support_sequence():
         prev = a
         obs, _, term, trunc, _ = env.step(a)
     assert not term and pol.diagnostics["n_fallbacks"] == 0
-    assert jump < 0.12
+    assert jump < 0.03
