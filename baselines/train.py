@@ -49,7 +49,7 @@ from wbc_bench.baselines.config import TrainConfig, load_config
 from wbc_bench.scoring.results import sanitize
 from wbc_bench.baselines.sb3_policy import META_FILE, METADATA_FORMAT, MODEL_FILE, VECNORM_FILE, file_sha256
 
-__all__ = ["train", "make_env", "env_source_digest", "source_closure", "default_run_dir", "json_ready", "hardware_info", "add_train_parser", "main"]
+__all__ = ["train", "make_env", "env_source_digest", "default_run_dir", "json_ready", "hardware_info", "add_train_parser", "main"]
 
 
 #: JSON-ready copy of metadata (numpy -> Python, nan/inf -> None): the scoring results' sanitizer.
@@ -83,57 +83,10 @@ def _versions() -> dict[str, str]:
     return out
 
 
-def source_closure(modules: Sequence[str], exclude: Sequence[str] = ()) -> list[Path]:
-    """The source files of the ``wbc_bench`` modules that importing ``modules`` runs: each
-    module's run-time imports (read with ``ast`` anywhere in the file, those under ``if
-    TYPE_CHECKING:`` excepted) and its packages' ``__init__``, transitively, less the
-    modules ``exclude`` (not followed either); in a fixed order (deterministic: read from
-    the files, not from what a process imported)."""
-    import ast
-    import importlib.util
-
-    def origin(name: str) -> Path | None:
-        try:
-            spec = importlib.util.find_spec(name)
-        except (ImportError, ValueError):
-            return None
-        return Path(spec.origin).resolve() if spec is not None and spec.origin and spec.origin.endswith(".py") else None
-
-    seen: dict[str, Path] = {}
-    todo = list(modules)
-    while todo:
-        name = todo.pop()
-        if name in seen or not name.startswith("wbc_bench") or name in exclude:
-            continue
-        f = origin(name)
-        if f is None:
-            continue
-        seen[name] = f
-        parts = name.split(".")
-        todo += [".".join(parts[:k]) for k in range(1, len(parts))]  # the packages' __init__
-        tree = ast.parse(f.read_text())
-        skip = {id(n) for node in ast.walk(tree) if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test)
-                for b in node.body for n in ast.walk(b)}
-        pkg = name if f.name == "__init__.py" else name.rpartition(".")[0]
-        for node in ast.walk(tree):
-            if id(node) in skip:
-                continue
-            if isinstance(node, ast.Import):
-                todo += [al.name for al in node.names]
-            elif isinstance(node, ast.ImportFrom):
-                base = node.module or ""
-                if node.level:
-                    up = pkg.split(".")[: len(pkg.split(".")) - node.level + 1]
-                    base = ".".join(up + ([node.module] if node.module else []))
-                todo.append(base)
-                todo += [f"{base}.{al.name}" for al in node.names]  # submodules imported by name
-    return [seen[k] for k in sorted(seen)]
-
-
 def env_source_digest(env_id: str, residual: bool = False) -> dict[str, Any]:
     """sha256 over what defines the task an agent trains on: the env's registration (entry
     point and kwargs), its module and every ``wbc_bench`` module that runs
-    (:func:`source_closure`: the env base class, scene, physics, robot builder and the
+    (:func:`wbc_bench.sources.source_closure`: the env base class, scene, physics, robot builder and the
     library parts they import; not the package's registry of the other envs); for a
     residual agent also those of the residual wrapper and of MCB (``baselines.residual``,
     ``controllers.mcb``). Equal digests: the checkpoint was trained on the simulation code
@@ -144,6 +97,7 @@ def env_source_digest(env_id: str, residual: bool = False) -> dict[str, Any]:
     import gymnasium as gym
 
     import wbc_bench
+    from wbc_bench.sources import source_closure
 
     entry = gym.spec(env_id).entry_point
     if not isinstance(entry, str):

@@ -4,7 +4,6 @@ run time: imports under ``if TYPE_CHECKING:`` are annotations only)."""
 
 from __future__ import annotations
 
-import ast
 from pathlib import Path
 
 import pytest
@@ -13,6 +12,7 @@ import wbc_bench
 import wbc_bench.controllers
 import wbc_bench.envs
 import wbc_bench.experiments
+from wbc_bench.sources import runtime_imports
 
 #: (layer, packages or modules), lowest first; a module may import its own and lower layers.
 LAYERS: list[tuple[str, ...]] = [
@@ -21,7 +21,7 @@ LAYERS: list[tuple[str, ...]] = [
     ("wbc_bench.robots", "wbc_bench.plans"),
     ("wbc_bench.controllers", "wbc_bench.envs"),
     ("wbc_bench.scoring", "wbc_bench.baselines", "wbc_bench.experiments", "wbc_bench.cli", "wbc_bench.dm_env",
-     "wbc_bench.registration", "wbc_bench.ladders", "wbc_bench.tasks"),
+     "wbc_bench.registration", "wbc_bench.ladders", "wbc_bench.tasks", "wbc_bench.sources"),
 ]
 
 
@@ -56,28 +56,6 @@ def _sources() -> dict[str, Path]:
     return out
 
 
-def _runtime_imports(path: Path, module: str) -> list[str]:
-    tree = ast.parse(path.read_text())
-    skip: set[int] = set()
-    for node in ast.walk(tree):  # `if TYPE_CHECKING:` blocks
-        if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test):
-            skip.update(id(n) for b in node.body for n in ast.walk(b))
-    out = []
-    pkg = module if path.name == "__init__.py" else module.rpartition(".")[0]
-    for node in ast.walk(tree):
-        if id(node) in skip:
-            continue
-        if isinstance(node, ast.Import):
-            out += [a.name for a in node.names]
-        elif isinstance(node, ast.ImportFrom):
-            if node.level:
-                base = pkg.split(".")[: len(pkg.split(".")) - node.level + 1]
-                out.append(".".join(base + ([node.module] if node.module else [])))
-            elif node.module:
-                out.append(node.module)
-    return [m for m in out if m.startswith("wbc_bench")]
-
-
 SOURCES = _sources()
 
 
@@ -89,7 +67,7 @@ def test_every_module_has_a_layer():
 @pytest.mark.parametrize("module", sorted(m for m in SOURCES if m != "wbc_bench"))
 def test_no_import_runs_upward(module):
     own = _layer(module)
-    up = [m for m in _runtime_imports(SOURCES[module], module)
+    up = [m for m in runtime_imports(SOURCES[module], module)
           if m != "wbc_bench" and (_layer(m) is not None and _layer(m) > own)]
     assert not up, f"{module} (layer {own}) imports higher layers: {up}"
 
@@ -99,4 +77,4 @@ def test_the_library_knows_no_robot():
     builder or matches TORO-like names."""
     for m, f in SOURCES.items():
         if m.startswith("wbc_bench.wbc"):
-            assert not [i for i in _runtime_imports(f, m) if i.startswith("wbc_bench.robots")], m
+            assert not [i for i in runtime_imports(f, m) if i.startswith("wbc_bench.robots")], m

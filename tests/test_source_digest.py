@@ -1,5 +1,5 @@
 """The sources an agent's checkpoint is tied to: the modules its env (and, for a residual
-agent, MCB) runs, read from the files (baselines.train.source_closure)."""
+agent, MCB) runs, read from the files (wbc_bench.sources.source_closure)."""
 
 import importlib
 
@@ -7,7 +7,8 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
-from wbc_bench.baselines.train import env_source_digest, source_closure  # noqa: E402
+from wbc_bench.baselines.train import env_source_digest  # noqa: E402
+from wbc_bench.sources import source_closure  # noqa: E402
 
 
 def test_the_digest_follows_what_the_env_and_mcb_import():
