@@ -135,8 +135,12 @@ class HMCB(MCB):
         lw = np.log(ees.w_sup[0] / ees.w_int[0])
         for name in ees.transitions:
             i = ees.index[name]
-            w = ees.stack.W[6 * i] if ees.stack.rows_on[i] else ees.w_int[0]
-            out[i] = float(np.clip(np.log(w / ees.w_int[0]) / lw, 0.0, 1.0))
+            if not ees.stack.rows_on[i]:
+                out[i] = 0.0
+            elif lw == 0.0:  # Q_sup = Q_int: the weight does not move; the rows decide
+                out[i] = 1.0
+            else:
+                out[i] = float(np.clip(np.log(ees.stack.W[6 * i] / ees.w_int[0]) / lw, 0.0, 1.0))
         return out
 
     def blended_columns(self, st: RobotState) -> np.ndarray:
