@@ -185,7 +185,8 @@ def _running(pid: int) -> bool:
 @pytest.mark.skipif(not Path("/proc").is_dir(), reason="reads /proc")
 @pytest.mark.parametrize("workers", [1, 2])
 def test_ctrl_c_stops_the_workers_and_keeps_the_checkpoint(tmp_path, workers):
-    proto = _proto(tmp_path, seconds=2.0, seeds="0, 1, 2, 3, 4, 5")
+    # 12 episodes of 2 s: after the first is checkpointed, the rest outlasts the signal's way
+    proto = _proto(tmp_path, seconds=2.0, seeds="0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11")
     out = tmp_path / "res.json"
     ckpt = checkpoint_path(out)
     cmd = [sys.executable, "-c", _CLI, "evaluate", "--policy", "pd_hold", "--protocol", str(proto), "--out",
@@ -226,7 +227,7 @@ def test_ctrl_c_stops_the_workers_and_keeps_the_checkpoint(tmp_path, workers):
         time.sleep(0.05)
     assert not [k for k in kids if _running(k)], "worker processes left behind"
     part = read_results(ckpt, require_complete=False)
-    assert part["complete"] is False and 1 <= len(part["episodes"]) < 6
+    assert part["complete"] is False and 1 <= len(part["episodes"]) < 12
     assert not out.exists()
 
 
@@ -283,7 +284,7 @@ def test_ray_backend_failures(ray_runtime, tmp_path):
 
 def test_ray_backend_ctrl_c_cancels_the_tasks(ray_runtime, tmp_path):
     ray, _ = ray_runtime
-    proto = _proto(tmp_path, name="rc", seconds=3.0, seeds="0, 1, 2, 3, 4, 5")
+    proto = _proto(tmp_path, name="rc", seconds=3.0, seeds="0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11")
     out = tmp_path / "res.json"
     ckpt = checkpoint_path(out)
     main = threading.main_thread().ident
@@ -292,7 +293,7 @@ def test_ray_backend_ctrl_c_cancels_the_tasks(ray_runtime, tmp_path):
         t0 = time.time()
         while time.time() - t0 < 60 and not ckpt.exists():
             time.sleep(0.02)
-        signal.pthread_kill(main, signal.SIGINT)  # Ctrl-C, while 4+ episodes are still to run
+        signal.pthread_kill(main, signal.SIGINT)  # Ctrl-C, while 10+ episodes are still to run
 
     th = threading.Thread(target=interrupt, daemon=True)
     th.start()
@@ -300,7 +301,7 @@ def test_ray_backend_ctrl_c_cancels_the_tasks(ray_runtime, tmp_path):
         evaluate("pd_hold", proto, backend="ray", workers=2, out=out, progress=False)
     th.join()
     part = read_results(ckpt, require_complete=False)
-    assert 1 <= len(part["episodes"]) < 6 and not out.exists()
+    assert 1 <= len(part["episodes"]) < 12 and not out.exists()
     t0 = time.time()  # the cancelled tasks give their CPUs back
     while ray.available_resources().get("CPU", 0) < 2 and time.time() - t0 < 20:
         time.sleep(0.1)
