@@ -96,11 +96,14 @@ class HMCB(MCB):
         J["posture"] = np.hstack([np.zeros((n, 6)), np.eye(n)])
         return J
 
-    def projected_columns(self, st: RobotState, support: np.ndarray | None = None) -> tuple[np.ndarray, dict[str, int]]:
+    def projected_columns(self, st: RobotState, support: np.ndarray | None = None,
+                          J: dict[str, np.ndarray] | None = None) -> tuple[np.ndarray, dict[str, int]]:
         """Xi of (7.14) ((6+n) x nv, the columns of x = (F_1..F_psi, F_c, tau_pose)) and
         each task's priority level (0: the support's), with the end-effectors of
-        ``support`` (default: those whose contact rows are on) at the support level."""
-        J = self.task_jacobians(st)
+        ``support`` (default: those whose contact rows are on) at the support level; ``J``:
+        this state's :meth:`task_jacobians`, if already at hand."""
+        if J is None:
+            J = self.task_jacobians(st)
         if support is None:
             support = self.ees.stack.rows_on
         sup = [n for n, s in zip(self.ee, support) if s]
@@ -151,10 +154,11 @@ class HMCB(MCB):
         prog = self._fade_progress()
         if not prog:
             return self.projected_columns(st)[0]
+        J = self.task_jacobians(st)
         at_sup = np.array(self.support, dtype=bool) & ~np.isin(np.arange(len(self.ee)), list(prog))
-        low = self.projected_columns(st, at_sup)[0]
+        low = self.projected_columns(st, at_sup, J)[0]
         at_sup[list(prog)] = True
-        high = self.projected_columns(st, at_sup)[0]
+        high = self.projected_columns(st, at_sup, J)[0]
         b = min(prog.values())
         return (1.0 - b) * low + b * high
 

@@ -107,7 +107,7 @@ def test_hmcb_takes_the_hand_support_sequence():
     """HandSupport-v0 (E10's sequence: the right hand to support, the right foot lifted)
     with MCB's fader: HMCB completes it without a cQP fallback, the hierarchy blended
     across the level change: the largest torque step per tick 0.015 tau_max (seed 0;
-    MCB's: 0.010; switching the level when the rows switch: 0.095)."""
+    MCB's: 0.010)."""
     env = gym.make("wbc_bench/HandSupport-v0")
     pol = make_policy("hmcb", env)
     obs, _ = env.reset(seed=0)
