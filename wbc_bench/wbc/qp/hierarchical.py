@@ -55,10 +55,9 @@ class HierarchicalWrenchQP:
         self.H, self.f = np.zeros((self.nv, self.nv)), np.zeros(self.nv)
         self.regularization = float(regularization)
         self.solver_name = solver
-        self._backend = make_backend(solver)
+        self.reset()
         self.feasibility_tol = float(feasibility_tol if feasibility_tol is not None else
                                      getattr(self._backend, "default_feasibility_tol", 1e-6))
-        self.reset()
 
     def reset(self) -> None:
         """Forget the warm start, the last solution and the fallback counters."""
