@@ -35,6 +35,7 @@ from wbc_bench.wbc.hierarchy import hierarchy_columns
 from wbc_bench.wbc.model import RobotState
 from wbc_bench.wbc.qp import G0, QPStatus
 from wbc_bench.wbc.qp.hierarchical import HierarchicalWrenchQP
+from wbc_bench.wbc.spatial import _rotation_error
 
 __all__ = ["HMCB", "HIERARCHIES"]
 
@@ -180,8 +181,10 @@ class HMCB(MCB):
         x = sol.F
         tau = Xi[6:] @ x  # (7.22), tau_mu omitted
         F = x[:6 * psi]
+        hip_error = np.empty(3)  # the hip orientation error, rotation vector of R_b R_cd^T (as MCB's)
+        _rotation_error(st.R_b, self.R_cd, hip_error)
         self.diagnostics.update(
-            F_opt=F.reshape(psi, 6).copy(), F_com=x[6 * psi:6 * psi + 6].copy(), com_error=st.x_c - self.x_cd,
+            F_opt=F.reshape(psi, 6).copy(), F_com=x[6 * psi:6 * psi + 6].copy(), com_error=st.x_c - self.x_cd, hip_error=hip_error,
             tau_pose=x[6 * psi + 6:].copy(), qp_status=sol.status, qp_ok=sol.status is QPStatus.OPTIMAL,
             solve_time_s=sol.solve_time_s, n_fallbacks=sol.n_fallbacks, n_ls_fallbacks=sol.n_ls_fallbacks,
             V=float(st.kinetic_energy + V_c + V_int), underactuation_residual=Xi[0:6] @ x + mg0)

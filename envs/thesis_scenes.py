@@ -20,7 +20,7 @@ from wbc_bench.envs.base import EnvConfig, MultiContactBalanceEnv, check_range
 from wbc_bench.envs.scene import add_static_box
 from wbc_bench.robots.toro_like import build_robot_spec, stand_qpos, STAND_POSTURE
 
-__all__ = ["HandWallScene", "HandWallConfig", "E1_RIGHT_ARM", "BoxLiftScene", "BoxLiftConfig", "E2_ARMS", "arm_ik"]
+__all__ = ["HandWallScene", "HandWallConfig", "E1_RIGHT_ARM", "BoxLiftScene", "BoxLiftConfig", "E2_ARMS", "E11_ARMS", "arm_ik"]
 
 #: Right arm abducted with the palm facing the wall on the right (palm site at about
 #: (0.10, -0.64, 1.38) m; found by inverse kinematics of the palm site, z axis = +y). The
@@ -117,6 +117,18 @@ E2_ARMS: dict[str, float] = {
     "left_elbow": 0.9685, "left_wrist_yaw": 0.9709, "left_wrist_pitch": 0.2915,
 }
 
+
+#: Both forearms forward, palms at (0.25, +-0.22, 0.90) m (the site's z axis, into the
+#: hand, points forward and 40 deg inwards; inverse kinematics of the right palm site,
+#: the left arm mirrored): the hands' poses from this one up to 10 cm higher are
+#: reachable with every arm joint >= 0.15 rad inside its range (E11's hand step; with
+#: the palms of E2_ARMS the shoulder roll reaches its limit 3 cm up).
+E11_ARMS: dict[str, float] = {
+    "right_shoulder_pitch": -0.5547, "right_shoulder_roll": -0.3182, "right_shoulder_yaw": 1.6525,
+    "right_elbow": 0.7015, "right_wrist_yaw": -1.0543, "right_wrist_pitch": 0.6171,
+    "left_shoulder_pitch": -0.5547, "left_shoulder_roll": 0.3182, "left_shoulder_yaw": -1.6525,
+    "left_elbow": 0.7015, "left_wrist_yaw": 1.0543, "left_wrist_pitch": 0.6171,
+}
 
 @dataclass
 class BoxLiftConfig(EnvConfig):

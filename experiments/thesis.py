@@ -1184,9 +1184,165 @@ def plot_e10(rep: Reproduction, path: str) -> None:
     plt.close(fig)
 
 
+#: E11/E12: the hand compliance of the three controllers (N/m, Nm/rad; damping Ns/m, Nms/rad).
+#: The thesis gives no stiffness. With the default 300 N/m the 49 N of a 5 kg weight sag
+#: each hand 16 cm, into a singular arm configuration (the smallest singular value of the
+#: task Jacobian J' of 3.21 falls from 0.04 to 2e-4): the arms' structure then carries part
+#: of the load and (6.19)-(6.22) (J' of full rank) no longer hold: MCB's CoM sinks 1.9 cm
+#: (the thesis: unaffected). At 3000 N/m the hands deflect 1.6 cm and stay regular.
+E11_E12_HAND_K: tuple[float, float] = (3000.0, 120.0)
+E11_E12_HAND_D: tuple[float, float] = (100.0, 3.0)
+#: E11/E12's controllers: MCB and HMCB with both hierarchies of 7.2.3.
+COUPLING_CONTROLLERS: dict[str, tuple[str, dict[str, Any]]] = {
+    "MCB": ("mcb", {}), "CoM over Int": ("hmcb", {"hierarchy": "com_over_int"}),
+    "Int over CoM": ("hmcb", {"hierarchy": "int_over_com"}),
+}
+
+
+def _coupling_episode(policy: str, policy_kwargs: dict[str, Any], env_kwargs: dict[str, Any], seed: int,
+                      progress: bool, hand_gains: bool = True) -> dict[str, np.ndarray]:
+    """One TaskCoupling-v0 episode: per step the time, the CoM error (desired - actual
+    robot CoM), the right hand's position error and the pelvis rotation since reset
+    (rotation vector, world frame), each minus its value just before ``step_time`` (the
+    disturbance's effect; the estimated CoM sits a few mm from the true one)."""
+    from scipy.spatial.transform import Rotation
+
+    from wbc_bench.controllers.gains import MCBGains
+
+    kw = dict(policy_kwargs)
+    if hand_gains:
+        kw["gains"] = MCBGains(int_K=E11_E12_HAND_K, int_D=E11_E12_HAND_D)
+
+    def record(info, env):
+        return {"t": info["time"], "com_error": info["com_error"].copy(), "hand_error": info["hand_error"][1].copy(),
+                "base_quat": info["base_quat"].copy()}
+
+    r = _rollout("wbc_bench/TaskCoupling-v0", policy, env_kwargs, seed, progress, record, kw,
+                 desc=f"TaskCoupling {env_kwargs.get('disturbance', 'weights')} / {policy} {kw.get('hierarchy', '')}")
+    rec = r.rec
+    k0 = max(int(np.searchsorted(rec["t"], r.env.cfg.step_time)) - 1, 0)
+    q = rec["base_quat"]  # MuJoCo (w, x, y, z)
+    rot = Rotation.from_quat(np.c_[q[:, 1:], q[:, :1]])
+    out = {"t": rec["t"], "com": rec["com_error"] - rec["com_error"][k0], "hand": rec["hand_error"] - rec["hand_error"][k0],
+           "hip": (rot * rot[k0].inv()).as_rotvec(), "fell": np.array(r.fell), "step_time": np.array(r.env.cfg.step_time)}
+    return out
+
+
+def _after(tr: dict[str, np.ndarray], key: str, t0: float, t1: float) -> np.ndarray:
+    """|tr[key]| (cm, or deg for ``hip``) over the window [t0, t1) after the step."""
+    ts = float(tr["step_time"])
+    w = (tr["t"] >= ts + t0) & (tr["t"] < ts + t1)
+    scale = np.degrees(1.0) if key == "hip" else 100.0
+    return scale * np.linalg.norm(tr[key][w], axis=1)
+
+
+def run_e11(com_step: float = -0.05, hand_step: float = 0.10, seed: int = 0, progress: bool = False,
+            hand_gains: bool = True) -> Reproduction:
+    """E11 (thesis 7.2.3, Fig. 7.3c/d): dynamic decoupling. TaskCoupling-v0 with the hands
+    held forward: a 5 cm vertical step of the CoM setpoint (the thesis gives no direction;
+    down here) and the right hand's error it causes; a 10 cm step up of both hand setpoints
+    and the CoM error it causes, for MCB, "CoM over Int" and "Int over CoM". The thesis:
+    after the CoM step "Int over CoM" has the smallest hand error, "CoM over Int" a larger
+    one than MCB "but still comparable"; after the hand step "CoM over Int" has the
+    smallest CoM error. Rows: the peak over the 2 s after the step (the disturbance's
+    effect: each error minus its value before the step). ``hand_gains``: the hand
+    compliance of :data:`E11_E12_HAND_K` (else MCB's default)."""
+    r = {}
+    for name, (pol, kw) in COUPLING_CONTROLLERS.items():
+        for dist, extra in (("com_step", {"com_step": com_step}), ("hand_step", {"hand_step": hand_step})):
+            r[(name, dist)] = _coupling_episode(pol, kw, {"disturbance": dist, "episode_seconds": 3.0, **extra}, seed,
+                                                progress, hand_gains)
+    peak = {k: float(_after(tr, "hand" if k[1] == "com_step" else "com", 0.0, 2.0).max()) for k, tr in r.items()}
+    rows = [(f"CoM step {100 * abs(com_step):g} cm: hand error peak, {n}", th, peak[(n, "com_step")], "cm")
+            for n, th in (("Int over CoM", "smallest"), ("MCB", "middle"), ("CoM over Int", "largest, ~MCB"))]
+    rows += [(f"hand step {100 * hand_step:g} cm: CoM error peak, {n}", th, peak[(n, "hand_step")], "cm")
+             for n, th in (("CoM over Int", "smallest"), ("MCB", "larger"), ("Int over CoM", "larger"))]
+    survived = not any(bool(tr["fell"]) for tr in r.values())
+    trace = {f"{n}|{d}|{k}": v for (n, d), tr in r.items() for k, v in tr.items()}
+    return Reproduction("E11", "dynamic decoupling: CoM step and hand step, MCB vs HMCB (thesis 7.2.3, Fig. 7.3)",
+                        rows, survived, trace)
+
+
+def run_e12(hand_mass: float = 5.0, seed: int = 0, progress: bool = False, hand_gains: bool = True) -> Reproduction:
+    """E12 (thesis 7.2.3, Fig. 7.4): a weight of 5 kg on each hand (TaskCoupling-v0,
+    ``disturbance="weights"``: released at 1 s, unknown to the controllers). The thesis:
+    MCB and "Int over CoM" show a negligible CoM error, "CoM over Int" a steady-state
+    error of 2.3 cm and 1.5 deg (7.29: the external interaction wrench is mapped onto the
+    CoM compliance). Rows: the steady state (mean over 3-4 s after the release) of the CoM
+    position error and of the pelvis (hip, the CoM frame's orientation) rotation.
+    ``hand_gains``: see :data:`E11_E12_HAND_K`."""
+    r = {name: _coupling_episode(pol, kw, {"disturbance": "weights", "hand_mass": hand_mass, "episode_seconds": 5.0},
+                                 seed, progress, hand_gains)
+         for name, (pol, kw) in COUPLING_CONTROLLERS.items()}
+    ss = {(n, k): float(_after(tr, k, 3.0, 4.0).mean()) for n, tr in r.items() for k in ("com", "hip")}
+    rows = [("CoM over Int: CoM error (steady)", "2.3 cm", ss[("CoM over Int", "com")], "cm"),
+            ("CoM over Int: hip rotation (steady)", "1.5 deg", ss[("CoM over Int", "hip")], "deg"),
+            ("MCB: CoM error (steady)", "negligible", ss[("MCB", "com")], "cm"),
+            ("MCB: hip rotation (steady)", "negligible", ss[("MCB", "hip")], "deg"),
+            ("Int over CoM: CoM error (steady)", "negligible", ss[("Int over CoM", "com")], "cm"),
+            ("Int over CoM: hip rotation (steady)", "negligible", ss[("Int over CoM", "hip")], "deg")]
+    survived = not any(bool(tr["fell"]) for tr in r.values())
+    return Reproduction("E12", f"{hand_mass:g} kg on each hand, MCB vs HMCB (thesis 7.2.3, Fig. 7.4)", rows, survived,
+                        {f"{n}|{k}": v for n, tr in r.items() for k, v in tr.items()})
+
+
+def plot_e11(rep: Reproduction, path: str) -> None:
+    """Thesis Fig. 7.3c/d from an E11 reproduction (PNG): the right hand's position error
+    after the CoM step, the CoM error after the hand step, per controller."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    tr = rep.trace
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    for ax, (dist, key, what) in zip(axes, (("com_step", "hand", "right hand position error"),
+                                             ("hand_step", "com", "CoM position error"))):
+        for name in COUPLING_CONTROLLERS:
+            t = tr[f"{name}|{dist}|t"] - float(tr[f"{name}|{dist}|step_time"])
+            ax.plot(t, 100 * np.linalg.norm(tr[f"{name}|{dist}|{key}"], axis=1), label=name)
+        ax.set_xlim(-0.2, 2.0)
+        ax.set_xlabel("time after the step (s)")
+        ax.set_ylabel(f"{what} (cm)")
+        ax.set_title(f"{'CoM' if dist == 'com_step' else 'hand'} step: {what}", fontsize=9)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.suptitle(rep.title, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_e12(rep: Reproduction, path: str) -> None:
+    """Thesis Fig. 7.4b from an E12 reproduction (PNG): the CoM position error and the hip
+    rotation after the weights' release, per controller, with the thesis' 2.3 cm / 1.5 deg."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    tr = rep.trace
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    for ax, (key, unit, thesis) in zip(axes, (("com", "cm", 2.3), ("hip", "deg", 1.5))):
+        scale = 100.0 if key == "com" else np.degrees(1.0)
+        for name in COUPLING_CONTROLLERS:
+            t = tr[f"{name}|t"] - float(tr[f"{name}|step_time"])
+            ax.plot(t, scale * np.linalg.norm(tr[f"{name}|{key}"], axis=1), label=name)
+        ax.axhline(thesis, color="k", ls=":", lw=0.8, label=f"thesis, CoM over Int: {thesis} {unit}")
+        ax.set_xlabel("time after the release (s)")
+        ax.set_ylabel(f"{'CoM position error' if key == 'com' else 'hip rotation'} ({unit})")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.suptitle(rep.title, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 #: plotters of the experiments with a figure (``scripts/reproduce.py --plot DIR``)
-PLOTS: dict[str, Callable[[Reproduction, str], None]] = {"E7": plot_e7, "E10": plot_e10}
+PLOTS: dict[str, Callable[[Reproduction, str], None]] = {"E7": plot_e7, "E10": plot_e10, "E11": plot_e11,
+                                                         "E12": plot_e12}
 
 EXPERIMENTS: dict[str, Callable[..., Reproduction]] = {"E1": run_e1, "E2": run_e2, "E3": run_e3, "E4": run_e4, "E5": run_e5,
                                                        "E6": run_e6, "E7": run_e7, "E8": run_e8, "E9": run_e9, "E10": run_e10,
-                                                       "E18": run_e18}
+                                                       "E11": run_e11, "E12": run_e12, "E18": run_e18}

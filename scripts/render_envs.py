@@ -1,4 +1,4 @@
-"""Render one PNG per env (the category envs and TablePush, BoxLift, HandSupport) into
+"""Render one PNG per env (the category envs and TablePush, BoxLift, HandSupport, TaskCoupling) into
 ``docs/img/<EnvName>.png``.
 
 Each env runs its ladder's default level (with the perturbation moved early) under MCB
@@ -42,6 +42,8 @@ SHOTS = {
     "HandSupport": ("hand_support", {"switch_time": 0.2, "release_time": 0.8, "lift_time": 3.0, "lift_seconds": 0.5,
                                      "lift_height": 0.10}, 3.6,
                     dict(azimuth=-150, elevation=-10, distance=3.2, lookat=(0, -0.2, 0.8))),
+    "TaskCoupling": ("task_coupling", {"step_time": 0.1}, 1.5,
+                     dict(azimuth=-150, elevation=-10, distance=2.6, lookat=(0.1, 0, 0.8))),
 }
 
 

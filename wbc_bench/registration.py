@@ -40,6 +40,9 @@ ENVS["wbc_bench/BoxLift-v0"] = (
 ENVS["wbc_bench/HandSupport-v0"] = (
     "wbc_bench.envs.hand_support:HandSupportEnv",
     "contact switching: right hand to support, lift the right foot, balance on left foot + hand (thesis E10)")
+ENVS["wbc_bench/TaskCoupling-v0"] = (
+    "wbc_bench.envs.task_coupling:TaskCouplingEnv",
+    "hands held forward: CoM step, hand step or unmodelled hand weights (thesis E11, E12: task coupling)")
 ENVS["wbc_bench/Stairs-v0"] = (
     "wbc_bench.envs.stairs:StairsEnv",
     "quasi-static stair climbing with a hand rail: step-to contact sequence (thesis 9.1.2, E18)")
