@@ -39,7 +39,8 @@ POLICIES: dict[str, tuple[str, str]] = {
              "'int_over_com', 'confined', 'flat')"),
     "reference": ("wbc_bench.controllers.reference:ReferencePolicy",
                   "per category the thesis controller meant for it (MCB-PC on mats and rocker, MCB-ACT on "
-                  "table push, box lift and hand support, MCB+ on stairs, MCB elsewhere)"),
+                  "table push, box lift and hand support, MCB+ on stairs, HMCB 'confined' on the knees, "
+                  "MCB elsewhere)"),
 }
 
 

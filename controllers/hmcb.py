@@ -32,6 +32,7 @@ import numpy as np
 
 from wbc_bench.controllers.mcb import MCB
 from wbc_bench.wbc.hierarchy import hierarchy_columns
+from wbc_bench.wbc.contacts import PointContact
 from wbc_bench.wbc.model import RobotState
 from wbc_bench.wbc.qp import G0, QPStatus
 from wbc_bench.wbc.qp.hierarchical import HierarchicalWrenchQP
@@ -116,7 +117,12 @@ class HMCB(MCB):
             levels[0] += ["com"] + inter
         for lev in below:
             levels.append([t for g in lev for t in groups[g]])
-        cols = hierarchy_columns(st.M, [[J[t] for t in lev] for lev in levels], self.projection_damping)
+        # a supporting point contact (3.44) constrains its frame's translation only: its
+        # rows in the support task are the translational ones, the frame may turn about the
+        # point (e.g. a knee against a rest, 7.3.2); its wrench has no torque
+        point = {t for t in sup if isinstance(self.contact_models[self.ee.index(t)], PointContact)}
+        cols = hierarchy_columns(st.M, [[J[t][:3] if t in point else J[t] for t in lev] for lev in levels],
+                                 self.projection_damping)
         psi = len(self.ee)
         Xi = np.empty((6 + self.n, self._nv))
         level_of = {}
@@ -129,7 +135,8 @@ class HMCB(MCB):
                     Xi[:, 6 * psi + 6:] = c
                 else:  # an end-effector: F_i is the environment's wrench on the robot (-J^T F_i)
                     i = self.ee.index(t)
-                    Xi[:, 6 * i:6 * i + 6] = -c
+                    Xi[:, 6 * i:6 * i + c.shape[1]] = -c
+                    Xi[:, 6 * i + c.shape[1]:6 * i + 6] = 0.0
         return Xi, level_of
 
     def _fade_progress(self) -> dict[int, float]:

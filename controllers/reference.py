@@ -11,6 +11,7 @@ CompliantMat-v0, Rocker-v0             MCB-PC      6.4: movable and deformable g
 TablePush-v0, BoxLift-v0               MCB-ACT     6.5: high-force interaction, bearing weight (E8, E9)
 HandSupport-v0                         MCB-ACT     6.5.2: the CoM shift before a support is released (E10)
 Stairs-v0, CoMTracking-v0              MCB+        6.3 / 9.1.2: tracked trajectories, stair climbing (E4, E18)
+Kneel-v0, KneeSupport-v0               HMCB        7.3: confined spaces, the "confined" hierarchy (E13, E15)
 every other env                        MCB         6.1
 =====================================  ==========  ==========================================
 """
@@ -19,14 +20,18 @@ from __future__ import annotations
 
 from typing import Any
 
-__all__ = ["REFERENCE_CONTROLLERS", "ReferencePolicy", "reference_controller_for"]
+__all__ = ["REFERENCE_CONTROLLERS", "REFERENCE_KWARGS", "ReferencePolicy", "reference_controller_for"]
 
 #: env class name -> the registered policy that is its thesis controller (default: "mcb")
 REFERENCE_CONTROLLERS: dict[str, str] = {
     "CompliantMatEnv": "mcb_pc", "RockerEnv": "mcb_pc",
     "TablePushEnv": "mcb_act", "BoxLiftEnv": "mcb_act", "HandSupportEnv": "mcb_act",
     "StairsEnv": "mcb_plus", "CoMTrackingEnv": "mcb_plus",
+    "KneelEnv": "hmcb", "KneeSupportEnv": "hmcb",
 }
+#: env class name -> the keyword arguments its thesis controller runs with there
+REFERENCE_KWARGS: dict[str, dict[str, Any]] = {"KneelEnv": {"hierarchy": "confined"},
+                                               "KneeSupportEnv": {"hierarchy": "confined"}}
 
 
 def reference_controller_for(env: Any) -> str:
@@ -35,6 +40,14 @@ def reference_controller_for(env: Any) -> str:
         if cls.__name__ in REFERENCE_CONTROLLERS:
             return REFERENCE_CONTROLLERS[cls.__name__]
     return "mcb"
+
+
+def reference_kwargs_for(env: Any) -> dict[str, Any]:
+    """The keyword arguments of ``env``'s thesis controller (:data:`REFERENCE_KWARGS`)."""
+    for cls in type(env.unwrapped).__mro__:
+        if cls.__name__ in REFERENCE_CONTROLLERS:
+            return dict(REFERENCE_KWARGS.get(cls.__name__, {}))
+    return {}
 
 
 class ReferencePolicy:
@@ -46,7 +59,7 @@ class ReferencePolicy:
         from wbc_bench.controllers import make_policy
 
         self.controller_name = reference_controller_for(env)
-        self.controller = make_policy(self.controller_name, env, **kwargs)
+        self.controller = make_policy(self.controller_name, env, **{**reference_kwargs_for(env), **kwargs})
 
     def __getattr__(self, name: str) -> Any:
         if name == "controller":  # not yet set (unpickling): no recursion

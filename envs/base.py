@@ -626,10 +626,13 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
         #: What controllers know about the robot (nominal), with this scene's posture.
         base_spec = toro_like_spec()
         self.robot_spec: RobotSpec = dataclasses.replace(
-            base_spec, nominal_posture={**base_spec.nominal_posture, **self._posture_overrides()})
+            base_spec, nominal_posture={**base_spec.nominal_posture, **self._posture_overrides()},
+            **self._robot_spec_overrides(base_spec))
         spec = build_scene(self.robot_params, ground_friction=cfg.ground_friction)
         self._add_scene_objects(spec)
-        self.model = finalize_scene(spec, self._stand_offset(), self.robot_spec.nominal_posture)
+        self.model = finalize_scene(spec, self._stand_offset(), self.robot_spec.nominal_posture,
+                                    keyframe=self._keyframe_qpos if type(self)._keyframe_qpos is not
+                                    MultiContactBalanceEnv._keyframe_qpos else None)
         self.data = mujoco.MjData(self.model)
         m = self.model
         self.dt_physics = float(m.opt.timestep)
@@ -768,6 +771,18 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
         the robot's default (e.g. an arm reaching a support). Becomes
         ``robot_spec.nominal_posture``, used by the PD mode and the controllers."""
         return {}
+
+    def _robot_spec_overrides(self, spec: RobotSpec) -> dict[str, Any]:
+        """Category hook: fields of the robot spec that differ in this scene (e.g. the
+        knees as supports: ``default_support``, ``end_effectors``, ``contact_frames``), as
+        ``dataclasses.replace`` keyword arguments."""
+        return {}
+
+    def _keyframe_qpos(self, model: mujoco.MjModel) -> np.ndarray:
+        """Category hook: the ``stand`` keyframe's qpos for the compiled scene ``model``
+        when the soles do not stand flat on the floor (e.g. kneeling); by default
+        :func:`~wbc_bench.robots.toro_like.stand_qpos` at :meth:`_stand_offset`."""
+        return stand_qpos(model, self._stand_offset(), self.robot_spec.nominal_posture)
 
     def _on_reset(self, options: dict[str, Any] | None) -> None:
         """Category hook: sample the episode's task with ``self.np_random``."""

@@ -8,7 +8,7 @@ static ground-like objects use the world's collision bits (see :mod:`wbc_bench.r
 
 from __future__ import annotations
 
-from typing import Mapping, Sequence
+from typing import Callable, Mapping, Sequence
 
 import mujoco
 import numpy as np
@@ -79,11 +79,13 @@ def add_static_box(spec: mujoco.MjSpec, name: str, size: Sequence[float], pos: S
 
 
 def finalize_scene(spec: mujoco.MjSpec, stand_offset: Sequence[float] = (0.0, 0.0, 0.0),
-                   posture: Mapping[str, float] | None = None) -> mujoco.MjModel:
+                   posture: Mapping[str, float] | None = None,
+                   keyframe: Callable[[mujoco.MjModel], np.ndarray] | None = None) -> mujoco.MjModel:
     """Compile the scene and add the ``stand`` keyframe (soles at ``stand_offset``,
-    joint angles ``posture``, default the robot's nominal stand posture)."""
+    joint angles ``posture``, default the robot's nominal stand posture; or the qpos that
+    ``keyframe(model)`` returns for the compiled scene, e.g. a kneeling one)."""
     model = spec.compile()
-    q = stand_qpos(model, stand_offset, posture)
+    q = stand_qpos(model, stand_offset, posture) if keyframe is None else np.asarray(keyframe(model), float)
     ctrl = np.zeros(model.nu)
     spec.add_key(name="stand", qpos=q.tolist(), ctrl=ctrl.tolist())
     return spec.compile()

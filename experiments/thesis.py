@@ -1339,10 +1339,190 @@ def plot_e12(rep: Reproduction, path: str) -> None:
     plt.close(fig)
 
 
+def _kneel_episode(policy: str, policy_kwargs: dict[str, Any], env_kwargs: dict[str, Any], seed: int,
+                   progress: bool) -> dict[str, np.ndarray]:
+    """One Kneel-v0 episode: per step the time, each knee pad's CoP along the shin, and the
+    sagittal (x, z) positions of the knee joints' midpoint, the pelvis, the CoM, the right
+    foot's sole and the right palm."""
+    def record(info, env):
+        d, m = env.data, env.model
+        knee = 0.5 * (d.xpos[m.body("left_shank").id] + d.xpos[m.body("right_shank").id])
+        return {"t": info["time"], "cop": info["knee_cop"].copy(), "knee": knee[[0, 2]].copy(),
+                "hip": info["base_pos"][[0, 2]].copy(), "com": info["com_pos"][[0, 2]].copy(),
+                "foot": d.site_xpos[m.site("right_sole_site").id][[0, 2]].copy(),
+                "hand": d.site_xpos[m.site("right_palm_site").id][[0, 2]].copy()}
+
+    r = _rollout("wbc_bench/Kneel-v0", policy, env_kwargs, seed, progress, record, policy_kwargs,
+                 desc=f"Kneel push {env_kwargs.get('push_impulse', 0)} N s {env_kwargs.get('push_direction', 0)} deg")
+    return {**r.rec, "fell": np.array(r.fell)}
+
+
+def run_e15(impulse: float = 15.0, seed: int = 0, progress: bool = False) -> Reproduction:
+    """E15 (thesis 7.3.2, Fig. 7.9): balancing solely on both knees (Kneel-v0: rectangular
+    3 x 18 cm pads, feet in the air), HMCB with the "confined" hierarchy (Table 7.2), the
+    base estimation anchored on the knees. The thesis pulled and pushed the backpack by
+    hand: here a push forwards and, in a second episode, a pull backwards of ``impulse``
+    on the torso. The thesis: the robot balances; the hip and the CoM move on circles
+    about the knee joints (the contacts fix the shins); the CoP uses the pads' full length.
+    Rows: survival, the knee pads' CoP range after the landing transient (t > 0.5 s), and
+    for the pelvis and the CoM the range of their distance to the knee joints' midpoint
+    (a circle: ~0) against the range of their angle about it."""
+    kw = {"hierarchy": "confined"}
+    r = {d: _kneel_episode("hmcb", kw, {"push_impulse": impulse, "push_direction": d, "episode_seconds": 4.0},
+                           seed, progress) for d in (0.0, 180.0)}
+    cops = np.concatenate([tr["cop"][tr["t"] > 0.5] for tr in r.values()])
+
+    def circle(key):
+        rad, ang = [], []
+        for tr in r.values():
+            v = tr[key] - tr["knee"]
+            rad.append(np.hypot(v[:, 0], v[:, 1]))
+            ang.append(np.degrees(np.arctan2(v[:, 0], v[:, 1])))
+        rad, ang = np.concatenate(rad), np.concatenate(ang)
+        return 100 * float(np.ptp(rad)), float(np.ptp(ang))
+
+    hip_r, hip_a = circle("hip")
+    com_r, com_a = circle("com")
+    rows = [(f"push forwards {impulse:g} N s: survives", "balances", float(not bool(r[0.0]["fell"])), "(1 = yes)"),
+            (f"pull backwards {impulse:g} N s: survives", "balances", float(not bool(r[180.0]["fell"])), "(1 = yes)"),
+            ("knee CoP along the pad: min", "-9 cm (full pad)", 100 * float(cops.min()), "cm"),
+            ("knee CoP along the pad: max", "+9 cm (full pad)", 100 * float(cops.max()), "cm"),
+            ("hip: angle about the knees, range", "(moves)", hip_a, "deg"),
+            ("hip: distance to the knees, range", "~0 (a circle)", hip_r, "cm"),
+            ("CoM: angle about the knees, range", "(moves)", com_a, "deg"),
+            ("CoM: distance to the knees, range", "~0 (a circle)", com_r, "cm")]
+    survived = not any(bool(tr["fell"]) for tr in r.values())
+    return Reproduction("E15", "balancing solely on both knees, pushed and pulled on the back, HMCB (thesis 7.3.2, "
+                        "Fig. 7.9)", rows, survived, {f"{int(d)}|{k}": v for d, tr in r.items() for k, v in tr.items()})
+
+
+def plot_e15(rep: Reproduction, path: str) -> None:
+    """Thesis Fig. 7.9b from an E15 reproduction (PNG): the sagittal paths of the knee, hip,
+    CoM, foot and hand for the push and the pull, and the knee pads' CoP over time."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    tr = rep.trace
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4.5))
+    colors = {"knee": "k", "hip": "tab:blue", "com": "tab:orange", "foot": "tab:green", "hand": "tab:red"}
+    for d, ls in (("0", "-"), ("180", "--")):
+        for key, c in colors.items():
+            p = 100 * tr[f"{d}|{key}"]
+            ax.plot(p[:, 0], p[:, 1], ls, color=c, lw=1.2,
+                    label=f"{key} ({'push' if d == '0' else 'pull'})" if key != "knee" or d == "0" else None)
+        t = tr[f"{d}|t"]
+        bx.plot(t, 100 * tr[f"{d}|cop"][:, 0], ls, color="tab:purple", lw=1, label=f"left pad ({'push' if d == '0' else 'pull'})")
+        bx.plot(t, 100 * tr[f"{d}|cop"][:, 1], ls, color="tab:brown", lw=1, label=f"right pad ({'push' if d == '0' else 'pull'})")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x (cm)")
+    ax.set_ylabel("z (cm)")
+    ax.set_title("sagittal paths (solid: push forwards, dashed: pull backwards)", fontsize=9)
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
+    for v in (-9, 9):
+        bx.axhline(v, color="0.4", ls=":", lw=0.8)
+    bx.set_xlabel("time (s)")
+    bx.set_ylabel("CoP along the pad (cm; pad: +-9)")
+    bx.legend(fontsize=7)
+    bx.grid(alpha=0.3)
+    fig.suptitle(rep.title, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _knee_support_episode(policy: str, policy_kwargs: dict[str, Any], env_kwargs: dict[str, Any], seed: int,
+                          progress: bool) -> dict[str, np.ndarray]:
+    """One KneeSupport-v0 episode: per step the time, the CoM (world), its setpoint, the
+    knee pads' normal forces and the feet's combined CoP (x)."""
+    def record(info, env):
+        return {"t": info["time"], "com": info["com_pos"].copy(), "com_desired": info["com_desired"].copy(),
+                "knee_force": info["knee_force"].copy(), "feet_cop_x": info["feet_cop_x"]}
+
+    r = _rollout("wbc_bench/KneeSupport-v0", policy, env_kwargs, seed, progress, record, policy_kwargs,
+                 desc=f"KneeSupport {'with' if env_kwargs.get('knee_support', True) else 'without'} knees / {policy}")
+    return {**r.rec, "fell": np.array(r.fell), "hull": np.array(r.env.feet_hull_front),
+            "reach_failed": np.array(bool(r.last_info.get("reach_failed", False)))}
+
+
+def run_e13(com_shift: float = 0.20, seed: int = 0, progress: bool = False) -> Reproduction:
+    """E13 (thesis 7.3.2, Fig. 7.6): extending the support polygon with the knees
+    (KneeSupport-v0: the knees as point contacts against rests in front of the shins, the
+    CoM setpoint and the hands moved forwards). HMCB with the "confined" hierarchy (the
+    thesis' controller) and MCB with the knees supporting, and MCB without the rests. The
+    thesis: the CoM reaches 20.5 cm, 7.5 cm beyond the feet's support polygon (13 cm), the
+    knees press 138 / 136 N, the feet's CoP returns to the ankles; without the knees the
+    CoM cannot leave the polygon. Rows: the CoM over the last 0.5 s, its distance beyond
+    the soles' front edge, the knee forces, the feet's CoP; without the rests the outcome."""
+    kw = {"com_shift": com_shift}
+    r = {"HMCB": _knee_support_episode("hmcb", {"hierarchy": "confined"}, kw, seed, progress),
+         "MCB": _knee_support_episode("mcb", {}, kw, seed, progress),
+         "MCB, no rests": _knee_support_episode("mcb", {}, {**kw, "knee_support": False}, seed, progress)}
+    rows = []
+    for name in ("HMCB", "MCB"):
+        k = r[name]
+        end = k["t"] > k["t"][-1] - 0.5
+        com_x = float(k["com"][end, 0].mean())
+        f = k["knee_force"][end].mean(axis=0)
+        rows += [(f"{name}: CoM x at the end", "20.5 cm", 100 * com_x, "cm"),
+                 (f"{name}: CoM beyond the feet's support polygon", "7.5 cm", 100 * (com_x - float(k["hull"])), "cm"),
+                 (f"{name}: knee force, left", "138 N", float(f[0]), "N"),
+                 (f"{name}: knee force, right", "136 N", float(f[1]), "N"),
+                 (f"{name}: feet CoP x at the end", "~0 (at the ankles)", 100 * float(np.nanmean(k["feet_cop_x"][end])),
+                  "cm"),
+                 (f"{name}: survives and reaches", "yes", float(not bool(k["fell"])), "(1 = yes)")]
+    rows.append(("MCB without the knee rests: survives", "(cannot leave the polygon)",
+                 float(not bool(r["MCB, no rests"]["fell"])), "(1 = yes)"))
+    survived = not (bool(r["HMCB"]["fell"]) or bool(r["MCB"]["fell"]))
+    return Reproduction("E13", f"knee support in front: the CoM {100 * com_shift:g} cm forwards, HMCB and MCB "
+                        "(thesis 7.3.2, Fig. 7.6)", rows, survived,
+                        {f"{n}|{key}": v for n, tr in r.items() for key, v in tr.items()})
+
+
+def plot_e13(rep: Reproduction, path: str) -> None:
+    """Thesis Fig. 7.6b from an E13 reproduction (PNG): the CoM (x) and its setpoint, the
+    feet's CoP and the soles' front edge over time (HMCB, MCB, MCB without the rests), and
+    the knee forces."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    tr = rep.trace
+    fig, (ax, bx) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    for n, ls in (("HMCB", "-"), ("MCB", "-."), ("MCB, no rests", "--")):
+        t = tr[f"{n}|t"]
+        ax.plot(t, 100 * tr[f"{n}|com"][:, 0], ls, color="tab:orange", label=f"CoM x ({n})")
+        ax.plot(t, 100 * tr[f"{n}|feet_cop_x"], ls, color="tab:green", lw=0.9, label=f"feet CoP x ({n})")
+    ax.plot(tr["HMCB|t"], 100 * tr["HMCB|com_desired"][:, 0], ":", color="k", lw=0.8, label="CoM setpoint")
+    ax.axhline(100 * float(tr["HMCB|hull"]), color="0.4", lw=0.8, ls="-.", label="soles' front edge")
+    ax.axhline(20.5, color="tab:red", lw=0.8, ls=":", label="thesis: CoM 20.5 cm")
+    ax.set_ylabel("x (cm)")
+    ax.set_ylim(-10, 40)
+    ax.legend(fontsize=7, ncol=2)
+    ax.grid(alpha=0.3)
+    for n, ls in (("HMCB", "-"), ("MCB", "-.")):
+        bx.plot(tr[f"{n}|t"], tr[f"{n}|knee_force"][:, 0], ls, color="tab:blue", label=f"left knee ({n})")
+        bx.plot(tr[f"{n}|t"], tr[f"{n}|knee_force"][:, 1], ls, color="tab:orange", label=f"right knee ({n})")
+    bx.axhline(137, color="tab:red", lw=0.8, ls=":", label="thesis: 136-138 N")
+    bx.set_xlabel("time (s)")
+    bx.set_ylabel("knee force (N)")
+    bx.legend(fontsize=7)
+    bx.grid(alpha=0.3)
+    fig.suptitle(rep.title, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 #: plotters of the experiments with a figure (``scripts/reproduce.py --plot DIR``)
 PLOTS: dict[str, Callable[[Reproduction, str], None]] = {"E7": plot_e7, "E10": plot_e10, "E11": plot_e11,
-                                                         "E12": plot_e12}
+                                                         "E12": plot_e12, "E13": plot_e13,
+                                                         "E15": plot_e15}
 
 EXPERIMENTS: dict[str, Callable[..., Reproduction]] = {"E1": run_e1, "E2": run_e2, "E3": run_e3, "E4": run_e4, "E5": run_e5,
                                                        "E6": run_e6, "E7": run_e7, "E8": run_e8, "E9": run_e9, "E10": run_e10,
-                                                       "E11": run_e11, "E12": run_e12, "E18": run_e18}
+                                                       "E11": run_e11, "E12": run_e12, "E13": run_e13, "E15": run_e15,
+                                                       "E18": run_e18}

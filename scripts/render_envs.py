@@ -1,4 +1,5 @@
-"""Render one PNG per env (the category envs and TablePush, BoxLift, HandSupport, TaskCoupling) into
+"""Render one PNG per env (the category envs and TablePush, BoxLift, HandSupport, TaskCoupling, Kneel,
+KneeSupport) into
 ``docs/img/<EnvName>.png``.
 
 Each env runs its ladder's default level (with the perturbation moved early) under MCB
@@ -44,6 +45,9 @@ SHOTS = {
                     dict(azimuth=-150, elevation=-10, distance=3.2, lookat=(0, -0.2, 0.8))),
     "TaskCoupling": ("task_coupling", {"step_time": 0.1}, 1.5,
                      dict(azimuth=-150, elevation=-10, distance=2.6, lookat=(0.1, 0, 0.8))),
+    "Kneel": ("kneel", {"push_impulse": 0.0}, 0.5, dict(azimuth=-120, elevation=-12, distance=2.8, lookat=(0, 0, 0.6))),
+    "KneeSupport": ("knee_support", {}, 6.0,
+                    dict(azimuth=-90, elevation=-5, distance=2.6, lookat=(0.1, 0, 0.7))),
 }
 
 

@@ -13,11 +13,23 @@ EE = ("left_foot", "right_foot", "left_hand", "right_hand", "left_knee", "right_
 
 
 def test_the_knee_pads_contact_model():
-    spec = gym.make("wbc_bench/Stand-v0").unwrapped.robot_spec
+    """3 x 18 cm rectangles (the long side along the shin), f_min 50 N (thesis 7.3.2), the
+    frame on the pad's face with z into the shin (a support wrench then has f_z > 0) and x
+    up the shin."""
+    env = gym.make("wbc_bench/Stand-v0")
+    u = env.unwrapped
+    env.reset(seed=0)
+    spec, m, d = u.robot_spec, u.model, u.data
     for side in ("left", "right"):
         f = spec.contact(f"{side}_knee")
-        assert f.kind == "rectangular" and f.role == "knee_pad"
+        assert f.kind == "rectangular" and f.role == "knee_pad" and f.f_min == 50.0
         assert f.px[1] - f.px[0] == pytest.approx(0.18) and f.py[1] - f.py[0] == pytest.approx(0.03)
+        s, b = m.site(f.site).id, m.body(f"{side}_shank").id
+        R, Rb = d.site_xmat[s].reshape(3, 3), d.xmat[b].reshape(3, 3)
+        assert R[:, 2] @ Rb[:, 0] == pytest.approx(-1.0)  # into the shin (its front is the shank's +x)
+        assert R[:, 0] @ Rb[:, 2] == pytest.approx(1.0)  # up the shin
+        to_axis = d.xpos[b] - d.site_xpos[s]  # from the pad's face towards the shin's axis
+        assert (to_axis - (to_axis @ Rb[:, 2]) * Rb[:, 2]) @ R[:, 2] == pytest.approx(0.055, abs=1e-9)
 
 
 @pytest.mark.parametrize("policy", ["mcb", "hmcb"])

@@ -39,6 +39,9 @@ PHYSICAL_FALLS: dict[str, tuple[str, dict | None]] = {
         "foam under the soles: its rotational support stiffness (E/h times the soles' area moments, "
         "~40 Nm/rad in pitch, ~120 in roll) is far below the toppling stiffness M g h ~ 700 Nm/rad; "
         "falls at 1.9-2.2 s with any gains (pd_hold at 2.05 s)", None),
+    "wbc_bench/KneeSupport-v0": (
+        "not a fall: a fixed posture does not move its CoM 15 cm forwards, so the last step ends the "
+        "episode as the task's failure (reach_failed)", {"com_shift": 0.0}),
 }
 STAND_IDS = [e for e in sorted(ENVS) if e not in PHYSICAL_FALLS]
 

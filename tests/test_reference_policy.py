@@ -10,16 +10,26 @@ from wbc_bench.controllers.mcb_act import MCBACT
 from wbc_bench.controllers.mcb_pc import MCBPC
 from wbc_bench.controllers.mcb_plus import MCBPlus
 from wbc_bench.controllers.mcb import MCB
+from wbc_bench.controllers.hmcb import HMCB
 
 
 @pytest.mark.parametrize("env_id, cls", [
     ("wbc_bench/CompliantMat-v0", MCBPC), ("wbc_bench/Rocker-v0", MCBPC), ("wbc_bench/TablePush-v0", MCBACT),
     ("wbc_bench/BoxLift-v0", MCBACT), ("wbc_bench/HandSupport-v0", MCBACT), ("wbc_bench/Stairs-v0", MCBPlus),
-    ("wbc_bench/Stand-v0", MCB), ("wbc_bench/Push-v0", MCB), ("wbc_bench/Slope-v0", MCB)])
+    ("wbc_bench/Stand-v0", MCB), ("wbc_bench/Push-v0", MCB), ("wbc_bench/Slope-v0", MCB),
+    ("wbc_bench/TaskCoupling-v0", MCB), ("wbc_bench/Kneel-v0", HMCB),
+    ("wbc_bench/KneeSupport-v0", HMCB)])
 def test_each_category_gets_its_thesis_controller(env_id, cls):
     env = gym.make(env_id)
     pol = make_policy("reference", env)
     assert type(pol.controller) is cls
+
+
+def test_the_reference_takes_the_thesis_settings_of_its_category():
+    """On the knees (E15) HMCB runs the "confined" hierarchy of Table 7.2; a kwarg wins."""
+    env = gym.make("wbc_bench/Kneel-v0")
+    assert make_policy("reference", env).controller.hierarchy == "confined"
+    assert make_policy("reference", env, hierarchy="flat").controller.hierarchy == "flat"
 
 
 def test_the_reference_acts_as_its_controller():

@@ -43,6 +43,12 @@ ENVS["wbc_bench/HandSupport-v0"] = (
 ENVS["wbc_bench/TaskCoupling-v0"] = (
     "wbc_bench.envs.task_coupling:TaskCouplingEnv",
     "hands held forward: CoM step, hand step or unmodelled hand weights (thesis E11, E12: task coupling)")
+ENVS["wbc_bench/Kneel-v0"] = (
+    "wbc_bench.envs.kneel:KneelEnv",
+    "balance solely on both knees (3 x 18 cm pads) on a bench, pushed on the back (thesis E15)")
+ENVS["wbc_bench/KneeSupport-v0"] = (
+    "wbc_bench.envs.knee_support:KneeSupportEnv",
+    "knees (point contacts) against a support in front; CoM and hands shifted forwards (thesis E13)")
 ENVS["wbc_bench/Stairs-v0"] = (
     "wbc_bench.envs.stairs:StairsEnv",
     "quasi-static stair climbing with a hand rail: step-to contact sequence (thesis 9.1.2, E18)")

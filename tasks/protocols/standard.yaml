@@ -70,6 +70,15 @@ entries:
   - ladder: hand_support
     levels: [P15, P20, P25, P30]
     seeds: {start: 0, count: 5}
+  - ladder: task_coupling
+    levels: [W05, W10, W15, W20]
+    seeds: {start: 0, count: 5}
+  - ladder: kneel
+    levels: [J10, J20, J25]
+    seeds: {start: 0, count: 5}
+  - ladder: knee_support
+    levels: [S10, S20, S30]
+    seeds: {start: 0, count: 5}
   - ladder: stairs
     levels: [H05, H10, H15, H20]
     seeds: {start: 0, count: 5}

@@ -255,6 +255,8 @@ def _site(body, name: str, pos, quat=(1, 0, 0, 0), size=0.01):
 
 #: Quaternion (w,x,y,z) of a +90 deg rotation about y: site z = body +x, site x = body -z.
 _RY90 = (np.sqrt(0.5), 0.0, np.sqrt(0.5), 0.0)
+#: A -90 deg rotation about y: site z = body -x, site x = body +z.
+_RYM90 = (np.sqrt(0.5), 0.0, -np.sqrt(0.5), 0.0)
 
 # de Leva (1996) male fractions x 76.4 kg, split into the links of each segment.
 _M = {
@@ -306,11 +308,13 @@ def _add_leg(pelvis, side: str, params: RobotParams, sc: float) -> None:
     _add_joint(shank, jd["knee"], params)
     _set_inertial(shank, _M["shank"], (0, 0, -0.16), _cyl_inertia(_M["shank"], 0.05, SHANK), sc)
     _geom(shank, f"{side}_shank_geom", mujoco.mjtGeom.mjGEOM_CAPSULE, [0.045], fromto=[0, 0, -0.04, 0, 0, -SHANK + 0.06])
-    # knee pad: 0.03 m (y) x 0.18 m (along the shin) on the front of the shank
+    # knee pad: 0.03 m (y) x 0.18 m (along the shin) on the front of the shank, 1 cm proud of
+    # the shank's capsule; the site on its face, z into the shin (the contact frame's
+    # convention: from the surface into the robot), x up the shin towards the knee
     pad_x, pad_z = 0.05, -0.13
     _geom(shank, f"{side}_knee_pad", mujoco.mjtGeom.mjGEOM_BOX, [0.005, KNEE_PAD[0] / 2, KNEE_PAD[1] / 2],
           pos=(pad_x, 0, pad_z), rgba=(0.2, 0.2, 0.2, 1))
-    _site(shank, f"{side}_knee_site", (pad_x + 0.005, 0, pad_z), _RY90)
+    _site(shank, f"{side}_knee_site", (pad_x + 0.005, 0, pad_z), _RYM90)
     ankle = shank.add_body(name=f"{side}_ankle_link", pos=[0, 0, -SHANK])
     _add_joint(ankle, jd["ankle_pitch"], params)
     _set_inertial(ankle, _M["ankle_link"], (0, 0, 0), _box_inertia(_M["ankle_link"], 0.06, 0.06, 0.06), sc)
@@ -539,7 +543,7 @@ def toro_like_spec(params: RobotParams | None = None) -> RobotSpec:
         frames[f"{side}_knee"] = ContactFrame(
             f"{side}_knee", f"{side}_knee_site", f"{side}_shank", "rectangular",
             (-KNEE_PAD[1] / 2, KNEE_PAD[1] / 2), (-KNEE_PAD[0] / 2, KNEE_PAD[0] / 2),
-            f_min=20.0, mu=0.5, geoms=(f"{side}_knee_pad",), role="knee_pad")
+            f_min=50.0, mu=0.5, geoms=(f"{side}_knee_pad",), role="knee_pad")  # f_min: thesis 7.3.2
         frames[f"{side}_hand"] = ContactFrame(
             f"{side}_hand", f"{side}_palm_site", f"{side}_hand", "point", f_min=20.0, mu=0.5,
             geoms=(f"{side}_hand_geom",), role="palm")
