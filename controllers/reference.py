@@ -20,7 +20,7 @@ from __future__ import annotations
 
 from typing import Any
 
-__all__ = ["REFERENCE_CONTROLLERS", "REFERENCE_KWARGS", "ReferencePolicy", "reference_controller_for"]
+__all__ = ["REFERENCE_CONTROLLERS", "REFERENCE_KWARGS", "ReferencePolicy", "reference_controller_for", "reference_kwargs_for"]
 
 #: env class name -> the registered policy that is its thesis controller (default: "mcb")
 REFERENCE_CONTROLLERS: dict[str, str] = {

@@ -2,9 +2,10 @@
 # 0.1 s push forwards on the backpack (the torso 30 cm above the waist) at 1 s; 4 s
 # episodes. Measured with seed 0 (torque mode, estimated base state anchored on the knee
 # pads): MCB and HMCB ("confined" hierarchy, the thesis' E15 controller) survive 20 N s
-# and fall at 25 N s (MCB) / 30 N s (both), forwards or backwards; each knee pad's CoP
-# then spans its full 18 cm (+-9 cm, thesis: "the full range of admissible CoP
-# locations"); pd_hold survives 10 N s and falls at 20 N s.
+# and fall at 25 N s (seeds 0-4 of the standard protocol; forwards or backwards alike,
+# seed 0); each knee pad's CoP then spans its full 18 cm (+-9 cm, thesis: "the full
+# range of admissible CoP locations"); HMCB "CoM over Int" falls from 20 N s; pd_hold
+# survives 10 N s and falls at 20 N s.
 env: wbc_bench/Kneel-v0
 description: >-
   balance solely on both knees (3 x 18 cm pads) on a bench, pushed forwards on the

@@ -50,26 +50,38 @@ def test_the_reference_acts_as_its_controller():
 
 def test_the_committed_reference_results_are_those_of_its_controllers():
     """Every episode of leaderboard/results/reference_standard.json has the PIs of the same
-    episode (category, level, seed) in the committed results of the controller it ran."""
+    episode (category, level, seed) in the committed results of the controller it ran (the
+    categories whose controller runs with other settings than its default, e.g. HMCB
+    "confined" on the knees, have no such file: there the reference's own results stand)."""
     import json
     import math
     from pathlib import Path
 
-    from wbc_bench.controllers.reference import reference_controller_for
+    from wbc_bench.controllers.reference import reference_controller_for, reference_kwargs_for
     from wbc_bench.ladders import load_ladder
 
     res = Path(__file__).resolve().parents[1] / "leaderboard" / "results"
     ref = json.loads((res / "reference_standard.json").read_text())
     runs: dict[str, dict] = {}
     ctl: dict[str, str] = {}
+    own: set[str] = set()
+    checked = 0
     for e in ref["episodes"]:
         c = e["category"]
-        if c not in ctl:
-            ctl[c] = reference_controller_for(gym.make(load_ladder(c).env))
+        if c not in ctl and c not in own:
+            env = gym.make(load_ladder(c).env)
+            if reference_kwargs_for(env):
+                own.add(c)
+            else:
+                ctl[c] = reference_controller_for(env)
+        if c in own:
+            continue
         if ctl[c] not in runs:
             doc = json.loads((res / f"{ctl[c]}_standard.json").read_text())
             runs[ctl[c]] = {(x["category"], x["level"], x["seed"]): x["pis"] for x in doc["episodes"]}
         other = runs[ctl[c]][(c, e["level"], e["seed"])]
         for k, v in e["pis"].items():
             assert v == other[k] or (isinstance(v, float) and math.isnan(v) and math.isnan(other[k])), (c, k)
-    assert set(ctl.values()) == {"mcb", "mcb_plus", "mcb_pc", "mcb_act"} and len(ref["episodes"]) == 290
+        checked += 1
+    assert own == {"kneel", "knee_support"}
+    assert set(ctl.values()) == {"mcb", "mcb_plus", "mcb_pc", "mcb_act"} and checked == len(ref["episodes"]) - 30

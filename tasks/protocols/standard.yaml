@@ -1,7 +1,7 @@
-# The leaderboard protocol: every category of full.yaml (all 14 ladders) at 3-5 levels
+# The leaderboard protocol: every category of full.yaml (all 17 ladders) at 3-5 levels
 # per ladder that bracket the reference controllers' limits, 5 seeds each, the ladders'
-# own episode lengths (4-4.5 s; stand and box lift 10 s, table push 8 s, hand support
-# 13 s, stairs 24.3 s): 290 episodes, 2055 simulated seconds per policy.
+# own episode lengths (4-5 s; stand and box lift 10 s, table push 8 s, knee support
+# 7.5 s, hand support 13 s, stairs 24.3 s): 340 episodes, 2328 simulated seconds per policy.
 # `wbc-bench evaluate --policy mcb --protocol standard --workers 1` took 405 s (6.7 min)
 # on one core of a 2-core x86_64 machine. Add an entry here when a new ladder lands.
 # Per ladder: MCB's falls in seeds 0-4 at each level (that run); pd_hold's first
@@ -22,6 +22,11 @@
 #   hand_support    P15 0/5 | P20 1/5 | P25 5/5 | P30 5/5; pd_hold from P25;
 #                   MCB-ACT P25 1/5, P30 5/5
 #   stairs          H05 0/5 | H10 1/5 | H15 4/5 | H20 5/5; pd_hold stands at every level
+#   task_coupling   W05 0/5 | W10 0/5 | W15 0/5 | W20 5/5; pd_hold from W10; HMCB from W15
+#   kneel           J10 0/5 | J20 0/5 | J25 5/5; pd_hold from J20; reference (HMCB
+#                   "confined") J25 5/5; HMCB "CoM over Int" from J20
+#   knee_support    S10 0/5 | S20 0/5 | S30 5/5 (the reach falls short); pd_hold (holds its
+#                   posture, never reaches) from S10; reference (HMCB "confined") S30 4/5
 # Survival is all a category score counts: table_push does not separate policies that
 # stand (MCB's hand compliance limits its push, pd_hold does not push), and on stairs
 # and hand_support pd_hold, which holds its posture instead of climbing or lifting a
