@@ -41,10 +41,9 @@ Arguments (besides :class:`~wbc_bench.envs.base.EnvConfig`)
     ================ ====== ======= =============================================
 
 The episode lasts ``shift_time + shift_seconds + 3 s`` unless ``episode_seconds`` is given.
-Info adds ``com_desired`` (3,), ``com_error`` (3,: desired - actual CoM), ``reach_failed``,
-``feet_hull_front`` (m: the soles' front edge, world x),
-``knee_force`` (2,: the support's normal force on each knee pad, N) and ``feet_cop_x``
-(the feet's combined CoP, world x).
+Info adds ``com_desired`` (3,), ``com_error`` (3,: desired - actual CoM), ``reach_failed``
+and ``feet_hull_front`` (m: the soles' front edge, world x); a knee's normal force is the
+common ``contact_wrench_local`` f_z of its frame (z along the pad's normal).
 
 Termination: the common fall rule; the knee pads may touch the support
 (``allowed_contacts``: feet and knees). The last step of an episode whose CoM stayed more
@@ -57,7 +56,6 @@ Version history: v0 — initial version.
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -135,8 +133,6 @@ class KneeSupportEnv(MultiContactBalanceEnv):
         use_exact_friction(self.model)
         m = self.model
         self._hand_sites = np.array([m.site(self.robot_spec.contact(h).site).id for h in HANDS])
-        self._knee_idx = np.array([self.contact_frame_names.index(k) for k in KNEES])
-        self._feet_idx = np.array([self.contact_frame_names.index(f) for f in FEET])
         self.feet_hull_front = float(self.stance_origin[0] + SOLE_PX[1])
         self._mocap: list[int] = []
         if self.cfg.knee_support:
@@ -225,16 +221,4 @@ class KneeSupportEnv(MultiContactBalanceEnv):
                                 "reach_failed": failed}
         if failed:
             info["fallen"] = True  # the task failed: the reach was not made
-        if self._full_info:
-            W = self._wrench
-            n = np.empty(2)
-            for k, i in enumerate(self._knee_idx):  # the force along the pad's normal (site z)
-                R = self.data.site_xmat[self.quantities.frame_site[i]].reshape(3, 3)
-                n[k] = R[:, 2] @ W[i, 0:3]
-            info["knee_force"] = n
-            f = W[self._feet_idx]
-            fz = f[:, 2].sum()
-            pos = self.data.site_xpos[self.quantities.frame_site[self._feet_idx]]
-            # combined CoP x of the feet: sum(x_i fz_i - tau_y,i) / sum fz (moments about each site)
-            info["feet_cop_x"] = float((pos[:, 0] @ f[:, 2] - f[:, 4].sum()) / fz) if fz > 5.0 else math.nan
         return info

@@ -31,8 +31,8 @@ Arguments (besides :class:`~wbc_bench.envs.base.EnvConfig`)
     push_height      m      0.30    application point above the waist joint
     ================ ====== ======= =============================================
 
-Info adds ``knee_cop`` (2,: each pad's CoP along the shin, m, + towards the knee) and,
-with a push, the ``push_*`` keys of Push-v0.
+Info adds, with a push, the ``push_*`` keys of Push-v0 (each knee pad's CoP is the common
+``cop`` of its contact frame: x along the shin, + towards the knee).
 
 Termination: the common fall rule: the pelvis below ``fall_height`` or a contact of any
 body but the knee pads with the bench or the floor (``allowed_contacts``: the knees).
@@ -112,7 +112,6 @@ class KneelEnv(MultiContactBalanceEnv):
             self.push = BodyPush(m, "torso", [(c.push_time, c.push_impulse, c.push_direction, c.push_duration)],
                                  "rect", c.push_height, self.dt_physics)
         self._has_substep_hook = self.push is not None
-        self._knee_idx = np.array([self.contact_frame_names.index(k) for k in KNEES])
 
     # ---------------------------------------------------------------- scene
     def _posture_overrides(self) -> dict[str, float]:
@@ -170,20 +169,4 @@ class KneelEnv(MultiContactBalanceEnv):
             self.push.before_substep(self.data)
 
     def _task_info(self) -> dict[str, Any]:
-        info: dict[str, Any] = {}
-        if self._full_info:
-            info["knee_cop"] = self._local_cop_x()
-        if self.push is not None:
-            info.update(self.push.info(self.dt, self.data))
-        return info
-
-    def _local_cop_x(self) -> np.ndarray:
-        """Each knee pad's CoP along the shin (site x, m) from its contact wrench."""
-        out = np.zeros(2)
-        W = self._wrench
-        for k, i in enumerate(self._knee_idx):
-            s = self.quantities.frame_site[i]
-            R = self.data.site_xmat[s].reshape(3, 3)
-            f, tau = R.T @ W[i, 0:3], R.T @ W[i, 3:6]
-            out[k] = -tau[1] / f[2] if f[2] > 5.0 else 0.0
-        return out
+        return self.push.info(self.dt, self.data) if self.push is not None else {}

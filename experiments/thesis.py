@@ -1347,7 +1347,8 @@ def _kneel_episode(policy: str, policy_kwargs: dict[str, Any], env_kwargs: dict[
     def record(info, env):
         d, m = env.data, env.model
         knee = 0.5 * (d.xpos[m.body("left_shank").id] + d.xpos[m.body("right_shank").id])
-        return {"t": info["time"], "cop": info["knee_cop"].copy(), "knee": knee[[0, 2]].copy(),
+        pads = [env.contact_frame_names.index(k) for k in ("left_knee", "right_knee")]
+        return {"t": info["time"], "cop": info["cop"][pads, 0].copy(), "knee": knee[[0, 2]].copy(),
                 "hip": info["base_pos"][[0, 2]].copy(), "com": info["com_pos"][[0, 2]].copy(),
                 "foot": d.site_xpos[m.site("right_sole_site").id][[0, 2]].copy(),
                 "hand": d.site_xpos[m.site("right_palm_site").id][[0, 2]].copy()}
@@ -1438,8 +1439,9 @@ def _knee_support_episode(policy: str, policy_kwargs: dict[str, Any], env_kwargs
     """One KneeSupport-v0 episode: per step the time, the CoM (world), its setpoint, the
     knee pads' normal forces and the feet's combined CoP (x)."""
     def record(info, env):
+        knees = [env.contact_frame_names.index(k) for k in ("left_knee", "right_knee")]
         return {"t": info["time"], "com": info["com_pos"].copy(), "com_desired": info["com_desired"].copy(),
-                "knee_force": info["knee_force"].copy(), "feet_cop_x": info["feet_cop_x"]}
+                "knee_force": info["contact_wrench_local"][knees, 2].copy(), "feet_cop_x": _feet_cop(info, env, 0)}
 
     r = _rollout("wbc_bench/KneeSupport-v0", policy, env_kwargs, seed, progress, record, policy_kwargs,
                  desc=f"KneeSupport {'with' if env_kwargs.get('knee_support', True) else 'without'} knees / {policy}")

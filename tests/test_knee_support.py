@@ -54,7 +54,7 @@ def test_e13_the_knees_carry_the_com_beyond_the_feet():
     """E13 (Fig. 7.6): with the knees supporting, the CoM of HMCB ("confined", the thesis'
     controller) and of MCB ends 8.6-8.7 cm beyond the soles' front edge (thesis 7.5 cm), the
     knees press 82-94 N (thesis 136-138 N: within x2); without the rests MCB falls (seed 0).
-    The feet's CoP stays at the toes (HMCB 13.3 cm, MCB 12.0 cm), where the thesis' returned
+    The feet's CoP stays at the toes (HMCB 13.3 cm, MCB 11.9 cm), where the thesis' returned
     to the ankles."""
     rep = run_e13()
     v = {q: m for q, _, m, _ in rep.rows}
