@@ -120,18 +120,6 @@ class KneelEnv(MultiContactBalanceEnv):
     def _robot_spec_overrides(self, spec: RobotSpec) -> dict[str, Any]:
         return {"default_support": KNEES, "end_effectors": KNEES + ("left_foot", "right_foot", "left_hand", "right_hand")}
 
-    def _knee_sites_at_origin(self) -> tuple[np.ndarray, np.ndarray]:
-        """The knee sites' positions (2, 3) with the pelvis at the origin, and the
-        kneeling posture's qpos (robot only)."""
-        from wbc_bench.robots.toro_like import build_robot_spec
-
-        rm = build_robot_spec(self.robot_params).compile()
-        rd = mujoco.MjData(rm)
-        rd.qpos[:] = stand_qpos(rm, posture=self.robot_spec.nominal_posture)
-        rd.qpos[0:3] = 0.0
-        mujoco.mj_kinematics(rm, rd)
-        return np.stack([rd.site_xpos[rm.site(f"{k}_site").id] for k in KNEES]), rd.qpos.copy()
-
     def _add_scene_objects(self, spec: mujoco.MjSpec) -> None:
         """The bench: its top at ``bench_height`` under the pads (the pads' midpoint at x =
         y = 0), from 30 cm in front of it to 15 cm behind (the pads span +-9 cm; the feet
@@ -143,15 +131,16 @@ class KneelEnv(MultiContactBalanceEnv):
                        friction=c.bench_friction, rgba=(0.55, 0.5, 0.45, 1))
 
     def _keyframe_qpos(self, model: mujoco.MjModel) -> np.ndarray:
-        """Kneeling: the pads' midpoint on the bench top at (0, 0, bench_height)."""
-        sites, q_rob = self._knee_sites_at_origin()
-        q = model.qpos0.copy()
+        """Kneeling: the posture with the pelvis upright, moved so that the pads' midpoint
+        lies on the bench top at (0, 0, bench_height)."""
+        q = stand_qpos(model, posture=self.robot_spec.nominal_posture)
         r = model.jnt_qposadr[model.joint("root").id]
-        for jn, val in self.robot_spec.nominal_posture.items():
-            q[model.jnt_qposadr[model.joint(jn).id]] = val
-        mid = sites.mean(axis=0)
+        d = mujoco.MjData(model)
+        d.qpos[:] = q
+        d.qpos[r:r + 3] = 0.0
+        mujoco.mj_kinematics(model, d)
+        mid = np.mean([d.site_xpos[model.site(self.robot_spec.contact(k).site).id] for k in KNEES], axis=0)
         q[r:r + 3] = np.array([0.0, 0.0, self.cfg.bench_height]) - mid
-        q[r + 3:r + 7] = [1.0, 0.0, 0.0, 0.0]
         return q
 
     @property
