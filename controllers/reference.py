@@ -4,16 +4,16 @@ The suite's reference policies are MCB (6.1) and its variants, each designed for
 of tasks; ``reference`` runs, in each env, the one the thesis uses there (its experiments,
 ``../shared/REPRODUCTION.md``):
 
-=====================================  ==========  ==========================================
-env                                    controller  thesis
-=====================================  ==========  ==========================================
-CompliantMat-v0, Rocker-v0             MCB-PC      6.4: movable and deformable ground (E5, E6)
-TablePush-v0, BoxLift-v0               MCB-ACT     6.5: high-force interaction, bearing weight (E8, E9)
-HandSupport-v0                         MCB-ACT     6.5.2: the CoM shift before a support is released (E10)
-Stairs-v0, CoMTracking-v0              MCB+        6.3 / 9.1.2: tracked trajectories, stair climbing (E4, E18)
-Kneel-v0, KneeSupport-v0               HMCB        7.3: confined spaces, the "confined" hierarchy (E13, E15)
-every other env                        MCB         6.1
-=====================================  ==========  ==========================================
+======================================  ==========  ==========================================
+env                                     controller  thesis
+======================================  ==========  ==========================================
+CompliantMat-v0, Rocker-v0              MCB-PC      6.4: movable and deformable ground (E5, E6)
+TablePush-v0, BoxLift-v0                MCB-ACT     6.5: high-force interaction, bearing weight (E8, E9)
+HandSupport-v0                          MCB-ACT     6.5.2: the CoM shift before a support is released (E10)
+Stairs-v0, CoMTracking-v0               MCB+        6.3 / 9.1.2: tracked trajectories, stair climbing (E4, E18)
+Kneel-v0, KneeSupport-v0, KneeRest-v0   HMCB        7.3: confined spaces, the "confined" hierarchy (E13-E15)
+every other env                         MCB         6.1
+======================================  ==========  ==========================================
 """
 
 from __future__ import annotations
@@ -27,11 +27,12 @@ REFERENCE_CONTROLLERS: dict[str, str] = {
     "CompliantMatEnv": "mcb_pc", "RockerEnv": "mcb_pc",
     "TablePushEnv": "mcb_act", "BoxLiftEnv": "mcb_act", "HandSupportEnv": "mcb_act",
     "StairsEnv": "mcb_plus", "CoMTrackingEnv": "mcb_plus",
-    "KneelEnv": "hmcb", "KneeSupportEnv": "hmcb",
+    "KneelEnv": "hmcb", "KneeSupportEnv": "hmcb", "KneeRestEnv": "hmcb",
 }
 #: env class name -> the keyword arguments its thesis controller runs with there
 REFERENCE_KWARGS: dict[str, dict[str, Any]] = {"KneelEnv": {"hierarchy": "confined"},
-                                               "KneeSupportEnv": {"hierarchy": "confined"}}
+                                               "KneeSupportEnv": {"hierarchy": "confined"},
+                                               "KneeRestEnv": {"hierarchy": "confined"}}
 
 
 def reference_controller_for(env: Any) -> str:

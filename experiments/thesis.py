@@ -1519,12 +1519,115 @@ def plot_e13(rep: Reproduction, path: str) -> None:
     plt.close(fig)
 
 
+def _knee_rest_episode(policy: str, policy_kwargs: dict[str, Any], env_kwargs: dict[str, Any], seed: int,
+                       progress: bool) -> dict[str, np.ndarray]:
+    """One KneeRest-v0 episode: per step the time, the phase, the normal forces of the
+    wall on the right palm, of the rest on the right knee and of the floor on the left
+    sole (N), the knee frame's measured f_z (the wrench of every contact on the shank, in
+    the pad's frame) and the CoM (world)."""
+    def record(info, env):
+        hand, knee = (env.contact_frame_names.index(n) for n in ("right_hand", "right_knee"))
+        return {"t": info["time"], "phase": info["phase"], "hand": float(info["contact_wrench_local"][hand, 2]),
+                "knee": info["knee_force"], "knee_frame": float(info["contact_wrench_local"][knee, 2]),
+                "foot": info["left_foot_force"], "com": info["com_pos"].copy()}
+
+    import mujoco
+
+    r = _rollout("wbc_bench/KneeRest-v0", policy, env_kwargs, seed, progress, record, policy_kwargs,
+                 desc=f"KneeRest / {policy}")
+    c = r.env.cfg
+    times = {"switch": c.switch_time, "release": c.release_time, "lift": c.lift_time, "knee": c.knee_time,
+             "hand_release": c.hand_release_time, "end": c.episode_seconds}
+    return {**r.rec, "fell": np.array(r.fell), "knee_failed": np.array(bool(r.last_info.get("knee_failed", False))),
+            "weight": np.array(mujoco.mj_getTotalmass(r.env.model) * 9.81), **{f"time_{k}": np.array(v) for k, v in times.items()}}
+
+
+def run_e14(seed: int = 0, progress: bool = False) -> Reproduction:
+    """E14 (thesis 7.3.2, Fig. 7.8): the contact sequence feet -> right hand on the wall ->
+    lift the right foot -> right knee (a point contact) on a rest -> release the hand
+    (KneeRest-v0), with HMCB ("confined", the thesis' controller) and MCB. The thesis:
+    the left foot's load rises from 474 N to 810 N (the robot's weight) when the right foot
+    lifts, the hand pushes 25-50 N; with the knee on the rest the knee carries 120 N, the
+    foot 705 N and the hand returns to its f_min of 20 N; then the robot balances on the
+    foot and the knee. Rows (means over 0.5 s windows): before the foot's release, at the
+    end of the swing (before the knee touches), 0.5 s before the hand's release, the last
+    0.5 s; and the outcome."""
+    r = {"HMCB": _knee_rest_episode("hmcb", {"hierarchy": "confined"}, {}, seed, progress),
+         "MCB": _knee_rest_episode("mcb", {}, {}, seed, progress)}
+    rows = []
+    for name, k in r.items():
+        t = k["t"]
+
+        def mean(key: str, t1: float) -> float:
+            w = (t > t1 - 0.5) & (t <= t1)
+            return float(np.mean(k[key][w])) if w.any() else float("nan")
+
+        t_rel, t_lift, t_knee = float(k["time_release"]), float(k["time_lift"]), float(k["time_knee"])
+        t_hand, t_end = float(k["time_hand_release"]), float(t[-1])
+        t_swing = t_knee - 1.0  # the pad still above the rest (the placing ends 0.3 s before t_knee)
+        rows += [(f"{name}: left foot f_z, both feet (before the release)", "474 N", mean("foot", t_rel), "N"),
+                 (f"{name}: left foot f_z, right foot lifted", "810 N (= weight)", mean("foot", t_swing), "N"),
+                 (f"{name}: robot's weight", "810 N", float(k["weight"]), "N"),
+                 (f"{name}: hand force, right foot lifted", "25-50 N", mean("hand", t_swing), "N"),
+                 (f"{name}: knee force, with the hand", "120 N", mean("knee", t_hand), "N"),
+                 (f"{name}: left foot f_z, with the knee", "705 N", mean("foot", t_hand), "N"),
+                 (f"{name}: hand force, with the knee", "20 N (f_min)", mean("hand", t_hand), "N"),
+                 (f"{name}: knee force, hand released", "(balances)", mean("knee", t_end), "N"),
+                 (f"{name}: left foot f_z, hand released", "(balances)", mean("foot", t_end), "N"),
+                 (f"{name}: survives on foot + knee", "yes", float(not bool(k["fell"])), "(1 = yes)")]
+        del t_lift
+    survived = not any(bool(k["fell"]) for k in r.values())
+    return Reproduction("E14", "feet -> right hand -> lift the right foot -> right knee on a rest -> release the hand, "
+                        "HMCB and MCB (thesis 7.3.2, Fig. 7.8)", rows, survived,
+                        {f"{n}|{key}": v for n, tr in r.items() for key, v in tr.items()})
+
+
+def plot_e14(rep: Reproduction, path: str) -> None:
+    """Thesis Fig. 7.8b from an E14 reproduction (PNG): the normal forces at the right
+    hand, the right knee and the left foot over time (HMCB solid, MCB dash-dotted), the
+    contact switches marked."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    tr = rep.trace
+    fig, (ax, bx) = plt.subplots(2, 1, figsize=(8, 6), sharex=True, gridspec_kw={"height_ratios": [2, 1]})
+    for n, ls in (("HMCB", "-"), ("MCB", "-.")):
+        t = tr[f"{n}|t"]
+        ax.plot(t, tr[f"{n}|foot"], ls, color="tab:blue", label=f"left foot f_z ({n})")
+        ax.plot(t, tr[f"{n}|knee"], ls, color="tab:orange", label=f"right knee f_z ({n})")
+        bx.plot(t, tr[f"{n}|hand"], ls, color="tab:green", label=f"right hand f ({n})")
+    for v, lab in ((474, "thesis 474 N"), (810, "thesis 810 N"), (705, "thesis 705 N"), (120, "thesis 120 N")):
+        ax.axhline(v, color="tab:red", lw=0.6, ls=":")
+        ax.text(0.1, v + 8, lab, fontsize=6, color="tab:red")
+    bx.axhline(20, color="tab:red", lw=0.6, ls=":", label="thesis: f_min 20 N")
+    for key, lab in (("switch", "hand -> support"), ("release", "foot -> interaction"), ("lift", "swing"),
+                     ("knee", "knee -> support"), ("hand_release", "hand released")):
+        tt = float(tr[f"HMCB|time_{key}"])
+        for x in (ax, bx):
+            x.axvline(tt, color="0.5", lw=0.6, ls="--")
+        ax.text(tt + 0.05, 860, lab, fontsize=6, rotation=90, va="top")
+    ax.set_ylabel("normal force (N)")
+    ax.set_ylim(-20, 880)
+    ax.legend(fontsize=7, loc="center right")
+    ax.grid(alpha=0.3)
+    bx.set_ylabel("hand force (N)")
+    bx.set_xlabel("time (s)")
+    bx.legend(fontsize=7)
+    bx.grid(alpha=0.3)
+    fig.suptitle(rep.title, fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 #: plotters of the experiments with a figure (``scripts/reproduce.py --plot DIR``)
 PLOTS: dict[str, Callable[[Reproduction, str], None]] = {"E7": plot_e7, "E10": plot_e10, "E11": plot_e11,
                                                          "E12": plot_e12, "E13": plot_e13,
-                                                         "E15": plot_e15}
+                                                         "E14": plot_e14, "E15": plot_e15}
 
 EXPERIMENTS: dict[str, Callable[..., Reproduction]] = {"E1": run_e1, "E2": run_e2, "E3": run_e3, "E4": run_e4, "E5": run_e5,
                                                        "E6": run_e6, "E7": run_e7, "E8": run_e8, "E9": run_e9, "E10": run_e10,
-                                                       "E11": run_e11, "E12": run_e12, "E13": run_e13, "E15": run_e15,
+                                                       "E11": run_e11, "E12": run_e12, "E13": run_e13, "E14": run_e14, "E15": run_e15,
                                                        "E18": run_e18}

@@ -18,7 +18,7 @@ from wbc_bench.controllers.hmcb import HMCB
     ("wbc_bench/BoxLift-v0", MCBACT), ("wbc_bench/HandSupport-v0", MCBACT), ("wbc_bench/Stairs-v0", MCBPlus),
     ("wbc_bench/Stand-v0", MCB), ("wbc_bench/Push-v0", MCB), ("wbc_bench/Slope-v0", MCB),
     ("wbc_bench/TaskCoupling-v0", MCB), ("wbc_bench/Kneel-v0", HMCB),
-    ("wbc_bench/KneeSupport-v0", HMCB)])
+    ("wbc_bench/KneeSupport-v0", HMCB), ("wbc_bench/KneeRest-v0", HMCB)])
 def test_each_category_gets_its_thesis_controller(env_id, cls):
     env = gym.make(env_id)
     pol = make_policy("reference", env)
@@ -83,5 +83,5 @@ def test_the_committed_reference_results_are_those_of_its_controllers():
         for k, v in e["pis"].items():
             assert v == other[k] or (isinstance(v, float) and math.isnan(v) and math.isnan(other[k])), (c, k)
         checked += 1
-    assert own == {"kneel", "knee_support"}
-    assert set(ctl.values()) == {"mcb", "mcb_plus", "mcb_pc", "mcb_act"} and checked == len(ref["episodes"]) - 30
+    assert own == {"kneel", "knee_support", "knee_rest"}
+    assert set(ctl.values()) == {"mcb", "mcb_plus", "mcb_pc", "mcb_act"} and checked == len(ref["episodes"]) - 45

@@ -49,6 +49,9 @@ ENVS["wbc_bench/Kneel-v0"] = (
 ENVS["wbc_bench/KneeSupport-v0"] = (
     "wbc_bench.envs.knee_support:KneeSupportEnv",
     "knees (point contacts) against a support in front; CoM and hands shifted forwards (thesis E13)")
+ENVS["wbc_bench/KneeRest-v0"] = (
+    "wbc_bench.envs.knee_rest:KneeRestEnv",
+    "contact sequence: right hand on a wall, lift the right foot, right knee on a rest, release the hand (thesis E14)")
 ENVS["wbc_bench/Stairs-v0"] = (
     "wbc_bench.envs.stairs:StairsEnv",
     "quasi-static stair climbing with a hand rail: step-to contact sequence (thesis 9.1.2, E18)")

@@ -1,7 +1,8 @@
-# The publication protocol: every level of every ladder (all 17 categories; stand: its
+# The publication protocol: every level of every ladder (all 18 categories; stand: its
 # nominal and noisy levels, its model-error levels are in standard.yaml), 10 seeds,
-# the ladders' own episode lengths: 980 episodes, 6231 simulated seconds per policy
-# (~1.8 h of MCB compute per core; the interaction and stairs ladders are the long ones).
+# the ladders' own episode lengths: 1050 episodes, 7092 simulated seconds per policy
+# (~2 h of MCB compute per core; the interaction, knee-rest and stairs ladders are the
+# long ones).
 # Add an entry here when a new ladder (tasks/<category>.yaml) lands.
 name: full
 description: publication protocol - every level of every ladder, 10 seeds, full-length episodes
@@ -54,6 +55,9 @@ entries:
     levels: all
     seeds: {start: 0, count: 10}
   - ladder: knee_support
+    levels: all
+    seeds: {start: 0, count: 10}
+  - ladder: knee_rest
     levels: all
     seeds: {start: 0, count: 10}
   - ladder: stairs

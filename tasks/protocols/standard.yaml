@@ -1,7 +1,8 @@
-# The leaderboard protocol: every category of full.yaml (all 17 ladders) at 3-5 levels
+# The leaderboard protocol: every category of full.yaml (all 18 ladders) at 3-5 levels
 # per ladder that bracket the reference controllers' limits, 5 seeds each, the ladders'
 # own episode lengths (4-5 s; stand and box lift 10 s, table push 8 s, knee support
-# 7.5 s, hand support 13 s, stairs 24.3 s): 340 episodes, 2328 simulated seconds per policy.
+# 7.5 s, knee rest 12.3 s, hand support 13 s, stairs 24.3 s): 355 episodes, 2512
+# simulated seconds per policy.
 # `wbc-bench evaluate --policy mcb --protocol standard --workers 1` took 405 s (6.7 min)
 # on one core of a 2-core x86_64 machine. Add an entry here when a new ladder lands.
 # Per ladder: MCB's falls in seeds 0-4 at each level (that run); pd_hold's first
@@ -27,6 +28,8 @@
 #                   "confined") J25 5/5; HMCB "CoM over Int" from J20
 #   knee_support    S10 0/5 | S20 0/5 | S30 5/5 (the reach falls short); pd_hold (holds its
 #                   posture, never reaches) from S10; reference (HMCB "confined") S30 4/5
+#   knee_rest       K10 | K20 | K30 (seeds 0-1: MCB and HMCB survive K20, fall at K30);
+#                   pd_hold (never puts the knee on the rest) fails every level
 # Survival is all a category score counts: table_push does not separate policies that
 # stand (MCB's hand compliance limits its push, pd_hold does not push), and on stairs
 # and hand_support pd_hold, which holds its posture instead of climbing or lifting a
@@ -83,6 +86,9 @@ entries:
     seeds: {start: 0, count: 5}
   - ladder: knee_support
     levels: [S10, S20, S30]
+    seeds: {start: 0, count: 5}
+  - ladder: knee_rest
+    levels: [K10, K20, K30]
     seeds: {start: 0, count: 5}
   - ladder: stairs
     levels: [H05, H10, H15, H20]
