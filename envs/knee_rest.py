@@ -30,9 +30,10 @@ plan, ``TaskTrajectory.support``; a controller fades each switch in, 6.7.3):
 5. ``place_time``: it lowers the pad onto the shelf, to ``press_depth`` below its top, in
    ``place_seconds`` (phase IV);
 6. ``knee_time``: the right knee becomes a support;
-7. ``hand_release_time``: the right hand becomes an interaction task and retreats
-   ``hand_retreat`` from the wall in 0.5 s (phase V): balance on the left foot and the
-   right knee until the end (``balance_seconds``).
+7. ``hand_release_time``: the right hand becomes an interaction task (phase V); once the
+   controllers' default fader (6.7.3: 1.5 s) has released it, its setpoint retreats
+   ``hand_retreat`` from the wall in 0.5 s: balance on the left foot and the right knee
+   until the end (``balance_seconds`` after the retreat).
 
 The right foot's and the right knee's setpoints (both interaction tasks until the knee
 supports; afterwards the foot holds the pose it was planned to have on the rest) are the
@@ -74,19 +75,21 @@ Arguments (besides :class:`~wbc_bench.envs.thesis_scenes.HandWallConfig`)
     push_direction     deg    180.0   its direction (0 = forward, 90 = left)
     push_time          s      None    default: 1 s after the hand's retreat
     push_duration      s      0.1     duration of the (rectangular) push
-    knee_min_force     N      25.0    the knee's normal force over the last 0.5 s
-                                      below this is a failure (the knee did not
-                                      take the rest)
+    knee_min_contact   -      0.5     the pad touching the rest in less than this
+                                      fraction of the last 0.5 s is a failure (the
+                                      knee did not take the rest); 0: no check
     ================== ====== ======= =============================================
 
-Info adds ``phase`` (0-7 as above), ``right_foot_height`` (m), ``hand_force`` (3,: the
-wall's force on the palm, world), ``knee_force`` (N: the right knee pad's normal force,
-its frame's ``contact_wrench_local`` f_z), ``left_foot_force`` (N: the left sole's f_z),
-``knee_failed``; with a push the ``push_*`` keys of Push-v0.
+Info adds ``phase`` (0-7 as above), ``right_foot_height`` (m) and ``knee_contact`` (the
+right knee pad touches the rest now), ``knee_failed``; with ``info_level="full"`` also
+``hand_force`` (3,: the wall's force on the palm, world), ``knee_force`` (N: the right
+knee frame's measured normal force, ``contact_wrench_local`` f_z: z along the pad's
+normal) and ``left_foot_force`` (N: the left sole's f_z); with a push the ``push_*`` keys
+of Push-v0.
 
 Termination: the common fall rule with the feet, the right hand and the right knee
-allowed contacts (the shelf is ground for it); the last step of an episode whose knee
-carried less than ``knee_min_force`` on average over its last 0.5 s ends as a failure
+allowed contacts (the shelf is ground for it); the last step of an episode whose knee pad
+touched the rest in less than ``knee_min_contact`` of its last 0.5 s ends as a failure
 (``fallen`` and ``knee_failed`` set).
 
 Version history: v0 — initial version.
@@ -124,6 +127,11 @@ SHELF_OFFSET = (0.04, SHELF_HALF[1] - 0.055)
 #: the least distance (m) of the shelf from the robot in the stand and hover postures
 CLEARANCE = 0.01
 N_PHASES = 8
+#: the controllers' default contact fader (6.7.3: 3 x 0.5 s): the hand's setpoint retreats
+#: once it is released
+RELEASE_FADER_SECONDS = 1.5
+#: duration of the palm's retreat from the wall (s)
+RETREAT_SECONDS = 0.5
 
 
 def knee_rest_posture(hip_roll: float, lean: float) -> dict[str, float]:
@@ -154,7 +162,7 @@ class KneeRestConfig(HandSupportConfig):
     hand_retreat: float = 0.05
     balance_seconds: float = 3.0
     rest_friction: float = 0.8
-    knee_min_force: float = 25.0
+    knee_min_contact: float = 0.5
 
     # the phases' start times (s), from the durations
     @property
@@ -173,14 +181,19 @@ class KneeRestConfig(HandSupportConfig):
     def hand_release_time(self) -> float:
         return self.knee_time + self.hand_delay
 
+    @property
+    def retreat_time(self) -> float:
+        """The palm's setpoint leaves the wall (the default fader's 1.5 s after the release)."""
+        return self.hand_release_time + RELEASE_FADER_SECONDS
+
     def _default_episode_seconds(self) -> float:
-        return self.hand_release_time + 0.5 + self.balance_seconds
+        return self.retreat_time + RETREAT_SECONDS + self.balance_seconds
 
     def __post_init__(self) -> None:
         if self.support != "wall":
             raise ValueError(f"support={self.support!r}: KneeRest-v0's hand support is the wall")
         if self.push_time is None:
-            self.push_time = self.hand_release_time + 1.5
+            self.push_time = self.retreat_time + RETREAT_SECONDS + 1.0
         super().__post_init__()
         check_range("hip_roll", self.hip_roll, -0.6, -0.2, "rad")
         check_range("lean", self.lean, 0.1, 0.6, "rad")
@@ -192,7 +205,7 @@ class KneeRestConfig(HandSupportConfig):
             check_range(name, getattr(self, name), 0.0, 60.0, "s")
         check_range("hand_retreat", self.hand_retreat, 0.0, 0.2, "m")
         check_range("rest_friction", self.rest_friction, 0.01, 5.0)
-        check_range("knee_min_force", self.knee_min_force, 0.0, 1000.0, "N")
+        check_range("knee_min_contact", self.knee_min_contact, 0.0, 1.0)
 
 
 def _min_jerk_pose(t: float, t0: float, T: float, A: tuple[np.ndarray, np.ndarray],
@@ -228,7 +241,6 @@ class KneeRestEnv(HandSupportEnv):
         self._hand_off = np.zeros(3)
         self._rest_geom = m.geom("knee_rest").id
         self._pad_geom = m.geom(self.robot_spec.contact("right_knee").geoms[0]).id
-        self._cf = np.zeros(6)
         if c.push_impulse > 0.0:  # the parent's push, with this env's default time
             self.push = BodyPush(m, "pelvis", [(c.push_time, c.push_impulse, c.push_direction, c.push_duration)],
                                  "rect", 0.0, self.dt_physics)
@@ -349,11 +361,13 @@ class KneeRestEnv(HandSupportEnv):
             tr.ee["right_knee"] = FrameTrajectory(pos=P["reset"]["right_knee"][0].copy(),
                                                   rot=P["reset"]["right_knee"][1].copy())
         if ph >= 7:
-            s, ds, dds = min_jerk((t - c.hand_release_time) / 0.5)
+            T = RETREAT_SECONDS
+            s, ds, dds = min_jerk((t - c.retreat_time) / T)
             off = self._hand_off
             tr.ee["right_hand"] = FrameTrajectory(pos=self._touch + s * off, rot=self._handR0.copy(),
-                                                  vel=np.r_[off * ds / 0.5, 0, 0, 0],
-                                                  acc=np.r_[off * dds / 0.25, 0, 0, 0])
+                                                  vel=np.r_[off * ds / T, 0, 0, 0], acc=np.r_[off * dds / T ** 2, 0, 0, 0])
+            if "right_hand" in tr.F_def:  # the touch's press ends with the retreat
+                tr.F_def["right_hand"] = (1.0 - s) * tr.F_def["right_hand"]
         return tr
 
     def _on_reset(self, options: dict[str, Any] | None) -> None:
@@ -365,31 +379,25 @@ class KneeRestEnv(HandSupportEnv):
         self._knee_n = 0
 
     # ---------------------------------------------------------------- info
-    def _knee_normal_force(self) -> float:
-        """The shelf's normal force on the right knee pad (N): the sum over their contacts
-        (mj_contactForce, in every info level)."""
-        m, d = self.model, self.data
-        total = 0.0
-        f = self._cf
-        for i in range(d.ncon):
-            g1, g2 = d.contact.geom[i]
-            if (g1 == self._rest_geom and g2 == self._pad_geom) or (g2 == self._rest_geom and g1 == self._pad_geom):
-                mujoco.mj_contactForce(m, d, i, f)
-                total += float(f[0])
-        return total
+    def _knee_touches(self) -> bool:
+        """Whether the right knee pad touches the rest (MuJoCo's contacts at the step's end)."""
+        d = self.data
+        pair = {self._rest_geom, self._pad_geom}
+        return any({int(g[0]), int(g[1])} == pair for g in d.contact.geom[:d.ncon])
 
     def _task_info(self) -> dict[str, Any]:
         info = super()._task_info()
         d, c = self.data, self.cfg
         info["phase"] = self.phase(d.time)
-        fk = self._knee_normal_force()
-        info["knee_force"] = fk
+        touch = self._knee_touches()
+        info["knee_contact"] = touch
         if self._full_info:
-            info["left_foot_force"] = float(self._wrench_local_fz(self._lf_idx))
+            info["knee_force"] = self._wrench_local_fz(self._knee_idx)
+            info["left_foot_force"] = self._wrench_local_fz(self._lf_idx)
         h = self._knee_hist
-        h[self._knee_n % h.size] = fk
+        h[self._knee_n % h.size] = touch
         self._knee_n += 1
-        failed = bool(self._steps >= self.max_steps and float(h.mean()) < c.knee_min_force)
+        failed = bool(self._steps >= self.max_steps and float(h.mean()) < c.knee_min_contact)
         info["knee_failed"] = failed
         if failed:
             info["fallen"] = True  # the knee did not take the rest: the task failed

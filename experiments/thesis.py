@@ -1523,13 +1523,13 @@ def _knee_rest_episode(policy: str, policy_kwargs: dict[str, Any], env_kwargs: d
                        progress: bool) -> dict[str, np.ndarray]:
     """One KneeRest-v0 episode: per step the time, the phase, the normal forces of the
     wall on the right palm, of the rest on the right knee and of the floor on the left
-    sole (N), the knee frame's measured f_z (the wrench of every contact on the shank, in
-    the pad's frame) and the CoM (world)."""
+    sole (N: the frames' measured f_z), whether the knee pad touches the rest, and the
+    CoM (world)."""
     def record(info, env):
-        hand, knee = (env.contact_frame_names.index(n) for n in ("right_hand", "right_knee"))
+        hand = env.contact_frame_names.index("right_hand")
         return {"t": info["time"], "phase": info["phase"], "hand": float(info["contact_wrench_local"][hand, 2]),
-                "knee": info["knee_force"], "knee_frame": float(info["contact_wrench_local"][knee, 2]),
-                "foot": info["left_foot_force"], "com": info["com_pos"].copy()}
+                "knee": info["knee_force"], "knee_contact": info["knee_contact"], "foot": info["left_foot_force"],
+                "com": info["com_pos"].copy()}
 
     import mujoco
 

@@ -50,7 +50,7 @@ def test_the_contact_plan_follows_the_phases(env):
     c = u.cfg
     times = [c.switch_time, c.release_time, c.lift_time, c.abduct_time, c.place_time, c.knee_time,
              c.hand_release_time]
-    assert times == sorted(times) and c.episode_seconds == pytest.approx(c.hand_release_time + 0.5 + 3.0)
+    assert times == sorted(times) and c.episode_seconds == pytest.approx(c.hand_release_time + 1.5 + 0.5 + 3.0)
     want = {0: (False, True, False), 1: (True, True, False), 2: (True, False, False), 5: (True, False, False),
             6: (True, False, True), 7: (False, False, True)}  # (hand, right foot, knee) support
     for ph, (hand, foot, knee) in want.items():
@@ -65,8 +65,11 @@ def test_the_contact_plan_follows_the_phases(env):
     end = u.trajectory(c.knee_time - 0.1).ee["right_foot"]
     assert np.allclose(end.pos, u._plan["press"]["right_foot"][0]) and np.allclose(end.vel, 0.0)
     assert "right_knee" not in u.trajectory(c.knee_time + 0.1).ee  # a support: no interaction setpoint
+    # the palm's setpoint leaves the wall once the default fader has released the hand
+    assert np.allclose(u.trajectory(c.retreat_time).ee["right_hand"].pos, u._touch)
     off = u.trajectory(c.episode_seconds).ee["right_hand"].pos - u._touch
     assert np.linalg.norm(off) == pytest.approx(c.hand_retreat)
+    assert np.allclose(u.trajectory(c.episode_seconds).F_def["right_hand"], 0.0)
 
 
 def test_knee_rest_posture_puts_the_shin_horizontal():
@@ -94,7 +97,7 @@ def test_a_policy_that_holds_its_posture_fails_the_task():
     info = {}
     while not (term or trunc):
         obs, _, term, trunc, info = env.step(pol(obs))
-    assert term and info["knee_failed"] and info["fallen"] and info["knee_force"] == 0.0
+    assert term and info["knee_failed"] and info["fallen"] and not info["knee_contact"] and info["knee_force"] == 0.0
     assert info["time"] == pytest.approx(env.unwrapped.cfg.episode_seconds)
 
 
@@ -119,6 +122,6 @@ def test_e14_reproduces_the_load_shifts_of_fig_7_8():
         assert v[f"{n}: hand force, with the knee"] < 0.6 * v[f"{n}: hand force, right foot lifted"]
         assert v[f"{n}: knee force, hand released"] > 50.0
         assert v[f"{n}: survives on foot + knee"] == 1.0
-        # info's knee_force (the rest's contacts) is the knee frame's measured normal force
+        # once it supports, the knee stays on the rest
         on = rep.trace[f"{n}|phase"] >= 6
-        assert np.max(np.abs(rep.trace[f"{n}|knee"][on] - rep.trace[f"{n}|knee_frame"][on])) < 1.0
+        assert rep.trace[f"{n}|knee_contact"][on].all()

@@ -49,14 +49,19 @@ def test_a_policy_that_does_not_reach_fails_the_task():
     assert term and info["reach_failed"] and info["com_error"][0] > 0.15
 
 
+@pytest.fixture(scope="module")
+def e13():
+    return run_e13()
+
+
 @pytest.mark.slow
-def test_e13_the_knees_carry_the_com_beyond_the_feet():
+def test_e13_the_knees_carry_the_com_beyond_the_feet(e13):
     """E13 (Fig. 7.6): with the knees supporting, the CoM of HMCB ("confined", the thesis'
     controller) and of MCB ends 8.6-8.7 cm beyond the soles' front edge (thesis 7.5 cm), the
     knees press 82-94 N (thesis 136-138 N: within x2); without the rests MCB falls (seed 0).
     The feet's CoP stays at the toes (HMCB 13.3 cm, MCB 11.9 cm), where the thesis' returned
     to the ankles."""
-    rep = run_e13()
+    rep = e13
     v = {q: m for q, _, m, _ in rep.rows}
     assert v["MCB without the knee rests: survives"] == 0.0
     for n in ("HMCB", "MCB"):
@@ -65,3 +70,15 @@ def test_e13_the_knees_carry_the_com_beyond_the_feet():
         for side in ("left", "right"):
             assert 137.0 / 2 <= v[f"{n}: knee force, {side}"] <= 137.0 * 2
         assert np.isfinite(v[f"{n}: feet CoP x at the end"])
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="E13: the feet's CoP stays at the toes (HMCB 13.3 cm, MCB 11.9 cm ahead of the "
+                   "ankles, seed 0) where the thesis' returned to the ankles: its cQP was 'configured such that "
+                   "mainly contact forces are generated' at the knees; the suite's cQP weights are Table 6.1's")
+def test_e13_the_feet_cop_returns_to_the_ankles(e13):
+    """Thesis Fig. 7.6b: once the knees carry the lean, the feet's CoP is back near the
+    ankles (within 3 cm of x = 0)."""
+    v = {q: m for q, _, m, _ in e13.rows}
+    for n in ("HMCB", "MCB"):
+        assert abs(v[f"{n}: feet CoP x at the end"]) < 3.0

@@ -44,7 +44,7 @@ PHYSICAL_FALLS: dict[str, tuple[str, dict | None]] = {
         "episode as the task's failure (reach_failed)", {"com_shift": 0.0}),
     "wbc_bench/KneeRest-v0": (
         "not a fall: a fixed posture does not put its knee on the rest, so the last step ends the episode "
-        "as the task's failure (knee_failed)", {"knee_min_force": 0.0}),
+        "as the task's failure (knee_failed)", {"knee_min_contact": 0.0}),
 }
 STAND_IDS = [e for e in sorted(ENVS) if e not in PHYSICAL_FALLS]
 

@@ -37,7 +37,7 @@ def test_standard_has_five_seeds_per_level_and_distinct_levels(standard):
 
 
 def test_standard_fits_its_compute_budget(standard):
-    # 2512 simulated seconds, which MCB runs in ~8 min on one core (standard.yaml's
+    # 2535 simulated seconds, which MCB runs in ~8 min on one core (standard.yaml's
     # header); 2600 s keeps it well inside the budget of 30 min
     secs = {}
     for t in standard.episodes:

@@ -1,7 +1,7 @@
 # The leaderboard protocol: every category of full.yaml (all 18 ladders) at 3-5 levels
 # per ladder that bracket the reference controllers' limits, 5 seeds each, the ladders'
 # own episode lengths (4-5 s; stand and box lift 10 s, table push 8 s, knee support
-# 7.5 s, knee rest 12.3 s, hand support 13 s, stairs 24.3 s): 355 episodes, 2512
+# 7.5 s, knee rest 13.8 s, hand support 13 s, stairs 24.3 s): 355 episodes, 2535
 # simulated seconds per policy.
 # `wbc-bench evaluate --policy mcb --protocol standard --workers 1` took 405 s (6.7 min)
 # on one core of a 2-core x86_64 machine. Add an entry here when a new ladder lands.
@@ -28,8 +28,9 @@
 #                   "confined") J25 5/5; HMCB "CoM over Int" from J20
 #   knee_support    S10 0/5 | S20 0/5 | S30 5/5 (the reach falls short); pd_hold (holds its
 #                   posture, never reaches) from S10; reference (HMCB "confined") S30 4/5
-#   knee_rest       K10 | K20 | K30 (seeds 0-1: MCB and HMCB survive K20, fall at K30);
-#                   pd_hold (never puts the knee on the rest) fails every level
+#   knee_rest       K10 | K25 | K30 (seeds 0-1: MCB survives K25, falls at K30; HMCB
+#                   falls at K25 with seed 0); pd_hold (never puts the knee on the rest)
+#                   fails every level
 # Survival is all a category score counts: table_push does not separate policies that
 # stand (MCB's hand compliance limits its push, pd_hold does not push), and on stairs
 # and hand_support pd_hold, which holds its posture instead of climbing or lifting a
@@ -88,7 +89,7 @@ entries:
     levels: [S10, S20, S30]
     seeds: {start: 0, count: 5}
   - ladder: knee_rest
-    levels: [K10, K20, K30]
+    levels: [K10, K25, K30]
     seeds: {start: 0, count: 5}
   - ladder: stairs
     levels: [H05, H10, H15, H20]
