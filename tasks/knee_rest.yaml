@@ -13,6 +13,8 @@
 #   K25    25 N s   survives                 seed 0 falls at 13.4 s
 #   K30    30 N s   falls at 12.3-12.5 s     seed 0 falls at 12.2 s
 #   K40    40 N s   falls at 12.1-12.3 s     -
+# On the standard protocol (seeds 0-4) MCB falls in 0/5 at K10, 2/5 at K25, 4/5 at K30;
+# the reference (HMCB "confined") 0/5, 3/5, 5/5; MCB-PC 0/5, 0/5, 3/5.
 # MCB-ACT leans into the wall and falls when the right foot is released (2.0 s, seed 0);
 # pd_hold and zero do not follow the sequence (the knee never reaches the rest): they fail
 # every level.

@@ -28,9 +28,8 @@
 #                   "confined") J25 5/5; HMCB "CoM over Int" from J20
 #   knee_support    S10 0/5 | S20 0/5 | S30 5/5 (the reach falls short); pd_hold (holds its
 #                   posture, never reaches) from S10; reference (HMCB "confined") S30 4/5
-#   knee_rest       K10 | K25 | K30 (seeds 0-1: MCB survives K25, falls at K30; HMCB
-#                   falls at K25 with seed 0); pd_hold (never puts the knee on the rest)
-#                   fails every level
+#   knee_rest       K10 0/5 | K25 2/5 | K30 4/5; reference (HMCB "confined") K25 3/5;
+#                   pd_hold (never puts the knee on the rest) fails every level
 # Survival is all a category score counts: table_push does not separate policies that
 # stand (MCB's hand compliance limits its push, pd_hold does not push), and on stairs
 # and hand_support pd_hold, which holds its posture instead of climbing or lifting a
