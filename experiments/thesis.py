@@ -1622,12 +1622,96 @@ def plot_e14(rep: Reproduction, path: str) -> None:
     plt.close(fig)
 
 
+def _table_press_episode(policy: str, policy_kwargs: dict[str, Any], env_kwargs: dict[str, Any], seed: int,
+                         progress: bool) -> dict[str, np.ndarray]:
+    """One TablePress-v0 episode: per step the time, the press phase, the CoM (world), the
+    feet's combined CoP (x) and the table's total force on the hands (world)."""
+    def record(info, env):
+        return {"t": info["time"], "phase": info["press_phase"], "com": info["com_pos"].copy(),
+                "cop_x": _feet_cop(info, env, 0), "hand_force": info["hand_force"].sum(axis=0)}
+
+    r = _rollout("wbc_bench/TablePress-v0", policy, env_kwargs, seed, progress, record, policy_kwargs,
+                 desc=f"TablePress / {policy} {policy_kwargs}")
+    c = r.env.cfg
+    return {**r.rec, "fell": np.array(r.fell), "hold": np.array([c.start_seconds + c.press_seconds,
+                                                                 c.start_seconds + c.press_seconds + c.hold_seconds])}
+
+
+#: the LIPM balancer (thesis 8.1), built by module path
+LIPM_MPC = "wbc_bench.controllers.lipm_mpc:LIPMBalancer"
+
+
+def run_e16(seed: int = 0, progress: bool = False) -> Reproduction:
+    """E16 (thesis 8.1.5, Fig. 8.4): both hands pressed 9 cm into a fixed table
+    (TablePress-v0), the lower body balanced by LIPM-MPC with the momentum observer's
+    disturbance input (K_e != 0) and without it (K_e = 0); MCB, whose wrench distribution
+    knows the hands' commanded forces, for comparison. The thesis: with K_e the CoM moves
+    1.5 cm forwards, without it 3.0 cm back; the CoP excursion and the contact force are
+    larger with K_e. Rows: the CoM's displacement (x, from its position before the press)
+    at its extreme and at the end of the hold, the hands' force and the CoP over the hold."""
+    r = {"K_e != 0": _table_press_episode(LIPM_MPC, {"use_disturbance": True}, {}, seed, progress),
+         "K_e = 0": _table_press_episode(LIPM_MPC, {"use_disturbance": False}, {}, seed, progress),
+         "MCB": _table_press_episode("mcb", {}, {}, seed, progress)}
+    rows = []
+    for name, k in r.items():
+        t, x = k["t"], k["com"][:, 0]
+        t0, t1 = (float(v) for v in k["hold"])
+        x0 = float(np.mean(x[(t > t0 - 1.5) & (t <= t0 - 1.0)]))  # before the press
+        hold = (t >= t0) & (t <= t1)
+        dx = x[hold] - x0
+        end = (t > t1 - 0.5) & (t <= t1)
+        thesis = {"K_e != 0": "+1.5 cm", "K_e = 0": "-3.0 cm", "MCB": "-"}[name]
+        ext = float(dx.max()) if name == "K_e != 0" else float(dx.min())
+        rows += [(f"{name}: CoM displacement, extreme in the hold", thesis, 100 * ext, "cm"),
+                 (f"{name}: CoM displacement, end of the hold", thesis, 100 * float(np.mean(x[end]) - x0), "cm"),
+                 (f"{name}: hands' force on the table, mean over the hold", "(larger with K_e)",
+                  float(-np.mean(k["hand_force"][hold, 0])), "N"),
+                 (f"{name}: feet CoP x, extreme in the hold", "(larger with K_e)",
+                  100 * float(k["cop_x"][hold].min() - np.mean(k["cop_x"][(t > t0 - 1.5) & (t <= t0 - 1.0)])), "cm"),
+                 (f"{name}: survives", "yes", float(not bool(k["fell"])), "(1 = yes)")]
+    survived = not any(bool(k["fell"]) for k in r.values())
+    return Reproduction("E16", "hands pressed 9 cm into a table: LIPM-MPC with and without the disturbance input K_e, "
+                        "and MCB (thesis 8.1.5, Fig. 8.4)", rows, survived,
+                        {f"{n}|{key}": v for n, tr in r.items() for key, v in tr.items()})
+
+
+def plot_e16(rep: Reproduction, path: str) -> None:
+    """Thesis Fig. 8.4b/c from an E16 reproduction (PNG): the CoM's and the CoP's x over
+    time for K_e != 0, K_e = 0 and MCB, and the hands' force on the table."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    tr = rep.trace
+    fig, (ax, bx) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    for n, color in (("K_e != 0", "tab:blue"), ("K_e = 0", "tab:orange"), ("MCB", "tab:gray")):
+        t = tr[f"{n}|t"]
+        ax.plot(t, 100 * tr[f"{n}|com"][:, 0], "-", color=color, label=f"CoM x ({n})")
+        ax.plot(t, 100 * tr[f"{n}|cop_x"], ":", color=color, lw=0.9, label=f"feet CoP x ({n})")
+        bx.plot(t, -tr[f"{n}|hand_force"][:, 0], "-", color=color, label=n)
+    t0, t1 = (float(v) for v in tr["K_e != 0|hold"])
+    for x in (ax, bx):
+        x.axvspan(t0, t1, color="0.9", zorder=0)
+        x.grid(alpha=0.3)
+    ax.set_ylabel("x (cm)")
+    ax.legend(fontsize=7, ncol=2)
+    bx.set_ylabel("hands' force on the table (N)")
+    bx.set_xlabel("time (s)  (shaded: the hold)")
+    bx.legend(fontsize=7)
+    fig.suptitle(rep.title, fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+
 #: plotters of the experiments with a figure (``scripts/reproduce.py --plot DIR``)
 PLOTS: dict[str, Callable[[Reproduction, str], None]] = {"E7": plot_e7, "E10": plot_e10, "E11": plot_e11,
                                                          "E12": plot_e12, "E13": plot_e13,
-                                                         "E14": plot_e14, "E15": plot_e15}
+                                                         "E14": plot_e14, "E15": plot_e15, "E16": plot_e16}
 
 EXPERIMENTS: dict[str, Callable[..., Reproduction]] = {"E1": run_e1, "E2": run_e2, "E3": run_e3, "E4": run_e4, "E5": run_e5,
                                                        "E6": run_e6, "E7": run_e7, "E8": run_e8, "E9": run_e9, "E10": run_e10,
-                                                       "E11": run_e11, "E12": run_e12, "E13": run_e13, "E14": run_e14, "E15": run_e15,
+                                                       "E11": run_e11, "E12": run_e12, "E13": run_e13, "E14": run_e14, "E15": run_e15, "E16": run_e16,
                                                        "E18": run_e18}

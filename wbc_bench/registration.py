@@ -52,6 +52,9 @@ ENVS["wbc_bench/KneeSupport-v0"] = (
 ENVS["wbc_bench/KneeRest-v0"] = (
     "wbc_bench.envs.knee_rest:KneeRestEnv",
     "contact sequence: right hand on a wall, lift the right foot, right knee on a rest, release the hand (thesis E14)")
+ENVS["wbc_bench/TablePress-v0"] = (
+    "wbc_bench.envs.table_press:TablePressEnv",
+    "both hands pressed 9 cm into a fixed table, held 5 s, released (thesis E16: interaction-aware balancing)")
 ENVS["wbc_bench/Stairs-v0"] = (
     "wbc_bench.envs.stairs:StairsEnv",
     "quasi-static stair climbing with a hand rail: step-to contact sequence (thesis 9.1.2, E18)")
