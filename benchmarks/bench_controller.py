@@ -7,7 +7,8 @@ Stand-v0, one core, through ``env.step`` with the default full info (and with
 ``info_level="minimal"``). Goals: >= 5x real time (stretch 10x), QP
 solve <= 30 us for 4 end-effectors; the calls of MCB-ACT (issue [G], with the time to
 rebuild its polyhedron on a contact change), MCB+ and MCB-PC (issue [E]) within 1.5x of
-MCB's; each call time with its 99th percentile and maximum over the ticks of that run,
+MCB's, HMCB and LIPM-MPC (issue [K]: MCB's tick plus the disturbance observer and the
+offline MPC gains) beside them; each call time with its 99th percentile and maximum over the ticks of that run,
 and MCB's call over the same run's raw ``mj_step`` (``tick_over_mj_step``). Each number is the median over ticks of the best of
 ``--repeats`` runs, the real-time factors the best of ``max(3 repeats, 9)`` runs of
 ``--seconds`` (default 1 s) each (the machines here are shared and noisy). Usage:
@@ -27,6 +28,9 @@ import numpy as np
 import wbc_bench  # noqa: F401
 from wbc_bench.controllers import make_policy
 from _reference import reference_workload
+
+#: LIPM-MPC (thesis 8.1; no online solve: its gains are offline), built by module path
+LIPM_MPC = "wbc_bench.controllers.lipm_mpc:LIPMBalancer"
 
 
 def stage_times(ticks: int) -> dict[str, float]:
@@ -91,7 +95,7 @@ def variants_vs_mcb(ticks: int, repeats: int) -> dict[str, float]:
     from wbc_bench.wbc.feasibility import FeasibleWrenchPolyhedron
 
     out = {}
-    names = ("mcb", "mcb_act", "mcb_plus", "mcb_pc", "hmcb")
+    names = ("mcb", "mcb_act", "mcb_plus", "mcb_pc", "hmcb", LIPM_MPC)
     best = dict.fromkeys(names, float("inf"))
     tails: dict[str, tuple[float, float]] = {}
     for _ in range(repeats):  # the controllers interleaved, so that a neighbour's burst hits them alike
@@ -118,10 +122,12 @@ def variants_vs_mcb(ticks: int, repeats: int) -> dict[str, float]:
                 out["polyhedron_rebuild_ms"] = 1e3 * (time.perf_counter() - t0)
                 out["polyhedron_facets"] = pol.poly.n_facets
     for name in names:
-        out[f"{name}_call_us"] = 1e6 * best[name]
-        out[f"{name}_call_p99_us"] = 1e6 * tails[name][0]
-        out[f"{name}_call_max_us"] = 1e6 * tails[name][1]
-    for name, key in (("mcb_act", "act"), ("mcb_plus", "plus"), ("mcb_pc", "pc"), ("hmcb", "hmcb")):
+        key = "lipm_mpc" if name == LIPM_MPC else name
+        out[f"{key}_call_us"] = 1e6 * best[name]
+        out[f"{key}_call_p99_us"] = 1e6 * tails[name][0]
+        out[f"{key}_call_max_us"] = 1e6 * tails[name][1]
+    for name, key in (("mcb_act", "act"), ("mcb_plus", "plus"), ("mcb_pc", "pc"), ("hmcb", "hmcb"),
+                      ("lipm_mpc", "lipm_mpc")):
         out[f"{key}_over_mcb"] = out[f"{name}_call_us"] / out["mcb_call_us"]
     out["goal_over_mcb"] = 1.5
     return out

@@ -162,15 +162,13 @@ class LIPMBalancer(MCB):
         respect to the hip"): the hand's pose in the hip frame at the first tick, moved by
         the plan's displacement of its setpoint since then (world axes at the first tick,
         carried by the hip)."""
-        import pinocchio as pin
-
         obsv = self.dist_observer
-        m, d = obsv.model, obsv.data
+        d = obsv.data
         tau = np.zeros(self.n)
         R_b, x_b = st.R_b, st.x_b
         for h, s in zip(self.hands, self._palm):
             fid = obsv.frame_id(s)
-            J = pin.getFrameJacobian(m, d, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+            J = obsv.jacobian(s)
             x, R = d.oMf[fid].translation, d.oMf[fid].rotation
             if h not in self._hand_rel:  # the first tick: the hand in the hip frame
                 self._hand_rel[h] = (R_b.T @ (x - x_b), R_b.T @ R, R_b.copy())

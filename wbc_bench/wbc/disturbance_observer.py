@@ -66,6 +66,7 @@ class MomentumObserver:
         #: the support wrenches of the last update (frame -> (6,), world axes)
         self.support_wrenches: dict[str, np.ndarray] = {}
         self._zero = np.zeros(nv)
+        self._jac: dict[str, np.ndarray] = {}
 
     def frame_id(self, name: str) -> int:
         fid = self._fid.get(name)
@@ -129,9 +130,9 @@ class MomentumObserver:
         for site, s in (ft or {}).items():
             sup[site] = self.ground_wrench_from_ft(site, s)
         self.support_wrenches = sup
+        self._jac.clear()
         for name, F in sup.items():
-            J = pin.getFrameJacobian(m, d, self.frame_id(name), _LWA)
-            rhs += J.T @ np.asarray(F, float)
+            rhs += self.jacobian(name).T @ np.asarray(F, float)
         if not self._started:
             self._p0[:] = p
             self._started = True
@@ -140,16 +141,24 @@ class MomentumObserver:
         self.tau_dist[:] = self.K * (p - self._integral - self._p0)
         return self.tau_dist
 
+    def jacobian(self, name: str) -> np.ndarray:
+        """The frame's ``LOCAL_WORLD_ALIGNED`` Jacobian (6, 6 + n) at the last :meth:`update`
+        (computed once per update)."""
+        J = self._jac.get(name)
+        if J is None:
+            J = self._jac[name] = pin.getFrameJacobian(self.model, self.data, self.frame_id(name), _LWA)
+        return J
+
     def interaction_wrenches(self, q: np.ndarray, frames: Sequence[str], Q: np.ndarray | None = None) -> np.ndarray:
         """(8.9): the interaction wrenches (k, 6; force, torque about each frame's origin,
         world axes) that explain tau_dist^obsv by (8.8), with the weighted pseudoinverse
         J^{Q+} = Q^-1 J^T (J Q^-1 J^T)^-1 of J_int^T (``Q``: (6 + n,) weights, default 1).
         Call after :meth:`update` (its kinematics)."""
-        m, d = self.model, self.data
-        J = np.vstack([pin.getFrameJacobian(m, d, self.frame_id(f), _LWA) for f in frames])
-        w = np.ones(m.nv) if Q is None else np.asarray(Q, float)
-        JW = J / w  # J Q^-1
-        F = np.linalg.solve(JW @ J.T + 1e-9 * np.eye(J.shape[0]), JW @ self.tau_dist)
+        J = np.vstack([self.jacobian(f) for f in frames])
+        JW = J if Q is None else J / np.asarray(Q, float)  # J Q^-1
+        A = JW @ J.T
+        A.flat[:: A.shape[0] + 1] += 1e-9
+        F = np.linalg.solve(A, JW @ self.tau_dist)
         return F.reshape(len(frames), 6)
 
     def frame_positions(self, frames: Sequence[str]) -> np.ndarray:
@@ -161,10 +170,12 @@ def lipm_disturbance(wrenches: np.ndarray, points: np.ndarray, origin: np.ndarra
     """(8.16): the torque (tau_x, tau_y) about the world point ``origin`` of the wrenches
     (k, 6: force, torque about ``points`` (k, 3), world axes) — the disturbance input of
     the LIPM (8.4)."""
-    tau = np.zeros(3)
-    for F, p in zip(np.asarray(wrenches, float), np.asarray(points, float)):
-        tau += F[3:6] + _cross(p - origin, F[0:3])
-    return tau[:2].copy()
+    W = np.asarray(wrenches, float)
+    r = np.asarray(points, float) - origin
+    f = W[:, 0:3]
+    tx = W[:, 3] + r[:, 1] * f[:, 2] - r[:, 2] * f[:, 1]
+    ty = W[:, 4] + r[:, 2] * f[:, 0] - r[:, 0] * f[:, 2]
+    return np.array([tx.sum(), ty.sum()])
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
