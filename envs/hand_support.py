@@ -96,7 +96,8 @@ from wbc_bench.plans.contact_sequence import min_jerk
 from wbc_bench.envs.base import check_range
 from wbc_bench.envs.push import BodyPush, check_single_push
 from wbc_bench.envs.scene import add_static_box
-from wbc_bench.envs.thesis_scenes import E1_RIGHT_ARM, HandWallConfig, HandWallScene, _site_pose, arm_ik
+from wbc_bench.envs.thesis_scenes import (E1_RIGHT_ARM, HandWallConfig, HandWallScene, _site_pose, arm_ik,
+                                          robot_geom_within)
 from wbc_bench.plans.trajectory import FrameTrajectory, TaskTrajectory
 
 __all__ = ["HandSupportConfig", "HandSupportEnv", "E10_RIGHT_ARM", "DEFAULT_HANDLE", "DEFAULT_PALM_HEADING",
@@ -256,18 +257,14 @@ class HandSupportEnv(HandWallScene):
         d = mujoco.MjData(m)
         mujoco.mj_resetDataKeyframe(m, d, self._key_stand)
         mujoco.mj_forward(m, d)
-        post = m.geom("hand_support").id
-        hand = set(self.robot_spec.contact("right_hand").geoms)
-        fromto = np.zeros(6)
-        for g in range(m.ngeom):
-            if m.geom_bodyid[g] == 0 or m.geom(g).name in hand or not (m.geom_contype[g] or m.geom_conaffinity[g]):
-                continue
-            dist = mujoco.mj_geomDistance(m, d, post, g, 2 * clearance, fromto)
-            if dist < clearance:
-                raise ValueError(f"the handle's post is {100 * dist:.1f} cm from {m.geom(g).name!r} at the stand pose "
-                                 f"(handle_pos={self.cfg.handle_pos}, palm_heading={self.cfg.palm_heading}, needs >= "
-                                 f"{100 * clearance:.1f} cm); "
-                                 "move it ahead along the fingers with handle_shift")
+        hit = robot_geom_within(m, d, m.geom("hand_support").id, clearance,
+                                set(self.robot_spec.contact("right_hand").geoms))
+        if hit is not None:
+            dist, name = hit
+            raise ValueError(f"the handle's post is {100 * dist:.1f} cm from {name!r} at the stand pose "
+                             f"(handle_pos={self.cfg.handle_pos}, palm_heading={self.cfg.palm_heading}, needs >= "
+                             f"{100 * clearance:.1f} cm); "
+                             "move it ahead along the fingers with handle_shift")
 
     def phase(self, t: float) -> int:
         c = self.cfg

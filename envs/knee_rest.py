@@ -108,12 +108,11 @@ from scipy.spatial.transform import Rotation
 
 from wbc_bench.envs.base import check_range
 from wbc_bench.envs.hand_support import HandSupportConfig, HandSupportEnv
-from wbc_bench.envs.push import BodyPush, check_single_push
 from wbc_bench.envs.stance import use_exact_friction
-from wbc_bench.envs.thesis_scenes import E1_RIGHT_ARM, _site_pose
+from wbc_bench.envs.thesis_scenes import E1_RIGHT_ARM, _site_pose, robot_geom_within
 from wbc_bench.plans.contact_sequence import min_jerk
 from wbc_bench.plans.trajectory import FrameTrajectory, TaskTrajectory
-from wbc_bench.robots.toro_like import STAND_POSTURE, build_robot_spec, stand_qpos
+from wbc_bench.robots.toro_like import STAND_POSTURE, stand_qpos
 from wbc_bench.wbc.robot_spec import RobotSpec
 
 __all__ = ["KneeRestConfig", "KneeRestEnv", "knee_rest_posture"]
@@ -126,7 +125,6 @@ SHELF_HALF = (0.18, 0.085, 0.025)
 SHELF_OFFSET = (0.04, SHELF_HALF[1] - 0.055)
 #: the least distance (m) of the shelf from the robot in the stand and hover postures
 CLEARANCE = 0.01
-N_PHASES = 8
 #: the controllers' default contact fader (6.7.3: 3 x 0.5 s): the hand's setpoint retreats
 #: once it is released
 RELEASE_FADER_SECONDS = 1.5
@@ -232,7 +230,7 @@ class KneeRestEnv(HandSupportEnv):
         self._plan: dict[str, dict[str, tuple[np.ndarray, np.ndarray]]] = {}
         super().__init__(**kwargs)
         use_exact_friction(self.model)
-        m, c = self.model, self.cfg
+        m = self.model
         self._knee_idx = self.contact_frame_names.index("right_knee")
         self._lf_idx = self.contact_frame_names.index("left_foot")
         self._knee_site = m.site(self.robot_spec.contact("right_knee").site).id
@@ -241,10 +239,6 @@ class KneeRestEnv(HandSupportEnv):
         self._hand_off = np.zeros(3)
         self._rest_geom = m.geom("knee_rest").id
         self._pad_geom = m.geom(self.robot_spec.contact("right_knee").geoms[0]).id
-        if c.push_impulse > 0.0:  # the parent's push, with this env's default time
-            self.push = BodyPush(m, "pelvis", [(c.push_time, c.push_impulse, c.push_direction, c.push_duration)],
-                                 "rect", 0.0, self.dt_physics)
-            self._has_substep_hook = True
         self._check_plan()
 
     # ---------------------------------------------------------------- scene
@@ -291,21 +285,16 @@ class KneeRestEnv(HandSupportEnv):
                                      f"[{lo:g}, {hi:g}] (hip_roll={self.cfg.hip_roll}, lean={self.cfg.lean}, "
                                      f"hover_lean={self.cfg.hover_lean})")
         d = mujoco.MjData(m)
-        shelf = m.geom("knee_rest").id
-        fromto = np.zeros(6)
         base = {**STAND_POSTURE, **E1_RIGHT_ARM}
         for name, post in (("stand", {}), ("hover", self._postures()["hover"])):
             d.qpos[:] = stand_qpos(m, posture={**base, **post})
             mujoco.mj_kinematics(m, d)
-            mujoco.mj_collision(m, d)  # (the geoms' poses for the distance)
-            for g in range(m.ngeom):
-                if m.geom_bodyid[g] == 0 or not (m.geom_contype[g] or m.geom_conaffinity[g]):
-                    continue
-                dist = mujoco.mj_geomDistance(m, d, shelf, g, 2 * CLEARANCE, fromto)
-                if dist < CLEARANCE:
-                    raise ValueError(f"KneeRest-v0: the knee rest is {100 * dist:.1f} cm from {m.geom(g).name!r} "
-                                     f"in the {name} posture (needs >= {100 * CLEARANCE:g} cm): a contact plan "
-                                     f"the robot cannot take (hip_roll={self.cfg.hip_roll}, lean={self.cfg.lean})")
+            hit = robot_geom_within(m, d, m.geom("knee_rest").id, CLEARANCE)
+            if hit is not None:
+                dist, geom = hit
+                raise ValueError(f"KneeRest-v0: the knee rest is {100 * dist:.1f} cm from {geom!r} in the {name} "
+                                 f"posture (needs >= {100 * CLEARANCE:g} cm): a contact plan the robot cannot take "
+                                 f"(hip_roll={self.cfg.hip_roll}, lean={self.cfg.lean})")
 
     # ---------------------------------------------------------------- plan
     def phase(self, t: float) -> int:

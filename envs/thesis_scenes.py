@@ -20,7 +20,8 @@ from wbc_bench.envs.base import EnvConfig, MultiContactBalanceEnv, check_range
 from wbc_bench.envs.scene import add_static_box
 from wbc_bench.robots.toro_like import build_robot_spec, stand_qpos, STAND_POSTURE
 
-__all__ = ["HandWallScene", "HandWallConfig", "E1_RIGHT_ARM", "BoxLiftScene", "BoxLiftConfig", "E2_ARMS", "E11_ARMS", "arm_ik"]
+__all__ = ["HandWallScene", "HandWallConfig", "E1_RIGHT_ARM", "BoxLiftScene", "BoxLiftConfig", "E2_ARMS", "E11_ARMS", "arm_ik",
+           "robot_geom_within"]
 
 #: Right arm abducted with the palm facing the wall on the right (palm site at about
 #: (0.10, -0.64, 1.38) m; found by inverse kinematics of the palm site, z axis = +y). The
@@ -39,6 +40,21 @@ def _site_pose(posture: dict[str, float], site: str) -> tuple[np.ndarray, np.nda
     mujoco.mj_kinematics(m, d)
     s = m.site(site).id
     return d.site_xpos[s].copy(), d.site_xmat[s].reshape(3, 3).copy()
+
+
+def robot_geom_within(m: mujoco.MjModel, d: mujoco.MjData, geom: int, clearance: float,
+                      skip: set[str] | frozenset[str] = frozenset()) -> tuple[float, str] | None:
+    """The first colliding robot geom (not of the world body, not named in ``skip``) closer
+    than ``clearance`` (m) to scene geom ``geom`` at ``d``'s kinematics: (distance, name),
+    or None when all are clear (a scene's check that an object leaves room for the robot)."""
+    fromto = np.zeros(6)
+    for g in range(m.ngeom):
+        if m.geom_bodyid[g] == 0 or m.geom(g).name in skip or not (m.geom_contype[g] or m.geom_conaffinity[g]):
+            continue
+        dist = mujoco.mj_geomDistance(m, d, geom, g, 2 * clearance, fromto)
+        if dist < clearance:
+            return float(dist), m.geom(g).name
+    return None
 
 
 def arm_ik(start: dict[str, float], site: str, pos: np.ndarray, rot: np.ndarray, iters: int = 1500,

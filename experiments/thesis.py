@@ -1094,13 +1094,31 @@ def run_e18(step_height: float = 0.18, compare_height: float = 0.10, toe_off: fl
                          for (h, ln, toe), r in runs.items()})
 
 
-def plot_e7(rep: Reproduction, path: str) -> None:
-    """Thesis Fig. 6.12 from an E7 reproduction: the three group-motion tank levels, the
-    CoM, feet-CoP and CoM-setpoint offset along y, and the CoM along x, over time (PNG)."""
+def _pyplot():
+    """matplotlib's pyplot on the file backend (Agg): the plotters write PNGs."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _save(fig: Any, path: str, title: str | None = None, fontsize: int = 9) -> None:
+    """A plotter's figure to ``path`` (PNG, 110 dpi, tight layout, ``title`` on top), closed."""
+    import matplotlib.pyplot as plt
+
+    if title is not None:
+        fig.suptitle(title, fontsize=fontsize)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_e7(rep: Reproduction, path: str) -> None:
+    """Thesis Fig. 6.12 from an E7 reproduction: the three group-motion tank levels, the
+    CoM, feet-CoP and CoM-setpoint offset along y, and the CoM along x, over time (PNG)."""
+    plt = _pyplot()
 
     tr = rep.trace
     run = tr["t"] >= 0.0  # after the settling (run_e7's ``settle``)
@@ -1129,9 +1147,7 @@ def plot_e7(rep: Reproduction, path: str) -> None:
             ax[0].annotate(f"{name} empty", (te, 0.0), xytext=(3, 3), textcoords="offset points", fontsize=8)
     for a in ax:
         a.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path)
 
 
 def plot_e10(rep: Reproduction, path: str) -> None:
@@ -1140,10 +1156,7 @@ def plot_e10(rep: Reproduction, path: str) -> None:
     with the optima of V_P (6.103) of the far handle and the thesis' values; below, the
     far handle's static support polygons (3.56) of feet, feet + hand and left foot + hand
     with that run's CoM path."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = _pyplot()
 
     from wbc_bench.wbc.feasibility import plot_support_polygon, static_support_polygon
 
@@ -1179,9 +1192,7 @@ def plot_e10(rep: Reproduction, path: str) -> None:
         a.set_aspect("equal", adjustable="box")
         a.set_xlabel("x (m)")
         a.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path)
 
 
 #: E11/E12: the hand compliance of the three controllers (N/m, Nm/rad; damping Ns/m, Nms/rad).
@@ -1289,10 +1300,7 @@ def run_e12(hand_mass: float = 5.0, seed: int = 0, progress: bool = False, hand_
 def plot_e11(rep: Reproduction, path: str) -> None:
     """Thesis Fig. 7.3c/d from an E11 reproduction (PNG): the right hand's position error
     after the CoM step, the CoM error after the hand step, per controller."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = _pyplot()
 
     tr = rep.trace
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
@@ -1307,19 +1315,13 @@ def plot_e11(rep: Reproduction, path: str) -> None:
         ax.set_title(f"{'CoM' if dist == 'com_step' else 'hand'} step: {what}", fontsize=9)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
-    fig.suptitle(rep.title, fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path, rep.title, 9)
 
 
 def plot_e12(rep: Reproduction, path: str) -> None:
     """Thesis Fig. 7.4b from an E12 reproduction (PNG): the CoM position error and the hip
     rotation after the weights' release, per controller, with the thesis' 2.3 cm / 1.5 deg."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = _pyplot()
 
     tr = rep.trace
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
@@ -1333,10 +1335,7 @@ def plot_e12(rep: Reproduction, path: str) -> None:
         ax.set_ylabel(f"{'CoM position error' if key == 'com' else 'hip rotation'} ({unit})")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
-    fig.suptitle(rep.title, fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path, rep.title, 9)
 
 
 def _kneel_episode(policy: str, policy_kwargs: dict[str, Any], env_kwargs: dict[str, Any], seed: int,
@@ -1400,10 +1399,7 @@ def run_e15(impulse: float = 15.0, seed: int = 0, progress: bool = False) -> Rep
 def plot_e15(rep: Reproduction, path: str) -> None:
     """Thesis Fig. 7.9b from an E15 reproduction (PNG): the sagittal paths of the knee, hip,
     CoM, foot and hand for the push and the pull, and the knee pads' CoP over time."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = _pyplot()
 
     tr = rep.trace
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4.5))
@@ -1428,10 +1424,7 @@ def plot_e15(rep: Reproduction, path: str) -> None:
     bx.set_ylabel("CoP along the pad (cm; pad: +-9)")
     bx.legend(fontsize=7)
     bx.grid(alpha=0.3)
-    fig.suptitle(rep.title, fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path, rep.title, 9)
 
 
 def _knee_support_episode(policy: str, policy_kwargs: dict[str, Any], env_kwargs: dict[str, Any], seed: int,
@@ -1487,10 +1480,7 @@ def plot_e13(rep: Reproduction, path: str) -> None:
     """Thesis Fig. 7.6b from an E13 reproduction (PNG): the CoM (x) and its setpoint, the
     feet's CoP and the soles' front edge over time (HMCB, MCB, MCB without the rests), and
     the knee forces."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = _pyplot()
 
     tr = rep.trace
     fig, (ax, bx) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
@@ -1513,10 +1503,7 @@ def plot_e13(rep: Reproduction, path: str) -> None:
     bx.set_ylabel("knee force (N)")
     bx.legend(fontsize=7)
     bx.grid(alpha=0.3)
-    fig.suptitle(rep.title, fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path, rep.title, 9)
 
 
 def _knee_rest_episode(policy: str, policy_kwargs: dict[str, Any], env_kwargs: dict[str, Any], seed: int,
@@ -1586,10 +1573,7 @@ def plot_e14(rep: Reproduction, path: str) -> None:
     """Thesis Fig. 7.8b from an E14 reproduction (PNG): the normal forces at the right
     hand, the right knee and the left foot over time (HMCB solid, MCB dash-dotted), the
     contact switches marked."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = _pyplot()
 
     tr = rep.trace
     fig, (ax, bx) = plt.subplots(2, 1, figsize=(8, 6), sharex=True, gridspec_kw={"height_ratios": [2, 1]})
@@ -1616,10 +1600,7 @@ def plot_e14(rep: Reproduction, path: str) -> None:
     bx.set_xlabel("time (s)")
     bx.legend(fontsize=7)
     bx.grid(alpha=0.3)
-    fig.suptitle(rep.title, fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path, rep.title, 8)
 
 
 def _table_press_episode(policy: str, policy_kwargs: dict[str, Any], env_kwargs: dict[str, Any], seed: int,
@@ -1678,10 +1659,7 @@ def run_e16(seed: int = 0, progress: bool = False) -> Reproduction:
 def plot_e16(rep: Reproduction, path: str) -> None:
     """Thesis Fig. 8.4b/c from an E16 reproduction (PNG): the CoM's and the CoP's x over
     time for K_e != 0, K_e = 0 and MCB, and the hands' force on the table."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = _pyplot()
 
     tr = rep.trace
     fig, (ax, bx) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
@@ -1699,10 +1677,7 @@ def plot_e16(rep: Reproduction, path: str) -> None:
     bx.set_ylabel("hands' force on the table (N)")
     bx.set_xlabel("time (s)  (shaded: the hold)")
     bx.legend(fontsize=7)
-    fig.suptitle(rep.title, fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path, rep.title, 8)
 
 
 

@@ -7,9 +7,10 @@ import pytest
 
 import wbc_bench  # noqa: F401
 from wbc_bench.controllers import make_policy
-from wbc_bench.envs.knee_rest import knee_rest_posture
+from wbc_bench.envs.knee_rest import KneeRestConfig, knee_rest_posture
 from wbc_bench.experiments.thesis import run_e14
 from wbc_bench.wbc.contacts import PointContact
+from helpers import run_policy
 
 
 @pytest.fixture(scope="module")
@@ -89,16 +90,9 @@ def test_contact_plans_the_robot_cannot_take_raise():
 def test_a_policy_that_holds_its_posture_fails_the_task():
     """pd_hold does not follow the sequence: the knee never reaches the rest, the last step
     ends the episode as a failure (``knee_failed``)."""
-    env = gym.make("wbc_bench/KneeRest-v0", control="pd")
-    pol = make_policy("pd_hold", env)
-    obs, _ = env.reset(seed=0)
-    pol.reset()
-    term = trunc = False
-    info = {}
-    while not (term or trunc):
-        obs, _, term, trunc, info = env.step(pol(obs))
+    term, info = run_policy("wbc_bench/KneeRest-v0", "pd_hold", control="pd")
     assert term and info["knee_failed"] and info["fallen"] and not info["knee_contact"] and info["knee_force"] == 0.0
-    assert info["time"] == pytest.approx(env.unwrapped.cfg.episode_seconds)
+    assert info["time"] == pytest.approx(KneeRestConfig(control="pd").episode_seconds)
 
 
 @pytest.mark.slow

@@ -9,6 +9,7 @@ import wbc_bench  # noqa: F401
 from wbc_bench.controllers import make_policy
 from wbc_bench.experiments.thesis import run_e13
 from wbc_bench.wbc.contacts import PointContact
+from helpers import run_policy
 
 
 def test_the_scene_gives_the_knees_as_point_contacts_and_rests_at_the_gap():
@@ -37,15 +38,8 @@ def test_the_scene_gives_the_knees_as_point_contacts_and_rests_at_the_gap():
 def test_a_policy_that_does_not_reach_fails_the_task():
     """pd_hold holds its posture: its CoM stays 20 cm behind the setpoint, the last step
     ends the episode as a failure (``reach_failed``)."""
-    env = gym.make("wbc_bench/KneeSupport-v0", com_shift=0.2, switch_time=0.1, shift_time=0.2, shift_seconds=0.3,
-                   episode_seconds=0.6)
-    pol = make_policy("pd_hold", env)
-    obs, _ = env.reset(seed=0)
-    pol.reset()
-    term = trunc = False
-    info = {}
-    while not (term or trunc):
-        obs, _, term, trunc, info = env.step(pol(obs))
+    term, info = run_policy("wbc_bench/KneeSupport-v0", "pd_hold", com_shift=0.2, switch_time=0.1, shift_time=0.2,
+                            shift_seconds=0.3, episode_seconds=0.6)
     assert term and info["reach_failed"] and info["com_error"][0] > 0.15
 
 
