@@ -3,7 +3,9 @@
 confined spaces with contacts other than hands and feet).
 
 The robot stands in its stand posture; in front of each shin a rigid rest, its face
-parallel to the knee pad, ``gap`` ahead of it (placed at reset); the CoM setpoint sinks
+parallel to the knee pad, ``gap`` ahead of it (placed at reset), the rests in front of a
+wall up to their top (the confined space: the hands reach forwards over it, the feet
+cannot step forwards); the CoM setpoint sinks
 ``lower`` until ``switch_time`` so that the knees meet their rests (the thesis: "the robot
 lowers the center of mass until the knees establish contact"). The knees are
 **point contacts** here (thesis 3.4.3: a unilateral force perpendicular to the shin,
@@ -79,6 +81,8 @@ KNEE_MODELS = ("point", "rectangular")
 #: below the pad's (the rest ends at the pad's upper end, 4 cm below the knee joint)
 SUPPORT_HALF = (0.10, 0.10, 0.04)
 SUPPORT_OFFSET = -0.01
+#: the wall's face this far beyond the rests' farthest corner (m)
+WALL_GAP = 0.02
 
 
 @dataclass
@@ -154,11 +158,16 @@ class KneeSupportEnv(MultiContactBalanceEnv):
         """The knee support: a rigid rest for each knee (a mocap body, 8 cm thick, 20 cm
         wide, 20 cm along the shin, up to the pad's upper end), placed at reset with its face parallel to the pad and
         ``gap`` ahead of it (:meth:`_place_supports`: after the joints' reset noise, so
-        that both knees meet their rests at once)."""
-        from wbc_bench.envs.scene import WORLD_CONAFFINITY, WORLD_CONTYPE
+        that both knees meet their rests at once), in front of a wall (static, 80 cm wide,
+        10 cm thick, up to the rests' top, its face WALL_GAP beyond the rests' farthest
+        corner at the stand keyframe) over which the hands reach."""
+        from wbc_bench.envs.scene import WORLD_CONAFFINITY, WORLD_CONTYPE, add_static_box
 
         if not self.cfg.knee_support:
             return
+        far, top = self._rest_extent()
+        add_static_box(spec, "knee_wall", (0.05, 0.40, 0.5 * top), (far + WALL_GAP + 0.05, 0.0, 0.5 * top),
+                       rgba=(0.55, 0.55, 0.6, 1))
         for k in KNEES:
             b = spec.worldbody.add_body(name=f"{k}_support", mocap=True)
             g = b.add_geom(name=f"{k}_support_geom", type=mujoco.mjtGeom.mjGEOM_BOX, size=list(SUPPORT_HALF),
@@ -166,6 +175,22 @@ class KneeSupportEnv(MultiContactBalanceEnv):
             g.contype, g.conaffinity = WORLD_CONTYPE, WORLD_CONAFFINITY
             g.friction = [self.cfg.support_friction, 0.005, 0.0001]
             g.priority = 1
+
+    def _rest_extent(self) -> tuple[float, float]:
+        """The rests' farthest x and highest z (m, world) with the robot at its stand
+        keyframe: the corners of each rest placed as :meth:`_place_supports` places it."""
+        from wbc_bench.envs.thesis_scenes import _site_pose
+
+        far, top = -np.inf, -np.inf
+        hx, hy, hz = SUPPORT_HALF
+        corners = np.array([[SUPPORT_OFFSET + sx * hx, sy * hy, hz + sz * hz]
+                            for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+        for k in KNEES:
+            p, R = _site_pose({}, f"{k}_site")
+            Rr = np.column_stack([R[:, 0], -R[:, 1], -R[:, 2]])
+            c = p - self.cfg.gap * R[:, 2] + corners @ Rr.T
+            far, top = max(far, float(c[:, 0].max())), max(top, float(c[:, 2].max()))
+        return far, top
 
     def _place_supports(self) -> None:
         """Each rest's face on its knee pad's plane, ``gap`` ahead of the pad (the rest's
