@@ -92,7 +92,6 @@ class LIPMBalancer(MCB):
         self._lower_plan = _LowerBodyPlan(kwargs.pop("plan", None) or u.plan_source(), self.hands)
         super().__init__(env, *args, plan=self._lower_plan, **kwargs)
         self.use_disturbance = bool(use_disturbance)
-        self._mpc_arg = mpc
         self.zmp_rate = float(zmp_rate)
         self.settle_time = 5.0 / float(observer_gain)
         pm = self.model.pin_model
@@ -127,7 +126,7 @@ class LIPMBalancer(MCB):
             if self.mpc is None:
                 self.mpc = LIPMMPC(LIPM(height=float(st.x_c[2] - self._origin[2]), mass=self.model.mass))
         org = self._origin
-        F_int = obsv.interaction_wrenches(st.q, self._palm)
+        F_int = obsv.interaction_wrenches(self._palm)
         e = lipm_disturbance(F_int, obsv.frame_positions(self._palm), org)  # (8.16)
         if self.time < self.settle_time:
             e[:] = 0.0  # the observer's start-up (the reset's drop onto the floor)

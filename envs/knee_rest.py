@@ -346,7 +346,7 @@ class KneeRestEnv(HandSupportEnv):
                 if ee == "right_knee" and ph >= 6:
                     continue  # a support
                 tr.ee[ee] = _min_jerk_pose(t, t0, T, P[a][ee], P[b][ee])
-        elif ph >= 0:
+        else:
             tr.ee["right_knee"] = FrameTrajectory(pos=P["reset"]["right_knee"][0].copy(),
                                                   rot=P["reset"]["right_knee"][1].copy())
         if ph >= 7:

@@ -39,7 +39,7 @@ def run():
         rm.v_from_mujoco(u.data.qpos, u.data.qvel, out=v)
         obsv.update(q, v, obs["joint_torque"], ft={"left_ft_site": obs["left_foot_ft"],
                                                   "right_ft_site": obs["right_foot_ft"]})
-        est.append(obsv.interaction_wrenches(q, HANDS))
+        est.append(obsv.interaction_wrenches(HANDS))
     env.close()
     return np.array(est), obsv
 

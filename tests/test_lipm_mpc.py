@@ -95,7 +95,7 @@ def test_e16_the_disturbance_input_leans_the_com_into_the_table(e16):
 
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason="E16: with K_e the CoM leans forwards for ~2 s of the hold and then drifts back "
-                   "(+1.7 cm at 4 s, -0.2 cm at the hold's end, seed 0) while the hands' force on the table decays "
+                   "(+1.7 cm at 4 s, 0.0 cm at the hold's end, seed 0) while the hands' force on the table decays "
                    "from ~90 N to ~40 N: the lean and the hip-relative hand setpoints feed each other")
 def test_e16_the_lean_lasts_the_whole_hold(e16):
     v = {q: m for q, _, m, _ in e16.rows}

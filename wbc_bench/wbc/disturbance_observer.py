@@ -149,7 +149,7 @@ class MomentumObserver:
             J = self._jac[name] = pin.getFrameJacobian(self.model, self.data, self.frame_id(name), _LWA)
         return J
 
-    def interaction_wrenches(self, q: np.ndarray, frames: Sequence[str], Q: np.ndarray | None = None) -> np.ndarray:
+    def interaction_wrenches(self, frames: Sequence[str], Q: np.ndarray | None = None) -> np.ndarray:
         """(8.9): the interaction wrenches (k, 6; force, torque about each frame's origin,
         world axes) that explain tau_dist^obsv by (8.8), with the weighted pseudoinverse
         J^{Q+} = Q^-1 J^T (J Q^-1 J^T)^-1 of J_int^T (``Q``: (6 + n,) weights, default 1).
