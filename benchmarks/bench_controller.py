@@ -7,8 +7,10 @@ Stand-v0, one core, through ``env.step`` with the default full info (and with
 ``info_level="minimal"``). Goals: >= 5x real time (stretch 10x), QP
 solve <= 30 us for 4 end-effectors; the calls of MCB-ACT (issue [G], with the time to
 rebuild its polyhedron on a contact change), MCB+ and MCB-PC (issue [E]) within 1.5x of
-MCB's, HMCB and LIPM-MPC (issue [K]: MCB's tick plus the disturbance observer and the
-offline MPC gains) beside them; each call time with its 99th percentile and maximum over the ticks of that run,
+MCB's, HMCB, LIPM-MPC (issue [K]: MCB's tick plus the disturbance observer and the
+offline MPC gains) and LI-MPC (its cQP solved at 20 Hz, the plan tracked at 1 kHz) beside
+them; on WallStep-v0 (E17, feet and both hands supporting) LI-MPC's MPC solve time
+(median, max) and call time against MCB's, and both closed-loop real-time factors; each call time with its 99th percentile and maximum over the ticks of that run,
 and MCB's call over the same run's raw ``mj_step`` (``tick_over_mj_step``). Each number is the median over ticks of the best of
 ``--repeats`` runs, the real-time factors the best of ``max(3 repeats, 9)`` runs of
 ``--seconds`` (default 1 s) each (the machines here are shared and noisy). Usage:
@@ -31,6 +33,9 @@ from _reference import reference_workload
 
 #: LIPM-MPC (thesis 8.1; no online solve: its gains are offline), built by module path
 LIPM_MPC = "wbc_bench.controllers.lipm_mpc:LIPMBalancer"
+#: LI-MPC (thesis 8.2), built by module path
+LI_MPC = "wbc_bench.controllers.li_mpc:LockedInertiaBalancer"
+KEYS = {LIPM_MPC: "lipm_mpc", LI_MPC: "li_mpc"}
 
 
 def stage_times(ticks: int) -> dict[str, float]:
@@ -95,7 +100,7 @@ def variants_vs_mcb(ticks: int, repeats: int) -> dict[str, float]:
     from wbc_bench.wbc.feasibility import FeasibleWrenchPolyhedron
 
     out = {}
-    names = ("mcb", "mcb_act", "mcb_plus", "mcb_pc", "hmcb", LIPM_MPC)
+    names = ("mcb", "mcb_act", "mcb_plus", "mcb_pc", "hmcb", LIPM_MPC, LI_MPC)
     best = dict.fromkeys(names, float("inf"))
     tails: dict[str, tuple[float, float]] = {}
     for _ in range(repeats):  # the controllers interleaved, so that a neighbour's burst hits them alike
@@ -122,14 +127,52 @@ def variants_vs_mcb(ticks: int, repeats: int) -> dict[str, float]:
                 out["polyhedron_rebuild_ms"] = 1e3 * (time.perf_counter() - t0)
                 out["polyhedron_facets"] = pol.poly.n_facets
     for name in names:
-        key = "lipm_mpc" if name == LIPM_MPC else name
+        key = KEYS.get(name, name)
         out[f"{key}_call_us"] = 1e6 * best[name]
         out[f"{key}_call_p99_us"] = 1e6 * tails[name][0]
         out[f"{key}_call_max_us"] = 1e6 * tails[name][1]
     for name, key in (("mcb_act", "act"), ("mcb_plus", "plus"), ("mcb_pc", "pc"), ("hmcb", "hmcb"),
-                      ("lipm_mpc", "lipm_mpc")):
+                      ("lipm_mpc", "lipm_mpc"), ("li_mpc", "li_mpc")):
         out[f"{key}_over_mcb"] = out[f"{name}_call_us"] / out["mcb_call_us"]
     out["goal_over_mcb"] = 1.5
+    return out
+
+
+def wall_step(repeats: int) -> dict[str, float]:
+    """LI-MPC vs MCB on WallStep-v0 (E17: both feet and hands supporting, the previewed
+    steps): per controller the median, p99 and max call over a whole episode (6.5 s), the
+    closed-loop real-time factor through ``env.step`` (minimal info), and LI-MPC's MPC
+    solve time (median, max over its solves); the best of ``repeats`` episodes."""
+    out: dict[str, float] = {}
+    for name, key in (("mcb", "mcb"), (LI_MPC, "li_mpc")):
+        best = None
+        for _ in range(repeats):
+            env = gym.make("wbc_bench/WallStep-v0", info_level="minimal")
+            pol = make_policy(name, env)
+            obs, _ = env.reset(seed=0)
+            pol.reset()
+            dts, solves = [], []
+            t_start = time.perf_counter()
+            done = False
+            while not done:
+                t0 = time.perf_counter()
+                a = pol(obs)
+                dts.append(time.perf_counter() - t0)
+                n = pol.diagnostics.get("mpc_solves", 0)
+                if n > len(solves):
+                    solves.append(pol.diagnostics["mpc_solve_time_s"])
+                obs, _, term, trunc, _ = env.step(a)
+                done = term or trunc
+            wall = time.perf_counter() - t_start
+            r = {"call_us": 1e6 * float(np.median(dts)), "call_p99_us": 1e6 * float(np.percentile(dts, 99)),
+                 "call_max_us": 1e6 * float(np.max(dts)), "realtime_factor": env.unwrapped.data.time / wall}
+            if solves:
+                r.update(mpc_solve_median_ms=1e3 * float(np.median(solves)), mpc_solve_max_ms=1e3 * float(np.max(solves)),
+                         mpc_solves=len(solves), mpc_variables=pol.mpc.n_vars, mpc_rows=pol.mpc.n_rows)
+            if best is None or r["call_us"] < best["call_us"]:
+                best = r
+        out.update({f"{key}_{k}": v for k, v in best.items()})
+    out["li_mpc_over_mcb"] = out["li_mpc_call_us"] / out["mcb_call_us"]
     return out
 
 
@@ -153,6 +196,7 @@ def main() -> None:
         "end_effectors": 4, "machine": {"python": platform.python_version(), "cpu": platform.machine()},
         "stage_median_us": stages, "realtime_factor": rtf, "realtime_factor_minimal_info": rtf_min,
         "variants": variants_vs_mcb(min(a.ticks, 1000), max(a.repeats, 5)),
+        "wall_step": wall_step(a.repeats),
         "goals": {"realtime_factor": 5.0, "realtime_factor_stretch": 10.0, "qp_solve_us": 30.0},
         "reference": reference_workload(),
     }

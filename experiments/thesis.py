@@ -1681,12 +1681,125 @@ def plot_e16(rep: Reproduction, path: str) -> None:
 
 
 
+#: the locked-inertia MPC balancer (thesis 8.2), built by module path
+LI_MPC = "wbc_bench.controllers.li_mpc:LockedInertiaBalancer"
+
+
+def _pitch_of(quat: np.ndarray) -> float:
+    """The hip's pitch (rad) from a MuJoCo quaternion (w, x, y, z)."""
+    from scipy.spatial.transform import Rotation
+
+    w, x, y, z = quat
+    return float(Rotation.from_quat([x, y, z, w]).as_euler("ZYX")[1])
+
+
+def _wall_step_episode(policy: str, policy_kwargs: dict[str, Any], seed: int, progress: bool) -> dict[str, np.ndarray]:
+    """One WallStep-v0 episode: per step the time, the CoM (world), the hip pitch and the
+    wall's normal force on each hand."""
+    def record(info, env):
+        return {"t": info["time"], "com": info["com_pos"].copy(), "pitch": _pitch_of(info["base_quat"]),
+                "hand_force": info["hand_force"].copy()}
+
+    r = _rollout("wbc_bench/WallStep-v0", policy, {"info_level": "full"}, seed, progress, record, policy_kwargs,
+                 desc=f"WallStep / {policy} {policy_kwargs}")
+    c = r.env.cfg
+    return {**r.rec, "fell": np.array(r.fell), "steps": np.array([c.com_step_time, c.pitch_step_time]),
+            "sizes": np.array([c.com_step, np.deg2rad(c.pitch_step)])}
+
+
+def _step_response(t: np.ndarray, y: np.ndarray, t_step: float, size: float, t_end: float) -> tuple[float, float, float]:
+    """(lead, settling, final error) of a step response: ``lead`` how long before the
+    step ``y`` has moved 4 % of ``size`` from its level 0.6-0.5 s before it (s; <= 0: only
+    after the step), ``settling`` the time after the step from which it stays within 5 %
+    of ``size`` of its final value (s), the final error (last 0.2 s before ``t_end``) to
+    the step's target."""
+    y0 = float(np.mean(y[(t > t_step - 0.6) & (t <= t_step - 0.5)]))
+    win = (t > t_step - 1.0) & (t <= t_end)
+    moved = np.flatnonzero(win & (np.sign(size) * (y - y0) > 0.04 * abs(size)))
+    lead = float(t_step - t[moved[0]]) if moved.size else float("nan")
+    fin = (t > t_end - 0.2) & (t <= t_end)
+    y_end = float(np.mean(y[fin]))
+    after = (t >= t_step) & (t <= t_end)
+    out = np.flatnonzero(after & (np.abs(y - y_end) > 0.05 * abs(size)))
+    settle = float(t[out[-1]] - t_step) if out.size else 0.0
+    return lead, settle, y_end - (y0 + size)
+
+
+def run_e17(seed: int = 0, progress: bool = False) -> Reproduction:
+    """E17 (thesis 8.2.2, Fig. 8.6): hands (point contacts) on a wall and the feet
+    supporting; the CoM reference steps 5 cm forwards at 1 s, the hip pitch 5 deg at 3.5 s
+    (WallStep-v0, the reference previewed through the plan interface). LI-MPC (N = 10,
+    T = 50 ms) with the preview, without it, and MCB (no preview: a regulator of the
+    current setpoint). The thesis: the MPC reacts 0.5 s (its horizon) before each step,
+    the hands' forces drop from the 15 N default to ~9 N while the CoM accelerates, steady
+    after ~1.5 s (the CoM step; 2.5 s the pitch step)."""
+    r = {"LI-MPC": _wall_step_episode(LI_MPC, {}, seed, progress),
+         "LI-MPC, no preview": _wall_step_episode(LI_MPC, {"use_preview": False}, seed, progress),
+         "MCB": _wall_step_episode("mcb", {}, seed, progress)}
+    rows = []
+    for name, k in r.items():
+        t = k["t"]
+        (t1, t2), (s1, s2) = (float(v) for v in k["steps"]), (float(v) for v in k["sizes"])
+        lead1, settle1, err1 = _step_response(t, k["com"][:, 0], t1, s1, t2 - 0.6)
+        lead2, settle2, err2 = _step_response(t, k["pitch"], t2, s2, float(t[-1]))
+        f = k["hand_force"].mean(axis=1)
+        # the hands' force just before the step enters the horizon (0.5 s ahead), and the
+        # first change of more than 1 N from it (the plan changes the wrenches at once)
+        before = (t > t1 - 0.6) & (t <= t1 - 0.525)
+        accel = (t > t1 - 0.5) & (t <= t1)
+        f0 = float(np.mean(f[before]))
+        react = np.flatnonzero((t > t1 - 0.525) & (t <= t1 + 0.5) & (np.abs(f - f0) > 1.0))
+        lead_f = float(t1 - t[react[0]]) if react.size else float("nan")
+        rows += [(f"{name}: CoM step, lead of the hands' force change (1 N)", "0.5 s", lead_f, "s"),
+                 (f"{name}: CoM step, lead of the CoM's motion (4 %)", "0.5 s", lead1, "s"),
+                 (f"{name}: CoM step, settling time (5 %)", "1.5 s", settle1, "s"),
+                 (f"{name}: CoM step, final error", "-", 100 * err1, "cm"),
+                 (f"{name}: pitch step, lead of the pitch's motion (4 %)", "0.5 s", lead2, "s"),
+                 (f"{name}: pitch step, settling time (5 %)", "2.5 s", settle2, "s"),
+                 (f"{name}: hand force before the CoM step (mean of both)", "15 N", f0, "N"),
+                 (f"{name}: hand force, minimum while accelerating", "9 N", float(np.min(f[accel])), "N"),
+                 (f"{name}: survives", "yes", float(not bool(k["fell"])), "(1 = yes)")]
+    survived = not any(bool(k["fell"]) for k in r.values())
+    return Reproduction("E17", "hands on a wall, previewed 5 cm CoM step and 5 deg pitch step: the locked-inertia "
+                        "MPC with and without the preview, and MCB (thesis 8.2.2, Fig. 8.6)", rows, survived,
+                        {f"{n}|{key}": v for n, tr in r.items() for key, v in tr.items()})
+
+
+def plot_e17(rep: Reproduction, path: str) -> None:
+    """Thesis Fig. 8.6b from an E17 reproduction (PNG): the CoM's x, the hip pitch and
+    the hands' force over time for LI-MPC with and without the preview and MCB."""
+    plt = _pyplot()
+
+    tr = rep.trace
+    fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
+    for n, color in (("LI-MPC", "tab:blue"), ("LI-MPC, no preview", "tab:orange"), ("MCB", "tab:gray")):
+        t = tr[f"{n}|t"]
+        axes[0].plot(t, 100 * (tr[f"{n}|com"][:, 0] - tr[f"{n}|com"][0, 0]), color=color, label=n)
+        axes[1].plot(t, np.rad2deg(tr[f"{n}|pitch"] - tr[f"{n}|pitch"][0]), color=color, label=n)
+        axes[2].plot(t, tr[f"{n}|hand_force"].mean(axis=1), color=color, label=n)
+    t1, t2 = (float(v) for v in tr["LI-MPC|steps"])
+    for ax in axes:
+        for ts in (t1, t2):
+            ax.axvline(ts, color="0.5", ls="--", lw=0.8)
+            ax.axvspan(ts - 0.5, ts, color="0.92", zorder=0)
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("CoM x - start (cm)")
+    axes[1].set_ylabel("hip pitch - start (deg)")
+    axes[2].set_ylabel("hand force, mean (N)")
+    axes[2].axhline(15.0, color="k", lw=0.6, ls=":")
+    axes[2].set_ylim(0.0, 40.0)  # (the reset's contact transients go beyond)
+    axes[2].set_xlabel("time (s)  (dashed: the reference steps; shaded: the MPC's horizon before them)")
+    axes[0].legend(fontsize=7)
+    _save(fig, path, rep.title, 8)
+
+
 #: plotters of the experiments with a figure (``scripts/reproduce.py --plot DIR``)
 PLOTS: dict[str, Callable[[Reproduction, str], None]] = {"E7": plot_e7, "E10": plot_e10, "E11": plot_e11,
                                                          "E12": plot_e12, "E13": plot_e13,
-                                                         "E14": plot_e14, "E15": plot_e15, "E16": plot_e16}
+                                                         "E14": plot_e14, "E15": plot_e15, "E16": plot_e16,
+                                                         "E17": plot_e17}
 
 EXPERIMENTS: dict[str, Callable[..., Reproduction]] = {"E1": run_e1, "E2": run_e2, "E3": run_e3, "E4": run_e4, "E5": run_e5,
                                                        "E6": run_e6, "E7": run_e7, "E8": run_e8, "E9": run_e9, "E10": run_e10,
                                                        "E11": run_e11, "E12": run_e12, "E13": run_e13, "E14": run_e14, "E15": run_e15, "E16": run_e16,
-                                                       "E18": run_e18}
+                                                       "E17": run_e17, "E18": run_e18}

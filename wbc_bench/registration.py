@@ -55,6 +55,9 @@ ENVS["wbc_bench/KneeRest-v0"] = (
 ENVS["wbc_bench/TablePress-v0"] = (
     "wbc_bench.envs.table_press:TablePressEnv",
     "both hands pressed 9 cm into a fixed table, held 5 s, released (thesis E16: interaction-aware balancing)")
+ENVS["wbc_bench/WallStep-v0"] = (
+    "wbc_bench.envs.wall_step:WallStepEnv",
+    "hands on a wall, previewed CoM and hip-pitch reference steps (thesis E17: anticipative balancing)")
 ENVS["wbc_bench/Stairs-v0"] = (
     "wbc_bench.envs.stairs:StairsEnv",
     "quasi-static stair climbing with a hand rail: step-to contact sequence (thesis 9.1.2, E18)")

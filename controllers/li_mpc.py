@@ -1,0 +1,198 @@
+"""LI-MPC: balancing with the locked-inertia model's MPC over all contacts (thesis 8.2,
+Fig. 8.5; Henze et al. 2014a).
+
+Every ``1 / rate_hz`` s (default: the MPC's sampling T = 50 ms, 20 Hz) the cQP
+(8.23)-(8.27) of :class:`~wbc_bench.wbc.locked_inertia.LockedInertiaMPC` plans the
+contact wrenches of the next N = 10 steps from the estimated state of the CoM frame, the
+previewed reference (the plan's ``preview(T, N)``, e.g. ``WallStep-v0``'s; without one
+the current setpoint held over the horizon: no anticipation) and a default
+distribution. The 1 kHz balancer tracks that plan: between two solves its first wrench
+u[0] is held (the MPC's own zero-order hold) and the CoM frame's predicted motion under
+it (the locked-inertia model integrated from the state at the solve) is the setpoint of
+MCB's CoM compliance; MCB's wrench distribution cQP (6.108)-(6.112) then realises the
+CoM wrench Ad^T u[0] plus that compliance's feedback, with u[0] as every support's
+reference wrench, and the torques are tau = -J'^T F (8.28, 6.17) plus the null-space
+posture torque (6.31) (thesis: "combined with the null space controller of 6.2").
+``rate_hz = 1000`` solves every tick, the thesis' simulation; ``feedback = 0`` drops the
+compliance around the plan, leaving tau = -J'^T u[0] (8.28) projected onto this tick's
+contact model.
+
+The default distribution u_d (8.25): each end-effector's reference wrench of this tick
+(a support's default wrench, e.g. the plan's 15 N per hand on E17; an interaction
+task's compliance wrench), completed to static equilibrium (Ad^T u_d = m g0) by the
+weighted least-squares correction of the supports that have no default wrench of their
+own. Interaction end-effectors enter the MPC with their reference as u_d and a weight
+of Q_int (Table 6.1), so the plan keeps their compliance wrenches (8.2.1's second
+bullet: held constant over the horizon) and the contact rows only bound supports.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from wbc_bench.controllers.mcb import MCB
+from wbc_bench.wbc.locked_inertia import LockedInertiaGains, LockedInertiaMPC, LockedInertiaPlan, rpy_of
+from wbc_bench.wbc.model import RobotState
+from wbc_bench.wbc.qp import G0
+
+__all__ = ["LockedInertiaBalancer"]
+
+
+class LockedInertiaBalancer(MCB):
+    """LI-MPC (thesis 8.2). Args as :class:`MCB`, plus
+
+    Args:
+        mpc_gains: :class:`~wbc_bench.wbc.locked_inertia.LockedInertiaGains` (N, T, weights).
+        rate_hz: how often the MPC is solved (Hz; at most the control rate); default 1 / T.
+        feedback: scale of MCB's CoM compliance around the planned motion (1: MCB's
+            gains, 0: none, the plan's wrench alone).
+        use_preview: use the plan's preview of the reference (False: the current
+            setpoint over the whole horizon).
+
+    ``diagnostics`` adds ``mpc_solves``, ``mpc_failures`` (solves whose cQP failed; the
+    previous plan shifted by one step was used), ``mpc_solve_time_s`` (the last),
+    ``mpc_u0`` (psi, 6), ``mpc_com_plan`` (the planned CoM now) and ``mpc_preview`` (whether
+    the last solve had a preview).
+    """
+
+    carries_setpoints = False  # the plan's velocity is the CoM's, not a group motion of the hands
+
+    def __init__(self, env: Any, *args: Any, mpc_gains: LockedInertiaGains | None = None,
+                 rate_hz: float | None = None, feedback: float = 1.0, use_preview: bool = True,
+                 **kwargs: Any) -> None:
+        super().__init__(env, *args, **kwargs)
+        self.mpc_gains = g = mpc_gains or LockedInertiaGains()
+        dt = float(self.env.dt)
+        rate = 1.0 / g.sampling if rate_hz is None else float(rate_hz)
+        if not 0.0 < rate <= 1.0 / dt + 1e-9:
+            raise ValueError(f"rate_hz={rate_hz}: must be in (0, {1.0 / dt:g}] (the control rate)")
+        self.solve_every = max(1, int(round(1.0 / (rate * dt))))
+        if not feedback >= 0.0:
+            raise ValueError(f"feedback={feedback} must be >= 0")
+        self.feedback = float(feedback)
+        self.use_preview = bool(use_preview)
+        ts = self.ees.stack
+        rows = [int(ts.row_off[i + 1] - ts.row_off[i]) for i in range(len(self.ee))]
+        self.mpc = LockedInertiaMPC(rows, len(self.act), self.model.mass, g, solver="daqp")
+        self._q_int = np.r_[np.full(3, self.gains.Q_int[0]), np.full(3, self.gains.Q_int[1])]
+        self._zeta_d = np.zeros((g.horizon, 12))
+        self._reset_plan()
+
+    def reset(self) -> None:
+        super().reset()
+        if hasattr(self, "mpc"):
+            self.mpc.reset()
+            self._reset_plan()
+
+    def _reset_plan(self) -> None:
+        self._tick = 0
+        self._plan: LockedInertiaPlan | None = None
+        self._plan_x0 = np.zeros(6)  # x_c, v at the solve
+        self._plan_R0 = np.eye(3)
+        self._plan_w0 = np.zeros(3)
+        self._plan_tau = 0.0
+        self._F_ff = np.zeros(6)
+        self.diagnostics.update(mpc_solves=0, mpc_failures=0)
+
+    # ------------------------------------------------------------- the MPC
+    def _desired_states(self) -> tuple[np.ndarray, bool]:
+        """zeta_d (N, 12) at t + T .. t + N T: the plan's preview, else the current setpoint."""
+        g, Z = self.mpc_gains, self._zeta_d
+        prev = None
+        if self.use_preview and self.follow_trajectory:
+            fn = getattr(self.plan, "preview", None)
+            prev = fn(g.sampling, g.horizon) if fn is not None else None
+        x_d, R_d = self.x_cd, self.R_cd
+        rpy_d = rpy_of(R_d)
+        for k in range(g.horizon):
+            tr = prev[k] if prev is not None else None
+            com = tr.com if tr is not None else None
+            if com is None:
+                Z[k, 0:3], Z[k, 3:6], Z[k, 6:] = x_d, rpy_d, 0.0
+                continue
+            Z[k, 0:3] = com.pos
+            Z[k, 3:6] = rpy_of(com.rot) if com.rot is not None else rpy_d
+            Z[k, 6:] = com.vel  # (xdot, omega): the rpy rates' counterpart is omega (8.21)
+        return Z, prev is not None
+
+    def _default_distribution(self, AdT: np.ndarray, F_ref: np.ndarray, W: np.ndarray,
+                              support: np.ndarray, F_def: np.ndarray) -> np.ndarray:
+        """u_d (see the module docstring): F_ref completed to Ad^T u_d = m g0 by the
+        supports without a default wrench (all supports if every one has one)."""
+        psi = len(self.ee)
+        free = np.array([support[i] and not np.any(F_def[6 * i:6 * i + 6]) for i in range(psi)])
+        if not free.any():
+            free = support.copy()
+        u_d = F_ref.copy()
+        if not free.any():
+            return u_d
+        cols = np.flatnonzero(np.repeat(free, 6))
+        A = AdT[:, cols]
+        Winv = 1.0 / W[cols]
+        r = self._weight - AdT @ F_ref
+        u_d[cols] += Winv * (A.T @ np.linalg.solve((A * Winv) @ A.T, r))
+        return u_d
+
+    def _solve(self, st: RobotState) -> None:
+        ts = self.ees.stack
+        AdT = st.AdT_stack
+        support = ts.rows_on.astype(bool).copy()
+        zeta0 = np.r_[st.x_c, rpy_of(st.R_b), st.nu[0:6]]
+        Z, has_preview = self._desired_states()
+        u_d = self._default_distribution(AdT, ts.F_ref, ts.W, support, ts.F_def)
+        q_u = np.tile(np.r_[np.full(3, self.mpc_gains.Q_force), np.full(3, self.mpc_gains.Q_torque)], len(self.ee))
+        cA, clb, cub = [], [], []
+        for i in range(len(self.ee)):
+            r0, r1 = int(ts.row_off[i]), int(ts.row_off[i + 1])
+            cA.append(ts.A[r0:r1])
+            if support[i]:
+                clb.append(ts.lb[r0:r1])
+                cub.append(ts.ub[r0:r1])
+            else:  # an interaction task: no contact model, its reference strongly weighted
+                clb.append(np.full(r1 - r0, -np.inf))
+                cub.append(np.full(r1 - r0, np.inf))
+                q_u[6 * i:6 * i + 6] = self._q_int
+        JT_act = self._JT[self.act]
+        plan = self.mpc.solve(zeta0, st.M[0:6, 0:6], AdT, Z, u_d, cA, clb, cub, JT_act, self.tau_max, q_u)
+        self._plan = plan
+        self._plan_x0 = np.r_[st.x_c, st.nu[0:3]]
+        self._plan_R0 = st.R_b.copy()
+        self._plan_w0 = st.nu[3:6].copy()
+        self._plan_tau = 0.0
+        d = self.diagnostics
+        d["mpc_solves"] += 1
+        d["mpc_failures"] = self.mpc.n_failed
+        d["mpc_solve_time_s"] = plan.solve_time_s
+        d["mpc_preview"] = has_preview
+        d["mpc_u0"] = plan.u[0].reshape(-1, 6).copy()
+
+    # ------------------------------------------------------------- hooks of MCB
+    def _com_wrench(self, st: RobotState, F_c: np.ndarray, v_c: np.ndarray) -> np.ndarray:
+        if self._plan is None or self._tick % self.solve_every == 0:
+            self._solve(st)
+        self._tick += 1
+        plan = self._plan
+        tau = self._plan_tau
+        a = plan.accel
+        x0 = self._plan_x0
+        x_p = x0[0:3] + tau * x0[3:6] + 0.5 * tau * tau * a[0:3]
+        v_p = np.r_[x0[3:6] + tau * a[0:3], self._plan_w0 + tau * a[3:6]]
+        R_p = Rotation.from_rotvec(tau * self._plan_w0 + 0.5 * tau * tau * a[3:6]).as_matrix() @ self._plan_R0
+        self._plan_tau = tau + float(self.env.dt)
+        u0 = plan.u[0]
+        ts = self.ees.stack
+        for i in range(len(self.ee)):
+            if ts.rows_on[i]:
+                ts.F_ref[6 * i:6 * i + 6] = u0[6 * i:6 * i + 6]  # the plan's wrench as the support's reference
+        self._F_ff = st.AdT_stack @ u0 - self._weight  # F_des = Ad^T u0 + feedback (6.6)
+        self.diagnostics["mpc_com_plan"] = x_p
+        if self.feedback == 0.0:
+            return np.zeros(6)
+        F_fb, _ = self.com_cpl.wrench(st.x_c, st.R_b, v_c, x_p, R_p, v_p)
+        return self.feedback * F_fb
+
+    def _feedforward(self, st: RobotState) -> tuple[np.ndarray | None, np.ndarray | None]:
+        return self._F_ff, None
