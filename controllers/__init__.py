@@ -37,6 +37,12 @@ POLICIES: dict[str, tuple[str, str]] = {
     "hmcb": ("wbc_bench.controllers.hmcb:HMCB",
              "HMCB (thesis 7.2): strict task hierarchy by null-space projection (hierarchy='com_over_int', "
              "'int_over_com', 'confined', 'flat')"),
+    "lipm_mpc": ("wbc_bench.controllers.lipm_mpc:LIPMBalancer",
+                 "LIPM-MPC (thesis 8.1): the LIPM's MPC with the momentum-based disturbance observer balances the "
+                 "feet (use_disturbance=False: K_e = 0), the hands are compliances relative to the hip"),
+    "li_mpc": ("wbc_bench.controllers.li_mpc:LockedInertiaBalancer",
+               "LI-MPC (thesis 8.2): the locked-inertia model's MPC plans every contact's wrench from the previewed "
+               "reference (20 Hz), tracked at 1 kHz"),
     "reference": ("wbc_bench.controllers.reference:ReferencePolicy",
                   "per category the thesis controller meant for it (MCB-PC on mats and rocker, MCB-ACT on "
                   "table push, box lift and hand support, MCB+ on stairs, HMCB 'confined' on the knees, "

@@ -156,11 +156,6 @@ class EndEffectors:
             raise ValueError(f"support default wrench of {name} must be 6 finite numbers, got {wrench_local!r}")
         self.stack.F_def_sup[i] = w
 
-    def set_interaction_default(self, name: str, wrench_local: Sequence[float]) -> None:
-        """Default wrench F_def_i of ``name`` as an interaction end-effector (contact frame,
-        the wrench the environment exerts on the robot; default zero)."""
-        self.stack.F_def_int[self._index(name)] = np.asarray(wrench_local, float)
-
     def set_tracked_twists(self, twists: dict[str, np.ndarray]) -> None:
         """Desired twists of tracked interaction setpoints (MCB+ 6.37); the others are regulated."""
         st = self.stack

@@ -31,12 +31,11 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from wbc_bench.controllers.mcb import MCB
 from wbc_bench.wbc.locked_inertia import LockedInertiaGains, LockedInertiaMPC, LockedInertiaPlan, rpy_of
 from wbc_bench.wbc.model import RobotState
-from wbc_bench.wbc.qp import G0
+from wbc_bench.wbc.spatial import exp_so3_kernel
 
 __all__ = ["LockedInertiaBalancer"]
 
@@ -78,6 +77,9 @@ class LockedInertiaBalancer(MCB):
         rows = [int(ts.row_off[i + 1] - ts.row_off[i]) for i in range(len(self.ee))]
         self.mpc = LockedInertiaMPC(rows, len(self.act), self.model.mass, g, solver="daqp")
         self._q_int = np.r_[np.full(3, self.gains.Q_int[0]), np.full(3, self.gains.Q_int[1])]
+        # the tick's buffers: the planned CoM position, twist, orientation
+        self._x_p, self._v_p, self._R_p = np.zeros(3), np.zeros(6), np.eye(3)
+        self._rv, self._R_rel = np.zeros(3), np.eye(3)
         self._zeta_d = np.zeros((g.horizon, 12))
         self._reset_plan()
 
@@ -178,17 +180,25 @@ class LockedInertiaBalancer(MCB):
         tau = self._plan_tau
         a = plan.accel
         x0 = self._plan_x0
-        x_p = x0[0:3] + tau * x0[3:6] + 0.5 * tau * tau * a[0:3]
-        v_p = np.r_[x0[3:6] + tau * a[0:3], self._plan_w0 + tau * a[3:6]]
-        R_p = Rotation.from_rotvec(tau * self._plan_w0 + 0.5 * tau * tau * a[3:6]).as_matrix() @ self._plan_R0
+        x_p, v_p, R_p = self._x_p, self._v_p, self._R_p
+        h = 0.5 * tau * tau
+        np.multiply(a[0:3], h, out=x_p)
+        x_p += x0[0:3]
+        x_p += tau * x0[3:6]
+        np.multiply(a, tau, out=v_p)
+        v_p[0:3] += x0[3:6]
+        v_p[3:6] += self._plan_w0
+        np.multiply(a[3:6], h, out=self._rv)
+        self._rv += tau * self._plan_w0
+        exp_so3_kernel(self._rv, self._R_rel)
+        np.matmul(self._R_rel, self._plan_R0, out=R_p)
         self._plan_tau = tau + float(self.env.dt)
         u0 = plan.u[0]
         ts = self.ees.stack
-        for i in range(len(self.ee)):
-            if ts.rows_on[i]:
-                ts.F_ref[6 * i:6 * i + 6] = u0[6 * i:6 * i + 6]  # the plan's wrench as the support's reference
+        on = np.repeat(ts.rows_on, 6)
+        ts.F_ref[on] = u0[on]  # the plan's wrench as the supports' reference
         self._F_ff = st.AdT_stack @ u0 - self._weight  # F_des = Ad^T u0 + feedback (6.6)
-        self.diagnostics["mpc_com_plan"] = x_p
+        self.diagnostics["mpc_com_plan"] = x_p.copy()
         if self.feedback == 0.0:
             return np.zeros(6)
         F_fb, _ = self.com_cpl.wrench(st.x_c, st.R_b, v_c, x_p, R_p, v_p)

@@ -103,6 +103,10 @@ class LIPMBalancer(MCB):
         self._obs: Mapping[str, np.ndarray] | None = None
         self.mpc: LIPMMPC | None = mpc
 
+    def _extra_reads(self) -> list[str]:
+        """The observer's inputs: the measured joint torques and the ankle F/T sensors."""
+        return ["joint_torque", *(f"{n}_ft" for n in self.spec.ft_sites)]
+
     def reset(self) -> None:
         super().reset()
         if hasattr(self, "dist_observer"):

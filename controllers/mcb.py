@@ -141,6 +141,8 @@ class MCB:
     edge_support = _of_end_effectors("edge_support")
     contact_models = _of_end_effectors("contact_models")
     estimator = property(lambda self: self.observer.estimator)
+    imu_filter = property(lambda self: self.observer.imu_filter, doc="the state observer's IMU filter (or None)")
+    vel_filter = property(lambda self: self.observer.vel_filter, doc="the state observer's joint-velocity low-pass (or None)")
     base_estimate = property(lambda self: self.observer.base_estimate)
 
     def __init__(self, env: Any, end_effectors: Sequence[str] | None = None, support: Sequence[str] | None = None,
@@ -169,7 +171,6 @@ class MCB:
         self._weight = self.model.mass * G0  # m g0, the gravity part of the CoM wrench (6.6)
         self.observer = StateObserver(self.model, self.spec, float(self.env.dt), privileged, alpha_imu,
                                       imu_filter_tau, velocity_filter_hz)
-        self.imu_filter, self.vel_filter = self.observer.imu_filter, self.observer.vel_filter
         self.n, self.act, self.tau_max = self.model.n, self.model.actuated_idx, self.spec.tau_max
         m = self.model.mass
         self.com_cpl = CartesianCompliance(
@@ -201,9 +202,14 @@ class MCB:
         reads = ["joint_pos", "joint_vel", "imu_quat", "imu_gyro"]
         if privileged:
             reads += ["base_pos", "base_quat", "base_linvel", "base_angvel"]
+        reads += self._extra_reads()
         self.obs_guard = ObservationGuard(type(self).__name__, [(k, None) for k in reads], on_bad_obs,
                                           max_hold_ticks, self.env)
         self.reset()
+
+    def _extra_reads(self) -> list[str]:
+        """Observation keys a subclass reads besides MCB's (screened like them)."""
+        return []
 
     # ------------------------------------------------------------- interface
     def reset(self) -> None:

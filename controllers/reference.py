@@ -12,6 +12,8 @@ TablePush-v0, BoxLift-v0                MCB-ACT     6.5: high-force interaction,
 HandSupport-v0                          MCB-ACT     6.5.2: the CoM shift before a support is released (E10)
 Stairs-v0, CoMTracking-v0               MCB+        6.3 / 9.1.2: tracked trajectories, stair climbing (E4, E18)
 Kneel-v0, KneeSupport-v0, KneeRest-v0   HMCB        7.3: confined spaces, the "confined" hierarchy (E13-E15)
+TablePress-v0                           LIPM-MPC    8.1: interaction-aware balancing (E16)
+WallStep-v0                             LI-MPC      8.2: anticipative balancing with a previewed reference (E17)
 every other env                         MCB         6.1
 ======================================  ==========  ==========================================
 """
@@ -28,6 +30,7 @@ REFERENCE_CONTROLLERS: dict[str, str] = {
     "TablePushEnv": "mcb_act", "BoxLiftEnv": "mcb_act", "HandSupportEnv": "mcb_act",
     "StairsEnv": "mcb_plus", "CoMTrackingEnv": "mcb_plus",
     "KneelEnv": "hmcb", "KneeSupportEnv": "hmcb", "KneeRestEnv": "hmcb",
+    "TablePressEnv": "lipm_mpc", "WallStepEnv": "li_mpc",
 }
 #: env class name -> the keyword arguments its thesis controller runs with there
 REFERENCE_KWARGS: dict[str, dict[str, Any]] = {"KneelEnv": {"hierarchy": "confined"},

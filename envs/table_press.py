@@ -21,14 +21,18 @@ Arguments (besides :class:`~wbc_bench.envs.base.EnvConfig`)
     hold_seconds     s      5.0     the hold between
     start_seconds    s      1.0     quiet stance before the press
     table_friction   -      0.6     friction of the table's near face
+    min_press_force  N      10.0    the press check's bound, [0, 500]
     ================ ====== ======= =============================================
 
 The episode lasts ``start + 2 press + hold + 1 s`` unless ``episode_seconds`` is given.
 Info adds ``hand_target`` (2, 3: the hands' setpoints, world), ``press_phase`` (0 before,
-1 in, 2 hold, 3 out, 4 after) and, with ``info_level="full"``, ``hand_force`` (2, 3: the
-table's force on each hand, world).
+1 in, 2 hold, 3 out, 4 after), ``press_failed`` and, with ``info_level="full"``,
+``hand_force`` (2, 3: the table's force on each hand, world).
 
-Termination: the common fall rule (the table is ground: a hand touching it is allowed).
+Termination: the common fall rule (the table is ground: a hand touching it is allowed);
+the last step of an episode whose hands pressed on the table with less than
+``min_press_force`` in total (the table's normal force, averaged over the hold) ends as a
+failure (``fallen`` and ``press_failed`` set): a policy that stands without pressing fails.
 
 Version history: v0 — initial version.
 """
@@ -66,6 +70,7 @@ class TablePressConfig(EnvConfig):
     hold_seconds: float = 5.0
     start_seconds: float = 1.0
     table_friction: float = 0.6
+    min_press_force: float = 10.0
     episode_seconds: float | None = None  # default: start + 2 press + hold + 1 s
 
     def _default_episode_seconds(self) -> float:
@@ -78,6 +83,7 @@ class TablePressConfig(EnvConfig):
         check_range("hold_seconds", self.hold_seconds, 0.0, 600.0, "s")
         check_range("start_seconds", self.start_seconds, 0.0, 60.0, "s")
         check_range("table_friction", self.table_friction, 0.01, 5.0)
+        check_range("min_press_force", self.min_press_force, 0.0, 500.0, "N")
 
 
 class TablePressEnv(MultiContactBalanceEnv):
@@ -89,6 +95,7 @@ class TablePressEnv(MultiContactBalanceEnv):
     def __init__(self, **kwargs: Any) -> None:
         self._hand0 = np.zeros((2, 3))
         self._hand_R0 = np.tile(np.eye(3), (2, 1, 1))
+        self._press_sum, self._press_n = 0.0, 0  # the hold's summed press force, its samples
         super().__init__(**kwargs)
         m = self.model
         self._hand_sites = np.array([m.site(self.robot_spec.contact(h).site).id for h in HANDS])
@@ -144,11 +151,22 @@ class TablePressEnv(MultiContactBalanceEnv):
         mujoco.mj_kinematics(m, d)
         self._hand0 = d.site_xpos[self._hand_sites].copy()
         self._hand_R0 = d.site_xmat[self._hand_sites].reshape(-1, 3, 3).copy()
+        self._press_sum, self._press_n = 0.0, 0
 
     def _task_info(self) -> dict[str, Any]:
         t = self.data.time
         x, _, _ = self._offset(t)
-        info: dict[str, Any] = {"hand_target": self._hand0 + np.array([x, 0.0, 0.0]), "press_phase": self.press_phase(t)}
+        phase = self.press_phase(t)
+        if phase == 2:  # the hold: the table's normal force on both hands (world -x)
+            self._press_sum += float(-self._wrench[self._hand_idx, 0].sum())
+            self._press_n += 1
+        failed = False
+        if self._steps >= self.max_steps and self._press_n:
+            failed = self._press_sum / self._press_n < self.cfg.min_press_force
+        info: dict[str, Any] = {"hand_target": self._hand0 + np.array([x, 0.0, 0.0]), "press_phase": phase,
+                                "press_failed": failed}
+        if failed:
+            info["fallen"] = True  # it stands, but did not press: the task failed
         if self._full_info:
             info["hand_force"] = self._wrench[self._hand_idx, 0:3].copy()
         return info

@@ -28,16 +28,22 @@ Arguments (besides :class:`~wbc_bench.envs.base.EnvConfig`)
     hand_f_min       N      5.0     the hands' minimum normal force (3.44), [0, 50]
     wall_friction    -      0.8     friction of the wall
     preview_seconds  s      0.5     look-ahead of ``com_target``, [0, 5]
+    com_tolerance    m      0.02    the tracking check's CoM bound, (0, 0.5]
+    rot_tolerance    deg    3.0     its hip-orientation bound, (0, 45]
     ================ ====== ======= =============================================
 
 The episode lasts ``pitch_step_time + 3 s`` unless ``episode_seconds`` is given.
 Observation adds ``com_target`` (8,): the desired CoM relative to the stance origin
 (world-aligned, 3), the desired hip pitch (rad), and the same ``preview_seconds`` ahead.
 Info adds ``com_desired`` (3,), ``pitch_desired`` (rad), ``com_error`` = desired - actual
-CoM (3,) and, with ``info_level="full"``, ``hand_force`` (2,): the wall's normal force on
-each hand (N).
+CoM (3,), ``rot_error`` (rad: the angle between the hip's orientation and its reference),
+``tracking_failed`` and, with ``info_level="full"``, ``hand_force`` (2,): the wall's
+normal force on each hand (N).
 
-Termination: the common fall rule (the wall is ground: the hands may touch it).
+Termination: the common fall rule (the wall is ground: the hands may touch it); the last
+step of an episode whose CoM error (norm) or hip-orientation error, averaged over its last
+0.5 s, exceeds ``com_tolerance`` / ``rot_tolerance`` ends as a failure (``fallen`` and
+``tracking_failed`` set): a policy that stands but does not follow the steps fails.
 
 Version history: v0 — initial version.
 """
@@ -91,6 +97,8 @@ class WallStepConfig(EnvConfig):
     hand_f_min: float = 5.0
     wall_friction: float = 0.8
     preview_seconds: float = 0.5
+    com_tolerance: float = 0.02
+    rot_tolerance: float = 3.0
     episode_seconds: float | None = None  # default: pitch_step_time + 3 s
 
     def _default_episode_seconds(self) -> float:
@@ -106,6 +114,8 @@ class WallStepConfig(EnvConfig):
         check_range("hand_f_min", self.hand_f_min, 0.0, 50.0, "N")
         check_range("wall_friction", self.wall_friction, 0.01, 5.0)
         check_range("preview_seconds", self.preview_seconds, 0.0, 5.0, "s")
+        check_range("com_tolerance", self.com_tolerance, 1e-4, 0.5, "m")
+        check_range("rot_tolerance", self.rot_tolerance, 1e-3, 45.0, "deg")
 
 
 class PreviewPlanSource(EnvPlanSource):
@@ -136,6 +146,8 @@ class WallStepEnv(MultiContactBalanceEnv):
         self._origin = np.asarray(self.stance_origin, float)
         self._base_body = m.body(self.robot_spec.base_body).id
         self._hand_idx = np.array([self.contact_frame_names.index(h) for h in HANDS])
+        self._err_hist = np.zeros((max(1, int(round(0.5 / self.dt))), 2))  # the last 0.5 s: CoM, rotation error
+        self._err_n = 0
         d = mujoco.MjData(m)
         d.qpos[:] = m.key("stand").qpos
         mujoco.mj_kinematics(m, d)
@@ -200,11 +212,28 @@ class WallStepEnv(MultiContactBalanceEnv):
         mujoco.mj_forward(self.model, self.data)
         self._com0 = self.data.sensordata[self._com_sl].copy()
         self._R_b0 = self.data.xmat[self._base_body].reshape(3, 3).copy()
+        self._err_hist[:] = 0.0
+        self._err_n = 0
 
     def _task_info(self) -> dict[str, Any]:
-        x, p = self._reference(self.data.time)
-        info: dict[str, Any] = {"com_desired": x, "pitch_desired": p,
-                                "com_error": x - self.data.sensordata[self._com_sl]}
+        d = self.data
+        x, p = self._reference(d.time)
+        err = x - d.sensordata[self._com_sl]
+        c, s = np.cos(p), np.sin(p)
+        R_d = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]]) @ self._R_b0
+        R_e = R_d.T @ d.xmat[self._base_body].reshape(3, 3)
+        rot_err = float(np.arccos(np.clip(0.5 * (np.trace(R_e) - 1.0), -1.0, 1.0)))
+        h = self._err_hist
+        h[self._err_n % len(h)] = (float(np.linalg.norm(err)), rot_err)
+        self._err_n += 1
+        failed = False
+        if self._steps >= self.max_steps:
+            m = h[:min(self._err_n, len(h))].mean(axis=0)
+            failed = bool(m[0] > self.cfg.com_tolerance or m[1] > np.deg2rad(self.cfg.rot_tolerance))
+        info: dict[str, Any] = {"com_desired": x, "pitch_desired": p, "com_error": err, "rot_error": rot_err,
+                                "tracking_failed": failed}
+        if failed:
+            info["fallen"] = True  # it stands, but did not follow the reference: the task failed
         if self._full_info:
             info["hand_force"] = -self._wrench[self._hand_idx, 0].copy()
         return info

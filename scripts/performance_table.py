@@ -30,20 +30,29 @@ def controller_section(c: dict) -> list[str]:
     v, s, ref = c["variants"], c["stage_median_us"], c["reference"]
     mj = ref["mj_step_us"]
     rows = ["| controller | median (µs) | p99 (µs) | max (µs) | / MCB | / mj_step |", "|---|---|---|---|---|---|"]
-    for name in ("mcb", "mcb_plus", "mcb_pc", "mcb_act", "hmcb"):
+    for name in ("mcb", "mcb_plus", "mcb_pc", "mcb_act", "hmcb", "lipm_mpc", "li_mpc"):
         if f"{name}_call_us" not in v:
             continue
         med = v[f"{name}_call_us"]
         rows.append(f"| `{name}` | {_f(med)} | {_f(v[f'{name}_call_p99_us'])} | {_f(v[f'{name}_call_max_us'])} | "
                     f"{_f(med / v['mcb_call_us'], '.2f')} | {_f(med / mj, '.2f')} |")
     stages = ["| MCB stage | median (µs) |", "|---|---|"] + [f"| {k} | {_f(x)} |" for k, x in s.items()]
+    w = c.get("wall_step")
+    wall = [] if w is None else [
+        f"WallStep-v0 (E17: feet and both hands supporting, previewed steps), one episode: LI-MPC's cQP "
+        f"({w['li_mpc_mpc_variables']} variables, {w['li_mpc_mpc_rows']} rows) solved {w['li_mpc_mpc_solves']} times "
+        f"at 20 Hz in {_f(w['li_mpc_mpc_solve_median_ms'], '.2f')} ms median, {_f(w['li_mpc_mpc_solve_max_ms'], '.2f')} ms "
+        f"max; its call {_f(w['li_mpc_call_us'])} µs median (p99 {_f(w['li_mpc_call_p99_us'])}, max "
+        f"{_f(w['li_mpc_call_max_us'])}) against MCB's {_f(w['mcb_call_us'])} µs (p99 {_f(w['mcb_call_p99_us'])}, max "
+        f"{_f(w['mcb_call_max_us'])}); closed-loop real-time factor {_f(w['li_mpc_realtime_factor'], '.1f')} "
+        f"(MCB {_f(w['mcb_realtime_factor'], '.1f')}).", ""]
     return ["## The control tick (`benchmarks/bench_controller.py`)", "",
             f"Stand-v0, one call of the policy (estimation, model, tasks, cQP, torques), best of interleaved "
             f"repeats; the same run's raw `mj_step`: {_f(mj)} µs. Closed loop (env step + MCB): real-time "
             f"factor {_f(c['realtime_factor'], '.1f')} (minimal info {_f(c['realtime_factor_minimal_info'], '.1f')}); "
             f"MCB tick / mj_step {_f(c['tick_over_mj_step'], '.2f')}. MCB-ACT's feasibility polyhedron "
             f"({v.get('polyhedron_facets', '?')} facets) takes {_f(v.get('polyhedron_rebuild_ms', float('nan')))} ms "
-            "to rebuild (uncached), inside the tick of a contact change.", "", *rows, "", *stages, ""]
+            "to rebuild (uncached), inside the tick of a contact change.", "", *rows, "", *stages, "", *wall]
 
 
 def physics_section(p: dict) -> list[str]:

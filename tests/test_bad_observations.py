@@ -43,6 +43,8 @@ READS = {
     "mcb_pc": {"joint_pos", "joint_vel", "imu_quat", "imu_gyro"},
     "mcb_act": {"joint_pos", "joint_vel", "imu_quat", "imu_gyro"},
     "hmcb": {"joint_pos", "joint_vel", "imu_quat", "imu_gyro"},
+    "lipm_mpc": {"joint_pos", "joint_vel", "imu_quat", "imu_gyro", "joint_torque", "left_foot_ft", "right_foot_ft"},
+    "li_mpc": {"joint_pos", "joint_vel", "imu_quat", "imu_gyro"},
     "reference": {"joint_pos", "joint_vel", "imu_quat", "imu_gyro"},  # MCB on Stand-v0
 }
 BALANCERS = [n for n in POLICIES if n != "zero"]

@@ -45,6 +45,12 @@ PHYSICAL_FALLS: dict[str, tuple[str, dict | None]] = {
     "wbc_bench/KneeRest-v0": (
         "not a fall: a fixed posture does not put its knee on the rest, so the last step ends the episode "
         "as the task's failure (knee_failed)", {"knee_min_contact": 0.0}),
+    "wbc_bench/TablePress-v0": (
+        "not a fall: a fixed posture does not press on the table, so the last step ends the episode as "
+        "the task's failure (press_failed)", {"min_press_force": 0.0}),
+    "wbc_bench/WallStep-v0": (
+        "not a fall: a fixed posture does not follow the CoM and pitch steps, so the last step ends the "
+        "episode as the task's failure (tracking_failed)", {"com_step": 0.0, "pitch_step": 0.0}),
 }
 STAND_IDS = [e for e in sorted(ENVS) if e not in PHYSICAL_FALLS]
 

@@ -37,8 +37,8 @@ def test_standard_has_five_seeds_per_level_and_distinct_levels(standard):
 
 
 def test_standard_fits_its_compute_budget(standard):
-    # 2535 simulated seconds, which MCB runs in ~8 min on one core (standard.yaml's
-    # header); 2600 s keeps it well inside the budget of 30 min
+    # 2845 simulated seconds, which MCB runs in ~9 min on one core (standard.yaml's
+    # header); 2900 s keeps it well inside the budget of 30 min
     secs = {}
     for t in standard.episodes:
         k = (t.env, repr(sorted(t.env_kwargs.items())))
@@ -50,4 +50,4 @@ def test_standard_fits_its_compute_budget(standard):
                 env.close()
             secs[k] = float(s)
     total = sum(secs[(t.env, repr(sorted(t.env_kwargs.items())))] for t in standard.episodes)
-    assert total <= 2600.0, total
+    assert total <= 2900.0, total

@@ -11,6 +11,8 @@ from wbc_bench.controllers.mcb_pc import MCBPC
 from wbc_bench.controllers.mcb_plus import MCBPlus
 from wbc_bench.controllers.mcb import MCB
 from wbc_bench.controllers.hmcb import HMCB
+from wbc_bench.controllers.li_mpc import LockedInertiaBalancer
+from wbc_bench.controllers.lipm_mpc import LIPMBalancer
 
 
 @pytest.mark.parametrize("env_id, cls", [
@@ -18,7 +20,8 @@ from wbc_bench.controllers.hmcb import HMCB
     ("wbc_bench/BoxLift-v0", MCBACT), ("wbc_bench/HandSupport-v0", MCBACT), ("wbc_bench/Stairs-v0", MCBPlus),
     ("wbc_bench/Stand-v0", MCB), ("wbc_bench/Push-v0", MCB), ("wbc_bench/Slope-v0", MCB),
     ("wbc_bench/TaskCoupling-v0", MCB), ("wbc_bench/Kneel-v0", HMCB),
-    ("wbc_bench/KneeSupport-v0", HMCB), ("wbc_bench/KneeRest-v0", HMCB)])
+    ("wbc_bench/KneeSupport-v0", HMCB), ("wbc_bench/KneeRest-v0", HMCB),
+    ("wbc_bench/TablePress-v0", LIPMBalancer), ("wbc_bench/WallStep-v0", LockedInertiaBalancer)])
 def test_each_category_gets_its_thesis_controller(env_id, cls):
     env = gym.make(env_id)
     pol = make_policy("reference", env)
@@ -52,7 +55,9 @@ def test_the_committed_reference_results_are_those_of_its_controllers():
     """Every episode of leaderboard/results/reference_standard.json has the PIs of the same
     episode (category, level, seed) in the committed results of the controller it ran (the
     categories whose controller runs with other settings than its default, e.g. HMCB
-    "confined" on the knees, have no such file: there the reference's own results stand)."""
+    "confined" on the knees, and those of a controller that is no leaderboard entry of its
+    own (LIPM-MPC, LI-MPC: they balance only their scenes) have no such file: there the
+    reference's own results stand)."""
     import json
     import math
     from pathlib import Path
@@ -70,10 +75,11 @@ def test_the_committed_reference_results_are_those_of_its_controllers():
         c = e["category"]
         if c not in ctl and c not in own:
             env = gym.make(load_ladder(c).env)
-            if reference_kwargs_for(env):
+            name = reference_controller_for(env)
+            if reference_kwargs_for(env) or not (res / f"{name}_standard.json").exists():
                 own.add(c)
             else:
-                ctl[c] = reference_controller_for(env)
+                ctl[c] = name
         if c in own:
             continue
         if ctl[c] not in runs:
@@ -83,5 +89,5 @@ def test_the_committed_reference_results_are_those_of_its_controllers():
         for k, v in e["pis"].items():
             assert v == other[k] or (isinstance(v, float) and math.isnan(v) and math.isnan(other[k])), (c, k)
         checked += 1
-    assert own == {"kneel", "knee_support", "knee_rest"}
-    assert set(ctl.values()) == {"mcb", "mcb_plus", "mcb_pc", "mcb_act"} and checked == len(ref["episodes"]) - 45
+    assert own == {"kneel", "knee_support", "knee_rest", "table_press", "wall_step"}
+    assert set(ctl.values()) == {"mcb", "mcb_plus", "mcb_pc", "mcb_act"} and checked == len(ref["episodes"]) - 85

@@ -1,6 +1,6 @@
-# The publication protocol: every level of every ladder (all 18 categories; stand: its
+# The publication protocol: every level of every ladder (all 20 categories; stand: its
 # nominal and noisy levels, its model-error levels are in standard.yaml), 10 seeds,
-# the ladders' own episode lengths: 1050 episodes, 7197 simulated seconds per policy
+# the ladders' own episode lengths: 1180 episodes, 8192 simulated seconds per policy
 # (~2 h of MCB compute per core; the interaction, knee-rest and stairs ladders are the
 # long ones).
 # Add an entry here when a new ladder (tasks/<category>.yaml) lands.
@@ -58,6 +58,12 @@ entries:
     levels: all
     seeds: {start: 0, count: 10}
   - ladder: knee_rest
+    levels: all
+    seeds: {start: 0, count: 10}
+  - ladder: table_press
+    levels: all
+    seeds: {start: 0, count: 10}
+  - ladder: wall_step
     levels: all
     seeds: {start: 0, count: 10}
   - ladder: stairs

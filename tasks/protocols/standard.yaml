@@ -1,8 +1,8 @@
-# The leaderboard protocol: every category of full.yaml (all 18 ladders) at 3-5 levels
+# The leaderboard protocol: every category of full.yaml (all 20 ladders) at 3-5 levels
 # per ladder that bracket the reference controllers' limits, 5 seeds each, the ladders'
-# own episode lengths (4-5 s; stand and box lift 10 s, table push 8 s, knee support
-# 7.5 s, knee rest 13.8 s, hand support 13 s, stairs 24.3 s): 355 episodes, 2535
-# simulated seconds per policy.
+# own episode lengths (4-5 s; stand and box lift 10 s, table push and table press 8 s,
+# knee support 7.5 s, wall step 6.5 s, knee rest 13.8 s, hand support 13 s, stairs
+# 24.3 s): 395 episodes, 2845 simulated seconds per policy.
 # `wbc-bench evaluate --policy mcb --protocol standard --workers 1` took 405 s (6.7 min)
 # on one core of a 2-core x86_64 machine. Add an entry here when a new ladder lands.
 # Per ladder: MCB's falls in seeds 0-4 at each level (that run); pd_hold's first
@@ -30,6 +30,10 @@
 #                   posture, never reaches) from S10; reference (HMCB "confined") S30 4/5
 #   knee_rest       K10 0/5 | K25 2/5 | K30 4/5; reference (HMCB "confined") K25 3/5;
 #                   pd_hold (never puts the knee on the rest) fails every level
+#   table_press     P09 | P15 | P20 | P25 (seeds 0, 1: MCB survives all four, the
+#                   reference LIPM-MPC falls from P15); pd_hold does not press: fails all
+#   wall_step       W05 | W10 | W12 | W14 (seeds 0, 1: the reference LI-MPC survives to
+#                   W12, MCB to W10); pd_hold falls at W05
 # Survival is all a category score counts: table_push does not separate policies that
 # stand (MCB's hand compliance limits its push, pd_hold does not push), and on stairs
 # and hand_support pd_hold, which holds its posture instead of climbing or lifting a
@@ -92,4 +96,10 @@ entries:
     seeds: {start: 0, count: 5}
   - ladder: stairs
     levels: [H05, H10, H15, H20]
+    seeds: {start: 0, count: 5}
+  - ladder: table_press
+    levels: [P09, P15, P20, P25]
+    seeds: {start: 0, count: 5}
+  - ladder: wall_step
+    levels: [W05, W10, W12, W14]
     seeds: {start: 0, count: 5}

@@ -10,6 +10,11 @@ implement the protocol and be handed to a controller (``make_policy(..., plan=..
 the setpoints, a tracking controller (MCB+) also the velocities and accelerations. All
 quantities are in the world frame (positions m, velocities m/s, accelerations m/s^2,
 angular quantities rad, rad/s, rad/s^2); ``None`` means "keep the current setpoint".
+
+A plan source whose reference is known ahead may also offer ``preview(dt, n)``: the
+trajectories at t + dt, ..., t + n dt (t: now), for controllers that anticipate (the
+locked-inertia MPC, thesis 8.2); ``WallStep-v0``'s plan source has one. Controllers look
+for it with ``getattr`` and regulate the current setpoint without it.
 """
 
 from __future__ import annotations
