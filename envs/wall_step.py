@@ -184,13 +184,17 @@ class WallStepEnv(MultiContactBalanceEnv):
         pitch = np.deg2rad(c.pitch_step) if t >= c.pitch_step_time else 0.0
         return x, float(pitch)
 
+    def _hip_reference(self, pitch: float) -> np.ndarray:
+        """The hip's reference orientation: the reset's, pitched by ``pitch`` (rad) about world y."""
+        c, s = np.cos(pitch), np.sin(pitch)
+        return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]]) @ self._R_b0
+
     def trajectory(self, t: float | None = None) -> TaskTrajectory:
         """Table 6.2: the CoM frame's reference (position, hip orientation) at ``t``
         (default: now) and the hands' default support wrenches (contact frame)."""
         t = self.data.time if t is None else t
         x, pitch = self._reference(t)
-        c, s = np.cos(pitch), np.sin(pitch)
-        R = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]]) @ self._R_b0
+        R = self._hip_reference(pitch)
         f = np.array([0.0, 0.0, self.cfg.hand_force, 0.0, 0.0, 0.0])
         return TaskTrajectory(com=FrameTrajectory(pos=x, rot=R), F_def_support={h: f.copy() for h in HANDS},
                               support={n: True for n in ("left_foot", "right_foot", *HANDS)})
@@ -219,9 +223,7 @@ class WallStepEnv(MultiContactBalanceEnv):
         d = self.data
         x, p = self._reference(d.time)
         err = x - d.sensordata[self._com_sl]
-        c, s = np.cos(p), np.sin(p)
-        R_d = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]]) @ self._R_b0
-        R_e = R_d.T @ d.xmat[self._base_body].reshape(3, 3)
+        R_e = self._hip_reference(p).T @ d.xmat[self._base_body].reshape(3, 3)
         rot_err = float(np.arccos(np.clip(0.5 * (np.trace(R_e) - 1.0), -1.0, 1.0)))
         h = self._err_hist
         h[self._err_n % len(h)] = (float(np.linalg.norm(err)), rot_err)

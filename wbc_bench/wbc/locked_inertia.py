@@ -124,8 +124,7 @@ class LockedInertiaMPC:
         self.rows = [int(r) for r in contact_rows]
         self.n_torque = int(n_torque)
         self.mass = float(mass)
-        m6, N = 6 * self.psi, self.N
-        self.nv = m6 * N
+        N = self.N
         # scalar structure of the prediction: position block (k, j) = (k-1-j) T P, velocity
         # block = V for j < k (k = 1..N); a_ij, b_ij of the Hessian's Kronecker products
         k = np.arange(1, N + 1)[:, None]
