@@ -145,7 +145,7 @@ class LockedInertiaBalancer(MCB):
         zeta0 = np.r_[st.x_c, rpy_of(st.R_b), st.nu[0:6]]
         Z, has_preview = self._desired_states()
         u_d = self._default_distribution(AdT, ts.F_ref, ts.W, support, ts.F_def)
-        q_u = np.tile(np.r_[np.full(3, self.mpc_gains.Q_force), np.full(3, self.mpc_gains.Q_torque)], len(self.ee))
+        q_u = self.mpc.q_u.copy()  # the gains' Q_u; interaction end-effectors get Q_int below
         cA, clb, cub = [], [], []
         for i in range(len(self.ee)):
             r0, r1 = int(ts.row_off[i]), int(ts.row_off[i + 1])

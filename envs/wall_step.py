@@ -239,8 +239,3 @@ class WallStepEnv(MultiContactBalanceEnv):
         if self._full_info:
             info["hand_force"] = -self._wrench[self._hand_idx, 0].copy()
         return info
-
-    def hand_normal_forces(self) -> np.ndarray:
-        """The wall's normal force on each hand now (N, (2,): left, right)."""
-        return -self._wrench[self._hand_idx, 0].copy()
-
