@@ -81,20 +81,19 @@ class PDHoldPolicy:
 
     def __init__(self, env: Any, kp: dict[str, float] | None = None, kd: dict[str, float] | None = None,
                  gravity_compensation: bool = True, on_bad_obs: str = "hold", max_hold_ticks: int = 10) -> None:
-        from wbc_bench.robots.toro_like import JOINTS
-
         self.env = env.unwrapped
+        joints = self.env.robot.joints
         self.spec = self.env.robot_spec
         self.torque_mode = self.env.cfg.control == "torque"
         kp = kp or (HOLD_KP if self.torque_mode else self.env.cfg.pd_kp)
         kd = kd or (HOLD_KD if self.torque_mode else self.env.cfg.pd_kd)
-        self._groups = [j.group for j in JOINTS]
+        self._groups = [j.group for j in joints]
         self._env_kp = np.array([self.env.cfg.pd_kp[g] for g in self._groups])  # the env's PD (pd mode)
-        self._pd_scale = np.full(len(JOINTS), float(self.env.cfg.pd_action_scale))
-        self.kp = np.array([kp[j.group] for j in JOINTS])
-        self.kd = np.array([kd[j.group] for j in JOINTS])
+        self._pd_scale = self.env.action_scale  # pd mode: rad per unit action
+        self.kp = np.array([kp[j.group] for j in joints])
+        self.kd = np.array([kd[j.group] for j in joints])
         self.tau_max = self.spec.tau_max
-        self._all_idx = np.arange(len(JOINTS))  # the action indices (normalized_action)
+        self._all_idx = np.arange(len(joints))  # the action indices (normalized_action)
         self.q_nom = self.spec.nominal_joint_vector()
         self.gravity_compensation = gravity_compensation
         self.model = RobotModel(self.spec, frames=self.spec.default_support)
@@ -106,7 +105,7 @@ class PDHoldPolicy:
         self._sole_ids = [pm.getFrameId(self.spec.contact(n).site) for n in self.spec.default_support]
         self._q = pin.neutral(pm)
         self._J = np.zeros((6 * len(self._sole_ids), pm.nv))
-        self.tau_g = np.zeros(len(JOINTS))
+        self.tau_g = np.zeros(len(joints))
         na = len(self._act)
         reads: list[tuple[str, int | None]] = []
         if gravity_compensation:
@@ -152,7 +151,7 @@ class PDHoldPolicy:
             qj[self._act] = o["joint_pos"][: len(self._act)]
             qj[self._pas] = o["joint_pos"][len(self._act):]
             self.tau_g = self.gravity_torques(qj, o["imu_quat"])
-        if not self.torque_mode:  # target offsets tau_g / Kp, in units of pd_action_scale
+        if not self.torque_mode:  # target offsets tau_g / Kp, in units of the env's action scale
             x, scale = self.tau_g / self._env_kp, self._pd_scale
         else:
             q = o["joint_pos"][: len(self._act)]

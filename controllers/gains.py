@@ -8,7 +8,7 @@ import numpy as np
 
 from wbc_bench.wbc.qp import QP_WEIGHTS
 
-__all__ = ["MCBGains", "damping_for"]
+__all__ = ["MCBGains", "damping_for", "gains_for_robot"]
 
 
 def damping_for(K: np.ndarray, m: float, zeta: float) -> np.ndarray:
@@ -42,3 +42,31 @@ class MCBGains:
     Q_int: tuple[float, float] = QP_WEIGHTS["Q_int"]
     Q_sup: tuple[float, float] = QP_WEIGHTS["Q_sup"]
     null_damping: float = 1e-6  # damping of the projector's inverse
+
+
+def gains_for_robot(robot) -> MCBGains:
+    """MCB's parameters for a :class:`~wbc_bench.robots.catalog.Robot`: Table 6.1's (TORO's)
+    for the TORO-like robot; for another robot of mass m and nominal CoM height h (above
+    the soles), the same values scaled so that every compliance keeps TORO's natural
+    frequency: translational stiffness and damping (CoM, interaction, support, edge)
+    with m / m_T, rotational ones (hip, interaction, support, edge, the null-space
+    posture) and the hip inertia with m h^2 / (m_T h_T^2), the inertia of the body
+    about its feet. The cQP weights and ``zeta`` stay.
+    """
+    from wbc_bench.robots.catalog import get_robot
+
+    ref = get_robot("toro_like")
+    if robot.name == ref.name:
+        return MCBGains()
+    g = MCBGains()
+    t = robot.mass / ref.mass
+    r = robot.mass * robot.com_height ** 2 / (ref.mass * ref.com_height ** 2)
+
+    def tr(v):  # (translational, rotational) pairs
+        return (v[0] * t, v[1] * r)
+
+    return MCBGains(
+        com_K=tuple(k * t for k in g.com_K), hip_K=tuple(k * r for k in g.hip_K), zeta=g.zeta,
+        hip_inertia=g.hip_inertia * r, int_K=tr(g.int_K), int_D=tr(g.int_D), sup_K=tr(g.sup_K), sup_D=tr(g.sup_D),
+        toe_K=tr(g.toe_K), toe_D=tr(g.toe_D), pose_K=g.pose_K * r, pose_D=g.pose_D * r,
+        Q_c=g.Q_c, Q_int=g.Q_int, Q_sup=g.Q_sup, null_damping=g.null_damping)

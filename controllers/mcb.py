@@ -33,7 +33,7 @@ import numpy as np
 
 from wbc_bench.controllers.actuation import normalized_action
 from wbc_bench.controllers.end_effectors import EndEffectors
-from wbc_bench.controllers.gains import MCBGains, damping_for
+from wbc_bench.controllers.gains import MCBGains, damping_for, gains_for_robot
 from wbc_bench.controllers.observation_guard import ObservationGuard
 from wbc_bench.controllers.state_observer import StateObserver
 from wbc_bench.jit import kernel
@@ -158,7 +158,7 @@ class MCB:
             raise ValueError("MCB commands joint torques: create the env with control='torque'")
         self.spec = spec if spec is not None else self.env.robot_spec
         self.plan: PlanSource = plan if plan is not None else self.env.plan_source()
-        self.gains = g = gains or MCBGains()
+        self.gains = g = gains or gains_for_robot(self.env.robot)
         self.ee: tuple[str, ...] = tuple(end_effectors or self.spec.end_effectors)
         if not self.ee:
             raise ValueError(f"MCB: no end-effectors (robot spec {self.spec.name!r} lists none; pass end_effectors=)")

@@ -37,9 +37,14 @@ Observation (``Dict``; ``flat_obs=True`` gives one ``Box`` in this key order)
     ======================  =====  ==============================================
 
 Action (``Box(-1, 1, (25,))``, joint order of :data:`wbc_bench.robots.toro_like.JOINTS`)
-    ``torque``: tau = a * tau_max. ``pd``: joint targets q_nom + a * ``pd_action_scale``
-    tracked by a fixed-gain PD (``pd_kp``/``pd_kd``, clamped at tau_max) at 1 kHz; the PD
-    runs as MuJoCo actuator gains/biases. Its default gains follow from the robot's
+    ``torque``: tau = a * tau_max. ``pd``: joint targets q_nom + a * s tracked by a
+    fixed-gain PD (``pd_kp``/``pd_kd``, clamped at tau_max) at 1 kHz; the PD runs as MuJoCo
+    actuator gains/biases. By default s is each joint's torque authority,
+    s = min(tau_max / kp, :data:`PD_ACTION_SCALE_MAX`) (:func:`pd_action_scales`): a = +-1
+    commands the offset at which the PD's static torque reaches tau_max (legs 0.017-0.05
+    rad), so the whole action range is usable and no exploration noise saturates every
+    joint; ``pd_action_scale=<rad>`` sets one s for every joint. ``env.action_scale`` is
+    the vector s (torque mode: tau_max). Its default gains follow from the robot's
     gravity loads in the stand posture (:func:`default_pd_gains`): a zero action holds the
     nominal posture. Out-of-range values are clipped and counted
     (``info["n_clipped"]``); NaN/inf or a wrong shape raises ``ValueError``, a dtype that
@@ -90,7 +95,8 @@ from gymnasium.utils import EzPickle
 from wbc_bench.jit import kernel
 from wbc_bench.envs.physics import (PhysicsQuantities, any_bad_contact_pair, contact_wrenches_kernel,
                                local_wrenches_and_cop_kernel)
-from wbc_bench.robots.toro_like import JOINTS, NECK_JOINTS, RobotParams, build_robot_spec, stand_qpos, toro_like_spec
+from wbc_bench.robots.catalog import DEFAULT_ROBOT, Robot, get_robot
+from wbc_bench.robots.toro_like import RobotParams
 from wbc_bench.wbc.robot_spec import RobotSpec
 from wbc_bench.envs.scene import build_scene, finalize_scene
 from wbc_bench.envs.hardware import hardware_profile
@@ -262,7 +268,26 @@ PD_GROUPS: tuple[str, ...] = ("leg", "torso", "arm", "wrist")
 PD_SAG = 0.05
 #: Damping ratio of the default pd-mode gains at each group's largest reflected inertia.
 PD_DAMPING_RATIO = 1.0
+#: Largest default pd-mode action scale (rad): joints whose torque authority tau_max / kp
+#: exceeds it (weakly loaded torso, arm and wrist joints) move at most this far per unit action.
+PD_ACTION_SCALE_MAX = 0.5
 _G = 9.81
+
+
+def pd_action_scales(tau_max: np.ndarray, kp: np.ndarray, scale: float | None = None) -> np.ndarray:
+    """Joint-target offsets (rad) of a pd-mode action a = 1, per joint.
+
+    ``scale`` given: that offset for every joint. ``None``: each joint's torque authority
+    s_j = min(tau_max_j / kp_j, :data:`PD_ACTION_SCALE_MAX`), the offset from the held
+    posture at which the PD's static torque kp (q_target - q) reaches tau_max. With the
+    default gains: legs 0.017 (hip yaw, ankle roll), 0.037 (ankle pitch), 0.05 rad (hip
+    pitch/roll, knee); torso 0.5; arms 0.2-0.5; wrists 0.5 rad. An offset beyond it only
+    saturates the joint at rest, so a = +-1 spans the torque range the PD can reach.
+    """
+    tau_max, kp = np.asarray(tau_max, float), np.asarray(kp, float)
+    if scale is not None:
+        return np.full(tau_max.shape, float(scale))
+    return np.minimum(tau_max / kp, PD_ACTION_SCALE_MAX)
 
 
 @dataclass(frozen=True)
@@ -365,27 +390,28 @@ def pd_gains_from_loads(loads: dict[str, PDJointLoad], sag: float = PD_SAG,
     return kp, kd
 
 
-@functools.lru_cache(maxsize=1)
-def _default_pd_gains() -> tuple[dict[str, float], dict[str, float]]:
-    base = toro_like_spec()
-    model = build_robot_spec().compile()  # the nominal robot alone
+@functools.lru_cache(maxsize=None)
+def _default_pd_gains(robot_name: str) -> tuple[dict[str, float], dict[str, float]]:
+    robot = get_robot(robot_name)
+    base = robot.spec()
+    model = robot.build(RobotParams()).compile()  # the nominal robot alone
     data = mujoco.MjData(model)
-    data.qpos[:] = stand_qpos(model)
+    data.qpos[:] = robot.stand_qpos(model)
     mujoco.mj_forward(model, data)
     support = tuple(base.contact(n).body for n in base.default_support)
-    loads = pd_joint_loads(model, data, JOINTS, base.base_body, support)
+    loads = pd_joint_loads(model, data, robot.joints, base.base_body, support)
     kp, kd = pd_gains_from_loads(loads)
-    return {g: kp[g] for g in PD_GROUPS}, {g: kd[g] for g in PD_GROUPS}
+    return {g: kp[g] for g in robot.groups}, {g: kd[g] for g in robot.groups}
 
 
-def default_pd_gains() -> tuple[dict[str, float], dict[str, float]]:
+def default_pd_gains(robot: str = DEFAULT_ROBOT) -> tuple[dict[str, float], dict[str, float]]:
     """The default pd-mode gains (kp, kd) per joint group, Nm/rad and Nm s/rad:
-    :func:`pd_gains_from_loads` of the nominal TORO-like robot standing on both soles in
-    its ``stand`` posture (:data:`~wbc_bench.robots.toro_like.STAND_POSTURE`), with
+    :func:`pd_gains_from_loads` of the nominal ``robot`` standing on both soles in its
+    ``stand`` posture (TORO-like: :data:`~wbc_bench.robots.toro_like.STAND_POSTURE`), with
     ``sag`` = :data:`PD_SAG` and ``damping_ratio`` = :data:`PD_DAMPING_RATIO` (fresh dicts).
     The same for every scene and robustness kwarg (``mass_scale``): the PD is the robot's
     low-level controller, tuned on its nominal model."""
-    kp, kd = _default_pd_gains()
+    kp, kd = _default_pd_gains(robot)
     return dict(kp), dict(kd)
 
 
@@ -441,12 +467,14 @@ def _coerce(name: str, value: Any, tp: Any) -> Any:
 
 
 def _pd_gains(name: str, value: Any, default: dict[str, float]) -> dict[str, float]:
-    """The PD gains per joint group: ``value`` overrides ``default`` group by group."""
+    """The PD gains per joint group: ``value`` (None: none) overrides ``default`` group by group."""
+    if value is None:
+        return dict(default)
     if not isinstance(value, dict):
-        raise TypeError(f"{name}={value!r} must be a dict of gains per joint group {list(PD_GROUPS)}")
-    bad = sorted(set(value) - set(PD_GROUPS))
+        raise TypeError(f"{name}={value!r} must be a dict of gains per joint group {list(default)}")
+    bad = sorted(set(value) - set(default))
     if bad:
-        raise ValueError(f"{name}: unknown joint group(s) {bad}; valid: {list(PD_GROUPS)}")
+        raise ValueError(f"{name}: unknown joint group(s) {bad}; valid: {list(default)}")
     out = dict(default)
     for g, v in value.items():
         if not _is_real(v):
@@ -480,7 +508,12 @@ class EnvConfig:
         allowed_contacts: contact frames that may touch the ground without a fall.
         info_level: ``"full"`` (every info key, what scorers need) or ``"minimal"``
             (no contact wrenches/CoP/torques: faster steps for RL training).
-        pd_action_scale: joint-target range of a = +-1 in pd mode (rad).
+        obs_dtype: ``"float64"`` or ``"float32"``, the observation arrays' dtype (and the
+            observation space's). Sensors, noise and task observations are computed in
+            float64 and cast last, so a float32 observation equals the float64 one cast.
+            The reference controllers take either; float64 keeps their numerics exact.
+        pd_action_scale: joint-target offset of a = +-1 in pd mode (rad), one for every
+            joint; ``None`` (default): each joint's torque authority (:func:`pd_action_scales`).
         pd_kp, pd_kd: PD gains per joint group (Nm/rad, Nm s/rad); a group given here
             replaces that group's default, the others keep theirs. The defaults
             (:func:`default_pd_gains`) follow from the robot's masses and geometry: per
@@ -494,6 +527,10 @@ class EnvConfig:
             (:mod:`wbc_bench.envs.hardware`): ``"toro"`` adds a 1 ms command delay, a
             40 Hz torque lag (torque mode), residual joint friction and sensor noise
             level 1 (added to ``sensor_noise``). The controllers are the same.
+        robot: the simulated robot (:func:`wbc_bench.robots.list_robots`): ``"toro_like"``
+            (default) or a zoo humanoid (``"talos"``, ``"g1"``; needs the ``robots``
+            extra). Observation and action sizes follow the robot's joints; categories
+            whose scene is built for the TORO-like robot's body refuse other robots.
     """
 
     control: Literal["torque", "pd"] = "torque"
@@ -513,10 +550,12 @@ class EnvConfig:
     fall_height: float = 0.55
     allowed_contacts: tuple[str, ...] = ("left_foot", "right_foot")
     info_level: Literal["full", "minimal"] = "full"
-    pd_action_scale: float = 0.5
-    pd_kp: dict[str, float] = field(default_factory=lambda: default_pd_gains()[0])
-    pd_kd: dict[str, float] = field(default_factory=lambda: default_pd_gains()[1])
+    obs_dtype: Literal["float64", "float32"] = "float64"
+    pd_action_scale: float | None = None
+    pd_kp: dict[str, float] | None = None
+    pd_kd: dict[str, float] | None = None
     hardware: str = "ideal"
+    robot: str = DEFAULT_ROBOT
 
     def __post_init__(self) -> None:
         import typing
@@ -526,7 +565,8 @@ class EnvConfig:
             setattr(self, f.name, _coerce(f.name, getattr(self, f.name), hints.get(f.name, Any)))
         if self.episode_seconds is None:  # a category whose episode length follows its schedule
             self.episode_seconds = self._default_episode_seconds()
-        kp0, kd0 = default_pd_gains()
+        get_robot(self.robot)  # ValueError naming the robots
+        kp0, kd0 = default_pd_gains(self.robot)
         self.pd_kp = _pd_gains("pd_kp", self.pd_kp, kp0)
         self.pd_kd = _pd_gains("pd_kd", self.pd_kd, kd0)
         if self.control not in ("torque", "pd"):
@@ -546,6 +586,8 @@ class EnvConfig:
                 raise ValueError(f"{name}={v!r} must be a positive integer (the rendered image's pixels)")
         for name in ("init_noise", "sensor_noise", "joint_friction_scale", "pd_action_scale"):
             v = getattr(self, name)
+            if v is None and name == "pd_action_scale":
+                continue
             if not (math.isfinite(v) and v >= 0):  # (NaN < 0 is False: checked positively)
                 raise ValueError(f"{name}={v} must be finite and >= 0")
         # the pelvis stands ~0.95 m high in the stand keyframe: a threshold above 0.9 m
@@ -558,6 +600,8 @@ class EnvConfig:
         hardware_profile(self.hardware)  # ValueError naming the profiles
         if self.info_level not in ("full", "minimal"):
             raise ValueError(f"info_level={self.info_level!r}; valid: 'full', 'minimal'")
+        if self.obs_dtype not in ("float64", "float32"):
+            raise ValueError(f"obs_dtype={self.obs_dtype!r}; valid: 'float64', 'float32'")
         if not (math.isfinite(self.ground_friction) and 0.0 < self.ground_friction <= 5.0):
             raise ValueError(f"ground_friction={self.ground_friction} outside (0, 5]")
         if not isinstance(self.camera, str):
@@ -616,6 +660,8 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
     config_class: ClassVar[type[EnvConfig]] = EnvConfig
     #: One-line description (``wbc-bench list``).
     description: ClassVar[str] = "base balance environment"
+    #: The robots this category's scene is built for (``robot`` kwarg); None: any robot.
+    supported_robots: ClassVar[tuple[str, ...] | None] = (DEFAULT_ROBOT,)
 
     OBS_KEYS: ClassVar[tuple[str, ...]] = (
         "joint_pos", "joint_vel", "joint_torque", "imu_quat", "imu_gyro", "imu_acc",
@@ -631,23 +677,29 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
         self._full_info = cfg.info_level == "full"
         #: The simulated robot's actuator and sensor profile (``hardware`` kwarg).
         self.hardware = hw = hardware_profile(cfg.hardware)
+        #: The simulated robot (``robot`` kwarg): joints, builder, stand configuration.
+        self.robot: Robot = get_robot(cfg.robot)
+        if self.supported_robots is not None and cfg.robot not in self.supported_robots:
+            raise ValueError(f"{type(self).__name__}: robot={cfg.robot!r} is not supported: this scene is built for "
+                             f"{', '.join(map(repr, self.supported_robots))}")
+        friction = hw.frictionloss(self.robot.joints)
         hw_params = {} if hw.name == "ideal" else {
             "command_delay": hw.command_delay,
             "torque_time_constant": hw.torque_time_constant if cfg.control == "torque" else 0.0,
-            **({"frictionloss": dict(hw.frictionloss)} if hw.frictionloss is not None else {})}
+            **({"frictionloss": friction} if friction is not None else {})}
         self.robot_params = RobotParams(mass_scale=cfg.mass_scale, friction_scale=cfg.joint_friction_scale,
                                         **hw_params)
         self._sensor_noise = cfg.sensor_noise + hw.sensor_noise
         #: What controllers know about the robot (nominal), with this scene's posture.
-        base_spec = toro_like_spec()
+        base_spec = self.robot.spec()
         self.robot_spec: RobotSpec = dataclasses.replace(
             base_spec, nominal_posture={**base_spec.nominal_posture, **self._posture_overrides()},
             **self._robot_spec_overrides(base_spec))
-        spec = build_scene(self.robot_params, ground_friction=cfg.ground_friction)
+        spec = build_scene(self.robot_params, ground_friction=cfg.ground_friction, robot=self.robot)
         self._add_scene_objects(spec)
         self.model = finalize_scene(spec, self._stand_offset(), self.robot_spec.nominal_posture,
                                     keyframe=self._keyframe_qpos if type(self)._keyframe_qpos is not
-                                    MultiContactBalanceEnv._keyframe_qpos else None)
+                                    MultiContactBalanceEnv._keyframe_qpos else None, robot=self.robot)
         self.data = mujoco.MjData(self.model)
         m = self.model
         self.dt_physics = float(m.opt.timestep)
@@ -658,17 +710,20 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
                          "render_fps": int(round(fps)) if abs(fps - round(fps)) < 1e-6 else fps}
         self.max_steps = int(round(cfg.episode_seconds / self.dt))
 
-        # actuators: the 25 torque joints, then the 2 neck servos
-        self.n_act = len(JOINTS)
-        self._act_ids = np.array([m.actuator(j.name).id for j in JOINTS])
-        if not np.array_equal(self._act_ids, np.arange(len(JOINTS))):
-            raise RuntimeError("the torque actuators must come first, in JOINTS order")
-        self._act_sl = slice(0, len(JOINTS))
-        self._F, self._V = (np.zeros((int(cfg.frame_skip), len(JOINTS))) for _ in range(2))
-        self._neck_act = np.array([m.actuator(n).id for n, _, _ in NECK_JOINTS])
-        self.tau_max = np.array([j.tau_max for j in JOINTS])
+        # actuators: the torque joints, then the position-servoed passive joints (neck)
+        joints = self.robot.joints
+        self.n_act = len(joints)
+        self._act_ids = np.array([m.actuator(j.name).id for j in joints])
+        if not np.array_equal(self._act_ids, np.arange(len(joints))):
+            raise RuntimeError("the torque actuators must come first, in the robot's joint order")
+        self._act_sl = slice(0, len(joints))
+        self._F, self._V = (np.zeros((int(cfg.frame_skip), len(joints))) for _ in range(2))
+        self._neck_act = np.array([m.actuator(n).id for n, _ in self.robot.passive], dtype=np.int64)
+        #: the passive joints' servo targets: their nominal angles
+        self._passive_targets = np.array([self.robot_spec.nominal_posture.get(n, 0.0) for n, _ in self.robot.passive])
+        self.tau_max = self.robot.tau_max
         self._inv_tau_max = 1.0 / self.tau_max
-        jnt_ids = [m.joint(j.name).id for j in JOINTS]
+        jnt_ids = [m.joint(j.name).id for j in joints]
         self._act_qadr = m.jnt_qposadr[jnt_ids]
         self._act_dadr = m.jnt_dofadr[jnt_ids]
         self.q_nominal = self.robot_spec.nominal_joint_vector()
@@ -682,11 +737,11 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
                 raise RuntimeError("sensors of one observation key are not contiguous")
             return slice(a[0], b[-1])
 
-        all_j = [j.name for j in JOINTS] + [n for n, _, _ in NECK_JOINTS]
+        all_j = [j.name for j in joints] + [n for n, _ in self.robot.passive]
         self._obs_slices = {
             "joint_pos": sl([f"jpos_{n}" for n in all_j]),
             "joint_vel": sl([f"jvel_{n}" for n in all_j]),
-            "joint_torque": sl([f"jtau_{j.name}" for j in JOINTS]),
+            "joint_torque": sl([f"jtau_{j.name}" for j in joints]),
             "imu_quat": sl(["imu_quat"]),
             "imu_gyro": sl(["imu_gyro"]),
             "imu_acc": sl(["imu_acc"]),
@@ -702,18 +757,23 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
         extra = self._extra_obs_spaces()
         self._sensor_obs_keys = self.OBS_KEYS + (self.PRIV_KEYS if cfg.privileged else ())
         self.obs_keys = self._sensor_obs_keys + tuple(extra)
+        #: the observation arrays' dtype (``obs_dtype``); None: float64, returned as computed
+        self._obs_cast = np.dtype(np.float32) if cfg.obs_dtype == "float32" else None
+        odt = np.float32 if self._obs_cast is not None else np.float64
         obs_spaces = {
-            k: spaces.Box(-np.inf, np.inf, (self._obs_slices[k].stop - self._obs_slices[k].start,), np.float64)
+            k: spaces.Box(-np.inf, np.inf, (self._obs_slices[k].stop - self._obs_slices[k].start,), odt)
             for k in self._sensor_obs_keys
         }
-        obs_spaces.update(extra)
+        obs_spaces.update({k: spaces.Box(sp.low.astype(odt), sp.high.astype(odt), sp.shape, odt)
+                           for k, sp in extra.items()})
         self._obs_sizes = {k: sp.shape[0] for k, sp in obs_spaces.items()}
         if cfg.flat_obs:
             n_obs = sum(s.shape[0] for s in obs_spaces.values())
-            self.observation_space = spaces.Box(-np.inf, np.inf, (n_obs,), np.float64)
+            self.observation_space = spaces.Box(-np.inf, np.inf, (n_obs,), odt)
         else:
             self.observation_space = spaces.Dict(obs_spaces)
-        self.action_space = spaces.Box(-1.0, 1.0, (self.n_act,), np.float64)
+        # float32 as RL libraries expect; any real dtype is accepted and applied in float64
+        self.action_space = spaces.Box(-1.0, 1.0, (self.n_act,), np.float32)
 
         # physical quantities for info / scoring
         self.contact_frame_names: tuple[str, ...] = tuple(self.robot_spec.contact_frames)
@@ -745,14 +805,15 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
         self._ctrl_act = d.ctrl[self._act_sl]
         self._force_act = d.actuator_force[self._act_sl]
         self._vel_act = d.actuator_velocity[self._act_sl]
-        self._pd_scale = float(cfg.pd_action_scale)
         self._torque_mode = cfg.control == "torque"
         self._reward_keys: dict[str, str] = {}  # term -> its info key ("reward_" + term)
-        # ctrl = a scale + offset: torques a tau_max, or PD targets q_nominal + a pd_action_scale
+        # ctrl = a scale + offset: torques a tau_max, or PD targets q_nominal + a s
         if self._torque_mode:
             self._ctrl_scale, self._ctrl_offset = np.asarray(self.tau_max, float), np.zeros(self.n_act)
         else:
-            self._ctrl_scale, self._ctrl_offset = np.full(self.n_act, self._pd_scale), self.q_nominal
+            kp = np.array([cfg.pd_kp[j.group] for j in joints])
+            self._ctrl_scale = pd_action_scales(self.tau_max, kp, cfg.pd_action_scale)
+            self._ctrl_offset = self.q_nominal
         #: True when the category perturbs the physics before every physics step; the
         #: step loop then calls the hook and keeps the mj_step2/mj_step1 split per step.
         self._has_substep_hook = type(self)._before_substep is not MultiContactBalanceEnv._before_substep
@@ -797,7 +858,7 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
         """Category hook: the ``stand`` keyframe's qpos for the compiled scene ``model``
         when the soles do not stand flat on the floor (e.g. kneeling); by default
         :func:`~wbc_bench.robots.toro_like.stand_qpos` at :meth:`_stand_offset`."""
-        return stand_qpos(model, self._stand_offset(), self.robot_spec.nominal_posture)
+        return self.robot.stand_qpos(model, self._stand_offset(), self.robot_spec.nominal_posture)
 
     def _on_reset(self, options: dict[str, Any] | None) -> None:
         """Category hook: sample the episode's task with ``self.np_random``."""
@@ -836,14 +897,14 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
             m.actuator_ctrlrange[ids, 0] = -self.tau_max
             m.actuator_ctrlrange[ids, 1] = self.tau_max
         else:
-            kp = np.array([cfg.pd_kp[j.group] for j in JOINTS])
-            kd = np.array([cfg.pd_kd[j.group] for j in JOINTS])
+            kp = np.array([cfg.pd_kp[j.group] for j in self.robot.joints])
+            kd = np.array([cfg.pd_kd[j.group] for j in self.robot.joints])
             m.actuator_gainprm[ids, 0] = kp
             m.actuator_biastype[ids] = mujoco.mjtBias.mjBIAS_AFFINE
             m.actuator_biasprm[ids, 0] = 0.0
             m.actuator_biasprm[ids, 1] = -kp
             m.actuator_biasprm[ids, 2] = -kd
-            jr = m.jnt_range[[m.joint(j.name).id for j in JOINTS]]
+            jr = m.jnt_range[[m.joint(j.name).id for j in self.robot.joints]]
             m.actuator_ctrlrange[ids, 0] = jr[:, 0]
             m.actuator_ctrlrange[ids, 1] = jr[:, 1]
         m.actuator_forcerange[ids, 0] = -self.tau_max
@@ -870,6 +931,15 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
         return {}
 
     def _get_obs(self) -> dict[str, np.ndarray] | np.ndarray:
+        obs = self._get_obs64()
+        c = self._obs_cast
+        if c is None:
+            return obs
+        if isinstance(obs, dict):
+            return {k: v.astype(c) for k, v in obs.items()}
+        return obs.astype(c)
+
+    def _get_obs64(self) -> dict[str, np.ndarray] | np.ndarray:
         if self._flat_slice is not None:
             return self._sd[self._flat_slice].copy()
         sd = self._sd.copy()  # one fresh buffer a step; the keys are views into it
@@ -892,7 +962,7 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
 
     def _apply_action(self, action: Any) -> None:
         """Validate ``action``, clip it to [-1, 1] (counted) and write the actuator
-        controls: torques a tau_max, or PD targets q_nominal + a pd_action_scale."""
+        controls: torques a tau_max, or PD targets q_nominal + a s (:attr:`action_scale`)."""
         a = np.asarray(action)
         if a.dtype.kind not in "fiu":  # bool, complex, strings, objects: not a torque or a target
             raise TypeError(f"action has dtype {a.dtype}, expected real numbers (float)")
@@ -913,6 +983,12 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
         self._n_clipped = n_out
         self.clip_count += n_out
 
+    @property
+    def action_scale(self) -> np.ndarray:
+        """Per joint, what a = 1 commands (a copy): torque mode tau_max (N m), pd mode the
+        joint-target offset from q_nominal (rad, :func:`pd_action_scales`)."""
+        return self._ctrl_scale.copy()
+
     # ------------------------------------------------------------ gym API
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
@@ -920,7 +996,7 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
         mujoco.mj_resetDataKeyframe(m, d, self._key_stand)
         if self.cfg.init_noise > 0:
             d.qpos[self._act_qadr] += self.np_random.uniform(-self.cfg.init_noise, self.cfg.init_noise, self.n_act)
-        d.ctrl[self._neck_act] = 0.0
+        d.ctrl[self._neck_act] = self._passive_targets
         if self.cfg.control == "pd":
             d.ctrl[self._act_ids] = self.q_nominal
         if self.robot_params.command_delay > 0.0:  # the delayed commands before t = 0: the reset's

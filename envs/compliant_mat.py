@@ -121,7 +121,8 @@ Arguments (besides those of :class:`~wbc_bench.envs.base.EnvConfig`)
     ``kick_time``       s         1.0         start of the kick, in [0, episode_seconds)
     ``kick_duration``   s         0.1         duration of the kick, in [0.02, 0.5]
     ``max_foot_tilt``   deg       40.0        sole tilt that ends the episode, in [10, 90]
-    ``stance_width``    m         0.2         lateral distance of the sole sites, in [0.16,
+    ``stance_width``    m         None        lateral distance of the sole sites (None: the
+                                              robot's nominal, TORO-like 0.2), in [0.16,
                                               0.40]: both hips abducted, soles level
                                               (:func:`~wbc_bench.envs.stance.stance_width_posture`)
     ``shear``           -         True        the foam's shear layer (Pasternak bed); False:
@@ -145,6 +146,7 @@ Version history
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -156,7 +158,7 @@ from wbc_bench.envs.base import EnvConfig, MultiContactBalanceEnv, check_range
 from wbc_bench.envs.push import push_force_step
 from wbc_bench.envs.scene import add_static_box
 from wbc_bench.envs.stance import stance_width_posture
-from wbc_bench.robots.toro_like import FOOT_LENGTH, FOOT_WIDTH, HIP_Y, SOLE_PX, TORO_MASS
+from wbc_bench.robots.toro_like import FOOT_LENGTH, FOOT_WIDTH, HIP_Y
 
 __all__ = ["CompliantMatConfig", "CompliantMatEnv", "FoamBed", "TorsoKick", "static_sink", "shear_parameter",
            "spreading_length", "bed_margins", "MAT_VARIANTS"]
@@ -481,7 +483,7 @@ class CompliantMatConfig(EnvConfig):
     kick_time: float = 1.0
     kick_duration: float = 0.1
     max_foot_tilt: float = 40.0
-    stance_width: float = 2 * HIP_Y
+    stance_width: float | None = None
     shear: bool = True
     poisson_ratio: float = 0.2
 
@@ -496,6 +498,10 @@ class CompliantMatConfig(EnvConfig):
         check_range("kick_impulse", self.kick_impulse, 0.0, 200.0, "N s")
         check_range("kick_duration", self.kick_duration, 0.02, 0.5, "s")
         check_range("max_foot_tilt", self.max_foot_tilt, 10.0, 90.0, "deg")
+        if self.stance_width is None:
+            from wbc_bench.robots.catalog import get_robot
+
+            self.stance_width = get_robot(self.robot).stance_width
         check_range("stance_width", self.stance_width, 0.16, 0.40, "m")
         check_range("poisson_ratio", self.poisson_ratio, 0.0, 0.45, "")
         if not isinstance(self.shear, bool):
@@ -506,10 +512,28 @@ class CompliantMatConfig(EnvConfig):
             raise ValueError(f"kick_time={self.kick_time} s outside [0, episode_seconds={self.episode_seconds}) s")
 
 
-def _foot_rect(side: str, half_width: float = HIP_Y) -> tuple[np.ndarray, tuple[float, float]]:
+@functools.lru_cache(maxsize=None)
+def _sole_box(robot_name: str) -> tuple[float, float, float]:
+    """(x of the foot's contact box centre from the sole site, its half length, its half
+    width) of ``robot_name``'s left foot, from its nominal model (TORO-like: 0.025, 0.105,
+    0.0475 m)."""
+    from wbc_bench.robots.catalog import get_robot
+    from wbc_bench.robots.toro_like import RobotParams
+
+    robot = get_robot(robot_name)
+    frame = robot.spec().contact("left_foot")
+    m = robot.build(RobotParams()).compile()
+    g, site = m.geom(frame.geoms[0]).id, m.site(frame.site).id
+    if m.geom_bodyid[g] != m.site_bodyid[site] or m.geom_type[g] != mujoco.mjtGeom.mjGEOM_BOX:
+        raise ValueError(f"{robot_name}: the foot's contact geom must be a box on the sole site's body")
+    return float(m.geom_pos[g][0] - m.site_pos[site][0]), float(m.geom_size[g][0]), float(m.geom_size[g][1])
+
+
+def _foot_rect(side: str, half_width: float = HIP_Y, robot: str = "toro_like") -> tuple[np.ndarray, tuple[float, float]]:
     """Centre (x, y) and half sizes of a sole in the stance (sole sites at y = +-half_width)."""
     y = half_width if side == "left" else -half_width
-    return np.array([0.5 * sum(SOLE_PX), y]), (FOOT_LENGTH / 2, FOOT_WIDTH / 2)
+    x, hx, hy = _sole_box(robot)
+    return np.array([x, y]), (hx, hy)
 
 
 class CompliantMatEnv(MultiContactBalanceEnv):
@@ -517,6 +541,7 @@ class CompliantMatEnv(MultiContactBalanceEnv):
 
     config_class = CompliantMatConfig
     description = "stance on soft gym mats (foam tile bed), kick from the left (thesis E3, E6)"
+    supported_robots = None
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
@@ -530,7 +555,7 @@ class CompliantMatEnv(MultiContactBalanceEnv):
         mask[np.isin(m.geom_bodyid, bodies)] = True
         self.quantities.set_ground_geoms(mask)
         self.quantities.fall_height = self.cfg.fall_height + self.cfg.thickness
-        self._torso = m.body("torso").id
+        self._torso = int(m.site_bodyid[m.site(self.robot_spec.imu_site).id])  # the kicked body: the chest
         self._soles = [m.site(self.robot_spec.contact(n).site).id for n in ("left_foot", "right_foot")]
         c = self.cfg
         self.kick = TorsoKick(c.kick_impulse, c.kick_time, c.kick_duration)
@@ -548,7 +573,7 @@ class CompliantMatEnv(MultiContactBalanceEnv):
         c = self.cfg
         h, a = c.thickness, c.tile_size
         feet = ("left", "right") if c.variant == "both_feet" else ("left",)
-        rects = [_foot_rect(s, 0.5 * c.stance_width) for s in feet]
+        rects = [_foot_rect(s, 0.5 * c.stance_width, c.robot) for s in feet]
         # the tiles that can touch a sole: the soles plus margins
         sx0 = min(r[0][0] - r[1][0] for r in rects)
         sx1 = max(r[0][0] + r[1][0] for r in rects)
@@ -566,11 +591,11 @@ class CompliantMatEnv(MultiContactBalanceEnv):
         center = (0.5 * (x0 + x1), 0.5 * (y0 + y1))
         self.bed = FoamBed("mat", center, nx, ny, a, h, c.stiffness * 1e3, c.damping * 1e3, h, c.ground_friction,
                            shear=G_p)
-        self.bed.add_to(spec, ("left_foot_geom", "right_foot_geom") if c.variant == "both_feet"
-                        else ("left_foot_geom",), region)
+        foot_geoms = tuple(self.robot_spec.contact(f"{s}_foot").geoms[0] for s in feet)
+        self.bed.add_to(spec, foot_geoms, region)
         # nominal stance: half the simulated robot's weight on each foot (both soles at once:
         # the shear layer couples them)
-        load = 0.5 * TORO_MASS * c.mass_scale * G
+        load = 0.5 * self.robot.mass * c.mass_scale * G
         sinks, q0 = self.bed.level_soles_state(rects, [load] * len(rects))
         self.static_sink0 = float(np.mean(sinks))
         self._q_tiles0 = q0
@@ -590,7 +615,7 @@ class CompliantMatEnv(MultiContactBalanceEnv):
             add_static_box(spec, "mat_bottom", (hx, hy, 0.5 * zb), (cx, cy, 0.5 * zb), friction=c.ground_friction,
                            rgba=(0.15, 0.25, 0.45, 1))
         if c.variant == "left_foot":
-            (rx, ry), (rhx, rhy) = _foot_rect("right", 0.5 * c.stance_width)
+            (rx, ry), (rhx, rhy) = _foot_rect("right", 0.5 * c.stance_width, c.robot)
             ped_half = (rhx + 0.15, 0.5 * (cy - hy - 0.005 - (ry - rhy - 0.12)))
             ped_y = cy - hy - 0.005 - ped_half[1]
             top = self._surface
@@ -616,8 +641,11 @@ class CompliantMatEnv(MultiContactBalanceEnv):
         return (0.0, 0.0, float(self._surface))
 
     def _posture_overrides(self) -> dict[str, float]:
-        if abs(self.cfg.stance_width - 2 * HIP_Y) < 1e-9:
+        if abs(self.cfg.stance_width - self.robot.stance_width) < 1e-9:
             return {}
+        if self.cfg.robot != "toro_like":
+            raise ValueError(f"stance_width={self.cfg.stance_width}: another stance than the robot's nominal "
+                             f"({self.robot.stance_width:.3f} m) needs the TORO-like robot's leg geometry")
         return stance_width_posture(self.cfg.stance_width)
 
     # ---------------------------------------------------------------- task

@@ -40,7 +40,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Mapping
+from typing import Any, Iterable
 
 __all__ = ["HardwareProfile", "HARDWARE_PROFILES", "hardware_profile", "toro_component"]
 
@@ -54,8 +54,9 @@ class HardwareProfile:
         command_delay: seconds from a command to the torque joints until it acts (0: the
             same physics step).
         torque_bandwidth_hz: cut-off of the first-order joint-torque lag (None: none).
-        frictionloss: Coulomb joint friction per joint group (N m); None: the robot's
-            default (:class:`~wbc_bench.robots.toro_like.RobotParams`).
+        friction_fraction: Coulomb joint friction of each joint group as a fraction of the
+            group's largest torque limit (:meth:`frictionloss`); None: the robot's default
+            (:class:`~wbc_bench.robots.toro_like.RobotParams`).
         sensor_noise: noise level added to the env's ``sensor_noise``.
         summary: one line for tables and ``wbc-bench list``.
     """
@@ -63,7 +64,7 @@ class HardwareProfile:
     name: str
     command_delay: float = 0.0
     torque_bandwidth_hz: float | None = None
-    frictionloss: Mapping[str, float] | None = None
+    friction_fraction: float | None = None
     sensor_noise: float = 0.0
     summary: str = ""
 
@@ -72,24 +73,30 @@ class HardwareProfile:
         """The torque lag's time constant 1 / (2 pi f) in seconds (0: no lag)."""
         return 0.0 if self.torque_bandwidth_hz is None else 1.0 / (2.0 * math.pi * self.torque_bandwidth_hz)
 
+    def frictionloss(self, joints: Iterable[Any]) -> dict[str, float] | None:
+        """Coulomb friction (N m) per joint group of a robot whose torque joints are
+        ``joints`` (objects with ``group`` and ``tau_max``): :attr:`friction_fraction` of
+        the group's largest torque limit (TORO-like robot, toro profile: legs 1.76, torso
+        0.60, arms 1.00, wrists 0.20 N m); None without a fraction."""
+        if self.friction_fraction is None:
+            return None
+        top: dict[str, float] = {}
+        for j in joints:
+            top[j.group] = max(top.get(j.group, 0.0), float(j.tau_max))
+        return {g: t * self.friction_fraction for g, t in top.items()}
+
     def as_dict(self) -> dict:
         """JSON-ready description (results provenance, docs)."""
         return {"name": self.name, "command_delay_s": self.command_delay,
-                "torque_bandwidth_hz": self.torque_bandwidth_hz,
-                "frictionloss_Nm": dict(self.frictionloss) if self.frictionloss is not None else None,
+                "torque_bandwidth_hz": self.torque_bandwidth_hz, "friction_fraction": self.friction_fraction,
                 "sensor_noise": self.sensor_noise}
-
-
-def _toro_friction() -> dict[str, float]:
-    # 1 % of each group's largest torque limit (legs 176, torso 60, arms 100, wrists 20 N m)
-    return {"leg": 1.76, "torso": 0.60, "arm": 1.00, "wrist": 0.20}
 
 
 #: The profiles by name.
 HARDWARE_PROFILES: dict[str, HardwareProfile] = {
     "ideal": HardwareProfile("ideal", summary="torques act at once and exactly; ideal sensors"),
     "toro": HardwareProfile(
-        "toro", command_delay=0.001, torque_bandwidth_hz=40.0, frictionloss=_toro_friction(),
+        "toro", command_delay=0.001, torque_bandwidth_hz=40.0, friction_fraction=0.01,
         sensor_noise=1.0,
         summary="1 ms command delay, 40 Hz torque lag, Coulomb friction 1 % of tau_max, sensor noise level 1"),
 }
@@ -97,21 +104,25 @@ HARDWARE_PROFILES: dict[str, HardwareProfile] = {
 
 def toro_component(component: str) -> HardwareProfile:
     """One effect of the ``"toro"`` profile alone on the ideal robot (``"delay"``, ``"lag"``,
-    ``"friction"`` or ``"noise"``), named ``"toro/<component>"``; registered, so that envs
-    accept its name (for ablations such as ``scripts/fidelity.py``'s)."""
+    ``"friction"`` or ``"noise"``), named ``"toro/<component>"``, which envs accept as
+    ``hardware`` (for ablations such as ``scripts/fidelity.py``'s)."""
     t = HARDWARE_PROFILES["toro"]
     parts = {"delay": {"command_delay": t.command_delay}, "lag": {"torque_bandwidth_hz": t.torque_bandwidth_hz},
-             "friction": {"frictionloss": t.frictionloss}, "noise": {"sensor_noise": t.sensor_noise}}
+             "friction": {"friction_fraction": t.friction_fraction}, "noise": {"sensor_noise": t.sensor_noise}}
     if component not in parts:
         raise ValueError(f"component={component!r}; valid: {', '.join(map(repr, parts))}")
-    p = HardwareProfile(f"toro/{component}", summary=f"the toro profile's {component} alone", **parts[component])
-    HARDWARE_PROFILES.setdefault(p.name, p)
-    return HARDWARE_PROFILES[p.name]
+    return HardwareProfile(f"toro/{component}", summary=f"the toro profile's {component} alone", **parts[component])
 
 
 def hardware_profile(name: str) -> HardwareProfile:
-    """The profile called ``name``; ``ValueError`` naming the valid ones otherwise."""
+    """The profile called ``name`` (``"toro/<component>"``: :func:`toro_component`, in any
+    process); ``ValueError`` naming the valid ones otherwise."""
     try:
         return HARDWARE_PROFILES[name]
     except (KeyError, TypeError):
+        if isinstance(name, str) and name.startswith("toro/"):
+            try:
+                return toro_component(name.split("/", 1)[1])
+            except ValueError:
+                pass
         raise ValueError(f"hardware={name!r}; valid: {', '.join(repr(k) for k in HARDWARE_PROFILES)}") from None

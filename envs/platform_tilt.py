@@ -85,6 +85,7 @@ class PlatformTiltEnv(MovingPlatformEnv):
 
     config_class = PlatformTiltConfig
     description = "platform tilting under both feet: sine/step/ramp (EUROBENCH BEAT / COMTEST)"
+    supported_robots = None
 
     def _profile_scale(self) -> float:
         return math.pi / 180.0

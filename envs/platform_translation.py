@@ -84,6 +84,7 @@ class PlatformTranslationEnv(MovingPlatformEnv):
 
     config_class = PlatformTranslationConfig
     description = "platform translating under both feet: sine/step/ramp (EUROBENCH BEAT / COMTEST)"
+    supported_robots = None
 
     def _add_platform_joint(self, body: mujoco.MjsBody) -> None:
         r = math.radians(self.cfg.direction)

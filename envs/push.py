@@ -31,7 +31,7 @@ Arguments (besides those of :class:`~wbc_bench.envs.base.EnvConfig`)
                                         sampled with the env RNG at reset
     ``push_time``    s      1.0         start of the single push, in [0, episode)
     ``duration``     s      0.1         push duration, in [0.001, 1]
-    ``body``         -      "pelvis"    "pelvis" or "torso"
+    ``body``         -      "pelvis"    "pelvis" (the floating base) or "torso" (the IMU's body)
     ``push_height``  m      0.0         application point along the body z axis from
                                         the body origin, in [-0.3, 0.6]
     ``profile``      -      "rect"      "rect" or "half_sine"
@@ -296,12 +296,17 @@ class PushEnv(MultiContactBalanceEnv):
 
     config_class = PushConfig
     description = "impulsive pushes on pelvis/torso (EUROBENCH DYSTURBANCE / BenchBalance)"
+    supported_robots = None
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
         use_exact_friction(self.model)  # a sole under a push must stick, not creep (module doc)
         cfg = self.cfg
-        self.push = BodyPush(self.model, cfg.body, cfg._pushes, cfg.profile, cfg.push_height, self.dt_physics)
+        m = self.model
+        # "pelvis": the robot's floating base; "torso": the body that carries the chest IMU
+        body = self.robot_spec.base_body if cfg.body == "pelvis" else \
+            m.body(int(m.site_bodyid[m.site(self.robot_spec.imu_site).id])).name
+        self.push = BodyPush(m, body, cfg._pushes, cfg.profile, cfg.push_height, self.dt_physics)
 
     def _on_reset(self, options: dict[str, Any] | None) -> None:
         self.push.reset(self.data, self.np_random)

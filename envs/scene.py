@@ -13,22 +13,19 @@ from typing import Callable, Mapping, Sequence
 import mujoco
 import numpy as np
 
-from wbc_bench.robots.toro_like import (
-    WORLD_CONAFFINITY,
-    WORLD_CONTYPE,
-    RobotParams,
-    build_robot_spec,
-    stand_qpos,
-)
+from wbc_bench.robots.catalog import Robot, get_robot
+from wbc_bench.robots.toro_like import WORLD_CONAFFINITY, WORLD_CONTYPE, RobotParams
 
 __all__ = ["build_scene", "finalize_scene", "add_static_box"]
 
 
-def build_scene(params: RobotParams | None = None, ground_friction: float = 1.0, floor: bool = True) -> mujoco.MjSpec:
+def build_scene(params: RobotParams | None = None, ground_friction: float = 1.0, floor: bool = True,
+                robot: Robot | None = None) -> mujoco.MjSpec:
     """Spec of the robot in a scene: checker floor, light, tracking camera.
 
     Args:
         params: the physical robot (mass scale, joint friction, ...).
+        robot: which robot (default: the TORO-like one).
         ground_friction: sliding friction coefficient of the floor (MuJoCo combines
             geom frictions by the maximum; robot geoms use 1.0, so values < 1 are
             applied through the floor's contact ``priority``).
@@ -36,7 +33,8 @@ def build_scene(params: RobotParams | None = None, ground_friction: float = 1.0,
     """
     if not (0.0 < ground_friction <= 5.0):
         raise ValueError(f"ground_friction={ground_friction} outside (0, 5]")
-    spec = build_robot_spec(params)
+    robot = robot or get_robot("toro_like")
+    spec = robot.build(params or RobotParams())
     spec.visual.global_.offwidth = 1280
     spec.visual.global_.offheight = 960
     spec.visual.headlight.ambient = [0.35, 0.35, 0.35]
@@ -61,7 +59,7 @@ def build_scene(params: RobotParams | None = None, ground_friction: float = 1.0,
         g.priority = 1  # the floor's friction wins over the robot geoms'
     cam = wb.add_camera(name="track", pos=[2.6, -2.6, 1.6])
     cam.mode = mujoco.mjtCamLight.mjCAMLIGHT_TARGETBODYCOM
-    cam.targetbody = "pelvis"
+    cam.targetbody = robot.base_body
     side = wb.add_camera(name="side", pos=[0.0, -3.2, 1.0], xyaxes=[1, 0, 0, 0, 0.3, 1])
     del side
     return spec
@@ -80,12 +78,14 @@ def add_static_box(spec: mujoco.MjSpec, name: str, size: Sequence[float], pos: S
 
 def finalize_scene(spec: mujoco.MjSpec, stand_offset: Sequence[float] = (0.0, 0.0, 0.0),
                    posture: Mapping[str, float] | None = None,
-                   keyframe: Callable[[mujoco.MjModel], np.ndarray] | None = None) -> mujoco.MjModel:
+                   keyframe: Callable[[mujoco.MjModel], np.ndarray] | None = None,
+                   robot: Robot | None = None) -> mujoco.MjModel:
     """Compile the scene and add the ``stand`` keyframe (soles at ``stand_offset``,
     joint angles ``posture``, default the robot's nominal stand posture; or the qpos that
     ``keyframe(model)`` returns for the compiled scene, e.g. a kneeling one)."""
     model = spec.compile()
-    q = stand_qpos(model, stand_offset, posture) if keyframe is None else np.asarray(keyframe(model), float)
+    robot = robot or get_robot("toro_like")
+    q = robot.stand_qpos(model, stand_offset, posture) if keyframe is None else np.asarray(keyframe(model), float)
     ctrl = np.zeros(model.nu)
     spec.add_key(name="stand", qpos=q.tolist(), ctrl=ctrl.tolist())
     return spec.compile()

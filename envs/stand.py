@@ -30,6 +30,7 @@ class StandEnv(MultiContactBalanceEnv):
 
     config_class = EnvConfig
     description = "quiet stance on rigid level ground (EUROBENCH static balance)"
+    supported_robots = None
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)

@@ -35,12 +35,36 @@ import numpy as np
 __all__ = ["main", "run_episode", "check_run_outputs", "video_outputs"]
 
 
-def _cmd_list(_: argparse.Namespace) -> int:
+def _cmd_list_robots() -> int:
+    from rich.console import Console
+    from rich.table import Table
+
+    from wbc_bench.robots import zoo
+    from wbc_bench.robots.catalog import get_robot, list_robots
+
+    t = Table(title="robots (env kwarg robot=)")
+    for col in ("name", "robot", "mass (kg)", "torque joints", "files"):
+        t.add_column(col)
+    for name in list_robots():
+        try:
+            r = get_robot(name)
+            t.add_row(name, r.title, f"{r.mass:.1f}", str(len(r.joints)),
+                      "built in" if name not in zoo.ZOO else f"example-robot-data {zoo.ZOO[name].package}")
+        except zoo.RobotDataMissing as e:
+            t.add_row(name, zoo.ZOO[name].title, "-", "-", f"missing: {e}")
+    Console().print(t)
+    return 0
+
+
+def _cmd_list(args: argparse.Namespace) -> int:
     from rich.console import Console
     from rich.table import Table
 
     from wbc_bench.controllers import available_policies
     from wbc_bench.registration import ENVS, RESIDUAL_ENVS
+
+    if getattr(args, "robots", False):
+        return _cmd_list_robots()
 
     t = Table(title="wbc-bench environments")
     t.add_column("id")
@@ -258,7 +282,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="wbc-bench", description=__doc__.splitlines()[0].replace("``", "'"),
                                 epilog=EXIT_CODES_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = p.add_subparsers(dest="cmd", required=True)
-    sub.add_parser("list", help="list the environments and reference policies").set_defaults(fn=_cmd_list)
+    lp = sub.add_parser("list", help="list the environments and reference policies (--robots: the robots)")
+    lp.add_argument("--robots", action="store_true", help="list the robots an env can simulate (robot=)")
+    lp.set_defaults(fn=_cmd_list)
     r = sub.add_parser("run", help="run one episode of ENV with a policy",
                        description="run one episode of ENV with a policy", epilog=EXIT_CODES_HELP,
                        formatter_class=argparse.RawDescriptionHelpFormatter)

@@ -32,7 +32,7 @@ The module exposes
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Literal, Mapping
 
 import functools
@@ -171,6 +171,13 @@ STAND_POSTURE: dict[str, float] = {
 }
 
 
+#: The TORO-like robot's joint constants per group: reflected rotor inertia (kg m^2),
+#: viscous damping (N m s/rad), dry friction (N m).
+TORO_ARMATURE: Mapping[str, float] = {"leg": 0.10, "torso": 0.10, "arm": 0.05, "wrist": 0.01}
+TORO_DAMPING: Mapping[str, float] = {"leg": 0.5, "torso": 0.5, "arm": 0.2, "wrist": 0.05}
+TORO_FRICTIONLOSS: Mapping[str, float] = {"leg": 0.3, "torso": 0.3, "arm": 0.1, "wrist": 0.05}
+
+
 @dataclass
 class RobotParams:
     """Configurable physical parameters of the TORO-like robot.
@@ -178,9 +185,12 @@ class RobotParams:
     Attributes:
         mass_scale: multiplies every link mass and inertia (robustness studies: the
             controllers' model can keep the nominal mass).
-        armature: reflected rotor inertia per joint group (kg m^2).
-        damping: viscous joint damping per joint group (N m s/rad).
-        frictionloss: dry joint friction per joint group (N m).
+        armature: reflected rotor inertia per joint group (kg m^2); ``None``: the robot's
+            own (TORO-like: :data:`TORO_ARMATURE`).
+        damping: viscous joint damping per joint group (N m s/rad); ``None``: the robot's
+            own (TORO-like: :data:`TORO_DAMPING`).
+        frictionloss: dry joint friction per joint group (N m); ``None``: the robot's own
+            (TORO-like: :data:`TORO_FRICTIONLOSS`).
         friction_scale: multiplies ``frictionloss`` (robustness kwarg of the envs).
         neck_kp, neck_kd: gains of the neck position servos (N m/rad, N m s/rad).
         command_delay: seconds until a torque joint's command acts (MuJoCo actuator
@@ -191,15 +201,9 @@ class RobotParams:
     """
 
     mass_scale: float = 1.0
-    armature: Mapping[str, float] = field(
-        default_factory=lambda: {"leg": 0.10, "torso": 0.10, "arm": 0.05, "wrist": 0.01}
-    )
-    damping: Mapping[str, float] = field(
-        default_factory=lambda: {"leg": 0.5, "torso": 0.5, "arm": 0.2, "wrist": 0.05}
-    )
-    frictionloss: Mapping[str, float] = field(
-        default_factory=lambda: {"leg": 0.3, "torso": 0.3, "arm": 0.1, "wrist": 0.05}
-    )
+    armature: Mapping[str, float] | None = None
+    damping: Mapping[str, float] | None = None
+    frictionloss: Mapping[str, float] | None = None
     friction_scale: float = 1.0
     neck_kp: float = 50.0
     neck_kd: float = 2.0
@@ -298,9 +302,9 @@ def _add_joint(body, jd: JointDef, params: RobotParams) -> None:
     j.axis = list(jd.axis)
     j.range = list(jd.range)
     j.limited = mujoco.mjtLimited.mjLIMITED_TRUE
-    j.armature = params.armature[jd.group]
-    j.damping = [params.damping[jd.group], 0.0, 0.0]
-    j.frictionloss = params.frictionloss[jd.group] * params.friction_scale
+    j.armature = (params.armature or TORO_ARMATURE)[jd.group]
+    j.damping = [(params.damping or TORO_DAMPING)[jd.group], 0.0, 0.0]
+    j.frictionloss = (params.frictionloss or TORO_FRICTIONLOSS)[jd.group] * params.friction_scale
 
 
 def _add_leg(pelvis, side: str, params: RobotParams, sc: float) -> None:
@@ -413,10 +417,6 @@ def add_robot(parent, params: RobotParams | None = None, pos=(0.0, 0.0, 0.99), n
     return pelvis
 
 
-def _timestep(spec: mujoco.MjSpec) -> float:
-    return float(spec.option.timestep)
-
-
 def add_robot_sensors_actuators(spec: mujoco.MjSpec, params: RobotParams | None = None) -> None:
     """Add motors (one per torque-controlled joint), neck servos and the robot's sensors.
 
@@ -442,7 +442,7 @@ def add_robot_sensors_actuators(spec: mujoco.MjSpec, params: RobotParams | None 
         a.forcerange = [-jd.tau_max, jd.tau_max]
         if params.command_delay > 0.0:  # the command of physics step k acts from step k + delay / dt
             a.delay = params.command_delay
-            a.nsample = int(round(params.command_delay / _timestep(spec))) + 2
+            a.nsample = int(round(params.command_delay / spec.option.timestep)) + 2
         if params.torque_time_constant > 0.0:  # act: the lagged torque, exact for a held command
             a.dyntype = mujoco.mjtDyn.mjDYN_FILTEREXACT
             a.dynprm = [params.torque_time_constant] + [0.0] * 9

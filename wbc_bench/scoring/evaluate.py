@@ -177,7 +177,6 @@ def run_episode_task(task: dict[str, Any], policy: str, env_overrides: dict[str,
 
     import wbc_bench  # noqa: F401  (registers the envs)
     from wbc_bench.controllers import make_policy
-    from wbc_bench.robots.toro_like import JOINTS, NECK_JOINTS
     from wbc_bench.scoring.wrapper import ScoreWrapper
 
     t0 = time.perf_counter()
@@ -208,7 +207,8 @@ def run_episode_task(task: dict[str, Any], policy: str, env_overrides: dict[str,
         rec["trajectory"] = None
         if traj_dir is not None:
             tr = dict(env.last_trajectory or {})
-            tr["joint_names"] = np.array([j.name for j in JOINTS] + [n for n, _, _ in NECK_JOINTS])
+            rob = env.unwrapped.robot
+            tr["joint_names"] = np.array(list(rob.joint_names) + [n for n, _ in rob.passive])
             tr["dt"] = np.array(env.unwrapped.dt)
             name = _traj_name(task)
             _save_npz(Path(traj_dir) / name, tr)

@@ -288,8 +288,8 @@ class RobotModel:
         # joint names in Pinocchio order (excluding universe and root)
         self.joint_names: tuple[str, ...] = tuple(self.pin_model.names[2:])
         # index of each torque-controlled joint within the joint part (0..n-1)
-        self.actuated_idx = np.array([self.joint_index(n) for n in self.spec.joint_names])
-        self.passive_idx = np.array([self.joint_index(n) for n in self.spec.passive_joint_names])
+        self.actuated_idx = np.array([self.joint_index(n) for n in self.spec.joint_names], dtype=np.int64)
+        self.passive_idx = np.array([self.joint_index(n) for n in self.spec.passive_joint_names], dtype=np.int64)
         self.frames: tuple[str, ...] = tuple(frames) if frames is not None else tuple(self.spec.contact_frames)
         self._frame_ids = {}
         for name in self.frames:
