@@ -55,6 +55,8 @@ class Robot:
         spec: ``spec()``: the controllers' nominal :class:`RobotSpec`.
         mass: nominal mass (kg).
         stance_width: lateral distance of the two sole sites in the stand posture (m).
+        height: standing height (m; TORO-like: TORO's 1.74, zoo: its geometry's top in the
+            nominal posture).
     """
 
     name: str
@@ -67,6 +69,7 @@ class Robot:
     spec: Callable[[], RobotSpec]
     mass: float
     stance_width: float
+    height: float
 
     @property
     def joint_names(self) -> tuple[str, ...]:
@@ -99,7 +102,7 @@ def _toro() -> Robot:
         joints=tuple(RobotJoint(j.name, j.group, j.tau_max, j.range) for j in t.JOINTS),
         passive=tuple((n, r) for n, _, r in t.NECK_JOINTS), base_body="pelvis",
         build=lambda params: t.build_robot_spec(params), stand_qpos=stand, spec=t.toro_like_spec, mass=t.TORO_MASS,
-        stance_width=2 * t.HIP_Y)
+        stance_width=2 * t.HIP_Y, height=t.TORO_HEIGHT)
 
 
 def _zoo_robot(name: str) -> Robot:
@@ -119,7 +122,7 @@ def _zoo_robot(name: str) -> Robot:
         name=name, title=zoo.ZOO[name].title, joints=joints, passive=passive, base_body=spec.base_body,
         build=lambda params: zoo.build_zoo_robot(name, params),
         stand_qpos=lambda model, offset=(0.0, 0.0, 0.0), posture=None: zoo.zoo_stand_qpos(name, model, posture, offset),
-        spec=lambda: zoo.zoo_robot_spec(name), mass=spec.mass, stance_width=width)
+        spec=lambda: zoo.zoo_robot_spec(name), mass=spec.mass, stance_width=width, height=zoo.robot_height(name))
 
 
 @functools.lru_cache(maxsize=None)

@@ -178,6 +178,34 @@ def check_env_overrides(overrides: dict[str, Any]) -> None:
     for k in ("flat_obs", "privileged"):
         if k in overrides and not isinstance(overrides[k], bool):
             raise ValueError(f"--env {k}={overrides[k]!r} must be true or false")
+    if "robot" in overrides:
+        from wbc_bench.robots import list_robots
+
+        if overrides["robot"] not in list_robots():
+            raise ValueError(f"--env robot={overrides['robot']!r}; valid: {', '.join(list_robots())}")
+
+
+def check_protocol_robot(proto: Any, overrides: dict[str, Any]) -> None:
+    """``ValueError`` naming the categories of ``proto`` whose env does not simulate the
+    ``robot`` of ``overrides`` (their scenes are built for the TORO-like body)."""
+    robot = overrides.get("robot")
+    if robot is None:
+        return
+    import gymnasium as gym
+
+    import wbc_bench  # noqa: F401
+
+    bad = []
+    for name, cat in proto.categories.items():
+        cls = gym.spec(cat.env).entry_point
+        mod, _, attr = cls.partition(":")
+        env_cls = getattr(importlib.import_module(mod), attr)
+        ok = getattr(env_cls, "supported_robots", None)
+        if ok is not None and robot not in ok:
+            bad.append(f"{name} ({cat.env})")
+    if bad:
+        raise ValueError(f"--env robot={robot!r}: protocol {proto.name!r} has categories whose scene is built for "
+                         f"the TORO-like robot: {', '.join(bad)} (protocol quick runs on every robot)")
 
 
 def _check_parents(p: Path, what: str) -> None:
@@ -235,6 +263,7 @@ def preflight(a: argparse.Namespace, out: str | Path | None, trajectories: str |
     check_env_overrides(overrides)
     check_policy(a.policy)
     proto = load_protocol(a.protocol)
+    check_protocol_robot(proto, overrides)
     if out is None:
         out = default_out(a.policy, proto.name)
         base = (Path("out") / "eval").resolve()

@@ -487,17 +487,17 @@ def export_eurobench(results_path: str | Path, out_dir: str | Path, trajectories
                      force: bool = False) -> list[Path]:
     """Write the EUROBENCH files of every episode of a results file; returns the run
     directories. ``out_dir`` must be new or empty unless ``force`` (:func:`check_output_dir`)."""
-    from wbc_bench.robots.toro_like import TORO_HEIGHT, toro_like_spec
+    from wbc_bench.robots import get_robot
 
     res = read_results(results_path)
     out = check_output_dir(out_dir, force)
     subj = _slug(res["policy"])
     tdir = Path(trajectories) if trajectories else (Path(res["trajectories_dir"]) if res.get("trajectories_dir") else None)
-    spec = toro_like_spec()
-    robot = {"name": spec.name, "mass_kg": float(spec.mass), "height_m": float(TORO_HEIGHT)}
+    rob = get_robot((res.get("env_overrides") or {}).get("robot", "toro_like"))  # the robot the episodes ran
+    robot = {"name": rob.name, "mass_kg": float(rob.mass), "height_m": float(rob.height)}
     atomic_write_text(out / f"subject_{subj}_info.yaml",
-                      f"policy: {_yaml_value(res['policy'])}\nrobot: '{spec.name}'\nmass: {spec.mass}\n"
-                      f"height: {TORO_HEIGHT}\nprotocol: {_yaml_value(res['protocol']['name'])}\n"
+                      f"policy: {_yaml_value(res['policy'])}\nrobot: '{rob.name}'\nmass: {rob.mass}\n"
+                      f"height: {rob.height}\nprotocol: {_yaml_value(res['protocol']['name'])}\n"
                       f"protocol_hash: '{res['protocol']['hash']}'\n")
     cats = res["protocol"]["categories"]
     runs, missing = [], 0

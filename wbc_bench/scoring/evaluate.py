@@ -75,8 +75,9 @@ from wbc_bench.scoring.results import (SCHEMA, SCHEMA_VERSION, ResultsError, ato
 
 __all__ = ["evaluate", "run_episode_task", "default_out", "policy_slug", "ENV_OVERRIDE_KEYS", "checkpoint_path"]
 
-#: Env kwargs a user may override for all episodes (the agent's interface, not the task).
-ENV_OVERRIDE_KEYS = ("control", "frame_skip", "flat_obs", "privileged")
+#: Env kwargs a user may override for all episodes: the agent's interface, not the task, and
+#: the simulated robot (``robot``: part of a result's identity, a leaderboard table per robot).
+ENV_OVERRIDE_KEYS = ("control", "frame_skip", "flat_obs", "privileged", "robot")
 _THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 
 

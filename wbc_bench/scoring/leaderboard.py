@@ -78,8 +78,19 @@ CAVEATS = [
 ]
 
 
+#: The robot of results without a ``robot`` env override.
+DEFAULT_ROBOT = "toro_like"
+
+
+def result_robot(data: dict[str, Any]) -> str:
+    """The simulated robot of a results file (``env_overrides["robot"]``, default the TORO-like)."""
+    return (data.get("env_overrides") or {}).get("robot", DEFAULT_ROBOT)
+
+
 def policy_label(data: dict[str, Any]) -> str:
-    ov = data.get("env_overrides") or {}
+    """The policy and its env overrides; the robot is not in the label (each robot has its
+    own tables)."""
+    ov = {k: v for k, v in (data.get("env_overrides") or {}).items() if k != "robot"}
     return data["policy"] + (f" ({', '.join(f'{k}={v}' for k, v in sorted(ov.items()))})" if ov else "")
 
 
@@ -186,19 +197,28 @@ def _shipped_status(proto: dict[str, Any]) -> bool | None:
 
 def _groups(results: list[dict[str, Any]]) -> list[tuple[dict[str, Any], list[dict[str, Any]], bool | None]]:
     """(protocol header, its results ranked by overall IQM, shipped status) per protocol
-    (name, hash), sorted by name and hash; duplicate policy labels get their file name."""
-    groups: dict[tuple[str, str], list] = {}
+    (name, hash) and robot (results on different robots are never ranked together), sorted
+    by name, the default robot first, then hash; duplicate policy labels get their file name.
+    The header carries the group's ``robot``."""
+    groups: dict[tuple[str, bool, str, str], list] = {}
     for r in results:
-        groups.setdefault((r["protocol"]["name"], r["protocol"]["hash"]), []).append(r)
+        rob = result_robot(r)
+        groups.setdefault((r["protocol"]["name"], rob != DEFAULT_ROBOT, rob, r["protocol"]["hash"]), []).append(r)
     out = []
-    for _, rs in sorted(groups.items()):
+    for key, rs in sorted(groups.items()):
         labels = [r["_label"] for r in rs]
         for r in rs:
             if labels.count(r["_label"]) > 1:
                 r["_label"] = f"{r['_label']} [{r['_file']}]"
         rs.sort(key=lambda r: (-(r["aggregates"]["overall"]["iqm"] or 0.0), r["_label"]))
-        out.append((rs[0]["protocol"], rs, _shipped_status(rs[0]["protocol"])))
+        out.append(({**rs[0]["protocol"], "robot": key[2]}, rs, _shipped_status(rs[0]["protocol"])))
     return out
+
+
+def _group_title(proto: dict[str, Any]) -> str:
+    """``Protocol `quick``` (TORO-like robot) or ``Protocol `quick`, robot `talos```."""
+    rob = proto.get("robot", DEFAULT_ROBOT)
+    return f"Protocol `{proto['name']}`" + ("" if rob == DEFAULT_ROBOT else f", robot `{rob}`")
 
 
 # --------------------------------------------------------------------------- tables (shared by both pages)
@@ -373,8 +393,11 @@ def _hardware_line(rs: list[dict[str, Any]]) -> str:
 
 def _protocol_bullets(proto: dict[str, Any], shipped: bool | None, rs: list[dict[str, Any]]) -> list[str]:
     n = proto.get("n_episodes", "?")
+    rob = proto.get("robot", DEFAULT_ROBOT)
     return [f"content hash: `{proto['hash']}`",
             _shipped_line(proto, shipped),
+            f"robot: `{rob}` (env kwarg `robot`; one set of tables per robot, never ranked together: "
+            "docs/robots.md)",
             _hardware_line(rs),
             f"{n} episodes per policy; categories: "
             + ", ".join(f"`{c}` ({len(s['levels'])} levels x {len(s.get('seeds', []))} seeds, {s['env']})"
@@ -399,7 +422,7 @@ def render_markdown(results: list[dict[str, Any]], source: str = "leaderboard/re
     if not results:
         return "\n".join(L + ["No results yet.", ""])
     for proto, rs, shipped in _groups(results):
-        L += [f"## Protocol `{proto['name']}`", "", f"{proto.get('description', '')}", ""]
+        L += [f"## {_group_title(proto)}", "", f"{proto.get('description', '')}", ""]
         L += [f"- {b}" for b in _protocol_bullets(proto, shipped, rs)]
         L += ["", "Caveats:", ""]
         L += [f"- {c}" for c in CAVEATS]
@@ -800,17 +823,18 @@ def render_html(results: list[dict[str, Any]], source: str = "leaderboard/result
     else:
         nav = []
         for gi, (proto, rs, _) in enumerate(groups):
-            pid = _anchor(f"p{gi}", proto["name"])
+            pid = _anchor(f"p{gi}", proto["name"], proto["robot"])
             cats = ", ".join(f'<a href="#{_anchor(pid, c)}">{_E(c)}</a>' for c in proto["categories"])
-            nav.append(f'<li><a href="#{pid}">Protocol <code>{_E(proto["name"])}</code></a> ({len(rs)} results): '
+            nav.append(f'<li><a href="#{pid}">{_html_inline(_group_title(proto))}</a> ({len(rs)} results): '
                        f'<a href="#{pid}-overall">overall</a>, {cats}, <a href="#{pid}-provenance">provenance</a></li>')
         P.append("<nav><ul>" + "".join(nav) + "</ul></nav>")
     for gi, (proto, rs, shipped) in enumerate(groups):
-        pid = _anchor(f"p{gi}", proto["name"])
+        pid = _anchor(f"p{gi}", proto["name"], proto["robot"])
         colors = {r["_label"]: PALETTE[i % len(PALETTE)] for i, r in enumerate(rs)}
         labels = _fig_labels([r["_label"] for r in rs])
-        P.append(f'<section class="protocol" id="{pid}" data-protocol="{_E(proto["name"])}">')
-        P.append(f'<h2>Protocol <code>{_E(proto["name"])}</code></h2><p>{_E(proto.get("description", ""))}</p>')
+        P.append(f'<section class="protocol" id="{pid}" data-protocol="{_E(proto["name"])}" '
+                 f'data-robot="{_E(proto["robot"])}">')
+        P.append(f'<h2>{_html_inline(_group_title(proto))}</h2><p>{_E(proto.get("description", ""))}</p>')
         P.append("<ul>" + "".join(f"<li>{_html_inline(x)}</li>" for x in _protocol_bullets(proto, shipped, rs)) + "</ul>")
         P.append('<p class="note">Caveats:</p><ul class="note">' + "".join(f"<li>{_html_inline(c)}</li>"
                                                                             for c in CAVEATS) + "</ul>")
