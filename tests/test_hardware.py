@@ -83,7 +83,9 @@ def test_toro_pd_mode_starts_from_the_reset_targets():
         *_, info = env.step(np.zeros(25))
         tau[hw] = info["tau"]
     # the same torques but for the joints' friction (a target of 0 would be ~1000 N m at a knee)
-    assert np.abs(tau["toro"] - tau["ideal"]).max() < 2 * HARDWARE_PROFILES["toro"].frictionloss["leg"]
+    leg_friction = HARDWARE_PROFILES["toro"].frictionloss(env.robot.joints)["leg"]
+    assert leg_friction == pytest.approx(1.76)  # 1 % of the legs' 176 N m
+    assert np.abs(tau["toro"] - tau["ideal"]).max() < 2 * leg_friction
     assert env.model.actuator_dyntype[0] == 0  # the torque lag is a torque-mode effect
 
 

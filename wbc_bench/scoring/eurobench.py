@@ -537,7 +537,7 @@ def export_eurobench(results_path: str | Path, out_dir: str | Path, trajectories
         if has_tr:
             with np.load(tdir / f) as z:
                 tr = {k: z[k] for k in z.files}
-            info.update(_trajectory_files(rd, prefix, tr, e, spec, beat, settle_s))
+            info.update(_trajectory_files(rd, prefix, tr, e, rob.spec(), beat, settle_s))
             if pert and "push_data" in info:
                 _dump(rd / f"{prefix}_testbed.yaml", _testbed_yaml(e, pert, info.get("control_rate_hz")))
         else:

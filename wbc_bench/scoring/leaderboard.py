@@ -215,6 +215,12 @@ def _groups(results: list[dict[str, Any]]) -> list[tuple[dict[str, Any], list[di
     return out
 
 
+def _group_anchor(gi: int, proto: dict[str, Any]) -> str:
+    """The HTML id of a group: ``p<i>-<protocol>`` (plus ``-<robot>`` for another robot)."""
+    rob = proto.get("robot", DEFAULT_ROBOT)
+    return _anchor(f"p{gi}", proto["name"], *(() if rob == DEFAULT_ROBOT else (rob,)))
+
+
 def _group_title(proto: dict[str, Any]) -> str:
     """``Protocol `quick``` (TORO-like robot) or ``Protocol `quick`, robot `talos```."""
     rob = proto.get("robot", DEFAULT_ROBOT)
@@ -823,13 +829,13 @@ def render_html(results: list[dict[str, Any]], source: str = "leaderboard/result
     else:
         nav = []
         for gi, (proto, rs, _) in enumerate(groups):
-            pid = _anchor(f"p{gi}", proto["name"], proto["robot"])
+            pid = _group_anchor(gi, proto)
             cats = ", ".join(f'<a href="#{_anchor(pid, c)}">{_E(c)}</a>' for c in proto["categories"])
             nav.append(f'<li><a href="#{pid}">{_html_inline(_group_title(proto))}</a> ({len(rs)} results): '
                        f'<a href="#{pid}-overall">overall</a>, {cats}, <a href="#{pid}-provenance">provenance</a></li>')
         P.append("<nav><ul>" + "".join(nav) + "</ul></nav>")
     for gi, (proto, rs, shipped) in enumerate(groups):
-        pid = _anchor(f"p{gi}", proto["name"], proto["robot"])
+        pid = _group_anchor(gi, proto)
         colors = {r["_label"]: PALETTE[i % len(PALETTE)] for i, r in enumerate(rs)}
         labels = _fig_labels([r["_label"] for r in rs])
         P.append(f'<section class="protocol" id="{pid}" data-protocol="{_E(proto["name"])}" '
