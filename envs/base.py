@@ -19,7 +19,8 @@ belong to the new instant t+dt, while the force/torque sensors, accelerometer an
 torque sensors report the instant t at which the action was applied — what a real robot
 measures. ``info`` reports the contact wrenches of that same instant t.
 
-Observation (``Dict``; ``flat_obs=True`` gives one ``Box`` in this key order)
+Observation (``Dict``; ``flat_obs=True`` gives one ``Box`` in this key order; shapes of the
+default TORO-like robot, another ``robot`` has its own joint counts)
     ======================  =====  ==============================================
     key                     shape  content
     ======================  =====  ==============================================
@@ -36,7 +37,8 @@ Observation (``Dict``; ``flat_obs=True`` gives one ``Box`` in this key order)
                                    (3,) in the world frame
     ======================  =====  ==============================================
 
-Action (``Box(-1, 1, (25,))``, joint order of :data:`wbc_bench.robots.toro_like.JOINTS`)
+Action (``Box(-1, 1, (n,))``, the robot's torque joints in order, ``env.robot.joints``; TORO-like:
+:data:`wbc_bench.robots.toro_like.JOINTS`, n = 25)
     ``torque``: tau = a * tau_max. ``pd``: joint targets q_nom + a * s tracked by a
     fixed-gain PD (``pd_kp``/``pd_kd``, clamped at tau_max) at 1 kHz; the PD runs as MuJoCo
     actuator gains/biases. By default s is each joint's torque authority,
@@ -261,7 +263,8 @@ def check_range(name: str, value: float, lo: float, hi: float, unit: str = "") -
         raise ValueError(f"{name}={value}{u} outside [{lo}, {hi}]{u}")
 
 
-#: PD gain groups of the joints (:data:`wbc_bench.robots.toro_like.JOINTS` ``group``).
+#: PD gain groups of the TORO-like robot's joints (:data:`wbc_bench.robots.toro_like.JOINTS` ``group``; a
+#: robot's own: ``env.robot.groups``).
 PD_GROUPS: tuple[str, ...] = ("leg", "torso", "arm", "wrist")
 #: Sag angle (rad) at which the default pd-mode PD reaches a joint's gravity load
 #: (:func:`pd_gains_from_loads`).
@@ -647,7 +650,7 @@ class EnvPlanSource:
 
 
 class MultiContactBalanceEnv(gym.Env, EzPickle):
-    """Base env: the TORO-like robot in a scene, balancing under a category's challenge.
+    """Base env: a robot (default the TORO-like one) in a scene, balancing under a category's challenge.
 
     See the module docstring for observation, action, termination and info. Keyword
     arguments are those of :attr:`config_class` (:class:`EnvConfig` here).
