@@ -531,7 +531,7 @@ class EnvConfig:
             40 Hz torque lag (torque mode), residual joint friction and sensor noise
             level 1 (added to ``sensor_noise``). The controllers are the same.
         robot: the simulated robot (:func:`wbc_bench.robots.list_robots`): ``"toro_like"``
-            (default) or a zoo humanoid (``"talos"``, ``"g1"``; needs the ``robots``
+            (default) or a zoo humanoid (``"talos"``, ``"g1"``, ``"alexander"``; needs the ``robots``
             extra). Observation and action sizes follow the robot's joints; categories
             whose scene is built for the TORO-like robot's body refuse other robots.
     """

@@ -56,8 +56,10 @@ hand links (point contacts), the chest link of the IMU and the joints the contro
 not command (head, grippers: position servos) and the substring rules naming its joint
 groups (leg, torso, arm, wrist). Joint damping, armature and dry friction
 are not in URDFs and follow one rule (`JOINT_DAMPING`, `ARMATURE`, `FRICTION_FRACTION`).
-Geometry in a format MuJoCo cannot read (COLLADA `.dae`, as iCub's and Romeo's) is left
-out, so such a robot needs primitive collision shapes on its feet. Then run
+Geometry in a format MuJoCo cannot read is left out: iCub's and Romeo's files have only
+COLLADA (`.dae`) meshes, also for collision, so they are not in the zoo (their feet would
+have no geometry to stand on); a foot without collision geometry (Alexander's) takes its
+sole from its visual mesh. Then run
 `pytest tests/test_robot_zoo.py` (it covers every entry) and this script.
 
 A robot described in MJCF (or built in Python, like `toro_like.py`) enters through

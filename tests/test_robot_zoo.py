@@ -125,7 +125,7 @@ def test_spec_numbers_come_from_the_files(pair):
 
 
 def test_unknown_robot_and_missing_package_are_named(monkeypatch):
-    with pytest.raises(ValueError, match="zoo robots: 'g1', 'talos'"):
+    with pytest.raises(ValueError, match="zoo robots: 'alexander', 'g1', 'talos'"):
         zoo.zoo_robot_spec("asimo")
     from importlib import metadata
 
@@ -213,7 +213,7 @@ def test_categories_built_for_the_toro_like_body_refuse_other_robots():
 
     with pytest.raises(ValueError, match="robot='g1' is not supported: this scene is built for 'toro_like'"):
         gym.make("wbc_bench/Stairs-v0", robot="g1")
-    with pytest.raises(ValueError, match="robot='asimo'; valid: 'toro_like', 'g1', 'talos'"):
+    with pytest.raises(ValueError, match="robot='asimo'; valid: 'toro_like', 'alexander', 'g1', 'talos'"):
         gym.make("wbc_bench/Stand-v0", robot="asimo")
 
 

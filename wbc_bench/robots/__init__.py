@@ -1,7 +1,7 @@
 """Robot models: builders of the simulated robots (MjSpec) and their :class:`~wbc_bench.wbc.robot_spec.RobotSpec`.
 
 ``toro_like``: the TORO-like humanoid (the thesis' robot facts, de Leva segment masses).
-``zoo``: published humanoids from example-robot-data (TALOS, G1), built from their URDF.
+``zoo``: published humanoids from example-robot-data (TALOS, G1, IHMC Alexander), built from their URDF.
 ``catalog``: the envs' ``robot=`` names (:func:`list_robots`, :func:`get_robot`).
 """
 

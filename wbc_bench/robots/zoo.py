@@ -81,7 +81,8 @@ class ZooRobot:
         base_link: the floating base (the pelvis).
         feet: (left, right) ankle links, which carry the soles.
         soles: (left, right) links at the sole (``None``: the foot link's lowest collision point).
-        hands: (left, right) links whose origins are the hands' point contacts.
+        hands: (left, right) links whose origins are the hands' point contacts (None: a
+            robot without arms; its end-effectors are its feet).
         imu_link: the link of the chest IMU.
         passive: joints held by position servos, not in the action (head, grippers).
         groups: (substring, group) rules naming each torque joint's group (``leg``,
@@ -100,7 +101,7 @@ class ZooRobot:
     base_link: str
     feet: tuple[str, str]
     soles: tuple[str, str] | None
-    hands: tuple[str, str]
+    hands: tuple[str, str] | None
     imu_link: str
     passive: tuple[str, ...]
     groups: tuple[tuple[str, str], ...]
@@ -129,6 +130,14 @@ ZOO: dict[str, ZooRobot] = {
                             ("wrist", "wrist"), ("shoulder", "arm"), ("elbow", "arm")),
         source="example-robot-data g1_description (upstream: github.com/unitreerobotics/unitree_ros)",
         licence="BSD-3-Clause (g1_description/README.md)"),
+    "alexander": ZooRobot(
+        name="alexander", title="IHMC Alexander (lower body)", package="alexander_description",
+        urdf="urdf/alexander_v1.lowerBodyOnly.urdf", srdf="srdf/alexander.srdf", reference_state="default",
+        base_link="PELVIS_LINK", feet=("LEFT_FOOT", "RIGHT_FOOT"), soles=None, hands=None, imu_link="TORSO_LINK",
+        passive=(), groups=(("HIP", "leg"), ("KNEE", "leg"), ("ANKLE", "leg"), ("SPINE", "torso")),
+        source="example-robot-data alexander_description (upstream: github.com/ihmcrobotics/ihmc-alexander-sdk), "
+               "legs and spine only",
+        licence="Apache-2.0 (alexander_description/README.md)"),
 }
 
 
@@ -249,13 +258,13 @@ def _sole_rectangle(model: mujoco.MjModel, data: mujoco.MjData, foot: int,
                     sole_frame: tuple[np.ndarray, np.ndarray] | None) -> tuple[np.ndarray, np.ndarray, float]:
     """The foot's footprint: (sole origin in the foot frame, (x_min, x_max, y_min, y_max)
     about it, sole height below the foot origin). From the vertices of the foot body's
-    collision meshes and boxes (a sphere: its lowest point) within 5 mm of their lowest
-    point, in the foot frame at the zero configuration (the ankle's frame is level there
-    in these URDFs)."""
+    collision meshes and boxes (a sphere: its lowest point; a foot without collision
+    geometry: its visual meshes) within 5 mm of their lowest point, in the foot frame at the
+    zero configuration (the ankle's frame is level there in these URDFs)."""
     pts = []
-    for g in range(model.ngeom):
-        if model.geom_bodyid[g] != foot or model.geom_contype[g] == 0 and model.geom_conaffinity[g] == 0:
-            continue
+    geoms = [g for g in range(model.ngeom) if model.geom_bodyid[g] == foot]
+    collision = [g for g in geoms if model.geom_contype[g] or model.geom_conaffinity[g]]
+    for g in collision or geoms:  # a file without collision geometry: the visual mesh's footprint
         R = data.geom_xmat[g].reshape(3, 3)
         Rb = data.xmat[foot].reshape(3, 3)
         p_rel = Rb.T @ (data.geom_xpos[g] - data.xpos[foot])
@@ -432,9 +441,10 @@ def _build(name: str) -> tuple[str, dict]:
         # the palm site on the hand's moving body (the nearest with a joint), at the hand link's
         # pose: Pinocchio's MJCF parser places a site of a jointless child body at that body's
         # own offset only, so sites go on jointed bodies
-        body, pos, quat = _on_moving_body(m0, d0, robot.hands[k])
-        hands[side] = body
-        spec.body(body).add_site(name=f"{side}_palm_site", pos=pos, quat=quat, size=[0.01] * 3)
+        if robot.hands is not None:
+            body, pos, quat = _on_moving_body(m0, d0, robot.hands[k])
+            hands[side] = body
+            spec.body(body).add_site(name=f"{side}_palm_site", pos=pos, quat=quat, size=[0.01] * 3)
     body, pos, quat = _on_moving_body(m0, d0, robot.imu_link)
     spec.body(body).add_site(name="imu_site", pos=pos, quat=quat, size=[0.01] * 3)
     for jn in torque_joints:
@@ -527,9 +537,10 @@ def zoo_robot_spec(name: str) -> RobotSpec:
         frames[f"{side}_foot"] = ContactFrame(
             f"{side}_foot", f"{side}_sole_site", robot.feet[k], "rectangular", (rect[0], rect[1]), (rect[2], rect[3]),
             f_min=50.0, mu=0.5, geoms=(f"{side}_sole_geom",), role="sole")
-        frames[f"{side}_hand"] = ContactFrame(
-            f"{side}_hand", f"{side}_palm_site", facts["hands"][side], "point", f_min=20.0, mu=0.5, geoms=(),
-            role="palm")
+        if side in facts["hands"]:
+            frames[f"{side}_hand"] = ContactFrame(
+                f"{side}_hand", f"{side}_palm_site", facts["hands"][side], "point", f_min=20.0, mu=0.5, geoms=(),
+                role="palm")
     tj = facts["torque_joints"]
     return RobotSpec(
         name=name,
@@ -539,12 +550,12 @@ def zoo_robot_spec(name: str) -> RobotSpec:
         tau_max=np.array([facts["efforts"][j] for j in tj]),
         nominal_posture=_nominal_posture(name, model),
         contact_frames=frames,
-        interaction_frames=("left_hand", "right_hand", "left_foot", "right_foot"),
+        interaction_frames=tuple(n for n in ("left_hand", "right_hand", "left_foot", "right_foot") if n in frames),
         default_support=("left_foot", "right_foot"),
         imu_site="imu_site",
         ft_sites={"left_foot": "left_ft_site", "right_foot": "right_ft_site"},
         mass=float(model.body_mass.sum()),
-        end_effectors=("left_foot", "right_foot", "left_hand", "right_hand"),
+        end_effectors=tuple(n for n in ("left_foot", "right_foot", "left_hand", "right_hand") if n in frames),
         mjcf=xml,
     )
 
