@@ -42,6 +42,7 @@ from typing import TYPE_CHECKING
 import mujoco
 import numpy as np
 
+from wbc_bench.robots.sensing import add_robot_sensors, add_servo, add_torque_motor
 from wbc_bench.wbc.robot_spec import ContactFrame, RobotSpec
 
 if TYPE_CHECKING:
@@ -418,76 +419,16 @@ def add_robot(parent, params: RobotParams | None = None, pos=(0.0, 0.0, 0.99), n
 
 
 def add_robot_sensors_actuators(spec: mujoco.MjSpec, params: RobotParams | None = None) -> None:
-    """Add motors (one per torque-controlled joint), neck servos and the robot's sensors.
-
-    Sensors, in this order (names are the keys of the observation dict):
-    ``jpos_<joint>``/``jvel_<joint>`` for all 27 joints, ``jtau_<joint>`` (actuator
-    torque) for the 25 torque joints, ``imu_quat``, ``imu_gyro``, ``imu_acc`` at the chest
-    IMU, and ``<side>_ft_force`` / ``<side>_ft_torque`` between each ankle and foot; then
-    the privileged ground truth ``priv_base_pos/quat/linvel/angvel`` of the pelvis (world
-    frame) and ``priv_com_pos/vel``.
-    """
+    """Add motors (one per torque-controlled joint, with the hardware profile's delay and
+    lag of ``params``), neck servos and the robot's sensors
+    (:mod:`wbc_bench.robots.sensing`: encoders and velocities of all 27 joints, torques of
+    the 25 torque joints, chest IMU, ankle F/T, privileged pelvis state and CoM)."""
     params = params or RobotParams()
     for jd in JOINTS:
-        a = spec.add_actuator()
-        a.name = jd.name
-        a.target = jd.name
-        a.trntype = mujoco.mjtTrn.mjTRN_JOINT
-        a.gaintype = mujoco.mjtGain.mjGAIN_FIXED
-        a.gainprm = [1.0] + [0.0] * 9
-        a.biastype = mujoco.mjtBias.mjBIAS_NONE
-        a.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
-        a.ctrlrange = [-jd.tau_max, jd.tau_max]
-        a.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
-        a.forcerange = [-jd.tau_max, jd.tau_max]
-        if params.command_delay > 0.0:  # the command of physics step k acts from step k + delay / dt
-            a.delay = params.command_delay
-            a.nsample = int(round(params.command_delay / spec.option.timestep)) + 2
-        if params.torque_time_constant > 0.0:  # act: the lagged torque, exact for a held command
-            a.dyntype = mujoco.mjtDyn.mjDYN_FILTEREXACT
-            a.dynprm = [params.torque_time_constant] + [0.0] * 9
+        add_torque_motor(spec, jd.name, jd.tau_max, params.command_delay, params.torque_time_constant)
     for jname, _, rng in NECK_JOINTS:
-        a = spec.add_actuator()
-        a.name = jname
-        a.target = jname
-        a.trntype = mujoco.mjtTrn.mjTRN_JOINT
-        a.gaintype = mujoco.mjtGain.mjGAIN_FIXED
-        a.gainprm = [params.neck_kp] + [0.0] * 9
-        a.biastype = mujoco.mjtBias.mjBIAS_AFFINE
-        a.biasprm = [0.0, -params.neck_kp, -params.neck_kd] + [0.0] * 7
-        a.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
-        a.ctrlrange = list(rng)
-        a.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
-        a.forcerange = [-10.0, 10.0]
-
-    def sensor(name, stype, objtype, objname):
-        s = spec.add_sensor()
-        s.name = name
-        s.type = stype
-        s.objtype = objtype
-        s.objname = objname
-
-    S, O = mujoco.mjtSensor, mujoco.mjtObj
-    all_joints = [j.name for j in JOINTS] + [n for n, _, _ in NECK_JOINTS]
-    for jn in all_joints:
-        sensor(f"jpos_{jn}", S.mjSENS_JOINTPOS, O.mjOBJ_JOINT, jn)
-    for jn in all_joints:
-        sensor(f"jvel_{jn}", S.mjSENS_JOINTVEL, O.mjOBJ_JOINT, jn)
-    for jd in JOINTS:
-        sensor(f"jtau_{jd.name}", S.mjSENS_ACTUATORFRC, O.mjOBJ_ACTUATOR, jd.name)
-    sensor("imu_quat", S.mjSENS_FRAMEQUAT, O.mjOBJ_SITE, "imu_site")
-    sensor("imu_gyro", S.mjSENS_GYRO, O.mjOBJ_SITE, "imu_site")
-    sensor("imu_acc", S.mjSENS_ACCELEROMETER, O.mjOBJ_SITE, "imu_site")
-    for side in ("left", "right"):
-        sensor(f"{side}_ft_force", S.mjSENS_FORCE, O.mjOBJ_SITE, f"{side}_ft_site")
-        sensor(f"{side}_ft_torque", S.mjSENS_TORQUE, O.mjOBJ_SITE, f"{side}_ft_site")
-    # privileged (ground-truth) state: not part of the robot's sensors, opt-in in the envs
-    sensor("priv_base_pos", S.mjSENS_FRAMEPOS, O.mjOBJ_XBODY, "pelvis")
-    sensor("priv_base_quat", S.mjSENS_FRAMEQUAT, O.mjOBJ_XBODY, "pelvis")
-    sensor("priv_base_linvel", S.mjSENS_FRAMELINVEL, O.mjOBJ_XBODY, "pelvis")
-    sensor("priv_base_angvel", S.mjSENS_FRAMEANGVEL, O.mjOBJ_XBODY, "pelvis")
-    sensor("priv_com_pos", S.mjSENS_SUBTREECOM, O.mjOBJ_BODY, "pelvis")
-    sensor("priv_com_vel", S.mjSENS_SUBTREELINVEL, O.mjOBJ_BODY, "pelvis")
+        add_servo(spec, jname, rng, params.neck_kp, params.neck_kd, 10.0)
+    add_robot_sensors(spec, [j.name for j in JOINTS], [n for n, _, _ in NECK_JOINTS], "pelvis")
 
 
 def stand_qpos(model: mujoco.MjModel, offset=(0.0, 0.0, 0.0), posture: Mapping[str, float] | None = None) -> np.ndarray:

@@ -38,6 +38,7 @@ from typing import TYPE_CHECKING, Mapping, Sequence
 import mujoco
 import numpy as np
 
+from wbc_bench.robots.sensing import add_robot_sensors, add_servo, add_torque_motor, apply_actuator_dynamics
 from wbc_bench.wbc.robot_spec import ContactFrame, RobotSpec
 
 if TYPE_CHECKING:
@@ -361,14 +362,8 @@ def _apply_params(name: str, spec: mujoco.MjSpec, params: "RobotParams") -> None
         f = params.frictionloss[g] if params.frictionloss is not None else FRICTION_FRACTION * facts["efforts"][j.name]
         j.frictionloss = f * params.friction_scale
     for a in spec.actuators:
-        if a.name not in torque:
-            continue
-        if params.command_delay > 0.0:
-            a.delay = params.command_delay
-            a.nsample = int(round(params.command_delay / spec.option.timestep)) + 2
-        if params.torque_time_constant > 0.0:
-            a.dyntype = mujoco.mjtDyn.mjDYN_FILTEREXACT
-            a.dynprm = [params.torque_time_constant] + [0.0] * 9
+        if a.name in torque:
+            apply_actuator_dynamics(a, params.command_delay, params.torque_time_constant, spec.option.timestep)
 
 
 @functools.lru_cache(maxsize=8)
@@ -448,46 +443,10 @@ def _build(name: str) -> tuple[str, dict]:
     body, pos, quat = _on_moving_body(m0, d0, robot.imu_link)
     spec.body(body).add_site(name="imu_site", pos=pos, quat=quat, size=[0.01] * 3)
     for jn in torque_joints:
-        a = spec.add_actuator()
-        a.name, a.target, a.trntype = jn, jn, mujoco.mjtTrn.mjTRN_JOINT
-        a.gaintype, a.gainprm = mujoco.mjtGain.mjGAIN_FIXED, [1.0] + [0.0] * 9
-        a.biastype = mujoco.mjtBias.mjBIAS_NONE
-        a.ctrllimited, a.ctrlrange = mujoco.mjtLimited.mjLIMITED_TRUE, [-efforts[jn], efforts[jn]]
-        a.forcelimited, a.forcerange = mujoco.mjtLimited.mjLIMITED_TRUE, [-efforts[jn], efforts[jn]]
+        add_torque_motor(spec, jn, efforts[jn])
     for jn in robot.passive:
-        rng = m0.jnt_range[m0.joint(jn).id]
-        a = spec.add_actuator()
-        a.name, a.target, a.trntype = jn, jn, mujoco.mjtTrn.mjTRN_JOINT
-        a.gaintype, a.gainprm = mujoco.mjtGain.mjGAIN_FIXED, [SERVO_KP] + [0.0] * 9
-        a.biastype, a.biasprm = mujoco.mjtBias.mjBIAS_AFFINE, [0.0, -SERVO_KP, -SERVO_KD] + [0.0] * 7
-        a.ctrllimited, a.ctrlrange = mujoco.mjtLimited.mjLIMITED_TRUE, [float(rng[0]), float(rng[1])]
-        eff = efforts.get(jn, 10.0)
-        a.forcelimited, a.forcerange = mujoco.mjtLimited.mjLIMITED_TRUE, [-eff, eff]
-    S, O = mujoco.mjtSensor, mujoco.mjtObj
-
-    def sensor(sname, stype, objtype, objname):
-        s = spec.add_sensor()
-        s.name, s.type, s.objtype, s.objname = sname, stype, objtype, objname
-
-    all_joints = torque_joints + list(robot.passive)
-    for jn in all_joints:
-        sensor(f"jpos_{jn}", S.mjSENS_JOINTPOS, O.mjOBJ_JOINT, jn)
-    for jn in all_joints:
-        sensor(f"jvel_{jn}", S.mjSENS_JOINTVEL, O.mjOBJ_JOINT, jn)
-    for jn in torque_joints:
-        sensor(f"jtau_{jn}", S.mjSENS_ACTUATORFRC, O.mjOBJ_ACTUATOR, jn)
-    sensor("imu_quat", S.mjSENS_FRAMEQUAT, O.mjOBJ_SITE, "imu_site")
-    sensor("imu_gyro", S.mjSENS_GYRO, O.mjOBJ_SITE, "imu_site")
-    sensor("imu_acc", S.mjSENS_ACCELEROMETER, O.mjOBJ_SITE, "imu_site")
-    for side in ("left", "right"):
-        sensor(f"{side}_ft_force", S.mjSENS_FORCE, O.mjOBJ_SITE, f"{side}_ft_site")
-        sensor(f"{side}_ft_torque", S.mjSENS_TORQUE, O.mjOBJ_SITE, f"{side}_ft_site")
-    sensor("priv_base_pos", S.mjSENS_FRAMEPOS, O.mjOBJ_XBODY, robot.base_link)
-    sensor("priv_base_quat", S.mjSENS_FRAMEQUAT, O.mjOBJ_XBODY, robot.base_link)
-    sensor("priv_base_linvel", S.mjSENS_FRAMELINVEL, O.mjOBJ_XBODY, robot.base_link)
-    sensor("priv_base_angvel", S.mjSENS_FRAMEANGVEL, O.mjOBJ_XBODY, robot.base_link)
-    sensor("priv_com_pos", S.mjSENS_SUBTREECOM, O.mjOBJ_BODY, robot.base_link)
-    sensor("priv_com_vel", S.mjSENS_SUBTREELINVEL, O.mjOBJ_BODY, robot.base_link)
+        add_servo(spec, jn, m0.jnt_range[m0.joint(jn).id], SERVO_KP, SERVO_KD, efforts.get(jn, 10.0))
+    add_robot_sensors(spec, torque_joints, robot.passive, robot.base_link)
     xml = spec.to_xml()
     facts = {"torque_joints": tuple(torque_joints), "efforts": {k: efforts[k] for k in torque_joints},
              "soles": {s: (tuple(o), tuple(r)) for s, (o, r, _) in soles.items()}, "hands": hands}
