@@ -229,3 +229,15 @@ def test_mcb_holds_the_robot_on_the_default_level(robot, env_id):
     env = gym.make(env_id, robot=robot)
     info, _, term = _run(env, make_policy("mcb", env))
     assert not term, f"{robot} on {env_id}: fell at {info['time']:.2f} s"
+
+
+def test_evaluate_checks_the_robot_against_the_protocols_categories():
+    from wbc_bench.scoring.commands import check_env_overrides, check_protocol_robot
+    from wbc_bench.scoring.protocol import load_protocol
+
+    check_env_overrides({"robot": "g1"})
+    check_protocol_robot(load_protocol("quick"), {"robot": "g1"})  # stand, push, tilt, translation
+    with pytest.raises(ValueError, match=r"protocol 'standard' has categories .*stairs \(wbc_bench/Stairs-v0\)"):
+        check_protocol_robot(load_protocol("standard"), {"robot": "g1"})
+    with pytest.raises(ValueError, match="--env robot='asimo'; valid: toro_like"):
+        check_env_overrides({"robot": "asimo"})

@@ -200,3 +200,17 @@ def test_the_pages_show_every_files_provenance(results):
         assert f"mujoco {pv['versions']['mujoco']}" in row and f"{pv['cpu_count']} CPUs" in row
         if d.get("agent"):
             assert d["agent"]["files"]["model.zip"][:10] in row
+
+
+def test_results_on_another_robot_get_their_own_tables_and_are_never_ranked_with_the_default(results):
+    """A result whose env overrides name another robot is its own section ("Protocol `quick`,
+    robot `g1`"), with the robot bullet, the policy label without the robot; the
+    default robot's section keeps its title and its rows."""
+    shutil.copy(results / "mcb_quick.json", results / "mcb_g1_quick.json")
+    edit_json(results / "mcb_g1_quick.json", lambda d: d.update(env_overrides={"robot": "g1"}))
+    md = render_markdown(collect(results))
+    assert md.count("## Protocol `quick`, robot `g1`") == 1
+    g1 = md.split("## Protocol `quick`, robot `g1`")[1].split("## Protocol")[0]
+    assert "- robot: `g1`" in g1 and "| `mcb` |" in g1 and "| `pd_hold` |" not in g1
+    default = md.split("## Protocol `quick`\n")[1].split("## Protocol")[0]
+    assert "- robot: `toro_like`" in default and "mcb_g1_quick.json" not in default
