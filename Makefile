@@ -16,7 +16,7 @@ $(VENV)/.core: pyproject.toml constraints.txt
 	touch $@
 
 $(VENV)/.dev: $(VENV)/.core
-	$(PIP) install -c constraints.txt -e ".[dev,rl,dm]"
+	$(PIP) install -c constraints.txt -e ".[dev,rl,dm,robots]"
 	touch $@
 
 demo: $(VENV)/.core

@@ -312,3 +312,62 @@ def load_config(path: str | Path | None = None, *, algo: str | None = None, env_
     if algo is not None and cfg.name != algo:
         raise _err(str(p), "algo", f"config is for {cfg.name!r}, not {algo!r}")
     return cfg
+
+
+#: Keys of an rl_zoo3 hyperparameter entry that are not SB3 constructor arguments.
+_ZOO_HEADER = ("n_envs", "n_timesteps", "policy", "env_kwargs", "normalize", "policy_kwargs")
+
+
+def rl_zoo3_env_id(cfg: TrainConfig) -> str:
+    """The Gymnasium id rl_zoo3 trains ``cfg`` on: the config's env, or for a residual
+    config its registered residual wrapper (``wbc_bench/Residual<Env>``)."""
+    if cfg.residual is None:
+        return cfg.env
+    from wbc_bench.registration import RESIDUAL_ENVS
+
+    ids = [rid for rid, (base, _) in RESIDUAL_ENVS.items() if base == cfg.env]
+    if not ids:
+        raise ConfigError(f"{cfg.source}: no registered residual env wraps {cfg.env!r} (rl_zoo3 needs an env id)")
+    return ids[0]
+
+
+def _py_literal(v: Any) -> str:
+    """``v`` as Python source (rl_zoo3 ``eval``s the string forms of kwargs)."""
+    if isinstance(v, dict):
+        return "dict(" + ", ".join(f"{k}={_py_literal(x)}" for k, x in v.items()) + ")"
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_py_literal(x) for x in v) + "]"
+    return repr(v)
+
+
+def rl_zoo3_hyperparams(cfg: TrainConfig) -> dict[str, Any]:
+    """``cfg`` as one entry of an rl_zoo3 hyperparameter file (``hyperparams/<algo>.yml``
+    format: ``{env_id: {n_envs, n_timesteps, policy, env_kwargs, normalize, policy_kwargs,
+    <SB3 arguments>}}``), so that ``python -m rl_zoo3.train --algo ALGO --env ID
+    --gym-packages wbc_bench --conf-file FILE`` trains with the same env, normalisation,
+    network and hyperparameters as ``wbc-bench train``. The zoo keeps its own evaluation
+    callback and vec env choice (``--vec-env subproc`` for the configs' subprocess envs);
+    the PI evaluations, ``metadata.json`` and checkpoint layout are ``wbc-bench train``'s.
+    A residual config maps to its residual env id, with ``scale``, ``agent_every`` and
+    ``mcb_kwargs`` as env kwargs."""
+    env_kwargs = dict(cfg.env_kwargs)
+    if cfg.residual is not None:
+        env_kwargs.pop("control", None)  # the residual env is torque mode by construction
+        env_kwargs.update(scale=cfg.residual.scale, agent_every=cfg.residual.agent_every)
+        if cfg.residual.mcb_kwargs:
+            env_kwargs["mcb_kwargs"] = dict(cfg.residual.mcb_kwargs)
+    pk = dict(cfg.policy_kwargs)
+    act = pk.pop("activation_fn", None)
+    pk_src = _py_literal(pk)
+    if act is not None:  # rl_zoo3 evaluates the string in rl_zoo3.exp_manager, which imports torch as th
+        pk_src = pk_src[:-1] + (", " if pk else "") + f"activation_fn=th.nn.{ACTIVATIONS[act]})"
+    entry: dict[str, Any] = {
+        "n_envs": cfg.n_envs,
+        "n_timesteps": cfg.n_timesteps,
+        "policy": "MlpPolicy",
+        "env_kwargs": env_kwargs,
+        "normalize": repr({k: v for k, v in cfg.normalize.items()}) if cfg.normalize else False,
+        "policy_kwargs": pk_src,
+    }
+    entry.update(cfg.hyperparams)
+    return {rl_zoo3_env_id(cfg): entry}

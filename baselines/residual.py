@@ -116,8 +116,9 @@ class ResidualMCBWrapper(gym.Wrapper):
         u = env.unwrapped
         self.obs_keys = tuple(u.obs_keys)
         n = sum(u._obs_sizes[k] for k in self.obs_keys)
-        self.observation_space = spaces.Box(-np.inf, np.inf, (n,), np.float64)
-        self.action_space = spaces.Box(-1.0, 1.0, (u.n_act,), np.float64)
+        # the agent's spaces in float32 (RL libraries' dtype); MCB reads the env's own observation
+        self.observation_space = spaces.Box(-np.inf, np.inf, (n,), np.float32)
+        self.action_space = spaces.Box(-1.0, 1.0, (u.n_act,), np.float32)
         self.dt = u.dt * self.agent_every
         self.metadata = {**env.metadata, "render_fps": 1.0 / self.dt}  # one frame per agent step
         self._obs: Any = None
@@ -135,7 +136,7 @@ class ResidualMCBWrapper(gym.Wrapper):
         self._obs = obs
         self.clip_count = 0
         info.update(self._wrapper_info(0, np.full(self.action_space.shape, np.nan), 0, 0))
-        return flatten_obs(self.env, obs, self.obs_keys), info
+        return flatten_obs(self.env, obs, self.obs_keys).astype(np.float32), info
 
     def _wrapper_info(self, ticks: int, mcb_action: np.ndarray, n_clipped: int, n_saturated: int) -> dict[str, Any]:
         """The wrapper's own ``info`` entries (the same keys after reset and step)."""
@@ -170,7 +171,7 @@ class ResidualMCBWrapper(gym.Wrapper):
         self._obs = obs
         info.update(sums)
         info.update(self._wrapper_info(k + 1, self.last_mcb_commands[k].copy(), n_clipped, n_saturated))
-        return flatten_obs(self.env, obs, self.obs_keys), total, term, trunc, info
+        return flatten_obs(self.env, obs, self.obs_keys).astype(np.float32), total, term, trunc, info
 
 
 def _checked_residual_action(action: Any, shape: tuple[int, ...]) -> np.ndarray:

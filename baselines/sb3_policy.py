@@ -9,7 +9,7 @@ A checkpoint is a directory (written by :mod:`wbc_bench.baselines.train`)::
 
 ``PATH`` is the directory, its ``model.zip`` or its ``metadata.json``; a relative path
 that does not exist is also looked up under the shipped ``baselines/checkpoints/``
-(``sb3:ppo_Stand-v0``).
+(``sb3:ppo_Push-v0_s0``).
 
 Trust. ``model.zip`` holds cloudpickled objects and ``vecnormalize.pkl`` is a pickle:
 loading them can run arbitrary code. Without an explicit ``trust=True``
@@ -368,15 +368,22 @@ class AgentFunction:
         self.obs_keys = tuple(obs_keys)
         self.deterministic = deterministic
         self.as_dict = bool(as_dict)  # the model observes a Dict of these keys (MultiInputPolicy)
+        # the dtype the model was trained on: a float64 observation is cast as the training env cast it
+        space = getattr(model, "observation_space", None)
+        if as_dict:
+            self._dtypes = {k: space.spaces[k].dtype if space is not None else np.dtype(np.float64)
+                            for k in self.obs_keys}
+        else:
+            self._dtype = np.dtype(getattr(space, "dtype", None) or np.float64)
 
     def __call__(self, obs: Any) -> np.ndarray:
         from wbc_bench.baselines.residual import flatten_obs
 
         if self.as_dict:
             d = self.env.unwrapped.obs_as_dict(obs)
-            x: Any = {k: np.asarray(d[k], dtype=np.float64)[None] for k in self.obs_keys}
+            x: Any = {k: np.asarray(d[k], dtype=np.float64).astype(self._dtypes[k])[None] for k in self.obs_keys}
         else:
-            x = flatten_obs(self.env, obs, self.obs_keys)[None]
+            x = flatten_obs(self.env, obs, self.obs_keys).astype(self._dtype)[None]
         if self.vecnorm is not None:
             x = self.vecnorm.normalize_obs(x)
         a, _ = self.model.predict(x, deterministic=self.deterministic)
@@ -502,6 +509,17 @@ class SB3Policy:
                 f"sb3 checkpoint {meta.get('run', '')!s} was trained with control={want_ctl!r}, frame_skip={want_fs}"
                 f"{' (MCB + residual at 1 kHz)' if residual is not None else ''}; this env has control={ctl!r}, "
                 f"frame_skip={fs}: create the env with control={want_ctl!r}{hint}")
+        if residual is None and want_ctl == "pd":  # what a = 1 commands must be what it was trained on
+            trained = meta.get("action_scale")
+            if trained is None:
+                raise CheckpointError(f"sb3 checkpoint {meta.get('run', '')!s}: metadata has no 'action_scale' (the "
+                                      "pd-mode joint-target offsets per unit action it was trained with); retrain it")
+            now = u.action_scale
+            if len(trained) != now.shape[0] or not np.allclose(trained, now, rtol=1e-9, atol=0.0):
+                raise CheckpointError(
+                    f"sb3 checkpoint {meta.get('run', '')!s} was trained with pd action scales "
+                    f"{np.round(trained, 4).tolist()} rad, this env has {np.round(now, 4).tolist()}: create the env "
+                    "with the training env's pd_action_scale / pd_kp (see its metadata env_kwargs)")
         missing = [k for k in meta["obs_keys"] if k not in u.obs_keys]
         if missing:
             raise CheckpointError(f"the checkpoint observes {missing}, which this env does not provide "

@@ -159,7 +159,8 @@ def _obs_keys(cfg: TrainConfig) -> tuple[tuple[str, ...], dict[str, Any]]:
             keys = tuple(u.obs_keys)
         facts = {"control": u.cfg.control, "frame_skip": u.frame_skip, "dt_agent": float(
             u.dt * (cfg.residual.agent_every if cfg.residual else 1)), "obs_dim": int(env.observation_space.shape[0]),
-            "action_dim": int(env.action_space.shape[0])}
+            "action_dim": int(env.action_space.shape[0]),
+            "action_scale": [float(x) for x in u.action_scale]}
     finally:
         env.close()
     return keys, facts

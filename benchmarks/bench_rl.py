@@ -105,7 +105,7 @@ def bench_raw(action: np.ndarray, seconds: float, sensors_last: bool = False) ->
         env.reset(seed=st["seed"])
         st["seed"] += 1
         st["t"] = 0
-        d.ctrl[: env.n_act] = env.q_nominal + action * env.cfg.pd_action_scale
+        d.ctrl[: env.n_act] = env.q_nominal + action * env.action_scale
 
     def step():
         if sensors_last:

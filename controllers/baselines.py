@@ -90,7 +90,7 @@ class PDHoldPolicy:
         kd = kd or (HOLD_KD if self.torque_mode else self.env.cfg.pd_kd)
         self._groups = [j.group for j in JOINTS]
         self._env_kp = np.array([self.env.cfg.pd_kp[g] for g in self._groups])  # the env's PD (pd mode)
-        self._pd_scale = np.full(len(JOINTS), float(self.env.cfg.pd_action_scale))
+        self._pd_scale = self.env.action_scale  # pd mode: rad per unit action
         self.kp = np.array([kp[j.group] for j in JOINTS])
         self.kd = np.array([kd[j.group] for j in JOINTS])
         self.tau_max = self.spec.tau_max
@@ -152,7 +152,7 @@ class PDHoldPolicy:
             qj[self._act] = o["joint_pos"][: len(self._act)]
             qj[self._pas] = o["joint_pos"][len(self._act):]
             self.tau_g = self.gravity_torques(qj, o["imu_quat"])
-        if not self.torque_mode:  # target offsets tau_g / Kp, in units of pd_action_scale
+        if not self.torque_mode:  # target offsets tau_g / Kp, in units of the env's action scale
             x, scale = self.tau_g / self._env_kp, self._pd_scale
         else:
             q = o["joint_pos"][: len(self._act)]

@@ -37,9 +37,14 @@ Observation (``Dict``; ``flat_obs=True`` gives one ``Box`` in this key order)
     ======================  =====  ==============================================
 
 Action (``Box(-1, 1, (25,))``, joint order of :data:`wbc_bench.robots.toro_like.JOINTS`)
-    ``torque``: tau = a * tau_max. ``pd``: joint targets q_nom + a * ``pd_action_scale``
-    tracked by a fixed-gain PD (``pd_kp``/``pd_kd``, clamped at tau_max) at 1 kHz; the PD
-    runs as MuJoCo actuator gains/biases. Its default gains follow from the robot's
+    ``torque``: tau = a * tau_max. ``pd``: joint targets q_nom + a * s tracked by a
+    fixed-gain PD (``pd_kp``/``pd_kd``, clamped at tau_max) at 1 kHz; the PD runs as MuJoCo
+    actuator gains/biases. By default s is each joint's torque authority,
+    s = min(tau_max / kp, :data:`PD_ACTION_SCALE_MAX`) (:func:`pd_action_scales`): a = +-1
+    commands the offset at which the PD's static torque reaches tau_max (legs 0.017-0.05
+    rad), so the whole action range is usable and no exploration noise saturates every
+    joint; ``pd_action_scale=<rad>`` sets one s for every joint. ``env.action_scale`` is
+    the vector s (torque mode: tau_max). Its default gains follow from the robot's
     gravity loads in the stand posture (:func:`default_pd_gains`): a zero action holds the
     nominal posture. Out-of-range values are clipped and counted
     (``info["n_clipped"]``); NaN/inf or a wrong shape raises ``ValueError``, a dtype that
@@ -262,7 +267,26 @@ PD_GROUPS: tuple[str, ...] = ("leg", "torso", "arm", "wrist")
 PD_SAG = 0.05
 #: Damping ratio of the default pd-mode gains at each group's largest reflected inertia.
 PD_DAMPING_RATIO = 1.0
+#: Largest default pd-mode action scale (rad): joints whose torque authority tau_max / kp
+#: exceeds it (weakly loaded torso, arm and wrist joints) move at most this far per unit action.
+PD_ACTION_SCALE_MAX = 0.5
 _G = 9.81
+
+
+def pd_action_scales(tau_max: np.ndarray, kp: np.ndarray, scale: float | None = None) -> np.ndarray:
+    """Joint-target offsets (rad) of a pd-mode action a = 1, per joint.
+
+    ``scale`` given: that offset for every joint. ``None``: each joint's torque authority
+    s_j = min(tau_max_j / kp_j, :data:`PD_ACTION_SCALE_MAX`), the offset from the held
+    posture at which the PD's static torque kp (q_target - q) reaches tau_max. With the
+    default gains: legs 0.017 (hip yaw, ankle roll), 0.037 (ankle pitch), 0.05 rad (hip
+    pitch/roll, knee); torso 0.5; arms 0.2-0.5; wrists 0.5 rad. An offset beyond it only
+    saturates the joint at rest, so a = +-1 spans the torque range the PD can reach.
+    """
+    tau_max, kp = np.asarray(tau_max, float), np.asarray(kp, float)
+    if scale is not None:
+        return np.full(tau_max.shape, float(scale))
+    return np.minimum(tau_max / kp, PD_ACTION_SCALE_MAX)
 
 
 @dataclass(frozen=True)
@@ -480,7 +504,12 @@ class EnvConfig:
         allowed_contacts: contact frames that may touch the ground without a fall.
         info_level: ``"full"`` (every info key, what scorers need) or ``"minimal"``
             (no contact wrenches/CoP/torques: faster steps for RL training).
-        pd_action_scale: joint-target range of a = +-1 in pd mode (rad).
+        obs_dtype: ``"float64"`` or ``"float32"``, the observation arrays' dtype (and the
+            observation space's). Sensors, noise and task observations are computed in
+            float64 and cast last, so a float32 observation equals the float64 one cast.
+            The reference controllers take either; float64 keeps their numerics exact.
+        pd_action_scale: joint-target offset of a = +-1 in pd mode (rad), one for every
+            joint; ``None`` (default): each joint's torque authority (:func:`pd_action_scales`).
         pd_kp, pd_kd: PD gains per joint group (Nm/rad, Nm s/rad); a group given here
             replaces that group's default, the others keep theirs. The defaults
             (:func:`default_pd_gains`) follow from the robot's masses and geometry: per
@@ -513,7 +542,8 @@ class EnvConfig:
     fall_height: float = 0.55
     allowed_contacts: tuple[str, ...] = ("left_foot", "right_foot")
     info_level: Literal["full", "minimal"] = "full"
-    pd_action_scale: float = 0.5
+    obs_dtype: Literal["float64", "float32"] = "float64"
+    pd_action_scale: float | None = None
     pd_kp: dict[str, float] = field(default_factory=lambda: default_pd_gains()[0])
     pd_kd: dict[str, float] = field(default_factory=lambda: default_pd_gains()[1])
     hardware: str = "ideal"
@@ -546,6 +576,8 @@ class EnvConfig:
                 raise ValueError(f"{name}={v!r} must be a positive integer (the rendered image's pixels)")
         for name in ("init_noise", "sensor_noise", "joint_friction_scale", "pd_action_scale"):
             v = getattr(self, name)
+            if v is None and name == "pd_action_scale":
+                continue
             if not (math.isfinite(v) and v >= 0):  # (NaN < 0 is False: checked positively)
                 raise ValueError(f"{name}={v} must be finite and >= 0")
         # the pelvis stands ~0.95 m high in the stand keyframe: a threshold above 0.9 m
@@ -558,6 +590,8 @@ class EnvConfig:
         hardware_profile(self.hardware)  # ValueError naming the profiles
         if self.info_level not in ("full", "minimal"):
             raise ValueError(f"info_level={self.info_level!r}; valid: 'full', 'minimal'")
+        if self.obs_dtype not in ("float64", "float32"):
+            raise ValueError(f"obs_dtype={self.obs_dtype!r}; valid: 'float64', 'float32'")
         if not (math.isfinite(self.ground_friction) and 0.0 < self.ground_friction <= 5.0):
             raise ValueError(f"ground_friction={self.ground_friction} outside (0, 5]")
         if not isinstance(self.camera, str):
@@ -702,18 +736,23 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
         extra = self._extra_obs_spaces()
         self._sensor_obs_keys = self.OBS_KEYS + (self.PRIV_KEYS if cfg.privileged else ())
         self.obs_keys = self._sensor_obs_keys + tuple(extra)
+        #: the observation arrays' dtype (``obs_dtype``); None: float64, returned as computed
+        self._obs_cast = np.dtype(np.float32) if cfg.obs_dtype == "float32" else None
+        odt = np.float32 if self._obs_cast is not None else np.float64
         obs_spaces = {
-            k: spaces.Box(-np.inf, np.inf, (self._obs_slices[k].stop - self._obs_slices[k].start,), np.float64)
+            k: spaces.Box(-np.inf, np.inf, (self._obs_slices[k].stop - self._obs_slices[k].start,), odt)
             for k in self._sensor_obs_keys
         }
-        obs_spaces.update(extra)
+        obs_spaces.update({k: spaces.Box(sp.low.astype(odt), sp.high.astype(odt), sp.shape, odt)
+                           for k, sp in extra.items()})
         self._obs_sizes = {k: sp.shape[0] for k, sp in obs_spaces.items()}
         if cfg.flat_obs:
             n_obs = sum(s.shape[0] for s in obs_spaces.values())
-            self.observation_space = spaces.Box(-np.inf, np.inf, (n_obs,), np.float64)
+            self.observation_space = spaces.Box(-np.inf, np.inf, (n_obs,), odt)
         else:
             self.observation_space = spaces.Dict(obs_spaces)
-        self.action_space = spaces.Box(-1.0, 1.0, (self.n_act,), np.float64)
+        # float32 as RL libraries expect; any real dtype is accepted and applied in float64
+        self.action_space = spaces.Box(-1.0, 1.0, (self.n_act,), np.float32)
 
         # physical quantities for info / scoring
         self.contact_frame_names: tuple[str, ...] = tuple(self.robot_spec.contact_frames)
@@ -745,14 +784,15 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
         self._ctrl_act = d.ctrl[self._act_sl]
         self._force_act = d.actuator_force[self._act_sl]
         self._vel_act = d.actuator_velocity[self._act_sl]
-        self._pd_scale = float(cfg.pd_action_scale)
         self._torque_mode = cfg.control == "torque"
         self._reward_keys: dict[str, str] = {}  # term -> its info key ("reward_" + term)
-        # ctrl = a scale + offset: torques a tau_max, or PD targets q_nominal + a pd_action_scale
+        # ctrl = a scale + offset: torques a tau_max, or PD targets q_nominal + a s
         if self._torque_mode:
             self._ctrl_scale, self._ctrl_offset = np.asarray(self.tau_max, float), np.zeros(self.n_act)
         else:
-            self._ctrl_scale, self._ctrl_offset = np.full(self.n_act, self._pd_scale), self.q_nominal
+            kp = np.array([cfg.pd_kp[j.group] for j in JOINTS])
+            self._ctrl_scale = pd_action_scales(self.tau_max, kp, cfg.pd_action_scale)
+            self._ctrl_offset = self.q_nominal
         #: True when the category perturbs the physics before every physics step; the
         #: step loop then calls the hook and keeps the mj_step2/mj_step1 split per step.
         self._has_substep_hook = type(self)._before_substep is not MultiContactBalanceEnv._before_substep
@@ -870,6 +910,15 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
         return {}
 
     def _get_obs(self) -> dict[str, np.ndarray] | np.ndarray:
+        obs = self._get_obs64()
+        c = self._obs_cast
+        if c is None:
+            return obs
+        if isinstance(obs, dict):
+            return {k: v.astype(c) for k, v in obs.items()}
+        return obs.astype(c)
+
+    def _get_obs64(self) -> dict[str, np.ndarray] | np.ndarray:
         if self._flat_slice is not None:
             return self._sd[self._flat_slice].copy()
         sd = self._sd.copy()  # one fresh buffer a step; the keys are views into it
@@ -892,7 +941,7 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
 
     def _apply_action(self, action: Any) -> None:
         """Validate ``action``, clip it to [-1, 1] (counted) and write the actuator
-        controls: torques a tau_max, or PD targets q_nominal + a pd_action_scale."""
+        controls: torques a tau_max, or PD targets q_nominal + a s (:attr:`action_scale`)."""
         a = np.asarray(action)
         if a.dtype.kind not in "fiu":  # bool, complex, strings, objects: not a torque or a target
             raise TypeError(f"action has dtype {a.dtype}, expected real numbers (float)")
@@ -912,6 +961,12 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
         self._action_sq = sq
         self._n_clipped = n_out
         self.clip_count += n_out
+
+    @property
+    def action_scale(self) -> np.ndarray:
+        """Per joint, what a = 1 commands (a copy): torque mode tau_max (N m), pd mode the
+        joint-target offset from q_nominal (rad, :func:`pd_action_scales`)."""
+        return self._ctrl_scale.copy()
 
     # ------------------------------------------------------------ gym API
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):

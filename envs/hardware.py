@@ -97,21 +97,25 @@ HARDWARE_PROFILES: dict[str, HardwareProfile] = {
 
 def toro_component(component: str) -> HardwareProfile:
     """One effect of the ``"toro"`` profile alone on the ideal robot (``"delay"``, ``"lag"``,
-    ``"friction"`` or ``"noise"``), named ``"toro/<component>"``; registered, so that envs
-    accept its name (for ablations such as ``scripts/fidelity.py``'s)."""
+    ``"friction"`` or ``"noise"``), named ``"toro/<component>"``, which envs accept as
+    ``hardware`` (for ablations such as ``scripts/fidelity.py``'s)."""
     t = HARDWARE_PROFILES["toro"]
     parts = {"delay": {"command_delay": t.command_delay}, "lag": {"torque_bandwidth_hz": t.torque_bandwidth_hz},
              "friction": {"frictionloss": t.frictionloss}, "noise": {"sensor_noise": t.sensor_noise}}
     if component not in parts:
         raise ValueError(f"component={component!r}; valid: {', '.join(map(repr, parts))}")
-    p = HardwareProfile(f"toro/{component}", summary=f"the toro profile's {component} alone", **parts[component])
-    HARDWARE_PROFILES.setdefault(p.name, p)
-    return HARDWARE_PROFILES[p.name]
+    return HardwareProfile(f"toro/{component}", summary=f"the toro profile's {component} alone", **parts[component])
 
 
 def hardware_profile(name: str) -> HardwareProfile:
-    """The profile called ``name``; ``ValueError`` naming the valid ones otherwise."""
+    """The profile called ``name`` (``"toro/<component>"``: :func:`toro_component`, in any
+    process); ``ValueError`` naming the valid ones otherwise."""
     try:
         return HARDWARE_PROFILES[name]
     except (KeyError, TypeError):
+        if isinstance(name, str) and name.startswith("toro/"):
+            try:
+                return toro_component(name.split("/", 1)[1])
+            except ValueError:
+                pass
         raise ValueError(f"hardware={name!r}; valid: {', '.join(repr(k) for k in HARDWARE_PROFILES)}") from None

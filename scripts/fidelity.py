@@ -50,11 +50,7 @@ def _run(task: tuple[str, str, str, dict]) -> dict:
     from wbc_bench.experiments.thesis import EXPERIMENTS, VERDICTS, hardware
 
     t0 = time.time()
-    if profile.startswith("toro/"):  # one effect of toro alone, registered in this worker
-        from wbc_bench.envs.hardware import toro_component
-
-        toro_component(profile.split("/", 1)[1])
-    with hardware(profile):
+    with hardware(profile):  # "toro/<component>": one effect of toro alone (envs resolve the name)
         rep = EXPERIMENTS[eid](progress=False, **kwargs)
     verdict, why = VERDICTS[eid](rep)
     return {"id": name, "hardware": profile, "title": rep.title, "survived": bool(rep.survived),

@@ -8,7 +8,7 @@ the agent steps, the evaluation episodes' mean survival time (the episode length
 seconds) and fall rate: every training seed a thin line, their mean bold, the range
 between the seeds shaded. The runs of one agent are the checkpoints whose names differ
 only in ``_s<seed>``. Writes ``<out>/learning_curves_<agent>.png`` and prints their paths.
-A checkpoint without ``evaluations.json`` (trained before the file was shipped) is listed
+A checkpoint without ``evaluations.json`` (a run trained elsewhere, or copied without it) is listed
 as missing.
 """
 

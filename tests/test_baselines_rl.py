@@ -180,7 +180,8 @@ def test_loaded_checkpoint_gives_the_same_actions_as_the_trained_model(tmp_path)
     venv.save(str(run / "vecnormalize.pkl"))
     (run / "metadata.json").write_text(json.dumps({
         "format": "wbc-bench/sb3-checkpoint", "algo": "ppo", "env_id": "wbc_bench/Stand-v0",
-        "env_kwargs": cfg.env_kwargs, "obs_keys": list(keys), "control": "pd", "frame_skip": 20, "residual": None}))
+        "env_kwargs": cfg.env_kwargs, "obs_keys": list(keys), "control": "pd", "frame_skip": 20, "residual": None,
+        "action_scale": env.unwrapped.action_scale.tolist()}))
     loaded = SB3Policy(env, run, trust=True)
     obs, _ = env.reset(seed=11)
     live.reset()
@@ -388,7 +389,7 @@ def test_zero_residual_reproduces_mcb_exactly():
     np.testing.assert_array_equal(np.concatenate(cmds), np.array(ref_cmd))
     np.testing.assert_array_equal(np.array(taus), np.array(ref_tau)[19::20])
     np.testing.assert_array_equal(renv.unwrapped.data.qpos, ref_q)
-    np.testing.assert_array_equal(ro, flatten_obs(env, obs))
+    np.testing.assert_array_equal(ro, flatten_obs(env, obs).astype(np.float32))  # the agent observes float32
 
 
 def test_residual_is_bounded_and_the_eval_policy_matches_the_wrapper():
@@ -408,7 +409,7 @@ def test_residual_is_bounded_and_the_eval_policy_matches_the_wrapper():
         assert np.all(np.abs(d) <= 0.1 + 1e-12)
         wrapper_cmds.append(renv.last_commands.copy())
     env = gym.make("wbc_bench/Push-v0", control="torque", **kw)
-    pol = ResidualMCBPolicy(env, lambda o: agent(flatten_obs(env, o)), scale=0.1, agent_every=20)
+    pol = ResidualMCBPolicy(env, lambda o: agent(flatten_obs(env, o).astype(np.float32)), scale=0.1, agent_every=20)
     obs, _ = env.reset(seed=1)
     pol.reset()
     cmds = []
@@ -536,6 +537,43 @@ def test_rl_zoo3_trains_a_suite_env(tmp_path):
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     zips = list((tmp_path / "logs").rglob("wbc_bench-Stand-v0.zip")) or list((tmp_path / "logs").rglob("*.zip"))
     assert zips, r.stdout[-2000:]
+
+
+def test_the_rl_zoo3_hyperparameter_files_are_the_training_configs():
+    """baselines/rl_zoo3/<algo>.yml is the export of baselines/configs/ (same env kwargs,
+    normalisation, network, SB3 arguments and budget)."""
+    r = subprocess.run([sys.executable, "scripts/export_rl_zoo3.py", "--check"], cwd=repository_root(),
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    import yaml
+
+    zoo = yaml.safe_load((repository_root() / "baselines/rl_zoo3/ppo.yml").read_text())
+    cfg = load_config(algo="ppo", env_id="wbc_bench/Push-v0")
+    e = zoo["wbc_bench/Push-v0"]
+    assert e["env_kwargs"] == cfg.env_kwargs and e["n_timesteps"] == cfg.n_timesteps and e["n_envs"] == cfg.n_envs
+    assert {k: e[k] for k in cfg.hyperparams} == cfg.hyperparams
+    assert zoo["wbc_bench/ResidualPush-v0"]["env_kwargs"]["scale"] == 0.1
+
+
+def test_rl_zoo3_trains_from_the_shipped_hyperparameters(tmp_path):
+    """rl_zoo3 with --conf-file baselines/rl_zoo3/ppo.yml trains PPO on Push-v0 in the
+    configs' pd mode (one 2048-step rollout) and saves a model whose spaces are the env's."""
+    pytest.importorskip("rl_zoo3")
+    conf = repository_root() / "baselines" / "rl_zoo3" / "ppo.yml"
+    cmd = [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", "wbc_bench/Push-v0", "--gym-packages",
+           "wbc_bench", "--conf-file", str(conf), "-n", "2048", "-f", str(tmp_path / "logs"), "--seed", "0",
+           "--eval-freq", "-1"]
+    r = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=600,
+                       env={**os.environ, "OMP_NUM_THREADS": "1"})
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    zips = list((tmp_path / "logs").rglob("wbc_bench-Push-v0.zip"))
+    assert zips, r.stdout[-2000:]
+    from stable_baselines3 import PPO
+
+    model = PPO.load(zips[0], device="cpu")
+    env = gym.make("wbc_bench/Push-v0", control="pd", flat_obs=True, obs_dtype="float32")
+    assert model.observation_space == env.observation_space and model.action_space == env.action_space
+    assert model.num_timesteps == 2048
 
 
 def test_residual_checkpoint_rebuilds_its_base_mcb(tmp_path):

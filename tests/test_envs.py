@@ -204,7 +204,7 @@ def test_pd_step_skips_intermediate_sensors_only(hooked):
     for _ in range(10):
         a = rng.uniform(-0.2, 0.2, 25)
         env.step(a)
-        d.ctrl[ref._act_sl] = ref.q_nominal + a * ref.cfg.pd_action_scale
+        d.ctrl[ref._act_sl] = ref.q_nominal + a * ref.action_scale
         F = []
         mujoco.mj_step2(m, d)
         F.append(d.actuator_force[ref._act_sl].copy())

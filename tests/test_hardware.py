@@ -31,6 +31,22 @@ def test_unknown_profile_is_named():
         RobotParams(command_delay=-1e-3)
 
 
+def test_a_toro_component_is_a_profile_name_in_any_process():
+    """"toro/<c>" resolves without registration (a fresh worker process knows it too)."""
+    import subprocess
+    import sys
+
+    assert hardware_profile("toro/delay").command_delay == HARDWARE_PROFILES["toro"].command_delay
+    assert hardware_profile("toro/friction").command_delay == 0.0
+    assert set(HARDWARE_PROFILES) == {"ideal", "toro"}
+    with pytest.raises(ValueError, match="hardware='toro/gears'"):
+        hardware_profile("toro/gears")
+    code = ("import gymnasium as gym, wbc_bench; e = gym.make('wbc_bench/Stand-v0', hardware='toro/lag').unwrapped; "
+            "print(e.hardware.name, e.model.na)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
+    assert out == ["toro/lag", "25"]
+
+
 def test_toro_torque_is_delayed_one_tick_and_lagged_first_order():
     """A held step command to the left knee: the applied torque is 0 at the command's tick
     (the delay) and then follows tau (1 - exp(-t / T)) with T = 1 / (2 pi 40 Hz), as a

@@ -1,5 +1,5 @@
-"""The committed leaderboard is current: the quick protocol re-run for mcb and pd_hold gives
-the committed per-episode PIs, and the pages regenerated from leaderboard/results/ are the
+"""The committed leaderboard is current: the quick protocol re-run for mcb, pd_hold and the
+shipped PPO agent (seed 0, from its committed checkpoint) gives the committed per-episode PIs, and the pages regenerated from leaderboard/results/ are the
 committed pages byte for byte (wbc_bench/scoring/drift.py).
 
 The two drift tests fail when the sources changed the PIs or the page rendering since the
@@ -37,7 +37,7 @@ def _report(lines: list[str], n: int = 40) -> str:
     return "\n".join(lines[:n]) + more
 
 
-@pytest.mark.parametrize("policy", ["mcb", "pd_hold"])
+@pytest.mark.parametrize("policy", ["mcb", "pd_hold", "sb3_ppo_Push-v0_s0"])
 def test_quick_rerun_matches_committed_results(policy, tmp_path):
     committed = RESULTS / f"{policy}_quick.json"
     data = json.loads(committed.read_text())

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 import wbc_bench  # noqa: F401  (registers the envs)
-from wbc_bench.envs.base import (PD_DAMPING_RATIO, PD_GROUPS, PD_SAG, default_pd_gains, pd_gains_from_loads,
-                                 pd_joint_loads)
+from wbc_bench.envs.base import (PD_ACTION_SCALE_MAX, PD_DAMPING_RATIO, PD_GROUPS, PD_SAG, default_pd_gains,
+                                 pd_action_scales, pd_gains_from_loads, pd_joint_loads)
 from wbc_bench.registration import ENVS
 from wbc_bench.robots.toro_like import JOINTS, build_robot_spec, stand_qpos, toro_like_spec
 
@@ -151,6 +151,50 @@ def test_explicit_gains_still_apply_exactly():
     assert why == "fallen" and t == pytest.approx(1.72)
 
 
+# --------------------------------------------------------------------------- action scale
+def test_default_action_scale_is_each_joints_torque_authority():
+    """a = 1 offsets each target by min(tau_max / kp, 0.5 rad): at rest, the PD's torque
+    then is tau_max exactly (capped joints: less), never beyond it."""
+    env = gym.make("wbc_bench/Stand-v0", control="pd", init_noise=0.0).unwrapped
+    kp = np.array([env.cfg.pd_kp[j.group] for j in JOINTS])
+    s = env.action_scale
+    np.testing.assert_allclose(s, np.minimum(env.tau_max / kp, PD_ACTION_SCALE_MAX), rtol=0, atol=0)
+    assert s[[j.name for j in JOINTS].index("left_knee")] == pytest.approx(176.0 / 3520.0)
+    assert np.all(kp * s <= env.tau_max * (1 + 1e-12))
+    env.reset(seed=0)
+    q = env.data.qpos[env._act_qadr].copy()
+    np.testing.assert_allclose(q, env.q_nominal, atol=1e-12)
+    env.data.qvel[:] = 0.0
+    env._apply_action(np.ones(env.n_act))  # target q_nom + s: at rest, torque kp (q_nom + s - q)
+    np.testing.assert_allclose(env.data.ctrl[env._act_ids], env.q_nominal + s)
+    mujoco.mj_forward(env.model, env.data)
+    tau = env.data.actuator_force[env._act_ids]
+    legs = [i for i, j in enumerate(JOINTS) if j.group == "leg"]
+    np.testing.assert_allclose(tau[legs], env.tau_max[legs], rtol=1e-9)
+    assert np.array_equal(gym.make("wbc_bench/Stand-v0").unwrapped.action_scale, env.tau_max)  # torque mode
+
+
+def test_a_given_action_scale_applies_to_every_joint():
+    env = gym.make("wbc_bench/Stand-v0", control="pd", pd_action_scale=0.2).unwrapped
+    assert np.array_equal(env.action_scale, np.full(25, 0.2))
+    np.testing.assert_array_equal(pd_action_scales(np.ones(3), np.ones(3), 0.3), [0.3, 0.3, 0.3])
+
+
+def test_a_pd_checkpoint_refuses_an_env_with_other_action_scales(tmp_path):
+    """An SB3 checkpoint trained with the default scales refuses pd_action_scale=0.5."""
+    from wbc_bench.baselines.sb3_policy import CheckpointError, SB3Policy
+
+    env = gym.make("wbc_bench/Stand-v0", control="pd", flat_obs=True, pd_action_scale=0.5)
+    meta = {"run": "r", "control": "pd", "frame_skip": 20, "obs_keys": list(env.unwrapped.obs_keys),
+            "action_scale": gym.make("wbc_bench/Stand-v0", control="pd").unwrapped.action_scale.tolist()}
+    with pytest.raises(CheckpointError, match="pd action scales"):
+        SB3Policy._check_env(env.unwrapped, meta, None)
+    with pytest.raises(CheckpointError, match="no 'action_scale'"):
+        SB3Policy._check_env(env.unwrapped, {k: v for k, v in meta.items() if k != "action_scale"}, None)
+    meta["action_scale"] = env.unwrapped.action_scale.tolist()
+    SB3Policy._check_env(env.unwrapped, meta, None)
+
+
 # --------------------------------------------------------------------------- render_fps
 @pytest.mark.parametrize("kwargs, fps", [({}, 1000), ({"control": "pd"}, 50), ({"control": "pd", "frame_skip": 4}, 250),
                                          ({"frame_skip": 3}, 1000 / 3)])
@@ -176,3 +220,40 @@ def test_record_video_plays_in_real_time(tmp_path):
     env = RecordVideo(gym.make("wbc_bench/Stand-v0", control="pd", render_mode="rgb_array"), str(tmp_path / "videos"))
     assert env.frames_per_sec * env.unwrapped.dt == pytest.approx(1.0)
     env.close()
+
+
+# --------------------------------------------------------------------------- dtypes
+@pytest.mark.parametrize("kwargs", [{"flat_obs": True}, {}, {"flat_obs": True, "sensor_noise": 2.0},
+                                    {"privileged": True, "sensor_noise": 1.0}])
+def test_float32_observations_are_the_float64_ones_cast(kwargs):
+    """obs_dtype="float32": the spaces and arrays are float32 and equal the float64
+    observation of the same episode cast (noise drawn in float64 from the same RNG)."""
+    envs = [gym.make("wbc_bench/Push-v0", control="pd", obs_dtype=dt, **kwargs) for dt in ("float64", "float32")]
+    obs = [e.reset(seed=4)[0] for e in envs]
+    for _ in range(3):
+        for i, e in enumerate(envs):
+            o, *_ = e.step(np.full(25, 0.3, np.float32))
+            obs[i] = o
+    o64, o32 = obs
+    if isinstance(o32, dict):
+        assert all(envs[1].observation_space[k].dtype == np.float32 for k in o32)
+        for k in o32:
+            assert o32[k].dtype == np.float32
+            np.testing.assert_array_equal(o32[k], o64[k].astype(np.float32))
+    else:
+        assert envs[1].observation_space.dtype == np.float32 and o32.dtype == np.float32
+        np.testing.assert_array_equal(o32, o64.astype(np.float32))
+    assert envs[0].observation_space.contains(o64) and envs[1].observation_space.contains(o32)
+
+
+def test_spaces_pass_sb3s_env_checker_without_a_dtype_warning():
+    import warnings
+
+    check_env = pytest.importorskip("stable_baselines3.common.env_checker").check_env
+
+    env = gym.make("wbc_bench/Stand-v0", control="pd", flat_obs=True, obs_dtype="float32", episode_seconds=0.2)
+    assert env.action_space.dtype == np.float32
+    with warnings.catch_warnings(record=True) as w:
+        warnings.simplefilter("always")
+        check_env(env.unwrapped, warn=True)
+    assert not [x for x in w if "dtype" in str(x.message)], [str(x.message) for x in w]

@@ -5,13 +5,14 @@ algo: ppo
 env: wbc_bench/Push-v0
 description: PPO, pd mode 50 Hz, pushes of 25 N s from random directions, VecNormalize
 env_kwargs:
-  control: pd            # the agent commands joint targets q_nom + 0.5 rad * a (env's PD at 1 kHz)
+  control: pd            # joint targets q_nom + a s, s = torque authority per joint (env PD at 1 kHz)
   flat_obs: true         # one Box(101): encoders, velocities, joint torques, IMU, ankle F/T
+  obs_dtype: float32     # float32 observations (cast from the float64 sensors)
   info_level: minimal    # training needs no contact wrenches/CoP in info (faster steps)
   direction: null       # push direction uniform in [0, 360) deg per episode (env RNG); 25 N s, 0.1 s, at t = 1 s
 n_envs: 4                # parallel envs (SubprocVecEnv), env i seeded seed + i
 vec_env: subproc
-n_timesteps: 163840      # default budget in agent steps (80 updates, = 3277 s simulated); --timesteps overrides
+n_timesteps: 262144      # default budget in agent steps (128 updates, = 5243 s simulated); --timesteps overrides
 normalize:               # VecNormalize, saved as vecnormalize.pkl next to the model
   norm_obs: true         # running mean/std of each observation entry
   norm_reward: true      # rewards are per step x dt (<= 0.06 per step): normalize their scale
@@ -20,7 +21,7 @@ normalize:               # VecNormalize, saved as vecnormalize.pkl next to the m
 policy_kwargs:
   net_arch: {pi: [256, 256], vf: [256, 256]}   # separate actor and critic MLPs
   activation_fn: tanh
-  log_std_init: -1.0     # initial action std 0.37 (x 0.5 rad target offset = 0.18 rad)
+  log_std_init: -1.0     # initial action std 0.37 of each joint's authority (0.37 tau_max at rest)
   ortho_init: true
 hyperparams:
   learning_rate: 3.0e-4

@@ -5,8 +5,9 @@ algo: ppo
 env: wbc_bench/Stand-v0
 description: PPO, pd mode 50 Hz, flat sensor observation (101), VecNormalize
 env_kwargs:
-  control: pd            # the agent commands joint targets q_nom + 0.5 rad * a (env's PD at 1 kHz)
+  control: pd            # joint targets q_nom + a s, s = torque authority per joint (env PD at 1 kHz)
   flat_obs: true         # one Box(101): encoders, velocities, joint torques, IMU, ankle F/T
+  obs_dtype: float32     # float32 observations (cast from the float64 sensors)
   info_level: minimal    # training needs no contact wrenches/CoP in info (faster steps)
 n_envs: 4                # parallel envs (SubprocVecEnv), env i seeded seed + i
 vec_env: subproc
@@ -19,7 +20,7 @@ normalize:               # VecNormalize, saved as vecnormalize.pkl next to the m
 policy_kwargs:
   net_arch: {pi: [256, 256], vf: [256, 256]}   # separate actor and critic MLPs
   activation_fn: tanh
-  log_std_init: -1.0     # initial action std 0.37 (x 0.5 rad target offset = 0.18 rad)
+  log_std_init: -1.0     # initial action std 0.37 of each joint's authority (0.37 tau_max at rest)
   ortho_init: true
 hyperparams:
   learning_rate: 3.0e-4

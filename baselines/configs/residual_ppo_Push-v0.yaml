@@ -1,6 +1,6 @@
 # Residual PPO on top of MCB on wbc_bench/Push-v0: MCB (thesis 6.1, estimated base state)
 # runs at 1 kHz in torque mode; the agent adds torques bounded by 10 % of tau_max, held
-# for 20 ticks (a 50 Hz agent). MCB costs a few ms per tick here, so the budget is tiny.
+# for 20 ticks (a 50 Hz agent). MCB runs every tick, so an agent step costs ~20 MCB ticks.
 algo: ppo
 env: wbc_bench/Push-v0
 description: MCB + PPO residual torques (+-10 % tau_max, 50 Hz), pushes of 25 N s from random directions
@@ -15,7 +15,7 @@ env_kwargs:
   episode_seconds: 3.0   # push at t = 1 s, 2 s to recover: more episodes per CPU minute
 n_envs: 2                # SubprocVecEnv: MCB is the bottleneck
 vec_env: subproc
-n_timesteps: 10240       # default budget in agent steps (20 updates, = 205 s simulated)
+n_timesteps: 40960       # default budget in agent steps (80 updates, = 819 s simulated)
 normalize:
   norm_obs: true
   norm_reward: true
@@ -38,7 +38,7 @@ hyperparams:
   vf_coef: 0.5
   max_grad_norm: 0.5
 eval:
-  freq: 0                # only at the end: one MCB + residual episode costs ~10 s here
+  freq: 10240            # every 20 updates and at the end (one MCB + residual episode: ~10 s here)
   n_episodes: 2
   seed: 1000
   env_kwargs: {info_level: full}

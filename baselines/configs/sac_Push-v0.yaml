@@ -5,13 +5,14 @@ algo: sac
 env: wbc_bench/Push-v0
 description: SAC, pd mode 50 Hz, pushes of 25 N s from random directions, VecNormalize
 env_kwargs:
-  control: pd            # joint targets q_nom + 0.5 rad * a, tracked by the env's PD at 1 kHz
+  control: pd            # joint targets q_nom + a s (s: each joint's torque authority), env PD at 1 kHz
   flat_obs: true
+  obs_dtype: float32     # float32 observations (cast from the float64 sensors)
   info_level: minimal
   direction: null       # push direction uniform in [0, 360) deg per episode (env RNG); 25 N s, 0.1 s, at t = 1 s
 n_envs: 1
 vec_env: dummy
-n_timesteps: 24000       # default budget in agent steps (= 480 s simulated)
+n_timesteps: 50000       # default budget in agent steps (= 1000 s simulated)
 normalize:
   norm_obs: true
   norm_reward: true      # SB3 stores raw rewards in the replay buffer and normalizes when sampling
@@ -31,7 +32,7 @@ hyperparams:
   gradient_steps: 1      # ... of one gradient step
   ent_coef: auto         # entropy temperature tuned to target_entropy = -25
 eval:
-  freq: 6000
+  freq: 10000
   n_episodes: 3
   seed: 1000
 checkpoint_freq: 0

@@ -5,8 +5,9 @@ algo: sac
 env: wbc_bench/Stand-v0
 description: SAC, pd mode 50 Hz, flat sensor observation (101), VecNormalize
 env_kwargs:
-  control: pd            # joint targets q_nom + 0.5 rad * a, tracked by the env's PD at 1 kHz
+  control: pd            # joint targets q_nom + a s (s: each joint's torque authority), env PD at 1 kHz
   flat_obs: true
+  obs_dtype: float32     # float32 observations (cast from the float64 sensors)
   info_level: minimal
 n_envs: 1
 vec_env: dummy

@@ -413,10 +413,6 @@ def add_robot(parent, params: RobotParams | None = None, pos=(0.0, 0.0, 0.99), n
     return pelvis
 
 
-def _timestep(spec: mujoco.MjSpec) -> float:
-    return float(spec.option.timestep)
-
-
 def add_robot_sensors_actuators(spec: mujoco.MjSpec, params: RobotParams | None = None) -> None:
     """Add motors (one per torque-controlled joint), neck servos and the robot's sensors.
 
@@ -442,7 +438,7 @@ def add_robot_sensors_actuators(spec: mujoco.MjSpec, params: RobotParams | None 
         a.forcerange = [-jd.tau_max, jd.tau_max]
         if params.command_delay > 0.0:  # the command of physics step k acts from step k + delay / dt
             a.delay = params.command_delay
-            a.nsample = int(round(params.command_delay / _timestep(spec))) + 2
+            a.nsample = int(round(params.command_delay / spec.option.timestep)) + 2
         if params.torque_time_constant > 0.0:  # act: the lagged torque, exact for a held command
             a.dyntype = mujoco.mjtDyn.mjDYN_FILTEREXACT
             a.dynprm = [params.torque_time_constant] + [0.0] * 9

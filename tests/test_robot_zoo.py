@@ -1,0 +1,147 @@
+"""The robot zoo (wbc_bench.robots.zoo): published humanoids from example-robot-data,
+built from their URDF. MuJoCo and the controllers' Pinocchio model agree (mass matrix,
+bias forces, CoM and its Jacobian, contact-frame Jacobians), and both keep the file's
+masses and CoM (Pinocchio's own URDF parser as the reference)."""
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from wbc_bench.robots import zoo
+
+pytest.importorskip("cmeel")
+try:
+    zoo.robot_data_dir()
+except zoo.RobotDataMissing as e:
+    pytest.skip(str(e), allow_module_level=True)
+
+ROBOTS = zoo.list_zoo_robots()
+
+
+def _rel(a, b):
+    return np.max(np.abs(a - b)) / max(1.0, np.max(np.abs(b)))
+
+
+@pytest.fixture(scope="module", params=ROBOTS)
+def pair(request):
+    from wbc_bench.wbc.model import RobotModel
+
+    spec = zoo.zoo_robot_spec(request.param)
+    mj = mujoco.MjModel.from_xml_string(spec.mjcf)
+    model = RobotModel(spec)
+    model.bind_mujoco(mj)
+    return request.param, mj, mujoco.MjData(mj), model
+
+
+def _random_state(name, mj, rng):
+    qpos = zoo.zoo_stand_qpos(name, mj)
+    qpos[0:3] += rng.normal(0, 0.3, 3)
+    quat = rng.normal(size=4)
+    qpos[3:7] = quat / np.linalg.norm(quat)
+    for j in range(1, mj.njnt):
+        lo, hi = mj.jnt_range[j]
+        qpos[mj.jnt_qposadr[j]] = rng.uniform(lo, hi)
+    return qpos, rng.normal(0, 1.0, mj.nv)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_dynamics_match_mujoco(pair, seed):
+    """M, bias forces, CoM, CoM Jacobian and contact-frame Jacobians agree to 1e-8."""
+    name, mj, d, model = pair
+    qpos, qvel = _random_state(name, mj, np.random.default_rng(seed))
+    d.qpos[:], d.qvel[:] = qpos, qvel
+    mujoco.mj_forward(mj, d)
+    q, v = model.q_from_mujoco(qpos), model.v_from_mujoco(qpos, qvel)
+    st = model.update(q, v)
+    T = model.mujoco_velocity_map(q)
+    perm = np.r_[0:6, model._mj_dadr]
+    M_mj = np.zeros((mj.nv, mj.nv))
+    mujoco.mj_fullM(mj, d, M_mj)
+    M_mj = M_mj[np.ix_(perm, perm)]
+    M_pin = np.triu(model.data.M) + np.triu(model.data.M, 1).T
+    assert _rel(M_pin, T.T @ M_mj @ T) < 1e-8
+    h_bar = st.h_bar
+    Tm_T = np.eye(mj.nv)
+    Tm_T[3:6, 3:6] = st.R_b
+    assert _rel(h_bar, Tm_T @ d.qfrc_bias[perm]) < 1e-8
+    base = mj.body(model.spec.base_body).id
+    assert _rel(st.x_c, d.subtree_com[base]) < 1e-8
+    jac_com = np.zeros((3, mj.nv))
+    mujoco.mj_jacSubtreeCom(mj, d, jac_com, base)
+    assert _rel(model.data.Jcom, jac_com[:, perm] @ T) < 1e-8
+    for fname in model.frames:
+        site = mj.site(model.spec.contact(fname).site).id
+        jp, jr = np.zeros((3, mj.nv)), np.zeros((3, mj.nv))
+        mujoco.mj_jacSite(mj, d, jp, jr, site)
+        J_pin = pin.getFrameJacobian(model.pin_model, model.data, model._frame_ids[fname], pin.LOCAL_WORLD_ALIGNED)
+        assert _rel(J_pin, np.vstack([jp, jr])[:, perm] @ T) < 1e-8, fname
+        np.testing.assert_allclose(st.frame_pos[fname], d.site_xpos[site], atol=1e-10)
+
+
+def test_the_model_keeps_the_files_masses_and_com(pair):
+    """Pinocchio's URDF parser on the original file (free-flyer root) gives the same total
+    mass and, in the nominal posture, the same CoM: the URDF import, the added sole boxes
+    and sites change no inertia. (The model's MJCF text, which MuJoCo and Pinocchio both
+    read, keeps 6 significant digits of the file's numbers: 1e-6 relative.)"""
+    name, mj, d, model = pair
+    robot = zoo.ZOO[name]
+    urdf = str(zoo.robot_data_dir() / robot.package / robot.urdf)
+    ref = pin.buildModelFromUrdf(urdf, pin.JointModelFreeFlyer())
+    assert sum(i.mass for i in ref.inertias) == pytest.approx(model.mass, rel=1e-6)
+    assert model.mass == pytest.approx(float(mj.body_mass.sum()), rel=1e-12)
+    qpos = zoo.zoo_stand_qpos(name, mj)
+    q_ref = pin.neutral(ref)
+    q_ref[0:3] = qpos[0:3]
+    q_ref[3:7] = [qpos[4], qpos[5], qpos[6], qpos[3]]
+    for jn in model.spec.joint_names + model.spec.passive_joint_names:
+        jid = ref.getJointId(jn)
+        q_ref[ref.joints[jid].idx_q] = qpos[mj.jnt_qposadr[mj.joint(jn).id]]
+    d.qpos[:] = qpos
+    mujoco.mj_forward(mj, d)
+    com_ref = pin.centerOfMass(ref, ref.createData(), q_ref)
+    np.testing.assert_allclose(d.subtree_com[mj.body(model.spec.base_body).id], com_ref, atol=1e-6)
+
+
+def test_spec_numbers_come_from_the_files(pair):
+    """Effort limits are the URDF's, soles the foot geometry's footprint, the nominal
+    posture the SRDF's reference state where the file has one."""
+    name, mj, d, model = pair
+    spec = model.spec
+    for jn, tau in zip(spec.joint_names, spec.tau_max):
+        a = mj.actuator(jn)
+        assert a.forcerange[1] == tau and a.ctrlrange[1] == tau and tau > 0
+    foot = spec.contact("left_foot")
+    assert foot.px[0] < 0 < foot.px[1] and foot.py[0] < 0 < foot.py[1]
+    assert 0.12 < foot.px[1] - foot.px[0] < 0.3 and 0.04 < foot.py[1] - foot.py[0] < 0.2
+    if zoo.ZOO[name].srdf is not None:
+        assert spec.nominal_posture  # from the SRDF
+    qpos = zoo.zoo_stand_qpos(name, mj)
+    d.qpos[:] = qpos
+    mujoco.mj_forward(mj, d)
+    soles = [d.site_xpos[mj.site(f"{s}_sole_site").id] for s in ("left", "right")]
+    assert min(p[2] for p in soles) == pytest.approx(0.0, abs=1e-12)
+    assert abs(soles[0][2] - soles[1][2]) < 1e-3  # a symmetric posture: both soles on the ground
+
+
+def test_unknown_robot_and_missing_package_are_named(monkeypatch):
+    with pytest.raises(ValueError, match="zoo robots: 'g1', 'talos'"):
+        zoo.zoo_robot_spec("asimo")
+    from importlib import metadata
+
+    def missing(name):
+        raise metadata.PackageNotFoundError(name)
+
+    monkeypatch.setattr(zoo.metadata, "distribution", missing)
+    with pytest.raises(zoo.RobotDataMissing, match=r'pip install "wbc-bench\[robots\]"'):
+        zoo.robot_data_dir()
+
+
+def test_the_robots_page_is_the_render_of_the_models():
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    r = subprocess.run([sys.executable, "scripts/robots_page.py", "--check"], cwd=root, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
