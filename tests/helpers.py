@@ -146,3 +146,62 @@ def edit_json(path: Path, fn) -> None:
     doc = json.loads(path.read_text())
     fn(doc)
     path.write_text(json.dumps(doc))
+
+
+def _rel(a, b):
+    import numpy as np
+
+    return np.max(np.abs(a - b)) / max(1.0, np.max(np.abs(b)))
+
+
+def assert_model_matches_mujoco(mj, d, model, qpos, qvel, tol: float = 1e-8) -> None:
+    """The controllers' Pinocchio model and MuJoCo agree at (qpos, qvel) to ``tol``: mass
+    matrix, bias forces (both velocity conventions), CoM, its velocity and Jacobian, and
+    every task frame's Jacobian (Pinocchio's and the tick's compiled one), position and
+    orientation (DESIGN.md's MuJoCo <-> Pinocchio conventions)."""
+    import mujoco
+    import numpy as np
+    import pinocchio as pin
+
+    d.qpos[:], d.qvel[:] = qpos, qvel
+    mujoco.mj_forward(mj, d)
+    q, v = model.q_from_mujoco(qpos), model.v_from_mujoco(qpos, qvel)
+    st = model.update(q, v)
+    T = model.mujoco_velocity_map(q)  # qvel_mj = T v_pin (in Pinocchio joint order)
+    perm = np.r_[0:6, model._mj_dadr]  # MuJoCo dof index of each Pinocchio dof
+    M_mj = np.zeros((mj.nv, mj.nv))
+    mujoco.mj_fullM(mj, d, M_mj)
+    M_mj = M_mj[np.ix_(perm, perm)]
+    h_mj = d.qfrc_bias[perm]
+    # generalized forces are dual to velocities: M_pin = T^T M_mj T. T depends on the base
+    # orientation, so the bias forces pick up the term of Tdot: h_pin = T^T (h_mj + M_mj Tdot v)
+    M_pin = np.triu(model.data.M) + np.triu(model.data.M, 1).T
+    assert _rel(M_pin, T.T @ M_mj @ T) < tol
+    Tdot_v = np.zeros(mj.nv)
+    Tdot_v[0:3] = T[0:3, 0:3] @ np.cross(v[3:6], v[0:3])
+    h_bar = st.h_bar  # the bias forces are computed on first read of a lazy quantity
+    assert _rel(model.data.nle, T.T @ (h_mj + M_mj @ Tdot_v)) < tol
+    # for v_bar (world base velocities) MuJoCo's map is diag(I, R_b^T, I), whose derivative
+    # vanishes on v_bar: h_bar = diag(I, R_b, I) h_mj
+    Tm_T = np.eye(mj.nv)
+    Tm_T[3:6, 3:6] = st.R_b
+    assert _rel(h_bar, Tm_T @ h_mj) < tol
+    base = mj.body(model.spec.base_body).id
+    np.testing.assert_allclose(st.xdot_c, d.subtree_linvel[base], atol=1e-9)
+    # CoM and its Jacobian (MuJoCo: subtree of the root body)
+    assert _rel(st.x_c, d.subtree_com[base]) < tol
+    jac_com = np.zeros((3, mj.nv))
+    mujoco.mj_jacSubtreeCom(mj, d, jac_com, base)
+    assert _rel(model.data.Jcom, jac_com[:, perm] @ T) < tol
+    # task-frame Jacobians (world-aligned at the site origin)
+    for name in model.frames:
+        site = mj.site(model.spec.contact(name).site).id
+        jp, jr = np.zeros((3, mj.nv)), np.zeros((3, mj.nv))
+        mujoco.mj_jacSite(mj, d, jp, jr, site)
+        J_mj = np.vstack([jp, jr])[:, perm] @ T
+        J_pin = pin.getFrameJacobian(model.pin_model, model.data, model._frame_ids[name], pin.LOCAL_WORLD_ALIGNED)
+        assert _rel(J_pin, J_mj) < tol, name
+        k = model.frames.index(name)  # the tick's own Jacobian (compiled, from the joint Jacobians)
+        assert _rel(model._buf["J_stack"][6 * k : 6 * k + 6], J_mj) < tol, name
+        np.testing.assert_allclose(st.frame_pos[name], d.site_xpos[site], atol=1e-10)
+        np.testing.assert_allclose(st.frame_rot[name], d.site_xmat[site].reshape(3, 3), atol=1e-10)

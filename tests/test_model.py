@@ -8,6 +8,7 @@ import pytest
 from wbc_bench.wbc.model import RobotModel
 from wbc_bench.robots.toro_like import build_robot_spec, stand_configuration, stand_qpos, toro_like_spec
 from wbc_bench.wbc.spatial import adjoint_world
+from helpers import assert_model_matches_mujoco
 
 
 @pytest.fixture(scope="module")
@@ -30,9 +31,6 @@ def _random_state(mj, rng):
     return qpos, qvel
 
 
-def _rel(a, b):
-    return np.max(np.abs(a - b)) / max(1.0, np.max(np.abs(b)))
-
 
 def test_state_conversion_round_trip(pair):
     mj, d, model = pair
@@ -50,50 +48,8 @@ def test_state_conversion_round_trip(pair):
 def test_dynamics_match_mujoco(pair, seed):
     """M, bias forces, CoM, CoM Jacobian and contact-frame Jacobians agree to 1e-8."""
     mj, d, model = pair
-    rng = np.random.default_rng(seed)
-    qpos, qvel = _random_state(mj, rng)
-    d.qpos[:], d.qvel[:] = qpos, qvel
-    mujoco.mj_forward(mj, d)
-    q, v = model.q_from_mujoco(qpos), model.v_from_mujoco(qpos, qvel)
-    st = model.update(q, v)
-    T = model.mujoco_velocity_map(q)  # qvel_mj = T v_pin (in Pinocchio joint order)
-    perm = np.r_[0:6, model._mj_dadr]  # MuJoCo dof index of each Pinocchio dof
-    M_mj = np.zeros((mj.nv, mj.nv))
-    mujoco.mj_fullM(mj, d, M_mj)
-    M_mj = M_mj[np.ix_(perm, perm)]
-    h_mj = d.qfrc_bias[perm]
-    # generalized forces are dual to velocities: M_pin = T^T M_mj T. T depends on the base
-    # orientation, so the bias forces pick up the term of Tdot: h_pin = T^T (h_mj + M_mj Tdot v)
-    M_pin = np.triu(model.data.M) + np.triu(model.data.M, 1).T
-    assert _rel(M_pin, T.T @ M_mj @ T) < 1e-8
-    Tdot_v = np.zeros(mj.nv)
-    Tdot_v[0:3] = T[0:3, 0:3] @ np.cross(v[3:6], v[0:3])
-    h_bar = st.h_bar  # the bias forces are computed on first read of a lazy quantity
-    assert _rel(model.data.nle, T.T @ (h_mj + M_mj @ Tdot_v)) < 1e-8
-    # for v_bar (world base velocities) MuJoCo's map is diag(I, R_b^T, I), whose derivative
-    # vanishes on v_bar: h_bar = diag(I, R_b, I) h_mj
-    Tm_T = np.eye(mj.nv)
-    Tm_T[3:6, 3:6] = st.R_b
-    assert _rel(h_bar, Tm_T @ h_mj) < 1e-8
-    np.testing.assert_allclose(st.xdot_c, d.subtree_linvel[mj.body("pelvis").id], atol=1e-9)
-    # CoM and its Jacobian (MuJoCo: subtree of the root body)
-    pelvis = mj.body("pelvis").id
-    assert _rel(st.x_c, d.subtree_com[pelvis]) < 1e-8
-    jac_com = np.zeros((3, mj.nv))
-    mujoco.mj_jacSubtreeCom(mj, d, jac_com, pelvis)
-    assert _rel(model.data.Jcom, jac_com[:, perm] @ T) < 1e-8
-    # contact-frame Jacobians (world-aligned at the site origin)
-    for name in model.frames:
-        site = mj.site(model.spec.contact(name).site).id
-        jp, jr = np.zeros((3, mj.nv)), np.zeros((3, mj.nv))
-        mujoco.mj_jacSite(mj, d, jp, jr, site)
-        J_mj = np.vstack([jp, jr])[:, perm] @ T
-        J_pin = pin.getFrameJacobian(model.pin_model, model.data, model._frame_ids[name], pin.LOCAL_WORLD_ALIGNED)
-        assert _rel(J_pin, J_mj) < 1e-8, name
-        k = model.frames.index(name)  # the tick's own Jacobian (compiled, from the joint Jacobians)
-        assert _rel(model._buf["J_stack"][6 * k : 6 * k + 6], J_mj) < 1e-8, name
-        np.testing.assert_allclose(st.frame_pos[name], d.site_xpos[site], atol=1e-10)
-        np.testing.assert_allclose(st.frame_rot[name], d.site_xmat[site].reshape(3, 3), atol=1e-10)
+    qpos, qvel = _random_state(mj, np.random.default_rng(seed))
+    assert_model_matches_mujoco(mj, d, model, qpos, qvel)
 
 
 def test_com_frame_transformation(pair):

@@ -8,6 +8,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from helpers import assert_model_matches_mujoco
 from wbc_bench.robots import zoo
 
 pytest.importorskip("cmeel")
@@ -18,9 +19,6 @@ except zoo.RobotDataMissing as e:
 
 ROBOTS = zoo.list_zoo_robots()
 
-
-def _rel(a, b):
-    return np.max(np.abs(a - b)) / max(1.0, np.max(np.abs(b)))
 
 
 @pytest.fixture(scope="module", params=ROBOTS)
@@ -50,33 +48,7 @@ def test_dynamics_match_mujoco(pair, seed):
     """M, bias forces, CoM, CoM Jacobian and contact-frame Jacobians agree to 1e-8."""
     name, mj, d, model = pair
     qpos, qvel = _random_state(name, mj, np.random.default_rng(seed))
-    d.qpos[:], d.qvel[:] = qpos, qvel
-    mujoco.mj_forward(mj, d)
-    q, v = model.q_from_mujoco(qpos), model.v_from_mujoco(qpos, qvel)
-    st = model.update(q, v)
-    T = model.mujoco_velocity_map(q)
-    perm = np.r_[0:6, model._mj_dadr]
-    M_mj = np.zeros((mj.nv, mj.nv))
-    mujoco.mj_fullM(mj, d, M_mj)
-    M_mj = M_mj[np.ix_(perm, perm)]
-    M_pin = np.triu(model.data.M) + np.triu(model.data.M, 1).T
-    assert _rel(M_pin, T.T @ M_mj @ T) < 1e-8
-    h_bar = st.h_bar
-    Tm_T = np.eye(mj.nv)
-    Tm_T[3:6, 3:6] = st.R_b
-    assert _rel(h_bar, Tm_T @ d.qfrc_bias[perm]) < 1e-8
-    base = mj.body(model.spec.base_body).id
-    assert _rel(st.x_c, d.subtree_com[base]) < 1e-8
-    jac_com = np.zeros((3, mj.nv))
-    mujoco.mj_jacSubtreeCom(mj, d, jac_com, base)
-    assert _rel(model.data.Jcom, jac_com[:, perm] @ T) < 1e-8
-    for fname in model.frames:
-        site = mj.site(model.spec.contact(fname).site).id
-        jp, jr = np.zeros((3, mj.nv)), np.zeros((3, mj.nv))
-        mujoco.mj_jacSite(mj, d, jp, jr, site)
-        J_pin = pin.getFrameJacobian(model.pin_model, model.data, model._frame_ids[fname], pin.LOCAL_WORLD_ALIGNED)
-        assert _rel(J_pin, np.vstack([jp, jr])[:, perm] @ T) < 1e-8, fname
-        np.testing.assert_allclose(st.frame_pos[fname], d.site_xpos[site], atol=1e-10)
+    assert_model_matches_mujoco(mj, d, model, qpos, qvel)
 
 
 def test_the_model_keeps_the_files_masses_and_com(pair):
