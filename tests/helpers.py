@@ -148,6 +148,22 @@ def edit_json(path: Path, fn) -> None:
     path.write_text(json.dumps(doc))
 
 
+def random_state(mj, qpos_stand, rng):
+    """A random state of a floating-base robot: ``qpos_stand`` with the base moved (0.3 m
+    std) and turned (uniform quaternion), every joint uniform in its range; velocities
+    N(0, 1). Returns (qpos, qvel)."""
+    import numpy as np
+
+    qpos = np.array(qpos_stand, float)
+    qpos[0:3] += rng.normal(0, 0.3, 3)
+    quat = rng.normal(size=4)
+    qpos[3:7] = quat / np.linalg.norm(quat)
+    for j in range(1, mj.njnt):
+        lo, hi = mj.jnt_range[j]
+        qpos[mj.jnt_qposadr[j]] = rng.uniform(lo, hi)
+    return qpos, rng.normal(0, 1.0, mj.nv)
+
+
 def _rel(a, b):
     import numpy as np
 

@@ -8,7 +8,7 @@ import pytest
 from wbc_bench.wbc.model import RobotModel
 from wbc_bench.robots.toro_like import build_robot_spec, stand_configuration, stand_qpos, toro_like_spec
 from wbc_bench.wbc.spatial import adjoint_world
-from helpers import assert_model_matches_mujoco
+from helpers import assert_model_matches_mujoco, random_state
 
 
 @pytest.fixture(scope="module")
@@ -20,15 +20,7 @@ def pair():
 
 
 def _random_state(mj, rng):
-    qpos = stand_qpos(mj)
-    qpos[0:3] += rng.normal(0, 0.3, 3)
-    quat = rng.normal(size=4)
-    qpos[3:7] = quat / np.linalg.norm(quat)
-    for j in range(1, mj.njnt):
-        lo, hi = mj.jnt_range[j]
-        qpos[mj.jnt_qposadr[j]] = rng.uniform(lo, hi)
-    qvel = rng.normal(0, 1.0, mj.nv)
-    return qpos, qvel
+    return random_state(mj, stand_qpos(mj), rng)
 
 
 

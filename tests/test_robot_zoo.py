@@ -8,7 +8,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from helpers import assert_model_matches_mujoco
+from helpers import assert_model_matches_mujoco, random_state
 from wbc_bench.robots import zoo
 
 pytest.importorskip("cmeel")
@@ -33,14 +33,7 @@ def pair(request):
 
 
 def _random_state(name, mj, rng):
-    qpos = zoo.zoo_stand_qpos(name, mj)
-    qpos[0:3] += rng.normal(0, 0.3, 3)
-    quat = rng.normal(size=4)
-    qpos[3:7] = quat / np.linalg.norm(quat)
-    for j in range(1, mj.njnt):
-        lo, hi = mj.jnt_range[j]
-        qpos[mj.jnt_qposadr[j]] = rng.uniform(lo, hi)
-    return qpos, rng.normal(0, 1.0, mj.nv)
+    return random_state(mj, zoo.zoo_stand_qpos(name, mj), rng)
 
 
 @pytest.mark.parametrize("seed", range(3))
