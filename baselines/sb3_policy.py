@@ -9,7 +9,7 @@ A checkpoint is a directory (written by :mod:`wbc_bench.baselines.train`)::
 
 ``PATH`` is the directory, its ``model.zip`` or its ``metadata.json``; a relative path
 that does not exist is also looked up under the shipped ``baselines/checkpoints/``
-(``sb3:ppo_Stand-v0``).
+(``sb3:ppo_Push-v0_s0``).
 
 Trust. ``model.zip`` holds cloudpickled objects and ``vecnormalize.pkl`` is a pickle:
 loading them can run arbitrary code. Without an explicit ``trust=True``
