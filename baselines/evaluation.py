@@ -35,7 +35,8 @@ def scorer_available() -> bool:
 
 def rollout_pis(env_id: str, env_kwargs: dict[str, Any], policy_factory: Callable[[Any], Any], seed: int) -> dict:
     """One episode of ``policy_factory(env)`` on ``gym.make(env_id, **env_kwargs)`` (info_level full);
-    returns its PIs (``survival_time_s``, ``com_error_rms_m``, ``fall_check``, ... as floats)."""
+    returns its PIs (``survival_time_s``, ``com_error_rms_m``, ``fall_check``, ... as floats)
+    and ``return``, the episode's undiscounted sum of the env's rewards."""
     import gymnasium as gym
 
     import wbc_bench  # noqa: F401
@@ -51,9 +52,10 @@ def rollout_pis(env_id: str, env_kwargs: dict[str, Any], policy_factory: Callabl
         obs, info = env.reset(seed=seed)
         pol.reset()
         com0 = info["com_pos"].copy()
-        err2, n, emax = 0.0, 0, 0.0
+        err2, n, emax, ret = 0.0, 0, 0.0, 0.0
         while True:
-            obs, _, term, trunc, info = env.step(pol(obs))
+            obs, r, term, trunc, info = env.step(pol(obs))
+            ret += float(r)
             e = float(np.linalg.norm(info["com_pos"] - com0))
             err2 += e * e
             n += 1
@@ -67,6 +69,7 @@ def rollout_pis(env_id: str, env_kwargs: dict[str, Any], policy_factory: Callabl
             out = {"fall_check": float(bool(term)), "survival_time_s": float(info["time"]),
                    "com_error_rms_m": math.sqrt(err2 / max(n, 1)), "com_error_max_m": emax,
                    "scorer": "info-fallback"}
+        out["return"] = ret
         out["seed"] = seed
         return out
     finally:
@@ -153,7 +156,7 @@ class EvalPIsCallback(BaseCallback):  # type: ignore[misc]
         rec = {"timesteps": int(self.num_timesteps), "wall_s": time.perf_counter() - t0, "mean": s,
                "scorer": eps[0]["scorer"], "episodes": eps}
         self.history.append(rec)
-        for k in ("survival_time_s", "fall_rate", "com_error_rms_m", "com_error_max_m", "body_sway_deg",
+        for k in ("return", "survival_time_s", "fall_rate", "torque_saturation_frac", "com_error_rms_m", "com_error_max_m", "body_sway_deg",
                   "tau_ratio_max", "energy_mech_J", "cop_path_length_m"):
             if k in s and math.isfinite(s[k]):
                 self.logger.record(f"eval/{k}", s[k])

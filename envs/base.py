@@ -195,15 +195,16 @@ def _fill_info(sd, src, W, site_xmat, site_xpos, frame_site, tau, f_threshold, f
 
 
 @kernel
-def _apply_action(a, scale, offset, ctrl):  # pragma: no cover - compiled
+def _apply_action(a, scale, offset, ctrl, prev):  # pragma: no cover - compiled
     """ctrl = clip(a, -1, 1) * scale + offset. Returns (sum of squares of the clipped
-    action, number of clipped entries); the sum is NaN/inf if ``a`` is not finite (then
-    ctrl is not written)."""
+    action, sum of squares of its change from ``prev``, number of clipped entries) and
+    stores the clipped action in ``prev``; the first sum is NaN/inf if ``a`` is not finite
+    (then neither ctrl nor prev is written)."""
     sq = 0.0
     for i in range(a.shape[0]):
         sq += a[i] * a[i]
     if not math.isfinite(sq):
-        return sq, 0
+        return sq, 0.0, 0
     n_out = 0
     if sq > 1.0:
         sq = 0.0
@@ -213,11 +214,14 @@ def _apply_action(a, scale, offset, ctrl):  # pragma: no cover - compiled
                 n_out += 1
                 x = 1.0 if x > 1.0 else -1.0
             sq += x * x
+    rate = 0.0
     for i in range(a.shape[0]):
         x = a[i]
         x = 1.0 if x > 1.0 else (-1.0 if x < -1.0 else x)
         ctrl[i] = x * scale[i] + offset[i]
-    return sq, n_out
+        rate += (x - prev[i]) * (x - prev[i])
+        prev[i] = x
+    return sq, rate, n_out
 
 
 @kernel
@@ -534,6 +538,10 @@ class EnvConfig:
             (default) or a zoo humanoid (``"talos"``, ``"g1"``, ``"alexander"``; needs the ``robots``
             extra). Observation and action sizes follow the robot's joints; categories
             whose scene is built for the TORO-like robot's body refuse other robots.
+        ctrl_cost_weight, action_rate_cost_weight: weights (per second) of the reward's
+            ``control`` term (mean squared normalized action) and ``action_rate`` term
+            (mean squared change of it from one step to the next); rewards only, no
+            effect on the simulation or the scores.
     """
 
     control: Literal["torque", "pd"] = "torque"
@@ -559,6 +567,8 @@ class EnvConfig:
     pd_kd: dict[str, float] | None = None
     hardware: str = "ideal"
     robot: str = DEFAULT_ROBOT
+    ctrl_cost_weight: float = 1e-3
+    action_rate_cost_weight: float = 0.0
 
     def __post_init__(self) -> None:
         import typing
@@ -587,7 +597,8 @@ class EnvConfig:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
                 raise ValueError(f"{name}={v!r} must be a positive integer (the rendered image's pixels)")
-        for name in ("init_noise", "sensor_noise", "joint_friction_scale", "pd_action_scale"):
+        for name in ("init_noise", "sensor_noise", "joint_friction_scale", "pd_action_scale", "ctrl_cost_weight",
+                     "action_rate_cost_weight"):
             v = getattr(self, name)
             if v is None and name == "pd_action_scale":
                 continue
@@ -806,6 +817,7 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
         d = self.data
         self._sd = d.sensordata
         self._ctrl_act = d.ctrl[self._act_sl]
+        self._prev_action = np.zeros(self.n_act)  # the last applied (clipped) action: the action_rate reward term
         self._force_act = d.actuator_force[self._act_sl]
         self._vel_act = d.actuator_velocity[self._act_sl]
         self._torque_mode = cfg.control == "torque"
@@ -878,15 +890,19 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
 
         ``alive`` 1 per second survived; ``upright`` tolerance of the pelvis tilt
         (0.1 rad bound); ``com_centred`` tolerance of the horizontal CoM distance to the
-        feet midpoint (3 cm bound, 10 cm margin); ``control`` = -1e-3 x mean squared
-        normalized action. Each is scaled by the step duration, so returns are per second.
+        feet midpoint (3 cm bound, 10 cm margin); ``control`` = -``ctrl_cost_weight`` x
+        the mean squared (clipped) normalized action; ``action_rate`` =
+        -``action_rate_cost_weight`` x the mean squared change of it since the last step
+        (chatter). Each is scaled by the step duration, so returns are per second.
         """
         upright, centred = self._shaping  # computed with the step's info numbers (_step_numbers)
+        cfg, dt, n = self.cfg, self.dt, self.n_act
         return {
-            "alive": self.dt,
-            "upright": self.dt * upright,
-            "com_centred": self.dt * centred,
-            "control": -self.dt * 1e-3 * self._action_sq / self.n_act,
+            "alive": dt,
+            "upright": dt * upright,
+            "com_centred": dt * centred,
+            "control": -dt * cfg.ctrl_cost_weight * self._action_sq / n,
+            "action_rate": -dt * cfg.action_rate_cost_weight * self._action_rate_sq / n,
         }
 
     # ------------------------------------------------------------- internals
@@ -973,16 +989,18 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
             a = a.astype(np.float64)
         if a.shape != (self.n_act,):
             raise ValueError(f"action has shape {a.shape}, expected ({self.n_act},)")
-        sq, n_out = _apply_action(a, self._ctrl_scale, self._ctrl_offset, self._ctrl_act)
+        sq, rate, n_out = _apply_action(a, self._ctrl_scale, self._ctrl_offset, self._ctrl_act, self._prev_action)
         if not math.isfinite(sq):
             bad = np.flatnonzero(~np.isfinite(a))
             if bad.size:
                 raise ValueError(f"action contains NaN/inf at indices {bad.tolist()}")
             # finite entries whose squares overflow (|a| > 1e154): clip first, then apply
             n_huge = int(np.count_nonzero(np.abs(a) > 1.0))
-            sq, _ = _apply_action(np.clip(a, -1.0, 1.0), self._ctrl_scale, self._ctrl_offset, self._ctrl_act)
+            sq, rate, _ = _apply_action(np.clip(a, -1.0, 1.0), self._ctrl_scale, self._ctrl_offset, self._ctrl_act,
+                                        self._prev_action)
             n_out = n_huge
         self._action_sq = sq
+        self._action_rate_sq = rate
         self._n_clipped = n_out
         self.clip_count += n_out
 
@@ -1009,6 +1027,8 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
         self.clip_count = 0
         self._n_clipped = 0
         self._action_sq = 0.0
+        self._action_rate_sq = 0.0
+        self._prev_action[:] = 0.0  # the action before the first: zero (the nominal posture / no torque)
         self._on_reset(options)
         mujoco.mj_forward(m, d)
         self._wrench = self.quantities.contact_wrenches().copy()

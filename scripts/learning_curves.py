@@ -4,8 +4,9 @@ Usage: python scripts/learning_curves.py [--checkpoints baselines/checkpoints] [
 
 Reads each checkpoint's ``evaluations.json`` (the PI callback of ``wbc-bench train``: the
 suite's PIs on fixed evaluation seeds at intervals during training) and draws, against
-the agent steps, the evaluation episodes' mean survival time (the episode length in
-seconds) and fall rate: every training seed a thin line, their mean bold, the range
+the agent steps, the evaluation episodes' mean return (the env's reward, undiscounted),
+survival time (the episode length in seconds), fall rate and fraction of steps with some
+joint at its torque limit: every training seed a thin line, their mean bold, the range
 between the seeds shaded. The runs of one agent are the checkpoints whose names differ
 only in ``_s<seed>``. Writes ``<out>/learning_curves_<agent>.png`` and prints their paths.
 A checkpoint without ``evaluations.json`` (a run trained elsewhere, or copied without it) is listed
@@ -23,7 +24,8 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-PANELS = (("survival_time_s", "survival time (s)"), ("fall_rate", "fall rate"))
+PANELS = (("return", "return (undiscounted)"), ("survival_time_s", "survival time (s)"), ("fall_rate", "fall rate"),
+          ("torque_saturation_frac", "steps with a joint at τ limit"))
 
 
 def curves(checkpoints: Path) -> tuple[dict[str, dict[int, list[dict]]], list[str]]:
@@ -48,7 +50,7 @@ def plot(agent: str, seeds: dict[int, list[dict]], path: Path) -> None:
     import matplotlib.pyplot as plt
     from matplotlib.ticker import FuncFormatter
 
-    fig, axes = plt.subplots(1, len(PANELS), figsize=(4.2 * len(PANELS), 3.0), constrained_layout=True)
+    fig, axes = plt.subplots(1, len(PANELS), figsize=(3.6 * len(PANELS), 3.0), constrained_layout=True)
     for ax, (key, label) in zip(axes, PANELS):
         steps = sorted({e["timesteps"] for evs in seeds.values() for e in evs})
         rows = []
@@ -64,7 +66,7 @@ def plot(agent: str, seeds: dict[int, list[dict]], path: Path) -> None:
         ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v / 1e3:g}k"))
         ax.set_xlabel("agent steps")
         ax.set_ylabel(label)
-        if key == "fall_rate":
+        if key in ("fall_rate", "torque_saturation_frac"):
             ax.set_ylim(-0.05, 1.05)
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=7, loc="best")

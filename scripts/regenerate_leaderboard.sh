@@ -7,7 +7,10 @@
 #   2. evaluate the quick and standard protocols for the reference policies (MCB, its variants,
 #      HMCB, the per-category `reference`, pd_hold, zero) and the agents (--workers 2; standard: ~3 min
 #      per reference controller);
-#   3. write leaderboard/LEADERBOARD.md and index.html.
+#   3. evaluate the quick protocol for MCB, its variants, HMCB and pd_hold on each zoo robot
+#      ($ZOO, default talos g1 alexander; --env robot=NAME: a table per robot; needs the
+#      [robots] extra);
+#   4. write leaderboard/LEADERBOARD.md and index.html.
 # Usage: bash scripts/regenerate_leaderboard.sh [--retrain] [--train-only] [--quick-only]
 # (--train-only: step 1 alone)
 set -euo pipefail
@@ -15,6 +18,7 @@ cd "$(dirname "$0")/.."
 WB=.venv/bin/wbc-bench
 AGENTS="ppo:wbc_bench/Push-v0 sac:wbc_bench/Push-v0 residual_ppo:wbc_bench/Push-v0"
 SEEDS=${SEEDS:-"0 1 2"}
+ZOO=${ZOO:-"talos g1 alexander"}
 JOBS=${JOBS:-2}
 train_one() {  # ALGO ENV SEED: train one run and ship it
   local algo=$1 env=$2 seed=$3 name="${1}_${2#wbc_bench/}_s$3"
@@ -52,6 +56,12 @@ for proto in $protocols; do
       $WB evaluate --policy "sb3:baselines/checkpoints/$a" --protocol "$proto" --workers 2 --env control=pd \
           --out "$R/sb3_${a}_$proto.json" --quiet
     done
+  done
+done
+for robot in $ZOO; do
+  for p in mcb mcb_plus mcb_pc mcb_act hmcb pd_hold; do
+    rm -f "$R/${p}_quick_$robot.json"
+    $WB evaluate --policy "$p" --protocol quick --workers 2 --env "robot=$robot" --out "$R/${p}_quick_$robot.json" --quiet
   done
 done
 $WB leaderboard

@@ -135,6 +135,8 @@ def test_smoke_train_save_load_evaluate_gives_the_same_pis(tmp_path):
     final = meta["final_eval"]
     assert final["scorer"] == "wbc_bench.scoring" and final["seeds"] == [1000, 1001]
     before = json.loads((run / "evaluations.json").read_text())[-1]["episodes"]
+    # the return: alive 1/s plus tolerances in [0, 1]/s, less the small control costs
+    assert all(0.5 * e["survival_time_s"] < e["return"] <= 3.0 * e["survival_time_s"] for e in before)
     kw = final["eval_env_kwargs"]
     for ep in before:
         after = rollout_pis("wbc_bench/Stand-v0", kw, lambda env: SB3Policy(env, run, trust=True), ep["seed"])

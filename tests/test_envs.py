@@ -309,3 +309,29 @@ def test_bad_values_raise_naming_the_kwarg(env_id, kwargs, match):
     checked positively), naming the argument."""
     with pytest.raises(ValueError, match=match):
         gym.make(f"wbc_bench/{env_id}", **kwargs)
+
+
+def test_reward_control_and_action_rate_terms():
+    """``control`` = -dt w_c mean(a^2) and ``action_rate`` = -dt w_r mean((a - a_prev)^2) on
+    the clipped action (a_prev = 0 after reset); the weights change only the reward."""
+    env = gym.make("wbc_bench/Stand-v0", control="pd", ctrl_cost_weight=0.5, action_rate_cost_weight=2.0)
+    env.reset(seed=0)
+    dt, n = env.unwrapped.dt, env.unwrapped.n_act
+    a1 = np.full(n, 0.2, np.float32)
+    a1[0] = 3.0  # clipped to 1
+    _, r, _, _, info = env.step(a1)
+    c1 = np.clip(a1.astype(float), -1, 1)
+    assert info["reward_control"] == pytest.approx(-dt * 0.5 * np.mean(c1 ** 2), rel=1e-12)
+    assert info["reward_action_rate"] == pytest.approx(-dt * 2.0 * np.mean(c1 ** 2), rel=1e-12)
+    a2 = np.full(n, -0.1, np.float32)
+    _, _, _, _, info = env.step(a2)
+    assert info["reward_action_rate"] == pytest.approx(-dt * 2.0 * np.mean((a2.astype(float) - c1) ** 2), rel=1e-12)
+    env.reset(seed=0)
+    _, _, _, _, info = env.step(a2)  # reset: the previous action is zero again
+    assert info["reward_action_rate"] == pytest.approx(-dt * 2.0 * np.mean(a2.astype(float) ** 2), rel=1e-12)
+    ref = gym.make("wbc_bench/Stand-v0", control="pd")
+    ref.reset(seed=0)
+    _, _, _, _, info_ref = ref.step(a2)
+    assert info_ref["reward_action_rate"] == 0.0 and info_ref["com_pos"].tolist() == info["com_pos"].tolist()
+    with pytest.raises(ValueError, match="action_rate_cost_weight=-1.0 must be finite and >= 0"):
+        gym.make("wbc_bench/Stand-v0", action_rate_cost_weight=-1.0)

@@ -154,6 +154,26 @@ def test_mcb_survives_a_push_proportional_to_its_mass(robot):
     assert np.ptp(com[:, 0]) > 0.01  # the push moved the CoM
 
 
+@pytest.mark.parametrize("policy", ["mcb_plus", "mcb_pc", "mcb_act"])
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_mcb_variants_hold_the_robot_through_a_push(robot, policy):
+    """MCB+, MCB-PC and MCB-ACT (the feet are the end-effectors they need) with the same
+    scaled gains: a 0.2 m/s x mass push at t = 1 s, standing at t = 3 s with the CoM back
+    within 5 cm of where it started."""
+    import gymnasium as gym
+
+    from wbc_bench.controllers import make_policy
+    from wbc_bench.robots import get_robot
+
+    impulse = round(0.2 * get_robot(robot).mass, 1)
+    env = gym.make("wbc_bench/Push-v0", robot=robot, impulse=impulse, episode_seconds=3.0)
+    pol = make_policy(policy, env)
+    info, com, term = _run(env, pol)
+    assert not term, f"{robot}, {policy}: fell at {info['time']:.2f} s after a {impulse} N s push"
+    assert np.linalg.norm(com[-1, :2] - com[0, :2]) < 0.05
+    assert pol.diagnostics["n_fallbacks"] == 0
+
+
 @pytest.mark.parametrize("robot", ROBOTS)
 def test_a_zero_pd_action_holds_the_nominal_posture(robot):
     """pd mode's gains follow the robot's own loads (default_pd_gains(robot)): a zero

@@ -174,9 +174,11 @@ def test_results_of_another_version_of_a_shipped_protocol_get_their_own_marked_s
         d["aggregates"] = sanitize(aggregate(d["protocol"], d["episodes"]))
     edit_json(results / "mcb_quick.json", other_version)
     md = render_markdown(collect(results))
-    assert md.count("## Protocol `quick`") == 2
-    assert md.count("shipped protocol: yes, the content hash of `tasks/protocols/quick.yaml`") == 1
-    assert md.count("shipped protocol: **no**, not the content hash of `tasks/protocols/quick.yaml`") == 1
+    toro = [s for s in md.split("## Protocol ")[1:] if s.startswith("`quick`\n")]  # the default robot's
+    assert len(toro) == 2
+    assert sum("shipped protocol: yes, the content hash of `tasks/protocols/quick.yaml`" in s for s in toro) == 1
+    assert sum("shipped protocol: **no**, not the content hash of `tasks/protocols/quick.yaml`" in s
+               for s in toro) == 1
     other = md.split("shipped protocol: **no**")[1].split("## Protocol")[0]
     assert "| `mcb` |" in other and "| `pd_hold` |" not in other
 
@@ -190,12 +192,16 @@ def test_two_results_of_one_policy_are_told_apart_by_their_file_names(results):
 def test_the_pages_show_every_files_provenance(results):
     md = render_markdown(collect(results))
     # one provenance table per protocol section: a file's row is in its protocol's table
-    sections = {s.split("`", 2)[1]: s for s in md.split("## Protocol ")[1:]}
+    # one per (protocol, robot): "`quick`" (the default robot) or "`quick`, robot `g1`"
+    sections = {s.split("\n", 1)[0]: s for s in md.split("## Protocol ")[1:]}
     for f in results.glob("*.json"):
         d = json.loads(f.read_text())
         pv = d["provenance"]
-        prov = sections[d["protocol"]["name"]].split("### Provenance")[1]
-        row = next(line for line in prov.splitlines() if line.startswith("| `" + d["policy"]))
+        robot = (d.get("env_overrides") or {}).get("robot")
+        title = f"`{d['protocol']['name']}`" + (f", robot `{robot}`" if robot else "")
+        prov = sections[title].split("### Provenance")[1]
+        row = next(line for line in prov.splitlines()
+                   if line.startswith(tuple("| `" + d["policy"] + end for end in ("`", " [", " ("))))
         assert pv["git_commit"][:10] in row and pv["source_hash"][7:19] in row
         assert f"mujoco {pv['versions']['mujoco']}" in row and f"{pv['cpu_count']} CPUs" in row
         if d.get("agent"):
@@ -206,6 +212,8 @@ def test_results_on_another_robot_get_their_own_tables_and_are_never_ranked_with
     """A result whose env overrides name another robot is its own section ("Protocol `quick`,
     robot `g1`"), with the robot bullet, the policy label without the robot; the
     default robot's section keeps its title and its rows."""
+    for f in results.glob("*_quick_g1.json"):  # the committed G1 results: this test makes its own
+        f.unlink()
     shutil.copy(results / "mcb_quick.json", results / "mcb_g1_quick.json")
     edit_json(results / "mcb_g1_quick.json", lambda d: d.update(env_overrides={"robot": "g1"}))
     md = render_markdown(collect(results))

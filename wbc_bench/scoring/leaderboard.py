@@ -78,6 +78,20 @@ CAVEATS = [
 ]
 
 
+def _caveats(robot: str) -> list[str]:
+    """:data:`CAVEATS` for the tables of ``robot``: another robot than the TORO-like one is
+    named, and its ladders are the protocol's absolute values (written for the TORO-like)."""
+    if robot == DEFAULT_ROBOT:
+        return CAVEATS
+    return [f"Simulation only (MuJoCo 1 kHz, the zoo model `{robot}` built from its published URDF: "
+            "docs/robots.md); numbers are not hardware numbers.",
+            *CAVEATS[1:],
+            "The protocol's ladders and the category notes below were written for the TORO-like robot: the "
+            "levels are the same absolute values (a push's impulse in N s is a larger velocity change for a "
+            "lighter robot) and the notes' limits are the TORO-like robot's. Push limits per robot, scaled to "
+            "its mass: docs/robots.md."]
+
+
 #: The robot of results without a ``robot`` env override.
 DEFAULT_ROBOT = "toro_like"
 
@@ -431,7 +445,7 @@ def render_markdown(results: list[dict[str, Any]], source: str = "leaderboard/re
         L += [f"## {_group_title(proto)}", "", f"{proto.get('description', '')}", ""]
         L += [f"- {b}" for b in _protocol_bullets(proto, shipped, rs)]
         L += ["", "Caveats:", ""]
-        L += [f"- {c}" for c in CAVEATS]
+        L += [f"- {c}" for c in _caveats(proto.get("robot", DEFAULT_ROBOT))]
         L += ["", "### Overall", ""]
         L += _md_table(_overall_table(rs))
         ts = _training_seeds_table(rs)
@@ -843,7 +857,7 @@ def render_html(results: list[dict[str, Any]], source: str = "leaderboard/result
         P.append(f'<h2>{_html_inline(_group_title(proto))}</h2><p>{_E(proto.get("description", ""))}</p>')
         P.append("<ul>" + "".join(f"<li>{_html_inline(x)}</li>" for x in _protocol_bullets(proto, shipped, rs)) + "</ul>")
         P.append('<p class="note">Caveats:</p><ul class="note">' + "".join(f"<li>{_html_inline(c)}</li>"
-                                                                            for c in CAVEATS) + "</ul>")
+                                                                            for c in _caveats(proto["robot"])) + "</ul>")
         P.append(f'<h3 id="{pid}-overall">Overall</h3>' + _html_table(_overall_table(rs)))
         ts = _training_seeds_table(rs)
         if ts is not None:
