@@ -138,3 +138,24 @@ def test_tree_factorisation_of_the_joint_space_inertia(pair):
     np.testing.assert_allclose(M_qq, np.triu(st.M_qq) + np.triu(st.M_qq, 1).T, atol=1e-12)
     with pytest.raises(ValueError):
         tree_ancestors(np.array([-1, 2, 0]))  # a parent after its child
+
+
+def test_frame_placements_are_pinocchios_bit_for_bit(pair):
+    """The tick's frame placements come from one compiled call on views of Pinocchio's
+    data.oMi / data.oMf (model._frame_placements): equal bit for bit to
+    pin.updateFramePlacement, for the task frames and an extra frame (the IMU's), and
+    data.oMf holds them as after Pinocchio's own call."""
+    _, _, model = pair
+    assert model._placement_views() is not None
+    imu = model.pin_model.getFrameId(model.spec.imu_site)
+    rng = np.random.default_rng(3)
+    H, H_imu = np.empty((len(model.frames), 4, 4)), np.empty((1, 4, 4))
+    for _ in range(20):
+        q = pin.randomConfiguration(model.pin_model, -np.ones(model.nq), np.ones(model.nq))
+        q[7:] += rng.normal(0, 0.1, model.n)
+        model._kinematics(q, H, (imu,), H_imu)
+        from_views = [model.data.oMf[f].homogeneous.copy() for f in model._fids + [imu]]
+        ref = [pin.updateFramePlacement(model.pin_model, model.data, f).homogeneous for f in model._fids + [imu]]
+        for k, r in enumerate(ref):
+            got = H[k] if k < len(model.frames) else H_imu[0]
+            assert np.array_equal(got, r) and np.array_equal(from_views[k], r), k

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import os
 import tempfile
-from typing import Sequence
+from typing import Any, Sequence
 
 import numpy as np
 import pinocchio as pin
@@ -247,6 +247,55 @@ def _relative_to_world(R_b, x_b, J, Jcom, com, H, J_w, Jcom_w, com_w, H_w):  # p
 
 
 @kernel
+def _frame_placements(oMi, parent, local, fids, H, oMf):  # pragma: no cover - compiled
+    """Pinocchio's ``updateFramePlacement`` for the frames ``fids`` in one call: oMf =
+    oMi[parent] * placement (R = R_i R_l, p = p_i + R_i p_l, Pinocchio's order of
+    operations: bit for bit its result), written as homogeneous matrices into ``H`` and
+    into Pinocchio's own ``data.oMf`` (``oMf``: a view, one row per frame, R column-major
+    then p, as :func:`placement_views` lays them out). ``local``: the frames' placements
+    in their parent joints (homogeneous)."""
+    for k in range(fids.shape[0]):
+        j = parent[k]
+        f = fids[k]
+        for r in range(3):
+            for c in range(3):
+                x = oMi[j, r] * local[k, 0, c] + oMi[j, r + 3] * local[k, 1, c] + oMi[j, r + 6] * local[k, 2, c]
+                H[k, r, c] = x
+                oMf[f, r + 3 * c] = x
+            t = oMi[j, 9 + r] + (oMi[j, r] * local[k, 0, 3] + oMi[j, r + 3] * local[k, 1, 3]
+                                 + oMi[j, r + 6] * local[k, 2, 3])
+            H[k, r, 3] = t
+            oMf[f, 9 + r] = t
+            H[k, 3, r] = 0.0
+        H[k, 3, 3] = 1.0
+
+
+def placement_views(vec: Any, n: int) -> np.ndarray | None:
+    """An (n, 12) float64 view of a Pinocchio ``data.oMi`` / ``data.oMf`` vector (per entry
+    the rotation column-major, then the translation: the layout of ``pin.SE3``, 96 bytes
+    apart), or None where the vector is not laid out so (checked entry by entry). The view
+    does not keep the Pinocchio data alive: its owner must."""
+    import ctypes
+
+    def addr(a: np.ndarray) -> int:
+        return a.__array_interface__["data"][0]
+
+    if n == 0:
+        return None
+    a0 = addr(vec[0].rotation)
+    for i in range(n):
+        R, p = vec[i].rotation, vec[i].translation
+        if addr(R) != a0 + 96 * i or addr(p) != a0 + 96 * i + 72 or R.strides != (8, 24):
+            return None
+    view = np.ctypeslib.as_array((ctypes.c_double * (12 * n)).from_address(a0)).reshape(n, 12)
+    for i in range(n):  # the same numbers through both doors
+        if not (np.array_equal(view[i, :9].reshape(3, 3, order="F"), vec[i].rotation)
+                and np.array_equal(view[i, 9:], vec[i].translation)):
+            return None
+    return view
+
+
+@kernel
 def _tick_terms_from_relative(R_b, x_b, J, Jcom, com, H_rel, J_w, Jcom_w, com_w, H, M, v, inv_mass, support, P, Rs,
                               has_off, off_d, off_R, v_bar, nu, x_c, xdot_c, M_qq, J_stack, Jp, AdT,
                               fvel):  # pragma: no cover - compiled
@@ -304,6 +353,8 @@ class RobotModel:
         self._T_bc = np.eye(nv)
         self._lower = np.tril(np.ones((nv, nv), dtype=bool), -1)
         self._fids = [self._frame_ids[n] for n in self.frames]
+        self._frame_parent, self._frame_local, self._fids_arr = self._frames_arrays(self._fids)
+        self._extra_frames_of: dict[tuple[int, ...], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self._offsets: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         nf = len(self.frames)
         self._q_rel = pin.neutral(self.pin_model)  # base at the origin (relative_kinematics)
@@ -337,6 +388,8 @@ class RobotModel:
         so :meth:`__setstate__` binds them again (and the views of Pinocchio's buffers,
         :attr:`pin_arrays`, are made anew)."""
         self._pin_arrays_of = None
+        self._placement_views_of = None
+        self._placement_views_val = None
         b = self._buf
         # per-frame views on the stacked buffers (the dict interface of RobotState)
         self._views = {
@@ -542,11 +595,44 @@ class RobotModel:
         pin.crba(model, data, q, _WORLD)
         pin.jacobianCenterOfMass(model, data, False)
         self._gen += 1
-        place = pin.updateFramePlacement  # only the frames the tick reads (data.oMf of the others is stale)
+        # only the frames the tick reads (data.oMf of the others is stale)
+        pv = self._placement_views()
+        if pv is not None:  # one compiled call on views of data.oMi / data.oMf
+            oMi, oMf = pv
+            _frame_placements(oMi, self._frame_parent, self._frame_local, self._fids_arr, H, oMf)
+            if extra_frames:
+                ex = self._extra_frames(extra_frames)
+                _frame_placements(oMi, ex[0], ex[1], ex[2], H_extra, oMf)
+            return
+        place = pin.updateFramePlacement
         for k, fid in enumerate(self._fids):
             H[k] = place(model, data, fid).homogeneous
         for k, fid in enumerate(extra_frames):
             H_extra[k] = place(model, data, fid).homogeneous
+
+    def _placement_views(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """(oMi, oMf) views of this ``data``'s placements (:func:`placement_views`), made
+        once per ``data`` (after unpickling anew); None: the loop over Pinocchio's calls."""
+        if self._placement_views_of is not self.data:
+            d, pm = self.data, self.pin_model
+            oMi, oMf = placement_views(d.oMi, pm.njoints), placement_views(d.oMf, pm.nframes)
+            self._placement_views_val = None if oMi is None or oMf is None else (oMi, oMf)
+            self._placement_views_of = d
+        return self._placement_views_val
+
+    def _extra_frames(self, fids: Sequence[int]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(parents, placements, ids) of Pinocchio frames ``fids`` for :func:`_frame_placements`."""
+        key = tuple(fids)
+        ex = self._extra_frames_of.get(key)
+        if ex is None:
+            ex = self._extra_frames_of[key] = self._frames_arrays(key)
+        return ex
+
+    def _frames_arrays(self, fids: Sequence[int]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        fr = self.pin_model.frames
+        return (np.array([fr[f].parentJoint for f in fids], dtype=np.int64),
+                np.array([fr[f].placement.homogeneous for f in fids]).reshape(len(fids), 4, 4),
+                np.array(fids, dtype=np.int64))
 
     def relative_kinematics(self, q_joints: np.ndarray, extra_frames: Sequence[int] = (),
                             H_extra: np.ndarray | None = None) -> None:
