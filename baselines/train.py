@@ -27,6 +27,14 @@ What a run does (config: :mod:`wbc_bench.baselines.config`):
 Determinism: the same config, seed, number of envs and library versions give identical
 parameters (tested with a short run); a ``--max-minutes`` cap stops on wall time and is
 therefore not reproducible (the metadata says when it triggered).
+
+Long runs (millions of steps on a small machine) go in segments: ``--resume`` continues
+the run in ``--out`` from its latest periodic checkpoint (``checkpoints/``: the model,
+the VecNormalize statistics, SAC's replay buffer, and ``resume.json`` with the config, the
+seed and the simulation-source digest it was trained on) up to ``--timesteps`` in total.
+A resumed run refuses other sources or another config, records each segment (steps,
+wall time, hardware) in the metadata, and is not bit-identical to an uninterrupted one
+(the training envs restart their episodes, seeded ``seed + steps done``).
 """
 
 from __future__ import annotations
@@ -193,10 +201,97 @@ def _wall_clock_callback(max_s: float) -> Any:
     return WallClockLimit()
 
 
+RESUME_FILE = "resume.json"
+
+
+def _cpu_seconds() -> float:
+    """User + system CPU time of this process and its finished (reaped) children, s."""
+    import resource
+
+    a, b = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return a.ru_utime + a.ru_stime + b.ru_utime + b.ru_stime
+
+
+def _resume_state(ckpt_dir: Path, cfg: TrainConfig, seed: int, env_src: dict[str, Any]) -> dict[str, Any]:
+    """The latest checkpoint of a run to resume (its ``resume.json``), checked against this
+    call's config, seed and simulation sources."""
+    p = ckpt_dir / RESUME_FILE
+    if not p.is_file():
+        raise FileNotFoundError(f"--resume: no {p} (a run with periodic checkpoints, checkpoint_freq > 0, writes it)")
+    st = json.loads(p.read_text())
+    if st["config"] != json_ready(cfg.to_dict()):
+        raise ValueError(f"--resume: {p} was written with another config than {cfg.source}")
+    if st["seed"] != seed:
+        raise ValueError(f"--resume: the run's seed is {st['seed']}, not {seed}")
+    if st["env_source"] != env_src["sha256"]:
+        raise ValueError(f"--resume: the run was trained on other simulation sources ({st['env_source'][:12]}, "
+                         f"now {env_src['sha256'][:12]}): start a new run")
+    for k in ("model", "vecnormalize", "replay_buffer"):
+        if st.get(k) and not (ckpt_dir / st[k]).is_file():
+            raise FileNotFoundError(f"--resume: {ckpt_dir / st[k]} missing")
+    return st
+
+
+try:
+    from stable_baselines3.common.callbacks import BaseCallback as _BaseCallback
+except ImportError:  # pragma: no cover - the rl extra is required for training
+    _BaseCallback = object  # type: ignore[misc,assignment]
+
+
+class ResumableCheckpoint(_BaseCallback):  # type: ignore[misc]
+    """Every ``every`` calls: the model, its VecNormalize statistics and (off-policy) the
+    replay buffer into ``ckpt_dir``, then ``resume.json`` naming them (written last, so a
+    run killed while saving resumes from the previous complete checkpoint); the older
+    checkpoint's files are removed."""
+
+    def __init__(self, every: int, ckpt_dir: Path, cfg: TrainConfig, seed: int, env_src: dict[str, Any],
+                 segments: list[dict[str, Any]], segment: dict[str, Any]) -> None:
+        super().__init__()
+        self.every, self.dir, self.cfg, self.seed, self.env_src = every, Path(ckpt_dir), cfg, seed, env_src
+        self.segments, self.segment, self.t0 = segments, segment, time.perf_counter()
+
+    def _on_training_start(self) -> None:
+        self.t0 = time.perf_counter()
+
+    def _on_step(self) -> bool:
+        if self.n_calls % self.every == 0:
+            self.save()
+        return True
+
+    def save(self, final: dict[str, Any] | None = None) -> None:
+        """A checkpoint now; ``final``: the record of the segment that ends here (else one
+        of a segment that may still be killed, without its CPU time)."""
+        d = self.dir
+        d.mkdir(parents=True, exist_ok=True)
+        n = int(self.num_timesteps)
+        old = json.loads((d / RESUME_FILE).read_text()) if (d / RESUME_FILE).is_file() else {}
+        names = {"model": f"model_{n}_steps.zip", "vecnormalize": f"model_vecnormalize_{n}_steps.pkl"}
+        self.model.save(d / names["model"])
+        self.model.get_vec_normalize_env().save(str(d / names["vecnormalize"]))
+        if hasattr(self.model, "replay_buffer") and self.model.replay_buffer is not None:
+            names["replay_buffer"] = f"model_replay_buffer_{n}_steps.pkl"
+            self.model.save_replay_buffer(d / names["replay_buffer"])
+        # a segment that ends here (the run killed later) has no complete CPU time: the
+        # training envs' processes are still running
+        seg = final if final is not None else {**self.segment, "end_timesteps": n,
+                                               "learn_s": time.perf_counter() - self.t0,
+                                               "eval_callback_s": None, "cpu_s": None}
+        st = {"timesteps": n, **names, "seed": self.seed, "config": json_ready(self.cfg.to_dict()),
+              "env_source": self.env_src["sha256"],
+              "segments": list(self.segments) if final is not None else [*self.segments, seg],
+              "written": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
+        tmp = d / (RESUME_FILE + ".tmp")
+        tmp.write_text(json.dumps(json_ready(st), indent=1) + "\n")
+        os.replace(tmp, d / RESUME_FILE)
+        for k in ("model", "vecnormalize", "replay_buffer"):
+            if old.get(k) and old[k] != st.get(k):
+                (d / old[k]).unlink(missing_ok=True)
+
+
 def train(algo: str, env_id: str, *, timesteps: int | None = None, seed: int = 0, config: str | Path | None = None,
           out: str | Path | None = None, n_envs: int | None = None, progress: bool = True, verbose: int = 0,
           max_minutes: float | None = None, tensorboard: bool = True, eval_episodes: int | None = None,
-          notes: str = "") -> Path:
+          notes: str = "", resume: bool = False) -> Path:
     """Train and save a checkpoint; returns the run directory.
 
     Args:
@@ -213,12 +308,13 @@ def train(algo: str, env_id: str, *, timesteps: int | None = None, seed: int = 0
         tensorboard: write TensorBoard logs (if tensorboard is installed).
         eval_episodes: override the config's ``eval.n_episodes``.
         notes: free text stored in the metadata.
+        resume: continue the run in ``out`` from its latest checkpoint (module docstring).
     """
     import importlib.util
 
     import torch as th
     from stable_baselines3 import PPO, SAC
-    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
+    from stable_baselines3.common.callbacks import CallbackList
     from stable_baselines3.common.utils import set_random_seed
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
 
@@ -251,14 +347,29 @@ def train(algo: str, env_id: str, *, timesteps: int | None = None, seed: int = 0
         venv = SubprocVecEnv(fns)
     hp = dict(cfg.hyperparams)
     norm = {"gamma": hp.get("gamma", 0.99), **cfg.normalize}
-    venv = VecNormalize(venv, **norm)
-    venv.seed(seed)
     tb = None
     if tensorboard and importlib.util.find_spec("tensorboard") is not None:
         tb = str(run / "tb")
     cls = {"ppo": PPO, "sac": SAC}[cfg.algo]
-    model = cls("MlpPolicy", venv, seed=seed, device="cpu", verbose=verbose, tensorboard_log=tb,
-                policy_kwargs=cfg.sb3_policy_kwargs(), **hp)
+    ckpt_dir = run / "checkpoints"
+    state = _resume_state(ckpt_dir, cfg, seed, env_src) if resume else None
+    segments: list[dict[str, Any]] = [] if state is None else list(state["segments"])
+    if state is None:
+        venv = VecNormalize(venv, **norm)
+        venv.seed(seed)
+        model = cls("MlpPolicy", venv, seed=seed, device="cpu", verbose=verbose, tensorboard_log=tb,
+                    policy_kwargs=cfg.sb3_policy_kwargs(), **hp)
+    else:
+        venv = VecNormalize.load(str(ckpt_dir / state["vecnormalize"]), venv)
+        venv.seed(seed + int(state["timesteps"]))
+        model = cls.load(ckpt_dir / state["model"], env=venv, device="cpu", tensorboard_log=tb)
+        if state.get("replay_buffer"):
+            model.load_replay_buffer(ckpt_dir / state["replay_buffer"])
+        model.set_random_seed(seed + int(state["timesteps"]))
+    steps0 = int(model.num_timesteps)
+    if state is not None and steps0 >= total:
+        venv.close()
+        raise ValueError(f"--resume: the run has {steps0} steps already, >= --timesteps {total}")
     if cfg.residual is not None:
         from wbc_bench.baselines.residual import resolved_mcb_kwargs
 
@@ -272,24 +383,37 @@ def train(algo: str, env_id: str, *, timesteps: int | None = None, seed: int = 0
         eval_env_id, eval_kwargs = cfg.env, {**cfg.env_kwargs, **cfg.eval.env_kwargs}
     eval_cb = EvalPIsCallback(eval_env_id, eval_kwargs, obs_keys, residual, cfg.eval.freq, cfg.eval.n_episodes,
                               cfg.eval.seed, log_path=run / "evaluations.json", verbose=verbose)
+    if state is not None and (run / "evaluations.json").is_file():  # the curve goes on
+        eval_cb.history = [h for h in json.loads((run / "evaluations.json").read_text()) if h["timesteps"] <= steps0]
     cbs: list[Any] = [eval_cb]
+    seg = {"start_timesteps": steps0, "hardware": hw0, "started": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
+    ckpt_cb = None
     if cfg.checkpoint_freq > 0:
-        cbs.append(CheckpointCallback(max(cfg.checkpoint_freq // cfg.n_envs, 1), str(run / "checkpoints"),
-                                      name_prefix="model", save_vecnormalize=True))
+        ckpt_cb = ResumableCheckpoint(max(cfg.checkpoint_freq // cfg.n_envs, 1), ckpt_dir, cfg, seed, env_src,
+                                      segments, seg)
+        cbs.append(ckpt_cb)
     wall_cb = None
     if max_minutes is not None:
         wall_cb = _wall_clock_callback(60.0 * float(max_minutes))
         cbs.append(wall_cb)
-    t_learn = time.perf_counter()
+    t_learn, cpu0 = time.perf_counter(), _cpu_seconds()
     try:
-        model.learn(total_timesteps=total, callback=CallbackList(cbs), progress_bar=progress, tb_log_name="run")
+        model.learn(total_timesteps=total - steps0, callback=CallbackList(cbs), progress_bar=progress,
+                    tb_log_name="run", reset_num_timesteps=state is None)
     finally:
         learn_s = time.perf_counter() - t_learn
         venv.close()
+    segments.append({**seg, "end_timesteps": int(model.num_timesteps), "learn_s": learn_s,
+                     "cpu_s": _cpu_seconds() - cpu0,  # the training envs' processes included (closed: reaped)
+                     "eval_callback_s": float(sum(h["wall_s"] for h in eval_cb.history
+                                                  if h["timesteps"] > steps0))})
+    if ckpt_cb is not None:  # the end of this segment: a later --resume with a larger budget starts here
+        ckpt_cb.save(segments[-1])
     model.save(run / MODEL_FILE)
     venv.save(str(run / VECNORM_FILE))
     final = eval_cb.history[-1] if eval_cb.history else None
     eval_s = float(sum(h["wall_s"] for h in eval_cb.history))
+    learn_total = float(sum(g["learn_s"] for g in segments))
     meta = {
         "format": METADATA_FORMAT,
         "format_version": 1,
@@ -310,9 +434,14 @@ def train(algo: str, env_id: str, *, timesteps: int | None = None, seed: int = 0
         "simulated_seconds": float(model.num_timesteps * facts["dt_agent"]),
         "stopped_by_wall_clock": bool(wall_cb.triggered) if wall_cb is not None else False,
         "max_minutes": max_minutes,
-        "wall_time_s": {"learn": learn_s, "of_which_eval_callback": eval_s,
-                        "total": time.perf_counter() - t_start},
-        "env_steps_per_s": float(model.num_timesteps / max(learn_s - eval_s, 1e-9)),
+        "wall_time_s": {"learn": learn_total, "of_which_eval_callback": eval_s,
+                        "total": time.perf_counter() - t_start if len(segments) == 1 else None},
+        "env_steps_per_s": float(model.num_timesteps / max(learn_total - eval_s, 1e-9)),
+        # CPU time of all processes (None when a killed segment's is unknown)
+        "cpu_hours": (None if any(g.get("cpu_s") is None for g in segments)
+                      else float(sum(g["cpu_s"] for g in segments) / 3600.0)),
+        "segments": segments,
+        "resumed": len(segments) > 1,
         "hardware": {**hw0, "loadavg_at_end": hardware_info()["loadavg_1_5_15"], "torch_threads": cfg.torch_threads,
                      "device": "cpu"},
         "versions": _versions(),
@@ -350,6 +479,9 @@ def _train_args(t: argparse.ArgumentParser) -> None:
     t.add_argument("--max-minutes", type=float, default=None, help="stop after this wall time (not reproducible)")
     t.add_argument("--eval-episodes", type=int, default=None, help="override the config's eval.n_episodes")
     t.add_argument("--notes", default="", help="free text stored in the checkpoint metadata")
+    t.add_argument("--resume", action="store_true",
+                   help="continue the run in --out (default out/train/<algo>_<Env>_s<seed>) from its latest "
+                        "periodic checkpoint, up to --timesteps in total")
     t.add_argument("--verbose", type=int, default=0)
     t.add_argument("--no-progress", action="store_true", help="no progress bar")
     t.add_argument("--no-tensorboard", action="store_true")
@@ -364,7 +496,7 @@ def _cmd_train(a: argparse.Namespace) -> int:
         return 2
     run = train(a.algo, a.env, timesteps=a.timesteps, seed=a.seed, config=a.config, out=a.out, n_envs=a.n_envs,
                 progress=not a.no_progress, verbose=a.verbose, max_minutes=a.max_minutes,
-                tensorboard=not a.no_tensorboard, eval_episodes=a.eval_episodes, notes=a.notes)
+                tensorboard=not a.no_tensorboard, eval_episodes=a.eval_episodes, notes=a.notes, resume=a.resume)
     meta = json.loads((run / META_FILE).read_text())
     fe = (meta.get("final_eval") or {}).get("mean") or {}
     print(f"trained {meta['config_name']} on {meta['env_id']}: {meta['timesteps']} steps in "

@@ -616,3 +616,43 @@ def _find_wrapper_mcb(env):
     while not hasattr(e, "mcb"):
         e = e.env
     return e.mcb
+
+
+# --------------------------------------------------------------------------- resuming
+@pytest.mark.parametrize("algo", ["ppo", "sac"])
+def test_a_run_resumes_from_its_checkpoint_to_a_larger_budget(tmp_path, algo):
+    """--resume continues from the latest periodic checkpoint (model, VecNormalize
+    statistics, SAC's replay buffer): the step count goes on, each segment is recorded, the
+    older checkpoint's files are removed; another config or seed is refused."""
+    from wbc_bench.baselines.train import RESUME_FILE, train
+
+    text = (TINY_PPO if algo == "ppo" else TINY_SAC) + "checkpoint_freq: 128\n"
+    cfg = _write(tmp_path, text)
+    run = tmp_path / "run"
+    train(algo, "wbc_bench/Stand-v0", timesteps=256, config=cfg, out=run, progress=False, tensorboard=False)
+    ck = run / "checkpoints"
+    st = json.loads((ck / RESUME_FILE).read_text())
+    assert st["timesteps"] == 256 and (ck / st["model"]).is_file() and (ck / st["vecnormalize"]).is_file()
+    assert (algo == "sac") == bool(st.get("replay_buffer")) and not (ck / "model_128_steps.zip").exists()
+    vn_before = json.loads((run / "metadata.json").read_text())["timesteps"]
+    assert vn_before == 256
+    with pytest.raises(ValueError, match="seed is 0, not 1"):
+        train(algo, "wbc_bench/Stand-v0", timesteps=512, config=cfg, out=run, seed=1, resume=True, progress=False,
+              tensorboard=False)
+    train(algo, "wbc_bench/Stand-v0", timesteps=512, config=cfg, out=run, resume=True, progress=False,
+          tensorboard=False)
+    meta = json.loads((run / "metadata.json").read_text())
+    assert meta["timesteps"] == 512 and meta["resumed"] is True
+    assert [(g["start_timesteps"], g["end_timesteps"]) for g in meta["segments"]] == [(0, 256), (256, 512)]
+    assert meta["wall_time_s"]["learn"] == pytest.approx(sum(g["learn_s"] for g in meta["segments"]))
+    assert meta["cpu_hours"] > 0
+    env = gym.make("wbc_bench/Stand-v0", control="pd", flat_obs=True)
+    pol = make_policy(f"sb3:{run}", env, trust=True)
+    obs, _ = env.reset(seed=0)
+    assert np.all(np.isfinite(pol(obs)))
+    with pytest.raises(ValueError, match="another config"):
+        train(algo, "wbc_bench/Stand-v0", timesteps=1024, config=_write(tmp_path, text.replace("2.0", "3.0"), "b.yaml"),
+              out=run, resume=True, progress=False, tensorboard=False)
+    with pytest.raises(ValueError, match="has 512 steps already"):
+        train(algo, "wbc_bench/Stand-v0", timesteps=512, config=cfg, out=run, resume=True, progress=False,
+              tensorboard=False)

@@ -9,10 +9,12 @@ env_kwargs:
   flat_obs: true         # one Box(101): encoders, velocities, joint torques, IMU, ankle F/T
   obs_dtype: float32     # float32 observations (cast from the float64 sensors)
   info_level: minimal    # training needs no contact wrenches/CoP in info (faster steps)
+  ctrl_cost_weight: 0.1  # reward: -0.1/s x mean a^2 ...
+  action_rate_cost_weight: 1.0  # ... and -1/s x mean (a - a_prev)^2: no chatter at the torque limits
   direction: null       # push direction uniform in [0, 360) deg per episode (env RNG); 25 N s, 0.1 s, at t = 1 s
 n_envs: 4                # parallel envs (SubprocVecEnv), env i seeded seed + i
 vec_env: subproc
-n_timesteps: 262144      # default budget in agent steps (128 updates, = 5243 s simulated); --timesteps overrides
+n_timesteps: 1048576     # default budget in agent steps (512 updates, = 5.8 h simulated; ~70 min on 2 cores); --timesteps overrides
 normalize:               # VecNormalize, saved as vecnormalize.pkl next to the model
   norm_obs: true         # running mean/std of each observation entry
   norm_reward: true      # rewards are per step x dt (<= 0.06 per step): normalize their scale
@@ -38,5 +40,5 @@ eval:                    # PI evaluation callback (wbc_bench.scoring.ScoreWrappe
   freq: 25000            # env steps between evaluations (and one at the end)
   n_episodes: 3          # seeds 1000, 1001, 1002: full 10 s episodes
   seed: 1000
-checkpoint_freq: 50000   # periodic checkpoints under <run>/checkpoints/
+checkpoint_freq: 50000   # periodic checkpoints under <run>/checkpoints/ (wbc-bench train --resume continues from the latest)
 torch_threads: 1         # learner threads (the env processes use the other core)

@@ -4,13 +4,15 @@
 #       --conf-file baselines/rl_zoo3/ppo.yml --vec-env subproc --seed 0
 wbc_bench/Push-v0:
   n_envs: 4
-  n_timesteps: 262144
+  n_timesteps: 1048576
   policy: MlpPolicy
   env_kwargs:
     control: pd
     flat_obs: true
     obs_dtype: float32
     info_level: minimal
+    ctrl_cost_weight: 0.1
+    action_rate_cost_weight: 1.0
     direction: null
   normalize: '{''norm_obs'': True, ''norm_reward'': True, ''clip_obs'': 10.0, ''clip_reward'': 10.0}'
   policy_kwargs: dict(net_arch=dict(pi=[256, 256], vf=[256, 256]), log_std_init=-1.0, ortho_init=True, activation_fn=th.nn.Tanh)

@@ -4,19 +4,24 @@
 #       --conf-file baselines/rl_zoo3/sac.yml --vec-env subproc --seed 0
 wbc_bench/Push-v0:
   n_envs: 1
-  n_timesteps: 50000
+  n_timesteps: 200000
   policy: MlpPolicy
   env_kwargs:
     control: pd
     flat_obs: true
     obs_dtype: float32
     info_level: minimal
+    ctrl_cost_weight: 0.1
+    action_rate_cost_weight: 1.0
     direction: null
   normalize: '{''norm_obs'': True, ''norm_reward'': True, ''clip_obs'': 10.0, ''clip_reward'': 10.0}'
-  policy_kwargs: dict(net_arch=[128, 128], activation_fn=th.nn.ReLU)
+  policy_kwargs: dict(net_arch=[128, 128], log_std_init=-3.0, activation_fn=th.nn.ReLU)
   learning_rate: 0.0003
   buffer_size: 300000
   learning_starts: 1000
+  use_sde: true
+  use_sde_at_warmup: true
+  sde_sample_freq: 8
   batch_size: 128
   tau: 0.005
   gamma: 0.99
