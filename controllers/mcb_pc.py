@@ -193,6 +193,23 @@ def _ride_setpoints(v, dt, x_cd, R_cd, support, Xd, Rd, x_new, R_new):  # pragma
         Rd[k] = T
 
 
+@kernel
+def _passivity_tick(AdT, W, support, v_sup, F_prev, v_prev, d, gravity_switching, sigma_prev, per_dof, mass, tanks,
+                    tank_max, offset, dt, x_cd, R_cd, x_cd0, R_cd0, Xd, Rd, vbar, P, v_cd, x_new, R_new,
+                    off_new):  # pragma: no cover - compiled
+    """:func:`_group_motion_step`, then, if the setpoints ride, :func:`_ride_setpoints` and
+    the setpoint offset from the first tick's (x_cd0, R_cd0) into ``off_new`` (one call
+    per tick of :meth:`MCBPC._passivity_control`). Returns (sigma_g, riding)."""
+    sigma, riding = _group_motion_step(AdT, W, support, v_sup, F_prev, v_prev, d, gravity_switching, sigma_prev,
+                                       per_dof, mass, tanks, tank_max, offset, dt, vbar, P, v_cd)
+    if riding:
+        _ride_setpoints(v_cd, dt, x_cd, R_cd, support, Xd, Rd, x_new, R_new)
+        for i in range(3):
+            off_new[i] = x_new[i] - x_cd0[i]
+        _rotation_error(R_new, R_cd0, off_new[3:6])
+    return sigma, riding
+
+
 class MCBPC(MCB):
     """MCB-PC (thesis 6.4). Args as :class:`MCB`, plus
 
@@ -345,24 +362,22 @@ class MCBPC(MCB):
         # (6.75), W = Q_sup: vbar = (Ad^T Q^-1 Ad)^-1 Ad^T Q^-1 v_sup; F_res = Ad^T F_sup;
         # the power per DoF and the tanks (6.76), (6.81), (6.82), (6.91)-(6.93) in one call
         vbar, P, v_cd = np.empty(6), np.empty(6), np.empty(6)
-        sigma, riding = _group_motion_step(st.AdT_stack, self.ees.stack.W, self.support, st.frame_vel_stack, self._F_prev,
-                                           v_prev, self._d_setpoint, self.gravity_switching, self.sigma_g,
-                                           self._per_dof, float(st.mass),
-                                           self.tanks, self._tank_max, self.setpoint_offset, dt, vbar, P, v_cd)
+        x_new, R_new, off = np.empty(3), np.empty((3, 3)), np.empty(6)
+        # integrating the CoM setpoint when it rides; interaction setpoints move with it as
+        # one rigid body (in place in the stacked targets that ee_target's entries view)
+        stack = self.ees.stack
+        sigma, riding = _passivity_tick(st.AdT_stack, stack.W, self.ees.support, st.frame_vel_stack, self._F_prev,
+                                        v_prev, self._d_setpoint, self.gravity_switching, self.sigma_g,
+                                        self._per_dof, st.mass, self.tanks, self._tank_max, self.setpoint_offset,
+                                        dt, self.x_cd, self.R_cd, self._x_cd0, self._R_cd0, stack.Xd, stack.Rd,
+                                        vbar, P, v_cd, x_new, R_new, off)
         if self.gravity_switching:
             self.sigma_g = sigma
         self.P_GM = P
         if not riding:
             return
         self.v_cd = v_cd
-        # integrate the CoM setpoint; interaction setpoints move with it as one rigid body
-        # (in place in the stacked targets that ee_target's entries view)
-        x_new, R_new = np.empty(3), np.empty((3, 3))
-        _ride_setpoints(v_cd, dt, self.x_cd, self.R_cd, self.support, self.ees.stack.Xd, self.ees.stack.Rd, x_new, R_new)
         self.x_cd, self.R_cd = x_new, R_new
-        off = np.empty(6)
-        np.subtract(self.x_cd, self._x_cd0, out=off[0:3])
-        _rotation_error(self.R_cd, self._R_cd0, off[3:6])
         self.setpoint_offset = off
 
     def _relative_compliance(self, st: RobotState, split) -> None:
