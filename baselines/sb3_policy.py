@@ -251,7 +251,9 @@ def agent_provenance(path: str | Path, meta: dict[str, Any] | None = None) -> di
     the run, algorithm, training env and kwargs, seed, steps, library versions, the
     sha256 of its files, and whether the simulation sources it was trained on
     (``env_source``) are the ones installed now (``env_source_matches``). ``meta``: the
-    run's metadata if already loaded (``path`` is then the resolved run directory)."""
+    run's metadata if already loaded (``path`` is then the resolved run directory). Its
+    training cost: ``learn_wall_s`` (wall time of learning, all segments) and
+    ``cpu_hours`` (CPU time of all its processes; None where unknown)."""
     from wbc_bench.baselines.train import env_source_digest
 
     plain = plain_model(path) if meta is None else None
@@ -267,6 +269,7 @@ def agent_provenance(path: str | Path, meta: dict[str, Any] | None = None) -> di
         "files": {f: d.get("sha256") for f, d in (meta.get("files") or {}).items()},
         "env_source": trained, "env_source_now": now, "env_source_matches": trained == now,
         "trained_at_commit": (meta.get("env_source") or {}).get("git_commit"),
+        "learn_wall_s": (meta.get("wall_time_s") or {}).get("learn"), "cpu_hours": meta.get("cpu_hours"),
     }
 
 
@@ -278,6 +281,7 @@ def _plain_provenance(zip_path: Path, vecnorm: Path | None) -> dict[str, Any]:
         "timesteps": info["timesteps"], "versions": None, "plain": True,
         "files": {MODEL_FILE: _cached_sha256(zip_path), VECNORM_FILE: _cached_sha256(vecnorm) if vecnorm else None},
         "env_source": None, "env_source_now": None, "env_source_matches": None, "trained_at_commit": None,
+        "learn_wall_s": None, "cpu_hours": None,
     }
 
 

@@ -222,3 +222,17 @@ def test_results_on_another_robot_get_their_own_tables_and_are_never_ranked_with
     assert "- robot: `g1`" in g1 and "| `mcb` |" in g1 and "| `pd_hold` |" not in g1
     default = md.split("## Protocol `quick`\n")[1].split("## Protocol")[0]
     assert "- robot: `toro_like`" in default and "mcb_g1_quick.json" not in default
+
+
+def test_learned_agents_show_their_training_cost(results):
+    """The agent provenance's learning wall time and CPU time (metadata wall_time_s.learn,
+    cpu_hours) appear per seed in the training-seeds table and in the provenance cell."""
+    for s, (wall, cpu) in enumerate([(600.0, 0.31), (1260.0, 0.6), (None, None)]):
+        def add(d, wall=wall, cpu=cpu):
+            d["agent"].update(learn_wall_s=wall, cpu_hours=cpu)
+        edit_json(results / f"sb3_ppo_Push-v0_s{s}_quick.json", add)
+    md = render_markdown(collect(results))
+    quick = md.split("## Protocol `quick`\n")[1].split("## Protocol")[0]
+    row = next(line for line in quick.splitlines() if line.startswith("| `ppo_Push-v0 ("))
+    assert row.endswith("| 10 / 21 / – min, 0.31 / 0.60 / – CPU-h |")
+    assert "learned in 10 min, 0.31 CPU-h" in quick and "training time not recorded" in quick

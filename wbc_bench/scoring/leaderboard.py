@@ -315,7 +315,7 @@ def training_seed_rows(rs: list[dict[str, Any]]) -> list[dict[str, Any]]:
         agg = aggregate_training_seeds(members[0]["protocol"], [(m["agent"]["seed"], m["episodes"]) for m in members])
         ov = json.loads(k[5])
         label = f"{k[0]} ({k[4]} steps" + "".join(f", {a}={b}" for a, b in sorted(ov.items())) + ")"
-        out.append({"label": label, **agg})
+        out.append({"label": label, **agg, "agents": [m["agent"] for m in members]})
     out.sort(key=lambda a: (-(a["iqm"] or 0.0), a["label"]))
     return out
 
@@ -331,10 +331,11 @@ def _training_seeds_table(rs: list[dict[str, Any]]) -> _Table | None:
     if not rows_:
         return None
     rows = [[_Code(a["label"]), ", ".join(str(s) for s in a["training_seeds"]), _f(a["iqm"], ".3f"), _ci(a["ci95"]),
-             _f(a["mean"], ".3f"), " / ".join(_f(v, ".3f") for v in a["per_seed_iqm"]), str(a["n_episodes"])]
+             _f(a["mean"], ".3f"), " / ".join(_f(v, ".3f") for v in a["per_seed_iqm"]), str(a["n_episodes"]),
+             _seeds_training_cost(a["agents"])]
             for a in rows_]
-    return _Table("training_seeds", ["agent", "training seeds", "IQM", "95 % CI", "mean", "IQM per seed", "episodes"],
-                  rows, [a["label"] for a in rows_])
+    return _Table("training_seeds", ["agent", "training seeds", "IQM", "95 % CI", "mean", "IQM per seed", "episodes",
+                                     "training per seed"], rows, [a["label"] for a in rows_])
 
 
 def _category_order(rs: list[dict[str, Any]], c: str) -> list[dict[str, Any]]:
@@ -370,8 +371,28 @@ def _agent_cell(r: dict[str, Any]) -> str:
         return "–"
     model = str((ag.get("files") or {}).get("model.zip") or "–")[:10]
     same = {True: "yes", False: "**no**"}.get(ag.get("env_source_matches"), "–")
-    return (f"{ag.get('algo', '?')}, {ag.get('timesteps', '?')} steps, model.zip {model}; "
+    return (f"{ag.get('algo', '?')}, {ag.get('timesteps', '?')} steps, {_training_cost(ag)}, model.zip {model}; "
             f"trained on these sim sources: {same}")
+
+
+def _seeds_training_cost(agents: list[dict[str, Any]]) -> str:
+    """``18 / 17 / 21 min, 0.61 / 0.58 / 0.70 CPU-h``: each training seed's learning wall time
+    and CPU time (``–`` where a seed's provenance does not record it)."""
+    walls = [ag.get("learn_wall_s") for ag in agents]
+    cpus = [ag.get("cpu_hours") for ag in agents]
+    if all(w is None for w in walls) and all(c is None for c in cpus):
+        return "not recorded"
+    return (" / ".join(_f(None if w is None else w / 60.0, ".0f") for w in walls) + " min, "
+            + " / ".join(_f(c, ".2f") for c in cpus) + " CPU-h")
+
+
+def _training_cost(ag: dict[str, Any]) -> str:
+    """``learned in 18 min, 0.61 CPU-h`` from an agent's provenance (``–`` for what it does
+    not record; results evaluated before the provenance carried it record neither)."""
+    wall, cpu = ag.get("learn_wall_s"), ag.get("cpu_hours")
+    if wall is None and cpu is None:
+        return "training time not recorded"
+    return f"learned in {_f(None if wall is None else wall / 60.0, '.0f')} min, {_f(cpu, '.2f')} CPU-h"
 
 
 def _provenance_table(rs: list[dict[str, Any]]) -> _Table:
