@@ -3,6 +3,7 @@ PIs, the files' layout and markings, and rate-independent posturography PIs."""
 
 import csv
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -273,3 +274,23 @@ def test_cop_mean_velocity_skips_the_time_without_support():
     p = np.array([[0.0, 0.0], [0.01, 0.0], [np.nan, np.nan], [0.5, 0.5], [0.5, 0.51]])
     assert pis.cop_mean_velocity(t, p) == pytest.approx(0.02 / 0.2)
     assert math.isnan(pis.cop_mean_velocity(t[:1], p[:1]))
+
+
+def test_a_zoo_robots_results_export_that_robot(tmp_path):
+    """A results file of another robot (env override robot=g1) exports that robot's name,
+    mass and height in the subject file and every run's info."""
+    pytest.importorskip("cmeel")
+    from wbc_bench.robots import get_robot
+    from wbc_bench.scoring.eurobench import export_eurobench
+
+    src = Path(__file__).resolve().parents[1] / "leaderboard" / "results" / "mcb_quick_g1.json"
+    if not src.is_file():
+        pytest.skip("no committed G1 results")
+    g1 = get_robot("g1")
+    runs = export_eurobench(src, tmp_path / "eb")
+    assert runs
+    subject = next((tmp_path / "eb").glob("subject_*_info.yaml")).read_text()
+    assert "robot: 'g1'" in subject and f"mass: {g1.mass}" in subject
+    for run in runs[:3]:
+        info = _info(run)
+        assert info["robot"] == {"name": "g1", "mass_kg": pytest.approx(g1.mass), "height_m": pytest.approx(g1.height)}
