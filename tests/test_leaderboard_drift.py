@@ -1,5 +1,6 @@
 """The committed leaderboard is current: the quick protocol re-run for mcb, pd_hold and the
-shipped PPO agent (seed 0, from its committed checkpoint) gives the committed per-episode PIs, and the pages regenerated from leaderboard/results/ are the
+shipped PPO agent (seed 0, from its committed checkpoint), and for MCB on the zoo robot G1,
+gives the committed per-episode PIs, and the pages regenerated from leaderboard/results/ are the
 committed pages byte for byte (wbc_bench/scoring/drift.py).
 
 The two drift tests fail when the sources changed the PIs or the page rendering since the
@@ -37,9 +38,12 @@ def _report(lines: list[str], n: int = 40) -> str:
     return "\n".join(lines[:n]) + more
 
 
-@pytest.mark.parametrize("policy", ["mcb", "pd_hold", "sb3_ppo_Push-v0_s0"])
-def test_quick_rerun_matches_committed_results(policy, tmp_path):
-    committed = RESULTS / f"{policy}_quick.json"
+@pytest.mark.parametrize("name", ["mcb_quick", "pd_hold_quick", "sb3_ppo_Push-v0_s0_quick", "mcb_quick_g1"])
+def test_quick_rerun_matches_committed_results(name, tmp_path):
+    """(mcb_quick_g1: a zoo robot's table, env override robot=g1; needs the robots extra.)"""
+    committed = RESULTS / f"{name}.json"
+    if name.endswith("_g1"):
+        pytest.importorskip("cmeel")
     data = json.loads(committed.read_text())
     machine = data["provenance"].get("machine")
     if machine and machine != platform.machine():
