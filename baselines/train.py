@@ -369,7 +369,10 @@ def train(algo: str, env_id: str, *, timesteps: int | None = None, seed: int = 0
     steps0 = int(model.num_timesteps)
     if state is not None and steps0 >= total:
         venv.close()
-        raise ValueError(f"--resume: the run has {steps0} steps already, >= --timesteps {total}")
+        done = json.loads((run / META_FILE).read_text()) if (run / META_FILE).is_file() else {}
+        if done.get("timesteps") == steps0 and (run / MODEL_FILE).is_file():
+            return run  # finished at this budget: nothing to do (resuming is idempotent)
+        raise ValueError(f"--resume: the run's checkpoint has {steps0} steps already, >= --timesteps {total}")
     if cfg.residual is not None:
         from wbc_bench.baselines.residual import resolved_mcb_kwargs
 

@@ -11,8 +11,9 @@
 #      ($ZOO, default talos g1 alexander; --env robot=NAME: a table per robot; needs the
 #      [robots] extra);
 #   4. write leaderboard/LEADERBOARD.md and index.html.
-# Usage: bash scripts/regenerate_leaderboard.sh [--retrain] [--train-only] [--quick-only]
-# (--train-only: step 1 alone)
+# Usage: bash scripts/regenerate_leaderboard.sh [--retrain [--resume]] [--train-only] [--quick-only]
+# (--train-only: step 1 alone; --resume: a run of out/train/ with a checkpoint continues from it,
+# wbc-bench train --resume, instead of starting anew: long budgets over several sittings)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 WB=.venv/bin/wbc-bench
@@ -20,18 +21,24 @@ AGENTS="ppo:wbc_bench/Push-v0 sac:wbc_bench/Push-v0 residual_ppo:wbc_bench/Push-
 SEEDS=${SEEDS:-"0 1 2"}
 ZOO=${ZOO:-"talos g1 alexander"}
 JOBS=${JOBS:-2}
-train_one() {  # ALGO ENV SEED: train one run and ship it
-  local algo=$1 env=$2 seed=$3 name="${1}_${2#wbc_bench/}_s$3"
-  rm -rf "out/train/$name"
+train_one() {  # ALGO ENV SEED: train one run (or, with --resume, continue it) and ship it
+  local algo=$1 env=$2 seed=$3 name="${1}_${2#wbc_bench/}_s$3" res=""
+  if [[ -n "$RESUME" && -f "out/train/$name/checkpoints/resume.json" ]]; then
+    res="--resume"
+  else
+    rm -rf "out/train/$name"
+  fi
   mkdir -p out/train
-  OMP_NUM_THREADS=1 $WB train --algo "$algo" --env "$env" --seed "$seed" --no-progress --no-tensorboard \
-      > "out/train/$name.log" 2>&1 || { echo "training $name failed: out/train/$name.log" >&2; return 1; }
+  OMP_NUM_THREADS=1 $WB train --algo "$algo" --env "$env" --seed "$seed" --out "out/train/$name" --no-progress \
+      --no-tensorboard $res >> "out/train/$name.log" 2>&1 || { echo "training $name failed: out/train/$name.log" >&2; return 1; }
   mkdir -p "baselines/checkpoints/$name"
   for f in model.zip vecnormalize.pkl metadata.json evaluations.json; do cp "out/train/$name/$f" "baselines/checkpoints/$name/$f"; done
   echo "trained $name"
 }
+RESUME=""
+[[ " $* " == *" --resume "* ]] && RESUME=1
 export -f train_one
-export WB
+export WB RESUME
 if [[ " $* " == *" --retrain "* ]]; then
   for seed in $SEEDS; do for spec in $AGENTS; do echo "${spec%%:*} ${spec#*:} $seed"; done; done |
     xargs -P "$JOBS" -L 1 bash -c 'train_one "$@"' _

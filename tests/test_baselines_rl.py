@@ -653,6 +653,8 @@ def test_a_run_resumes_from_its_checkpoint_to_a_larger_budget(tmp_path, algo):
     with pytest.raises(ValueError, match="another config"):
         train(algo, "wbc_bench/Stand-v0", timesteps=1024, config=_write(tmp_path, text.replace("2.0", "3.0"), "b.yaml"),
               out=run, resume=True, progress=False, tensorboard=False)
-    with pytest.raises(ValueError, match="has 512 steps already"):
-        train(algo, "wbc_bench/Stand-v0", timesteps=512, config=cfg, out=run, resume=True, progress=False,
-              tensorboard=False)
+    # resuming a finished run at its budget does nothing
+    before = (run / "metadata.json").read_text()
+    assert train(algo, "wbc_bench/Stand-v0", timesteps=512, config=cfg, out=run, resume=True, progress=False,
+                 tensorboard=False) == run
+    assert (run / "metadata.json").read_text() == before
