@@ -205,11 +205,34 @@ RESUME_FILE = "resume.json"
 
 
 def _cpu_seconds() -> float:
-    """User + system CPU time of this process and its finished (reaped) children, s."""
+    """User + system CPU time of this process, s."""
     import resource
 
-    a, b = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
-    return a.ru_utime + a.ru_stime + b.ru_utime + b.ru_stime
+    a = resource.getrusage(resource.RUSAGE_SELF)
+    return a.ru_utime + a.ru_stime
+
+
+def _env_workers_cpu_seconds(venv: Any) -> float | None:
+    """User + system CPU time of a SubprocVecEnv's worker processes so far, s (read from
+    /proc while they run: SB3 starts them from a forkserver, so they are not this process'
+    children and ``RUSAGE_CHILDREN`` never sees them); 0 for in-process envs, None where
+    /proc cannot be read."""
+    inner = venv
+    while hasattr(inner, "venv"):  # VecNormalize and other wrappers
+        inner = inner.venv
+    procs = getattr(inner, "processes", None)
+    if not procs:
+        return 0.0
+    tck = os.sysconf("SC_CLK_TCK")
+    total = 0.0
+    for p in procs:
+        try:
+            stat = Path(f"/proc/{p.pid}/stat").read_text()
+        except OSError:
+            return None
+        rest = stat[stat.rfind(")") + 2:].split()  # fields 3...: utime and stime are fields 14, 15
+        total += (int(rest[11]) + int(rest[12])) / tck
+    return total
 
 
 def _resume_state(ckpt_dir: Path, cfg: TrainConfig, seed: int, env_src: dict[str, Any]) -> dict[str, Any]:
@@ -399,15 +422,18 @@ def train(algo: str, env_id: str, *, timesteps: int | None = None, seed: int = 0
     if max_minutes is not None:
         wall_cb = _wall_clock_callback(60.0 * float(max_minutes))
         cbs.append(wall_cb)
-    t_learn, cpu0 = time.perf_counter(), _cpu_seconds()
+    t_learn, cpu0, wcpu0 = time.perf_counter(), _cpu_seconds(), _env_workers_cpu_seconds(venv)
+    wcpu1 = None
     try:
         model.learn(total_timesteps=total - steps0, callback=CallbackList(cbs), progress_bar=progress,
                     tb_log_name="run", reset_num_timesteps=state is None)
+        wcpu1 = _env_workers_cpu_seconds(venv)
     finally:
         learn_s = time.perf_counter() - t_learn
         venv.close()
+    cpu_s = None if wcpu0 is None or wcpu1 is None else _cpu_seconds() - cpu0 + (wcpu1 - wcpu0)
     segments.append({**seg, "end_timesteps": int(model.num_timesteps), "learn_s": learn_s,
-                     "cpu_s": _cpu_seconds() - cpu0,  # the training envs' processes included (closed: reaped)
+                     "cpu_s": cpu_s,  # this process and the training envs' worker processes
                      "eval_callback_s": float(sum(h["wall_s"] for h in eval_cb.history
                                                   if h["timesteps"] > steps0))})
     if ckpt_cb is not None:  # the end of this segment: a later --resume with a larger budget starts here

@@ -658,3 +658,31 @@ def test_a_run_resumes_from_its_checkpoint_to_a_larger_budget(tmp_path, algo):
     assert train(algo, "wbc_bench/Stand-v0", timesteps=512, config=cfg, out=run, resume=True, progress=False,
                  tensorboard=False) == run
     assert (run / "metadata.json").read_text() == before
+
+
+def test_the_cpu_time_of_subprocess_envs_is_counted():
+    """SB3 starts SubprocVecEnv workers from a forkserver (not this process' children):
+    their CPU time is read from /proc while they run."""
+    import sys
+
+    from stable_baselines3.common.vec_env import SubprocVecEnv
+
+    from wbc_bench.baselines.train import _env_workers_cpu_seconds
+
+    if not sys.platform.startswith("linux"):
+        pytest.skip("/proc")
+    def make():
+        import wbc_bench  # noqa: F401  (registers the envs in the worker)
+
+        return gym.make("wbc_bench/Stand-v0", control="pd", episode_seconds=1.0)
+
+    venv = SubprocVecEnv([make] * 2)
+    try:
+        c0 = _env_workers_cpu_seconds(venv)
+        venv.reset()
+        for _ in range(100):
+            venv.step(np.zeros((2, 25), np.float32))
+        c1 = _env_workers_cpu_seconds(venv)
+    finally:
+        venv.close()
+    assert c1 - c0 > 0.05  # 2 x 100 steps of 20 ms simulated (~2000 physics steps each)
