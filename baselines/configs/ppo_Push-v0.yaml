@@ -14,7 +14,8 @@ env_kwargs:
   direction: null       # push direction uniform in [0, 360) deg per episode (env RNG); 25 N s, 0.1 s, at t = 1 s
 n_envs: 4                # parallel envs (SubprocVecEnv), env i seeded seed + i
 vec_env: subproc
-n_timesteps: 1048576     # default budget in agent steps (512 updates, = 5.8 h simulated; ~70 min on 2 cores); --timesteps overrides
+n_timesteps: 262144      # default budget in agent steps (128 updates, = 5243 s simulated; ~18 min on 2 cores); --timesteps overrides
+                         # (1048576 steps, seed 0: push ladder kept, standard protocol IQM 0.130 vs 0.460: it specialises)
 normalize:               # VecNormalize, saved as vecnormalize.pkl next to the model
   norm_obs: true         # running mean/std of each observation entry
   norm_reward: true      # rewards are per step x dt (<= 0.06 per step): normalize their scale

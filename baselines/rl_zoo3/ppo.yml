@@ -4,7 +4,7 @@
 #       --conf-file baselines/rl_zoo3/ppo.yml --vec-env subproc --seed 0
 wbc_bench/Push-v0:
   n_envs: 4
-  n_timesteps: 1048576
+  n_timesteps: 262144
   policy: MlpPolicy
   env_kwargs:
     control: pd
