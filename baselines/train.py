@@ -235,6 +235,12 @@ def _env_workers_cpu_seconds(venv: Any) -> float | None:
     return total
 
 
+def _training_setup(config: dict[str, Any]) -> dict[str, Any]:
+    """A config without what may change between the segments of one run: its budget
+    (``n_timesteps``; ``--timesteps`` overrides it anyway) and its ``description``."""
+    return {k: v for k, v in config.items() if k not in ("n_timesteps", "description", "source")}
+
+
 def _resume_state(ckpt_dir: Path, cfg: TrainConfig, seed: int, env_src: dict[str, Any]) -> dict[str, Any]:
     """The latest checkpoint of a run to resume (its ``resume.json``), checked against this
     call's config, seed and simulation sources."""
@@ -242,8 +248,9 @@ def _resume_state(ckpt_dir: Path, cfg: TrainConfig, seed: int, env_src: dict[str
     if not p.is_file():
         raise FileNotFoundError(f"--resume: no {p} (a run with periodic checkpoints, checkpoint_freq > 0, writes it)")
     st = json.loads(p.read_text())
-    if st["config"] != json_ready(cfg.to_dict()):
-        raise ValueError(f"--resume: {p} was written with another config than {cfg.source}")
+    if _training_setup(st["config"]) != _training_setup(json_ready(cfg.to_dict())):
+        raise ValueError(f"--resume: {p} was written with another config than {cfg.source} (other than in "
+                         f"its budget n_timesteps or description)")
     if st["seed"] != seed:
         raise ValueError(f"--resume: the run's seed is {st['seed']}, not {seed}")
     if st["env_source"] != env_src["sha256"]:

@@ -650,6 +650,10 @@ def test_a_run_resumes_from_its_checkpoint_to_a_larger_budget(tmp_path, algo):
     pol = make_policy(f"sb3:{run}", env, trust=True)
     obs, _ = env.reset(seed=0)
     assert np.all(np.isfinite(pol(obs)))
+    # a larger budget in the config itself is the same training setup
+    more = _write(tmp_path, text.replace("n_timesteps: ", "n_timesteps: 9"), "more.yaml")
+    assert train(algo, "wbc_bench/Stand-v0", timesteps=512, config=more, out=run, resume=True, progress=False,
+                 tensorboard=False) == run
     with pytest.raises(ValueError, match="another config"):
         train(algo, "wbc_bench/Stand-v0", timesteps=1024, config=_write(tmp_path, text.replace("2.0", "3.0"), "b.yaml"),
               out=run, resume=True, progress=False, tensorboard=False)
