@@ -32,9 +32,11 @@ Long runs (millions of steps on a small machine) go in segments: ``--resume`` co
 the run in ``--out`` from its latest periodic checkpoint (``checkpoints/``: the model,
 the VecNormalize statistics, SAC's replay buffer, and ``resume.json`` with the config, the
 seed and the simulation-source digest it was trained on) up to ``--timesteps`` in total.
-A resumed run refuses other sources or another config, records each segment (steps,
-wall time, hardware) in the metadata, and is not bit-identical to an uninterrupted one
-(the training envs restart their episodes, seeded ``seed + steps done``).
+A resumed run refuses other sources, another seed or another training setup (the config
+but for its budget and description), records each segment (steps, wall time, CPU time,
+hardware) in the metadata, and is not bit-identical to an uninterrupted one (the training
+envs restart their episodes, seeded ``seed + steps done``). Resuming a run that finished at
+the budget returns it unchanged.
 """
 
 from __future__ import annotations
@@ -370,6 +372,13 @@ def train(algo: str, env_id: str, *, timesteps: int | None = None, seed: int = 0
     set_random_seed(seed)
     obs_keys, facts = _obs_keys(cfg)
     env_src = env_source_digest(cfg.env, residual=cfg.residual is not None)
+    ckpt_dir = run / "checkpoints"
+    state = _resume_state(ckpt_dir, cfg, seed, env_src) if resume else None  # (refusals before any env starts)
+    if state is not None and int(state["timesteps"]) >= total:
+        done = json.loads((run / META_FILE).read_text()) if (run / META_FILE).is_file() else {}
+        if done.get("timesteps") == int(state["timesteps"]) and (run / MODEL_FILE).is_file():
+            return run  # finished at this budget: nothing to do (resuming is idempotent)
+        raise ValueError(f"--resume: the run's checkpoint has {state['timesteps']} steps already, >= --timesteps {total}")
     fns = [functools.partial(make_env, cfg, i, seed) for i in range(cfg.n_envs)]
     if cfg.n_envs == 1 or cfg.vec_env == "dummy":
         venv = DummyVecEnv(fns)
@@ -381,8 +390,6 @@ def train(algo: str, env_id: str, *, timesteps: int | None = None, seed: int = 0
     if tensorboard and importlib.util.find_spec("tensorboard") is not None:
         tb = str(run / "tb")
     cls = {"ppo": PPO, "sac": SAC}[cfg.algo]
-    ckpt_dir = run / "checkpoints"
-    state = _resume_state(ckpt_dir, cfg, seed, env_src) if resume else None
     segments: list[dict[str, Any]] = [] if state is None else list(state["segments"])
     if state is None:
         venv = VecNormalize(venv, **norm)
@@ -397,12 +404,6 @@ def train(algo: str, env_id: str, *, timesteps: int | None = None, seed: int = 0
             model.load_replay_buffer(ckpt_dir / state["replay_buffer"])
         model.set_random_seed(seed + int(state["timesteps"]))
     steps0 = int(model.num_timesteps)
-    if state is not None and steps0 >= total:
-        venv.close()
-        done = json.loads((run / META_FILE).read_text()) if (run / META_FILE).is_file() else {}
-        if done.get("timesteps") == steps0 and (run / MODEL_FILE).is_file():
-            return run  # finished at this budget: nothing to do (resuming is idempotent)
-        raise ValueError(f"--resume: the run's checkpoint has {steps0} steps already, >= --timesteps {total}")
     if cfg.residual is not None:
         from wbc_bench.baselines.residual import resolved_mcb_kwargs
 
