@@ -382,17 +382,21 @@ def _seeds_training_cost(agents: list[dict[str, Any]]) -> str:
     cpus = [ag.get("cpu_hours") for ag in agents]
     if all(w is None for w in walls) and all(c is None for c in cpus):
         return "not recorded"
-    return (" / ".join(_f(None if w is None else w / 60.0, ".0f") for w in walls) + " min, "
+    return (" / ".join(_minutes(w) for w in walls) + " min, "
             + " / ".join(_f(c, ".2f") for c in cpus) + " CPU-h")
+
+
+def _minutes(seconds: float | None) -> str:
+    return _f(None if seconds is None else seconds / 60.0, ".0f")
 
 
 def _training_cost(ag: dict[str, Any]) -> str:
     """``learned in 18 min, 0.61 CPU-h`` from an agent's provenance (``–`` for what it does
-    not record; results evaluated before the provenance carried it record neither)."""
+    not record)."""
     wall, cpu = ag.get("learn_wall_s"), ag.get("cpu_hours")
     if wall is None and cpu is None:
         return "training time not recorded"
-    return f"learned in {_f(None if wall is None else wall / 60.0, '.0f')} min, {_f(cpu, '.2f')} CPU-h"
+    return f"learned in {_minutes(wall)} min, {_f(cpu, '.2f')} CPU-h"
 
 
 def _provenance_table(rs: list[dict[str, Any]]) -> _Table:
@@ -466,7 +470,7 @@ def render_markdown(results: list[dict[str, Any]], source: str = "leaderboard/re
         L += [f"## {_group_title(proto)}", "", f"{proto.get('description', '')}", ""]
         L += [f"- {b}" for b in _protocol_bullets(proto, shipped, rs)]
         L += ["", "Caveats:", ""]
-        L += [f"- {c}" for c in _caveats(proto.get("robot", DEFAULT_ROBOT))]
+        L += [f"- {c}" for c in _caveats(proto["robot"])]
         L += ["", "### Overall", ""]
         L += _md_table(_overall_table(rs))
         ts = _training_seeds_table(rs)

@@ -629,6 +629,8 @@ class RobotModel:
         return ex
 
     def _frames_arrays(self, fids: Sequence[int]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Per Pinocchio frame of ``fids``: its parent joint, its placement in that joint
+        (homogeneous, 4 x 4) and its id, as the arrays of :func:`_frame_placements`."""
         fr = self.pin_model.frames
         return (np.array([fr[f].parentJoint for f in fids], dtype=np.int64),
                 np.array([fr[f].placement.homogeneous for f in fids]).reshape(len(fids), 4, 4),
