@@ -26,7 +26,7 @@ train_one() {  # ALGO ENV SEED: train one run (or, with --resume, continue it) a
   if [[ -n "$RESUME" && -f "out/train/$name/checkpoints/resume.json" ]]; then
     res="--resume"
   else
-    rm -rf "out/train/$name"
+    rm -rf "out/train/$name" "out/train/$name.log"  # a fresh run: its log starts anew too
   fi
   mkdir -p out/train
   OMP_NUM_THREADS=1 $WB train --algo "$algo" --env "$env" --seed "$seed" --out "out/train/$name" --no-progress \
