@@ -37,6 +37,11 @@ default TORO-like robot, another ``robot`` has its own joint counts)
                                    (3,) in the world frame
     ======================  =====  ==============================================
 
+The observation space's bounds are the sensors' full-scale ranges, where a reading
+saturates (:data:`SENSOR_FULL_SCALE`): joint angles +-2 pi, joint torques +-tau_max, the
+quaternions +-1, gyro +-2000 deg/s, accelerometer +-16 g, F/T force +-5 m g and torque
++-0.5 m g N m; joint velocities and the privileged positions and velocities are unbounded.
+
 Action (``Box(-1, 1, (n,))``, the robot's torque joints in order, ``env.robot.joints``; TORO-like:
 :data:`wbc_bench.robots.toro_like.JOINTS`, n = 25)
     ``torque``: tau = a * tau_max. ``pd``: joint targets q_nom + a * s tracked by a
@@ -119,6 +124,24 @@ SENSOR_NOISE_STD: dict[str, float] = {
     "imu_acc": 0.03,  # m/s^2
     "left_foot_ft": 1.0,  # N (torque components: 0.1 x this, Nm)
     "right_foot_ft": 1.0,
+}
+
+
+#: Full-scale ranges of the simulated sensors: a reading saturates there (MuJoCo's sensor
+#: ``cutoff``, set by the env), and they are the observation space's bounds. The encoders
+#: read +-2 pi (every joint's range lies within +-pi; MuJoCo's soft joint limits let a
+#: falling robot's wrist overshoot its 3 rad limit by 0.4 rad); a
+#: MEMS-class IMU saturates at +-2000 deg/s and +-16 g; the ankle F/T sensors are sized for
+#: the robot: force +-5 m g per axis, torque +-5 m g x 0.1 m. The measured joint torques are
+#: bounded by the motors' limits (+-tau_max, the actuators' force range). Joint velocities
+#: have no physical bound in the model and keep +-inf (as do privileged positions and
+#: velocities).
+SENSOR_FULL_SCALE: dict[str, float] = {
+    "joint_pos": 2.0 * math.pi,  # rad
+    "imu_gyro": math.radians(2000.0),  # rad/s
+    "imu_acc": 16.0 * 9.80665,  # m/s^2
+    "ft_force_body_weights": 5.0,  # x m g (N)
+    "ft_torque_arm": 0.1,  # m: torque full scale = force full scale x this
 }
 
 
@@ -742,6 +765,7 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
         self._act_dadr = m.jnt_dofadr[jnt_ids]
         self.q_nominal = self.robot_spec.nominal_joint_vector()
         self._configure_actuators()
+        self._obs_bounds = self._configure_sensors()
 
         # sensors -> observation slices
         def sl(names):
@@ -774,16 +798,17 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
         #: the observation arrays' dtype (``obs_dtype``); None: float64, returned as computed
         self._obs_cast = np.dtype(np.float32) if cfg.obs_dtype == "float32" else None
         odt = np.float32 if self._obs_cast is not None else np.float64
-        obs_spaces = {
-            k: spaces.Box(-np.inf, np.inf, (self._obs_slices[k].stop - self._obs_slices[k].start,), odt)
-            for k in self._sensor_obs_keys
-        }
+        # bounds in the observations' dtype (rounding is monotonic: a reading within its
+        # float64 bound stays within the float32 one)
+        obs_spaces = {k: spaces.Box(-self._obs_bounds[k].astype(odt), self._obs_bounds[k].astype(odt),
+                                    self._obs_bounds[k].shape, odt) for k in self._sensor_obs_keys}
         obs_spaces.update({k: spaces.Box(sp.low.astype(odt), sp.high.astype(odt), sp.shape, odt)
                            for k, sp in extra.items()})
         self._obs_sizes = {k: sp.shape[0] for k, sp in obs_spaces.items()}
         if cfg.flat_obs:
-            n_obs = sum(s.shape[0] for s in obs_spaces.values())
-            self.observation_space = spaces.Box(-np.inf, np.inf, (n_obs,), odt)
+            low = np.concatenate([obs_spaces[k].low for k in self.obs_keys])
+            high = np.concatenate([obs_spaces[k].high for k in self.obs_keys])
+            self.observation_space = spaces.Box(low, high, low.shape, odt)
         else:
             self.observation_space = spaces.Dict(obs_spaces)
         # float32 as RL libraries expect; any real dtype is accepted and applied in float64
@@ -929,6 +954,33 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
         m.actuator_forcerange[ids, 0] = -self.tau_max
         m.actuator_forcerange[ids, 1] = self.tau_max
 
+    def _configure_sensors(self) -> dict[str, np.ndarray]:
+        """Set the sensors' full-scale ranges (:data:`SENSOR_FULL_SCALE`, MuJoCo ``cutoff``)
+        and return each observation key's bound b (the space is [-b, b])."""
+        m, fs = self.model, SENSOR_FULL_SCALE
+        weight = float(np.sum(m.body_subtreemass[m.body(self.robot_spec.base_body).id])) * 9.80665
+        f_fs = fs["ft_force_body_weights"] * weight
+        cutoffs = {"jpos_": fs["joint_pos"], "imu_gyro": fs["imu_gyro"], "imu_acc": fs["imu_acc"]}
+        for side in ("left", "right"):
+            cutoffs[f"{side}_ft_force"] = f_fs
+            cutoffs[f"{side}_ft_torque"] = f_fs * fs["ft_torque_arm"]
+        for i in range(m.nsensor):
+            name = m.sensor(i).name
+            for prefix, c in cutoffs.items():
+                if name == prefix or (prefix.endswith("_") and name.startswith(prefix)):
+                    m.sensor_cutoff[i] = c
+        n_j = len(self.robot.joints) + len(self.robot.passive)
+        ft = np.r_[np.full(3, f_fs), np.full(3, f_fs * fs["ft_torque_arm"])]
+        inf = np.inf
+        return {
+            "joint_pos": np.full(n_j, fs["joint_pos"]), "joint_vel": np.full(n_j, inf),
+            "joint_torque": np.asarray(self.tau_max, float).copy(), "imu_quat": np.ones(4),
+            "imu_gyro": np.full(3, fs["imu_gyro"]), "imu_acc": np.full(3, fs["imu_acc"]),
+            "left_foot_ft": ft, "right_foot_ft": ft.copy(),
+            "base_pos": np.full(3, inf), "base_quat": np.ones(4), "base_linvel": np.full(3, inf),
+            "base_angvel": np.full(3, inf),
+        }
+
     def _build_noise_std(self) -> dict[str, np.ndarray] | None:
         if self._sensor_noise <= 0:
             return None
@@ -972,7 +1024,10 @@ class MultiContactBalanceEnv(gym.Env, EzPickle):
                     mujoco.mju_mulQuat(qn, obs[k], np.r_[1.0, 0.5 * dq])
                     obs[k] = qn / np.linalg.norm(qn)
                 else:
-                    obs[k] += rng.normal(0.0, 1.0, s.shape[0]) * s
+                    o = obs[k]
+                    o += rng.normal(0.0, 1.0, s.shape[0]) * s
+                    b = self._obs_bounds[k]
+                    np.clip(o, -b, b, out=o)  # a noisy reading saturates at the full scale as well
         if len(self.obs_keys) != len(self._sensor_obs_keys):
             obs.update(self._extra_obs())
         if self.cfg.flat_obs:

@@ -335,3 +335,44 @@ def test_reward_control_and_action_rate_terms():
     assert info_ref["reward_action_rate"] == 0.0 and info_ref["com_pos"].tolist() == info["com_pos"].tolist()
     with pytest.raises(ValueError, match="action_rate_cost_weight=-1.0 must be finite and >= 0"):
         gym.make("wbc_bench/Stand-v0", action_rate_cost_weight=-1.0)
+
+
+def test_observation_bounds_are_the_sensors_full_scale():
+    """Finite bounds where a sensor has a range: encoders +-2 pi, joint torques +-tau_max
+    (the motors' limits), quaternions +-1, gyro/accelerometer/F-T at their full scale
+    (MuJoCo's sensor cutoff); joint velocities unbounded. The flat space is the keys' concatenation."""
+    from wbc_bench.envs.base import SENSOR_FULL_SCALE as FS
+
+    env = gym.make("wbc_bench/Stand-v0").unwrapped
+    sp = env.observation_space
+    mg = float(env.model.body_subtreemass[env.model.body(env.robot_spec.base_body).id]) * 9.80665
+    assert np.all(sp["joint_pos"].high == 2 * np.pi) and np.all(sp["joint_vel"].high == np.inf)
+    np.testing.assert_array_equal(sp["joint_torque"].high, env.tau_max)
+    assert np.all(sp["imu_quat"].high == 1.0) and np.all(sp["imu_gyro"].high == FS["imu_gyro"])
+    assert np.allclose(sp["left_foot_ft"].high, [5 * mg] * 3 + [0.5 * mg] * 3)
+    for k in ("joint_pos", "joint_torque", "imu_gyro", "imu_acc", "left_foot_ft"):
+        np.testing.assert_array_equal(sp[k].low, -sp[k].high)
+    # the cutoffs are the bounds: a reading saturates there
+    m = env.model
+    assert m.sensor_cutoff[m.sensor("imu_acc").id] == FS["imu_acc"]
+    assert np.isclose(m.sensor_cutoff[m.sensor("right_ft_force").id], 5 * mg)
+    flat = gym.make("wbc_bench/Stand-v0", flat_obs=True, obs_dtype="float32").unwrapped.observation_space
+    assert flat.dtype == np.float32
+    np.testing.assert_array_equal(flat.high, np.concatenate([sp[k].high for k in env.obs_keys]).astype(np.float32))
+
+
+@pytest.mark.parametrize("kwargs", [{}, {"sensor_noise": 3.0}, {"flat_obs": True, "obs_dtype": "float32", "sensor_noise": 1.0}])
+def test_observations_stay_in_bounds_through_a_fall(kwargs):
+    """Random torques throw the robot down (impacts, joints against their limits, torques
+    at tau_max plus noise): every observation lies in the observation space."""
+    env = gym.make("wbc_bench/Push-v0", **kwargs)
+    rng = np.random.default_rng(0)
+    obs, _ = env.reset(seed=0)
+    assert env.observation_space.contains(obs)
+    term = trunc = False
+    n = 0
+    while not (term or trunc):
+        obs, _, term, trunc, info = env.step(rng.uniform(-0.8, 0.8, env.action_space.shape))
+        assert env.observation_space.contains(obs), n
+        n += 1
+    assert info["termination_reason"] == "fallen"
