@@ -75,6 +75,11 @@ def world_qp_rows_kernel(A, lb, ub, R, A_out, lb_out, ub_out):  # pragma: no cov
         ub_out[r] = ub[r]
 
 
+def _contact_from_params(cls: type, params: dict[str, Any]) -> "ContactModel":
+    """A contact model from its constructor's parameters (how :class:`ContactModel` unpickles)."""
+    return cls(**params)
+
+
 class ContactModel(ABC):
     """Polyhedral contact model ``A ^iF <= b`` with a fixed number of rows.
 
@@ -178,6 +183,15 @@ class ContactModel(ABC):
 
     def _params(self) -> dict[str, Any]:
         return {}
+
+    def __reduce_ex__(self, protocol: Any) -> Any:
+        """Pickled as its constructor's parameters (:meth:`_params`), rebuilt by the
+        constructor into the same rows: a few floats instead of its arrays, which keeps
+        handing contacts to the helper process (:mod:`wbc_bench.wbc.feasibility.background`)
+        cheap inside a control tick. A subclass without ``_params`` pickles its state."""
+        if type(self)._params is ContactModel._params:
+            return super().__reduce_ex__(protocol)
+        return _contact_from_params, (type(self), self._params())
 
 
 class RectangularContact(ContactModel):
