@@ -369,3 +369,21 @@ def test_toe_off_contact_bounds_only_the_edge_forces():
     assert not c.contains([0.0, 0.0, 9.0, 0.0, 0.0, 0.0])
     with pytest.raises(ValueError):
         ToeOffContact(mu=0.0)
+
+
+def test_contact_models_pickle_as_their_parameters():
+    """A contact model unpickles into the same rows (rebuilt by its constructor) from a
+    few hundred bytes: what MCB-ACT sends to the helper process inside a tick."""
+    import pickle
+
+    from wbc_bench.wbc.contacts import CaronCWC, PointContact, RectangularContact, ToeOffContact
+
+    for m in (RectangularContact(-0.05, 0.12, -0.04, 0.05, 0.5, 5.0), PointContact(2.0), ToeOffContact(0.6, 1.0),
+              CaronCWC(-0.05, 0.12, -0.04, 0.05, 0.5, 5.0)):
+        data = pickle.dumps(m, protocol=pickle.HIGHEST_PROTOCOL)
+        m2 = pickle.loads(data)
+        assert type(m2) is type(m) and len(data) < 300
+        for a, b in zip(m.local_rows(), m2.local_rows()):
+            np.testing.assert_array_equal(a, b)
+            assert not b.flags.writeable
+        assert repr(m2) == repr(m)
