@@ -1,6 +1,6 @@
 # SAC on wbc_bench/Push-v0 in pd mode (50 Hz joint-target offsets). One env (off-policy,
-# one gradient step per env step, ~45 agent steps/s on one core of this machine: the
-# budget takes ~75 min; wbc-bench train --resume continues a run from its latest checkpoint).
+# one gradient step per env step, taken 4 at a time: ~70 agent steps/s on one core of this
+# machine, the budget takes ~50 min; wbc-bench train --resume continues a run from its latest checkpoint).
 algo: sac
 env: wbc_bench/Push-v0
 description: SAC (gSDE), pd mode 50 Hz, pushes of 25 N s from random directions, VecNormalize
@@ -34,8 +34,8 @@ hyperparams:
   batch_size: 128
   tau: 0.005             # target network Polyak factor
   gamma: 0.99
-  train_freq: 1          # one update per env step ...
-  gradient_steps: 1      # ... of one gradient step
+  train_freq: 4          # every 4 env steps ...
+  gradient_steps: 4      # ... 4 gradient steps: one per env step, in 1/4 of SB3's train() calls (1.6x faster here)
   ent_coef: auto         # entropy temperature tuned to target_entropy = -25
 eval:
   freq: 10000

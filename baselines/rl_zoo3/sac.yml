@@ -25,8 +25,8 @@ wbc_bench/Push-v0:
   batch_size: 128
   tau: 0.005
   gamma: 0.99
-  train_freq: 1
-  gradient_steps: 1
+  train_freq: 4
+  gradient_steps: 4
   ent_coef: auto
 wbc_bench/Stand-v0:
   n_envs: 1
