@@ -98,6 +98,16 @@ def realtime_factor(seconds: float, info_level: str = "full") -> float:
     return seconds / (time.perf_counter() - t0)
 
 
+def _drain_helper() -> None:
+    """Wait until the helper process (MCB-ACT's polyhedra, LI-MPC's solves) has finished
+    the work submitted so far: it runs its jobs in order, so a trivial job's return means
+    it is idle. On a 2-core machine a busy helper slows the measured ticks by up to 1.5x."""
+    from wbc_bench.wbc.feasibility import background
+
+    if background.helper_pid() is not None:
+        background.collect(background.submit(len, ()))
+
+
 def variants_vs_mcb(ticks: int, repeats: int) -> dict[str, float]:
     """Median policy-call time of MCB-ACT, MCB+ and MCB-PC vs MCB on Stand-v0 (goals:
     each ratio <= 1.5, issues [G] and [E]), and the time to rebuild the feet's
@@ -116,6 +126,7 @@ def variants_vs_mcb(ticks: int, repeats: int) -> dict[str, float]:
             pol.reset()
             for _ in range(20):
                 obs, *_ = env.step(pol(obs))
+            _drain_helper()  # an earlier controller's helper work must not share the cores with this one's ticks
             dts = []
             for _ in range(ticks):
                 t0 = time.perf_counter()
