@@ -526,8 +526,15 @@ def _ray_backend(tasks: list[dict], policy: str, overrides: dict, traj_dir: str 
 
     A task that raises is an :class:`EvaluationError` (with the remote traceback); a task
     whose Ray worker died (crash, kill, out of memory, node lost) is submitted once more,
-    lost twice it is :class:`WorkerLost`. On any exit the pending tasks are cancelled
-    (``ray.cancel(force=True)``) and a runtime this function started is shut down.
+    lost twice it is :class:`WorkerLost`. At most ``workers`` tasks are submitted at a
+    time (a pool; the runtime may hold more CPUs). On any exit the tasks still running are
+    cancelled (``ray.cancel(force=True)``) and a runtime this function started is shut down.
+
+    Only running, unfinished tasks are cancelled, and none is queued: Ray's core worker
+    aborts the driver (``Check failed: it != submissible_tasks_.end() Tried to complete
+    task that was not pending``, Ray 2.61) when a cancellation races with a task's
+    completion or with a queued task being pushed to a freed worker; submitting the whole
+    protocol at once and cancelling every pending task hit it about once in ten Ctrl-Cs.
     """
     try:
         import ray
@@ -548,12 +555,14 @@ def _ray_backend(tasks: list[dict], policy: str, overrides: dict, traj_dir: str 
                        ("WorkerCrashedError", "OutOfMemoryError", "NodeDiedError", "LocalRayletDiedError")
                        if hasattr(ray.exceptions, n))
     remote = ray.remote(num_cpus=1, max_retries=0)(run_episode_task)
+    queue = list(reversed(tasks))  # popped from the end: submission in protocol order
     pending: dict[Any, dict] = {}
     lost: dict[str, list[str]] = {}
     try:
-        for t in tasks:
-            pending[remote.remote(t, policy, overrides, traj_dir)] = t
-        while pending:
+        while queue or pending:
+            while queue and len(pending) < workers:
+                t = queue.pop()
+                pending[remote.remote(t, policy, overrides, traj_dir)] = t
             done, _ = ray.wait(list(pending), num_returns=1)
             t = pending.pop(done[0])
             try:
@@ -571,15 +580,17 @@ def _ray_backend(tasks: list[dict], policy: str, overrides: dict, traj_dir: str 
                 how.append(f"{type(e).__name__}: {(str(e).strip().splitlines() or [''])[0]}")
                 if len(how) >= 2:
                     raise _worker_lost(t["key"], how) from e
-                pending[remote.remote(t, policy, overrides, traj_dir)] = t
+                queue.append(t)  # submitted again next
                 continue
             yield rec
     finally:
         with _sigint_deferred():
-            for ref in pending:
+            refs = list(pending)
+            running = ray.wait(refs, num_returns=len(refs), timeout=0)[1] if refs else []
+            for ref in running:  # finished ones are left alone (see the docstring)
                 try:
                     ray.cancel(ref, force=True)
-                except Exception:  # noqa: BLE001  (already finished or gone)
+                except Exception:  # noqa: BLE001  (finished or gone meanwhile)
                     pass
             if started:
                 ray.shutdown()
