@@ -98,6 +98,11 @@ def realtime_factor(seconds: float, info_level: str = "full") -> float:
     return seconds / (time.perf_counter() - t0)
 
 
+#: the short names of the ``*_over_mcb`` ratios
+_RATIO_KEYS = {"mcb_act": "act", "mcb_plus": "plus", "mcb_pc": "pc", "hmcb": "hmcb", "lipm_mpc": "lipm_mpc",
+               "li_mpc": "li_mpc"}
+
+
 def _drain_helper() -> None:
     """Wait until the helper process (MCB-ACT's polyhedra, LI-MPC's solves) has finished
     the work submitted so far: it runs its jobs in order, so a trivial job's return means
@@ -108,16 +113,41 @@ def _drain_helper() -> None:
         background.collect(background.submit(len, ()))
 
 
+def _mj_step_window(env: gym.Env, steps: int = 200) -> float:
+    """Median seconds of a raw ``mj_step`` of ``env``'s scene over ``steps`` steps from its
+    ``stand`` keyframe (the reference of :mod:`_reference`, timed where it is needed; the
+    median, as for the ticks, so that a preempted step does not count)."""
+    import mujoco
+
+    m, d = env.unwrapped.model, env.unwrapped.data
+    mujoco.mj_resetDataKeyframe(m, d, m.key("stand").id)
+    dts = np.empty(steps)
+    for k in range(steps):
+        t0 = time.perf_counter()
+        mujoco.mj_step(m, d)
+        dts[k] = time.perf_counter() - t0
+    return float(np.median(dts))
+
+
 def variants_vs_mcb(ticks: int, repeats: int) -> dict[str, float]:
     """Median policy-call time of MCB-ACT, MCB+ and MCB-PC vs MCB on Stand-v0 (goals:
     each ratio <= 1.5, issues [G] and [E]), and the time to rebuild the feet's
-    feasible-wrench polyhedron (uncached), as on a contact change."""
+    feasible-wrench polyhedron (uncached), as on a contact change.
+
+    The controllers run interleaved, ``repeats`` rounds of one window each, with a raw
+    ``mj_step`` window (Stand keyframe) before each round's MCB. The ratios
+    (``*_over_mcb``, ``mcb_over_mj_step``) are the median over the rounds of the ratio
+    within a round (seconds apart: a neighbour's burst that slows a round slows both
+    sides); the absolute times are the best round's (context only)."""
     from wbc_bench.wbc.feasibility import FeasibleWrenchPolyhedron
 
     out = {}
     names = ("mcb", "mcb_act", "mcb_plus", "mcb_pc", "hmcb", LIPM_MPC, LI_MPC)
     best = dict.fromkeys(names, float("inf"))
+    meds: dict[str, list[float]] = {n: [] for n in names}
+    mj: list[float] = []
     tails: dict[str, tuple[float, float]] = {}
+    ref_env = gym.make("wbc_bench/Stand-v0")
     for _ in range(repeats):  # the controllers interleaved, so that a neighbour's burst hits them alike
         for name in names:
             env = gym.make("wbc_bench/Stand-v0", episode_seconds=1e3)
@@ -127,6 +157,8 @@ def variants_vs_mcb(ticks: int, repeats: int) -> dict[str, float]:
             for _ in range(20):
                 obs, *_ = env.step(pol(obs))
             _drain_helper()  # an earlier controller's helper work must not share the cores with this one's ticks
+            if name == "mcb":
+                mj.append(_mj_step_window(ref_env))
             dts = []
             for _ in range(ticks):
                 t0 = time.perf_counter()
@@ -134,6 +166,7 @@ def variants_vs_mcb(ticks: int, repeats: int) -> dict[str, float]:
                 dts.append(time.perf_counter() - t0)
                 obs, *_ = env.step(a)
             med = float(np.median(dts))
+            meds[name].append(med)
             if med < best[name]:  # the tail of the run with the best median (a 1 kHz loop lives by its worst tick)
                 best[name] = med
                 tails[name] = (float(np.percentile(dts, 99)), float(np.max(dts)))
@@ -147,10 +180,14 @@ def variants_vs_mcb(ticks: int, repeats: int) -> dict[str, float]:
         out[f"{key}_call_us"] = 1e6 * best[name]
         out[f"{key}_call_p99_us"] = 1e6 * tails[name][0]
         out[f"{key}_call_max_us"] = 1e6 * tails[name][1]
-    for name, key in (("mcb_act", "act"), ("mcb_plus", "plus"), ("mcb_pc", "pc"), ("hmcb", "hmcb"),
-                      ("lipm_mpc", "lipm_mpc"), ("li_mpc", "li_mpc")):
-        out[f"{key}_over_mcb"] = out[f"{name}_call_us"] / out["mcb_call_us"]
+    mcb = np.array(meds["mcb"])
+    for name in names[1:]:
+        out[f"{_RATIO_KEYS[KEYS.get(name, name)]}_over_mcb"] = float(np.median(np.array(meds[name]) / mcb))
+    out["mj_step_us"] = 1e6 * min(mj)
+    out["mcb_over_mj_step"] = float(np.median(mcb / np.array(mj)))
+    out["rounds"] = repeats
     out["goal_over_mcb"] = 1.5
+    ref_env.close()
     return out
 
 
@@ -269,7 +306,7 @@ def main() -> None:
         "goals": {"realtime_factor": 5.0, "realtime_factor_stretch": 10.0, "qp_solve_us": 30.0},
         "reference": reference_workload(),
     }
-    out["tick_over_mj_step"] = out["variants"]["mcb_call_us"] / out["reference"]["mj_step_us"]
+    out["tick_over_mj_step"] = out["variants"]["mcb_over_mj_step"]  # within the variants' rounds
     print(json.dumps(out, indent=2))
 
 

@@ -54,6 +54,7 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass
 from typing import Any, Sequence
 
 import numpy as np
@@ -228,6 +229,18 @@ def d_min_of(mass: float, poly: FeasibleWrenchPolyhedron, ratio: float, fixed: f
     return ratio * float(d.min())
 
 
+@dataclass
+class _Build:
+    """A configuration's (polyhedron, d_min), computed beside the loop: the contacts it is
+    built from (their poses when the configuration became known), the mass for d_min, the
+    first tick it may be used, and the helper's job once submitted (None: not yet)."""
+
+    contacts: list
+    mass: float
+    first_tick: int
+    job: background.Job | None = None
+
+
 def warm_up_job(models: list) -> None:
     """Ahead of the first configuration: what a first build imports, loads and caches (the
     contact models' V-representations, scipy's LP, the compiled kernels)."""
@@ -283,8 +296,9 @@ class MCBACT(MCB):
             process of :mod:`wbc_bench.wbc.feasibility.background`): a planned support's
             (``start_transition(.., "support")``) from the contact poses when the
             transition starts, used when its rows come on (after the fader's first
-            phase, 6.7.3); the releases' (each support but one) when a configuration is
-            adopted; a configuration that appears unplanned is used ``polyhedron_delay``
+            phase, 6.7.3); the releases' (each support but one) from the contact poses when a
+            configuration is adopted (submitted one per tick from then: a submission
+            wakes the helper, 0.1-0.3 ms here); a configuration that appears unplanned is used ``polyhedron_delay``
             seconds after it appeared, the previous polyhedron until then. A release's
             CoM shift points (6.103) are computed beside the loop too, the shift
             starting ``shift_delay`` s after the transition was started. Work not
@@ -321,10 +335,10 @@ class MCBACT(MCB):
         self.shift_delay = float(shift_delay) if polyhedron_delay is not None else 0.0
         self._background = polyhedron_delay is not None
         self._delay_ticks = int(round(self.polyhedron_delay / dt)) if self._background else 0
-        # support mask -> (job of (polyhedron, d_min), first tick of use): the releases built
-        # ahead, and the configurations of planned supports (start_transition)
-        self._ahead: dict[bytes, tuple[background.Job, int]] = {}
-        self._planned: dict[bytes, tuple[background.Job, int]] = {}
+        # support mask -> its build: the releases built ahead, and the configurations of
+        # planned supports (start_transition)
+        self._ahead: dict[bytes, _Build] = {}
+        self._planned: dict[bytes, _Build] = {}
         self.filter_tau = float(filter_tau)
         self.carry_interaction = bool(carry_interaction)
         self._k_P_arg = k_P
@@ -379,12 +393,28 @@ class MCBACT(MCB):
             self.diagnostics["polyhedron_tick_builds"] += 1
         return poly, self._d_min_for(st.mass, poly)
 
-    def _submit(self, st: RobotState, support: np.ndarray, first_tick: int) -> tuple[background.Job, int]:
-        """Start computing a configuration's (polyhedron, d_min) beside the loop."""
-        job = background.submit(configuration_job, self._contacts(st, support), float(st.mass), self.d_min_ratio,
-                                self._d_min_arg)
-        entry = self._ahead[support.tobytes()] = (job, first_tick)
+    def _submit(self, st: RobotState, support: np.ndarray, first_tick: int, now: bool = True) -> _Build:
+        """Compute a configuration's (polyhedron, d_min) beside the loop, from this tick's
+        contact poses: submitted now, or (``now=False``) by :meth:`_submit_next` at a later
+        tick (a submission costs 0.1-0.3 ms here, mostly waking the helper: one per tick)."""
+        entry = self._ahead[support.tobytes()] = _Build(self._contacts(st, support), float(st.mass), first_tick)
+        if now:
+            self._job(entry)
         return entry
+
+    def _job(self, entry: _Build) -> background.Job:
+        """The build's job, submitted now if it was not yet."""
+        if entry.job is None:
+            entry.job = background.submit(configuration_job, entry.contacts, entry.mass, self.d_min_ratio,
+                                          self._d_min_arg)
+        return entry.job
+
+    def _submit_next(self) -> None:
+        """Submit the first build that waits for its submission (one per tick)."""
+        for entry in self._ahead.values():
+            if entry.job is None:
+                self._job(entry)
+                return
 
     def _adopt(self, st: RobotState, poly: FeasibleWrenchPolyhedron, d_min: float, support: np.ndarray) -> None:
         """Use ``poly`` from this tick on; in the background mode start computing its
@@ -398,19 +428,20 @@ class MCBACT(MCB):
                 0.1 * float(np.mean(self.gains.com_K[0:2]))
         self._discard_ahead()
         if self._background and int(np.count_nonzero(support)) > 1:
-            for i in np.flatnonzero(support):
+            for i in np.flatnonzero(support):  # from this tick's poses, submitted one per tick
                 rest = support.copy()
                 rest[i] = False
-                self._submit(st, rest, self._ticks)
+                self._submit(st, rest, self._ticks, now=False)
 
     def _discard_ahead(self, planned: bool = False) -> None:
         """Drop the releases built ahead (and with ``planned`` the planned supports')."""
-        for job, _ in self._ahead.values():
-            background.discard(job)
+        for entry in self._ahead.values():
+            if entry.job is not None:
+                background.discard(entry.job)
         self._ahead = {}
         if planned:
-            for job, _ in self._planned.values():
-                background.discard(job)
+            for entry in self._planned.values():
+                background.discard(entry.job)
             self._planned = {}
 
     def _polyhedron(self, st: RobotState, support: np.ndarray) -> FeasibleWrenchPolyhedron:
@@ -418,6 +449,8 @@ class MCBACT(MCB):
         there — a planned support's or a release's at once (built ahead), an unplanned
         configuration's ``polyhedron_delay`` after it appeared; until then the previous one."""
         support = np.asarray(support, dtype=bool)
+        if self._background:
+            self._submit_next()
         key = support.tobytes()
         if key == self._poly_support:
             return self.poly
@@ -429,8 +462,8 @@ class MCBACT(MCB):
         entry = self._planned.get(key) or self._ahead.get(key)
         if entry is None:  # an unplanned configuration: from this tick's poses, used polyhedron_delay later
             entry = self._submit(st, support, self._ticks + self._delay_ticks)
-        if self._ticks >= entry[1]:
-            self._adopt(st, *self._collect(entry[0]), support)
+        if self._ticks >= entry.first_tick:
+            self._adopt(st, *self._collect(self._job(entry)), support)
             self._planned.pop(key, None)
         return self.poly
 
@@ -487,9 +520,8 @@ class MCBACT(MCB):
                 if tr.to_support:
                     mask[self.ee.index(other)] = True
             st = self._last_state
-            self._planned[mask.tobytes()] = (
-                background.submit(configuration_job, self._contacts(st, mask), float(st.mass), self.d_min_ratio,
-                                  self._d_min_arg), self._ticks)
+            entry = self._planned[mask.tobytes()] = _Build(self._contacts(st, mask), float(st.mass), self._ticks)
+            self._job(entry)
         if to == "interaction" and i is not None and self.support[i] and self._last_state is not None \
                 and self.poly is not None:
             st = self._last_state
@@ -497,20 +529,23 @@ class MCBACT(MCB):
             pending = self._ahead.get(rows.tobytes())
             if rows.tobytes() != self._poly_support and pending is not None:
                 # the current configuration's polyhedron is still to come: the shift needs it now
-                self._adopt(st, *self._collect(pending[0]), rows)
+                self._adopt(st, *self._collect(self._job(pending)), rows)
             after_mask = rows.copy()
             after_mask[i] = False
             entry = self._ahead.get(after_mask.tobytes())
-            if entry is not None:  # built ahead (see _adopt)
-                after = self._collect(entry[0])[0]
+            if entry is not None:  # built ahead (see _adopt): the helper has it; collected at the switch
+                self._job(entry)
+                after = entry.contacts
             else:
                 after, d_after = self._configuration(st, after_mask)
                 if self._background:  # the rows' switch uses it when it comes
-                    self._ahead[after_mask.tobytes()] = (background.Job.done_with((after, d_after)), self._ticks)
+                    self._ahead[after_mask.tobytes()] = _Build(list(after.contacts), float(st.mass), self._ticks,
+                                                               background.Job.done_with((after, d_after)))
+                    after = list(after.contacts)
             F_int, x_int = self._interaction(st, self.ees.stack.rows_on)
             x0 = st.x_c[0:2].copy()
             args = (float(st.mass), F_int.copy(), x_int.copy(), x0)
-            job = (background.submit(shift_points_job, list(self.poly.contacts), list(after.contacts), *args)
+            job = (background.submit(shift_points_job, list(self.poly.contacts), after, *args)
                    if self._background else background.Job.done_with(shift_points_job(self.poly, after, *args)))
             self.shift = dict(t0=self.time + delay + self.shift_delay, T=self.shift_seconds, x0=x0, job=job,
                               points=None, name=name)

@@ -28,14 +28,18 @@ def _f(x: float, fmt: str = ".1f") -> str:
 
 def controller_section(c: dict) -> list[str]:
     v, s, ref = c["variants"], c["stage_median_us"], c["reference"]
-    mj = ref["mj_step_us"]
+    mj = v.get("mj_step_us", ref["mj_step_us"])
+    ratio_keys = {"mcb_act": "act", "mcb_plus": "plus", "mcb_pc": "pc"}
     rows = ["| controller | median (µs) | p99 (µs) | max (µs) | / MCB | / mj_step |", "|---|---|---|---|---|---|"]
     for name in ("mcb", "mcb_plus", "mcb_pc", "mcb_act", "hmcb", "lipm_mpc", "li_mpc"):
         if f"{name}_call_us" not in v:
             continue
         med = v[f"{name}_call_us"]
+        # the ratios within the benchmark's interleaved rounds where it gives them
+        over_mcb = 1.0 if name == "mcb" else v.get(f"{ratio_keys.get(name, name)}_over_mcb", med / v["mcb_call_us"])
+        over_mj = over_mcb * v["mcb_over_mj_step"] if "mcb_over_mj_step" in v else med / mj
         rows.append(f"| `{name}` | {_f(med)} | {_f(v[f'{name}_call_p99_us'])} | {_f(v[f'{name}_call_max_us'])} | "
-                    f"{_f(med / v['mcb_call_us'], '.2f')} | {_f(med / mj, '.2f')} |")
+                    f"{_f(over_mcb, '.2f')} | {_f(over_mj, '.2f')} |")
     stages = ["| MCB stage | median (µs) |", "|---|---|"] + [f"| {k} | {_f(x)} |" for k, x in s.items()]
     w = c.get("wall_step")
     wall = [] if w is None else [
@@ -47,8 +51,9 @@ def controller_section(c: dict) -> list[str]:
         f"{_f(w['mcb_call_max_us'])}); closed-loop real-time factor {_f(w['li_mpc_realtime_factor'], '.1f')} "
         f"(MCB {_f(w['mcb_realtime_factor'], '.1f')}).", ""]
     return ["## The control tick (`benchmarks/bench_controller.py`)", "",
-            f"Stand-v0, one call of the policy (estimation, model, tasks, cQP, torques), best of interleaved "
-            f"repeats; the same run's raw `mj_step`: {_f(mj)} µs. Closed loop (env step + MCB): real-time "
+            f"Stand-v0, one call of the policy (estimation, model, tasks, cQP, torques): the times of the best of "
+            f"{v.get('rounds', 'several')} interleaved rounds, the ratios the median over the rounds of each round's "
+            f"ratio (a raw `mj_step` window before each round's MCB; best {_f(mj)} µs). Closed loop (env step + MCB): real-time "
             f"factor {_f(c['realtime_factor'], '.1f')} (minimal info {_f(c['realtime_factor_minimal_info'], '.1f')}); "
             f"MCB tick / mj_step {_f(c['tick_over_mj_step'], '.2f')}. MCB-ACT's feasibility polyhedron "
             f"({v.get('polyhedron_facets', '?')} facets) takes {_f(v.get('polyhedron_rebuild_ms', float('nan')))} ms "

@@ -38,6 +38,20 @@ def test_a_polyhedron_built_in_the_helper_equals_the_local_build():
     assert background.collect(job) == (poly, 0.0)  # collected once, kept
 
 
+def test_a_result_is_unpickled_by_collect_not_on_arrival():
+    """The reader thread keeps an arrived result as bytes: unpickling it (a polyhedron:
+    0.1-0.7 ms) happens in the tick that collects it, not in whichever tick the reader
+    thread takes the GIL from."""
+    job = background.submit(configuration_job, _feet(), 60.0, 0.5, None)
+    h = job.helper
+    t0 = time.time()
+    while job.id not in h.results and time.time() - t0 < 30.0:
+        time.sleep(0.01)
+    assert isinstance(h.results[job.id], bytes) and len(h.results[job.id]) > 10_000
+    (poly, d_min), waited = background.collect(job)
+    assert waited == 0.0 and poly.n_facets > 20 and d_min > 0.0 and job.id not in h.results
+
+
 def test_collect_returns_the_time_it_waited():
     job = background.submit(time.sleep, 0.3)
     _, waited = background.collect(job)

@@ -15,6 +15,12 @@ configuration appears), so a run is the same whatever the machine's speed: a cal
 not done by then is waited for, and the wait is returned for the caller to count (a
 simulation that runs faster than real time waits for work that a real-time system runs
 beside its control loop).
+
+Results cross the pipe as pickled bytes inside a small frame (job id, bytes): the reader
+thread that receives them only stores the bytes, and :func:`collect` unpickles them in the
+calling thread at the tick it chose. Unpickling a polyhedron (100-300 us) in the reader
+thread would run whenever the tick released the GIL (a pipe write, a blocking call) and
+land in a tick that has nothing to do with it; a discarded result is never unpickled.
 """
 
 from __future__ import annotations
@@ -88,7 +94,7 @@ class _Helper:
         self.proc = subprocess.Popen([sys.executable, "-m", "wbc_bench.wbc.feasibility.background"],
                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE, env=env, close_fds=True)
         self.next_id = 0
-        self.results: dict[int, tuple[Any, BaseException | None]] = {}
+        self.results: dict[int, bytes] = {}  # job id -> pickled (value, exception)
         self.discarded: set[int] = set()
         self.failure: str | None = None  # set when the helper's output ends
         self.lock = threading.Lock()  # the writes
@@ -101,7 +107,7 @@ class _Helper:
     def _read_results(self) -> None:
         while True:
             try:
-                rid, value, exc = _read(self.proc.stdout)
+                rid, payload = _read(self.proc.stdout)
             except BaseException as err:  # noqa: BLE001 - the end of the output, or an unreadable result
                 with self.cond:
                     self.failure = "its output ended" if isinstance(err, EOFError) else f"unreadable output ({err!r})"
@@ -113,7 +119,7 @@ class _Helper:
                 if rid in self.discarded:
                     self.discarded.discard(rid)
                 else:
-                    self.results[rid] = (value, exc)
+                    self.results[rid] = payload
                     self.cond.notify_all()
 
     def send(self, fn: Callable[..., Any], args: tuple) -> int:
@@ -127,8 +133,8 @@ class _Helper:
                                   f"(exit code {self.proc.poll()}): {exc}") from exc
         return tid
 
-    def wait(self, tid: int) -> tuple[Any, BaseException | None, float]:
-        """(value, exception, seconds waited) of job ``tid``."""
+    def wait(self, tid: int) -> tuple[bytes, float]:
+        """(pickled (value, exception), seconds waited) of job ``tid``."""
         with self.cond:
             t0 = time.perf_counter()
             waited = 0.0
@@ -138,8 +144,8 @@ class _Helper:
                                       f"{self.failure} before it returned job {tid}")
                 self.cond.wait()
                 waited = time.perf_counter() - t0
-            value, exc = self.results.pop(tid)
-        return value, exc, waited
+            payload = self.results.pop(tid)
+        return payload, waited
 
     def discard(self, tid: int) -> None:
         with self.cond:
@@ -194,7 +200,11 @@ def collect(job: Job) -> tuple[Any, float]:
     h = job.helper
     if h is None or h.pid != os.getpid():
         raise HelperError(f"job {job.id} ({job.name}) was submitted in another process")
-    value, exc, waited = h.wait(job.id)
+    payload, waited = h.wait(job.id)
+    try:
+        value, exc = pickle.loads(payload)
+    except Exception as err:  # noqa: BLE001 - e.g. a class this process cannot import
+        raise HelperError(f"job {job.id} ({job.name}): its result does not unpickle here: {err!r}") from err
     if exc is not None:
         raise exc
     job.value, job.collected = value, True
@@ -221,7 +231,8 @@ atexit.register(shutdown)
 
 
 def _serve() -> None:  # pragma: no cover - runs in the helper process
-    """The helper's loop: (id, fn, args) in, (id, fn(*args) or None, exception or None) out."""
+    """The helper's loop: (id, pickled (fn, args)) in, (id, pickled (fn(*args) or None,
+    exception or None)) out."""
     out = os.fdopen(os.dup(1), "wb")
     os.dup2(2, 1)  # anything printed goes to stderr, not into the protocol
     inp = sys.stdin.buffer
@@ -232,13 +243,15 @@ def _serve() -> None:  # pragma: no cover - runs in the helper process
             return
         try:
             fn, args = pickle.loads(call)
-            res = (tid, fn(*args), None)
+            res = (fn(*args), None)
         except Exception as exc:  # noqa: BLE001 - returned to the consumer, raised there
-            res = (tid, None, exc)
+            res = (None, exc)
         try:
-            _write(out, res)
+            payload = pickle.dumps(res, protocol=pickle.HIGHEST_PROTOCOL)
         except Exception as exc:  # noqa: BLE001 - an unpicklable result or exception
-            _write(out, (tid, None, RuntimeError(f"{type(exc).__name__} pickling the result of job {tid}: {exc}")))
+            payload = pickle.dumps((None, RuntimeError(f"{type(exc).__name__} pickling the result of job {tid}: {exc}")),
+                                   protocol=pickle.HIGHEST_PROTOCOL)
+        _write(out, (tid, payload))
 
 
 if __name__ == "__main__":  # pragma: no cover
