@@ -19,6 +19,8 @@ defaults)::
     policy_kwargs: {net_arch: [256, 256], activation_fn: tanh, log_std_init: -1.0}
     hyperparams: {learning_rate: 3.0e-4, ...}   # keyword arguments of the SB3 class
     eval: {freq: 25000, n_episodes: 3, seed: 1000, env_kwargs: {episode_seconds: 5.0}}
+                              # env: ID evaluates on another env than the training one (the
+                              # category mixture: on a category env), with env_kwargs alone
     checkpoint_freq: 50000    # periodic checkpoints (0: none)
     torch_threads: 1          # torch intra-op threads of the learner
 
@@ -83,12 +85,16 @@ class EvalConfig:
         seed: first evaluation seed (kept apart from the training seeds).
         env_kwargs: overrides of the training env kwargs for evaluation (e.g. shorter
             episodes); ``info_level`` is always ``"full"`` (the scorer needs every key).
+        env: the id of the evaluation env when it is not the training env (a training env
+            that is no category env, e.g. ``wbc_bench/BalanceMixture-v0``); it is then
+            created with ``env_kwargs`` alone (nothing taken from the training kwargs).
     """
 
     freq: int = 25_000
     n_episodes: int = 3
     seed: int = 1000
     env_kwargs: dict[str, Any] = field(default_factory=dict)
+    env: str | None = None
 
 
 @dataclass
@@ -267,14 +273,17 @@ def _validate(raw: Any, src: str, env_id: str | None = None) -> TrainConfig:
                    f"{hp['n_steps'] * cfg.n_envs} (PPO minibatches)")
     cfg.hyperparams = hp
     ev = _check_mapping(src, "eval", raw.get("eval"))
-    bad = sorted(set(ev) - {"freq", "n_episodes", "seed", "env_kwargs"})
+    bad = sorted(set(ev) - {"freq", "n_episodes", "seed", "env_kwargs", "env"})
     if bad:
-        raise _err(src, f"eval.{bad[0]}", "unknown key; valid: ['env_kwargs', 'freq', 'n_episodes', 'seed']")
+        raise _err(src, f"eval.{bad[0]}", "unknown key; valid: ['env', 'env_kwargs', 'freq', 'n_episodes', 'seed']")
+    eval_env = ev.get("env")
+    if eval_env is not None and not (isinstance(eval_env, str) and "/" in eval_env):
+        raise _err(src, "eval.env", f"expected a Gymnasium id like 'wbc_bench/Push-v0', got {eval_env!r}")
     cfg.eval = EvalConfig(
         freq=_check_int(src, "eval.freq", ev.get("freq", 25_000), 0),
         n_episodes=_check_int(src, "eval.n_episodes", ev.get("n_episodes", 3), 0),
         seed=_check_int(src, "eval.seed", ev.get("seed", 1000), 0),
-        env_kwargs=_check_mapping(src, "eval.env_kwargs", ev.get("env_kwargs")))
+        env_kwargs=_check_mapping(src, "eval.env_kwargs", ev.get("env_kwargs")), env=eval_env)
     cfg.checkpoint_freq = _check_int(src, "checkpoint_freq", raw.get("checkpoint_freq", 0), 0)
     cfg.torch_threads = _check_int(src, "torch_threads", raw.get("torch_threads", 1), 1)
     return cfg

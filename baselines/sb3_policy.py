@@ -262,7 +262,8 @@ def agent_provenance(path: str | Path, meta: dict[str, Any] | None = None) -> di
     run = resolve_checkpoint(path) if meta is None else Path(path)
     meta = load_metadata(run) if meta is None else meta
     trained = (meta.get("env_source") or {}).get("sha256")
-    now = env_source_digest(meta["env_id"], residual=meta.get("residual") is not None)["sha256"]
+    now = env_source_digest(meta["env_id"], residual=meta.get("residual") is not None,
+                            env_kwargs=meta.get("env_kwargs"))["sha256"]
     return {
         "run": run.name, "algo": meta["algo"], "env_id": meta["env_id"], "env_kwargs": meta["env_kwargs"],
         "seed": meta.get("seed"), "timesteps": meta.get("timesteps"), "versions": meta.get("versions"),

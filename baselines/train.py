@@ -93,13 +93,15 @@ def _versions() -> dict[str, str]:
     return out
 
 
-def env_source_digest(env_id: str, residual: bool = False) -> dict[str, Any]:
+def env_source_digest(env_id: str, residual: bool = False, env_kwargs: dict[str, Any] | None = None) -> dict[str, Any]:
     """sha256 over what defines the task an agent trains on: the env's registration (entry
     point and kwargs), its module and every ``wbc_bench`` module that runs
     (:func:`wbc_bench.sources.source_closure`: the env base class, scene, physics, robot builder and the
     library parts they import; not the package's registry of the other envs); for a
     residual agent also those of the residual wrapper and of MCB (``baselines.residual``,
-    ``controllers.mcb``). Equal digests: the checkpoint was trained on the simulation code
+    ``controllers.mcb``); for the category mixture (:mod:`wbc_bench.baselines.mixture`)
+    also those of each env it draws from (``env_kwargs["env_ids"]``, else its default set),
+    and their ids. Equal digests: the checkpoint was trained on the simulation code
     now installed; the working tree may hold uncommitted changes, hence a content digest
     rather than only the git commit."""
     import hashlib
@@ -117,6 +119,12 @@ def env_source_digest(env_id: str, residual: bool = False) -> dict[str, Any]:
     spec = gym.spec(env_id)
     h = hashlib.sha256(json.dumps({"id": env_id, "entry_point": entry, "kwargs": json_ready(spec.kwargs)},
                                   sort_keys=True).encode())
+    if entry.split(":")[0] == "wbc_bench.baselines.mixture":
+        from wbc_bench.baselines.mixture import BALANCE_ENV_IDS
+
+        ids = list((env_kwargs or {}).get("env_ids") or spec.kwargs.get("env_ids") or BALANCE_ENV_IDS)
+        roots += [gym.spec(i).entry_point.split(":")[0] for i in ids]
+        h.update(json.dumps({"mixture_env_ids": ids}).encode())
     names = []
     for f in source_closure(roots, exclude=("wbc_bench", "wbc_bench.registration")):
         rel = f.relative_to(core if f.is_relative_to(core) else f.parents[1])
@@ -371,7 +379,7 @@ def train(algo: str, env_id: str, *, timesteps: int | None = None, seed: int = 0
     th.set_num_threads(cfg.torch_threads)
     set_random_seed(seed)
     obs_keys, facts = _obs_keys(cfg)
-    env_src = env_source_digest(cfg.env, residual=cfg.residual is not None)
+    env_src = env_source_digest(cfg.env, residual=cfg.residual is not None, env_kwargs=cfg.env_kwargs)
     ckpt_dir = run / "checkpoints"
     state = _resume_state(ckpt_dir, cfg, seed, env_src) if resume else None  # (refusals before any env starts)
     if state is not None and int(state["timesteps"]) >= total:
@@ -411,7 +419,9 @@ def train(algo: str, env_id: str, *, timesteps: int | None = None, seed: int = 0
                     "mcb_kwargs": resolved_mcb_kwargs(cfg.residual.mcb_kwargs)}
     else:
         residual = None
-    if cfg.residual is not None:
+    if cfg.eval.env is not None:  # another env than the training one: its kwargs alone
+        eval_env_id, eval_kwargs = cfg.eval.env, dict(cfg.eval.env_kwargs)
+    elif cfg.residual is not None:
         eval_env_id, eval_kwargs = cfg.env, {**cfg.env_kwargs, "control": "torque", **cfg.eval.env_kwargs}
     else:
         eval_env_id, eval_kwargs = cfg.env, {**cfg.env_kwargs, **cfg.eval.env_kwargs}
@@ -486,7 +496,8 @@ def train(algo: str, env_id: str, *, timesteps: int | None = None, seed: int = 0
         "config_file": cfg.source,
         "config": cfg.to_dict(),
         "final_eval": None if final is None else {"timesteps": final["timesteps"], "scorer": final["scorer"],
-                                                  "eval_env_kwargs": eval_kwargs, "mean": final["mean"],
+                                                  "eval_env_id": eval_env_id, "eval_env_kwargs": eval_kwargs,
+                                                  "mean": final["mean"],
                                                   "seeds": [e["seed"] for e in final["episodes"]]},
         "notes": notes,
         "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),

@@ -61,7 +61,7 @@ def _cmd_list(args: argparse.Namespace) -> int:
     from rich.table import Table
 
     from wbc_bench.controllers import available_policies
-    from wbc_bench.registration import ENVS, RESIDUAL_ENVS
+    from wbc_bench.registration import ENVS, RESIDUAL_ENVS, TRAINING_ENVS
 
     if getattr(args, "robots", False):
         return _cmd_list_robots()
@@ -72,6 +72,8 @@ def _cmd_list(args: argparse.Namespace) -> int:
     for env_id, (_, desc) in sorted(ENVS.items()):
         t.add_row(env_id, desc)
     for env_id, (_, desc) in sorted(RESIDUAL_ENVS.items()):  # residual RL (baselines/residual.py)
+        t.add_row(env_id, desc)
+    for env_id, (_, desc) in sorted(TRAINING_ENVS.items()):  # training only (baselines/mixture.py)
         t.add_row(env_id, desc)
     p = Table(title="reference policies")
     p.add_column("name")

@@ -72,6 +72,14 @@ RESIDUAL_ENVS: dict[str, tuple[str, str]] = {
 }
 
 
+#: Training envs that are no category env (kept out of ``ENVS`` for the same reason): id ->
+#: (entry point, one-line description).
+TRAINING_ENVS: dict[str, tuple[str, str]] = {
+    "wbc_bench/BalanceMixture-v0": ("wbc_bench.baselines.mixture:CategoryMixtureEnv",
+                                    "one standing-balance category env per episode, drawn at reset (training)"),
+}
+
+
 def register_envs() -> None:
     for env_id, (entry, _) in ENVS.items():
         if env_id not in gym.registry:
@@ -80,3 +88,6 @@ def register_envs() -> None:
         if env_id not in gym.registry:
             gym.register(id=env_id, entry_point="wbc_bench.baselines.residual:make_residual_env",
                          kwargs={"env_id": base}, disable_env_checker=False)
+    for env_id, (entry, _) in TRAINING_ENVS.items():
+        if env_id not in gym.registry:
+            gym.register(id=env_id, entry_point=entry, disable_env_checker=False)

@@ -2,6 +2,32 @@
 # `wbc-bench train`); do not edit by hand. rl_zoo3 hyperparameter format:
 #   python -m rl_zoo3.train --algo ppo --env ENV --gym-packages wbc_bench \
 #       --conf-file baselines/rl_zoo3/ppo.yml --vec-env subproc --seed 0
+wbc_bench/BalanceMixture-v0:
+  n_envs: 4
+  n_timesteps: 262144
+  policy: MlpPolicy
+  env_kwargs:
+    control: pd
+    flat_obs: true
+    obs_dtype: float32
+    info_level: minimal
+    ctrl_cost_weight: 0.1
+    action_rate_cost_weight: 1.0
+    per_env:
+      wbc_bench/Push-v0:
+        direction: null
+  normalize: '{''norm_obs'': True, ''norm_reward'': True, ''clip_obs'': 10.0, ''clip_reward'': 10.0}'
+  policy_kwargs: dict(net_arch=dict(pi=[256, 256], vf=[256, 256]), log_std_init=-1.0, ortho_init=True, activation_fn=th.nn.Tanh)
+  learning_rate: 0.0003
+  n_steps: 512
+  batch_size: 256
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.0
+  vf_coef: 0.5
+  max_grad_norm: 0.5
 wbc_bench/Push-v0:
   n_envs: 4
   n_timesteps: 262144
