@@ -51,9 +51,11 @@ def controller_section(c: dict) -> list[str]:
         f"{_f(w['mcb_call_max_us'])}); closed-loop real-time factor {_f(w['li_mpc_realtime_factor'], '.1f')} "
         f"(MCB {_f(w['mcb_realtime_factor'], '.1f')}).", ""]
     return ["## The control tick (`benchmarks/bench_controller.py`)", "",
-            f"Stand-v0, one call of the policy (estimation, model, tasks, cQP, torques): the times of the best of "
-            f"{v.get('rounds', 'several')} interleaved rounds, the ratios the median over the rounds of each round's "
-            f"ratio (a raw `mj_step` window before each round's MCB; best {_f(mj)} µs). Closed loop (env step + MCB): real-time "
+            "Stand-v0, one call of the policy (estimation, model, tasks, cQP, torques): " +
+            (f"the times of the best of {v['rounds']} interleaved rounds, the ratios the median over the rounds of "
+             f"each round's ratio (a raw `mj_step` window before each round's MCB; best {_f(mj)} µs)."
+             if "rounds" in v else f"best of interleaved repeats; the same run's raw `mj_step`: {_f(mj)} µs.") +
+            f" Closed loop (env step + MCB): real-time "
             f"factor {_f(c['realtime_factor'], '.1f')} (minimal info {_f(c['realtime_factor_minimal_info'], '.1f')}); "
             f"MCB tick / mj_step {_f(c['tick_over_mj_step'], '.2f')}. MCB-ACT's feasibility polyhedron "
             f"({v.get('polyhedron_facets', '?')} facets) takes {_f(v.get('polyhedron_rebuild_ms', float('nan')))} ms "
