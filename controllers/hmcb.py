@@ -74,6 +74,12 @@ class HMCB(MCB):
         self.hqp = HierarchicalWrenchQP(psi, [cm.n_qp_rows for cm in self.contact_models], self.n, self.act,
                                         solver=self.qp.solver_name)
         self._nv = 6 * psi + 6 + self.n
+        # the task Jacobians of task_jacobians: the end-effectors' filled each tick, the CoM's
+        # and the posture's constant
+        self._J_ee = np.zeros((psi, 6, 6 + self.n))
+        self._J_com = np.hstack([np.eye(6), np.zeros((6, self.n))])
+        self._J_pose = np.hstack([np.zeros((self.n, 6)), np.eye(self.n)])
+        self._J_com.flags.writeable = self._J_pose.flags.writeable = False
 
     def reset(self) -> None:
         super().reset()
@@ -90,12 +96,16 @@ class HMCB(MCB):
 
     def task_jacobians(self, st: RobotState) -> dict[str, np.ndarray]:
         """Table 7.3 in the CoM coordinates of (3.20): per end-effector J_i = [Ad_i, J'_i]
-        (3.21), the CoM task's [I, 0] and the posture task's [0, I]."""
-        n = self.n
-        J = {name: np.hstack([st.AdT_stack[:, 6 * i:6 * i + 6].T, st.Jp_stack[6 * i:6 * i + 6]])
-             for i, name in enumerate(self.ee)}
-        J["com"] = np.hstack([np.eye(6), np.zeros((6, n))])
-        J["posture"] = np.hstack([np.zeros((n, 6)), np.eye(n)])
+        (3.21), the CoM task's [I, 0] and the posture task's [0, I] (this controller's
+        arrays: the end-effectors' are overwritten by the next call, the others read-only)."""
+        J_ee, AdT, Jp = self._J_ee, st.AdT_stack, st.Jp_stack
+        J = {}
+        for i, name in enumerate(self.ee):
+            J_ee[i, :, :6] = AdT[:, 6 * i:6 * i + 6].T
+            J_ee[i, :, 6:] = Jp[6 * i:6 * i + 6]
+            J[name] = J_ee[i]
+        J["com"] = self._J_com
+        J["posture"] = self._J_pose
         return J
 
     def projected_columns(self, st: RobotState, support: np.ndarray | None = None,

@@ -233,12 +233,16 @@ def d_min_of(mass: float, poly: FeasibleWrenchPolyhedron, ratio: float, fixed: f
 class _Build:
     """A configuration's (polyhedron, d_min), computed beside the loop: the contacts it is
     built from (their poses when the configuration became known), the mass for d_min, the
-    first tick it may be used, and the helper's job once submitted (None: not yet)."""
+    first tick it may be used, the helper's job once submitted (None: not yet), and
+    whether a tick will use it (a planned or an unplanned configuration, a release whose
+    transition has started; not the other releases built ahead): only those are received
+    ahead of their tick."""
 
     contacts: list
     mass: float
     first_tick: int
     job: background.Job | None = None
+    used: bool = False
 
 
 def warm_up_job(models: list) -> None:
@@ -298,7 +302,8 @@ class MCBACT(MCB):
             transition starts, used when its rows come on (after the fader's first
             phase, 6.7.3); the releases' (each support but one) from the contact poses when a
             configuration is adopted (submitted one per tick from then: a submission
-            wakes the helper, 0.1-0.3 ms here); a configuration that appears unplanned is used ``polyhedron_delay``
+            wakes the helper, 0.1-0.3 ms here; a result a tick will use is unpickled at
+            the first tick without other traffic after it arrived); a configuration that appears unplanned is used ``polyhedron_delay``
             seconds after it appeared, the previous polyhedron until then. A release's
             CoM shift points (6.103) are computed beside the loop too, the shift
             starting ``shift_delay`` s after the transition was started. Work not
@@ -368,6 +373,7 @@ class MCBACT(MCB):
         self.polyhedron_builds: list[float] = []  # wall times (s) of the polyhedra built inside a tick
         self._discard_ahead(planned=True)
         self._ticks = 0  # this tick's index since the reset
+        self._traffic_tick = -1  # the last tick that submitted to or received from the helper
         self.diagnostics.update(polyhedron_waits=0, polyhedron_wait_s=0.0, polyhedron_tick_builds=0)
 
     # ------------------------------------------------------------ polyhedron
@@ -378,6 +384,8 @@ class MCBACT(MCB):
 
     def _collect(self, job: background.Job) -> Any:
         """The job's value; a wait for it is counted."""
+        if not job.collected:
+            self._traffic_tick = self._ticks
         value, waited = background.collect(job)
         if waited > 0.0:
             self.diagnostics["polyhedron_waits"] += 1
@@ -397,7 +405,8 @@ class MCBACT(MCB):
         """Compute a configuration's (polyhedron, d_min) beside the loop, from this tick's
         contact poses: submitted now, or (``now=False``) by :meth:`_submit_next` at a later
         tick (a submission costs 0.1-0.3 ms here, mostly waking the helper: one per tick)."""
-        entry = self._ahead[support.tobytes()] = _Build(self._contacts(st, support), float(st.mass), first_tick)
+        entry = self._ahead[support.tobytes()] = _Build(self._contacts(st, support), float(st.mass), first_tick,
+                                                        used=now)
         if now:
             self._job(entry)
         return entry
@@ -407,13 +416,23 @@ class MCBACT(MCB):
         if entry.job is None:
             entry.job = background.submit(configuration_job, entry.contacts, entry.mass, self.d_min_ratio,
                                           self._d_min_arg)
+            self._traffic_tick = self._ticks
         return entry.job
 
-    def _submit_next(self) -> None:
-        """Submit the first build that waits for its submission (one per tick)."""
+    def _submit_next(self) -> bool:
+        """Submit the first build that waits for its submission (one per tick); False:
+        none waits."""
         for entry in self._ahead.values():
             if entry.job is None:
                 self._job(entry)
+                return True
+        return False
+
+    def _prefetch_next(self) -> None:
+        """Unpickle one build that a tick will use and whose result has arrived, ahead of
+        that tick (so that its 0.1-0.7 ms land in a tick without a switch; the job keeps it)."""
+        for entry in (*self._planned.values(), *self._ahead.values()):
+            if entry.used and entry.job is not None and not entry.job.collected and background.prefetch(entry.job):
                 return
 
     def _adopt(self, st: RobotState, poly: FeasibleWrenchPolyhedron, d_min: float, support: np.ndarray) -> None:
@@ -449,8 +468,9 @@ class MCBACT(MCB):
         there — a planned support's or a release's at once (built ahead), an unplanned
         configuration's ``polyhedron_delay`` after it appeared; until then the previous one."""
         support = np.asarray(support, dtype=bool)
-        if self._background:
-            self._submit_next()
+        # at most one piece of the helper's traffic per tick beyond what this tick needs
+        if self._background and self._traffic_tick != self._ticks and not self._submit_next():
+            self._prefetch_next()
         key = support.tobytes()
         if key == self._poly_support:
             return self.poly
@@ -520,7 +540,8 @@ class MCBACT(MCB):
                 if tr.to_support:
                     mask[self.ee.index(other)] = True
             st = self._last_state
-            entry = self._planned[mask.tobytes()] = _Build(self._contacts(st, mask), float(st.mass), self._ticks)
+            entry = self._planned[mask.tobytes()] = _Build(self._contacts(st, mask), float(st.mass), self._ticks,
+                                                           used=True)
             self._job(entry)
         if to == "interaction" and i is not None and self.support[i] and self._last_state is not None \
                 and self.poly is not None:
@@ -535,6 +556,7 @@ class MCBACT(MCB):
             entry = self._ahead.get(after_mask.tobytes())
             if entry is not None:  # built ahead (see _adopt): the helper has it; collected at the switch
                 self._job(entry)
+                entry.used = True
                 after = entry.contacts
             else:
                 after, d_after = self._configuration(st, after_mask)
@@ -547,6 +569,7 @@ class MCBACT(MCB):
             args = (float(st.mass), F_int.copy(), x_int.copy(), x0)
             job = (background.submit(shift_points_job, list(self.poly.contacts), after, *args)
                    if self._background else background.Job.done_with(shift_points_job(self.poly, after, *args)))
+            self._traffic_tick = self._ticks
             self.shift = dict(t0=self.time + delay + self.shift_delay, T=self.shift_seconds, x0=x0, job=job,
                               points=None, name=name)
             delay = delay + self.shift_delay + self.shift_seconds

@@ -52,6 +52,20 @@ def test_a_result_is_unpickled_by_collect_not_on_arrival():
     assert waited == 0.0 and poly.n_facets > 20 and d_min > 0.0 and job.id not in h.results
 
 
+def test_prefetch_receives_an_arrived_result_and_keeps_its_exception_for_collect():
+    slow = background.submit(time.sleep, 0.5)
+    assert not background.ready(slow) and not background.prefetch(slow)  # still running: nothing to do
+    bad = background.submit(feasible_wrench_polyhedron, [])  # raises in the helper
+    t0 = time.time()
+    while not background.ready(bad) and time.time() - t0 < 30.0:
+        time.sleep(0.01)
+    assert background.prefetch(bad) and bad.collected  # received, without raising
+    for _ in range(2):  # raised at every collect
+        with pytest.raises(ValueError, match="at least one contact"):
+            background.collect(bad)
+    assert background.collect(slow)[0] is None
+
+
 def test_collect_returns_the_time_it_waited():
     job = background.submit(time.sleep, 0.3)
     _, waited = background.collect(job)

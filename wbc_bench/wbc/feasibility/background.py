@@ -36,7 +36,8 @@ import time
 from dataclasses import dataclass, field
 from typing import IO, Any, Callable
 
-__all__ = ["Job", "HelperError", "start", "submit", "collect", "discard", "shutdown", "helper_pid"]
+__all__ = ["Job", "HelperError", "start", "submit", "collect", "ready", "prefetch", "discard", "shutdown",
+           "helper_pid"]
 
 _HEADER = struct.Struct("<Q")
 
@@ -54,7 +55,8 @@ class Job:
     helper: "_Helper | None" = field(default=None, repr=False, compare=False)
     submitted: float = field(default_factory=time.perf_counter)
     value: Any = None
-    collected: bool = False  # value is set
+    error: BaseException | None = None  # the exception the call raised
+    collected: bool = False  # the result (value or error) is here
 
     def __getstate__(self) -> dict:
         return {**self.__dict__, "helper": None}  # a copy cannot collect from this process' helper
@@ -192,23 +194,50 @@ def submit(fn: Callable[..., Any], *args: Any) -> Job:
     return Job(h.send(fn, args), getattr(fn, "__qualname__", repr(fn)), helper=h)
 
 
-def collect(job: Job) -> tuple[Any, float]:
-    """The value of ``job`` and the time (s) this call waited for it (0 when it was
-    done). A call that raised raises its exception here."""
-    if job.collected:
-        return job.value, 0.0
+def _receive(job: Job) -> float:
+    """Wait for ``job``'s result and unpickle it into the job (its value, or the exception
+    the call raised); the seconds waited."""
     h = job.helper
     if h is None or h.pid != os.getpid():
         raise HelperError(f"job {job.id} ({job.name}) was submitted in another process")
     payload, waited = h.wait(job.id)
     try:
-        value, exc = pickle.loads(payload)
+        job.value, job.error = pickle.loads(payload)
     except Exception as err:  # noqa: BLE001 - e.g. a class this process cannot import
         raise HelperError(f"job {job.id} ({job.name}): its result does not unpickle here: {err!r}") from err
-    if exc is not None:
-        raise exc
-    job.value, job.collected = value, True
-    return value, waited
+    job.collected = True
+    return waited
+
+
+def collect(job: Job) -> tuple[Any, float]:
+    """The value of ``job`` and the time (s) this call waited for it (0 when it was
+    done, or :func:`prefetch` ed). A call that raised raises its exception here (at
+    every collect)."""
+    waited = 0.0 if job.collected else _receive(job)
+    if job.error is not None:
+        raise job.error
+    return job.value, waited
+
+
+def ready(job: Job) -> bool:
+    """Whether :func:`collect` would return without waiting: the result has arrived (or
+    was received)."""
+    if job.collected:
+        return True
+    h = job.helper
+    return h is not None and h.pid == os.getpid() and job.id in h.results
+
+
+def prefetch(job: Job) -> bool:
+    """Unpickle ``job``'s result now if it has arrived (without raising the call's
+    exception: :func:`collect` does); True if the job now holds its result. A consumer
+    calls it at a tick with time to spare, ahead of the tick that collects it
+    (unpickling a polyhedron takes 0.1-0.7 ms)."""
+    if not ready(job):
+        return False
+    if not job.collected:
+        _receive(job)
+    return True
 
 
 def discard(job: Job) -> None:
