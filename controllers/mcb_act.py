@@ -300,10 +300,11 @@ class MCBACT(MCB):
             process of :mod:`wbc_bench.wbc.feasibility.background`): a planned support's
             (``start_transition(.., "support")``) from the contact poses when the
             transition starts, used when its rows come on (after the fader's first
-            phase, 6.7.3); the releases' (each support but one) from the contact poses when a
-            configuration is adopted (submitted one per tick from then: a submission
-            wakes the helper, 0.1-0.3 ms here; a result a tick will use is unpickled at
-            the first tick without other traffic after it arrived); a configuration that appears unplanned is used ``polyhedron_delay``
+            phase, 6.7.3); the releases' (each support but one) from the contact poses
+            when a configuration is adopted (submitted one per tick from then: a
+            submission wakes the helper, 0.1-0.3 ms here; a result a tick will use is
+            unpickled at the first tick without other traffic after it arrived); a
+            configuration that appears unplanned is used ``polyhedron_delay``
             seconds after it appeared, the previous polyhedron until then. A release's
             CoM shift points (6.103) are computed beside the loop too, the shift
             starting ``shift_delay`` s after the transition was started. Work not
