@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Regenerate what the leaderboard shows from the installed sources, as committed:
-#   1. retrain the three shipped agents (wbc-bench train, the configs' budgets, training seeds
+#   1. retrain the shipped agents (wbc-bench train, the configs' budgets, training seeds
 #      $SEEDS, default 0 1 2; $JOBS runs at a time, default 2) and copy them into
 #      baselines/checkpoints/ (only when --retrain is given: see baselines/README.md for the
 #      wall time);
@@ -17,7 +17,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 WB=.venv/bin/wbc-bench
-AGENTS="ppo:wbc_bench/Push-v0 sac:wbc_bench/Push-v0 residual_ppo:wbc_bench/Push-v0"
+AGENTS="ppo:wbc_bench/Push-v0 sac:wbc_bench/Push-v0 residual_ppo:wbc_bench/Push-v0 ppo:wbc_bench/BalanceMixture-v0"
 SEEDS=${SEEDS:-"0 1 2"}
 ZOO=${ZOO:-"talos g1 alexander"}
 JOBS=${JOBS:-2}
@@ -58,7 +58,8 @@ for proto in $protocols; do
     rm -f "$R/sb3_${a}_$proto.json"
     $WB evaluate --policy "sb3:baselines/checkpoints/$a" --protocol "$proto" --workers 2 \
         --out "$R/sb3_${a}_$proto.json" --quiet
-    for a in ppo_Push-v0_s$seed sac_Push-v0_s$seed; do
+    for a in ppo_Push-v0_s$seed sac_Push-v0_s$seed ppo_BalanceMixture-v0_s$seed; do
+      [[ -d "baselines/checkpoints/$a" ]] || continue  # an agent shipped for some seeds only
       rm -f "$R/sb3_${a}_$proto.json"
       $WB evaluate --policy "sb3:baselines/checkpoints/$a" --protocol "$proto" --workers 2 --env control=pd \
           --out "$R/sb3_${a}_$proto.json" --quiet
