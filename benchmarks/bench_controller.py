@@ -98,11 +98,6 @@ def realtime_factor(seconds: float, info_level: str = "full") -> float:
     return seconds / (time.perf_counter() - t0)
 
 
-#: the short names of the ``*_over_mcb`` ratios
-_RATIO_KEYS = {"mcb_act": "act", "mcb_plus": "plus", "mcb_pc": "pc", "hmcb": "hmcb", "lipm_mpc": "lipm_mpc",
-               "li_mpc": "li_mpc"}
-
-
 def _drain_helper() -> None:
     """Wait until the helper process (MCB-ACT's polyhedra, LI-MPC's solves) has finished
     the work submitted so far: it runs its jobs in order, so a trivial job's return means
@@ -182,7 +177,7 @@ def variants_vs_mcb(ticks: int, repeats: int) -> dict[str, float]:
         out[f"{key}_call_max_us"] = 1e6 * tails[name][1]
     mcb = np.array(meds["mcb"])
     for name in names[1:]:
-        out[f"{_RATIO_KEYS[KEYS.get(name, name)]}_over_mcb"] = float(np.median(np.array(meds[name]) / mcb))
+        out[f"{KEYS.get(name, name)}_over_mcb"] = float(np.median(np.array(meds[name]) / mcb))
     out["mj_step_us"] = 1e6 * min(mj)
     out["mcb_over_mj_step"] = float(np.median(mcb / np.array(mj)))
     out["rounds"] = repeats

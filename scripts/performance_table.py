@@ -29,14 +29,13 @@ def _f(x: float, fmt: str = ".1f") -> str:
 def controller_section(c: dict) -> list[str]:
     v, s, ref = c["variants"], c["stage_median_us"], c["reference"]
     mj = v.get("mj_step_us", ref["mj_step_us"])
-    ratio_keys = {"mcb_act": "act", "mcb_plus": "plus", "mcb_pc": "pc"}
     rows = ["| controller | median (µs) | p99 (µs) | max (µs) | / MCB | / mj_step |", "|---|---|---|---|---|---|"]
     for name in ("mcb", "mcb_plus", "mcb_pc", "mcb_act", "hmcb", "lipm_mpc", "li_mpc"):
         if f"{name}_call_us" not in v:
             continue
         med = v[f"{name}_call_us"]
         # the ratios within the benchmark's interleaved rounds where it gives them
-        over_mcb = 1.0 if name == "mcb" else v.get(f"{ratio_keys.get(name, name)}_over_mcb", med / v["mcb_call_us"])
+        over_mcb = 1.0 if name == "mcb" else v.get(f"{name}_over_mcb", med / v["mcb_call_us"])
         over_mj = over_mcb * v["mcb_over_mj_step"] if "mcb_over_mj_step" in v else med / mj
         rows.append(f"| `{name}` | {_f(med)} | {_f(v[f'{name}_call_p99_us'])} | {_f(v[f'{name}_call_max_us'])} | "
                     f"{_f(over_mcb, '.2f')} | {_f(over_mj, '.2f')} |")

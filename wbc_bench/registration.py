@@ -81,13 +81,10 @@ TRAINING_ENVS: dict[str, tuple[str, str]] = {
 
 
 def register_envs() -> None:
-    for env_id, (entry, _) in ENVS.items():
+    for env_id, (entry, _) in {**ENVS, **TRAINING_ENVS}.items():
         if env_id not in gym.registry:
             gym.register(id=env_id, entry_point=entry, disable_env_checker=False)
     for env_id, (base, _) in RESIDUAL_ENVS.items():
         if env_id not in gym.registry:
             gym.register(id=env_id, entry_point="wbc_bench.baselines.residual:make_residual_env",
                          kwargs={"env_id": base}, disable_env_checker=False)
-    for env_id, (entry, _) in TRAINING_ENVS.items():
-        if env_id not in gym.registry:
-            gym.register(id=env_id, entry_point=entry, disable_env_checker=False)

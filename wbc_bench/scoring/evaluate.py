@@ -532,9 +532,8 @@ def _ray_backend(tasks: list[dict], policy: str, overrides: dict, traj_dir: str 
 
     Only running, unfinished tasks are cancelled, and none is queued: Ray's core worker
     aborts the driver (``Check failed: it != submissible_tasks_.end() Tried to complete
-    task that was not pending``, Ray 2.61) when a cancellation races with a task's
-    completion or with a queued task being pushed to a freed worker; submitting the whole
-    protocol at once and cancelling every pending task hit it about once in ten Ctrl-Cs.
+    task that was not pending``) when a cancellation races with a task's completion or
+    with a queued task being pushed to a freed worker.
     """
     try:
         import ray
